@@ -1,0 +1,371 @@
+"""The report's validation experiments (sec. 4.3), with MuJoCo in the role ADAMS plays there.
+
+:func:`run_experiment` imposes the experiment's mass (and spring-base) accelerations on a robot in
+MuJoCo and records every physics step; :func:`compare` evaluates the analytic model of
+:mod:`rollbot_gym.analytic` on the recorded state and measures how far it is from the simulator.
+
+Imposing the trajectories: each actuator is MuJoCo's position servo (``kp``, ``kv`` in the MJCF)
+whose setpoint is shifted so that its force is the report's computed-torque inner loop (eq. 5.1
+with feed-forward): ``F = F_model(qddot_ref) + kp (q_ref - q) + kv (qdot_ref - qdot)``, where
+``F_model`` is eq. 3.12/3.19/3.21/3.22 evaluated on the current state with the shell's
+accelerations of the previous physics step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from rollbot_gym import analytic
+from rollbot_gym.params import RobotParams
+from rollbot_gym.robots import RobotLayout, build_model, robot_params
+
+
+@dataclass(frozen=True)
+class CosineProfile:
+    """Acceleration ``A cos(2 pi t / T)`` from rest at ``q0``: ``q = q0 + A/w^2 (1 - cos w t)``."""
+
+    amplitude: float  # A, m/s^2
+    period: float  # T, s
+
+    def __call__(self, t: np.ndarray, q0: float):
+        w = 2.0 * np.pi / self.period
+        return (
+            q0 + self.amplitude / w**2 * (1.0 - np.cos(w * t)),
+            self.amplitude / w * np.sin(w * t),
+            self.amplitude * np.cos(w * t),
+        )
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One of the report's experiments: profiles per spoke (0-based) for masses and spring bases."""
+
+    name: str
+    robots: tuple[str, ...]
+    masses: dict[int, CosineProfile]
+    bases: dict[int, CosineProfile] = field(default_factory=dict)
+    description: str = ""
+
+
+# Sec. 4.3 in SI (the report's accelerations are in mm/s^2: 40 -> 0.04 m/s^2 and so on).
+_EXP1 = {1: CosineProfile(0.04, 5.0)}
+_EXP2 = {1: CosineProfile(0.04, 5.0), 2: CosineProfile(0.04, 5.0), 0: CosineProfile(0.02, 10.0), 3: CosineProfile(0.02, 10.0)}
+EXPERIMENTS = {
+    "exp1": Experiment("exp1", ("nominal", "spring"), _EXP1, description="mass 2: 0.04 cos(2 pi t/5)"),
+    "exp2": Experiment(
+        "exp2", ("nominal", "spring"), _EXP2,
+        description="masses 2, 3: 0.04 cos(2 pi t/5); masses 1, 4: 0.02 cos(2 pi t/10)",
+    ),
+    "vss1": Experiment(
+        "vss1", ("vss",), _EXP1, {1: CosineProfile(-0.005, 10.0)},
+        description="exp1 + spring base 2: -0.005 cos(2 pi t/10)",
+    ),
+    "vss2": Experiment(
+        "vss2", ("vss",), _EXP2,
+        {0: CosineProfile(-0.005, 10.0), 1: CosineProfile(-0.005, 10.0), 3: CosineProfile(-0.005, 10.0), 2: CosineProfile(0.005, 5.0)},
+        description="exp2 + spring bases 1, 2, 4: -0.005 cos(2 pi t/10); base 3: 0.005 cos(2 pi t/5)",
+    ),
+}
+
+
+def reference(profiles: dict[int, CosineProfile], home: float, t: np.ndarray):
+    """Reference q, qdot, qddot of the four spokes at times ``t``, shape ``t.shape + (4,)``."""
+    t = np.asarray(t, dtype=float)
+    out = [np.full(t.shape + (4,), home), np.zeros(t.shape + (4,)), np.zeros(t.shape + (4,))]
+    for spoke, profile in profiles.items():
+        for series, value in zip(out, profile(t, home)):
+            series[..., spoke] = value
+    return out
+
+
+@dataclass
+class Record:
+    """Every physics step of a run, sampled after ``mj_forward`` (before the step integrates)."""
+
+    robot: str
+    experiment: str
+    params: RobotParams
+    timestep: float
+    time: np.ndarray
+    qpos: np.ndarray
+    qvel: np.ndarray
+    qacc: np.ndarray
+    actuator_force: np.ndarray
+    body_pos: np.ndarray  # (T, n, 3) mass bodies then spring-base bodies
+    body_vel: np.ndarray  # linear velocity, world, from mj_objectVelocity
+    body_acc: np.ndarray  # linear acceleration, world, from mj_objectAcceleration (g removed)
+    energy: np.ndarray  # (T, 2) MuJoCo's potential (gravity + springs) and kinetic energy
+    constraint_power_terms: np.ndarray  # qfrc_constraint, for the contact's work
+    layout: RobotLayout
+
+
+def _shell_state(qpos, qvel, qacc, layout: RobotLayout):
+    """Centre, rotation, and world-frame velocities/accelerations of the shell from the free joint."""
+    quat = qpos[..., layout.shell_qpos][..., 3:7]
+    rotation = np.empty(quat.shape[:-1] + (9,))
+    for idx in np.ndindex(quat.shape[:-1]):
+        mujoco.mju_quat2Mat(rotation[idx], quat[idx])
+    rotation = rotation.reshape(quat.shape[:-1] + (3, 3))
+    v = qvel[..., layout.shell_qvel]
+    a = qacc[..., layout.shell_qvel]
+    to_world = lambda local: np.einsum("...ij,...j->...i", rotation, local)  # noqa: E731
+    return (
+        qpos[..., layout.shell_qpos][..., 0:3],
+        rotation,
+        v[..., 0:3],
+        to_world(v[..., 3:6]),
+        a[..., 0:3],
+        to_world(a[..., 3:6]),
+    )
+
+
+def run_experiment(
+    robot: str,
+    experiment: str,
+    duration: float = 10.0,
+    settle: float = 1.0,
+    model: mujoco.MjModel | None = None,
+) -> Record:
+    """Run one experiment on one robot and record every physics step (see module docstring)."""
+    exp = EXPERIMENTS[experiment]
+    model = model if model is not None else build_model(robot)
+    params = robot_params(model, robot)
+    layout = RobotLayout.from_model(model)
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    dt = model.opt.timestep
+    moving_bases = layout.base_qpos.size > 0
+    if exp.bases and not moving_bases:
+        raise ValueError(f"experiment {experiment!r} moves spring bases; robot {robot!r} has none")
+
+    kp_mass, kv_mass = model.actuator_gainprm[layout.mass_actuators, 0], -model.actuator_biasprm[layout.mass_actuators, 2]
+    kp_base, kv_base = model.actuator_gainprm[layout.base_actuators, 0], -model.actuator_biasprm[layout.base_actuators, 2]
+    base_q = np.full(4, params.spring_base_home)
+    shell_acc = np.zeros(3), np.zeros(3)
+
+    def command(t_ref: float) -> None:
+        """Set ctrl so each servo applies the computed-torque force for the references at t_ref."""
+        q_ref, qd_ref, qdd_ref = reference(exp.masses, params.mass_home, t_ref)
+        centre, rotation, v_c, omega, _, _ = _shell_state(data.qpos, data.qvel, data.qacc, layout)
+        a_c, omega_dot = shell_acc
+        q, qd = data.qpos[layout.mass_qpos], data.qvel[layout.mass_qvel]
+        spring_base = data.qpos[layout.base_qpos] if moving_bases else base_q
+        acc = analytic.point_accelerations(a_c, omega, omega_dot, rotation, q, qd, qdd_ref)
+        force = analytic.actuator_forces(
+            params.mass, acc, rotation, params.gravity, q, spring_base,
+            params.spring_stiffness, params.spring_free_length,
+        )
+        data.ctrl[layout.mass_actuators] = q_ref + (force + kv_mass * qd_ref) / kp_mass
+        if moving_bases:
+            b_ref, bd_ref, bdd_ref = reference(exp.bases, params.spring_base_home, t_ref)
+            bd = data.qvel[layout.base_qvel]
+            b_acc = analytic.point_accelerations(a_c, omega, omega_dot, rotation, spring_base, bd, bdd_ref)
+            b_force = analytic.spring_base_forces(
+                params.spring_base_mass, b_acc, rotation, params.gravity, q, spring_base,
+                params.spring_stiffness, params.spring_free_length,
+            )
+            data.ctrl[layout.base_actuators] = b_ref + (b_force + kv_base * bd_ref) / kp_base
+
+    def advance() -> None:
+        nonlocal shell_acc
+        mujoco.mj_forward(model, data)
+        *_, a_c, omega_dot = _shell_state(data.qpos, data.qvel, data.qacc, layout)
+        shell_acc = a_c, omega_dot
+
+    # Let the shell settle on the floor, masses held at home.
+    for _ in range(int(round(settle / dt))):
+        command(0.0)
+        advance()
+        mujoco.mj_step(model, data)
+
+    bodies = np.concatenate([layout.mass_bodies, layout.base_bodies])
+    n = int(round(duration / dt)) + 1
+    rec = {k: [] for k in ("qpos", "qvel", "qacc", "force", "pos", "vel", "acc", "energy", "qfrc")}
+    vel6, acc6 = np.zeros(6), np.zeros(6)
+    for k in range(n):
+        command(k * dt)
+        advance()
+        mujoco.mj_rnePostConstraint(model, data)
+        vel, acc = [], []
+        for b in bodies:
+            mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, b, vel6, 0)
+            mujoco.mj_objectAcceleration(model, data, mujoco.mjtObj.mjOBJ_BODY, b, acc6, 0)
+            vel.append(vel6[3:].copy())
+            acc.append(acc6[3:] + model.opt.gravity)  # MuJoCo reports a - g (what an accelerometer reads)
+        rec["qpos"].append(data.qpos.copy())
+        rec["qvel"].append(data.qvel.copy())
+        rec["qacc"].append(data.qacc.copy())
+        rec["force"].append(data.actuator_force.copy())
+        rec["pos"].append(data.xpos[bodies].copy())
+        rec["vel"].append(vel)
+        rec["acc"].append(acc)
+        rec["energy"].append(data.energy.copy())
+        rec["qfrc"].append(data.qfrc_constraint.copy())
+        mujoco.mj_step(model, data)
+    arr = {k: np.asarray(v) for k, v in rec.items()}
+    return Record(
+        robot, experiment, params, dt, np.arange(n) * dt,
+        arr["qpos"], arr["qvel"], arr["qacc"], arr["force"], arr["pos"], arr["vel"], arr["acc"],
+        arr["energy"], arr["qfrc"], layout,
+    )
+
+
+def trapezoid_work(force: np.ndarray, velocity: np.ndarray, dt: float) -> np.ndarray:
+    """Work per physics step, ``F_k (v_k + v_k+1) / 2 dt``, summed over the last axis; ``(T-1,)``.
+
+    The force is held over the step while the velocity changes; averaging the velocities at both
+    ends matches MuJoCo's own energy functions far better than either end alone (stack notes).
+    """
+    return np.sum(force[:-1] * 0.5 * (velocity[:-1] + velocity[1:]), axis=-1) * dt
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Errors of the analytic model against one MuJoCo run (all maxima over the run, SI units)."""
+
+    robot: str
+    experiment: str
+    tracking: float  # max |q - q_ref| over masses and bases, m
+    position: float  # kinematics, eq. 3.5, m
+    velocity: float  # eq. 3.7, m/s
+    acceleration: float  # eq. 3.9, m/s^2
+    force: float  # actuator forces, max error / max |F|
+    base_force: float  # spring-base forces, same measure (nan without moving bases)
+    forward_exact: float  # max centre error / path length, exact forward model
+    forward_simplified: float  # same, eq. 3.18
+    path_length: float  # of the simulated centre, m
+    work_actuators: float  # J
+    energy_change: float  # J, MuJoCo's kinetic + gravitational + spring energy
+    work_contact: float  # J, work of the contact (and any other constraint) forces
+    work_gross: float  # J, integral of |actuator power|
+    energy_change_analytic: float  # J, same change from analytic.mechanical_energy + spring_energy
+
+    @property
+    def work_energy(self) -> float:
+        """|actuator work - energy change| / gross actuator work (contact dissipation included)."""
+        return abs(self.work_actuators - self.energy_change) / self.work_gross
+
+    @property
+    def work_energy_with_contact(self) -> float:
+        """Same, after adding the contact's work: what remains is integration error."""
+        return abs(self.work_actuators + self.work_contact - self.energy_change) / self.work_gross
+
+
+def compare(record: Record) -> Comparison:
+    """Evaluate the analytic model on a MuJoCo record and measure its errors."""
+    p, lay = record.params, record.layout
+    exp = EXPERIMENTS[record.experiment]
+    centre, rotation, v_c, omega, a_c, omega_dot = _shell_state(record.qpos, record.qvel, record.qacc, lay)
+    q, qd, qdd = (record.qpos[:, lay.mass_qpos], record.qvel[:, lay.mass_qvel], record.qacc[:, lay.mass_qvel])
+    moving = lay.base_qpos.size > 0
+    if moving:
+        s, sd, sdd = record.qpos[:, lay.base_qpos], record.qvel[:, lay.base_qvel], record.qacc[:, lay.base_qvel]
+        coords = [(q, qd, qdd), (s, sd, sdd)]
+    else:
+        s = np.full_like(q, p.spring_base_home)
+        coords = [(q, qd, qdd)]
+
+    pos = np.concatenate([analytic.point_positions(centre, rotation, c[0]) for c in coords], axis=1)
+    vel = np.concatenate([analytic.point_velocities(v_c, omega, rotation, c[0], c[1]) for c in coords], axis=1)
+    acc = np.concatenate(
+        [analytic.point_accelerations(a_c, omega, omega_dot, rotation, *c) for c in coords], axis=1
+    )
+    norm = lambda x: np.max(np.linalg.norm(x, axis=-1))  # noqa: E731
+
+    force = analytic.actuator_forces(
+        p.mass, acc[:, :4], rotation, p.gravity, q, s, p.spring_stiffness, p.spring_free_length
+    )
+    f_sim = record.actuator_force[:, lay.mass_actuators]
+    force_err = np.max(np.abs(force - f_sim)) / np.max(np.abs(f_sim))
+    base_err = float("nan")
+    if moving:
+        bf = analytic.spring_base_forces(
+            p.spring_base_mass, acc[:, 4:], rotation, p.gravity, q, s, p.spring_stiffness, p.spring_free_length
+        )
+        bf_sim = record.actuator_force[:, lay.base_actuators]
+        base_err = np.max(np.abs(bf - bf_sim)) / np.max(np.abs(bf_sim))
+
+    q_ref = reference(exp.masses, p.mass_home, record.time)[0]
+    tracking = np.max(np.abs(q - q_ref))
+    if moving:
+        tracking = max(tracking, np.max(np.abs(s - reference(exp.bases, p.spring_base_home, record.time)[0])))
+
+    # Forward models, driven by the reference motion of the spokes, from MuJoCo's initial state.
+    motion_at = spoke_motion(exp, p)
+    steps = np.linalg.norm(np.diff(centre[:, :2], axis=0), axis=1)
+    path = float(np.sum(steps))
+    forward = {}
+    for name, fn in (
+        ("exact", analytic.shell_angular_acceleration_exact),
+        ("simplified", analytic.shell_angular_acceleration_simplified),
+    ):
+        traj = analytic.integrate_rolling(
+            p, fn, motion_at, record.time, centre[0], record.qpos[0, lay.shell_qpos][3:7], omega[0]
+        )
+        forward[name] = np.max(np.linalg.norm(traj.centre[:, :2] - centre[:, :2], axis=1)) / path
+
+    # Work-energy balance over the run.
+    actuated = np.concatenate([lay.mass_qvel, lay.base_qvel])
+    f_all = record.actuator_force[:, np.concatenate([lay.mass_actuators, lay.base_actuators])]
+    v_all = record.qvel[:, actuated]
+    work = trapezoid_work(f_all, v_all, record.timestep)
+    power_abs = np.abs(np.sum(f_all * v_all, axis=-1))
+    contact = trapezoid_work(record.constraint_power_terms, record.qvel, record.timestep)
+    total_energy = record.energy.sum(axis=1)
+    point_masses = np.concatenate([np.full(4, p.mass), np.full(4 if moving else 0, p.spring_base_mass)])
+    kinetic, gravitational = analytic.mechanical_energy(p, centre, v_c, omega, point_masses, pos, vel)
+    springs = analytic.spring_energy(q, s, p.spring_stiffness, p.spring_free_length).sum(axis=-1)
+    analytic_energy = kinetic + gravitational + springs
+
+    return Comparison(
+        record.robot, record.experiment, float(tracking),
+        float(norm(pos - record.body_pos)), float(norm(vel - record.body_vel)), float(norm(acc - record.body_acc)),
+        float(force_err), float(base_err), float(forward["exact"]), float(forward["simplified"]), path,
+        float(work.sum()), float(total_energy[-1] - total_energy[0]), float(contact.sum()),
+        float(np.sum(0.5 * (power_abs[:-1] + power_abs[1:])) * record.timestep),
+        float(analytic_energy[-1] - analytic_energy[0]),
+    )
+
+
+def spoke_motion(exp: Experiment, params: RobotParams):
+    """``t -> SpokeMotion`` of the experiment's reference (masses, plus moving spring bases)."""
+    moving = params.moving_spring_bases
+    masses = np.concatenate([np.full(4, params.mass), np.full(4 if moving else 0, params.spring_base_mass)])
+    spoke = np.concatenate([np.arange(4), np.arange(4 if moving else 0)])
+
+    def motion_at(t: float) -> analytic.SpokeMotion:
+        series = reference(exp.masses, params.mass_home, t)
+        if moving:
+            bases = reference(exp.bases, params.spring_base_home, t)
+            series = [np.concatenate([a, b]) for a, b in zip(series, bases)]
+        return analytic.SpokeMotion(masses, spoke, *series)
+
+    return motion_at
+
+
+# Tolerances of the foundation issue; each is asserted by scripts/validate_model.py and the tests.
+TOLERANCES = {
+    "tracking": 0.5e-3,
+    "position": 1e-9,
+    "velocity": 1e-9,
+    "acceleration": 1e-9,
+    "force": 1e-6,
+    "base_force": 1e-6,
+    "forward_exact": 0.01,
+    "work_energy": 0.01,
+}
+
+
+def failures(c: Comparison) -> list[str]:
+    """Names of the tolerances a comparison misses (``base_force`` only where bases move)."""
+    out = []
+    for name, limit in TOLERANCES.items():
+        value = getattr(c, name)
+        if name == "base_force" and np.isnan(value):
+            continue
+        if not value <= limit:
+            out.append(f"{name}={value:.3g} > {limit:g}")
+    return out
