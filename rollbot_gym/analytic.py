@@ -128,7 +128,7 @@ def actuator_forces(
     mass: float,
     accelerations: np.ndarray,
     rotation: np.ndarray,
-    gravity: np.ndarray,
+    gravity: np.ndarray | tuple,
     q: np.ndarray | None = None,
     spring_base: np.ndarray | float = 0.0,
     stiffness: float = 0.0,
@@ -152,7 +152,7 @@ def spring_base_forces(
     base_mass: float,
     base_accelerations: np.ndarray,
     rotation: np.ndarray,
-    gravity: np.ndarray,
+    gravity: np.ndarray | tuple,
     q: np.ndarray,
     spring_base: np.ndarray,
     stiffness: float,
@@ -230,7 +230,7 @@ def shell_angular_acceleration_exact(
     m = motion.masses
     lhs = params.shell_inertia * np.eye(3) + params.shell_mass * _moment_matrix(e)
     lhs = lhs + np.sum(m[:, None, None] * _moment_matrix(arms), axis=-3)
-    rhs = np.sum(m[:, None] * np.cross(arms, params.gravity - rest), axis=-2)
+    rhs = np.sum(m[:, None] * np.cross(arms, np.asarray(params.gravity) - rest), axis=-2)
     return np.linalg.solve(lhs, rhs[..., None])[..., 0]
 
 
@@ -249,7 +249,7 @@ def shell_angular_acceleration_simplified(
     arms = motion.q[..., :, None] * axes
     arms[..., 2] += params.shell_radius
     m = motion.masses[:, None]
-    moment = np.sum(m * np.cross(arms, params.gravity), axis=-2) - np.sum(
+    moment = np.sum(m * np.cross(arms, np.asarray(params.gravity)), axis=-2) - np.sum(
         m * np.cross(arms, motion.qddot[..., :, None] * axes), axis=-2
     )
     mr2 = params.shell_mass * params.shell_radius**2
@@ -354,4 +354,15 @@ def mechanical_energy(
     kinetic = kinetic + 0.5 * params.shell_inertia * np.sum(omega**2, axis=-1)
     kinetic = kinetic + 0.5 * np.sum(point_masses * np.sum(velocities**2, axis=-1), axis=-1)
     weight_moment = params.shell_mass * centre + np.sum(point_masses[:, None] * positions, axis=-2)
-    return kinetic, -weight_moment @ params.gravity
+    return kinetic, -weight_moment @ np.asarray(params.gravity)
+
+
+def euler_zyx(rotation: np.ndarray) -> np.ndarray:
+    """Z-Y-X Euler angles ``(alpha, beta, gamma)`` with ``R = Rz(alpha) Ry(beta) Rx(gamma)`` (sec. 3.1.1).
+
+    Used only to plot the report's figures; the model itself works with rotation matrices.
+    """
+    alpha = np.arctan2(rotation[..., 1, 0], rotation[..., 0, 0])
+    beta = np.arcsin(np.clip(-rotation[..., 2, 0], -1.0, 1.0))
+    gamma = np.arctan2(rotation[..., 2, 1], rotation[..., 2, 2])
+    return np.stack([alpha, beta, gamma], axis=-1)

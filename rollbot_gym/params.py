@@ -7,9 +7,7 @@ the one source of the defaults.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
-import numpy as np
+from dataclasses import dataclass
 
 
 @dataclass(frozen=True)
@@ -31,7 +29,7 @@ class RobotParams:
     spring_base_home: float = 0.0  # q_s (fixed on the spring robot, home on the VSS robot)
     spring_base_mass: float = 0.0  # m_s (eq. 3.22)
     friction: float = 0.0  # sliding friction coefficient of the shell-floor contact
-    gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -9.81]))
+    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
 
     @property
     def has_springs(self) -> bool:

@@ -168,7 +168,7 @@ def robot_params(model: mujoco.MjModel, robot: str | None = None) -> RobotParams
         mass=float(masses[0]),
         mass_home=float(home[7]),
         friction=float(max(model.geom("shell").friction[0], model.geom("floor").friction[0])),
-        gravity=np.array(model.opt.gravity, dtype=float),
+        gravity=tuple(float(g) for g in model.opt.gravity),
     )
     if robot != "nominal":
         tendon = model.tendon("spring1").id

@@ -254,8 +254,40 @@ class Comparison:
         return abs(self.work_actuators + self.work_contact - self.energy_change) / self.work_gross
 
 
-def compare(record: Record) -> Comparison:
-    """Evaluate the analytic model on a MuJoCo record and measure its errors."""
+@dataclass(frozen=True)
+class Series:
+    """Analytic and simulated time series of one run, side by side (arrays over the time axis)."""
+
+    time: np.ndarray
+    q: np.ndarray  # (T, 4) simulated mass displacements
+    q_ref: np.ndarray  # (T, 4) reference of the experiment
+    base: np.ndarray  # (T, 4) spring-base positions (constant unless they move)
+    base_ref: np.ndarray
+    euler: np.ndarray  # (T, 3) Z-Y-X Euler angles (alpha, beta, gamma) of the shell, rad
+    omega: np.ndarray  # (T, 3) shell angular velocity, world
+    omega_dot: np.ndarray  # (T, 3)
+    centre: np.ndarray  # (T, 3) simulated shell centre
+    position: np.ndarray  # (T, n, 3) analytic point positions (masses, then moving bases)
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    position_sim: np.ndarray  # the same from MuJoCo's body kinematics
+    velocity_sim: np.ndarray
+    acceleration_sim: np.ndarray
+    force: np.ndarray  # (T, 4) analytic actuator forces (eqs. 3.12/3.19/3.21)
+    force_sim: np.ndarray  # (T, 4) MuJoCo's actuator forces
+    base_force: np.ndarray  # (T, 4) analytic spring-base forces (eq. 3.22), empty without moving bases
+    base_force_sim: np.ndarray
+    forward_exact: analytic.RollingTrajectory
+    forward_simplified: analytic.RollingTrajectory
+    work: np.ndarray  # (T-1,) actuator work per physics step, J
+    work_contact: np.ndarray  # (T-1,) constraint-force work per physics step, J
+    power_abs: np.ndarray  # (T,) |total actuator power|, W
+    energy_sim: np.ndarray  # (T,) MuJoCo kinetic + gravitational + spring energy, J
+    energy_analytic: np.ndarray  # (T,) the same from the analytic model
+
+
+def series(record: Record) -> Series:
+    """Evaluate the analytic model on a MuJoCo record, beside the simulator's own quantities."""
     p, lay = record.params, record.layout
     exp = EXPERIMENTS[record.experiment]
     centre, rotation, v_c, omega, a_c, omega_dot = _shell_state(record.qpos, record.qvel, record.qacc, lay)
@@ -273,60 +305,89 @@ def compare(record: Record) -> Comparison:
     acc = np.concatenate(
         [analytic.point_accelerations(a_c, omega, omega_dot, rotation, *c) for c in coords], axis=1
     )
-    norm = lambda x: np.max(np.linalg.norm(x, axis=-1))  # noqa: E731
-
     force = analytic.actuator_forces(
         p.mass, acc[:, :4], rotation, p.gravity, q, s, p.spring_stiffness, p.spring_free_length
     )
-    f_sim = record.actuator_force[:, lay.mass_actuators]
-    force_err = np.max(np.abs(force - f_sim)) / np.max(np.abs(f_sim))
-    base_err = float("nan")
+    base_force = np.zeros((len(q), 0))
     if moving:
-        bf = analytic.spring_base_forces(
+        base_force = analytic.spring_base_forces(
             p.spring_base_mass, acc[:, 4:], rotation, p.gravity, q, s, p.spring_stiffness, p.spring_free_length
         )
-        bf_sim = record.actuator_force[:, lay.base_actuators]
-        base_err = np.max(np.abs(bf - bf_sim)) / np.max(np.abs(bf_sim))
-
-    q_ref = reference(exp.masses, p.mass_home, record.time)[0]
-    tracking = np.max(np.abs(q - q_ref))
-    if moving:
-        tracking = max(tracking, np.max(np.abs(s - reference(exp.bases, p.spring_base_home, record.time)[0])))
 
     # Forward models, driven by the reference motion of the spokes, from MuJoCo's initial state.
     motion_at = spoke_motion(exp, p)
-    steps = np.linalg.norm(np.diff(centre[:, :2], axis=0), axis=1)
-    path = float(np.sum(steps))
-    forward = {}
-    for name, fn in (
-        ("exact", analytic.shell_angular_acceleration_exact),
-        ("simplified", analytic.shell_angular_acceleration_simplified),
-    ):
-        traj = analytic.integrate_rolling(
+    forward = {
+        fn: analytic.integrate_rolling(
             p, fn, motion_at, record.time, centre[0], record.qpos[0, lay.shell_qpos][3:7], omega[0]
         )
-        forward[name] = np.max(np.linalg.norm(traj.centre[:, :2] - centre[:, :2], axis=1)) / path
+        for fn in (analytic.shell_angular_acceleration_exact, analytic.shell_angular_acceleration_simplified)
+    }
 
-    # Work-energy balance over the run.
     actuated = np.concatenate([lay.mass_qvel, lay.base_qvel])
     f_all = record.actuator_force[:, np.concatenate([lay.mass_actuators, lay.base_actuators])]
     v_all = record.qvel[:, actuated]
-    work = trapezoid_work(f_all, v_all, record.timestep)
-    power_abs = np.abs(np.sum(f_all * v_all, axis=-1))
-    contact = trapezoid_work(record.constraint_power_terms, record.qvel, record.timestep)
-    total_energy = record.energy.sum(axis=1)
     point_masses = np.concatenate([np.full(4, p.mass), np.full(4 if moving else 0, p.spring_base_mass)])
     kinetic, gravitational = analytic.mechanical_energy(p, centre, v_c, omega, point_masses, pos, vel)
     springs = analytic.spring_energy(q, s, p.spring_stiffness, p.spring_free_length).sum(axis=-1)
-    analytic_energy = kinetic + gravitational + springs
+    return Series(
+        time=record.time,
+        q=q,
+        q_ref=reference(exp.masses, p.mass_home, record.time)[0],
+        base=s,
+        base_ref=reference(exp.bases, p.spring_base_home, record.time)[0],
+        euler=analytic.euler_zyx(rotation),
+        omega=omega,
+        omega_dot=omega_dot,
+        centre=centre,
+        position=pos,
+        velocity=vel,
+        acceleration=acc,
+        position_sim=record.body_pos,
+        velocity_sim=record.body_vel,
+        acceleration_sim=record.body_acc,
+        force=force,
+        force_sim=record.actuator_force[:, lay.mass_actuators],
+        base_force=base_force,
+        base_force_sim=record.actuator_force[:, lay.base_actuators],
+        forward_exact=forward[analytic.shell_angular_acceleration_exact],
+        forward_simplified=forward[analytic.shell_angular_acceleration_simplified],
+        work=trapezoid_work(f_all, v_all, record.timestep),
+        work_contact=trapezoid_work(record.constraint_power_terms, record.qvel, record.timestep),
+        power_abs=np.abs(np.sum(f_all * v_all, axis=-1)),
+        energy_sim=record.energy.sum(axis=1),
+        energy_analytic=kinetic + gravitational + springs,
+    )
 
+
+def compare(record: Record, s: Series | None = None) -> Comparison:
+    """Measure the analytic model's errors against one MuJoCo run (see :class:`Comparison`)."""
+    s = s if s is not None else series(record)
+    norm = lambda x: float(np.max(np.linalg.norm(x, axis=-1)))  # noqa: E731
+    relative = lambda a, b: float(np.max(np.abs(a - b)) / np.max(np.abs(b)))  # noqa: E731
+    tracking = np.max(np.abs(s.q - s.q_ref))
+    base_err = float("nan")
+    if s.base_force.size:
+        tracking = max(tracking, np.max(np.abs(s.base - s.base_ref)))
+        base_err = relative(s.base_force, s.base_force_sim)
+    path = float(np.sum(np.linalg.norm(np.diff(s.centre[:, :2], axis=0), axis=1)))
+    centre_err = lambda traj: norm(traj.centre[:, :2] - s.centre[:, :2]) / path  # noqa: E731
     return Comparison(
-        record.robot, record.experiment, float(tracking),
-        float(norm(pos - record.body_pos)), float(norm(vel - record.body_vel)), float(norm(acc - record.body_acc)),
-        float(force_err), float(base_err), float(forward["exact"]), float(forward["simplified"]), path,
-        float(work.sum()), float(total_energy[-1] - total_energy[0]), float(contact.sum()),
-        float(np.sum(0.5 * (power_abs[:-1] + power_abs[1:])) * record.timestep),
-        float(analytic_energy[-1] - analytic_energy[0]),
+        record.robot,
+        record.experiment,
+        tracking=float(tracking),
+        position=norm(s.position - s.position_sim),
+        velocity=norm(s.velocity - s.velocity_sim),
+        acceleration=norm(s.acceleration - s.acceleration_sim),
+        force=relative(s.force, s.force_sim),
+        base_force=base_err,
+        forward_exact=centre_err(s.forward_exact),
+        forward_simplified=centre_err(s.forward_simplified),
+        path_length=path,
+        work_actuators=float(s.work.sum()),
+        energy_change=float(s.energy_sim[-1] - s.energy_sim[0]),
+        work_contact=float(s.work_contact.sum()),
+        work_gross=float(np.sum(0.5 * (s.power_abs[:-1] + s.power_abs[1:])) * record.timestep),
+        energy_change_analytic=float(s.energy_analytic[-1] - s.energy_analytic[0]),
     )
 
 

@@ -1,0 +1,161 @@
+"""Check the analytic model of ch. 3 against MuJoCo on the report's validation experiments (sec. 4.3).
+
+Usage::
+
+    python scripts/validate_model.py                       # every experiment on every robot
+    python scripts/validate_model.py --robots vss --no-plots
+    python scripts/validate_model.py --experiments exp1 --duration 5 --out /tmp/validation
+
+Each (robot, experiment) pair of :data:`rollbot_gym.validation.EXPERIMENTS` is run in MuJoCo with
+the experiment's mass (and spring-base) accelerations imposed; the analytic model is then evaluated
+on the recorded state and compared with the simulator:
+
+- tracking: how closely the masses (and spring bases) follow the experiment's reference;
+- kinematics: positions, velocities and accelerations of the masses (eqs. 3.5, 3.7, 3.9);
+- dynamics: the actuator forces (eqs. 3.12, 3.19, 3.21) and spring-base forces (eq. 3.22);
+- forward models: the shell centre's path predicted from the reference motion alone, by the exact
+  moment balance and by the simplified one of eq. 3.18 (the latter reported, not asserted);
+- energy: actuator work against MuJoCo's change of energy, with the contact's work beside it.
+
+The results go to stdout as a Markdown table, followed by the asserted tolerances
+(:data:`rollbot_gym.validation.TOLERANCES`) and any failures; progress goes to stderr. Unless
+``--no-plots`` is given, five PNGs per run are written to ``--out`` (see
+:mod:`rollbot_gym.validation_plots`). The exit status is 1 if any run misses a tolerance, else 0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from rollbot_gym.robots import ROBOTS
+from rollbot_gym.validation import EXPERIMENTS, TOLERANCES, Comparison, compare, failures, run_experiment, series
+
+
+@dataclass(frozen=True)
+class Column:
+    """One numeric column of the table: a :class:`Comparison` attribute shown as ``value * scale``."""
+
+    key: str
+    label: str
+    unit: str
+    fmt: str
+    scale: float = 1.0
+
+    @property
+    def header(self) -> str:
+        return f"{self.label} ({self.unit})"
+
+    def cell(self, c: Comparison) -> str:
+        value = getattr(c, self.key)
+        return "—" if math.isnan(value) else format(value * self.scale, self.fmt)
+
+
+COLUMNS = (
+    Column("tracking", "tracking max err", "mm", ".3f", 1e3),
+    Column("position", "position max err", "m", ".1e"),
+    Column("velocity", "velocity max err", "m/s", ".1e"),
+    Column("acceleration", "acceleration max err", "m/s²", ".1e"),
+    Column("force", "actuator force err", "rel.", ".1e"),
+    Column("base_force", "spring-base force err", "rel.", ".1e"),
+    Column("forward_exact", "exact forward model centre err", "% of path", ".3g", 100.0),
+    Column("forward_simplified", "simplified model (3.18) centre err", "% of path", ".3g", 100.0),
+    Column("path_length", "path length", "m", ".3f"),
+    Column("work_actuators", "actuator work", "J", ".4g"),
+    Column("energy_change", "energy change", "J", ".4g"),
+    Column("work_contact", "contact work", "J", ".3g"),
+    Column("work_energy", "work–energy residual", "% of gross work", ".3g", 100.0),
+)
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--robots", nargs="+", choices=ROBOTS, default=list(ROBOTS), help="robots to run")
+    parser.add_argument(
+        "--experiments", nargs="+", choices=list(EXPERIMENTS), default=list(EXPERIMENTS), help="experiments to run"
+    )
+    parser.add_argument("--duration", type=float, default=10.0, help="length of each run, s (default 10)")
+    parser.add_argument("--out", type=Path, default=Path("outputs/validation"), help="folder for the PNG figures")
+    parser.add_argument("--no-plots", action="store_true", help="skip the figures")
+    args = parser.parse_args(argv)
+    if not args.duration > 0.0:
+        parser.error("--duration must be positive")
+    if not runs(args.robots, args.experiments):
+        parser.error("none of the chosen experiments applies to the chosen robots")
+    return args
+
+
+def runs(robots: list[str], experiments: list[str]) -> list[tuple[str, str]]:
+    """The (robot, experiment) pairs to run, in table order: robots first, then experiments."""
+    return [(r, e) for r in ROBOTS if r in robots for e in EXPERIMENTS if e in experiments and r in EXPERIMENTS[e].robots]
+
+
+def figure_writer(out: Path) -> Callable:
+    """``save_figures`` bound to ``out``, with matplotlib imported (headless) only when plots are wanted."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from rollbot_gym.validation_plots import save_figures
+
+    return lambda s, robot, experiment: save_figures(s, robot, experiment, out)
+
+
+def run_one(robot: str, experiment: str, duration: float, save: Callable | None) -> Comparison:
+    """Run, compare and (optionally) plot one pair."""
+    record = run_experiment(robot, experiment, duration=duration)
+    s = series(record)
+    if save is not None:
+        save(s, robot, experiment)
+    return compare(record, s)
+
+
+def table(comparisons: list[Comparison]) -> str:
+    """The Markdown table of the results, one row per run."""
+    headers = ["robot", "experiment", *(col.header for col in COLUMNS), "result"]
+    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    for c in comparisons:
+        cells = [c.robot, c.experiment, *(col.cell(c) for col in COLUMNS), "FAIL" if failures(c) else "pass"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def legend() -> str:
+    """One line with the tolerances behind the result column, in the table's units."""
+    by_key = {col.key: col for col in COLUMNS}
+    parts = []
+    for key, limit in TOLERANCES.items():
+        col = by_key.get(key)
+        parts.append(f"{col.label} ≤ {limit * col.scale:g} {col.unit}" if col else f"{key} ≤ {limit:g}")
+    return "Asserted: " + "; ".join(parts) + ". Other columns are reported only."
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    save = None if args.no_plots else figure_writer(args.out)
+    pairs = runs(args.robots, args.experiments)
+    comparisons = []
+    for n, (robot, experiment) in enumerate(pairs, start=1):
+        start = time.perf_counter()
+        print(f"[{n}/{len(pairs)}] {robot} {experiment} ...", end=" ", file=sys.stderr, flush=True)
+        comparisons.append(run_one(robot, experiment, args.duration, save))
+        verdict = "FAIL" if failures(comparisons[-1]) else "pass"
+        print(f"{verdict} ({time.perf_counter() - start:.1f} s)", file=sys.stderr, flush=True)
+    if save is not None:
+        print(f"figures in {args.out}", file=sys.stderr)
+
+    print(table(comparisons))
+    print()
+    print(legend())
+    missed = [f"- {c.robot} {c.experiment}: {', '.join(failures(c))}" for c in comparisons if failures(c)]
+    if missed:
+        print("\nFailures:\n" + "\n".join(missed))
+    return 1 if missed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,53 @@
+"""The report's ch. 4 with MuJoCo as the reference: every tolerance of the foundation issue."""
+
+import numpy as np
+import pytest
+
+from rollbot_gym import validation
+
+RUNS = [(robot, name) for name, exp in validation.EXPERIMENTS.items() for robot in exp.robots]
+
+
+@pytest.fixture(scope="module", params=RUNS, ids=[f"{r}-{e}" for r, e in RUNS])
+def comparison(request):
+    robot, experiment = request.param
+    return validation.compare(validation.run_experiment(robot, experiment, duration=10.0))
+
+
+def test_trajectories_are_imposed_within_half_a_millimetre(comparison):
+    assert comparison.tracking <= 0.5e-3
+
+
+def test_kinematics_equal_mujoco_body_kinematics(comparison):
+    assert comparison.position <= 1e-9
+    assert comparison.velocity <= 1e-9
+    assert comparison.acceleration <= 1e-9
+
+
+def test_actuator_forces_equal_mujoco_within_1e_6(comparison):
+    assert comparison.force <= 1e-6
+    if comparison.robot == "vss":
+        assert comparison.base_force <= 1e-6
+    else:
+        assert np.isnan(comparison.base_force)
+
+
+def test_exact_forward_model_follows_mujoco_within_1_percent_of_the_path(comparison):
+    assert comparison.path_length > 0.1  # the robot really rolls in every experiment
+    assert comparison.forward_exact <= 0.01
+    # The report's simplified balance (3.18) is reported, not asserted; it must at least be worse.
+    assert comparison.forward_simplified > comparison.forward_exact
+
+
+def test_work_energy_balance(comparison):
+    assert comparison.work_energy <= 0.01
+    # With the contact's work added the books close to integration error.
+    assert comparison.work_energy_with_contact <= comparison.work_energy
+    # The analytic energies agree with MuJoCo's energy functions.
+    assert comparison.energy_change_analytic == pytest.approx(comparison.energy_change, abs=1e-6)
+
+
+def test_failures_reports_a_missed_tolerance(comparison):
+    assert validation.failures(comparison) == []
+    broken = validation.Comparison(**{**comparison.__dict__, "force": 1e-3})
+    assert validation.failures(broken) == ["force=0.001 > 1e-06"]
