@@ -204,6 +204,15 @@ class RobotLayout:
     base_qvel: np.ndarray
     base_actuators: np.ndarray
 
+    def shell_rotation(self, data: mujoco.MjData) -> np.ndarray:
+        """Shell orientation matrix (shell frame -> world) from ``qpos``.
+
+        Read from ``qpos`` rather than ``xmat``, which lags one physics step behind after ``mj_step``.
+        """
+        rotation = np.empty(9)
+        mujoco.mju_quat2Mat(rotation, data.qpos[self.shell_qpos][3:7])
+        return rotation.reshape(3, 3)
+
     @classmethod
     def from_model(cls, model: mujoco.MjModel) -> "RobotLayout":
         def joints(prefix):

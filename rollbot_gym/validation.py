@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 
 from rollbot_gym import analytic
+from rollbot_gym.energy import step_power
 from rollbot_gym.params import RobotParams
 from rollbot_gym.robots import RobotLayout, build_model, robot_params
 
@@ -214,12 +215,8 @@ def run_experiment(
 
 
 def trapezoid_work(force: np.ndarray, velocity: np.ndarray, dt: float) -> np.ndarray:
-    """Work per physics step, ``F_k (v_k + v_k+1) / 2 dt``, summed over the last axis; ``(T-1,)``.
-
-    The force is held over the step while the velocity changes; averaging the velocities at both
-    ends matches MuJoCo's own energy functions far better than either end alone (stack notes).
-    """
-    return np.sum(force[:-1] * 0.5 * (velocity[:-1] + velocity[1:]), axis=-1) * dt
+    """Work of each physics step summed over the last axis, ``(T-1,)`` (see :func:`energy.step_power`)."""
+    return np.sum(step_power(force[:-1], velocity), axis=-1) * dt
 
 
 @dataclass(frozen=True)

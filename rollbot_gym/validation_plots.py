@@ -53,7 +53,7 @@ def _compare_rows(
 
 
 def _figure(rows: int, cols: int, title: str) -> tuple[Figure, np.ndarray]:
-    fig = Figure(figsize=(4.2 * cols, 2.6 * rows), layout="constrained")
+    fig = Figure(figsize=(max(4.2 * cols, 9.0), 2.6 * rows), layout="constrained")
     fig.suptitle(title)
     return fig, fig.subplots(rows, cols, sharex=True, squeeze=False)
 
@@ -86,7 +86,8 @@ def forces_figure(s: Series, title: str) -> Figure:
     _compare_rows(axes[0:2], s.time, s.force, s.force_sim, [f"F{i}" for i in range(1, 5)], "N")
     if moving:
         _compare_rows(
-            axes[2:4], s.time, s.base_force, s.base_force_sim, [f"Fs{i} (spring base)" for i in range(1, 5)], "N"
+            axes[2:4], s.time, s.base_force, s.base_force_sim,
+            [f"Fs{i} (spring base)" for i in range(1, 5)], "N",
         )
     return fig
 
@@ -98,8 +99,9 @@ def trajectory_figure(s: Series, title: str) -> Figure:
     grid = fig.add_gridspec(2, 2, width_ratios=(1, 1.3))
     path = fig.add_subplot(grid[:, 0])
     path.plot(s.centre[:, 0], s.centre[:, 1], color="tab:orange", lw=3.0, alpha=0.6, label="MuJoCo")
-    path.plot(*s.forward_exact.centre[:, :2].T, color="tab:blue", lw=1.2, ls="--", label="exact forward model")
-    path.plot(*s.forward_simplified.centre[:, :2].T, color="tab:green", lw=1.2, label="simplified model (3.18)")
+    exact, simplified = s.forward_exact.centre[:, :2].T, s.forward_simplified.centre[:, :2].T
+    path.plot(*exact, color="tab:blue", lw=1.2, ls="--", label="exact forward model")
+    path.plot(*simplified, color="tab:green", lw=1.2, label="simplified model (3.18)")
     path.plot(*s.centre[0, :2], "ko", label="start")
     path.set_aspect("equal", adjustable="datalim")
     path.set_title("centre of the shell, top view")
@@ -126,14 +128,16 @@ def energy_figure(s: Series, title: str) -> Figure:
     top, bottom = axes[:, 0]
     work = np.concatenate([[0.0], np.cumsum(s.work)])
     contact = np.concatenate([[0.0], np.cumsum(s.work_contact)])
+    change = s.energy_sim - s.energy_sim[0]
     top.plot(s.time, work, lw=2.0, label="actuator work")
-    top.plot(s.time, s.energy_sim - s.energy_sim[0], lw=1.2, ls="--", label="energy change (MuJoCo)")
-    top.plot(s.time, s.energy_analytic - s.energy_analytic[0], lw=1.0, ls=":", label="energy change (analytic)")
+    top.plot(s.time, change, lw=1.2, ls="--", label="energy change (MuJoCo)")
+    analytic = s.energy_analytic - s.energy_analytic[0]
+    top.plot(s.time, analytic, lw=1.0, ls=":", label="energy change (analytic)")
     top.plot(s.time, contact, lw=1.2, label="contact work")
     _label(top, "energy (J)", xlabel=None)
     top.legend(loc="best", fontsize="small")
-    bottom.plot(s.time, work - (s.energy_sim - s.energy_sim[0]), label="actuator work - energy change")
-    bottom.plot(s.time, work + contact - (s.energy_sim - s.energy_sim[0]), label="… + contact work")
+    bottom.plot(s.time, work - change, label="actuator work - energy change")
+    bottom.plot(s.time, work + contact - change, label="actuator work + contact work - energy change")
     _label(bottom, "residual (J)")
     bottom.legend(loc="best", fontsize="small")
     return fig

@@ -34,7 +34,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from rollbot_gym.robots import ROBOTS
-from rollbot_gym.validation import EXPERIMENTS, TOLERANCES, Comparison, compare, failures, run_experiment, series
+from rollbot_gym.validation import (
+    EXPERIMENTS, TOLERANCES, Comparison, Series, compare, failures, run_experiment, series,
+)
+
+SaveFigures = Callable[[Series, str, str], object]
+"""Writes the figures of one run, given its series, robot and experiment."""
 
 
 @dataclass(frozen=True)
@@ -65,7 +70,7 @@ COLUMNS = (
     Column("base_force", "spring-base force err", "rel.", ".1e"),
     Column("forward_exact", "exact forward model centre err", "% of path", ".3g", 100.0),
     Column("forward_simplified", "simplified model (3.18) centre err", "% of path", ".3g", 100.0),
-    Column("path_length", "path length", "m", ".3f"),
+    Column("path_length", "path length", "m", ".4g"),
     Column("work_actuators", "actuator work", "J", ".4g"),
     Column("energy_change", "energy change", "J", ".4g"),
     Column("work_contact", "contact work", "J", ".3g"),
@@ -77,10 +82,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--robots", nargs="+", choices=ROBOTS, default=list(ROBOTS), help="robots to run")
     parser.add_argument(
-        "--experiments", nargs="+", choices=list(EXPERIMENTS), default=list(EXPERIMENTS), help="experiments to run"
+        "--experiments", nargs="+", choices=list(EXPERIMENTS), default=list(EXPERIMENTS),
+        help="experiments to run (each on the robots it applies to)",
     )
     parser.add_argument("--duration", type=float, default=10.0, help="length of each run, s (default 10)")
-    parser.add_argument("--out", type=Path, default=Path("outputs/validation"), help="folder for the PNG figures")
+    parser.add_argument(
+        "--out", type=Path, default=Path("outputs/validation"), help="folder for the PNG figures"
+    )
     parser.add_argument("--no-plots", action="store_true", help="skip the figures")
     args = parser.parse_args(argv)
     if not args.duration > 0.0:
@@ -92,10 +100,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def runs(robots: list[str], experiments: list[str]) -> list[tuple[str, str]]:
     """The (robot, experiment) pairs to run, in table order: robots first, then experiments."""
-    return [(r, e) for r in ROBOTS if r in robots for e in EXPERIMENTS if e in experiments and r in EXPERIMENTS[e].robots]
+    return [
+        (r, e) for r in ROBOTS if r in robots
+        for e in EXPERIMENTS if e in experiments and r in EXPERIMENTS[e].robots
+    ]
 
 
-def figure_writer(out: Path) -> Callable:
+def figure_writer(out: Path) -> SaveFigures:
     """``save_figures`` bound to ``out``, with matplotlib imported (headless) only when plots are wanted."""
     import matplotlib
 
@@ -105,7 +116,7 @@ def figure_writer(out: Path) -> Callable:
     return lambda s, robot, experiment: save_figures(s, robot, experiment, out)
 
 
-def run_one(robot: str, experiment: str, duration: float, save: Callable | None) -> Comparison:
+def run_one(robot: str, experiment: str, duration: float, save: SaveFigures | None) -> Comparison:
     """Run, compare and (optionally) plot one pair."""
     record = run_experiment(robot, experiment, duration=duration)
     s = series(record)

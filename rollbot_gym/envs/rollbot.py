@@ -1,0 +1,416 @@
+"""The Gymnasium environment of the rolling robot: the loop that ties physics, servo, energy and task."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mujoco
+import numpy as np
+from gymnasium import spaces, utils
+from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
+
+from rollbot_gym import analytic
+from rollbot_gym.energy import ENERGY_MODELS, MOTOR_CONSTANT, step_energy
+from rollbot_gym.robots import OVERRIDES, ROBOTS, RobotLayout, asset_path, build_model, robot_params
+from rollbot_gym.servo import SetpointServo
+from rollbot_gym.tasks import TASKS, make_task
+
+# Observation scales: each block is divided by its scale so that typical values are O(1).
+_POSITION_SCALE = 0.5  # m
+_VELOCITY_SCALE = 0.2  # m/s
+_ACCELERATION_SCALE = 0.1  # m/s^2
+_ANGULAR_VELOCITY_SCALE = 1.0  # rad/s
+_SPOKE_SPEED_SCALE = 0.5  # m/s
+
+# Domain randomisation: multiplicative ranges on the nominal values, friction drawn directly.
+RANDOMIZATION = {"mass": (0.9, 1.1), "shell_mass": (0.9, 1.1), "spring_stiffness": (0.8, 1.2), "friction": (0.25, 0.6)}
+
+# Divergence: a state past these bounds ends the episode with info["physics_error"].
+_MAX_ANGULAR_SPEED = 50.0  # rad/s
+_MAX_SPOKE_SPEED = 20.0  # m/s
+
+
+class RollbotEnv(MujocoEnv, utils.EzPickle):
+    """A spherical shell rolled by four masses sliding on a tetrahedral frame (report ch. 3, 5).
+
+    ## Description
+    MuJoCo integrates the robot of ``envs_assets/<robot>.xml``: a 0.29 m, 5 kg thin shell on the
+    floor with four 1 kg masses on spokes (eq. 3.3); on ``"spring"`` a spring of stiffness ``k``
+    in parallel with each mass actuator (eq. 3.19); on ``"vss"`` the spring bases are actuated
+    too (eqs. 3.20-3.22). Moving the masses shifts the centre of mass and the shell rolls toward
+    it. The agent commands setpoints of the masses (and spring bases); an inner PD loop with
+    model feed-forward tracks them (:mod:`rollbot_gym.servo`). The reward trades tracking of the
+    task's reference against the energy the actuators draw (:mod:`rollbot_gym.energy`).
+
+    ## Action space
+    ``Box(-1, 1, (4,), float32)`` on ``"nominal"`` and ``"spring"``, ``(8,)`` on ``"vss"``. Each
+    element maps affinely onto a setpoint along its spoke, ``q_set = home + span * a``:
+
+    | Num | Action                      | a = -1   | a = 0 (home) | a = +1  | Unit |
+    |-----|-----------------------------|----------|--------------|---------|------|
+    | 0-3 | setpoint of masses 1-4      | 0.04     | 0.14         | 0.24    | m    |
+    | 4-7 | setpoint of spring bases 1-4 (VSS) | 0.02 | 0.07      | 0.12    | m    |
+
+    (values for the default parameters; ``env.unwrapped.servo.setpoint_low/high`` give them for
+    any). A spring-base setpoint is kept ``0.02 m`` below its mass's setpoint. Actions outside
+    ``[-1, 1]`` are clipped; an action of the wrong shape, or containing NaN or inf, raises
+    ``ValueError`` and never reaches the physics.
+
+    Actuators: linear motors, force limit +-50 N, ideal transmission; inner loop
+    ``F = F_model + kp (q_set - q) - kv qdot`` with ``kp = 1000 N/m, kv = 63 N s/m`` (masses) and
+    ``kp = 500 N/m, kv = 10 N s/m`` (spring bases), in the MJCF.
+
+    ## Observation space
+    ``Box(-inf, inf, (n,), float64)``, ``n = 33`` (nominal, spring) or ``41`` (VSS). Vectors are
+    expressed in the shell frame {C}, so the observation does not depend on the world heading;
+    ``observation_structure`` gives the slices.
+
+    | Block                   | Size | Meaning                                                    | Scale      |
+    |-------------------------|------|------------------------------------------------------------|------------|
+    | gravity                 | 3    | unit vector of gravity in {C} (the shell's tilt)           | 1          |
+    | angular_velocity        | 3    | shell angular velocity in {C}                              | 1 rad/s    |
+    | centre_velocity         | 3    | shell centre velocity in {C}                               | 0.2 m/s    |
+    | mass_position           | 4    | (q - home) / span of the masses                            | span       |
+    | mass_velocity           | 4    | qdot of the masses                                         | 0.5 m/s    |
+    | spring_base_position    | 4    | (q_s - home) / span (VSS only)                             | span       |
+    | spring_base_velocity    | 4    | qdot_s (VSS only)                                          | 0.5 m/s    |
+    | position_error          | 3    | p_ref - p of the centre, in {C}                            | 0.5 m      |
+    | velocity_error          | 3    | v_ref - v of the centre, in {C}                            | 0.2 m/s    |
+    | reference_acceleration  | 3    | a_ref, in {C}                                              | 0.1 m/s^2  |
+    | preview                 | 6    | p_ref(t + 0.5 s) - p and p_ref(t + 1 s) - p, in {C}        | 0.5 m      |
+    | time_remaining          | 1    | fraction of the task's duration left                       | 1          |
+
+    ## Rewards
+    ``reward = reward_tracking + reward_energy``, both in ``info``:
+
+    - ``reward_tracking = tracking_weight * exp(-(e / s)^2)``, ``e`` the centre's distance from
+      the reference (``info["tracking_error"]``), ``s`` the task's kernel width (0.05 m for
+      ``line`` and ``velocity``, 0.25 m for ``goal``);
+    - ``reward_energy = -energy_weight * info["energy"]``, the energy (J) the ``energy_model``
+      charged this step: ``"electrical"`` (default: mechanical power plus motor copper loss,
+      no regeneration), ``"positive_work"`` or ``"absolute_work"``.
+
+    ## Episode end
+    Truncated when the task's duration ends (``line``: travel time plus 3 s settling; ``goal``:
+    15 s; ``velocity``: 20 s). Terminated if the simulation diverges (non-finite or exploding
+    state, MuJoCo instability warning, the shell leaving the floor): ``info["physics_error"]``
+    then says what happened and the observation is the last valid one.
+
+    ## Info
+    Every step (J, N, m; floats unless said):
+
+    | Key                 | Meaning                                                                 |
+    |---------------------|-------------------------------------------------------------------------|
+    | tracking_error      | distance of the centre from the reference point, m                      |
+    | actuator_force      | array, N: force of each actuator in action order, last physics step     |
+    | work_net            | signed mechanical work of all actuators this step                       |
+    | work_positive       | sum over actuators and physics steps of max(F qdot, 0) dt               |
+    | joule_loss          | motor copper loss F^2 / K_m^2 integrated this step                      |
+    | energy              | what the energy model charged this step                                 |
+    | spring_energy       | energy stored in the springs at the end of the step                     |
+    | episode_energy      | running total of ``energy`` this episode                                |
+    | is_success          | bool: the task's success test (line: after the travel time, within 1 cm) |
+    | physics_error       | str: empty, or what went wrong in the simulation                        |
+    | reward_tracking     | tracking term of the reward                                             |
+    | reward_energy       | energy term of the reward (negative)                                    |
+
+    ``reset`` returns the same keys except the per-step ones (work, energy, reward terms).
+
+    ## Arguments
+    | Argument            | Default          | Meaning                                                   |
+    |---------------------|------------------|-----------------------------------------------------------|
+    | robot               | ``"nominal"``    | ``"nominal"``, ``"spring"`` or ``"vss"``                  |
+    | task                | ``"line"``       | ``"line"``, ``"goal"`` or ``"velocity"`` (:mod:`rollbot_gym.tasks`) |
+    | frame_skip          | 10               | physics steps (2 ms) per control step                     |
+    | energy_model        | ``"electrical"`` | see Rewards                                               |
+    | energy_weight       | 10.0             | 1/J                                                       |
+    | tracking_weight     | 1.0              |                                                           |
+    | motor_constant      | 10.0             | K_m, N/sqrt(W), for the copper loss                       |
+    | spring_stiffness, spring_free_length, spring_base_home, spring_base_mass, shell_radius, shell_mass, mass, mass_home, friction | file values | physical parameters (SI), see :data:`rollbot_gym.robots.OVERRIDES` |
+    | randomize           | False            | domain randomisation at every reset (:data:`RANDOMIZATION`) |
+    | reset_noise_scale   | 0.002            | m, uniform noise on the masses' initial positions         |
+    | render_mode         | None             | ``"rgb_array"``, ``"depth_array"`` or ``"human"``         |
+    | width, height       | 640, 480         | rendered image size                                       |
+    | camera_name         | ``"track"``      | the camera following the shell                            |
+
+    Reset options: ``{"goal": (x, y), "duration": T}`` on ``line``, ``{"goal": (x, y)}`` on
+    ``goal``, ``{"commands": [(vx, vy), ...]}`` on ``velocity``; goals in metres from the start.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array", "depth_array"]}
+
+    def __init__(
+        self,
+        robot: str = "nominal",
+        task: str = "line",
+        frame_skip: int = 10,
+        energy_model: str = "electrical",
+        energy_weight: float = 10.0,
+        tracking_weight: float = 1.0,
+        motor_constant: float = MOTOR_CONSTANT,
+        randomize: bool = False,
+        reset_noise_scale: float = 0.002,
+        render_mode: str | None = None,
+        width: int = 640,
+        height: int = 480,
+        camera_name: str = "track",
+        **physical: float,
+    ):
+        utils.EzPickle.__init__(
+            self, robot, task, frame_skip, energy_model, energy_weight, tracking_weight, motor_constant,
+            randomize, reset_noise_scale, render_mode, width, height, camera_name, **physical,
+        )
+        if robot not in ROBOTS:
+            raise ValueError(f"unknown robot {robot!r}; expected one of {ROBOTS}")
+        if task not in TASKS:
+            raise ValueError(f"unknown task {task!r}; expected one of {TASKS}")
+        if energy_model not in ENERGY_MODELS:
+            raise ValueError(f"unknown energy_model {energy_model!r}; expected one of {ENERGY_MODELS}")
+        if not isinstance(frame_skip, (int, np.integer)) or frame_skip < 1:
+            raise ValueError(f"frame_skip must be a positive integer, got {frame_skip!r}")
+        for name, value in (("energy_weight", energy_weight), ("tracking_weight", tracking_weight),
+                            ("reset_noise_scale", reset_noise_scale)):
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        if not np.isfinite(motor_constant) or motor_constant <= 0:
+            raise ValueError(f"motor_constant must be a finite number > 0, got {motor_constant!r}")
+        unknown = set(physical) - set(OVERRIDES)
+        if unknown:
+            raise TypeError(f"unexpected arguments {sorted(unknown)}; physical parameters are {sorted(OVERRIDES)}")
+
+        self.robot = robot
+        self.energy_model = energy_model
+        self.energy_weight = float(energy_weight)
+        self.tracking_weight = float(tracking_weight)
+        self.motor_constant = float(motor_constant)
+        self.randomize = bool(randomize)
+        self.reset_noise_scale = float(reset_noise_scale)
+        self._built = build_model(robot, **physical)
+        self.params = robot_params(self._built, robot)
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / (self._built.opt.timestep * frame_skip)))}
+
+        MujocoEnv.__init__(
+            self, str(asset_path(robot)), frame_skip, observation_space=None, render_mode=render_mode,
+            width=width, height=height, camera_name=camera_name,
+        )
+        self.layout = RobotLayout.from_model(self.model)
+        self.servo = SetpointServo(self.model, self.params, self.layout)
+        self.task = make_task(task, self.dt)
+        n_act = len(self.servo.actuators)
+        self.action_space = spaces.Box(-1.0, 1.0, (n_act,), dtype=np.float32)
+        self._actuated_dofs = np.concatenate([self.layout.mass_qvel, self.layout.base_qvel])
+        self._force = np.zeros((frame_skip, n_act))
+        self._velocity = np.zeros((frame_skip + 1, n_act))
+        self._nominal = {
+            "body_mass": self.model.body_mass.copy(),
+            "body_inertia": self.model.body_inertia.copy(),
+            "geom_friction": self.model.geom_friction.copy(),
+            "tendon_stiffness": self.model.tendon_stiffness.copy(),
+        }
+        blocks = [("gravity", 3), ("angular_velocity", 3), ("centre_velocity", 3), ("mass_position", 4), ("mass_velocity", 4)]
+        if self.servo.moving_bases:
+            blocks += [("spring_base_position", 4), ("spring_base_velocity", 4)]
+        blocks += [("position_error", 3), ("velocity_error", 3), ("reference_acceleration", 3),
+                   ("preview", 3 * len(self.task.preview_steps)), ("time_remaining", 1)]
+        self.observation_structure = {}
+        start = 0
+        for name, size in blocks:
+            self.observation_structure[name] = slice(start, start + size)
+            start += size
+        self.observation_space = spaces.Box(-np.inf, np.inf, (start,), dtype=np.float64)
+        self._step = 0
+        self._episode_energy = 0.0
+        self._physics_error = ""
+        self._last_obs = None
+
+    # -- MujocoEnv hooks --------------------------------------------------------------------------
+    def _initialize_simulation(self):
+        model = self._built
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
+        model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
+        return model, mujoco.MjData(model)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super(MujocoEnv, self).reset(seed=seed)
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
+        if self.randomize:
+            self._randomize_physics()
+        rng = self.np_random
+        # Any orientation is an equilibrium with the masses at home (the spokes sum to zero).
+        quat = rng.normal(size=4)
+        self.data.qpos[self.layout.shell_qpos.start + 3 : self.layout.shell_qpos.stop] = quat / np.linalg.norm(quat)
+        noise = rng.uniform(-self.reset_noise_scale, self.reset_noise_scale, len(self.servo.actuators))
+        self.data.qpos[np.concatenate([self.layout.mass_qpos, self.layout.base_qpos])] += noise
+        mujoco.mj_forward(self.model, self.data)
+        self.task.reset(rng, self.data.qpos[0:2].copy(), options)
+        self._setpoint = self.servo.home.copy()
+        self.servo.command(self.data, self._setpoint)
+        self._step = 0
+        self._episode_energy = 0.0
+        self._physics_error = ""
+        obs = self._get_obs()
+        self._last_obs = obs
+        error, _ = self._tracking()
+        info = {
+            "tracking_error": error,
+            "actuator_force": self.data.actuator_force[self.servo.actuators].copy(),
+            "spring_energy": self._spring_energy(),
+            "episode_energy": 0.0,
+            "is_success": False,
+            "physics_error": "",
+        }
+        if self.render_mode == "human":
+            self.render()
+        return obs, info
+
+    def step(self, action):
+        if self._last_obs is None:
+            raise RuntimeError("call reset() before step()")
+        if self._physics_error:
+            raise RuntimeError(f"the episode ended with a physics error ({self._physics_error}); call reset()")
+        action = self._checked_action(action)
+        self._setpoint = self.servo.setpoints(action)
+        self.servo.command(self.data, self._setpoint)
+        self._simulate()
+        self._step += 1
+        self._physics_error = self._check_physics()
+
+        if self._physics_error:
+            energy = step_energy(np.zeros_like(self._force), np.zeros_like(self._velocity), 0.0)
+            obs, error, rewards = self._last_obs, float("nan"), {"tracking": 0.0, "energy": 0.0}
+            success = False
+        else:
+            energy = step_energy(self._force, self._velocity, self.model.opt.timestep, self.motor_constant)
+            obs = self._get_obs()
+            error, velocity = self._tracking()
+            charged = energy.charged(self.energy_model)
+            rewards = {
+                "tracking": self.tracking_weight * float(np.exp(-((error / self.task.tracking_scale) ** 2))),
+                "energy": -self.energy_weight * charged,
+            }
+            success = bool(self.task.success(self._step, error, velocity))
+        self._last_obs = obs
+        charged = energy.charged(self.energy_model)
+        self._episode_energy += charged
+        reward = float(sum(rewards.values()))
+        info = {
+            "tracking_error": error,
+            "actuator_force": self._force[-1].copy(),
+            "work_net": energy.work_net,
+            "work_positive": energy.work_positive,
+            "joule_loss": energy.joule_loss,
+            "energy": charged,
+            "spring_energy": self._spring_energy() if not self._physics_error else float("nan"),
+            "episode_energy": self._episode_energy,
+            "is_success": success,
+            "physics_error": self._physics_error,
+            **{f"reward_{name}": value for name, value in rewards.items()},
+        }
+        terminated = bool(self._physics_error)
+        truncated = not terminated and self._step >= self.task.horizon_steps
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, terminated, truncated, info
+
+    # -- the loop's parts ---------------------------------------------------------------------------
+    def _checked_action(self, action) -> np.ndarray:
+        action = np.asarray(action, dtype=np.float64)
+        if action.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
+        if not np.all(np.isfinite(action)):
+            raise ValueError(f"action must be finite, got {action} (NaN or inf)")
+        return np.clip(action, -1.0, 1.0)
+
+    def _simulate(self) -> None:
+        """Run the control step's physics steps, recording each one's forces and speeds."""
+        model, data, acts, dofs = self.model, self.data, self.servo.actuators, self._actuated_dofs
+        self._velocity[0] = data.qvel[dofs]
+        for k in range(self.frame_skip):
+            mujoco.mj_step(model, data)
+            self._force[k] = data.actuator_force[acts]
+            self._velocity[k + 1] = data.qvel[dofs]
+
+    def _check_physics(self) -> str:
+        data = self.data
+        for warning in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQPOS):
+            if data.warning[warning].number > 0:
+                return f"MuJoCo reported {warning.name} (simulation unstable) at t={data.time:.3f} s"
+        if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
+            return f"non-finite state at t={data.time:.3f} s"
+        omega = np.linalg.norm(data.qvel[self.layout.shell_qvel][3:])
+        if omega > _MAX_ANGULAR_SPEED:
+            return f"shell angular speed {omega:.1f} rad/s exceeds {_MAX_ANGULAR_SPEED} rad/s"
+        spoke_speed = np.max(np.abs(data.qvel[self._actuated_dofs]))
+        if spoke_speed > _MAX_SPOKE_SPEED:
+            return f"spoke speed {spoke_speed:.1f} m/s exceeds {_MAX_SPOKE_SPEED} m/s"
+        height = data.qpos[2] / self.params.shell_radius
+        if not 0.9 < height < 1.5:
+            return f"shell centre at {height:.2f} R above the floor: it left or sank into the floor"
+        return ""
+
+    def _tracking(self):
+        p_ref, _, _ = self.task.reference.at(self._step)
+        return float(np.linalg.norm(self.data.qpos[0:2] - p_ref)), self.data.qvel[0:2].copy()
+
+    def _spring_energy(self) -> float:
+        if not self.params.has_springs:
+            return 0.0
+        p, lay = self.params, self.layout
+        base = self.data.qpos[lay.base_qpos] if self.servo.moving_bases else p.spring_base_home
+        stiffness = float(self.model.tendon_stiffness[0])
+        return float(np.sum(analytic.spring_energy(self.data.qpos[lay.mass_qpos], base, stiffness, p.spring_free_length)))
+
+    def _get_obs(self) -> np.ndarray:
+        data, lay, servo = self.data, self.layout, self.servo
+        to_shell = lay.shell_rotation(data).T
+        p_ref, v_ref, a_ref = self.task.reference.at(self._step)
+        centre = data.qpos[0:2]
+
+        def planar(vec):
+            return to_shell @ np.array([vec[0], vec[1], 0.0])
+
+        setpoint_coords = (data.qpos[np.concatenate([lay.mass_qpos, lay.base_qpos])] - servo.home) / servo.span
+        speeds = data.qvel[self._actuated_dofs] / _SPOKE_SPEED_SCALE
+        parts = [
+            to_shell @ np.array([0.0, 0.0, -1.0]),
+            data.qvel[lay.shell_qvel][3:] / _ANGULAR_VELOCITY_SCALE,
+            to_shell @ data.qvel[lay.shell_qvel][:3] / _VELOCITY_SCALE,
+            setpoint_coords[:4],
+            speeds[:4],
+        ]
+        if servo.moving_bases:
+            parts += [setpoint_coords[4:], speeds[4:]]
+        parts += [
+            planar(p_ref - centre) / _POSITION_SCALE,
+            planar(v_ref - data.qvel[0:2]) / _VELOCITY_SCALE,
+            planar(a_ref) / _ACCELERATION_SCALE,
+        ]
+        parts += [planar(self.task.reference.at(self._step + k)[0] - centre) / _POSITION_SCALE for k in self.task.preview_steps]
+        parts.append([max(0.0, 1.0 - self._step / self.task.horizon_steps)])
+        return np.concatenate(parts)
+
+    def _randomize_physics(self) -> None:
+        """Draw masses, friction and stiffness from :data:`RANDOMIZATION` (the servo keeps nominal values)."""
+        model, rng, nominal = self.model, self.np_random, self._nominal
+        model.body_mass[:] = nominal["body_mass"]
+        model.body_inertia[:] = nominal["body_inertia"]
+        scale = np.ones(model.nbody)
+        scale[self.layout.mass_bodies] = rng.uniform(*RANDOMIZATION["mass"], 4)
+        scale[self.layout.shell_body] = rng.uniform(*RANDOMIZATION["shell_mass"])
+        model.body_mass[:] *= scale
+        model.body_inertia[:] *= scale[:, None]
+        model.geom_friction[:] = nominal["geom_friction"]
+        model.geom_friction[[model.geom("shell").id, model.geom("floor").id], 0] = rng.uniform(*RANDOMIZATION["friction"])
+        model.tendon_stiffness[:] = nominal["tendon_stiffness"] * rng.uniform(*RANDOMIZATION["spring_stiffness"])
+        mujoco.mj_setConst(model, self.data)
+
+    # -- conveniences ----------------------------------------------------------------------------------
+    @property
+    def setpoint(self) -> np.ndarray:
+        """The setpoints (m) the servo is tracking, in action order."""
+        return self._setpoint.copy()
+
+    def reference(self) -> dict[str, Any]:
+        """The task's reference at the current step: position, velocity, acceleration (world, m)."""
+        p, v, a = self.task.reference.at(self._step)
+        return {"position": p.copy(), "velocity": v.copy(), "acceleration": a.copy()}
