@@ -147,9 +147,9 @@ def run_experiment(
     base_q = np.full(4, params.spring_base_home)
     shell_acc = np.zeros(3), np.zeros(3)
 
-    def command(t_ref: float) -> None:
+    def command(t_ref: float, profiles: Experiment = exp) -> None:
         """Set ctrl so each servo applies the computed-torque force for the references at t_ref."""
-        q_ref, qd_ref, qdd_ref = reference(exp.masses, params.mass_home, t_ref)
+        q_ref, qd_ref, qdd_ref = reference(profiles.masses, params.mass_home, t_ref)
         centre, rotation, v_c, omega, _, _ = _shell_state(data.qpos, data.qvel, data.qacc, layout)
         a_c, omega_dot = shell_acc
         q, qd = data.qpos[layout.mass_qpos], data.qvel[layout.mass_qvel]
@@ -161,7 +161,7 @@ def run_experiment(
         )
         data.ctrl[layout.mass_actuators] = q_ref + (force + kv_mass * qd_ref) / kp_mass
         if moving_bases:
-            b_ref, bd_ref, bdd_ref = reference(exp.bases, params.spring_base_home, t_ref)
+            b_ref, bd_ref, bdd_ref = reference(profiles.bases, params.spring_base_home, t_ref)
             bd = data.qvel[layout.base_qvel]
             b_acc = analytic.point_accelerations(a_c, omega, omega_dot, rotation, spring_base, bd, bdd_ref)
             b_force = analytic.spring_base_forces(
@@ -176,9 +176,10 @@ def run_experiment(
         *_, a_c, omega_dot = _shell_state(data.qpos, data.qvel, data.qacc, layout)
         shell_acc = a_c, omega_dot
 
-    # Let the shell settle on the floor, masses held at home.
+    # Let the shell settle on the floor, masses held still at home.
+    hold = Experiment("hold", exp.robots, {})
     for _ in range(int(round(settle / dt))):
-        command(0.0)
+        command(0.0, hold)
         advance()
         mujoco.mj_step(model, data)
 
@@ -237,12 +238,13 @@ class Comparison:
     work_actuators: float  # J
     energy_change: float  # J, MuJoCo's kinetic + gravitational + spring energy
     work_contact: float  # J, work of the contact (and any other constraint) forces
-    work_gross: float  # J, integral of |actuator power|
+    work_gross: float  # J, sum over actuators of the integral of |F_i qdot_i|
+    work_energy_max: float  # max over the run of |work so far - energy change so far| / work_gross
     energy_change_analytic: float  # J, same change from analytic.mechanical_energy + spring_energy
 
     @property
     def work_energy(self) -> float:
-        """|actuator work - energy change| / gross actuator work (contact dissipation included)."""
+        """|actuator work - energy change| / gross actuator work at the end of the run."""
         return abs(self.work_actuators - self.energy_change) / self.work_gross
 
     @property
@@ -278,7 +280,7 @@ class Series:
     forward_simplified: analytic.RollingTrajectory
     work: np.ndarray  # (T-1,) actuator work per physics step, J
     work_contact: np.ndarray  # (T-1,) constraint-force work per physics step, J
-    power_abs: np.ndarray  # (T,) |total actuator power|, W
+    work_abs: np.ndarray  # (T-1,) sum over actuators of |work| per physics step, J
     energy_sim: np.ndarray  # (T,) MuJoCo kinetic + gravitational + spring energy, J
     energy_analytic: np.ndarray  # (T,) the same from the analytic model
 
@@ -350,7 +352,7 @@ def series(record: Record) -> Series:
         forward_simplified=forward[analytic.shell_angular_acceleration_simplified],
         work=trapezoid_work(f_all, v_all, record.timestep),
         work_contact=trapezoid_work(record.constraint_power_terms, record.qvel, record.timestep),
-        power_abs=np.abs(np.sum(f_all * v_all, axis=-1)),
+        work_abs=np.sum(np.abs(step_power(f_all[:-1], v_all)), axis=-1) * record.timestep,
         energy_sim=record.energy.sum(axis=1),
         energy_analytic=kinetic + gravitational + springs,
     )
@@ -360,7 +362,9 @@ def compare(record: Record, s: Series | None = None) -> Comparison:
     """Measure the analytic model's errors against one MuJoCo run (see :class:`Comparison`)."""
     s = s if s is not None else series(record)
     norm = lambda x: float(np.max(np.linalg.norm(x, axis=-1)))  # noqa: E731
-    relative = lambda a, b: float(np.max(np.abs(a - b)) / np.max(np.abs(b)))  # noqa: E731
+    # Relative error of each actuator against its own largest force, worst actuator.
+    relative = lambda a, b: float(np.max(np.max(np.abs(a - b), axis=0) / np.max(np.abs(b), axis=0)))  # noqa: E731
+    gross = float(s.work_abs.sum())
     tracking = np.max(np.abs(s.q - s.q_ref))
     base_err = float("nan")
     if s.base_force.size:
@@ -383,7 +387,8 @@ def compare(record: Record, s: Series | None = None) -> Comparison:
         work_actuators=float(s.work.sum()),
         energy_change=float(s.energy_sim[-1] - s.energy_sim[0]),
         work_contact=float(s.work_contact.sum()),
-        work_gross=float(np.sum(0.5 * (s.power_abs[:-1] + s.power_abs[1:])) * record.timestep),
+        work_gross=gross,
+        work_energy_max=float(np.max(np.abs(np.cumsum(s.work) - (s.energy_sim[1:] - s.energy_sim[0]))) / gross),
         energy_change_analytic=float(s.energy_analytic[-1] - s.energy_analytic[0]),
     )
 
@@ -414,6 +419,7 @@ TOLERANCES = {
     "base_force": 1e-6,
     "forward_exact": 0.01,
     "work_energy": 0.01,
+    "work_energy_max": 0.01,
 }
 
 

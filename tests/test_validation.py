@@ -41,6 +41,7 @@ def test_exact_forward_model_follows_mujoco_within_1_percent_of_the_path(compari
 
 def test_work_energy_balance(comparison):
     assert comparison.work_energy <= 0.01
+    assert comparison.work_energy_max <= 0.01
     # With the contact's work added the books close to integration error.
     assert comparison.work_energy_with_contact <= comparison.work_energy
     # The analytic energies agree with MuJoCo's energy functions.
