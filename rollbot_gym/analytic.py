@@ -366,3 +366,28 @@ def euler_zyx(rotation: np.ndarray) -> np.ndarray:
     beta = np.arcsin(np.clip(-rotation[..., 2, 0], -1.0, 1.0))
     gamma = np.arctan2(rotation[..., 2, 1], rotation[..., 2, 2])
     return np.stack([alpha, beta, gamma], axis=-1)
+
+
+def spoke_loads(
+    mass: float | np.ndarray,
+    centre_acceleration_shell: np.ndarray,
+    gravity_shell: np.ndarray,
+    omega_shell: np.ndarray,
+    q: np.ndarray,
+) -> np.ndarray:
+    """Force along each spoke that holds a point still on it (``qddot = 0``), eqs. 3.9 + 3.12.
+
+    Projected on its own spoke ``p_i``, a point's acceleration (eq. 3.9) loses the Euler term
+    ``omega_dot x r_i`` and the Coriolis term ``2 omega x (qdot_i p_i)`` (both are perpendicular
+    to ``p_i`` since ``r_i = q_i p_i``), and the centripetal term becomes
+    ``-q_i (|omega|^2 - (p_i . omega)^2)``. So eq. 3.12 with ``qddot = 0`` reads
+
+        F_i = m (p_i . (a_c - g) - q_i (|omega|^2 - (p_i . omega)^2)),
+
+    evaluated here in the shell frame {C}, where the spokes are the constant :data:`SPOKE_AXES`:
+    all vectors are {C} components, shape ``(3,)``; ``q`` has shape ``(4,)``. Equal to
+    :func:`actuator_forces` of :func:`point_accelerations` with ``qddot = 0`` and no spring.
+    """
+    along = SPOKE_AXES @ (centre_acceleration_shell - gravity_shell)
+    spin = SPOKE_AXES @ omega_shell
+    return mass * (along - q * (omega_shell @ omega_shell - spin * spin))

@@ -64,11 +64,11 @@ def step_energy(
 ) -> StepEnergy:
     """Energy of one control step from its physics steps' forces and speeds (as :func:`step_power`)."""
     power = step_power(force, velocity)
-    joule = force**2 / motor_constant**2
+    joule = force * force * (1.0 / motor_constant**2)
     return StepEnergy(
-        work_net=float(np.sum(power) * timestep),
-        work_positive=float(np.sum(np.maximum(power, 0.0)) * timestep),
-        work_absolute=float(np.sum(np.abs(power)) * timestep),
-        joule_loss=float(np.sum(joule) * timestep),
-        electrical=float(np.sum(np.maximum(power + joule, 0.0)) * timestep),
+        work_net=float(power.sum() * timestep),
+        work_positive=float(np.maximum(power, 0.0).sum() * timestep),
+        work_absolute=float(np.abs(power).sum() * timestep),
+        joule_loss=float(joule.sum() * timestep),
+        electrical=float(np.maximum(power + joule, 0.0).sum() * timestep),
     )

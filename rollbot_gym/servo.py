@@ -45,6 +45,7 @@ class SetpointServo:
         self.force_limit = model.actuator_forcerange[self.actuators].copy()
         homes = [params.mass_home] * 4 + [params.spring_base_home] * (4 if self.moving_bases else 0)
         self.home = np.array(homes)
+        self._gravity = np.asarray(params.gravity, dtype=float)
         joints = model.actuator_trnid[self.actuators, 0]
         low, high = model.jnt_range[joints].T
         margin = np.where(np.arange(len(joints)) < 4, MASS_MARGIN, BASE_MARGIN)
@@ -74,28 +75,26 @@ class SetpointServo:
         return np.clip((np.asarray(setpoint) - self.home) / self.span, -1.0, 1.0)
 
     def feedforward(self, data: mujoco.MjData) -> np.ndarray:
-        """``F_model`` of every actuator at the current state, eqs. 3.19/3.21/3.22 (N)."""
+        """``F_model`` of every actuator at the current state, eqs. 3.19/3.21/3.22 (N).
+
+        Uses :func:`analytic.spoke_loads` in the shell frame; the shell's acceleration is that of
+        the last physics step (``data.qacc``).
+        """
         p, lay = self.params, self.layout
-        rotation = lay.shell_rotation(data)
+        to_shell = lay.shell_rotation(data).T
         shell_v, shell_a = data.qvel[lay.shell_qvel], data.qacc[lay.shell_qvel]
-        omega = rotation @ shell_v[3:]
-        omega_dot = rotation @ shell_a[3:]
-        q, qd = data.qpos[lay.mass_qpos], data.qvel[lay.mass_qvel]
-        base = data.qpos[lay.base_qpos] if self.moving_bases else p.spring_base_home
-        still = np.zeros(4)
-        acc = analytic.point_accelerations(shell_a[:3], omega, omega_dot, rotation, q, qd, still)
-        force = analytic.actuator_forces(
-            p.mass, acc, rotation, p.gravity, q, base, p.spring_stiffness, p.spring_free_length
-        )
-        if not self.moving_bases:
+        centre_acc, gravity = to_shell @ shell_a[:3], to_shell @ self._gravity
+        omega = shell_v[3:]  # the free joint's angular velocity is already in the shell frame
+        q = data.qpos[lay.mass_qpos]
+        force = analytic.spoke_loads(p.mass, centre_acc, gravity, omega, q)
+        if not p.has_springs:
             return force
-        b_acc = analytic.point_accelerations(
-            shell_a[:3], omega, omega_dot, rotation, base, data.qvel[lay.base_qvel], still
-        )
-        b_force = analytic.spring_base_forces(
-            p.spring_base_mass, b_acc, rotation, p.gravity, q, base, p.spring_stiffness, p.spring_free_length
-        )
-        return np.concatenate([force, b_force])
+        base = data.qpos[lay.base_qpos] if self.moving_bases else p.spring_base_home
+        spring = p.spring_stiffness * analytic.spring_extension(q, base, p.spring_free_length)
+        if not self.moving_bases:
+            return force + spring
+        base_force = analytic.spoke_loads(p.spring_base_mass, centre_acc, gravity, omega, base) - spring
+        return np.concatenate([force + spring, base_force])
 
     def command(self, data: mujoco.MjData, setpoint: np.ndarray) -> None:
         """Write the servo commands that track ``setpoint`` with feed-forward into ``data.ctrl``."""

@@ -145,3 +145,15 @@ def test_euler_angles_invert_the_zyx_rotation():
     ry = np.array([[c(beta), 0, s(beta)], [0, 1, 0], [-s(beta), 0, c(beta)]])
     rx = np.array([[1, 0, 0], [0, c(gamma), -s(gamma)], [0, s(gamma), c(gamma)]])
     np.testing.assert_allclose(analytic.euler_zyx(rz @ ry @ rx), [alpha, beta, gamma], atol=1e-14)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_spoke_loads_equal_the_full_actuator_force_of_a_point_held_still(seed):
+    rng = np.random.default_rng(seed)
+    rotation = _random_rotation(rng)
+    a_c, omega, omega_dot, g = rng.normal(size=(4, 3))
+    q, qdot = rng.uniform(0.05, 0.25, 4), rng.normal(size=4)
+    acc = analytic.point_accelerations(a_c, omega, omega_dot, rotation, q, qdot, np.zeros(4))
+    full = analytic.actuator_forces(1.3, acc, rotation, g, q)
+    loads = analytic.spoke_loads(1.3, rotation.T @ a_c, rotation.T @ g, rotation.T @ omega, q)
+    np.testing.assert_allclose(loads, full, atol=1e-12)

@@ -28,6 +28,14 @@ RANDOMIZATION = {"mass": (0.9, 1.1), "shell_mass": (0.9, 1.1), "spring_stiffness
 # Divergence: a state past these bounds ends the episode with info["physics_error"].
 _MAX_ANGULAR_SPEED = 50.0  # rad/s
 _MAX_SPOKE_SPEED = 20.0  # m/s
+_INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQPOS)
+
+
+def _contiguous_view(array: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """``array[index]`` as a view, for an index of consecutive addresses (the robots' layout)."""
+    if not np.array_equal(index, np.arange(index[0], index[0] + len(index))):
+        raise ValueError(f"expected consecutive addresses, got {index}")
+    return array[index[0] : index[0] + len(index)]
 
 
 class RollbotEnv(MujocoEnv, utils.EzPickle):
@@ -199,6 +207,10 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         n_act = len(self.servo.actuators)
         self.action_space = spaces.Box(-1.0, 1.0, (n_act,), dtype=np.float32)
         self._actuated_dofs = np.concatenate([self.layout.mass_qvel, self.layout.base_qvel])
+        self._actuated_qpos = np.concatenate([self.layout.mass_qpos, self.layout.base_qpos])
+        self._reference_offsets = np.array((0,) + self.task.preview_steps)
+        n_preview = len(self.task.preview_steps)
+        self._task_scales = np.array([_POSITION_SCALE, _VELOCITY_SCALE, _ACCELERATION_SCALE] + [_POSITION_SCALE] * n_preview)[:, None]
         self._force = np.zeros((frame_skip, n_act))
         self._velocity = np.zeros((frame_skip + 1, n_act))
         self._nominal = {
@@ -222,6 +234,10 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._episode_energy = 0.0
         self._physics_error = ""
         self._last_obs = None
+        self._instability_warnings = np.array([int(w) for w in _INSTABILITY_WARNINGS])
+        # Views into MjData (its buffers never move), read after every physics step.
+        self._force_view = _contiguous_view(self.data.actuator_force, self.servo.actuators)
+        self._speed_view = _contiguous_view(self.data.qvel, self._actuated_dofs)
 
     # -- MujocoEnv hooks --------------------------------------------------------------------------
     def _initialize_simulation(self):
@@ -240,9 +256,10 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         quat = rng.normal(size=4)
         self.data.qpos[self.layout.shell_qpos.start + 3 : self.layout.shell_qpos.stop] = quat / np.linalg.norm(quat)
         noise = rng.uniform(-self.reset_noise_scale, self.reset_noise_scale, len(self.servo.actuators))
-        self.data.qpos[np.concatenate([self.layout.mass_qpos, self.layout.base_qpos])] += noise
+        self.data.qpos[self._actuated_qpos] += noise
         mujoco.mj_forward(self.model, self.data)
         self.task.reset(rng, self.data.qpos[0:2].copy(), options)
+        self._horizon = self.task.horizon_steps
         self._setpoint = self.servo.home.copy()
         self.servo.command(self.data, self._setpoint)
         self._step = 0
@@ -307,7 +324,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             **{f"reward_{name}": value for name, value in rewards.items()},
         }
         terminated = bool(self._physics_error)
-        truncated = not terminated and self._step >= self.task.horizon_steps
+        truncated = not terminated and self._step >= self._horizon
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, truncated, info
@@ -317,35 +334,36 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         action = np.asarray(action, dtype=np.float64)
         if action.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
-        if not np.all(np.isfinite(action)):
+        if not np.isfinite(action).all():
             raise ValueError(f"action must be finite, got {action} (NaN or inf)")
-        return np.clip(action, -1.0, 1.0)
+        return action.clip(-1.0, 1.0)
 
     def _simulate(self) -> None:
         """Run the control step's physics steps, recording each one's forces and speeds."""
-        model, data, acts, dofs = self.model, self.data, self.servo.actuators, self._actuated_dofs
-        self._velocity[0] = data.qvel[dofs]
+        model, data, force, speed = self.model, self.data, self._force_view, self._speed_view
+        self._velocity[0] = speed
         for k in range(self.frame_skip):
             mujoco.mj_step(model, data)
-            self._force[k] = data.actuator_force[acts]
-            self._velocity[k + 1] = data.qvel[dofs]
+            self._force[k] = force
+            self._velocity[k + 1] = speed
 
     def _check_physics(self) -> str:
         data = self.data
-        for warning in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQPOS):
-            if data.warning[warning].number > 0:
-                return f"MuJoCo reported {warning.name} (simulation unstable) at t={data.time:.3f} s"
-        if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
-            return f"non-finite state at t={data.time:.3f} s"
+        if data.warning.number[self._instability_warnings].any():
+            names = [w.name for w in _INSTABILITY_WARNINGS if data.warning.number[w] > 0]
+            return f"MuJoCo reported {', '.join(names)} (simulation unstable) by t={data.time:.3f} s"
+        # Comparisons written so that NaN fails them.
         omega = np.linalg.norm(data.qvel[self.layout.shell_qvel][3:])
-        if omega > _MAX_ANGULAR_SPEED:
-            return f"shell angular speed {omega:.1f} rad/s exceeds {_MAX_ANGULAR_SPEED} rad/s"
-        spoke_speed = np.max(np.abs(data.qvel[self._actuated_dofs]))
-        if spoke_speed > _MAX_SPOKE_SPEED:
-            return f"spoke speed {spoke_speed:.1f} m/s exceeds {_MAX_SPOKE_SPEED} m/s"
+        if not omega < _MAX_ANGULAR_SPEED:
+            return f"shell angular speed {omega:.4g} rad/s exceeds {_MAX_ANGULAR_SPEED} rad/s at t={data.time:.3f} s"
+        spoke_speed = np.abs(data.qvel[self._actuated_dofs]).max()
+        if not spoke_speed < _MAX_SPOKE_SPEED:
+            return f"spoke speed {spoke_speed:.4g} m/s exceeds {_MAX_SPOKE_SPEED} m/s at t={data.time:.3f} s"
         height = data.qpos[2] / self.params.shell_radius
         if not 0.9 < height < 1.5:
-            return f"shell centre at {height:.2f} R above the floor: it left or sank into the floor"
+            return f"shell centre at {height:.4g} R above the floor at t={data.time:.3f} s: it left or sank into the floor"
+        if not np.isfinite(data.qpos).all():
+            return f"non-finite state at t={data.time:.3f} s"
         return ""
 
     def _tracking(self):
@@ -361,32 +379,30 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         return float(np.sum(analytic.spring_energy(self.data.qpos[lay.mass_qpos], base, stiffness, p.spring_free_length)))
 
     def _get_obs(self) -> np.ndarray:
-        data, lay, servo = self.data, self.layout, self.servo
+        data, lay, servo, ref = self.data, self.layout, self.servo, self.task.reference
         to_shell = lay.shell_rotation(data).T
-        p_ref, v_ref, a_ref = self.task.reference.at(self._step)
-        centre = data.qpos[0:2]
-
-        def planar(vec):
-            return to_shell @ np.array([vec[0], vec[1], 0.0])
-
-        setpoint_coords = (data.qpos[np.concatenate([lay.mass_qpos, lay.base_qpos])] - servo.home) / servo.span
+        centre, velocity = data.qpos[0:2], data.qvel[0:2]
+        k = np.minimum(self._step + self._reference_offsets, len(ref.position) - 1)
+        # Planar task vectors in the world, then all turned into the shell frame at once.
+        planar = np.zeros((3 + len(k) - 1, 3))
+        planar[0, :2] = ref.position[k[0]] - centre
+        planar[1, :2] = ref.velocity[k[0]] - velocity
+        planar[2, :2] = ref.acceleration[k[0]]
+        planar[3:, :2] = ref.position[k[1:]] - centre
+        task_terms = (planar @ to_shell.T) / self._task_scales
+        shell_v = data.qvel[lay.shell_qvel]
+        spokes = (data.qpos[self._actuated_qpos] - servo.home) / servo.span
         speeds = data.qvel[self._actuated_dofs] / _SPOKE_SPEED_SCALE
         parts = [
-            to_shell @ np.array([0.0, 0.0, -1.0]),
-            data.qvel[lay.shell_qvel][3:] / _ANGULAR_VELOCITY_SCALE,
-            to_shell @ data.qvel[lay.shell_qvel][:3] / _VELOCITY_SCALE,
-            setpoint_coords[:4],
+            -to_shell[:, 2],  # gravity direction (0, 0, -1) in the shell frame
+            shell_v[3:] / _ANGULAR_VELOCITY_SCALE,
+            to_shell @ shell_v[:3] / _VELOCITY_SCALE,
+            spokes[:4],
             speeds[:4],
         ]
         if servo.moving_bases:
-            parts += [setpoint_coords[4:], speeds[4:]]
-        parts += [
-            planar(p_ref - centre) / _POSITION_SCALE,
-            planar(v_ref - data.qvel[0:2]) / _VELOCITY_SCALE,
-            planar(a_ref) / _ACCELERATION_SCALE,
-        ]
-        parts += [planar(self.task.reference.at(self._step + k)[0] - centre) / _POSITION_SCALE for k in self.task.preview_steps]
-        parts.append([max(0.0, 1.0 - self._step / self.task.horizon_steps)])
+            parts += [spokes[4:], speeds[4:]]
+        parts += [task_terms.ravel(), [max(0.0, 1.0 - self._step / self._horizon)]]
         return np.concatenate(parts)
 
     def _randomize_physics(self) -> None:
