@@ -15,7 +15,11 @@
   Spoke axes follow eq. 3.3: p1 = z, p2 = Ry(phi) p1, p3 = Rz(2pi/3) p2, p4 = Rz(2pi/3) p3,
   phi = arccos(-1/3). Each mass body sits at the shell centre and slides along its spoke, so
   its qpos is q_i, the distance from the centre (eq. 3.4).
-  Contact: see README "Contact model" for how this maps onto Table 4.3.
+  Contact (README, "Contact model"): one sphere-plane contact, condim 3 (sliding friction only,
+  as Coulomb friction in Table 4.3 without rolling resistance), friction 0.3 = the static
+  coefficient of Table 4.3 (the shell rolls: the contact sticks), soft-constraint stiffness
+  solref 0.02 s / damping ratio 1 (0.4 mm penetration at rest, against ADAMS' IMPACT 1e8, 2.2),
+  elliptic friction cone with impratio 10 so the contact does not creep.
 -->
 <mujoco model="rollbot_spring">
   <compiler angle="radian" autolimits="true"/>
@@ -49,12 +53,12 @@
 
   <worldbody>
     <light name="sun" pos="0 0 4" dir="0 0 -1" directional="true"/>
-    <geom name="floor" type="plane" size="0 0 0.05" material="grid" friction="0.3 0 0" condim="3"/>
+    <geom name="floor" type="plane" size="0 0 0.05" material="grid" friction="0.3 0 0" condim="3" solref="0.02 1" solimp="0.9 0.95 0.001"/>
 
     <body name="shell" pos="0 0 0.29">
       <freejoint name="shell"/>
       <!-- Thin spherical shell: MuJoCo's shell inertia gives 2/3 M R^2 (Table 4.1). -->
-      <geom name="shell" type="sphere" size="0.29" mass="5" shellinertia="true" friction="0.3 0 0" condim="3" rgba="0.55 0.75 0.95 0.25"/>
+      <geom name="shell" type="sphere" size="0.29" mass="5" shellinertia="true" friction="0.3 0 0" condim="3" solref="0.02 1" solimp="0.9 0.95 0.001" rgba="0.55 0.75 0.95 0.25"/>
       <camera name="track" mode="trackcom" pos="0 -1.5 0.6" xyaxes="1 0 0 0 0.371 0.928"/>
       <!-- Massless tetrahedral frame (eq. 3.3), drawn only. -->
       <geom name="spoke1" class="spoke" fromto="0 0 0  0 0 0.27"/>

@@ -241,6 +241,8 @@ class Comparison:
     work_gross: float  # J, sum over actuators of the integral of |F_i qdot_i|
     work_energy_max: float  # max over the run of |work so far - energy change so far| / work_gross
     energy_change_analytic: float  # J, same change from analytic.mechanical_energy + spring_energy
+    slip_speed: float  # m/s, max |v_c - omega x (R e_z)| in the plane: how far from rolling without slip
+    sinking: float  # m, max depth of the centre below R (the soft contact's penetration)
 
     @property
     def work_energy(self) -> float:
@@ -266,6 +268,7 @@ class Series:
     omega: np.ndarray  # (T, 3) shell angular velocity, world
     omega_dot: np.ndarray  # (T, 3)
     centre: np.ndarray  # (T, 3) simulated shell centre
+    centre_velocity: np.ndarray  # (T, 3)
     position: np.ndarray  # (T, n, 3) analytic point positions (masses, then moving bases)
     velocity: np.ndarray
     acceleration: np.ndarray
@@ -338,6 +341,7 @@ def series(record: Record) -> Series:
         omega=omega,
         omega_dot=omega_dot,
         centre=centre,
+        centre_velocity=v_c,
         position=pos,
         velocity=vel,
         acceleration=acc,
@@ -390,6 +394,8 @@ def compare(record: Record, s: Series | None = None) -> Comparison:
         work_gross=gross,
         work_energy_max=float(np.max(np.abs(np.cumsum(s.work) - (s.energy_sim[1:] - s.energy_sim[0]))) / gross),
         energy_change_analytic=float(s.energy_analytic[-1] - s.energy_analytic[0]),
+        slip_speed=norm((s.centre_velocity - np.cross(s.omega, [0.0, 0.0, record.params.shell_radius]))[:, :2]),
+        sinking=float(np.max(record.params.shell_radius - s.centre[:, 2])),
     )
 
 

@@ -74,6 +74,8 @@ COLUMNS = (
     Column("work_actuators", "actuator work", "J", ".4g"),
     Column("energy_change", "energy change", "J", ".4g"),
     Column("work_contact", "contact work", "J", ".3g"),
+    Column("slip_speed", "max slip speed", "mm/s", ".2g", 1e3),
+    Column("sinking", "max contact penetration", "mm", ".2g", 1e3),
     Column("work_energy", "work–energy residual at end", "% of gross work", ".3g", 100.0),
     Column("work_energy_max", "work–energy residual, max over run", "% of gross work", ".3g", 100.0),
 )
