@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
 from rollbot_gym.params import RobotParams
@@ -257,15 +258,27 @@ def shell_angular_acceleration_simplified(
     return moment / inertia
 
 
-def _quat_to_matrix(quat: np.ndarray) -> np.ndarray:
-    w, x, y, z = quat
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+def quat_to_rotation(quat: np.ndarray) -> np.ndarray:
+    """Rotation matrices of unit quaternions ``(w, x, y, z)``, shape ``(..., 4) -> (..., 3, 3)``.
+
+    ``R = (w^2 - v.v) I + 2 v v^T + 2 w [v]x`` with ``v = (x, y, z)``.
+    """
+    quat = np.asarray(quat, dtype=float)
+    if quat.ndim == 1:  # one robot: MuJoCo's own routine is several times faster than numpy here
+        out = np.empty(9)
+        mujoco.mju_quat2Mat(out, quat)
+        return out.reshape(3, 3)
+    w, v = quat[..., 0, None, None], quat[..., 1:]
+    out = 2.0 * v[..., :, None] * v[..., None, :]
+    out += (w * w - np.sum(v * v, axis=-1)[..., None, None]) * np.eye(3)
+    wv = 2.0 * w[..., 0] * v
+    out[..., 0, 1] -= wv[..., 2]
+    out[..., 1, 0] += wv[..., 2]
+    out[..., 0, 2] += wv[..., 1]
+    out[..., 2, 0] -= wv[..., 1]
+    out[..., 1, 2] -= wv[..., 0]
+    out[..., 2, 1] += wv[..., 0]
+    return out
 
 
 def _quat_rate(quat: np.ndarray, omega_world: np.ndarray) -> np.ndarray:
@@ -313,7 +326,7 @@ def integrate_rolling(
 
     def derivative(t, state):
         quat, omega = state[3:7], state[7:10]
-        rotation = _quat_to_matrix(quat / np.linalg.norm(quat))
+        rotation = quat_to_rotation(quat / np.linalg.norm(quat))
         omega_dot = angular_acceleration(params, rotation, omega, motion_at(t))
         return np.concatenate([np.cross(omega, radius_vec), _quat_rate(quat, omega), omega_dot])
 
@@ -329,7 +342,7 @@ def integrate_rolling(
         state = state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         state[3:7] /= np.linalg.norm(state[3:7])
         out[k + 1] = state
-    rotation = np.stack([_quat_to_matrix(qt) for qt in out[:, 3:7]])
+    rotation = quat_to_rotation(out[:, 3:7])
     omega_dot = np.stack(
         [angular_acceleration(params, rotation[k], out[k, 7:10], motion_at(t)) for k, t in enumerate(time)]
     )
@@ -385,9 +398,10 @@ def spoke_loads(
         F_i = m (p_i . (a_c - g) - q_i (|omega|^2 - (p_i . omega)^2)),
 
     evaluated here in the shell frame {C}, where the spokes are the constant :data:`SPOKE_AXES`:
-    all vectors are {C} components, shape ``(3,)``; ``q`` has shape ``(4,)``. Equal to
+    all vectors are {C} components, shape ``(..., 3)``; ``q`` has shape ``(..., 4)``. Equal to
     :func:`actuator_forces` of :func:`point_accelerations` with ``qddot = 0`` and no spring.
     """
-    along = SPOKE_AXES @ (centre_acceleration_shell - gravity_shell)
-    spin = SPOKE_AXES @ omega_shell
-    return mass * (along - q * (omega_shell @ omega_shell - spin * spin))
+    along = (centre_acceleration_shell - gravity_shell) @ SPOKE_AXES.T
+    spin = omega_shell @ SPOKE_AXES.T
+    speed2 = np.sum(omega_shell * omega_shell, axis=-1, keepdims=True)
+    return mass * (along - q * (speed2 - spin * spin))

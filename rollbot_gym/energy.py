@@ -31,15 +31,18 @@ ENERGY_MODELS = ("positive_work", "absolute_work", "electrical")
 
 @dataclass(frozen=True)
 class StepEnergy:
-    """Energy figures of one control step (J), summed over actuators and physics steps."""
+    """Energy figures of one control step (J), summed over actuators and physics steps.
 
-    work_net: float  # signed mechanical work
-    work_positive: float  # sum of max(P, 0) dt
-    work_absolute: float  # sum of |P| dt
-    joule_loss: float  # sum of F^2 / K_m^2 dt
-    electrical: float  # sum of max(P + F^2/K_m^2, 0) dt
+    Each field has the leading (batch) shape of the inputs of :func:`step_energy`.
+    """
 
-    def charged(self, model: str) -> float:
+    work_net: np.ndarray  # signed mechanical work
+    work_positive: np.ndarray  # sum of max(P, 0) dt
+    work_absolute: np.ndarray  # sum of |P| dt
+    joule_loss: np.ndarray  # sum of F^2 / K_m^2 dt
+    electrical: np.ndarray  # sum of max(P + F^2/K_m^2, 0) dt
+
+    def charged(self, model: str) -> np.ndarray:
         """The energy an energy model charges for this step (see :data:`ENERGY_MODELS`)."""
         if model == "positive_work":
             return self.work_positive
@@ -56,19 +59,23 @@ def step_power(force: np.ndarray, velocity: np.ndarray) -> np.ndarray:
     ``force``: ``(n, nu)``, the force applied during each of ``n`` physics steps; ``velocity``:
     ``(n + 1, nu)``, the joint speeds at the start of the first step and the end of each step.
     """
-    return force * 0.5 * (velocity[:-1] + velocity[1:])
+    return force * 0.5 * (velocity[..., :-1, :] + velocity[..., 1:, :])
 
 
 def step_energy(
     force: np.ndarray, velocity: np.ndarray, timestep: float, motor_constant: float = MOTOR_CONSTANT
 ) -> StepEnergy:
-    """Energy of one control step from its physics steps' forces and speeds (as :func:`step_power`)."""
+    """Energy of one control step from its physics steps' forces and speeds (as :func:`step_power`).
+
+    Inputs may carry leading batch dimensions, ``(..., n, nu)`` and ``(..., n + 1, nu)``.
+    """
     power = step_power(force, velocity)
     joule = force * force * (1.0 / motor_constant**2)
+    axes = (-2, -1)
     return StepEnergy(
-        work_net=float(power.sum() * timestep),
-        work_positive=float(np.maximum(power, 0.0).sum() * timestep),
-        work_absolute=float(np.abs(power).sum() * timestep),
-        joule_loss=float(joule.sum() * timestep),
-        electrical=float(np.maximum(power + joule, 0.0).sum() * timestep),
+        work_net=power.sum(axis=axes) * timestep,
+        work_positive=np.maximum(power, 0.0).sum(axis=axes) * timestep,
+        work_absolute=np.abs(power).sum(axis=axes) * timestep,
+        joule_loss=joule.sum(axis=axes) * timestep,
+        electrical=np.maximum(power + joule, 0.0).sum(axis=axes) * timestep,
     )

@@ -15,6 +15,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from rollbot_gym.analytic import quat_to_rotation
 from rollbot_gym.params import RobotParams
 
 ROBOTS = ("nominal", "spring", "vss")
@@ -209,9 +210,7 @@ class RobotLayout:
 
         Read from ``qpos`` rather than ``xmat``, which lags one physics step behind after ``mj_step``.
         """
-        rotation = np.empty(9)
-        mujoco.mju_quat2Mat(rotation, data.qpos[self.shell_qpos][3:7])
-        return rotation.reshape(3, 3)
+        return quat_to_rotation(data.qpos[self.shell_qpos][3:7])
 
     @classmethod
     def from_model(cls, model: mujoco.MjModel) -> "RobotLayout":

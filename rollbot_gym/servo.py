@@ -24,6 +24,7 @@ import mujoco
 import numpy as np
 
 from rollbot_gym import analytic
+from rollbot_gym.analytic import quat_to_rotation
 from rollbot_gym.params import RobotParams
 from rollbot_gym.robots import RobotLayout
 
@@ -64,38 +65,40 @@ class SetpointServo:
         return self.home + self.span
 
     def setpoints(self, action: np.ndarray) -> np.ndarray:
-        """Setpoints (m) of an action already checked and clipped to ``[-1, 1]``."""
+        """Setpoints (m) of actions already checked and clipped to ``[-1, 1]``, shape ``(..., nu)``."""
         setpoint = self.home + self.span * action
         if self.moving_bases:
-            setpoint[4:] = np.minimum(setpoint[4:], setpoint[:4] - MIN_SPRING_LENGTH)
+            setpoint[..., 4:] = np.minimum(setpoint[..., 4:], setpoint[..., :4] - MIN_SPRING_LENGTH)
         return setpoint
 
     def action_of(self, setpoint: np.ndarray) -> np.ndarray:
         """The action whose setpoints are ``setpoint`` (m), clipped to ``[-1, 1]``."""
         return np.clip((np.asarray(setpoint) - self.home) / self.span, -1.0, 1.0)
 
-    def feedforward(self, data: mujoco.MjData) -> np.ndarray:
-        """``F_model`` of every actuator at the current state, eqs. 3.19/3.21/3.22 (N).
+    def feedforward(self, qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray) -> np.ndarray:
+        """``F_model`` of every actuator, eqs. 3.19/3.21/3.22 (N), shape ``(..., nu)``.
 
-        Uses :func:`analytic.spoke_loads` in the shell frame; the shell's acceleration is that of
-        the last physics step (``data.qacc``).
+        From the state (``qpos``, ``qvel``, shape ``(..., nq)``, ``(..., nv)``) and the shell's
+        acceleration in the last physics step (``qacc``), with :func:`analytic.spoke_loads` in the
+        shell frame.
         """
         p, lay = self.params, self.layout
-        to_shell = lay.shell_rotation(data).T
-        shell_v, shell_a = data.qvel[lay.shell_qvel], data.qacc[lay.shell_qvel]
-        centre_acc, gravity = to_shell @ shell_a[:3], to_shell @ self._gravity
-        omega = shell_v[3:]  # the free joint's angular velocity is already in the shell frame
-        q = data.qpos[lay.mass_qpos]
+        to_shell = np.swapaxes(quat_to_rotation(qpos[..., lay.shell_qpos][..., 3:7]), -1, -2)
+        shell_v, shell_a = qvel[..., lay.shell_qvel], qacc[..., lay.shell_qvel]
+        centre_acc = (to_shell @ shell_a[..., :3, None])[..., 0]
+        gravity = to_shell @ self._gravity
+        omega = shell_v[..., 3:]  # the free joint's angular velocity is already in the shell frame
+        q = qpos[..., lay.mass_qpos]
         force = analytic.spoke_loads(p.mass, centre_acc, gravity, omega, q)
         if not p.has_springs:
             return force
-        base = data.qpos[lay.base_qpos] if self.moving_bases else p.spring_base_home
+        base = qpos[..., lay.base_qpos] if self.moving_bases else p.spring_base_home
         spring = p.spring_stiffness * analytic.spring_extension(q, base, p.spring_free_length)
         if not self.moving_bases:
             return force + spring
         base_force = analytic.spoke_loads(p.spring_base_mass, centre_acc, gravity, omega, base) - spring
-        return np.concatenate([force + spring, base_force])
+        return np.concatenate([force + spring, base_force], axis=-1)
 
-    def command(self, data: mujoco.MjData, setpoint: np.ndarray) -> None:
-        """Write the servo commands that track ``setpoint`` with feed-forward into ``data.ctrl``."""
-        data.ctrl[self.actuators] = setpoint + self.feedforward(data) / self.kp
+    def ctrl(self, setpoint: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray) -> np.ndarray:
+        """Servo commands that track ``setpoint`` with feed-forward: ``q_set + F_model / kp``."""
+        return setpoint + self.feedforward(qpos, qvel, qacc) / self.kp

@@ -105,11 +105,7 @@ class Record:
 
 def _shell_state(qpos, qvel, qacc, layout: RobotLayout):
     """Centre, rotation, and world-frame velocities/accelerations of the shell from the free joint."""
-    quat = qpos[..., layout.shell_qpos][..., 3:7]
-    rotation = np.empty(quat.shape[:-1] + (9,))
-    for idx in np.ndindex(quat.shape[:-1]):
-        mujoco.mju_quat2Mat(rotation[idx], quat[idx])
-    rotation = rotation.reshape(quat.shape[:-1] + (3, 3))
+    rotation = analytic.quat_to_rotation(qpos[..., layout.shell_qpos][..., 3:7])
     v = qvel[..., layout.shell_qvel]
     a = qacc[..., layout.shell_qvel]
     to_world = lambda local: np.einsum("...ij,...j->...i", rotation, local)  # noqa: E731

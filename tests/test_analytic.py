@@ -157,3 +157,15 @@ def test_spoke_loads_equal_the_full_actuator_force_of_a_point_held_still(seed):
     full = analytic.actuator_forces(1.3, acc, rotation, g, q)
     loads = analytic.spoke_loads(1.3, rotation.T @ a_c, rotation.T @ g, rotation.T @ omega, q)
     np.testing.assert_allclose(loads, full, atol=1e-12)
+
+
+def test_quat_to_rotation_matches_mujoco_single_and_batched():
+    rng = np.random.default_rng(4)
+    quats = rng.normal(size=(5, 4))
+    quats /= np.linalg.norm(quats, axis=1, keepdims=True)
+    batched = analytic.quat_to_rotation(quats)
+    for quat, rotation in zip(quats, batched):
+        expected = np.empty(9)
+        mujoco.mju_quat2Mat(expected, quat)
+        np.testing.assert_allclose(rotation, expected.reshape(3, 3), atol=1e-15)
+        np.testing.assert_allclose(analytic.quat_to_rotation(quat), expected.reshape(3, 3), atol=0)

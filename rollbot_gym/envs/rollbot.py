@@ -11,16 +11,10 @@ from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from rollbot_gym import analytic
 from rollbot_gym.energy import ENERGY_MODELS, MOTOR_CONSTANT, step_energy
+from rollbot_gym.envs.observation import observation_blocks, observe
 from rollbot_gym.robots import OVERRIDES, ROBOTS, RobotLayout, asset_path, build_model, robot_params
 from rollbot_gym.servo import SetpointServo
 from rollbot_gym.tasks import TASKS, make_task
-
-# Observation scales: each block is divided by its scale so that typical values are O(1).
-_POSITION_SCALE = 0.5  # m
-_VELOCITY_SCALE = 0.2  # m/s
-_ACCELERATION_SCALE = 0.1  # m/s^2
-_ANGULAR_VELOCITY_SCALE = 1.0  # rad/s
-_SPOKE_SPEED_SCALE = 0.5  # m/s
 
 # Domain randomisation: multiplicative ranges on the nominal values, friction drawn directly.
 RANDOMIZATION = {"mass": (0.9, 1.1), "shell_mass": (0.9, 1.1), "spring_stiffness": (0.8, 1.2), "friction": (0.25, 0.6)}
@@ -29,6 +23,28 @@ RANDOMIZATION = {"mass": (0.9, 1.1), "shell_mass": (0.9, 1.1), "spring_stiffness
 _MAX_ANGULAR_SPEED = 50.0  # rad/s
 _MAX_SPOKE_SPEED = 20.0  # m/s
 _INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQPOS)
+
+
+def divergence(qpos: np.ndarray, qvel: np.ndarray, layout: RobotLayout, shell_radius: float, time: float) -> str:
+    """What is wrong with a state that diverged, or ``""``: speeds past bounds, the shell off the
+    floor, non-finite values. Comparisons are written so that NaN fails them."""
+    omega = np.linalg.norm(qvel[layout.shell_qvel][3:])
+    if not omega < _MAX_ANGULAR_SPEED:
+        return f"shell angular speed {omega:.4g} rad/s exceeds {_MAX_ANGULAR_SPEED} rad/s at t={time:.3f} s"
+    spoke_speed = np.abs(qvel[np.concatenate([layout.mass_qvel, layout.base_qvel])]).max()
+    if not spoke_speed < _MAX_SPOKE_SPEED:
+        return f"spoke speed {spoke_speed:.4g} m/s exceeds {_MAX_SPOKE_SPEED} m/s at t={time:.3f} s"
+    height = qpos[2] / shell_radius
+    if not 0.9 < height < 1.5:
+        return f"shell centre at {height:.4g} R above the floor at t={time:.3f} s: it left or sank into the floor"
+    if not np.isfinite(qpos).all():
+        return f"non-finite state at t={time:.3f} s"
+    return ""
+
+
+def tracking_reward(error: np.ndarray, scale: float, weight: float) -> np.ndarray:
+    """``weight * exp(-(error / scale)^2)``: the tracking term of the reward."""
+    return weight * np.exp(-((error / scale) ** 2))
 
 
 def _contiguous_view(array: np.ndarray, index: np.ndarray) -> np.ndarray:
@@ -209,8 +225,6 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._actuated_dofs = np.concatenate([self.layout.mass_qvel, self.layout.base_qvel])
         self._actuated_qpos = np.concatenate([self.layout.mass_qpos, self.layout.base_qpos])
         self._reference_offsets = np.array((0,) + self.task.preview_steps)
-        n_preview = len(self.task.preview_steps)
-        self._task_scales = np.array([_POSITION_SCALE, _VELOCITY_SCALE, _ACCELERATION_SCALE] + [_POSITION_SCALE] * n_preview)[:, None]
         self._force = np.zeros((frame_skip, n_act))
         self._velocity = np.zeros((frame_skip + 1, n_act))
         self._nominal = {
@@ -219,17 +233,9 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             "geom_friction": self.model.geom_friction.copy(),
             "tendon_stiffness": self.model.tendon_stiffness.copy(),
         }
-        blocks = [("gravity", 3), ("angular_velocity", 3), ("centre_velocity", 3), ("mass_position", 4), ("mass_velocity", 4)]
-        if self.servo.moving_bases:
-            blocks += [("spring_base_position", 4), ("spring_base_velocity", 4)]
-        blocks += [("position_error", 3), ("velocity_error", 3), ("reference_acceleration", 3),
-                   ("preview", 3 * len(self.task.preview_steps)), ("time_remaining", 1)]
-        self.observation_structure = {}
-        start = 0
-        for name, size in blocks:
-            self.observation_structure[name] = slice(start, start + size)
-            start += size
-        self.observation_space = spaces.Box(-np.inf, np.inf, (start,), dtype=np.float64)
+        self.observation_structure = observation_blocks(self.servo.moving_bases, len(self.task.preview_steps))
+        size = max(block.stop for block in self.observation_structure.values())
+        self.observation_space = spaces.Box(-np.inf, np.inf, (size,), dtype=np.float64)
         self._step = 0
         self._episode_energy = 0.0
         self._physics_error = ""
@@ -261,7 +267,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self.task.reset(rng, self.data.qpos[0:2].copy(), options)
         self._horizon = self.task.horizon_steps
         self._setpoint = self.servo.home.copy()
-        self.servo.command(self.data, self._setpoint)
+        self._command()
         self._step = 0
         self._episode_energy = 0.0
         self._physics_error = ""
@@ -287,7 +293,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             raise RuntimeError(f"the episode ended with a physics error ({self._physics_error}); call reset()")
         action = self._checked_action(action)
         self._setpoint = self.servo.setpoints(action)
-        self.servo.command(self.data, self._setpoint)
+        self._command()
         self._simulate()
         self._step += 1
         self._physics_error = self._check_physics()
@@ -300,22 +306,21 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             energy = step_energy(self._force, self._velocity, self.model.opt.timestep, self.motor_constant)
             obs = self._get_obs()
             error, velocity = self._tracking()
-            charged = energy.charged(self.energy_model)
             rewards = {
-                "tracking": self.tracking_weight * float(np.exp(-((error / self.task.tracking_scale) ** 2))),
-                "energy": -self.energy_weight * charged,
+                "tracking": float(tracking_reward(error, self.task.tracking_scale, self.tracking_weight)),
+                "energy": -self.energy_weight * float(energy.charged(self.energy_model)),
             }
             success = bool(self.task.success(self._step, error, velocity))
         self._last_obs = obs
-        charged = energy.charged(self.energy_model)
+        charged = float(energy.charged(self.energy_model))
         self._episode_energy += charged
         reward = float(sum(rewards.values()))
         info = {
             "tracking_error": error,
             "actuator_force": self._force[-1].copy(),
-            "work_net": energy.work_net,
-            "work_positive": energy.work_positive,
-            "joule_loss": energy.joule_loss,
+            "work_net": float(energy.work_net),
+            "work_positive": float(energy.work_positive),
+            "joule_loss": float(energy.joule_loss),
             "energy": charged,
             "spring_energy": self._spring_energy() if not self._physics_error else float("nan"),
             "episode_energy": self._episode_energy,
@@ -347,24 +352,16 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             self._force[k] = force
             self._velocity[k + 1] = speed
 
+    def _command(self) -> None:
+        data = self.data
+        data.ctrl[self.servo.actuators] = self.servo.ctrl(self._setpoint, data.qpos, data.qvel, data.qacc)
+
     def _check_physics(self) -> str:
         data = self.data
         if data.warning.number[self._instability_warnings].any():
             names = [w.name for w in _INSTABILITY_WARNINGS if data.warning.number[w] > 0]
             return f"MuJoCo reported {', '.join(names)} (simulation unstable) by t={data.time:.3f} s"
-        # Comparisons written so that NaN fails them.
-        omega = np.linalg.norm(data.qvel[self.layout.shell_qvel][3:])
-        if not omega < _MAX_ANGULAR_SPEED:
-            return f"shell angular speed {omega:.4g} rad/s exceeds {_MAX_ANGULAR_SPEED} rad/s at t={data.time:.3f} s"
-        spoke_speed = np.abs(data.qvel[self._actuated_dofs]).max()
-        if not spoke_speed < _MAX_SPOKE_SPEED:
-            return f"spoke speed {spoke_speed:.4g} m/s exceeds {_MAX_SPOKE_SPEED} m/s at t={data.time:.3f} s"
-        height = data.qpos[2] / self.params.shell_radius
-        if not 0.9 < height < 1.5:
-            return f"shell centre at {height:.4g} R above the floor at t={data.time:.3f} s: it left or sank into the floor"
-        if not np.isfinite(data.qpos).all():
-            return f"non-finite state at t={data.time:.3f} s"
-        return ""
+        return divergence(data.qpos, data.qvel, self.layout, self.params.shell_radius, data.time)
 
     def _tracking(self):
         p_ref, _, _ = self.task.reference.at(self._step)
@@ -379,31 +376,13 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         return float(np.sum(analytic.spring_energy(self.data.qpos[lay.mass_qpos], base, stiffness, p.spring_free_length)))
 
     def _get_obs(self) -> np.ndarray:
-        data, lay, servo, ref = self.data, self.layout, self.servo, self.task.reference
-        to_shell = lay.shell_rotation(data).T
-        centre, velocity = data.qpos[0:2], data.qvel[0:2]
+        ref = self.task.reference
         k = np.minimum(self._step + self._reference_offsets, len(ref.position) - 1)
-        # Planar task vectors in the world, then all turned into the shell frame at once.
-        planar = np.zeros((3 + len(k) - 1, 3))
-        planar[0, :2] = ref.position[k[0]] - centre
-        planar[1, :2] = ref.velocity[k[0]] - velocity
-        planar[2, :2] = ref.acceleration[k[0]]
-        planar[3:, :2] = ref.position[k[1:]] - centre
-        task_terms = (planar @ to_shell.T) / self._task_scales
-        shell_v = data.qvel[lay.shell_qvel]
-        spokes = (data.qpos[self._actuated_qpos] - servo.home) / servo.span
-        speeds = data.qvel[self._actuated_dofs] / _SPOKE_SPEED_SCALE
-        parts = [
-            -to_shell[:, 2],  # gravity direction (0, 0, -1) in the shell frame
-            shell_v[3:] / _ANGULAR_VELOCITY_SCALE,
-            to_shell @ shell_v[:3] / _VELOCITY_SCALE,
-            spokes[:4],
-            speeds[:4],
-        ]
-        if servo.moving_bases:
-            parts += [spokes[4:], speeds[4:]]
-        parts += [task_terms.ravel(), [max(0.0, 1.0 - self._step / self._horizon)]]
-        return np.concatenate(parts)
+        return observe(
+            self.layout, self.servo.home, self.servo.span, self.data.qpos, self.data.qvel,
+            ref.position[k[0]], ref.velocity[k[0]], ref.acceleration[k[0]], ref.position[k[1:]],
+            max(0.0, 1.0 - self._step / self._horizon),
+        )
 
     def _randomize_physics(self) -> None:
         """Draw masses, friction and stiffness from :data:`RANDOMIZATION` (the servo keeps nominal values)."""
