@@ -17,6 +17,7 @@ from gymnasium.envs.registration import register, registry
 __version__ = "0.1.0"
 
 ENTRY_POINT = "rollbot_gym.envs:RollbotEnv"
+VECTOR_ENTRY_POINT = "rollbot_gym.envs.vector:RollbotVectorEnv"
 MAX_EPISODE_STEPS = 1000  # 20 s at the default 50 Hz control rate: the longest task episode
 ENV_IDS = {
     "rollbot_gym/RollbotNominal-v0": "nominal",
@@ -26,4 +27,10 @@ ENV_IDS = {
 
 for _env_id, _robot in ENV_IDS.items():
     if _env_id not in registry:
-        register(id=_env_id, entry_point=ENTRY_POINT, max_episode_steps=MAX_EPISODE_STEPS, kwargs={"robot": _robot})
+        register(
+            id=_env_id,
+            entry_point=ENTRY_POINT,
+            vector_entry_point=VECTOR_ENTRY_POINT,
+            max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs={"robot": _robot},
+        )

@@ -25,6 +25,16 @@ _MAX_SPOKE_SPEED = 20.0  # m/s
 _INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQPOS)
 
 
+def diverged(qpos: np.ndarray, qvel: np.ndarray, layout: RobotLayout, shell_radius: float) -> np.ndarray:
+    """Whether each state has diverged, ``(...)`` bools: see :func:`divergence` for the tests."""
+    omega = np.linalg.norm(qvel[..., layout.shell_qvel][..., 3:], axis=-1)
+    spoke_speed = np.abs(qvel[..., np.concatenate([layout.mass_qvel, layout.base_qvel])]).max(axis=-1)
+    height = qpos[..., 2] / shell_radius
+    # Comparisons written so that NaN fails them.
+    fine = (omega < _MAX_ANGULAR_SPEED) & (spoke_speed < _MAX_SPOKE_SPEED) & (0.9 < height) & (height < 1.5)
+    return ~(fine & np.isfinite(qpos).all(axis=-1))
+
+
 def divergence(qpos: np.ndarray, qvel: np.ndarray, layout: RobotLayout, shell_radius: float, time: float) -> str:
     """What is wrong with a state that diverged, or ``""``: speeds past bounds, the shell off the
     floor, non-finite values. Comparisons are written so that NaN fails them."""
@@ -40,6 +50,36 @@ def divergence(qpos: np.ndarray, qvel: np.ndarray, layout: RobotLayout, shell_ra
     if not np.isfinite(qpos).all():
         return f"non-finite state at t={time:.3f} s"
     return ""
+
+
+RANDOMIZED_FIELDS = ("body_mass", "body_inertia", "geom_friction", "tendon_stiffness")
+
+
+def randomized_fields(
+    rng: np.random.Generator, nominal: dict[str, np.ndarray], layout: RobotLayout, contact_geoms: np.ndarray
+) -> dict[str, np.ndarray]:
+    """New values of :data:`RANDOMIZED_FIELDS`, drawn from :data:`RANDOMIZATION` around ``nominal``."""
+    scale = np.ones(len(nominal["body_mass"]))
+    scale[layout.mass_bodies] = rng.uniform(*RANDOMIZATION["mass"], 4)
+    scale[layout.shell_body] = rng.uniform(*RANDOMIZATION["shell_mass"])
+    friction = nominal["geom_friction"].copy()
+    friction[contact_geoms, 0] = rng.uniform(*RANDOMIZATION["friction"])
+    return {
+        "body_mass": nominal["body_mass"] * scale,
+        "body_inertia": nominal["body_inertia"] * scale[:, None],
+        "geom_friction": friction,
+        "tendon_stiffness": nominal["tendon_stiffness"] * rng.uniform(*RANDOMIZATION["spring_stiffness"]),
+    }
+
+
+def draw_initial_state(rng: np.random.Generator, qpos: np.ndarray, layout: RobotLayout, noise_scale: float) -> None:
+    """Turn a home ``qpos`` into a random initial state, in place: a uniformly random orientation
+    (any orientation is an equilibrium with the masses at home, since the spokes sum to zero) and
+    uniform noise of ``noise_scale`` on the masses' (and spring bases') positions."""
+    quat = rng.normal(size=4)
+    qpos[layout.shell_qpos.start + 3 : layout.shell_qpos.stop] = quat / np.linalg.norm(quat)
+    joints = np.concatenate([layout.mass_qpos, layout.base_qpos])
+    qpos[joints] += rng.uniform(-noise_scale, noise_scale, len(joints))
 
 
 def tracking_reward(error: np.ndarray, scale: float, weight: float) -> np.ndarray:
@@ -227,12 +267,8 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._reference_offsets = np.array((0,) + self.task.preview_steps)
         self._force = np.zeros((frame_skip, n_act))
         self._velocity = np.zeros((frame_skip + 1, n_act))
-        self._nominal = {
-            "body_mass": self.model.body_mass.copy(),
-            "body_inertia": self.model.body_inertia.copy(),
-            "geom_friction": self.model.geom_friction.copy(),
-            "tendon_stiffness": self.model.tendon_stiffness.copy(),
-        }
+        self._nominal = {name: getattr(self.model, name).copy() for name in RANDOMIZED_FIELDS}
+        self._contact_geoms = np.array([self.model.geom("shell").id, self.model.geom("floor").id])
         self.observation_structure = observation_blocks(self.servo.moving_bases, len(self.task.preview_steps))
         size = max(block.stop for block in self.observation_structure.values())
         self.observation_space = spaces.Box(-np.inf, np.inf, (size,), dtype=np.float64)
@@ -254,20 +290,17 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super(MujocoEnv, self).reset(seed=seed)
-        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
-        if self.randomize:
+        if self.randomize:  # first: mj_setConst overwrites the state with qpos0
             self._randomize_physics()
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
         rng = self.np_random
-        # Any orientation is an equilibrium with the masses at home (the spokes sum to zero).
-        quat = rng.normal(size=4)
-        self.data.qpos[self.layout.shell_qpos.start + 3 : self.layout.shell_qpos.stop] = quat / np.linalg.norm(quat)
-        noise = rng.uniform(-self.reset_noise_scale, self.reset_noise_scale, len(self.servo.actuators))
-        self.data.qpos[self._actuated_qpos] += noise
+        draw_initial_state(rng, self.data.qpos, self.layout, self.reset_noise_scale)
         mujoco.mj_forward(self.model, self.data)
         self.task.reset(rng, self.data.qpos[0:2].copy(), options)
         self._horizon = self.task.horizon_steps
         self._setpoint = self.servo.home.copy()
         self._command()
+        mujoco.mj_forward(self.model, self.data)  # forces and accelerations under the first command
         self._step = 0
         self._episode_energy = 0.0
         self._physics_error = ""
@@ -386,18 +419,9 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
 
     def _randomize_physics(self) -> None:
         """Draw masses, friction and stiffness from :data:`RANDOMIZATION` (the servo keeps nominal values)."""
-        model, rng, nominal = self.model, self.np_random, self._nominal
-        model.body_mass[:] = nominal["body_mass"]
-        model.body_inertia[:] = nominal["body_inertia"]
-        scale = np.ones(model.nbody)
-        scale[self.layout.mass_bodies] = rng.uniform(*RANDOMIZATION["mass"], 4)
-        scale[self.layout.shell_body] = rng.uniform(*RANDOMIZATION["shell_mass"])
-        model.body_mass[:] *= scale
-        model.body_inertia[:] *= scale[:, None]
-        model.geom_friction[:] = nominal["geom_friction"]
-        model.geom_friction[[model.geom("shell").id, model.geom("floor").id], 0] = rng.uniform(*RANDOMIZATION["friction"])
-        model.tendon_stiffness[:] = nominal["tendon_stiffness"] * rng.uniform(*RANDOMIZATION["spring_stiffness"])
-        mujoco.mj_setConst(model, self.data)
+        for name, value in randomized_fields(self.np_random, self._nominal, self.layout, self._contact_geoms).items():
+            getattr(self.model, name)[:] = value
+        mujoco.mj_setConst(self.model, self.data)
 
     # -- conveniences ----------------------------------------------------------------------------------
     @property

@@ -1,0 +1,332 @@
+"""A native vector environment: N robots stepped together by MuJoCo's batch API.
+
+``gym.make_vec("rollbot_gym/RollbotVSS-v0", num_envs=64, vectorization_mode="vector_entry_point")``
+builds :class:`RollbotVectorEnv`. It gives the observations, rewards and ``info`` of N
+:class:`~rollbot_gym.envs.RollbotEnv` seeded ``seed, seed + 1, ...`` (the tests check they
+match), but steps the physics of all robots in one call to ``mujoco.batch.Batch.rollout`` on
+MuJoCo's own threads, and computes servo commands, energy, observations and rewards with numpy over
+the batch. The per-physics-step actuator forces and speeds that the energy accounting integrates
+are recorded by the rollout itself.
+
+Autoreset follows Gymnasium's default, ``AutoresetMode.NEXT_STEP``: the step after an episode
+ends resets that robot and returns its first observation (reward 0, not done). ``SAME_STEP``
+(used by :class:`rollbot_gym.envs.sb3.RollbotSb3VecEnv`) resets in the same step and returns the
+last observation in ``info["final_obs"]``. Rendering is not supported here; use the single env.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+from mujoco import batch as mjbatch
+
+from rollbot_gym.energy import step_energy
+from rollbot_gym.envs.observation import observe
+from rollbot_gym.envs.rollbot import (
+    RANDOMIZED_FIELDS,
+    RollbotEnv,
+    divergence,
+    diverged,
+    draw_initial_state,
+    randomized_fields,
+    tracking_reward,
+)
+from rollbot_gym.tasks import make_task
+
+
+class RollbotVectorEnv(VectorEnv):
+    """``num_envs`` robots stepped in one MuJoCo batch; arguments as :class:`RollbotEnv`.
+
+    Extra arguments: ``nthread`` (MuJoCo threads, 0: all CPUs), ``autoreset_mode``
+    (``AutoresetMode.NEXT_STEP`` or ``SAME_STEP``), ``max_episode_steps`` (truncate there too, as
+    the ``TimeLimit`` of the registered single envs does; ``None``: the task's duration alone).
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(
+        self,
+        num_envs: int,
+        nthread: int = 0,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        max_episode_steps: int | None = None,
+        render_mode: str | None = None,
+        **env_kwargs: Any,
+    ):
+        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        if render_mode is not None:
+            raise ValueError("RollbotVectorEnv does not render; use RollbotEnv for render_mode")
+        autoreset_mode = AutoresetMode(autoreset_mode)
+        if autoreset_mode == AutoresetMode.DISABLED:
+            raise ValueError("autoreset_mode DISABLED is not supported; use NEXT_STEP or SAME_STEP")
+        # One single env holds the checked configuration, the model and the servo of all robots.
+        self.template = template = RollbotEnv(**env_kwargs)
+        self.num_envs = int(num_envs)
+        self.metadata = {**self.metadata, "autoreset_mode": autoreset_mode}
+        self.autoreset_mode = autoreset_mode
+        self.max_episode_steps = max_episode_steps
+        self.render_mode = None
+        self.single_observation_space = template.observation_space
+        self.single_action_space = template.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.observation_structure = template.observation_structure
+
+        self.model, self.layout, self.servo = template.model, template.layout, template.servo
+        self.frame_skip, self.dt = template.frame_skip, template.dt
+        self.batch = mjbatch.Batch(self.model, self.num_envs, nthread=nthread, persistent=True)
+        self.qpos, self.qvel = self.batch.bind("qpos"), self.batch.bind("qvel")
+        self.qacc, self.ctrl = self.batch.bind("qacc"), self.batch.bind("ctrl")
+        self.time = self.batch.bind("time")
+        self._home_key = self.model.key("home").id
+        if template.randomize:
+            self._model_fields = {name: self.batch.expand(name) for name in RANDOMIZED_FIELDS}
+
+        n, nu = self.num_envs, len(self.servo.actuators)
+        self._actuators = self.servo.actuators
+        self._dofs = template._actuated_dofs
+        self.tasks = [make_task(template.task.name, self.dt) for _ in range(n)]
+        self._offsets = template._reference_offsets
+        self._rngs = [seeding.np_random()[0] for _ in range(n)]
+        self._steps = np.zeros(n, dtype=int)
+        self._horizons = np.zeros(n, dtype=int)
+        self._episode_energy = np.zeros(n)
+        self._setpoints = np.tile(self.servo.home, (n, 1))
+        self._last_obs = np.zeros((n, self.single_observation_space.shape[0]))
+        self._ended = np.zeros(n, dtype=bool)
+        self._errors = [""] * n
+        self._references = None  # (n, L, 6): position, velocity, acceleration of each task
+        self._lengths = np.zeros(n, dtype=int)
+        self._velocity = np.zeros((n, self.frame_skip + 1, nu))
+        self._started = False
+
+    # -- reset ----------------------------------------------------------------------------------------
+    def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
+        options = dict(options or {})
+        mask = np.asarray(options.pop("reset_mask", np.ones(self.num_envs, dtype=bool)), dtype=bool)
+        if mask.shape != (self.num_envs,):
+            raise ValueError(f"reset_mask must have shape ({self.num_envs},), got {mask.shape}")
+        seeds = self._seeds(seed)
+        ids = np.flatnonzero(mask)
+        for i in ids:
+            if seeds[i] is not None or not self._started:
+                self._rngs[i] = seeding.np_random(seeds[i])[0]
+        self._reset_envs(ids, options)
+        self._started = True
+        return self._last_obs.copy(), self._reset_info(ids)
+
+    def _seeds(self, seed) -> list[int | None]:
+        if seed is None:
+            return [None] * self.num_envs
+        if isinstance(seed, (int, np.integer)):
+            return [int(seed) + i for i in range(self.num_envs)]
+        if len(seed) != self.num_envs:
+            raise ValueError(f"expected {self.num_envs} seeds, got {len(seed)}")
+        return list(seed)
+
+    def _reset_envs(self, ids: np.ndarray, options: dict | None) -> None:
+        if len(ids) == 0:
+            return
+        template = self.template
+        if template.randomize:  # first, as in RollbotEnv.reset
+            for i in ids:
+                fields = randomized_fields(self._rngs[i], template._nominal, self.layout, template._contact_geoms)
+                for name, value in fields.items():
+                    self._model_fields[name][i] = value
+            self.batch.set_const()
+        self.batch.reset(ids=ids, keyframe=self._home_key, stage=0)
+        for i in ids:
+            draw_initial_state(self._rngs[i], self.qpos[i], self.layout, template.reset_noise_scale)
+        self.batch.forward(ids=ids)
+        for i in ids:
+            task = self.tasks[i]
+            task.reset(self._rngs[i], self.qpos[i, 0:2].copy(), options)
+            self._store_reference(i, task.reference)
+            self._horizons[i] = task.horizon_steps
+        self._steps[ids] = 0
+        self._episode_energy[ids] = 0.0
+        self._ended[ids] = False
+        for i in ids:
+            self._errors[i] = ""
+        self._setpoints[ids] = self.servo.home
+        self.ctrl[np.ix_(ids, self._actuators)] = self.servo.ctrl(
+            self._setpoints[ids], self.qpos[ids], self.qvel[ids], self.qacc[ids]
+        )
+        self.batch.forward(ids=ids)  # forces and accelerations under the first command
+        self._last_obs[ids] = self._observe(ids)
+
+    def _store_reference(self, i: int, reference) -> None:
+        table = np.concatenate([reference.position, reference.velocity, reference.acceleration], axis=1)
+        length = len(table)
+        if self._references is None or length > self._references.shape[1]:
+            grown = np.zeros((self.num_envs, length, 6))
+            if self._references is not None:
+                old = self._references.shape[1]
+                grown[:, :old] = self._references
+                grown[:, old:] = self._references[:, -1:]
+            self._references = grown
+        self._references[i, :length] = table
+        self._references[i, length:] = table[-1]  # held past the end, as Reference.at does
+        self._lengths[i] = length
+
+    # -- step -----------------------------------------------------------------------------------------
+    def step(self, actions):
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
+        actions = np.asarray(actions, dtype=np.float64)
+        if actions.shape != self.action_space.shape:
+            raise ValueError(f"actions must have shape {self.action_space.shape}, got {actions.shape}")
+        if not np.isfinite(actions).all():
+            raise ValueError("actions must be finite (NaN or inf found)")
+        actions = actions.clip(-1.0, 1.0)
+
+        n = self.num_envs
+        rewards, terminated, truncated = np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+        info = _empty_step_info(n, len(self._actuators))
+        restart = np.flatnonzero(self._ended) if self.autoreset_mode == AutoresetMode.NEXT_STEP else np.array([], int)
+        self._reset_envs(restart, None)
+        active = np.flatnonzero(~self._ended) if len(restart) == 0 else np.setdiff1d(np.arange(n), restart)
+        if len(active):
+            self._step_active(active, actions, rewards, terminated, truncated, info)
+        obs = self._last_obs.copy()
+        done = terminated | truncated
+        self._ended = done
+        if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
+            ended = np.flatnonzero(done)
+            info["final_obs"] = np.full(n, None, dtype=object)
+            info["_final_obs"] = done.copy()
+            for i in ended:
+                info["final_obs"][i] = obs[i].copy()
+            self._reset_envs(ended, None)
+            obs[ended] = self._last_obs[ended]
+            self._ended[:] = False
+        if len(restart):
+            info.update({f"_{k}": np.isin(np.arange(n), active) for k in _STEP_KEYS})
+        return obs, rewards, terminated, truncated, info
+
+    def _step_active(self, ids, actions, rewards, terminated, truncated, info) -> None:
+        servo, template = self.servo, self.template
+        self._setpoints[ids] = servo.setpoints(actions[ids])
+        self.ctrl[np.ix_(ids, self._actuators)] = servo.ctrl(
+            self._setpoints[ids], self.qpos[ids], self.qvel[ids], self.qacc[ids]
+        )
+        velocity = self._velocity[: len(ids)]
+        velocity[:, 0] = self.qvel[np.ix_(ids, self._dofs)]
+        record = self.batch.rollout(self.frame_skip, record=("actuator_force", "qvel"), ids=ids)
+        force = record["actuator_force"][:, :, self._actuators]
+        velocity[:, 1:] = record["qvel"][:, :, self._dofs]
+        self._steps[ids] += 1
+
+        # The batch stops a simulation whose MuJoCo warnings rise and says why in error().
+        suspect = diverged(self.qpos[ids], self.qvel[ids], self.layout, template.params.shell_radius)
+        errors = [""] * len(ids)
+        for j, i in enumerate(ids):
+            message = self.batch.error(i)
+            if message or suspect[j]:
+                errors[j] = message or divergence(
+                    self.qpos[i], self.qvel[i], self.layout, template.params.shell_radius, float(self.time[i])
+                )
+        failed = np.array([bool(e) for e in errors])
+        energy = step_energy(force, velocity, self.model.opt.timestep, template.motor_constant)
+        charged = energy.charged(template.energy_model)
+        fields = {
+            "work_net": energy.work_net, "work_positive": energy.work_positive,
+            "joule_loss": energy.joule_loss, "energy": charged,
+        }
+        for name, value in fields.items():
+            info[name][ids] = np.where(failed, 0.0, value)
+        self._episode_energy[ids] += info["energy"][ids]
+
+        good = ids[~failed]
+        obs = self._observe(good)
+        self._last_obs[good] = obs
+        error = self._tracking_error(good)
+        tracking = tracking_reward(error, self.tasks[0].tracking_scale, template.tracking_weight)
+        info["reward_tracking"][good] = tracking
+        info["reward_energy"][ids] = -template.energy_weight * info["energy"][ids]
+        info["tracking_error"][good] = error
+        info["tracking_error"][ids[failed]] = np.nan
+        info["spring_energy"][good] = self._spring_energy(good)
+        info["spring_energy"][ids[failed]] = np.nan
+        info["actuator_force"][ids] = force[:, -1]
+        info["episode_energy"][ids] = self._episode_energy[ids]
+        speeds = self.qvel[good, 0:2]
+        for j, i in enumerate(good):
+            info["is_success"][i] = bool(self.tasks[i].success(self._steps[i], error[j], speeds[j]))
+        for i, message in zip(ids, errors):
+            self._errors[i] = message
+            info["physics_error"][i] = message
+        rewards[ids] = info["reward_tracking"][ids] + info["reward_energy"][ids]
+        terminated[ids] = failed
+        limit = self._horizons[ids]
+        if self.max_episode_steps is not None:
+            limit = np.minimum(limit, self.max_episode_steps)
+        truncated[ids] = ~failed & (self._steps[ids] >= limit)
+
+    # -- the parts ----------------------------------------------------------------------------------------
+    def _reference_rows(self, ids: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+        k = np.minimum(self._steps[ids, None] + offsets, self._lengths[ids, None] - 1)
+        return self._references[ids[:, None], k]
+
+    def _observe(self, ids: np.ndarray) -> np.ndarray:
+        rows = self._reference_rows(ids, self._offsets)
+        remaining = np.maximum(0.0, 1.0 - self._steps[ids] / self._horizons[ids])
+        return observe(
+            self.layout, self.servo.home, self.servo.span, self.qpos[ids], self.qvel[ids],
+            rows[:, 0, 0:2], rows[:, 0, 2:4], rows[:, 0, 4:6], rows[:, 1:, 0:2], remaining,
+        )
+
+    def _tracking_error(self, ids: np.ndarray) -> np.ndarray:
+        reference = self._reference_rows(ids, np.zeros(1, dtype=int))[:, 0, 0:2]
+        return np.linalg.norm(self.qpos[ids, 0:2] - reference, axis=-1)
+
+    def _spring_energy(self, ids: np.ndarray) -> np.ndarray:
+        p, lay = self.template.params, self.layout
+        if not p.has_springs:
+            return np.zeros(len(ids))
+        q = self.qpos[np.ix_(ids, lay.mass_qpos)]
+        base = self.qpos[np.ix_(ids, lay.base_qpos)] if self.servo.moving_bases else p.spring_base_home
+        stiffness = (self._model_fields["tendon_stiffness"][ids, 0] if self.template.randomize
+                     else np.full(len(ids), self.model.tendon_stiffness[0]))
+        return 0.5 * stiffness * np.sum((q - base - p.spring_free_length) ** 2, axis=-1)
+
+    def _reset_info(self, ids: np.ndarray) -> dict[str, Any]:
+        n = self.num_envs
+        mask = np.zeros(n, dtype=bool)
+        mask[ids] = True
+        info = {
+            "tracking_error": np.zeros(n),
+            "actuator_force": np.zeros((n, len(self._actuators))),
+            "spring_energy": np.zeros(n),
+            "episode_energy": np.zeros(n),
+            "is_success": np.zeros(n, dtype=bool),
+            "physics_error": np.full(n, "", dtype=object),
+        }
+        info["tracking_error"][ids] = self._tracking_error(ids)
+        info["actuator_force"][ids] = self.batch.bind("actuator_force")[np.ix_(ids, self._actuators)]
+        info["spring_energy"][ids] = self._spring_energy(ids)
+        info.update({f"_{k}": mask.copy() for k in list(info)})
+        return info
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self.template.close()
+
+
+_STEP_KEYS = (
+    "tracking_error", "actuator_force", "work_net", "work_positive", "joule_loss", "energy", "spring_energy",
+    "episode_energy", "is_success", "physics_error", "reward_tracking", "reward_energy",
+)
+
+
+def _empty_step_info(n: int, nu: int) -> dict[str, np.ndarray]:
+    info: dict[str, np.ndarray] = {key: np.zeros(n) for key in _STEP_KEYS}
+    info["actuator_force"] = np.zeros((n, nu))
+    info["is_success"] = np.zeros(n, dtype=bool)
+    info["physics_error"] = np.full(n, "", dtype=object)
+    info.update({f"_{key}": np.ones(n, dtype=bool) for key in _STEP_KEYS})
+    return info

@@ -1,0 +1,122 @@
+"""The native vector env and its SB3 adapter: same numbers as N single envs, Gymnasium and SB3 semantics."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import rollbot_gym  # noqa: F401  (registers the IDs)
+from rollbot_gym.envs.vector import RollbotVectorEnv
+
+IDS = {"nominal": "rollbot_gym/RollbotNominal-v0", "spring": "rollbot_gym/RollbotSpring-v0", "vss": "rollbot_gym/RollbotVSS-v0"}
+INFO_KEYS = ("tracking_error", "work_net", "work_positive", "joule_loss", "energy", "spring_energy",
+             "episode_energy", "reward_tracking", "reward_energy")
+
+
+@pytest.mark.parametrize("robot, kwargs", [("nominal", {}), ("spring", {"spring_stiffness": 60.0}), ("vss", {"randomize": True})])
+def test_vector_env_equals_n_single_envs_across_autoresets(robot, kwargs):
+    n, steps, limit = 3, 90, 40
+    venv = gym.make_vec(IDS[robot], num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=limit, **kwargs)
+    assert isinstance(venv, RollbotVectorEnv)
+    singles = [gym.make(IDS[robot], max_episode_steps=limit, **kwargs) for _ in range(n)]
+    v_obs, v_info = venv.reset(seed=7)
+    for i, env in enumerate(singles):
+        obs, info = env.reset(seed=7 + i)
+        np.testing.assert_allclose(v_obs[i], obs, atol=1e-12)
+        np.testing.assert_allclose(v_info["actuator_force"][i], info["actuator_force"], atol=1e-9)
+    rng = np.random.default_rng(0)
+    ended = np.zeros(n, dtype=bool)
+    episodes_ended = 0
+    for _ in range(steps):
+        actions = rng.uniform(-1, 1, venv.action_space.shape)
+        v_obs, v_rew, v_term, v_trunc, v_info = venv.step(actions)
+        for i, env in enumerate(singles):
+            if ended[i]:  # Gymnasium's next-step autoreset: this step only resets
+                obs, _ = env.reset()
+                np.testing.assert_allclose(v_obs[i], obs, atol=1e-12)
+                assert v_rew[i] == 0 and not v_term[i] and not v_trunc[i]
+                continue
+            obs, rew, term, trunc, info = env.step(actions[i])
+            np.testing.assert_allclose(v_obs[i], obs, atol=1e-9)
+            assert v_rew[i] == pytest.approx(rew, abs=1e-9)
+            assert (v_term[i], v_trunc[i]) == (term, trunc)
+            for key in INFO_KEYS:
+                assert v_info[key][i] == pytest.approx(info[key], abs=1e-9), key
+            np.testing.assert_allclose(v_info["actuator_force"][i], info["actuator_force"], atol=1e-9)
+            assert v_info["is_success"][i] == info["is_success"]
+            assert v_info["physics_error"][i] == info["physics_error"]
+        ended = v_term | v_trunc
+        episodes_ended += int(ended.sum())
+    assert episodes_ended >= n  # the run crossed episode boundaries
+
+
+def test_same_step_autoreset_returns_the_final_observation():
+    venv = RollbotVectorEnv(2, robot="nominal", autoreset_mode=AutoresetMode.SAME_STEP, max_episode_steps=5)
+    venv.reset(seed=0)
+    for _ in range(4):
+        _, _, _, truncated, info = venv.step(np.zeros((2, 4)))
+        assert not truncated.any() and "final_obs" not in info
+    obs, _, _, truncated, info = venv.step(np.zeros((2, 4)))
+    assert truncated.all()
+    assert info["_final_obs"].all()
+    for i in range(2):
+        assert not np.array_equal(info["final_obs"][i], obs[i])  # obs is already the new episode's
+        assert obs[i][venv.observation_structure["time_remaining"]][0] == 1.0
+
+
+def test_a_diverging_robot_ends_alone():
+    venv = RollbotVectorEnv(3, robot="spring")
+    venv.reset(seed=0)
+    venv.qvel[1, venv.layout.mass_qvel] = 1e6
+    obs, rewards, terminated, truncated, info = venv.step(np.zeros((3, 4)))
+    assert terminated.tolist() == [False, True, False]
+    assert info["physics_error"][1] and not info["physics_error"][0]
+    assert np.isfinite(obs).all() and np.isfinite(rewards).all()
+
+
+def test_vector_env_rejects_bad_input():
+    venv = RollbotVectorEnv(2, robot="vss")
+    with pytest.raises(RuntimeError, match="reset"):
+        venv.step(np.zeros((2, 8)))
+    venv.reset(seed=0)
+    with pytest.raises(ValueError, match=r"\(2, 8\)"):
+        venv.step(np.zeros((2, 4)))
+    with pytest.raises(ValueError, match="finite"):
+        venv.step(np.full((2, 8), np.nan))
+    with pytest.raises(ValueError, match="num_envs"):
+        RollbotVectorEnv(0)
+    with pytest.raises(ValueError, match="unknown robot"):
+        RollbotVectorEnv(2, robot="hamster")
+
+
+def test_sb3_adapter_trains_and_follows_sb3_semantics():
+    sb3 = pytest.importorskip("stable_baselines3", reason="the SB3 adapter needs stable-baselines3 (train extra)")
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from rollbot_gym.envs.sb3 import RollbotSb3VecEnv
+
+    env = RollbotSb3VecEnv(2, robot="nominal", max_episode_steps=6)
+    env.seed(11)
+    first = env.reset()
+    env.seed(11)
+    np.testing.assert_array_equal(env.reset(), first)  # seeded resets reproduce
+    for step in range(6):
+        obs, rewards, dones, infos = env.step(np.zeros((2, 4)))
+        assert rewards.dtype == np.float32 and len(infos) == 2
+    assert dones.all()
+    assert all(info["TimeLimit.truncated"] and info["terminal_observation"].shape == (33,) for info in infos)
+
+    model = sb3.PPO("MlpPolicy", VecMonitor(RollbotSb3VecEnv(4, robot="vss")), n_steps=32, batch_size=64, n_epochs=1)
+    model.learn(256)
+    assert model.num_timesteps >= 256
+
+
+def test_partial_reset_leaves_the_other_robots_alone():
+    venv = RollbotVectorEnv(3, robot="vss", randomize=True)
+    venv.reset(seed=0)
+    for _ in range(5):
+        venv.step(np.zeros((3, 8)))
+    before = venv.qpos.copy()
+    venv.reset(options={"reset_mask": np.array([True, False, False])})
+    np.testing.assert_array_equal(venv.qpos[1:], before[1:])
+    assert not np.array_equal(venv.qpos[0], before[0])
