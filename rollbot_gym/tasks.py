@@ -70,10 +70,11 @@ class Task:
     name: str
     tracking_scale: float  # m, width of the tracking reward kernel
     success_radius: float  # m
+    moving_reference = True  # False: a fixed point, whose acceleration and preview say nothing
 
     def __init__(self, dt: float, preview: tuple[float, ...]):
         self.dt = dt
-        self.preview_steps = tuple(int(round(p / dt)) for p in preview)
+        self.preview_steps = tuple(int(round(p / dt)) for p in preview) if self.moving_reference else ()
         self.duration = 0.0
         self.reference: Reference | None = None
 
@@ -134,6 +135,7 @@ class GoalTask(Task):
     """Reach a point and stop there: the reference is the goal itself from the first step."""
 
     name = "goal"
+    moving_reference = False
     tracking_scale = 0.25
     success_radius = 0.02
     success_speed = 0.02  # m/s

@@ -408,10 +408,7 @@ def test_step_before_reset_raises():
     "task",
     [
         "line",
-        pytest.param("goal", marks=pytest.mark.xfail(
-            strict=True,
-            reason="goal task: the reference is a fixed point, so reference_acceleration is identically 0 "
-                   "(3 constant observation elements; see the report)")),
+        "goal",
         "velocity",
     ],
 )
@@ -464,6 +461,22 @@ def test_info_keys_and_types(env_id, task):
             assert info["physics_error"] == "" and not terminated
             total += info["energy"]
             assert info["episode_energy"] == pytest.approx(total, rel=1e-12, abs=1e-15)
+
+
+@ids
+def test_truncated_exactly_at_the_task_horizon(env_id):
+    with gym.make(env_id) as env:
+        obs, _ = env.reset(seed=0, options={"goal": (0.05, 0.0), "duration": 0.1})
+        horizon = env.unwrapped.task.horizon_steps
+        assert horizon == round((0.1 + 3.0) / 0.02)
+        time_remaining = env.unwrapped.observation_structure["time_remaining"]
+        assert obs[time_remaining] == 1.0
+        zero = np.zeros(env.action_space.shape, dtype=np.float32)
+        for step in range(1, horizon + 1):
+            obs, _, terminated, truncated, _ = env.step(zero)
+            assert not terminated
+            assert truncated == (step == horizon), step
+        assert obs[time_remaining] == 0.0
 
 
 # -- 9. vector envs and pickling ---------------------------------------------------------------------

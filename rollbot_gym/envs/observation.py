@@ -20,13 +20,21 @@ ANGULAR_VELOCITY_SCALE = 1.0  # rad/s
 SPOKE_SPEED_SCALE = 0.5  # m/s
 
 
-def observation_blocks(moving_bases: bool, n_preview: int) -> dict[str, slice]:
-    """Name -> slice of each block of the observation vector, in order."""
+def observation_blocks(moving_bases: bool, moving_reference: bool, n_preview: int) -> dict[str, slice]:
+    """Name -> slice of each block of the observation vector, in order.
+
+    A fixed reference point (the ``goal`` task) has no ``reference_acceleration`` block, and no
+    ``preview`` (``n_preview = 0``).
+    """
     sizes = [("gravity", 3), ("angular_velocity", 3), ("centre_velocity", 3), ("mass_position", 4), ("mass_velocity", 4)]
     if moving_bases:
         sizes += [("spring_base_position", 4), ("spring_base_velocity", 4)]
-    sizes += [("position_error", 3), ("velocity_error", 3), ("reference_acceleration", 3),
-              ("preview", 3 * n_preview), ("time_remaining", 1)]
+    sizes += [("position_error", 3), ("velocity_error", 3)]
+    if moving_reference:
+        sizes += [("reference_acceleration", 3)]
+    if n_preview:
+        sizes += [("preview", 3 * n_preview)]
+    sizes += [("time_remaining", 1)]
     blocks, start = {}, 0
     for name, size in sizes:
         blocks[name] = slice(start, start + size)
@@ -42,25 +50,29 @@ def observe(
     qvel: np.ndarray,
     ref_position: np.ndarray,
     ref_velocity: np.ndarray,
-    ref_acceleration: np.ndarray,
+    ref_acceleration: np.ndarray | None,
     preview_positions: np.ndarray,
     time_remaining: np.ndarray,
 ) -> np.ndarray:
     """The observation vector(s), ``(..., n)``; blocks as in :func:`observation_blocks`.
 
-    ``ref_*`` are the reference's planar position, velocity, acceleration, ``(..., 2)``;
-    ``preview_positions`` the reference positions ahead, ``(..., P, 2)``; ``time_remaining`` the
-    fraction of the task's duration left, ``(...)``.
+    ``ref_*`` are the reference's planar position, velocity, acceleration, ``(..., 2)``
+    (``ref_acceleration=None`` for a fixed reference); ``preview_positions`` the reference
+    positions ahead, ``(..., P, 2)``, ``P >= 0``; ``time_remaining`` the fraction of the task's
+    duration left, ``(...)``.
     """
     rotation = quat_to_rotation(qpos[..., layout.shell_qpos][..., 3:7])
     centre, velocity = qpos[..., 0:2], qvel[..., 0:2]
     lead = qpos.shape[:-1]
     # Planar task vectors in the world, all turned into the shell frame at once (v_C = R^T v).
-    planar = np.zeros(lead + (3 + preview_positions.shape[-2], 3))
-    planar[..., 0, :2] = (ref_position - centre) / POSITION_SCALE
-    planar[..., 1, :2] = (ref_velocity - velocity) / VELOCITY_SCALE
-    planar[..., 2, :2] = ref_acceleration / ACCELERATION_SCALE
-    planar[..., 3:, :2] = (preview_positions - centre[..., None, :]) / POSITION_SCALE
+    rows = [(ref_position - centre) / POSITION_SCALE, (ref_velocity - velocity) / VELOCITY_SCALE]
+    if ref_acceleration is not None:
+        rows.append(ref_acceleration / ACCELERATION_SCALE)
+    n_rows = len(rows) + preview_positions.shape[-2]
+    planar = np.zeros(lead + (n_rows, 3))
+    for j, row in enumerate(rows):
+        planar[..., j, :2] = row
+    planar[..., len(rows):, :2] = (preview_positions - centre[..., None, :]) / POSITION_SCALE
     task_terms = planar @ rotation
     shell_v = qvel[..., layout.shell_qvel]
     joints = np.concatenate([layout.mass_qpos, layout.base_qpos])

@@ -125,7 +125,9 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     ``kp = 500 N/m, kv = 10 N s/m`` (spring bases), in the MJCF.
 
     ## Observation space
-    ``Box(-inf, inf, (n,), float64)``, ``n = 33`` (nominal, spring) or ``41`` (VSS). Vectors are
+    ``Box(-inf, inf, (n,), float64)``, ``n = 33`` (nominal, spring) or ``41`` (VSS) on ``line`` and
+    ``velocity``; 9 fewer on ``goal``, whose reference is a fixed point (no acceleration, no
+    preview). Vectors are
     expressed in the shell frame {C}, so the observation does not depend on the world heading;
     ``observation_structure`` gives the slices.
 
@@ -140,8 +142,8 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     | spring_base_velocity    | 4    | qdot_s (VSS only)                                          | 0.5 m/s    |
     | position_error          | 3    | p_ref - p of the centre, in {C}                            | 0.5 m      |
     | velocity_error          | 3    | v_ref - v of the centre, in {C}                            | 0.2 m/s    |
-    | reference_acceleration  | 3    | a_ref, in {C}                                              | 0.1 m/s^2  |
-    | preview                 | 6    | p_ref(t + 0.5 s) - p and p_ref(t + 1 s) - p, in {C}        | 0.5 m      |
+    | reference_acceleration  | 3    | a_ref, in {C} (not on ``goal``)                            | 0.1 m/s^2  |
+    | preview                 | 6    | p_ref(t + 0.5 s) - p and p_ref(t + 1 s) - p, in {C} (not on ``goal``) | 0.5 m |
     | time_remaining          | 1    | fraction of the task's duration left                       | 1          |
 
     ## Rewards
@@ -269,7 +271,9 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._velocity = np.zeros((frame_skip + 1, n_act))
         self._nominal = {name: getattr(self.model, name).copy() for name in RANDOMIZED_FIELDS}
         self._contact_geoms = np.array([self.model.geom("shell").id, self.model.geom("floor").id])
-        self.observation_structure = observation_blocks(self.servo.moving_bases, len(self.task.preview_steps))
+        self.observation_structure = observation_blocks(
+            self.servo.moving_bases, self.task.moving_reference, len(self.task.preview_steps)
+        )
         size = max(block.stop for block in self.observation_structure.values())
         self.observation_space = spaces.Box(-np.inf, np.inf, (size,), dtype=np.float64)
         self._step = 0
@@ -333,7 +337,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
 
         if self._physics_error:
             energy = step_energy(np.zeros_like(self._force), np.zeros_like(self._velocity), 0.0)
-            obs, error, rewards = self._last_obs, float("nan"), {"tracking": 0.0, "energy": 0.0}
+            obs, error, rewards = self._last_obs.copy(), float("nan"), {"tracking": 0.0, "energy": 0.0}
             success = False
         else:
             energy = step_energy(self._force, self._velocity, self.model.opt.timestep, self.motor_constant)
@@ -413,7 +417,8 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         k = np.minimum(self._step + self._reference_offsets, len(ref.position) - 1)
         return observe(
             self.layout, self.servo.home, self.servo.span, self.data.qpos, self.data.qvel,
-            ref.position[k[0]], ref.velocity[k[0]], ref.acceleration[k[0]], ref.position[k[1:]],
+            ref.position[k[0]], ref.velocity[k[0]],
+            ref.acceleration[k[0]] if self.task.moving_reference else None, ref.position[k[1:]],
             max(0.0, 1.0 - self._step / self._horizon),
         )
 

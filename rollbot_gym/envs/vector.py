@@ -278,7 +278,8 @@ class RollbotVectorEnv(VectorEnv):
         remaining = np.maximum(0.0, 1.0 - self._steps[ids] / self._horizons[ids])
         return observe(
             self.layout, self.servo.home, self.servo.span, self.qpos[ids], self.qvel[ids],
-            rows[:, 0, 0:2], rows[:, 0, 2:4], rows[:, 0, 4:6], rows[:, 1:, 0:2], remaining,
+            rows[:, 0, 0:2], rows[:, 0, 2:4], rows[:, 0, 4:6] if self.tasks[0].moving_reference else None,
+            rows[:, 1:, 0:2], remaining,
         )
 
     def _tracking_error(self, ids: np.ndarray) -> np.ndarray:

@@ -1,0 +1,340 @@
+"""The report's centre-of-mass-shift steering controller (ch. 5) as a baseline policy.
+
+The chain of the report's Figs. 5.5 and 5.1, evaluated from the observation alone:
+
+    outer_loop (5.11) -> offset_for_acceleration (5.6-5.7) -> steering_law (5.4-5.5) -> setpoints
+
+Every vector of the observation is expressed in the shell frame {C}. The outer loop is linear, so
+it can be evaluated in {C} directly; its output is horizontal in the world because its inputs are,
+and so is the offset of the masses' centre it asks for. The steering law in closed form then only
+needs the spokes' shell-frame axes: no Euler angles and no world frame at run time.
+
+Two tunings, :data:`TUNINGS`:
+
+``report``
+    the report's scheme: eq. 5.11 on the shell centre, the inertia about the contact point with
+    the masses frozen at home, ``K_p = 1 s^-2``, ``K_d = 2 s^-1``.
+``improved`` (default)
+    two additions, each measured by ``scripts/reproduce_ch5.py``:
+
+    - *reaction compensation*: pushing the masses forward pushes the shell back. To first order in
+      the offset ``d`` of the masses' centre (world axes, from the shell centre), the angular
+      momentum about the contact point is ``I_c omega + 4 m R e_z x d'``, so the centre moves as
+      ``a = (d - (R/g) d'') / k`` with ``k = I_c / (4 m g R)`` (the report's 5.6-5.7 keep only the
+      first term). The second term is a non-minimum-phase zero at ``sqrt(g/R) = 5.8 rad/s`` that
+      feeds velocity feedback straight back through the masses: it is why gains above
+      ``K_p = 1 s^-2`` ring. The point ``x~ = x + c d`` with ``c = 4 m R^2 / I_c`` obeys
+      ``x~'' = d / k`` exactly in that model, so the outer loop runs on ``x~`` (its reference is
+      ``p_ref + (R/g) a_ref``, with the reference's jerk and snap fitted to the preview);
+    - *servo lead*: the mass servo (a critically damped PD, ``kv`` on the absolute speed) lags a
+      moving setpoint by ``kv / kp`` (63 ms), and the setpoint is held over a control step (half a
+      step on average), so each setpoint leads by ``kv / kp + dt / 2`` along the offset's rate.
+
+    With the reaction removed the loop takes ``K_p = 9 s^-2``, ``K_d = 6 s^-1`` (critically damped
+    at 3 rad/s, half the zero's frequency).
+
+The spring bases of the VSS robot are held at home (action 0), as in the report: with the report's
+7.5 N/m springs against a ~10 N weight no base schedule changes the masses' loads by more than
+about 0.4 N.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from rollbot_gym.analytic import SPOKE_AXES
+from rollbot_gym.params import RobotParams
+
+# Scales of the observation blocks (the table in RollbotEnv's docstring).
+ANGULAR_VELOCITY_SCALE = 1.0  # rad/s
+VELOCITY_SCALE = 0.2  # m/s: centre_velocity, velocity_error
+POSITION_SCALE = 0.5  # m: position_error, preview
+ACCELERATION_SCALE = 0.1  # m/s^2: reference_acceleration
+SPOKE_SPEED_SCALE = 0.5  # m/s: mass_velocity
+
+
+@dataclass(frozen=True)
+class Tuning:
+    """Gains and options of the controller (see the module docstring)."""
+
+    kp: float  # s^-2, position gain of eq. 5.11
+    kd: float  # s^-1, velocity gain of eq. 5.11
+    reaction: bool  # run the outer loop on the reaction-free point x + c d
+    lead: bool  # lead the setpoints by the servo's lag
+
+
+TUNINGS = {
+    "report": Tuning(kp=1.0, kd=2.0, reaction=False, lead=False),
+    "improved": Tuning(kp=9.0, kd=6.0, reaction=True, lead=True),
+}
+
+
+def steering_law(offset: np.ndarray, q_init: float) -> np.ndarray:
+    """Mass displacements that put the masses' centre at ``offset`` from the shell centre, eqs. 5.4-5.5.
+
+    Closed form of the report's four expressions: ``q_i = q_init + 3 p_i . d``, with ``p_i`` and
+    ``d`` in the same frame (here the shell frame, :data:`SPOKE_AXES`). Because the spokes satisfy
+    ``sum p_i = 0`` and ``sum p_i p_i^T = 4/3 I``, the masses' centre ``(1/4) sum q_i p_i`` is
+    exactly ``d`` and ``sum q_i = 4 q_init``; a ``d`` horizontal in the world keeps the centre at
+    the shell centre's height. ``offset``: ``(..., 3)`` m; returns ``(..., 4)`` m.
+    """
+    return q_init + 3.0 * np.asarray(offset) @ SPOKE_AXES.T
+
+
+def steering_law_report(x: float, y: float, alpha: float, beta: float, gamma: float, q_init: float) -> np.ndarray:
+    """The four expressions of eq. 5.5 as printed, in the Z-Y-X Euler angles of the shell.
+
+    ``R = Rz(alpha) Ry(beta) Rx(gamma)``; ``(x, y)`` is the desired world-horizontal offset of
+    the masses' centre (m). Equal to :func:`steering_law` of ``R^T (x, y, 0)``.
+    """
+    sa, ca = np.sin(alpha), np.cos(alpha)
+    sb, cb = np.sin(beta), np.cos(beta)
+    sg, cg = np.sin(gamma), np.cos(gamma)
+    r2, r6 = np.sqrt(2.0), np.sqrt(6.0)
+    q1 = q_init + 3 * x * sa * sg + 3 * ca * (x * sb * cg - y * sg) + 3 * y * sa * sb * cg
+    q2 = (
+        q_init - x * sa * sg + ca * (-x * sb * cg + 2 * r2 * x * cb + y * sg)
+        - y * sa * sb * cg + 2 * r2 * y * sa * cb
+    )
+    q3 = (
+        q_init - x * sa * sg - r6 * x * sa * cg
+        + ca * (-r2 * x * cb + sg * (r6 * x * sb + y) + cg * (r6 * y - x * sb))
+        + r6 * y * sa * sb * sg - y * sa * sb * cg - r2 * y * sa * cb
+    )
+    q4 = (
+        q_init - x * sa * sg + r6 * x * sa * cg
+        - ca * (r6 * x * sb * sg + x * sb * cg + r2 * x * cb - y * sg + r6 * y * cg)
+        - r6 * y * sa * sb * sg - y * sa * sb * cg - r2 * y * sa * cb
+    )
+    return np.array([q1, q2, q3, q4])
+
+
+def contact_inertia(params: RobotParams) -> float:
+    """Inertia ``I_c`` (kg m^2) about a horizontal axis through the contact point, masses at home (5.6).
+
+    Shell: ``I_shell + M R^2`` (5/3 M R^2 for the thin shell). Four points of mass ``m`` at
+    ``R e_z + q p_i``: ``4 m (R^2 + 2/3 q^2)``, the same for every horizontal axis and shell
+    orientation since ``sum p_i = 0`` and ``sum p_i p_i^T = 4/3 I``. The VSS robot's spring bases
+    count the same way at their home.
+    """
+    radius = params.shell_radius
+
+    def points(mass: float, q: float) -> float:
+        return 4.0 * mass * (radius**2 + 2.0 / 3.0 * q**2)
+
+    shell = params.shell_inertia + params.shell_mass * radius**2
+    return shell + points(params.mass, params.mass_home) + points(params.spring_base_mass, params.spring_base_home)
+
+
+def _moment_gain(params: RobotParams) -> float:
+    """``4 m g R`` (N m^2): horizontal acceleration times ``I_c`` per metre of offset (5.3, 5.7)."""
+    return 4.0 * params.mass * -params.gravity[2] * params.shell_radius
+
+
+def offset_for_acceleration(acceleration: np.ndarray, inertia: float, params: RobotParams) -> np.ndarray:
+    """Offset of the masses' centre that rolls the centre at ``acceleration``, eqs. 5.6-5.7.
+
+    The masses' weight about the contact point is ``M = 4 m g e_z x d`` (5.3); with
+    ``M = I_c domega/dt`` (5.6) and rolling, ``a = R domega/dt x e_z`` (5.7 with its typo fixed:
+    ``R`` multiplies), so ``d = I_c a / (4 m g R)``, parallel to ``a``. Any frame, shape ``(..., 3)``.
+    """
+    return inertia * np.asarray(acceleration) / _moment_gain(params)
+
+
+def acceleration_for_offset(offset: np.ndarray, inertia: float, params: RobotParams) -> np.ndarray:
+    """The constant-moment prediction ``a = 4 m g R d / I_c`` (inverse of :func:`offset_for_acceleration`)."""
+    return _moment_gain(params) * np.asarray(offset) / inertia
+
+
+def outer_loop(
+    reference_acceleration: np.ndarray, velocity_error: np.ndarray, position_error: np.ndarray, kp: float, kd: float
+) -> np.ndarray:
+    """Desired acceleration ``a_d = a_ref + K_d (v_ref - v) + K_p (p_ref - p)``, eq. 5.11.
+
+    The report prints the velocity term as ``K_d (v_d - v_d)``; the intended ``v_d - v`` is used.
+    Linear, so valid in any frame, e.g. the shell frame of the observation.
+    """
+    return reference_acceleration + kd * velocity_error + kp * position_error
+
+
+def masses_centre(q: np.ndarray, qdot: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Offset of the masses' centre from the shell centre and its rate in inertial axes, eq. 5.2.
+
+    ``d = (1/4) sum q_i p_i`` and ``d' = (1/4) sum qdot_i p_i + omega x d``, both in {C} (so the
+    rate is that of the world-frame offset, expressed in {C}). ``q``, ``qdot``: ``(..., 4)``;
+    ``omega``: shell angular velocity in {C}, ``(..., 3)``.
+    """
+    offset = np.asarray(q) @ SPOKE_AXES / 4.0
+    return offset, np.asarray(qdot) @ SPOKE_AXES / 4.0 + np.cross(omega, offset)
+
+
+def reference_derivatives(
+    position_error: np.ndarray,
+    reference_velocity: np.ndarray,
+    reference_acceleration: np.ndarray,
+    preview: np.ndarray,
+    horizons: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Jerk and snap of the reference (eq. 5.10 differentiated twice more), fitted to its preview.
+
+    A quartic through the reference's present position, velocity and acceleration and its
+    previewed positions: ``p_ref(t + s) - p = e_p + v_ref s + a_ref s^2/2 + j s^3/6 + c s^4/24``
+    at the horizons ``s_k`` (s). Exact for a cubic reference; for the line's quintic it smooths
+    the jerk's jumps at the start and end of travel over the preview. ``preview``: ``(..., n, 3)``,
+    the others ``(..., 3)``, one frame; returns ``(jerk, snap)``, ``(..., 3)`` each.
+    """
+    s = np.asarray(horizons, dtype=float)[:, None]
+    known = position_error[..., None, :] + reference_velocity[..., None, :] * s + reference_acceleration[..., None, :] * s**2 / 2
+    fit = np.linalg.pinv(np.concatenate([s**3 / 6, s**4 / 24], axis=1))
+    jerk, snap = np.moveaxis(np.einsum("jn,...nk->...jk", fit, preview - known), -2, 0)
+    return jerk, snap
+
+
+def reaction_free_errors(
+    position_error: np.ndarray,
+    velocity_error: np.ndarray,
+    reference_acceleration: np.ndarray,
+    reference_jerk: np.ndarray,
+    offset: np.ndarray,
+    offset_rate: np.ndarray,
+    inertia: float,
+    params: RobotParams,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Position and velocity errors of the point ``x~ = x + c d`` that the masses' reaction leaves alone.
+
+    From the angular momentum about the contact point (5.6 with the masses' relative motion),
+    ``a = (d - (R/g) d'') / k``; hence ``x~'' = d / k`` for ``c = 4 m R^2 / I_c``. Its reference
+    ``p_ref + (R/g) a_ref`` puts the shell centre on ``p_ref`` when ``d = k (a_ref + (R/g) snap)``.
+    ``offset``, ``offset_rate``: the masses' centre and its rate (:func:`masses_centre`), horizontal.
+    """
+    lever = params.shell_radius / -params.gravity[2]  # R / g, s^2
+    c = 4.0 * params.mass * params.shell_radius**2 / inertia
+    return (
+        position_error + lever * reference_acceleration - c * offset,
+        velocity_error + lever * reference_jerk - c * offset_rate,
+    )
+
+
+def horizontal(vector: np.ndarray, up: np.ndarray) -> np.ndarray:
+    """``vector`` without its component along the unit vector ``up``, shape ``(..., 3)``."""
+    return vector - np.sum(vector * up, axis=-1, keepdims=True) * up
+
+
+@dataclass(frozen=True)
+class _Observation:
+    """The observation blocks the controller reads, unscaled to SI, in {C}."""
+
+    up: np.ndarray
+    omega: np.ndarray
+    velocity: np.ndarray  # horizontal part of the centre's velocity
+    q: np.ndarray
+    qdot: np.ndarray
+    position_error: np.ndarray
+    velocity_error: np.ndarray
+    reference_acceleration: np.ndarray
+    preview: np.ndarray  # (..., n, 3)
+
+
+class ComShiftController:
+    """Centre-of-mass-shift steering (report ch. 5) with Stable-Baselines3's ``predict``.
+
+    ``ComShiftController(env, tuning="improved")`` reads from ``env.unwrapped`` the robot's
+    parameters, the control period, the action map of its servo and the observation layout, and
+    from then on acts on observations alone. ``tuning``: a name in :data:`TUNINGS` or a
+    :class:`Tuning`.
+    """
+
+    def __init__(self, env: gym.Env, tuning: str | Tuning = "improved"):
+        base = env.unwrapped
+        self.tuning = TUNINGS[tuning] if isinstance(tuning, str) else tuning
+        self.params: RobotParams = base.params
+        self.inertia = contact_inertia(self.params)
+        self.structure = dict(base.observation_structure)
+        self.horizons = np.array(base.task.preview_steps, dtype=float) * base.dt
+        if self.tuning.reaction and len(self.horizons) < 2:
+            raise ValueError("reaction compensation fits jerk and snap to the preview: it needs two horizons")
+        self._servo = base.servo
+        self._mass_home = base.servo.home[:4].copy()
+        self._mass_span = base.servo.span[:4].copy()
+        self._other_setpoints = base.servo.home[4:].copy()  # spring bases held at home
+        self.lag = float(np.mean(base.servo.kv[:4] / base.servo.kp[:4])) + base.dt / 2.0  # s
+        self.max_offset = float(np.min(self._mass_span)) / 3.0  # m: keeps every |q_i - q_init| in span
+
+    # -- SB3 interface ------------------------------------------------------------------------------
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """Actions for an observation ``(n,)`` or a batch ``(k, n)``: float32 in ``[-1, 1]``, stateless."""
+        return self.act(np.asarray(observation, dtype=np.float64)), state
+
+    # -- the chain -------------------------------------------------------------------------------------
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        """Actions for observations of shape ``(..., n)``."""
+        obs = self._unpack(observation)
+        offset, offset_rate = self._offset(obs)
+        return self.action_for_offset(offset, offset_rate)
+
+    def action_for_offset(self, offset: np.ndarray, offset_rate: np.ndarray) -> np.ndarray:
+        """Actions that put the masses' centre at ``offset`` (m, {C}), moving at ``offset_rate`` (m/s, {C}).
+
+        Steering law (5.4-5.5), led by the servo's lag when the tuning asks for it; spring bases
+        at home. Also the entry point of scripted manoeuvres (the constant moment of sec. 5.2.1).
+        """
+        target = offset + self.lag * offset_rate if self.tuning.lead else offset
+        q = steering_law(target, self.params.mass_home)
+        others = np.broadcast_to(self._other_setpoints, q.shape[:-1] + self._other_setpoints.shape)
+        return self._servo.action_of(np.concatenate([q, others], axis=-1)).astype(np.float32)
+
+    def _unpack(self, observation: np.ndarray) -> _Observation:
+        block = {name: observation[..., sl] for name, sl in self.structure.items()}
+        up = -block["gravity"]
+        return _Observation(
+            up=up,
+            omega=block["angular_velocity"] * ANGULAR_VELOCITY_SCALE,
+            velocity=horizontal(block["centre_velocity"] * VELOCITY_SCALE, up),
+            q=self._mass_home + self._mass_span * block["mass_position"],
+            qdot=block["mass_velocity"] * SPOKE_SPEED_SCALE,
+            position_error=block["position_error"] * POSITION_SCALE,
+            velocity_error=block["velocity_error"] * VELOCITY_SCALE,
+            reference_acceleration=block["reference_acceleration"] * ACCELERATION_SCALE,
+            preview=(block["preview"] * POSITION_SCALE).reshape(observation.shape[:-1] + (-1, 3)),
+        )
+
+    def _offset(self, obs: _Observation) -> tuple[np.ndarray, np.ndarray]:
+        """Desired offset of the masses' centre and its rate, {C}: eqs. 5.11 then 5.6-5.7."""
+        t, params = self.tuning, self.params
+        if not (t.reaction or t.lead):
+            a_d = outer_loop(obs.reference_acceleration, obs.velocity_error, obs.position_error, t.kp, t.kd)
+            offset = self._limited(offset_for_acceleration(a_d, self.inertia, params))
+            return offset, np.zeros_like(offset)
+        jerk, snap = reference_derivatives(
+            obs.position_error, obs.velocity_error + obs.velocity, obs.reference_acceleration, obs.preview, self.horizons
+        )
+        actual, actual_rate = (horizontal(x, obs.up) for x in masses_centre(obs.q, obs.qdot, obs.omega))
+        position_error, velocity_error, a_ref = obs.position_error, obs.velocity_error, obs.reference_acceleration
+        if t.reaction:
+            position_error, velocity_error = reaction_free_errors(
+                position_error, velocity_error, a_ref, jerk, actual, actual_rate, self.inertia, params
+            )
+            a_ref = a_ref + params.shell_radius / -params.gravity[2] * snap
+        a_d = outer_loop(a_ref, velocity_error, position_error, t.kp, t.kd)
+        # Rate of a_d: the reference's jerk, and the errors' rates with the acceleration the masses give now.
+        a_now = acceleration_for_offset(actual, self.inertia, params)
+        a_d_rate = jerk + t.kd * (a_ref - a_now) + t.kp * velocity_error
+        offset = self._limited(offset_for_acceleration(a_d, self.inertia, params))
+        # d/dt of a world-fixed direction seen in {C} rotates with -omega.
+        offset_rate = offset_for_acceleration(a_d_rate, self.inertia, params) - np.cross(obs.omega, offset)
+        return offset, offset_rate
+
+    def _limited(self, offset: np.ndarray) -> np.ndarray:
+        """``offset`` shortened, direction kept, to at most :attr:`max_offset`."""
+        norm = np.linalg.norm(offset, axis=-1, keepdims=True)
+        return offset * np.minimum(1.0, self.max_offset / np.maximum(norm, 1e-12))

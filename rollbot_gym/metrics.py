@@ -1,0 +1,157 @@
+"""Episode metrics shared by every policy: run an episode, score it, aggregate the scores.
+
+:func:`run_episode` steps one (non-vector) environment with any object that has SB3's
+``predict`` (:mod:`rollbot_gym.policies`) and records each step's ``info`` and the shell
+centre's position. :func:`episode_metrics` turns the record into numbers:
+
+======================  ==========================================================================
+``success``             1 if the last step's ``is_success`` holds (the task's own test), else 0
+``physics_error``       1 if the episode ended because the simulation diverged
+``length``              control steps
+``return``              sum of rewards
+``tracking_rms/max``    RMS and maximum of ``tracking_error`` over the steps (m)
+``final_error``         ``tracking_error`` at the last step (m)
+``distance``            path length of the shell centre, from ``qpos[0:2]`` at reset and every step (m)
+``<measure>``           episode total of a per-step energy in ``info`` (J), for each of
+                        :data:`ENERGY_MEASURES`
+``<measure>_per_m``     that total over ``distance`` (J/m); NaN below :data:`MIN_DISTANCE`
+``peak_force``          largest ``|actuator_force|`` of any actuator at any step (N); the env
+                        reports each step's last physics step
+``cost_of_transport``   ``energy / (M g distance)``, ``M`` the robot's total mass, dimensionless
+======================  ==========================================================================
+
+Energy measures: ``work_positive`` (mechanical work of a drive without regeneration),
+``joule_loss`` (motor copper loss), ``work_net`` (signed mechanical work; springs and the
+floor can return energy, so it may be negative) and ``energy``: whatever the environment's
+``energy_model`` charges (``"electrical"`` by default, i.e. positive mechanical plus copper
+loss). Absolute work, ``sum |P| dt``, is not in ``info``: it is ``energy`` in an environment
+made with ``energy_model="absolute_work"``.
+
+:func:`aggregate` gives mean, standard deviation and maximum of each metric over episodes,
+ignoring NaN.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+import numpy as np
+
+from rollbot_gym.policies import Policy
+
+ENERGY_MEASURES = ("work_positive", "joule_loss", "work_net", "energy")
+MIN_DISTANCE = 1e-3  # m: below this, energy per metre and cost of transport are NaN
+STATISTICS = ("mean", "std", "max")
+
+
+@dataclass
+class Episode:
+    """What one episode recorded: per-step info values and the centre and reference paths."""
+
+    seed: int | None
+    total_mass: float  # kg
+    gravity: float  # m/s^2
+    energy_model: str
+    positions: list[np.ndarray] = field(default_factory=list)  # centre (x, y) at reset and each step
+    references: list[np.ndarray] = field(default_factory=list)  # reference point at the same times
+    rewards: list[float] = field(default_factory=list)
+    infos: list[dict] = field(default_factory=list)  # the step infos (not the reset one)
+
+    def series(self, key: str) -> np.ndarray:
+        """One info key over the steps, as an array (``(n,)`` or ``(n, nu)``)."""
+        return np.array([info[key] for info in self.infos], dtype=float)
+
+    @property
+    def path(self) -> np.ndarray:
+        """Centre positions, ``(n + 1, 2)``."""
+        return np.array(self.positions)
+
+    @property
+    def reference_path(self) -> np.ndarray:
+        """Reference points, ``(n + 1, 2)``."""
+        return np.array(self.references)
+
+
+def _observe(env: gym.Env, episode: Episode) -> None:
+    core = env.unwrapped
+    episode.positions.append(core.data.qpos[0:2].copy())
+    episode.references.append(np.asarray(core.reference()["position"], dtype=float))
+
+
+def run_episode(env: gym.Env, policy: Policy, seed: int | None, deterministic: bool = True,
+                options: dict | None = None) -> Episode:
+    """One episode from ``env.reset(seed=seed, options=options)`` to termination or truncation."""
+    core = env.unwrapped
+    observation, _ = env.reset(seed=seed, options=options)
+    episode = Episode(seed, float(core.params.total_mass), float(np.linalg.norm(core.model.opt.gravity)),
+                      core.energy_model)
+    _observe(env, episode)
+    state, start = None, np.array([True])
+    done = False
+    while not done:
+        action, state = policy.predict(observation, state=state, episode_start=start, deterministic=deterministic)
+        observation, reward, terminated, truncated, info = env.step(action)
+        start = np.array([False])
+        episode.rewards.append(float(reward))
+        episode.infos.append(info)
+        _observe(env, episode)
+        done = terminated or truncated
+    return episode
+
+
+def path_length(path: np.ndarray) -> float:
+    """Sum of the segment lengths of a ``(n, 2)`` polyline (m)."""
+    return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+
+
+def _per_distance(value: float, distance: float) -> float:
+    return value / distance if distance >= MIN_DISTANCE else float("nan")
+
+
+def episode_metrics(episode: Episode) -> dict[str, float]:
+    """The numbers of one episode (see the module docstring for names and units)."""
+    if not episode.infos:
+        raise ValueError("the episode has no steps")
+    last = episode.infos[-1]
+    error = episode.series("tracking_error")
+    error = error[np.isfinite(error)]  # NaN on a step that diverged
+    distance = path_length(episode.path)
+    metrics = {
+        "success": float(bool(last["is_success"])),
+        "physics_error": float(bool(last.get("physics_error"))),
+        "length": float(len(episode.infos)),
+        "return": float(np.sum(episode.rewards)),
+        "tracking_rms": float(np.sqrt(np.mean(error**2))) if error.size else float("nan"),
+        "tracking_max": float(error.max()) if error.size else float("nan"),
+        "final_error": float(error[-1]) if error.size else float("nan"),
+        "distance": distance,
+        "peak_force": float(np.abs(episode.series("actuator_force")).max()),
+    }
+    for measure in ENERGY_MEASURES:
+        total = float(episode.series(measure).sum())
+        metrics[measure] = total
+        metrics[f"{measure}_per_m"] = _per_distance(total, distance)
+    weight = episode.total_mass * episode.gravity
+    metrics["cost_of_transport"] = _per_distance(metrics["energy"] / weight, distance)
+    return metrics
+
+
+def _statistics(values: np.ndarray) -> dict[str, float]:
+    finite = values[np.isfinite(values)]
+    if not finite.size:
+        return {name: float("nan") for name in STATISTICS}
+    return {"mean": float(finite.mean()), "std": float(finite.std()), "max": float(finite.max())}
+
+
+def aggregate(per_episode: Sequence[dict[str, float]]) -> dict[str, dict[str, float]]:
+    """Mean, standard deviation and maximum of each metric over episodes, NaN ignored."""
+    if not per_episode:
+        raise ValueError("no episodes to aggregate")
+    return {key: _statistics(np.array([m[key] for m in per_episode], dtype=float)) for key in per_episode[0]}
+
+
+def evaluate(env: gym.Env, policy: Policy, seeds: Iterable[int], deterministic: bool = True) -> list[Episode]:
+    """One episode per seed, in order, each from ``reset(seed=seed)``."""
+    return [run_episode(env, policy, seed, deterministic) for seed in seeds]

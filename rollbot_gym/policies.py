@@ -1,0 +1,213 @@
+"""Policies by name: one registry that turns a spec string into an object with SB3's ``predict``.
+
+Every policy the benchmark scores answers
+``predict(observation, state=None, episode_start=None, deterministic=True) -> (action, state)``
+for one environment's observation, as Stable-Baselines3 models do. A spec names a loader and,
+after a colon, its argument:
+
+========================================  ==========================================================
+``sb3:PATH.zip``                          an SB3 agent; the ``VecNormalize`` statistics saved beside
+                                          it (``PATH_vecnormalize.pkl``) normalise its observations.
+                                          ``{robot}`` and ``{task}`` in PATH are filled in from the
+                                          environment, so one spec covers every robot and task
+``ppo``, ``sac``                          ``sb3:baselines/agents/<algo>_{robot}_{task}.zip``
+``controller``                            ``rollbot_gym.controllers.ComShiftController`` (imported
+                                          when asked for)
+``random``, ``random:SEED``               uniform random actions from a seeded generator
+``rllib:CHECKPOINT``                      ``rollbot_gym.rllib.RllibPolicy.from_checkpoint`` (imported
+                                          when asked for)
+========================================  ==========================================================
+
+:func:`register_loader` adds kinds. A loader that cannot serve an environment (no agent file for
+that robot and task, an optional module missing, spaces that do not match) raises
+:class:`PolicyUnavailable`, which callers may treat as "skip" rather than as a failure.
+"""
+
+from __future__ import annotations
+
+import json
+import pickle
+import warnings
+import zipfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, Protocol
+
+import gymnasium as gym
+import numpy as np
+
+AGENTS_DIR = Path("baselines/agents")
+VECNORMALIZE_SUFFIX = "_vecnormalize.pkl"
+
+
+class Policy(Protocol):
+    """What the benchmark needs of a policy: Stable-Baselines3's ``predict``."""
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]: ...
+
+
+PolicyLoader = Callable[[str, gym.Env], Policy]
+"""Builds a policy for an environment from the part of the spec after the colon ("" if none)."""
+
+
+class PolicyUnavailable(RuntimeError):
+    """A policy cannot be built for this environment here (missing file, module or matching spaces)."""
+
+
+# -- the random policy -----------------------------------------------------------------------------
+class RandomPolicy:
+    """Uniform actions over a Box action space, from its own seeded generator."""
+
+    def __init__(self, action_space: gym.spaces.Box, seed: int = 0):
+        self.low, self.high = action_space.low, action_space.high
+        self.rng = np.random.default_rng(seed)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        batch = np.shape(observation)[:-1]
+        action = self.rng.uniform(self.low, self.high, batch + self.low.shape).astype(self.low.dtype)
+        return action, state
+
+
+def load_random(argument: str, env: gym.Env) -> RandomPolicy:
+    """``random`` or ``random:SEED``."""
+    return RandomPolicy(env.action_space, int(argument) if argument else 0)
+
+
+# -- Stable-Baselines3 agents -----------------------------------------------------------------------
+class SB3Policy:
+    """An SB3 model whose observations go through frozen ``VecNormalize`` statistics first."""
+
+    def __init__(self, model: Any, normalizer: Any | None):
+        self.model = model
+        self.normalizer = normalizer
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        if self.normalizer is not None:
+            observation = self.normalizer.normalize_obs(observation)
+        return self.model.predict(observation, state, episode_start, deterministic)
+
+
+def vecnormalize_path(model_path: str | Path) -> Path:
+    """Where the ``VecNormalize`` statistics of a saved model live.
+
+    ``NAME.zip`` -> ``NAME_vecnormalize.pkl``; for a checkpoint of SB3's ``CheckpointCallback``,
+    ``PREFIX_<n>_steps.zip`` -> ``PREFIX_vecnormalize_<n>_steps.pkl``.
+    """
+    path = Path(model_path)
+    stem = path.name.removesuffix(".zip")
+    head, sep, steps = stem.rpartition("_")
+    prefix, sep2, count = head.rpartition("_")
+    if steps == "steps" and sep and sep2 and count.isdigit():
+        return path.with_name(f"{prefix}_vecnormalize_{count}_steps.pkl")
+    return path.with_name(stem + VECNORMALIZE_SUFFIX)
+
+
+def sb3_algorithm(model_path: str | Path) -> type:
+    """The SB3 algorithm class that saved ``model_path``, read from the policy class in the zip."""
+    import stable_baselines3
+
+    with zipfile.ZipFile(model_path) as archive:
+        data = json.loads(archive.read("data"))
+    module = data["policy_class"]["__module__"]  # e.g. "stable_baselines3.sac.policies"
+    parts = module.split(".")
+    name = parts[1].upper() if len(parts) > 2 and parts[0] == "stable_baselines3" else ""
+    if not hasattr(stable_baselines3, name):
+        raise ValueError(f"{model_path}: policy class from {module!r}, not a stable_baselines3 algorithm")
+    return getattr(stable_baselines3, name)
+
+
+def load_vecnormalize(path: str | Path) -> Any:
+    """Frozen ``VecNormalize`` statistics (no venv attached): observations only, no updates."""
+    with open(path, "rb") as file:
+        normalizer = pickle.load(file)
+    normalizer.training = False
+    normalizer.norm_reward = False
+    return normalizer
+
+
+def load_sb3(argument: str, env: gym.Env) -> SB3Policy:
+    """``sb3:PATH.zip``, PATH possibly holding ``{robot}`` and ``{task}``."""
+    if not argument:
+        raise ValueError("the sb3 spec needs a path: sb3:path/to/model.zip")
+    path = Path(argument.format(robot=env.unwrapped.robot, task=env.unwrapped.task.name))
+    if not path.is_file():
+        raise PolicyUnavailable(f"no agent file {path}")
+    model = sb3_algorithm(path).load(path, device="cpu")
+    for kind, ours, theirs in (("observation", env.observation_space, model.observation_space),
+                               ("action", env.action_space, model.action_space)):
+        if ours.shape != theirs.shape:
+            raise PolicyUnavailable(f"{path} was trained with {kind} shape {theirs.shape}; this env has {ours.shape}")
+    stats = vecnormalize_path(path)
+    if stats.is_file():
+        normalizer = load_vecnormalize(stats)
+    else:
+        warnings.warn(f"no VecNormalize statistics {stats}: {path} gets raw observations", stacklevel=2)
+        normalizer = None
+    return SB3Policy(model, normalizer)
+
+
+# -- policies from modules that may be absent ------------------------------------------------------
+def load_controller(argument: str, env: gym.Env) -> Policy:
+    """``controller``: the centre-of-mass-shift controller of :mod:`rollbot_gym.controllers`."""
+    try:
+        from rollbot_gym.controllers import ComShiftController
+    except ImportError as exc:
+        raise PolicyUnavailable(f"rollbot_gym.controllers.ComShiftController does not import: {exc}") from exc
+    return ComShiftController(env)
+
+
+def load_rllib(argument: str, env: gym.Env) -> Policy:
+    """``rllib:CHECKPOINT``: an RLlib policy behind the adapter of :mod:`rollbot_gym.rllib`."""
+    if not argument:
+        raise ValueError("the rllib spec needs a checkpoint: rllib:path/to/checkpoint")
+    try:
+        from rollbot_gym.rllib import RllibPolicy
+    except ImportError as exc:
+        raise PolicyUnavailable(f"rollbot_gym.rllib.RllibPolicy does not import: {exc}") from exc
+    return RllibPolicy.from_checkpoint(argument)
+
+
+# -- the registry ----------------------------------------------------------------------------------
+LOADERS: dict[str, PolicyLoader] = {
+    "sb3": load_sb3,
+    "random": load_random,
+    "controller": load_controller,
+    "rllib": load_rllib,
+}
+ALIASES: dict[str, str] = {algo: f"sb3:{AGENTS_DIR}/{algo}_{{robot}}_{{task}}.zip" for algo in ("ppo", "sac")}
+
+
+def register_loader(kind: str, loader: PolicyLoader) -> None:
+    """Make ``kind`` or ``kind:ARGUMENT`` a spec that :func:`load_policy` understands."""
+    LOADERS[kind] = loader
+
+
+def split_spec(spec: str) -> tuple[str, str]:
+    """``"kind:argument"`` -> ``(kind, argument)``, after expanding :data:`ALIASES`."""
+    kind, _, argument = ALIASES.get(spec, spec).partition(":")
+    if kind not in LOADERS:
+        raise ValueError(f"unknown policy {spec!r}; kinds are {sorted(LOADERS)}, aliases {sorted(ALIASES)}")
+    return kind, argument
+
+
+def policy_label(spec: str) -> str:
+    """A short name for tables: the alias or kind, or an agent file's stem without the placeholders."""
+    kind, argument = split_spec(spec)
+    if spec in ALIASES or not argument:
+        return spec
+    if kind == "sb3":
+        stem = Path(argument).name.removesuffix(".zip")
+        return stem.replace("_{robot}", "").replace("_{task}", "")
+    return spec
+
+
+def load_policy(spec: str, env: gym.Env) -> Policy:
+    """The policy a spec names, built for ``env`` (raises :class:`PolicyUnavailable` to mean skip)."""
+    kind, argument = split_spec(spec)
+    return LOADERS[kind](argument, env)

@@ -1,0 +1,185 @@
+"""Speed of the environments, side by side in one run: steps per second and ratios.
+
+Measured, each over ``--repeats`` interleaved rounds (medians reported):
+
+- raw physics: ``mujoco.mj_step`` of each robot model for the env's substeps (``frame_skip``);
+- ``env.step`` of each robot (unwrapped, and as ``gym.make`` returns it), and Gymnasium's
+  ``Hopper-v5`` as an outside reference;
+- vector envs of N robots: ``gym.make_vec`` sync and async, SB3 ``DummyVecEnv`` and
+  ``SubprocVecEnv``, and the native batched env (``vector_entry_point``) at several N;
+- memory per robot of the batched env, and SB3 PPO's training throughput on our env and Hopper.
+
+    python scripts/bench_speed.py            # full table (a few minutes)
+    python scripts/bench_speed.py --quick    # fewer repeats and sizes
+
+Ratios are against raw physics (single env) and against ``SyncVectorEnv`` (vector envs), always
+from the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from collections.abc import Callable
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+import rollbot_gym
+from rollbot_gym.robots import ROBOTS, build_model
+
+IDS = {"nominal": "rollbot_gym/RollbotNominal-v0", "spring": "rollbot_gym/RollbotSpring-v0", "vss": "rollbot_gym/RollbotVSS-v0"}
+
+
+def rate(step: Callable[[], None], count: int, calls: int) -> float:
+    """Items per second of ``calls`` calls of ``step``, each advancing ``count`` items."""
+    start = time.perf_counter()
+    for _ in range(calls):
+        step()
+    return count * calls / (time.perf_counter() - start)
+
+
+def raw_physics(robot: str, frame_skip: int) -> Callable[[], None]:
+    model = build_model(robot)
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    return lambda: mujoco.mj_step(model, data, nstep=frame_skip)
+
+
+def single_env(env: gym.Env) -> Callable[[], None]:
+    env.reset(seed=0)
+    action = np.zeros(env.action_space.shape)
+
+    def step():
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
+
+    return step
+
+
+def vector_env(env) -> Callable[[], None]:
+    env.reset(seed=0)
+    action = np.zeros(env.action_space.shape)
+    return lambda: env.step(action)
+
+
+def sb3_vec(env) -> Callable[[], None]:
+    env.reset()
+    action = np.zeros((env.num_envs,) + env.action_space.shape)
+    return lambda: env.step(action)
+
+
+def rss_bytes() -> int:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def memory_per_robot(n: int) -> float:
+    """Resident memory added by a batched env of ``n`` robots, per robot (MiB)."""
+    from rollbot_gym.envs.vector import RollbotVectorEnv
+
+    before = rss_bytes()
+    env = RollbotVectorEnv(n, robot="vss")
+    env.reset(seed=0)
+    env.step(np.zeros(env.action_space.shape))
+    used = rss_bytes() - before
+    env.close()
+    return used / n / 2**20
+
+
+def ppo_fps(env_id: str, n_envs: int, steps: int) -> float:
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+
+    env = make_vec_env(env_id, n_envs=n_envs, seed=0)
+    model = PPO("MlpPolicy", env, n_steps=256, batch_size=256, n_epochs=2, seed=0, device="cpu")
+    start = time.perf_counter()
+    model.learn(steps)
+    fps = steps / (time.perf_counter() - start)
+    env.close()
+    return fps
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repeats and sizes")
+    parser.add_argument("--repeats", type=int, default=None, help="interleaved rounds (default 7, quick 3)")
+    parser.add_argument("--vector-sizes", type=int, nargs="+", default=None, help="N for the vector envs")
+    parser.add_argument("--no-ppo", action="store_true", help="skip the SB3 PPO throughput")
+    args = parser.parse_args(argv)
+    repeats = args.repeats or (3 if args.quick else 7)
+    sizes = args.vector_sizes or ([16, 64] if args.quick else [1, 16, 64, 256])
+    calls = 100 if args.quick else 300
+    gym.register_envs(rollbot_gym)
+    frame_skip = gym.make(IDS["nominal"]).unwrapped.frame_skip
+
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    from rollbot_gym.envs.vector import RollbotVectorEnv
+
+    single: dict[str, Callable[[], None]] = {}
+    for robot in ROBOTS:
+        single[f"raw mj_step x{frame_skip} ({robot})"] = raw_physics(robot, frame_skip)
+        single[f"env.step unwrapped ({robot})"] = single_env(gym.make(IDS[robot]).unwrapped)
+        single[f"gym.make env.step ({robot})"] = single_env(gym.make(IDS[robot]))
+    single["Hopper-v5 env.step"] = single_env(gym.make("Hopper-v5"))
+
+    vector: dict[tuple[str, int], Callable[[], None]] = {}
+    closers = []
+    for n in sizes:
+        batched = RollbotVectorEnv(n, robot="nominal")
+        vector[("batched (vector_entry_point)", n)] = vector_env(batched)
+        sync = gym.make_vec(IDS["nominal"], num_envs=n, vectorization_mode="sync")
+        vector[("gym SyncVectorEnv", n)] = vector_env(sync)
+        closers += [batched, sync]
+        if n <= 64:
+            async_env = gym.make_vec(IDS["nominal"], num_envs=n, vectorization_mode="async")
+            dummy = make_vec_env("rollbot_gym:" + IDS["nominal"], n_envs=n, vec_env_cls=DummyVecEnv)
+            subproc = make_vec_env("rollbot_gym:" + IDS["nominal"], n_envs=n, vec_env_cls=SubprocVecEnv)
+            vector[("gym AsyncVectorEnv", n)] = vector_env(async_env)
+            vector[("SB3 DummyVecEnv", n)] = sb3_vec(dummy)
+            vector[("SB3 SubprocVecEnv", n)] = sb3_vec(subproc)
+            closers += [async_env, dummy, subproc]
+
+    results: dict = {key: [] for key in list(single) + list(vector)}
+    for _ in range(repeats):  # interleave so that load changes hit every entry alike
+        for name, step in single.items():
+            results[name].append(rate(step, 1, calls))
+        for (name, n), step in vector.items():
+            results[(name, n)].append(rate(step, n, max(5, calls // max(1, n // 4))))
+    median = {key: float(np.median(values)) for key, values in results.items()}
+    for env in closers:
+        env.close()
+
+    print(f"## Single environment (env steps/s; {frame_skip} physics steps each; medians of {repeats})\n")
+    print("| what | steps/s | ratio to raw physics | ratio to Hopper-v5 |")
+    print("|---|---|---|---|")
+    hopper = median["Hopper-v5 env.step"]
+    for robot in ROBOTS:
+        raw = median[f"raw mj_step x{frame_skip} ({robot})"]
+        for label in (f"raw mj_step x{frame_skip} ({robot})", f"env.step unwrapped ({robot})", f"gym.make env.step ({robot})"):
+            print(f"| {label} | {median[label]:,.0f} | {median[label] / raw:.2f} | {median[label] / hopper:.2f} |")
+    print(f"| Hopper-v5 env.step | {hopper:,.0f} | | 1.00 |")
+
+    print(f"\n## Vector environments, nominal robot (robot steps/s; medians of {repeats})\n")
+    print("| N | what | robot steps/s | ratio to SyncVectorEnv |")
+    print("|---|---|---|---|")
+    for n in sizes:
+        sync = median[("gym SyncVectorEnv", n)]
+        for (name, size), value in median.items() if False else [(k, v) for k, v in median.items() if isinstance(k, tuple) and k[1] == n]:
+            print(f"| {n} | {name} | {value:,.0f} | {value / sync:.2f} |")
+
+    print(f"\nMemory of the batched env (VSS), per robot at N=64: {memory_per_robot(64):.2f} MiB")
+    if not args.no_ppo:
+        steps = 4096 if args.quick else 16384
+        ours, hop = ppo_fps("rollbot_gym:" + IDS["nominal"], 4, steps), ppo_fps("Hopper-v5", 4, steps)
+        print(f"SB3 PPO ({steps} steps, 4 DummyVecEnv envs, n_steps=256, 2 epochs): "
+              f"rollbot {ours:,.0f} fps, Hopper-v5 {hop:,.0f} fps, ratio {ours / hop:.2f}")
+
+
+if __name__ == "__main__":
+    main()
