@@ -30,6 +30,7 @@ import numpy as np
 import rollbot_gym
 from rollbot_gym.robots import ROBOTS, build_model
 
+MAX_PROCESSES = 8  # N up to which the process-based vector envs are measured
 IDS = {"nominal": "rollbot_gym/RollbotNominal-v0", "spring": "rollbot_gym/RollbotSpring-v0", "vss": "rollbot_gym/RollbotVSS-v0"}
 
 
@@ -111,7 +112,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--no-ppo", action="store_true", help="skip the SB3 PPO throughput")
     args = parser.parse_args(argv)
     repeats = args.repeats or (3 if args.quick else 7)
-    sizes = args.vector_sizes or ([16, 64] if args.quick else [1, 16, 64, 256])
+    sizes = args.vector_sizes or ([8, 64] if args.quick else [1, 8, 64, 256])
     calls = 100 if args.quick else 300
     gym.register_envs(rollbot_gym)
     frame_skip = gym.make(IDS["nominal"]).unwrapped.frame_skip
@@ -136,7 +137,7 @@ def main(argv: list[str] | None = None) -> None:
         sync = gym.make_vec(IDS["nominal"], num_envs=n, vectorization_mode="sync")
         vector[("gym SyncVectorEnv", n)] = vector_env(sync)
         closers += [batched, sync]
-        if n <= 64:
+        if n <= MAX_PROCESSES:  # one process per env: more than a few only thrash a 2-core machine
             async_env = gym.make_vec(IDS["nominal"], num_envs=n, vectorization_mode="async")
             dummy = make_vec_env("rollbot_gym:" + IDS["nominal"], n_envs=n, vec_env_cls=DummyVecEnv)
             subproc = make_vec_env("rollbot_gym:" + IDS["nominal"], n_envs=n, vec_env_cls=SubprocVecEnv)
@@ -170,8 +171,9 @@ def main(argv: list[str] | None = None) -> None:
     print("|---|---|---|---|")
     for n in sizes:
         sync = median[("gym SyncVectorEnv", n)]
-        for (name, size), value in median.items() if False else [(k, v) for k, v in median.items() if isinstance(k, tuple) and k[1] == n]:
-            print(f"| {n} | {name} | {value:,.0f} | {value / sync:.2f} |")
+        for (name, size), value in ((k, v) for k, v in median.items() if isinstance(k, tuple)):
+            if size == n:
+                print(f"| {n} | {name} | {value:,.0f} | {value / sync:.2f} |")
 
     print(f"\nMemory of the batched env (VSS), per robot at N=64: {memory_per_robot(64):.2f} MiB")
     if not args.no_ppo:
