@@ -22,16 +22,23 @@ Two tunings, :data:`TUNINGS`:
       momentum about the contact point is ``I_c omega + 4 m R e_z x d'``, so the centre moves as
       ``a = (d - (R/g) d'') / k`` with ``k = I_c / (4 m g R)`` (the report's 5.6-5.7 keep only the
       first term). The second term is a non-minimum-phase zero at ``sqrt(g/R) = 5.8 rad/s`` that
-      feeds velocity feedback straight back through the masses: it is why gains above
-      ``K_p = 1 s^-2`` ring. The point ``x~ = x + c d`` with ``c = 4 m R^2 / I_c`` obeys
-      ``x~'' = d / k`` exactly in that model, so the outer loop runs on ``x~`` (its reference is
-      ``p_ref + (R/g) a_ref``, with the reference's jerk and snap fitted to the preview);
+      feeds velocity feedback straight back through the masses: it is why gains much above
+      ``K_p = 1 s^-2, K_d = 2 s^-1`` ring (``K_p = 2, K_d = 2.8`` already rings to ~50 mm).
+      The point ``x~ = x + c d`` with ``c = 4 m R^2 / I_c`` obeys ``x~'' = d / k`` exactly in that
+      model, so the outer loop runs on ``x~``, toward ``p_ref + (R/g) a_ref`` (the reference's
+      jerk and snap are fitted to the preview);
     - *servo lead*: the mass servo (a critically damped PD, ``kv`` on the absolute speed) lags a
       moving setpoint by ``kv / kp`` (63 ms), and the setpoint is held over a control step (half a
       step on average), so each setpoint leads by ``kv / kp + dt / 2`` along the offset's rate.
 
     With the reaction removed the loop takes ``K_p = 9 s^-2``, ``K_d = 6 s^-1`` (critically damped
-    at 3 rad/s, half the zero's frequency).
+    at 3 rad/s, half the zero's frequency). On 1 m in 10 s the maximum tracking error drops from
+    1.96 mm (``report``) to 0.47 mm, most of it the first 0.2 s, when the masses leave their
+    randomised initial positions.
+
+Not modelled: the robot's true parameters. With the env's domain randomisation (masses +-10 %)
+the masses' centre at home is off the shell centre by millimetres, a body-fixed bias that a
+proportional loop leaves as an error of about bias / K_p (8-12 mm here, 40-60 mm with ``report``).
 
 The spring bases of the VSS robot are held at home (action 0), as in the report: with the report's
 7.5 N/m springs against a ~10 N weight no base schedule changes the masses' loads by more than
@@ -47,14 +54,14 @@ import gymnasium as gym
 import numpy as np
 
 from rollbot_gym.analytic import SPOKE_AXES
+from rollbot_gym.envs.observation import (
+    ACCELERATION_SCALE,
+    ANGULAR_VELOCITY_SCALE,
+    POSITION_SCALE,
+    SPOKE_SPEED_SCALE,
+    VELOCITY_SCALE,
+)
 from rollbot_gym.params import RobotParams
-
-# Scales of the observation blocks (the table in RollbotEnv's docstring).
-ANGULAR_VELOCITY_SCALE = 1.0  # rad/s
-VELOCITY_SCALE = 0.2  # m/s: centre_velocity, velocity_error
-POSITION_SCALE = 0.5  # m: position_error, preview
-ACCELERATION_SCALE = 0.1  # m/s^2: reference_acceleration
-SPOKE_SPEED_SCALE = 0.5  # m/s: mass_velocity
 
 
 @dataclass(frozen=True)
@@ -63,7 +70,7 @@ class Tuning:
 
     kp: float  # s^-2, position gain of eq. 5.11
     kd: float  # s^-1, velocity gain of eq. 5.11
-    reaction: bool  # run the outer loop on the reaction-free point x + c d
+    reaction: bool  # outer loop on the reaction-free point x + c d, jerk and snap from the preview
     lead: bool  # lead the setpoints by the servo's lag
 
 
@@ -131,7 +138,7 @@ def contact_inertia(params: RobotParams) -> float:
 
 
 def _moment_gain(params: RobotParams) -> float:
-    """``4 m g R`` (N m^2): horizontal acceleration times ``I_c`` per metre of offset (5.3, 5.7)."""
+    """``4 m g R`` (N m): ``I_c`` times the centre's acceleration per metre of offset (5.3, 5.7)."""
     return 4.0 * params.mass * -params.gravity[2] * params.shell_radius
 
 
@@ -183,12 +190,13 @@ def reference_derivatives(
 
     A quartic through the reference's present position, velocity and acceleration and its
     previewed positions: ``p_ref(t + s) - p = e_p + v_ref s + a_ref s^2/2 + j s^3/6 + c s^4/24``
-    at the horizons ``s_k`` (s). Exact for a cubic reference; for the line's quintic it smooths
+    at the horizons ``s_k`` (s). Exact for a reference of degree 4 or less; for the line's quintic it smooths
     the jerk's jumps at the start and end of travel over the preview. ``preview``: ``(..., n, 3)``,
     the others ``(..., 3)``, one frame; returns ``(jerk, snap)``, ``(..., 3)`` each.
     """
     s = np.asarray(horizons, dtype=float)[:, None]
-    known = position_error[..., None, :] + reference_velocity[..., None, :] * s + reference_acceleration[..., None, :] * s**2 / 2
+    p, v, a = (x[..., None, :] for x in (position_error, reference_velocity, reference_acceleration))
+    known = p + v * s + a * s**2 / 2
     fit = np.linalg.pinv(np.concatenate([s**3 / 6, s**4 / 24], axis=1))
     jerk, snap = np.moveaxis(np.einsum("jn,...nk->...jk", fit, preview - known), -2, 0)
     return jerk, snap
@@ -236,7 +244,7 @@ class _Observation:
     position_error: np.ndarray
     velocity_error: np.ndarray
     reference_acceleration: np.ndarray
-    preview: np.ndarray  # (..., n, 3)
+    preview: np.ndarray  # (..., n, 3); n = 0 for a fixed reference point
 
 
 class ComShiftController:
@@ -245,7 +253,8 @@ class ComShiftController:
     ``ComShiftController(env, tuning="improved")`` reads from ``env.unwrapped`` the robot's
     parameters, the control period, the action map of its servo and the observation layout, and
     from then on acts on observations alone. ``tuning``: a name in :data:`TUNINGS` or a
-    :class:`Tuning`.
+    :class:`Tuning`. On a task with a fixed reference point (``goal``: no reference acceleration
+    and no preview in the observation) the reference's acceleration and derivatives are zero.
     """
 
     def __init__(self, env: gym.Env, tuning: str | Tuning = "improved"):
@@ -255,7 +264,7 @@ class ComShiftController:
         self.inertia = contact_inertia(self.params)
         self.structure = dict(base.observation_structure)
         self.horizons = np.array(base.task.preview_steps, dtype=float) * base.dt
-        if self.tuning.reaction and len(self.horizons) < 2:
+        if self.tuning.reaction and len(self.horizons) == 1:
             raise ValueError("reaction compensation fits jerk and snap to the preview: it needs two horizons")
         self._servo = base.servo
         self._mass_home = base.servo.home[:4].copy()
@@ -272,7 +281,10 @@ class ComShiftController:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        """Actions for an observation ``(n,)`` or a batch ``(k, n)``: float32 in ``[-1, 1]``, stateless."""
+        """Actions for an observation ``(n,)`` or a batch ``(k, n)``: float32 in ``[-1, 1]``.
+
+        The controller has no memory: ``state`` is returned as given, ``episode_start`` is unused.
+        """
         return self.act(np.asarray(observation, dtype=np.float64)), state
 
     # -- the chain -------------------------------------------------------------------------------------
@@ -295,6 +307,7 @@ class ComShiftController:
 
     def _unpack(self, observation: np.ndarray) -> _Observation:
         block = {name: observation[..., sl] for name, sl in self.structure.items()}
+        lead = observation.shape[:-1]
         up = -block["gravity"]
         return _Observation(
             up=up,
@@ -304,8 +317,10 @@ class ComShiftController:
             qdot=block["mass_velocity"] * SPOKE_SPEED_SCALE,
             position_error=block["position_error"] * POSITION_SCALE,
             velocity_error=block["velocity_error"] * VELOCITY_SCALE,
-            reference_acceleration=block["reference_acceleration"] * ACCELERATION_SCALE,
-            preview=(block["preview"] * POSITION_SCALE).reshape(observation.shape[:-1] + (-1, 3)),
+            reference_acceleration=block["reference_acceleration"] * ACCELERATION_SCALE
+            if "reference_acceleration" in block else np.zeros(lead + (3,)),
+            preview=(block["preview"] * POSITION_SCALE).reshape(lead + (-1, 3))
+            if "preview" in block else np.zeros(lead + (0, 3)),
         )
 
     def _offset(self, obs: _Observation) -> tuple[np.ndarray, np.ndarray]:
@@ -315,9 +330,13 @@ class ComShiftController:
             a_d = outer_loop(obs.reference_acceleration, obs.velocity_error, obs.position_error, t.kp, t.kd)
             offset = self._limited(offset_for_acceleration(a_d, self.inertia, params))
             return offset, np.zeros_like(offset)
-        jerk, snap = reference_derivatives(
-            obs.position_error, obs.velocity_error + obs.velocity, obs.reference_acceleration, obs.preview, self.horizons
-        )
+        if len(self.horizons):
+            reference_velocity = obs.velocity_error + obs.velocity
+            jerk, snap = reference_derivatives(
+                obs.position_error, reference_velocity, obs.reference_acceleration, obs.preview, self.horizons
+            )
+        else:  # a fixed reference point
+            jerk = snap = np.zeros_like(obs.position_error)
         actual, actual_rate = (horizontal(x, obs.up) for x in masses_centre(obs.q, obs.qdot, obs.omega))
         position_error, velocity_error, a_ref = obs.position_error, obs.velocity_error, obs.reference_acceleration
         if t.reaction:

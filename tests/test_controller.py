@@ -1,0 +1,214 @@
+"""The centre-of-mass-shift controller of ch. 5: its equations, its SB3 interface and its bars."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+import rollbot_gym  # noqa: F401  (registers the environments)
+from rollbot_gym import analytic, controllers
+from rollbot_gym.controllers import (
+    ComShiftController,
+    acceleration_for_offset,
+    contact_inertia,
+    offset_for_acceleration,
+    steering_law,
+    steering_law_report,
+)
+
+NOMINAL = "rollbot_gym/RollbotNominal-v0"
+VSS = "rollbot_gym/RollbotVSS-v0"
+Q_INIT = 0.14
+
+
+def _zyx(alpha: float, beta: float, gamma: float) -> np.ndarray:
+    """The report's convention, R = Rz(alpha) Ry(beta) Rx(gamma)."""
+    ca, sa, cb, sb, cg, sg = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta), np.cos(gamma), np.sin(gamma)
+    rz = np.array([[ca, -sa, 0.0], [sa, ca, 0.0], [0.0, 0.0, 1.0]])
+    ry = np.array([[cb, 0.0, sb], [0.0, 1.0, 0.0], [-sb, 0.0, cb]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cg, -sg], [0.0, sg, cg]])
+    return rz @ ry @ rx
+
+
+def _random_rotation(rng: np.random.Generator) -> np.ndarray:
+    quat = rng.normal(size=4)
+    w, x, y, z = quat / np.linalg.norm(quat)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def test_euler_helper_inverts_the_packages_angles():
+    angles = (0.4, -0.9, 2.1)
+    assert np.allclose(analytic.euler_zyx(_zyx(*angles)), angles)
+
+
+@pytest.mark.parametrize("line", range(4))
+def test_closed_form_steering_law_equals_each_report_expression(line):
+    rng = np.random.default_rng(line)
+    for _ in range(200):
+        alpha, beta, gamma = rng.uniform(-np.pi, np.pi, 3)
+        x, y = rng.uniform(-0.05, 0.05, 2)
+        rotation = _zyx(alpha, beta, gamma)
+        # World form q_i = q_init + 3 (B_p_i . (x, y, 0)), B_p_i = R C_p_i, evaluated in the shell frame.
+        closed = steering_law(rotation.T @ np.array([x, y, 0.0]), Q_INIT)
+        world = Q_INIT + 3.0 * (rotation @ analytic.SPOKE_AXES[line]) @ np.array([x, y, 0.0])
+        report = steering_law_report(x, y, alpha, beta, gamma, Q_INIT)
+        assert closed[line] == pytest.approx(world, abs=1e-12)
+        assert report[line] == pytest.approx(closed[line], abs=1e-12)
+
+
+def test_steering_law_puts_the_masses_centre_on_the_offset():
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        rotation = _random_rotation(rng)
+        centre = np.array([*rng.uniform(-1, 1, 2), 0.29])
+        offset_world = np.array([*rng.uniform(-0.03, 0.03, 2), 0.0])
+        q = steering_law(rotation.T @ offset_world, Q_INIT)
+        masses = analytic.point_positions(centre, rotation, q)
+        assert np.allclose(masses.mean(axis=0) - centre, offset_world, atol=1e-12)  # height stays at the centre
+        assert np.sum(q) == pytest.approx(4 * Q_INIT, abs=1e-12)
+
+
+def test_steering_law_broadcasts_over_leading_dimensions():
+    offsets = np.random.default_rng(2).uniform(-0.02, 0.02, (5, 7, 3))
+    q = steering_law(offsets, Q_INIT)
+    assert q.shape == (5, 7, 4)
+    assert np.allclose(q[2, 3], steering_law(offsets[2, 3], Q_INIT))
+
+
+def test_contact_inertia_is_the_same_about_every_horizontal_axis():
+    """Sum over the actual point masses at home, for random shell orientations and axes."""
+    params = gym.make(VSS).unwrapped.params
+    radius, expected = params.shell_radius, contact_inertia(params)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        rotation = _random_rotation(rng)
+        heading = rng.uniform(0, 2 * np.pi)
+        axis = np.array([np.cos(heading), np.sin(heading), 0.0])
+        centre = np.array([0.0, 0.0, radius])  # contact point at the origin
+        inertia = params.shell_inertia + params.shell_mass * radius**2
+        for mass, q in ((params.mass, params.mass_home), (params.spring_base_mass, params.spring_base_home)):
+            points = analytic.point_positions(centre, rotation, np.full(4, q))
+            inertia += mass * np.sum(np.linalg.norm(np.cross(axis, points), axis=1) ** 2)
+        assert inertia == pytest.approx(expected, rel=1e-12)
+
+
+def test_offset_for_acceleration_inverts_the_constant_moment_prediction():
+    params = gym.make(NOMINAL).unwrapped.params
+    inertia = contact_inertia(params)
+    r, m, g = params.shell_radius, params.mass, 9.81
+    assert inertia == pytest.approx(5 / 3 * params.shell_mass * r**2 + 4 * m * (r**2 + 2 / 3 * Q_INIT**2))
+    offset = np.array([0.010, 0.0, 0.0])
+    predicted = acceleration_for_offset(offset, inertia, params)
+    assert predicted[0] == pytest.approx(4 * m * g * 0.010 * r / inertia)
+    assert predicted[0] == pytest.approx(0.1044, abs=2e-4)  # the report's 10 mm manoeuvre
+    accelerations = np.random.default_rng(4).normal(scale=0.1, size=(10, 3))
+    back = acceleration_for_offset(offset_for_acceleration(accelerations, inertia, params), inertia, params)
+    assert np.allclose(back, accelerations)
+
+
+@pytest.mark.parametrize("env_id", [NOMINAL, VSS])
+@pytest.mark.parametrize("tuning", sorted(controllers.TUNINGS))
+def test_predict_single_and_batched(env_id, tuning):
+    env = gym.make(env_id)
+    controller = ComShiftController(env, tuning)
+    obs, _ = env.reset(seed=0, options={"goal": (0.5, 0.2), "duration": 5.0})
+    batch = [obs]
+    for _ in range(10):
+        action, state = controller.predict(obs)
+        assert state is None
+        assert action.shape == env.action_space.shape and action.dtype == np.float32
+        assert env.action_space.contains(action)
+        obs, *_ = env.step(action)
+        batch.append(obs)
+    batch = np.stack(batch)
+    actions, _ = controller.predict(batch, state=None, episode_start=np.zeros(len(batch), bool))
+    assert actions.shape == (len(batch),) + env.action_space.shape and actions.dtype == np.float32
+    assert np.allclose(actions[-1], controller.predict(batch[-1])[0])
+    wild = np.random.default_rng(5).normal(scale=50.0, size=batch.shape)  # far outside any real state
+    actions, _ = controller.predict(wild)
+    assert np.all(np.abs(actions) <= 1.0) and np.all(np.isfinite(actions))
+    if env_id == VSS:
+        assert np.all(actions[:, 4:] == 0.0)  # spring bases held at home
+
+
+def test_observation_scales_match_the_environment():
+    """The controller unscales observation blocks with its own constants: check them against the state."""
+    env = gym.make(VSS)
+    base = env.unwrapped
+    obs, _ = env.reset(seed=1, options={"goal": (0.6, -0.4), "duration": 5.0})
+    rng = np.random.default_rng(6)
+    for _ in range(40):
+        obs, *_ = env.step(rng.uniform(-0.3, 0.3, env.action_space.shape).astype(np.float32))
+    to_shell, data, block = base.layout.shell_rotation(base.data).T, base.data, base.observation_structure
+    reference = base.reference()
+
+    def planar(v):
+        return to_shell @ np.array([v[0], v[1], 0.0])
+
+    checks = {
+        "angular_velocity": (controllers.ANGULAR_VELOCITY_SCALE, data.qvel[3:6]),
+        "centre_velocity": (controllers.VELOCITY_SCALE, to_shell @ data.qvel[0:3]),
+        "mass_velocity": (controllers.SPOKE_SPEED_SCALE, data.qvel[base.layout.mass_qvel]),
+        "position_error": (controllers.POSITION_SCALE, planar(reference["position"] - data.qpos[0:2])),
+        "velocity_error": (controllers.VELOCITY_SCALE, planar(reference["velocity"] - data.qvel[0:2])),
+        "reference_acceleration": (controllers.ACCELERATION_SCALE, planar(reference["acceleration"])),
+    }
+    for name, (scale, value) in checks.items():
+        assert np.allclose(obs[block[name]] * scale, value, atol=1e-9), name
+    assert np.allclose(base.servo.home[:4] + base.servo.span[:4] * obs[block["mass_position"]],
+                       data.qpos[base.layout.mass_qpos])
+
+
+def test_works_with_evaluate_policy():
+    venv = DummyVecEnv([lambda: Monitor(gym.make(NOMINAL))])
+    venv.seed(0)
+    venv.set_options({"goal": (0.3, 0.1), "duration": 2.0})
+    controller = ComShiftController(venv.envs[0])
+    returns, lengths = evaluate_policy(controller, venv, n_eval_episodes=1, return_episode_rewards=True)
+    assert lengths == [250]  # 2 s of travel + 3 s of settling at 50 Hz
+    assert np.isfinite(returns[0]) and returns[0] > 0
+
+
+def test_straight_line_bar():
+    """1 m at 150 degrees in 10 s (+3 s settling): max error <= 2 mm (0.2 %), final <= 1 mm."""
+    env = gym.make(VSS)
+    controller = ComShiftController(env)
+    heading = np.radians(150.0)
+    obs, _ = env.reset(seed=0, options={"goal": (np.cos(heading), np.sin(heading)), "duration": 10.0})
+    errors = []
+    while True:
+        obs, _, terminated, truncated, info = env.step(controller.predict(obs)[0])
+        assert not terminated, info["physics_error"]
+        errors.append(info["tracking_error"])
+        if truncated:
+            break
+    assert len(errors) == 650
+    assert max(errors) <= 2e-3
+    assert errors[-1] <= 1e-3
+    assert info["is_success"]
+
+
+def test_constant_moment_bar():
+    """10 mm along world +x held for 4 s: the centre accelerates at 4 m g d R / I_c within 2 %."""
+    env = gym.make(NOMINAL)
+    base = env.unwrapped
+    controller = ComShiftController(env)
+    obs, _ = env.reset(seed=0, options={"goal": (1.0, 0.0), "duration": 10.0})
+    offset_world, omega_block = np.array([0.010, 0.0, 0.0]), base.observation_structure["angular_velocity"]
+    time, x = [], []
+    for _ in range(200):
+        offset = base.layout.shell_rotation(base.data).T @ offset_world  # scripted manoeuvre: reads the rotation
+        obs, *_ = env.step(controller.action_for_offset(offset, -np.cross(obs[omega_block], offset)))
+        time.append(base.data.time)
+        x.append(base.data.qpos[0])
+    time, x = np.array(time), np.array(x)
+    fit = time >= 0.5
+    measured = np.polyfit(time[fit], x[fit], 2)[0] * 2
+    predicted = acceleration_for_offset(0.010, contact_inertia(base.params), base.params)
+    assert measured == pytest.approx(predicted, rel=0.02)
