@@ -40,9 +40,17 @@ Not modelled: the robot's true parameters. With the env's domain randomisation (
 the masses' centre at home is off the shell centre by millimetres, a body-fixed bias that a
 proportional loop leaves as an error of about bias / K_p (8-12 mm here, 40-60 mm with ``report``).
 
-The spring bases of the VSS robot are held at home (action 0), as in the report: with the report's
-7.5 N/m springs against a ~10 N weight no base schedule changes the masses' loads by more than
-about 0.4 N.
+Spring bases of the VSS robot, ``spring_bases``:
+
+``home`` (default)
+    held at home (action 0), as in the report. With the report's 7.5 N/m springs against a
+    ~10 N weight, no base schedule changes the masses' loads by more than about 0.4 N.
+``share``
+    placed so that each spoke's weight is split equally between the mass motor and the base
+    motor (:func:`load_sharing_bases`). Copper loss goes as the square of each force, so the
+    holding loss drops to about half. The springs must be stiff enough to carry half a weight
+    within the bases' travel (about 100 N/m or more): on the 1 m line in 10 s with 200 N/m, the
+    electrical energy falls from 16.7 J (nominal robot) to 9.3 J, tracking within 0.6 mm.
 """
 
 from __future__ import annotations
@@ -73,6 +81,8 @@ class Tuning:
     reaction: bool  # outer loop on the reaction-free point x + c d, jerk and snap from the preview
     lead: bool  # lead the setpoints by the servo's lag
 
+
+SPRING_BASE_SCHEDULES = ("home", "share")  # hold the VSS bases at home (the report), or share loads
 
 TUNINGS = {
     "report": Tuning(kp=1.0, kd=2.0, reaction=False, lead=False),
@@ -227,6 +237,22 @@ def reaction_free_errors(
     )
 
 
+def load_sharing_bases(q: np.ndarray, up: np.ndarray, params: RobotParams) -> np.ndarray:
+    """Spring-base positions that split each spoke's static load equally between its two motors.
+
+    With spring force ``s_i = k (q_i - q_s,i - l_s)`` on the VSS robot, the mass motor carries
+    ``G_i + s_i`` and the base motor ``G_s,i - s_i`` (eqs. 3.21, 3.22), where ``G = m g (p_i . up)``
+    is the static weight along the spoke. Copper loss grows as the square of each force, so the
+    spring force ``s_i = (G_s,i - G_i) / 2`` minimises it: both motors then carry half the total,
+    and the copper loss of holding falls to about half that of one motor alone. Returns
+    ``q_s,i = q_i - l_s - s_i / k`` (m); the servo clips it to the bases' range. ``q``: ``(..., 4)``
+    mass positions; ``up``: ``(..., 3)`` the world's vertical in the shell frame.
+    """
+    weight_along = -params.gravity[2] * (np.asarray(up) @ SPOKE_AXES.T)
+    spring = (params.spring_base_mass - params.mass) * weight_along / 2.0
+    return q - params.spring_free_length - spring / params.spring_stiffness
+
+
 def horizontal(vector: np.ndarray, up: np.ndarray) -> np.ndarray:
     """``vector`` without its component along the unit vector ``up``, shape ``(..., 3)``."""
     return vector - np.sum(vector * up, axis=-1, keepdims=True) * up
@@ -257,8 +283,13 @@ class ComShiftController:
     and no preview in the observation) the reference's acceleration and derivatives are zero.
     """
 
-    def __init__(self, env: gym.Env, tuning: str | Tuning = "improved"):
+    def __init__(self, env: gym.Env, tuning: str | Tuning = "improved", spring_bases: str = "home"):
         base = env.unwrapped
+        if spring_bases not in SPRING_BASE_SCHEDULES:
+            raise ValueError(f"unknown spring_bases {spring_bases!r}; expected one of {SPRING_BASE_SCHEDULES}")
+        if spring_bases == "share" and not (base.params.moving_spring_bases and base.params.spring_stiffness > 0):
+            raise ValueError("spring_bases='share' needs the VSS robot with a positive spring_stiffness")
+        self.spring_bases = spring_bases
         self.tuning = TUNINGS[tuning] if isinstance(tuning, str) else tuning
         self.params: RobotParams = base.params
         self.inertia = contact_inertia(self.params)
@@ -292,17 +323,22 @@ class ComShiftController:
         """Actions for observations of shape ``(..., n)``."""
         obs = self._unpack(observation)
         offset, offset_rate = self._offset(obs)
-        return self.action_for_offset(offset, offset_rate)
+        return self.action_for_offset(offset, offset_rate, obs.up)
 
-    def action_for_offset(self, offset: np.ndarray, offset_rate: np.ndarray) -> np.ndarray:
+    def action_for_offset(self, offset: np.ndarray, offset_rate: np.ndarray, up: np.ndarray | None = None) -> np.ndarray:
         """Actions that put the masses' centre at ``offset`` (m, {C}), moving at ``offset_rate`` (m/s, {C}).
 
-        Steering law (5.4-5.5), led by the servo's lag when the tuning asks for it; spring bases
-        at home. Also the entry point of scripted manoeuvres (the constant moment of sec. 5.2.1).
+        Steering law (5.4-5.5), led by the servo's lag when the tuning asks for it. Spring bases
+        at home, or (``spring_bases="share"``) where :func:`load_sharing_bases` puts them, for
+        which ``up`` (the world's vertical in {C}) is needed. Also the entry point of scripted
+        manoeuvres (the constant moment of sec. 5.2.1).
         """
         target = offset + self.lag * offset_rate if self.tuning.lead else offset
         q = steering_law(target, self.params.mass_home)
-        others = np.broadcast_to(self._other_setpoints, q.shape[:-1] + self._other_setpoints.shape)
+        if self.spring_bases == "share":
+            others = load_sharing_bases(q, up, self.params)
+        else:
+            others = np.broadcast_to(self._other_setpoints, q.shape[:-1] + self._other_setpoints.shape)
         return self._servo.action_of(np.concatenate([q, others], axis=-1)).astype(np.float32)
 
     def _unpack(self, observation: np.ndarray) -> _Observation:

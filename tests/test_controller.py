@@ -212,3 +212,35 @@ def test_constant_moment_bar():
     measured = np.polyfit(time[fit], x[fit], 2)[0] * 2
     predicted = acceleration_for_offset(0.010, contact_inertia(base.params), base.params)
     assert measured == pytest.approx(predicted, rel=0.02)
+
+
+def _line_energy(env_id: str, spring_bases: str = "home", **kwargs) -> tuple[float, float]:
+    env = gym.make(env_id, **kwargs)
+    controller = ComShiftController(env, spring_bases=spring_bases)
+    obs, _ = env.reset(seed=3, options={"goal": (0.6, -0.6), "duration": 8.0})
+    energy, worst, done = 0.0, 0.0, False
+    while not done:
+        action, _ = controller.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        energy += info["energy"]
+        worst = max(worst, info["tracking_error"])
+        done = terminated or truncated
+    return energy, worst
+
+
+def test_load_sharing_spring_bases_cut_the_electrical_energy():
+    """Two motors sharing a spoke's weight halve its copper loss (Sum F^2): the VSS robot with
+    stiff springs and the 'share' schedule spends far less than the nominal robot, tracking alike."""
+    nominal, nominal_error = _line_energy("rollbot_gym/RollbotNominal-v0")
+    shared, shared_error = _line_energy("rollbot_gym/RollbotVSS-v0", "share", spring_stiffness=200.0)
+    held, _ = _line_energy("rollbot_gym/RollbotVSS-v0", spring_stiffness=200.0)
+    assert shared <= 0.7 * nominal
+    assert held > nominal  # stiff springs with bases at home only fight the masses
+    assert nominal_error <= 2e-3 and shared_error <= 2e-3
+
+
+def test_load_sharing_needs_the_vss_robot():
+    with pytest.raises(ValueError, match="VSS"):
+        ComShiftController(gym.make("rollbot_gym/RollbotSpring-v0"), spring_bases="share")
+    with pytest.raises(ValueError, match="unknown spring_bases"):
+        ComShiftController(gym.make("rollbot_gym/RollbotVSS-v0"), spring_bases="sometimes")
