@@ -3,13 +3,15 @@
 import gymnasium as gym
 import numpy as np
 import pytest
-from stable_baselines3.common.evaluation import evaluate_policy
-from stable_baselines3.common.monitor import Monitor
-from stable_baselines3.common.vec_env import DummyVecEnv
 
-import rollbot_gym  # noqa: F401  (registers the environments)
-from rollbot_gym import analytic, controllers
-from rollbot_gym.controllers import (
+pytest.importorskip("stable_baselines3", reason="evaluate_policy comes from stable-baselines3 (the train extra)")
+from stable_baselines3.common.evaluation import evaluate_policy  # noqa: E402
+from stable_baselines3.common.monitor import Monitor  # noqa: E402
+from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: E402
+
+import rollbot_gym  # noqa: E402,F401  (registers the environments)
+from rollbot_gym import analytic, controllers  # noqa: E402
+from rollbot_gym.controllers import (  # noqa: E402
     ComShiftController,
     acceleration_for_offset,
     contact_inertia,

@@ -258,6 +258,8 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         MujocoEnv.__init__(
             self, str(asset_path(robot)), frame_skip, observation_space=None, render_mode=render_mode,
             width=width, height=height, camera_name=camera_name,
+            # camera_name=None means the free camera; Gymnasium < 1.4 would pick the "track" camera.
+            camera_id=-1 if camera_name is None else None,
         )
         self.layout = RobotLayout.from_model(self.model)
         self.servo = SetpointServo(self.model, self.params, self.layout)

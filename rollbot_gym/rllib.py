@@ -1,0 +1,249 @@
+"""RLlib helpers: env configuration, episode metrics and an SB3-style adapter for trained policies.
+
+Everything here needs the ``rllib`` extra (``pip install "rollbot-gym[rllib]"``), but importing this
+module does not: Ray, RLlib and torch are imported inside the functions that use them, so the
+package (and its test suite) stays importable where Ray is absent.
+
+- :func:`rllib_env_id` turns ``rollbot_gym/RollbotVSS-v0`` into the ``rollbot_gym:``-prefixed ID
+  that RLlib's env runners hand to ``gymnasium.make_vec``; the prefix makes every worker process,
+  on any node, import (and so register) the package itself.
+- :func:`env_creator` and :func:`register_rllib_env` are the ``tune.register_env`` route instead,
+  for a config that names the env by a short name.
+- ``RollbotMetricsCallback`` (an ``RLlibCallback`` of the new API stack) logs the env's
+  ``episode_energy``, ``tracking_error`` and ``is_success`` as episode metrics beside the return.
+- :class:`RllibPolicy` wraps a trained RLModule behind the ``predict`` of stable-baselines3, so
+  a benchmark written for SB3 models can score an RLlib checkpoint unchanged.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: The episode metrics that ``RollbotMetricsCallback`` logs, each reduced as a mean over the last
+#: ``metrics_num_episodes_for_smoothing`` episodes (as RLlib does for ``episode_return_mean``).
+EPISODE_METRICS = {
+    "episode_energy": "energy the energy model charged over the episode, J (info['episode_energy'] at its end)",
+    "tracking_error": "distance of the centre from the reference, averaged over the episode's steps, m",
+    "tracking_error_final": "that distance at the episode's last valid step, m",
+    "is_success": "fraction of episodes whose last step passed the task's success test",
+    "physics_error": "fraction of episodes that ended because the simulation diverged",
+}
+
+_PREFIX = "rollbot_gym:"
+
+
+def rllib_env_id(env_id: str) -> str:
+    """The ``rollbot_gym:``-prefixed form of a registered ID, which imports the package where it is made.
+
+    Accepts ``"rollbot_gym/RollbotSpring-v0"``, ``"rollbot_gym:rollbot_gym/RollbotSpring-v0"`` or a
+    short name (``"RollbotSpring-v0"``); raises ``ValueError`` for an ID the package does not register.
+    """
+    import rollbot_gym
+
+    name = env_id[len(_PREFIX):] if env_id.startswith(_PREFIX) else env_id
+    if "/" not in name:
+        name = f"rollbot_gym/{name}"
+    if name not in rollbot_gym.ENV_IDS:
+        raise ValueError(f"unknown env {env_id!r}; expected one of {sorted(rollbot_gym.ENV_IDS)}")
+    return _PREFIX + name
+
+
+def env_creator(config: dict[str, Any] | None = None):
+    """Make one env from an RLlib ``env_config``: ``{"env_id": ..., **kwargs for gymnasium.make}``.
+
+    ``env_id`` defaults to the nominal robot; every other key (``task``, ``energy_weight``,
+    ``max_episode_steps``, ...) goes to ``gymnasium.make``. RLlib's ``EnvContext`` extras
+    (``worker_index`` etc.) are attributes, not keys, so they do not reach the env.
+    """
+    import gymnasium as gym
+
+    kwargs = dict(config or {})
+    kwargs.pop("num_envs", None)  # added by RLlib for vector entry points; one env is made here
+    env_id = rllib_env_id(kwargs.pop("env_id", "rollbot_gym/RollbotNominal-v0"))
+    return gym.make(env_id, **kwargs)
+
+
+def register_rllib_env(name: str = "rollbot") -> str:
+    """Register :func:`env_creator` with Ray Tune under ``name`` (call after ``ray.init``) and return it.
+
+    The registration is stored in the cluster, so remote env runners find it too; they still
+    need ``rollbot_gym`` installed.
+    """
+    from ray.tune.registry import register_env
+
+    register_env(name, env_creator)
+    return name
+
+
+# -- episode metrics -------------------------------------------------------------------------------
+
+_SUM, _COUNT, _LAST = "rollbot_tracking_error_sum", "rollbot_tracking_error_count", "rollbot_tracking_error_last"
+
+
+def _smoothing_window(env_runner: Any) -> int:
+    """The window RLlib itself uses for episode metrics, split over the env runners."""
+    config = getattr(env_runner, "config", None)
+    episodes = getattr(config, "metrics_num_episodes_for_smoothing", 100)
+    runners = getattr(config, "num_env_runners", 0) or 1
+    return max(1, int(math.ceil(episodes / runners)))
+
+
+def _record_step(episode: Any) -> None:
+    info = episode.get_infos(-1) or {}
+    error = info.get("tracking_error")
+    if error is None or not np.isfinite(error):  # NaN on a diverged step
+        return
+    data = episode.custom_data
+    data[_SUM] = data.get(_SUM, 0.0) + float(error)
+    data[_COUNT] = data.get(_COUNT, 0) + 1
+    data[_LAST] = float(error)
+
+
+def _episode_metrics(episode: Any) -> dict[str, float]:
+    info = episode.get_infos(-1) or {}
+    data = episode.custom_data
+    metrics = {}
+    if "episode_energy" in info:
+        metrics["episode_energy"] = float(info["episode_energy"])
+    if data.get(_COUNT):
+        metrics["tracking_error"] = data[_SUM] / data[_COUNT]
+        metrics["tracking_error_final"] = data[_LAST]
+    if "is_success" in info:
+        metrics["is_success"] = float(bool(info["is_success"]))
+    if "physics_error" in info:
+        metrics["physics_error"] = float(bool(info["physics_error"]))
+    return metrics
+
+
+def _build_metrics_callback() -> type:
+    from ray.rllib.callbacks.callbacks import RLlibCallback
+
+    class RollbotMetricsCallback(RLlibCallback):
+        """Logs the env's energy, tracking error and success of every finished episode.
+
+        ``on_episode_step`` accumulates the tracking error in ``episode.custom_data`` (which
+        RLlib carries across episode chunks); ``on_episode_end`` logs the metrics of
+        :data:`EPISODE_METRICS` with ``metrics_logger.log_value``. They appear in the training
+        result under ``result["env_runners"]``, next to ``episode_return_mean``.
+        """
+
+        def on_episode_step(self, *, episode: Any, **kwargs: Any) -> None:
+            _record_step(episode)
+
+        def on_episode_end(self, *, episode: Any, env_runner: Any = None, metrics_logger: Any = None,
+                           **kwargs: Any) -> None:
+            if metrics_logger is None:
+                return
+            window = _smoothing_window(env_runner)
+            for key, value in _episode_metrics(episode).items():
+                metrics_logger.log_value(key, value, reduce="mean", window=window)
+
+    RollbotMetricsCallback.__module__ = __name__
+    RollbotMetricsCallback.__qualname__ = "RollbotMetricsCallback"
+    return RollbotMetricsCallback
+
+
+def __getattr__(name: str) -> Any:
+    # The callback class subclasses RLlib's, so it is built on first use; cached in the module so
+    # that pickling it by reference (Ray ships the config to its workers) finds the same object.
+    if name == "RollbotMetricsCallback":
+        cls = _build_metrics_callback()
+        globals()[name] = cls
+        return cls
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+# -- trained policies ------------------------------------------------------------------------------
+
+def _module_checkpoint(path: Path, module_id: str) -> Path:
+    """Find the RLModule folder in an algorithm, learner-group, learner or MultiRLModule checkpoint."""
+    candidates = [
+        path / "learner_group" / "learner" / "rl_module" / module_id,  # Algorithm.save_to_path
+        path / "learner" / "rl_module" / module_id,  # LearnerGroup
+        path / "rl_module" / module_id,  # Learner
+        path / module_id,  # MultiRLModule
+        path,  # the RLModule itself
+    ]
+    for candidate in candidates:  # deepest first: a MultiRLModule folder holds the same files
+        if (candidate / "class_and_ctor_args.pkl").is_file() and any(candidate.glob("module_state*")):
+            return candidate
+    raise FileNotFoundError(f"no RLModule {module_id!r} found in the checkpoint {path}")
+
+
+class RllibPolicy:
+    """A trained RLlib RLModule behind the ``predict`` of stable-baselines3.
+
+    ``predict`` runs the module's inference forward pass (``deterministic=True``: the mean of the
+    action distribution) or its exploration pass (``False``: a sample), then maps the action onto
+    the env's bounds as RLlib's default module-to-env connector does (``normalize_actions``: from
+    [-1, 1] to ``[low, high]``, clipped; the identity on ``rollbot_gym``'s ``Box(-1, 1)``).
+
+    Observations are cast to float32, as RLlib's env-to-module connector does. Connectors added to
+    the training config (an observation filter, frame stacking, ...) are not replayed here: the
+    module must take the env's raw observation, as with RLlib's defaults.
+    """
+
+    def __init__(self, module: Any, normalize_actions: bool = True, clip_actions: bool = False):
+        if module.is_stateful():
+            raise ValueError("RllibPolicy supports stateless RLModules only (no LSTM/attention)")
+        self.module = module
+        self.module.eval()
+        self.observation_space = module.observation_space
+        self.action_space = module.action_space
+        self.normalize_actions = normalize_actions
+        self.clip_actions = clip_actions
+
+    @classmethod
+    def from_checkpoint(cls, path: str | Path, module_id: str | None = None, **kwargs: Any) -> RllibPolicy:
+        """Load the policy from a checkpoint written by ``Algorithm.save_to_path`` (or an RLModule's).
+
+        ``module_id`` defaults to RLlib's ``default_policy``; ``kwargs`` go to the constructor.
+        """
+        from ray.rllib.core import DEFAULT_MODULE_ID
+        from ray.rllib.core.rl_module.rl_module import RLModule
+
+        folder = _module_checkpoint(Path(path).expanduser().resolve(), module_id or DEFAULT_MODULE_ID)
+        return cls(RLModule.from_checkpoint(folder), **kwargs)
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        """The action for one observation, or a batch of them, and ``None`` for the (absent) state."""
+        import torch
+        from ray.rllib.core.columns import Columns
+        from ray.rllib.utils.spaces.space_utils import clip_action, unsquash_action
+
+        obs = np.asarray(observation, dtype=np.float32)
+        shape = self.observation_space.shape
+        single = obs.shape == shape
+        if not single and obs.shape[1:] != shape:
+            raise ValueError(f"observation must have shape {shape} or (n, *{shape}), got {obs.shape}")
+        batch = {Columns.OBS: torch.from_numpy(obs[None] if single else obs)}
+        with torch.no_grad():
+            if deterministic:
+                out = self.module.forward_inference(batch)
+                dist_cls = self.module.get_inference_action_dist_cls()
+            else:
+                out = self.module.forward_exploration(batch)
+                dist_cls = self.module.get_exploration_action_dist_cls()
+            if Columns.ACTIONS in out:
+                action = out[Columns.ACTIONS]
+            else:
+                dist = dist_cls.from_logits(out[Columns.ACTION_DIST_INPUTS])
+                action = (dist.to_deterministic() if deterministic else dist).sample()
+        action = action.cpu().numpy()
+        if self.normalize_actions:
+            action = unsquash_action(action, self.action_space)
+        elif self.clip_actions:
+            action = clip_action(action, self.action_space)
+        dtype = getattr(self.action_space, "dtype", None)
+        action = np.asarray(action, dtype=dtype)
+        return (action[0] if single else action), None
