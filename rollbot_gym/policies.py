@@ -7,7 +7,8 @@ after a colon, its argument:
 
 ========================================  ==========================================================
 ``sb3:PATH.zip``                          an SB3 agent; the ``VecNormalize`` statistics saved beside
-                                          it (``PATH_vecnormalize.pkl``) normalise its observations.
+                                          it (``PATH_vecnormalize.pkl``, or rl-zoo3's
+                                          ``PATH/vecnormalize.pkl``) normalise its observations.
                                           ``{robot}`` and ``{task}`` in PATH are filled in from the
                                           environment, so one spec covers every robot and task
 ``ppo``, ``sac``                          ``sb3:baselines/agents/<algo>_{robot}_{task}.zip``
@@ -15,7 +16,7 @@ after a colon, its argument:
                                           when asked for)
 ``random``, ``random:SEED``               uniform random actions from a seeded generator
 ``rllib:CHECKPOINT``                      ``rollbot_gym.rllib.RllibPolicy.from_checkpoint`` (imported
-                                          when asked for)
+                                          when asked for; placeholders as for ``sb3``)
 ========================================  ==========================================================
 
 :func:`register_loader` adds kinds. A loader that cannot serve an environment (no agent file for
@@ -109,17 +110,21 @@ def vecnormalize_path(model_path: str | Path) -> Path:
 
 
 def sb3_algorithm(model_path: str | Path) -> type:
-    """The SB3 algorithm class that saved ``model_path``, read from the policy class in the zip."""
+    """The SB3 algorithm class that saved ``model_path``, read from the zip's ``data``.
+
+    Off-policy algorithms have policies of their own module (``stable_baselines3.sac.policies``);
+    PPO and A2C share ``stable_baselines3.common.policies`` and differ by PPO's ``clip_range``.
+    """
     import stable_baselines3
 
     with zipfile.ZipFile(model_path) as archive:
         data = json.loads(archive.read("data"))
-    module = data["policy_class"]["__module__"]  # e.g. "stable_baselines3.sac.policies"
-    parts = module.split(".")
-    name = parts[1].upper() if len(parts) > 2 and parts[0] == "stable_baselines3" else ""
-    if not hasattr(stable_baselines3, name):
-        raise ValueError(f"{model_path}: policy class from {module!r}, not a stable_baselines3 algorithm")
-    return getattr(stable_baselines3, name)
+    module = data["policy_class"]["__module__"].split(".")
+    if module[0] != "stable_baselines3" or len(module) < 3:
+        raise ValueError(f"{model_path}: its policy is not from stable_baselines3 ({'.'.join(module)})")
+    if module[1] == "common":
+        return stable_baselines3.PPO if "clip_range" in data else stable_baselines3.A2C
+    return getattr(stable_baselines3, module[1].upper())
 
 
 def load_vecnormalize(path: str | Path) -> Any:
@@ -131,11 +136,16 @@ def load_vecnormalize(path: str | Path) -> Any:
     return normalizer
 
 
+def fill_placeholders(argument: str, env: gym.Env) -> Path:
+    """A path with ``{robot}`` and ``{task}`` replaced by the environment's."""
+    return Path(argument.format(robot=env.unwrapped.robot, task=env.unwrapped.task.name))
+
+
 def load_sb3(argument: str, env: gym.Env) -> SB3Policy:
     """``sb3:PATH.zip``, PATH possibly holding ``{robot}`` and ``{task}``."""
     if not argument:
         raise ValueError("the sb3 spec needs a path: sb3:path/to/model.zip")
-    path = Path(argument.format(robot=env.unwrapped.robot, task=env.unwrapped.task.name))
+    path = fill_placeholders(argument, env)
     if not path.is_file():
         raise PolicyUnavailable(f"no agent file {path}")
     model = sb3_algorithm(path).load(path, device="cpu")
@@ -143,13 +153,12 @@ def load_sb3(argument: str, env: gym.Env) -> SB3Policy:
                                ("action", env.action_space, model.action_space)):
         if ours.shape != theirs.shape:
             raise PolicyUnavailable(f"{path} was trained with {kind} shape {theirs.shape}; this env has {ours.shape}")
-    stats = vecnormalize_path(path)
-    if stats.is_file():
-        normalizer = load_vecnormalize(stats)
-    else:
-        warnings.warn(f"no VecNormalize statistics {stats}: {path} gets raw observations", stacklevel=2)
-        normalizer = None
-    return SB3Policy(model, normalizer)
+    # Ours beside the model, or rl-zoo3's layout: <log>/<env>.zip with <log>/<env>/vecnormalize.pkl.
+    candidates = (vecnormalize_path(path), path.with_suffix("") / "vecnormalize.pkl")
+    stats = next((c for c in candidates if c.is_file()), None)
+    if stats is None:
+        warnings.warn(f"no VecNormalize statistics {candidates[0]}: {path} gets raw observations", stacklevel=2)
+    return SB3Policy(model, load_vecnormalize(stats) if stats else None)
 
 
 # -- policies from modules that may be absent ------------------------------------------------------
@@ -166,11 +175,15 @@ def load_rllib(argument: str, env: gym.Env) -> Policy:
     """``rllib:CHECKPOINT``: an RLlib policy behind the adapter of :mod:`rollbot_gym.rllib`."""
     if not argument:
         raise ValueError("the rllib spec needs a checkpoint: rllib:path/to/checkpoint")
+    path = fill_placeholders(argument, env)
+    if not path.exists():
+        raise PolicyUnavailable(f"no checkpoint {path}")
     try:
         from rollbot_gym.rllib import RllibPolicy
+
+        return RllibPolicy.from_checkpoint(path)  # imports ray
     except ImportError as exc:
-        raise PolicyUnavailable(f"rollbot_gym.rllib.RllibPolicy does not import: {exc}") from exc
-    return RllibPolicy.from_checkpoint(argument)
+        raise PolicyUnavailable(f"RLlib policies need rollbot_gym.rllib and ray: {exc}") from exc
 
 
 # -- the registry ----------------------------------------------------------------------------------
@@ -211,3 +224,18 @@ def load_policy(spec: str, env: gym.Env) -> Policy:
     """The policy a spec names, built for ``env`` (raises :class:`PolicyUnavailable` to mean skip)."""
     kind, argument = split_spec(spec)
     return LOADERS[kind](argument, env)
+
+
+def parse_env_kwargs(items: list[str]) -> dict[str, Any]:
+    """The scripts' ``--env-kwargs key=value ...`` -> dict, each value read as YAML (numbers, booleans, lists)."""
+    if not items:
+        return {}
+    import yaml  # in the "train" extra: needed only when there is something to read
+
+    kwargs = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"--env-kwargs takes key=value pairs, got {item!r}")
+        kwargs[key] = yaml.safe_load(value)
+    return kwargs

@@ -1,0 +1,350 @@
+"""Score policies on the same seeded episodes of every robot and task: table, CSV, JSON, plots.
+
+    python scripts/benchmark.py --policies controller random ppo sac --seeds 0..9 \\
+        --readme baselines/README.md
+
+Each policy (a spec of :mod:`rollbot_gym.policies`: ``controller``, ``random``, ``ppo``, ``sac``,
+``sb3:path/to/agent.zip`` with optional ``{robot}``/``{task}`` placeholders, ``rllib:checkpoint``)
+runs one episode per seed on each robot and task, every episode from ``reset(seed=s)``: all
+policies face the same goals and start orientations. SB3 agents see observations normalised by
+their saved ``VecNormalize`` statistics and act deterministically. A policy that cannot serve a
+robot and task (no agent file for it, an optional module absent) is listed as not scored.
+
+Written to ``--out`` (default ``outputs/benchmark``): ``table.md``; ``results.csv`` (mean, std
+and max of every metric of :mod:`rollbot_gym.metrics` per policy, robot and task);
+``episodes.csv`` (one row per episode); ``results.json`` (all of it, with the settings);
+``trajectory_<task>.png`` (the centre's path over the reference, first seed, each policy and
+robot) and ``energy_per_metre.png``. ``--readme FILE`` rewrites the part of FILE between
+``<!-- benchmark:start -->`` and ``<!-- benchmark:end -->`` with the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import shlex
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import matplotlib
+import numpy as np
+
+import rollbot_gym
+from rollbot_gym.metrics import Episode, aggregate, episode_metrics, evaluate
+from rollbot_gym.policies import PolicyUnavailable, load_policy, parse_env_kwargs, policy_label
+from rollbot_gym.tasks import TASKS
+
+matplotlib.use("Agg")  # files only: no display needed
+import matplotlib.pyplot as plt  # noqa: E402
+
+ENV_IDS = {robot: env_id for env_id, robot in rollbot_gym.ENV_IDS.items()}
+README_START, README_END = "<!-- benchmark:start -->", "<!-- benchmark:end -->"
+
+# Table columns: header, metric, statistic ("mean±std", "mean" or "max"), factor, decimals.
+COLUMNS = (
+    ("success", "success", "mean", 1.0, 2),
+    ("tracking RMS (mm)", "tracking_rms", "mean±std", 1e3, 2),
+    ("tracking max (mm)", "tracking_max", "max", 1e3, 2),
+    ("distance (m)", "distance", "mean", 1.0, 2),
+    ("energy/m (J/m)", "energy_per_m", "mean±std", 1.0, 2),
+    ("positive work/m (J/m)", "work_positive_per_m", "mean", 1.0, 2),
+    ("Joule loss/m (J/m)", "joule_loss_per_m", "mean", 1.0, 2),
+    ("peak force (N)", "peak_force", "max", 1.0, 1),
+    ("CoT", "cost_of_transport", "mean", 1.0, 3),
+    ("return", "return", "mean±std", 1.0, 1),
+)
+
+
+@dataclass
+class Result:
+    """The episodes of one policy on one robot and task."""
+
+    policy: str  # label
+    spec: str
+    robot: str
+    task: str
+    seeds: list[int]
+    metrics: list[dict[str, float]]  # per episode
+    summary: dict[str, dict[str, float]]  # per metric: mean, std, max
+    example: Episode  # the first seed's episode, for the trajectory plot
+
+
+@dataclass
+class Skipped:
+    """A policy that could not be scored on a robot and task, and why."""
+
+    policy: str
+    robot: str
+    task: str
+    reason: str
+
+
+# -- arguments ---------------------------------------------------------------------------------------
+def parse_seeds(items: list[str]) -> list[int]:
+    """Seeds from integers and inclusive ranges: ``["0..4", "10"]`` -> ``[0, 1, 2, 3, 4, 10]``."""
+    seeds: list[int] = []
+    for item in items:
+        first, sep, last = item.partition("..")
+        seeds += list(range(int(first), int(last) + 1)) if sep else [int(item)]
+    if not seeds:
+        raise ValueError("no seeds")
+    return seeds
+
+
+def seed_text(seeds: list[int]) -> str:
+    """``[0, 1, 2, 3]`` -> ``"0..3"``; a list that is not such a range as it is."""
+    if seeds == list(range(seeds[0], seeds[0] + len(seeds))) and len(seeds) > 1:
+        return f"{seeds[0]}..{seeds[-1]}"
+    return ", ".join(map(str, seeds))
+
+
+# -- scoring -----------------------------------------------------------------------------------------
+def unique_labels(specs: list[str]) -> dict[str, str]:
+    """Short table names of the specs; a name that two specs would share is replaced by the specs."""
+    short = {spec: policy_label(spec) for spec in specs}
+    names = list(short.values())
+    return {spec: label if names.count(label) == 1 else spec for spec, label in short.items()}
+
+
+def score(specs: list[str], robots: list[str], tasks: list[str], seeds: list[int],
+          env_kwargs: dict[str, Any]) -> tuple[list[Result], list[Skipped]]:
+    """Every policy on every robot and task, one episode per seed."""
+    results, skipped = [], []
+    labels = unique_labels(specs)
+    for robot in robots:
+        for task in tasks:
+            env = gym.make(ENV_IDS[robot], task=task, **env_kwargs)
+            for spec in specs:
+                label = labels[spec]
+                try:
+                    policy = load_policy(spec, env)
+                except PolicyUnavailable as exc:
+                    skipped.append(Skipped(label, robot, task, str(exc)))
+                    print(f"skipped {label} on {robot}/{task}: {exc}", file=sys.stderr)
+                    continue
+                start = time.perf_counter()
+                episodes = evaluate(env, policy, seeds)
+                metrics = [episode_metrics(episode) for episode in episodes]
+                results.append(Result(label, spec, robot, task, seeds, metrics, aggregate(metrics), episodes[0]))
+                print(f"scored {label} on {robot}/{task}: {len(seeds)} episodes in {time.perf_counter() - start:.1f} s",
+                      file=sys.stderr)
+            env.close()
+    return results, skipped
+
+
+# -- table -------------------------------------------------------------------------------------------
+def _cell(summary: dict[str, dict[str, float]], metric: str, statistic: str, factor: float, decimals: int) -> str:
+    values = summary[metric]
+    if statistic == "mean±std":
+        mean, std = values["mean"] * factor, values["std"] * factor
+        return "n/a" if math.isnan(mean) else f"{mean:.{decimals}f} ± {std:.{decimals}f}"
+    value = values[statistic] * factor
+    return "n/a" if math.isnan(value) else f"{value:.{decimals}f}"
+
+
+def markdown_table(results: list[Result]) -> str:
+    """One row per policy, robot and task."""
+    headers = ["policy", "robot", "task"] + [column[0] for column in COLUMNS]
+    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    for r in results:
+        cells = [r.policy, r.robot, r.task] + [_cell(r.summary, *column[1:]) for column in COLUMNS]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def skipped_lines(skipped: list[Skipped]) -> list[str]:
+    """One line per policy that was not scored somewhere, with where and the first reason."""
+    by_policy: dict[str, list[Skipped]] = {}
+    for s in skipped:
+        by_policy.setdefault(s.policy, []).append(s)
+    lines = []
+    for policy, items in by_policy.items():
+        reasons = {s.reason for s in items}
+        why = items[0].reason if len(reasons) == 1 else f"{items[0].reason} (and the like for the others)"
+        lines.append(f"- `{policy}` on {', '.join(f'{s.robot}/{s.task}' for s in items)}: {why}")
+    return lines
+
+
+def report(results: list[Result], skipped: list[Skipped], command: str, seeds: list[int], energy_model: str) -> str:
+    """The Markdown section: how it was made, the table, what was not scored."""
+    lines = [
+        f"Made by `{command}`: {len(seeds)} episodes per row (seeds {seed_text(seeds)}), the same for every "
+        f"policy; energy model `{energy_model}`. Mean over episodes (± standard deviation); the tracking max "
+        "and peak force columns are the largest over all episodes.",
+        "",
+        markdown_table(results) if results else "(no policy could be scored)",
+    ]
+    if skipped:
+        lines += ["", "Not scored:", *skipped_lines(skipped)]
+    return "\n".join(lines) + "\n"
+
+
+def update_readme(path: Path, section: str) -> None:
+    """Replace what lies between the benchmark markers of ``path`` with ``section``."""
+    text = path.read_text()
+    head, start, rest = text.partition(README_START)
+    _, end, tail = rest.partition(README_END)
+    if not start or not end:
+        raise ValueError(f"{path} lacks the markers {README_START} ... {README_END}")
+    path.write_text(f"{head}{README_START}\n{section}{README_END}{tail}")
+
+
+# -- files -------------------------------------------------------------------------------------------
+def _finite(value: float) -> float | None:
+    return value if math.isfinite(value) else None
+
+
+def write_csv(results: list[Result], out: Path) -> tuple[Path, Path]:
+    """``results.csv`` (statistics per row of the table) and ``episodes.csv`` (one row per episode)."""
+    metrics = list(results[0].summary) if results else []
+    summary_path, episodes_path = out / "results.csv", out / "episodes.csv"
+    with open(summary_path, "w", newline="") as file:
+        writer = csv.writer(file)
+        writer.writerow(["policy", "spec", "robot", "task", "episodes"] + [f"{m}_{s}" for m in metrics
+                                                                           for s in ("mean", "std", "max")])
+        for r in results:
+            writer.writerow([r.policy, r.spec, r.robot, r.task, len(r.seeds)]
+                            + [r.summary[m][s] for m in metrics for s in ("mean", "std", "max")])
+    with open(episodes_path, "w", newline="") as file:
+        writer = csv.writer(file)
+        writer.writerow(["policy", "robot", "task", "seed"] + metrics)
+        for r in results:
+            for seed, values in zip(r.seeds, r.metrics, strict=True):
+                writer.writerow([r.policy, r.robot, r.task, seed] + [values[m] for m in metrics])
+    return summary_path, episodes_path
+
+
+def write_json(results: list[Result], skipped: list[Skipped], settings: dict[str, Any], out: Path) -> Path:
+    """``results.json``: settings, every row's statistics and episodes, what was not scored (NaN -> null)."""
+    rows = [{"policy": r.policy, "spec": r.spec, "robot": r.robot, "task": r.task, "seeds": r.seeds,
+             "summary": {m: {s: _finite(v) for s, v in stats.items()} for m, stats in r.summary.items()},
+             "episodes": [{m: _finite(v) for m, v in values.items()} for values in r.metrics]} for r in results]
+    document = {"settings": settings, "results": rows, "skipped": [vars(s) for s in skipped]}
+    path = out / "results.json"
+    path.write_text(json.dumps(document, indent=2, allow_nan=False))
+    return path
+
+
+# -- plots -------------------------------------------------------------------------------------------
+def _colours(results: list[Result]) -> dict[str, Any]:
+    policies = list(dict.fromkeys(r.policy for r in results))
+    return {policy: plt.get_cmap("tab10")(i % 10) for i, policy in enumerate(policies)}
+
+
+def plot_trajectories(results: list[Result], robots: list[str], tasks: list[str], out: Path) -> list[Path]:
+    """Per task, one panel per robot: each policy's centre path over the reference (first seed)."""
+    colours, paths = _colours(results), []
+    for task in tasks:
+        rows = [r for r in results if r.task == task]
+        if not rows:
+            continue
+        fig, axes = plt.subplots(1, len(robots), figsize=(4.5 * len(robots), 4.5), squeeze=False)
+        for ax, robot in zip(axes[0], robots, strict=True):
+            here = [r for r in rows if r.robot == robot]
+            if here:
+                reference = here[0].example.reference_path
+                ax.plot(reference[:, 0], reference[:, 1], "k--", lw=1.0, label="reference", zorder=3)
+                ax.plot(*reference[-1], "k*", ms=9, zorder=3)  # the goal task's reference is this point alone
+            for r in here:
+                path = r.example.path
+                ax.plot(path[:, 0], path[:, 1], color=colours[r.policy], lw=1.2, label=r.policy)
+                ax.plot(*path[0], "o", color=colours[r.policy], ms=4)
+            ax.set(title=f"{robot} / {task} (seed {rows[0].seeds[0]})", xlabel="x (m)", ylabel="y (m)")
+            ax.set_aspect("equal", adjustable="datalim")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
+        fig.tight_layout()
+        paths.append(out / f"trajectory_{task}.png")
+        fig.savefig(paths[-1], dpi=110)
+        plt.close(fig)
+    return paths
+
+
+def plot_energy(results: list[Result], robots: list[str], tasks: list[str], energy_model: str, out: Path) -> Path:
+    """Bars of energy per metre (mean ± std) per policy and robot, one panel per task."""
+    colours = _colours(results)
+    policies = list(colours)
+    fig, axes = plt.subplots(1, len(tasks), figsize=(4.5 * len(tasks), 3.8), squeeze=False)
+    width = 0.8 / max(len(policies), 1)
+    for ax, task in zip(axes[0], tasks, strict=True):
+        for i, policy in enumerate(policies):
+            stats = [next((r.summary["energy_per_m"] for r in results
+                           if (r.policy, r.robot, r.task) == (policy, robot, task)), None) for robot in robots]
+            mean = [s["mean"] if s else np.nan for s in stats]
+            std = [s["std"] if s else np.nan for s in stats]
+            ax.bar(np.arange(len(robots)) + (i - (len(policies) - 1) / 2) * width, mean, width, yerr=std,
+                   color=colours[policy], label=policy, capsize=2)
+        ax.set_xticks(np.arange(len(robots)), robots)
+        heights = [r.summary["energy_per_m"]["mean"] for r in results if r.task == task]
+        if heights and min(heights) > 0:  # NaN fails the test too: then the scale stays linear
+            ax.set_yscale("log")  # policies differ by orders of magnitude
+        ax.set(title=task, ylabel=f"energy per metre, {energy_model} (J/m)")
+        ax.grid(axis="y", alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    path = out / "energy_per_metre.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+# -- command line ------------------------------------------------------------------------------------
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--policies", nargs="+", default=["controller", "random", "ppo", "sac"],
+                   help="policy specs (default: %(default)s)")
+    p.add_argument("--robots", nargs="+", default=list(ENV_IDS), choices=list(ENV_IDS))
+    p.add_argument("--tasks", nargs="+", default=list(TASKS), choices=list(TASKS))
+    p.add_argument("--seeds", nargs="+", default=["0..9"], help="integers and inclusive ranges A..B (default 0..9)")
+    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="environment arguments for every env, e.g. energy_model=positive_work")
+    p.add_argument("--out", default="outputs/benchmark", help="output folder (default %(default)s)")
+    p.add_argument("--readme", type=Path, help="Markdown file whose benchmark section to rewrite")
+    p.add_argument("--torch-threads", type=int, default=1,
+                   help="torch threads for SB3 agents (default %(default)s: one observation at a time gains "
+                        "nothing from more, and on a busy machine extra threads cost ~10x)")
+    return p
+
+
+def limit_torch_threads(n: int) -> None:
+    """``torch.set_num_threads(n)`` where torch is installed (it is needed for SB3 agents only)."""
+    try:
+        import torch
+    except ImportError:
+        return
+    torch.set_num_threads(n)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    args = parser().parse_args(argv)
+    seeds, env_kwargs = parse_seeds(args.seeds), parse_env_kwargs(args.env_kwargs)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    limit_torch_threads(args.torch_threads)
+    results, skipped = score(args.policies, args.robots, args.tasks, seeds, env_kwargs)
+    energy_model = results[0].example.energy_model if results else str(env_kwargs.get("energy_model", "default"))
+    command = shlex.join(["python", "scripts/benchmark.py", *argv])
+    section = report(results, skipped, command, seeds, energy_model)
+    (out / "table.md").write_text(section)
+    write_csv(results, out)
+    settings = {"command": command, "policies": args.policies, "robots": args.robots, "tasks": args.tasks,
+                "seeds": seeds, "env_kwargs": env_kwargs, "energy_model": energy_model}
+    write_json(results, skipped, settings, out)
+    if results:
+        plot_trajectories(results, args.robots, args.tasks, out)
+        plot_energy(results, args.robots, args.tasks, energy_model, out)
+    if args.readme:
+        update_readme(args.readme, section)
+    print(section)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,377 @@
+"""Train a Stable-Baselines3 agent on a rollbot_gym environment, from an rl-zoo3-style YAML file.
+
+    python scripts/train.py --algo ppo --env-id rollbot_gym/RollbotVSS-v0 --task line \\
+        --seed 0 --out outputs/train/ppo_vss_line --export baselines/agents
+
+The hyperparameter file (default ``baselines/<algo>.yml``) has rl-zoo3's layout: a top-level
+key per env id (or ``default``) holding ``n_timesteps``, ``policy``, ``n_envs``, ``normalize``,
+``policy_kwargs`` (a Python expression in a string; ``nn`` is ``torch.nn``), optionally
+``env_kwargs``, and the algorithm's own arguments; ``lin_<x>`` for ``learning_rate`` or
+``clip_range`` is a linear decay from x to 0. The same file therefore works with
+``python -m rl_zoo3.train --gym-packages rollbot_gym --algo ppo --env rollbot_gym/RollbotVSS-v0
+--conf-file baselines/ppo.yml``.
+
+``n_envs`` copies of the env run in this process (``DummyVecEnv``), or one process each with
+``--vec-env subproc`` (``SubprocVecEnv``, built from the ``"rollbot_gym:..."`` id spelling so
+that forkserver workers register the envs themselves). Observations and rewards are normalised
+by ``VecNormalize`` when the file says ``normalize``; a separate env, its normalisation frozen
+(``training=False``, ``norm_reward=False``) and synced from training, is evaluated every
+``--eval-freq`` steps.
+
+The run folder ``--out`` receives:
+
+- ``<algo>_<robot>_<task>.zip`` and ``<algo>_<robot>_<task>_vecnormalize.pkl``: the final model
+  and its observation/reward normalisation statistics;
+- ``best_model.zip`` (+ ``best_model_vecnormalize.pkl``): the best model of the periodic
+  evaluations, whose results are in ``eval/evaluations.npz``;
+- ``checkpoints/``: models and statistics every ``--checkpoint-freq`` steps;
+- ``tb/``: TensorBoard logs (``tensorboard --logdir <out>/tb``); ``monitor/``: episode logs;
+- ``run.yml``: what was run (arguments, hyperparameters, versions) and how fast.
+
+``--resume MODEL.zip`` loads a model and the statistics beside it and trains on: by default
+until the file's ``n_timesteps`` are done, or ``--timesteps`` more. SAC resumes with an empty
+replay buffer (buffers are not saved: they reach hundreds of MB).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import os
+import resource
+import shutil
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import torch
+import yaml
+from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.utils import LinearSchedule
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
+
+import rollbot_gym
+from rollbot_gym.policies import parse_env_kwargs, sb3_algorithm, vecnormalize_path
+from rollbot_gym.tasks import TASKS
+
+ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC}
+BASELINES = Path(__file__).resolve().parents[1] / "baselines"
+SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")
+EVALUATED = ("policy_kwargs", "replay_buffer_kwargs")  # Python expressions in strings, as in rl-zoo3
+EXPRESSION_NAMES = {"dict": dict, "list": list, "tuple": tuple, "nn": torch.nn, "th": torch}
+MONITOR_KEYS = ("is_success", "episode_energy")  # last-step values: the outcome and the episode total
+EVAL_SEED_OFFSET = 10_000
+
+
+# -- hyperparameters ---------------------------------------------------------------------------------
+@dataclass
+class Hyperparameters:
+    """One section of a hyperparameter file, split by who consumes it."""
+
+    n_timesteps: int
+    n_envs: int
+    normalize: dict[str, Any] | None  # VecNormalize keyword arguments, or None for no normalisation
+    env_kwargs: dict[str, Any]
+    algo_kwargs: dict[str, Any]  # for the algorithm's constructor, policy included
+
+
+def bare_env_id(env_id: str) -> str:
+    """``"module:ns/Name-v0"`` -> ``"ns/Name-v0"``: the id as registered and as keyed in the files."""
+    return env_id.rpartition(":")[2]
+
+
+def importable_env_id(env_id: str) -> str:
+    """The ``"module:ns/Name-v0"`` spelling, so that subprocess workers import the namespace's package."""
+    if ":" in env_id or "/" not in env_id:
+        return env_id
+    namespace = env_id.split("/")[0]
+    return f"{namespace}:{env_id}" if importlib.util.find_spec(namespace) else env_id
+
+
+def read_section(path: Path, env_id: str) -> dict[str, Any]:
+    """The section of a hyperparameter file for ``env_id`` (falling back on ``default``)."""
+    with open(path) as file:
+        sections = yaml.safe_load(file) or {}
+    key = bare_env_id(env_id)
+    if key in sections:
+        return dict(sections[key])
+    if "default" in sections:
+        return dict(sections["default"])
+    raise KeyError(f"{path} has no section {key!r} (nor 'default'); it has {sorted(sections)}")
+
+
+def _schedule(key: str, value: Any) -> Any:
+    if not isinstance(value, str):
+        return value
+    kind, _, start = value.partition("_")
+    if kind != "lin":
+        raise ValueError(f"{key}: {value!r} is not a schedule; use a number or 'lin_<initial value>'")
+    return LinearSchedule(float(start), 0.0, 1.0)
+
+
+def _normalize_kwargs(value: Any, gamma: float | None) -> dict[str, Any] | None:
+    """rl-zoo3's ``normalize``: false, true, a dict or a string holding one -> VecNormalize kwargs."""
+    if not value:
+        return None
+    if isinstance(value, str):
+        value = eval(value, {"__builtins__": {}}, EXPRESSION_NAMES)
+    kwargs = dict(value) if isinstance(value, dict) else {}
+    if gamma is not None:
+        kwargs.setdefault("gamma", gamma)
+    return kwargs
+
+
+def parse_section(section: dict[str, Any]) -> Hyperparameters:
+    """Split a file section into the parts that the envs, the normaliser and the algorithm take."""
+    section = dict(section)
+    n_timesteps = int(section.pop("n_timesteps"))
+    n_envs = int(section.pop("n_envs", 1))
+    normalize = _normalize_kwargs(section.pop("normalize", False), section.get("gamma"))
+    env_kwargs = dict(section.pop("env_kwargs", None) or {})
+    for key in EVALUATED:
+        if isinstance(section.get(key), str):
+            section[key] = eval(section[key], {"__builtins__": {}}, EXPRESSION_NAMES)
+    for key in SCHEDULED:
+        if key in section:
+            section[key] = _schedule(key, section[key])
+    if isinstance(section.get("train_freq"), list):
+        section["train_freq"] = tuple(section["train_freq"])
+    return Hyperparameters(n_timesteps, n_envs, normalize, env_kwargs, section)
+
+
+# -- environments ------------------------------------------------------------------------------------
+def robot_name(env_id: str) -> str:
+    """The robot an env id builds (its registered ``robot`` argument), for file names."""
+    spec = gym.spec(bare_env_id(env_id))
+    return str(spec.kwargs.get("robot") or spec.name.lower())
+
+
+def run_name(algo: str, env_id: str, task: str) -> str:
+    """``<algo>_<robot>_<task>``, the stem of the saved model."""
+    return f"{algo}_{robot_name(env_id)}_{task}"
+
+
+def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], vec_env: str = "dummy",
+              monitor_dir: Path | None = None) -> VecEnv:
+    """``n_envs`` monitored copies; ``SubprocVecEnv`` (one process each) unless ``vec_env="dummy"`` or one env."""
+    cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
+    return make_vec_env(
+        importable_env_id(env_id), n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, vec_env_cls=cls,
+        monitor_dir=str(monitor_dir) if monitor_dir else None, monitor_kwargs={"info_keywords": MONITOR_KEYS},
+    )
+
+
+def normalized(venv: VecEnv, normalize: dict[str, Any] | None, resume_stats: Path | None) -> VecEnv:
+    """Wrap in ``VecNormalize``: fresh, or the statistics of a run being resumed (and updated on)."""
+    if resume_stats is not None:
+        venv = VecNormalize.load(str(resume_stats), venv)
+        venv.training = True
+        return venv
+    return VecNormalize(venv, **normalize) if normalize is not None else venv
+
+
+def eval_envs(env_id: str, seed: int, env_kwargs: dict[str, Any], normalize: bool) -> VecEnv:
+    """One env for evaluation; its ``VecNormalize`` is frozen and EvalCallback copies the training stats in."""
+    venv = make_envs(env_id, 1, seed + EVAL_SEED_OFFSET, env_kwargs, vec_env="dummy")
+    return VecNormalize(venv, training=False, norm_reward=False) if normalize else venv
+
+
+# -- callbacks ---------------------------------------------------------------------------------------
+class SaveVecNormalize(BaseCallback):
+    """Saves the training env's ``VecNormalize`` statistics (run as EvalCallback's on-new-best hook)."""
+
+    def __init__(self, path: Path):
+        super().__init__()
+        self.path = path
+
+    def _on_step(self) -> bool:
+        normalizer = self.model.get_vec_normalize_env()
+        if normalizer is not None:
+            normalizer.save(str(self.path))
+        return True
+
+
+def callbacks(out: Path, name: str, eval_env: VecEnv, n_envs: int, eval_freq: int, eval_episodes: int,
+              checkpoint_freq: int) -> list[BaseCallback]:
+    """Periodic evaluation (keeping the best model) and checkpoints; frequencies in total env steps."""
+    evaluation = EvalCallback(
+        eval_env, n_eval_episodes=eval_episodes, eval_freq=max(eval_freq // n_envs, 1),
+        best_model_save_path=str(out), log_path=str(out / "eval"), deterministic=True,
+        callback_on_new_best=SaveVecNormalize(vecnormalize_path(out / "best_model.zip")),
+    )
+    checkpoints = CheckpointCallback(max(checkpoint_freq // n_envs, 1), str(out / "checkpoints"), name_prefix=name,
+                                     save_vecnormalize=True)
+    return [evaluation, checkpoints]
+
+
+# -- the run -----------------------------------------------------------------------------------------
+def build_model(args: argparse.Namespace, hyper: Hyperparameters, venv: VecEnv, out: Path) -> BaseAlgorithm:
+    """A new model from the hyperparameters, or the one being resumed on the new envs."""
+    algo = ALGOS[args.algo]
+    if args.resume:
+        model = algo.load(args.resume, env=venv, device="cpu", tensorboard_log=str(out / "tb"))
+        model.set_random_seed(args.seed)
+        return model
+    return algo(env=venv, seed=args.seed, device="cpu", tensorboard_log=str(out / "tb"), verbose=args.verbose,
+                **hyper.algo_kwargs)
+
+
+def steps_to_run(args: argparse.Namespace, hyper: Hyperparameters, model: BaseAlgorithm) -> int:
+    """``--timesteps``, or what is left of the file's ``n_timesteps`` (all of it for a new run)."""
+    if args.timesteps is not None:
+        return args.timesteps
+    return max(hyper.n_timesteps - model.num_timesteps, 0)
+
+
+def own_cpu_seconds() -> float:
+    """User + system CPU time of this process so far."""
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
+def worker_cpu_seconds(venv: VecEnv) -> float:
+    """User + system CPU time of the ``SubprocVecEnv`` workers so far (from Linux's /proc; 0 elsewhere).
+
+    The workers are the forkserver's children, not this process's, so ``RUSAGE_CHILDREN`` misses them.
+    """
+    total = 0.0
+    for process in getattr(venv.unwrapped, "processes", []):
+        stat = Path(f"/proc/{process.pid}/stat")
+        if stat.exists():
+            fields = stat.read_text().rpartition(")")[2].split()  # fields from the 3rd (state) on
+            total += (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime, stime
+    return total
+
+
+def versions() -> dict[str, str]:
+    """Versions of the packages that shape a run."""
+    import mujoco
+    import stable_baselines3
+
+    modules = {"rollbot_gym": rollbot_gym, "gymnasium": gym, "mujoco": mujoco, "stable_baselines3": stable_baselines3,
+               "torch": torch}
+    return {"python": sys.version.split()[0], **{name: str(module.__version__) for name, module in modules.items()}}
+
+
+def save_final(model: BaseAlgorithm, out: Path, name: str, export: Path | None) -> list[Path]:
+    """``<name>.zip`` and ``<name>_vecnormalize.pkl`` in ``out`` (and copies in ``export``)."""
+    files = [out / f"{name}.zip"]
+    model.save(files[0])
+    normalizer = model.get_vec_normalize_env()
+    if normalizer is not None:
+        files.append(vecnormalize_path(files[0]))
+        normalizer.save(str(files[1]))
+    if export is not None:
+        export.mkdir(parents=True, exist_ok=True)
+        files += [Path(shutil.copy2(file, export / file.name)) for file in files]
+    return files
+
+
+def env_arguments(args: argparse.Namespace, hyper: Hyperparameters) -> dict[str, Any]:
+    """The file's ``env_kwargs``, then ``--env-kwargs``, then ``--task`` (the task defaults to line)."""
+    kwargs = {"task": "line", **hyper.env_kwargs, **parse_env_kwargs(args.env_kwargs)}
+    if args.task:
+        kwargs["task"] = args.task
+    return kwargs
+
+
+def check_resume(args: argparse.Namespace) -> None:
+    """A model to resume must exist and come from ``--algo``."""
+    if not Path(args.resume).is_file():
+        raise FileNotFoundError(f"--resume {args.resume}: no such model")
+    saved_by = sb3_algorithm(args.resume)
+    if saved_by is not ALGOS[args.algo]:
+        raise ValueError(f"--resume {args.resume} was saved by {saved_by.__name__}, not {args.algo}")
+
+
+def train(args: argparse.Namespace) -> dict[str, Any]:
+    """Run one training; returns the summary also written to ``<out>/run.yml``."""
+    if args.resume:
+        check_resume(args)
+    conf = Path(args.conf) if args.conf else BASELINES / f"{args.algo}.yml"
+    section = read_section(conf, args.env_id)
+    hyper = parse_section(section)
+    n_envs = args.n_envs or hyper.n_envs
+    env_kwargs = env_arguments(args, hyper)
+    name = run_name(args.algo, args.env_id, env_kwargs["task"])
+    out = Path(args.out) if args.out else Path("outputs/train") / name
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(args.torch_threads)
+
+    resume_stats = vecnormalize_path(args.resume) if args.resume and hyper.normalize is not None else None
+    venv = normalized(make_envs(args.env_id, n_envs, args.seed, env_kwargs, args.vec_env, out / "monitor"),
+                      hyper.normalize, resume_stats)
+    eval_env = eval_envs(args.env_id, args.seed, env_kwargs, hyper.normalize is not None)
+    try:
+        model = build_model(args, hyper, venv, out)
+        steps = steps_to_run(args, hyper, model)
+        start_steps, wall, cpu = model.num_timesteps, time.perf_counter(), own_cpu_seconds()
+        if steps > 0:
+            model.learn(steps, callback=callbacks(out, name, eval_env, n_envs, args.eval_freq, args.eval_episodes,
+                                                  args.checkpoint_freq),
+                        tb_log_name=name, reset_num_timesteps=not args.resume, progress_bar=args.progress_bar)
+        wall = time.perf_counter() - wall
+        cpu = own_cpu_seconds() - cpu + worker_cpu_seconds(venv)
+        files = save_final(model, out, name, Path(args.export) if args.export else None)
+    finally:
+        venv.close()
+        eval_env.close()
+    trained = model.num_timesteps - start_steps
+    summary = {
+        "algo": args.algo, "env_id": bare_env_id(args.env_id), "env_kwargs": env_kwargs, "seed": args.seed,
+        "n_envs": n_envs, "vec_env": args.vec_env, "conf": str(conf), "hyperparameters": section,
+        "resumed_from": str(args.resume) if args.resume else None, "total_timesteps": int(model.num_timesteps),
+        "steps_this_run": int(trained), "wall_seconds": round(wall, 2),
+        "steps_per_second": round(trained / wall, 1) if wall > 0 else None,
+        "cpu_minutes": round(cpu / 60, 2), "files": [str(f) for f in files], "versions": versions(),
+    }
+    with open(out / "run.yml", "w") as file:
+        yaml.safe_dump(summary, file, sort_keys=False)
+    return summary
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--algo", choices=sorted(ALGOS), default="ppo")
+    p.add_argument("--env-id", default="rollbot_gym/RollbotNominal-v0",
+                   help=f"a registered id, e.g. {', '.join(rollbot_gym.ENV_IDS)} (default %(default)s)")
+    p.add_argument("--task", choices=TASKS, help="the env's task (default: the file's env_kwargs, else line)")
+    p.add_argument("--timesteps", type=int, help="env steps to train (default: the file's n_timesteps, or what is "
+                   "left of them when resuming)")
+    p.add_argument("--n-envs", type=int, help="parallel envs (default: the file's n_envs)")
+    p.add_argument("--vec-env", choices=("dummy", "subproc"), default="dummy",
+                   help="all envs in this process, or one process each (SubprocVecEnv). Default %(default)s: on 2 "
+                        "cores with 2 envs the pipes cost more than the parallel stepping gains (measured: PPO "
+                        "1315 vs 941 steps/s); subproc pays with more cores and envs")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", help="run folder (default outputs/train/<algo>_<robot>_<task>)")
+    p.add_argument("--conf", help="hyperparameter file (default baselines/<algo>.yml)")
+    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="environment arguments, e.g. energy_weight=5 energy_model=positive_work")
+    p.add_argument("--resume", help="model .zip to continue training (its VecNormalize stats are loaded too)")
+    p.add_argument("--export", help="also copy the final model and stats here, e.g. baselines/agents")
+    p.add_argument("--eval-freq", type=int, default=25_000, help="env steps between evaluations")
+    p.add_argument("--eval-episodes", type=int, default=5)
+    p.add_argument("--checkpoint-freq", type=int, default=100_000, help="env steps between checkpoints")
+    p.add_argument("--torch-threads", type=int, default=1, help="torch threads in this process (default %(default)s)")
+    p.add_argument("--no-progress-bar", dest="progress_bar", action="store_false")
+    p.add_argument("--verbose", type=int, default=0)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    summary = train(parser().parse_args(argv))
+    print(f"{summary['steps_this_run']} steps in {summary['wall_seconds']} s "
+          f"({summary['steps_per_second']} steps/s, {summary['cpu_minutes']} CPU-min); "
+          f"saved {', '.join(summary['files'])}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

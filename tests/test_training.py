@@ -1,0 +1,275 @@
+"""Smoke tests of the training and benchmark tooling: tiny runs, real files, sane numbers."""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("stable_baselines3")
+
+import rollbot_gym  # noqa: E402
+from rollbot_gym.metrics import ENERGY_MEASURES, Episode, aggregate, episode_metrics, run_episode  # noqa: E402
+from rollbot_gym.policies import (  # noqa: E402
+    AGENTS_DIR,
+    PolicyUnavailable,
+    RandomPolicy,
+    load_policy,
+    parse_env_kwargs,
+    policy_label,
+    split_spec,
+    vecnormalize_path,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+NOMINAL = "rollbot_gym/RollbotNominal-v0"
+TINY_PPO = {
+    NOMINAL: {
+        "n_timesteps": 2048, "policy": "MlpPolicy", "n_envs": 2, "normalize": True, "n_steps": 512,
+        "batch_size": 256, "n_epochs": 2, "learning_rate": "lin_0.0003", "policy_kwargs": "dict(net_arch=[32, 32])",
+    }
+}
+TINY_SAC = {
+    NOMINAL: {
+        "n_timesteps": 300, "policy": "MlpPolicy", "n_envs": 1, "normalize": "{'norm_obs': True, 'norm_reward': False}",
+        "buffer_size": 1000, "learning_starts": 100, "batch_size": 32, "policy_kwargs": "dict(net_arch=[32, 32])",
+    }
+}
+QUIET = ["--vec-env", "dummy", "--no-progress-bar", "--eval-episodes", "1"]
+
+
+def script(name: str):
+    """A module of ``scripts/`` (not a package), loaded from its file."""
+    spec = importlib.util.spec_from_file_location(f"rollbot_script_{name}", ROOT / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+train = script("train")
+benchmark = script("benchmark")
+
+
+def write_conf(folder: Path, sections: dict) -> Path:
+    path = folder / "conf.yml"
+    path.write_text(yaml.safe_dump(sections))
+    return path
+
+
+@pytest.fixture(scope="module")
+def ppo_run(tmp_path_factory) -> Path:
+    """A run folder of 2048 PPO steps on 2 envs, evaluated and checkpointed every 1024 steps, exported
+    to ``<run>/project/baselines/agents`` as it would be to the project's."""
+    out = tmp_path_factory.mktemp("ppo")
+    conf = write_conf(out, TINY_PPO)
+    train.main(["--algo", "ppo", "--env-id", NOMINAL, "--task", "line", "--conf", str(conf), "--out", str(out),
+                "--eval-freq", "1024", "--checkpoint-freq", "1024", "--export", str(out / "project" / AGENTS_DIR),
+                *QUIET])
+    return out
+
+
+# -- training ------------------------------------------------------------------------------------------
+def test_ppo_run_writes_model_stats_logs_and_checkpoints(ppo_run):
+    for name in ("ppo_nominal_line.zip", "ppo_nominal_line_vecnormalize.pkl", "best_model.zip",
+                 "best_model_vecnormalize.pkl", "eval/evaluations.npz", "run.yml",
+                 "checkpoints/ppo_nominal_line_1024_steps.zip",
+                 "checkpoints/ppo_nominal_line_vecnormalize_1024_steps.pkl"):
+        assert (ppo_run / name).is_file(), name
+    assert any((ppo_run / "tb").rglob("events.out.tfevents.*"))
+    assert len(list((ppo_run / "monitor").glob("*.monitor.csv"))) == 2
+    summary = yaml.safe_load((ppo_run / "run.yml").read_text())
+    assert summary["total_timesteps"] == 2048 and summary["steps_per_second"] > 0
+    assert summary["env_kwargs"] == {"task": "line"} and summary["n_envs"] == 2
+
+
+def test_saved_agent_loads_with_frozen_stats_and_acts_deterministically(ppo_run):
+    env = gym.make(NOMINAL, task="line")
+    policy = load_policy(f"sb3:{ppo_run}/ppo_{{robot}}_{{task}}.zip", env)
+    assert policy.normalizer is not None and not policy.normalizer.training
+    assert policy.normalizer.obs_rms.count > 2048  # the statistics of the training steps
+    obs, _ = env.reset(seed=0)
+    first, _ = policy.predict(obs)
+    second, _ = policy.predict(obs)
+    assert first.shape == env.action_space.shape and np.array_equal(first, second)
+    assert env.action_space.contains(first.astype(np.float32))
+    env.close()
+
+
+def test_exported_agent_is_what_the_ppo_alias_loads(ppo_run, monkeypatch):
+    exported = ppo_run / "project" / AGENTS_DIR
+    assert sorted(p.name for p in exported.iterdir()) == ["ppo_nominal_line.zip", "ppo_nominal_line_vecnormalize.pkl"]
+    monkeypatch.chdir(ppo_run / "project")  # the alias reads baselines/agents/ of the working directory
+    policy = load_policy("ppo", gym.make(NOMINAL, task="line"))
+    assert policy.normalizer is not None
+    with pytest.raises(PolicyUnavailable, match="ppo_nominal_goal.zip"):
+        load_policy("ppo", gym.make(NOMINAL, task="goal"))
+
+
+def test_resume_refuses_another_algorithm(ppo_run):
+    args = train.parser().parse_args(["--algo", "sac", "--resume", str(ppo_run / "ppo_nominal_line.zip")])
+    with pytest.raises(ValueError, match="saved by PPO, not sac"):
+        train.check_resume(args)
+
+
+def test_resume_continues_model_and_stats(ppo_run, tmp_path):
+    model = ppo_run / "ppo_nominal_line.zip"
+    train.main(["--algo", "ppo", "--env-id", NOMINAL, "--conf", str(write_conf(tmp_path, TINY_PPO)),
+                "--out", str(tmp_path), "--resume", str(model), "--timesteps", "512", *QUIET])
+    summary = yaml.safe_load((tmp_path / "run.yml").read_text())
+    assert summary["resumed_from"] == str(model)
+    assert summary["total_timesteps"] >= 2048 + 512  # counted on from the saved model
+    old = load_policy(f"sb3:{model}", gym.make(NOMINAL)).normalizer.obs_rms.count
+    new = load_policy(f"sb3:{tmp_path}/ppo_nominal_line.zip", gym.make(NOMINAL)).normalizer.obs_rms.count
+    assert new > old
+
+
+def test_subprocess_envs_step():
+    venv = train.make_envs(NOMINAL, 2, seed=0, env_kwargs={"task": "goal"}, vec_env="subproc")
+    try:
+        assert isinstance(venv, train.SubprocVecEnv) and venv.num_envs == 2
+        obs = venv.reset()
+        for _ in range(3):
+            obs, reward, done, info = venv.step(np.zeros((2,) + venv.action_space.shape))
+        assert obs.shape == (2,) + venv.observation_space.shape and np.isfinite(obs).all()
+        assert reward.shape == (2,) and not done.any() and "tracking_error" in info[0]
+    finally:
+        venv.close()
+
+
+def test_sac_smoke(tmp_path):
+    train.main(["--algo", "sac", "--env-id", NOMINAL, "--conf", str(write_conf(tmp_path, TINY_SAC)),
+                "--out", str(tmp_path), "--eval-freq", "100000", *QUIET])
+    env = gym.make(NOMINAL)
+    policy = load_policy(f"sb3:{tmp_path}/sac_nominal_line.zip", env)
+    assert type(policy.model).__name__ == "SAC"
+    action, _ = policy.predict(env.reset(seed=1)[0])
+    assert env.action_space.contains(action.astype(np.float32))
+
+
+@pytest.mark.parametrize("algo", sorted(train.ALGOS))
+def test_hyperparameter_files_build_a_model_for_every_env(algo):
+    for env_id in rollbot_gym.ENV_IDS:
+        hyper = train.parse_section(train.read_section(ROOT / "baselines" / f"{algo}.yml", env_id))
+        venv = train.make_envs(env_id, 1, seed=0, env_kwargs=hyper.env_kwargs, vec_env="dummy")
+        model = train.ALGOS[algo](env=venv, device="cpu", **hyper.algo_kwargs)
+        assert model.observation_space.shape == venv.observation_space.shape
+        assert hyper.n_timesteps > 0 and hyper.n_envs >= 1 and hyper.normalize is not None
+        venv.close()
+
+
+def test_hyperparameter_parsing_follows_rl_zoo3():
+    hyper = train.parse_section({"n_timesteps": 1e3, "policy": "MlpPolicy", "normalize": "dict(norm_reward=False)",
+                                 "gamma": 0.98, "learning_rate": "lin_0.001", "train_freq": [1, "episode"],
+                                 "policy_kwargs": "dict(net_arch=[8], activation_fn=nn.ReLU)",
+                                 "env_kwargs": {"task": "goal"}})
+    assert hyper.n_timesteps == 1000 and hyper.n_envs == 1 and hyper.env_kwargs == {"task": "goal"}
+    assert hyper.normalize == {"norm_reward": False, "gamma": 0.98}
+    assert hyper.algo_kwargs["learning_rate"](0.5) == pytest.approx(0.0005)
+    assert hyper.algo_kwargs["train_freq"] == (1, "episode")
+    assert hyper.algo_kwargs["policy_kwargs"]["activation_fn"].__name__ == "ReLU"
+    assert parse_env_kwargs(["energy_weight=5", "energy_model=positive_work"]) == {
+        "energy_weight": 5, "energy_model": "positive_work"}
+    assert train.importable_env_id(NOMINAL) == "rollbot_gym:" + NOMINAL
+    assert train.run_name("sac", "rollbot_gym:rollbot_gym/RollbotVSS-v0", "goal") == "sac_vss_goal"
+
+
+# -- policies and metrics ------------------------------------------------------------------------------
+def test_policy_specs():
+    assert split_spec("ppo") == ("sb3", "baselines/agents/ppo_{robot}_{task}.zip")
+    assert split_spec("random:3") == ("random", "3")
+    with pytest.raises(ValueError, match="unknown policy"):
+        split_spec("nonsense:x")
+    assert policy_label("sb3:a/b/sac_{robot}_{task}.zip") == "sac" and policy_label("controller") == "controller"
+    assert benchmark.unique_labels(["ppo", "sb3:x/ppo_{robot}_{task}.zip"]) == {
+        "ppo": "ppo", "sb3:x/ppo_{robot}_{task}.zip": "sb3:x/ppo_{robot}_{task}.zip"}
+    assert vecnormalize_path("a/ppo_vss_line.zip") == Path("a/ppo_vss_line_vecnormalize.pkl")
+    assert vecnormalize_path("c/ppo_vss_line_2048_steps.zip") == Path("c/ppo_vss_line_vecnormalize_2048_steps.pkl")
+    with pytest.raises(PolicyUnavailable, match="no agent file"):
+        load_policy("sb3:/nonexistent/ppo_{robot}_{task}.zip", gym.make(NOMINAL))
+    assert benchmark.parse_seeds(["0..3", "7"]) == [0, 1, 2, 3, 7] and benchmark.seed_text([2, 3, 4]) == "2..4"
+
+
+def test_episode_metrics_on_a_made_up_episode():
+    episode = Episode(seed=0, total_mass=10.0, gravity=10.0, energy_model="electrical")
+    episode.positions = [np.array([0.0, 0.0]), np.array([3.0, 4.0]), np.array([3.0, 4.0])]  # 5 m, then still
+    episode.references = [np.zeros(2)] * 3
+    episode.rewards = [1.0, 2.0]
+    step = {"work_positive": 2.0, "joule_loss": 3.0, "work_net": -1.0, "energy": 5.0, "is_success": False,
+            "physics_error": "", "actuator_force": np.array([1.0, -7.0])}
+    episode.infos = [{**step, "tracking_error": 0.3}, {**step, "tracking_error": 0.4, "is_success": True}]
+    m = episode_metrics(episode)
+    assert m["success"] == 1.0 and m["length"] == 2 and m["return"] == 3.0 and m["distance"] == 5.0
+    assert m["tracking_rms"] == pytest.approx(np.sqrt((0.09 + 0.16) / 2)) and m["tracking_max"] == 0.4
+    assert m["energy"] == 10.0 and m["energy_per_m"] == 2.0 and m["work_net_per_m"] == -0.4
+    assert m["peak_force"] == 7.0 and m["cost_of_transport"] == pytest.approx(10.0 / (10 * 10 * 5))
+    stats = aggregate([m, {**m, "distance": 7.0}])
+    assert stats["distance"] == {"mean": 6.0, "std": 1.0, "max": 7.0}
+
+
+def test_every_policy_faces_the_same_episode():
+    env = gym.make(NOMINAL, task="line")
+    a = run_episode(env, RandomPolicy(env.action_space, seed=1), seed=5)
+    b = run_episode(env, RandomPolicy(env.action_space, seed=2), seed=5)
+    n = min(len(a.references), len(b.references))
+    np.testing.assert_array_equal(a.reference_path[:n], b.reference_path[:n])
+    np.testing.assert_array_equal(a.path[0], b.path[0])
+    assert not np.array_equal(a.path[-1], b.path[-1])  # different actions, different paths
+    env.close()
+
+
+# -- benchmark -----------------------------------------------------------------------------------------
+def test_benchmark_writes_table_csv_json_plots_and_readme(ppo_run, tmp_path):
+    agent = f"sb3:{ppo_run}/ppo_{{robot}}_{{task}}.zip"
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# Title\n\nbefore\n{benchmark.README_START}\nold table\n{benchmark.README_END}\nafter\n")
+    out = tmp_path / "bench"
+    benchmark.main(["--policies", "random", agent, "sb3:/nowhere/x.zip", "--robots", "nominal", "--tasks", "line",
+                    "--seeds", "0..1", "--out", str(out), "--readme", str(readme)])
+
+    table = (out / "table.md").read_text()
+    assert "| policy | robot | task | success |" in table and "| random | nominal | line |" in table
+    assert "| ppo | nominal | line |" in table and "no agent file /nowhere/x.zip" in table
+    text = readme.read_text()
+    assert text.startswith("# Title\n\nbefore\n") and text.endswith(f"{benchmark.README_END}\nafter\n")
+    assert "old table" not in text and table in text
+
+    with open(out / "results.csv") as file:
+        rows = list(csv.DictReader(file))
+    assert [r["policy"] for r in rows] == ["random", "ppo"] and all(r["episodes"] == "2" for r in rows)
+    with open(out / "episodes.csv") as file:
+        episodes = list(csv.DictReader(file))
+    assert [(e["policy"], e["seed"]) for e in episodes] == [
+        ("random", "0"), ("random", "1"), ("ppo", "0"), ("ppo", "1")]
+
+    document = json.loads((out / "results.json").read_text())
+    assert document["settings"]["seeds"] == [0, 1] and len(document["skipped"]) == 1
+    for row in document["results"]:
+        for m in row["episodes"]:
+            assert m["success"] in (0.0, 1.0) and m["distance"] > 0 and m["length"] > 0
+            assert 0 <= m["tracking_rms"] <= m["tracking_max"]
+            for measure in ("work_positive", "joule_loss", "energy"):
+                assert m[measure] >= 0 and m[f"{measure}_per_m"] >= 0
+            assert m["energy"] >= m["work_positive"] - 1e-9  # electrical = positive work + copper loss, clipped
+            assert m["cost_of_transport"] >= 0 and 0 < m["peak_force"] <= 50.0 + 1e-6
+        assert set(row["summary"]) >= {f"{measure}_per_m" for measure in ENERGY_MEASURES}
+    for name in ("trajectory_line.png", "energy_per_metre.png"):
+        assert (out / name).stat().st_size > 1000
+
+
+def test_benchmark_scores_the_controller():
+    try:
+        from rollbot_gym.controllers import ComShiftController  # noqa: F401
+    except ImportError as exc:
+        pytest.skip(f"rollbot_gym.controllers does not import: {exc}")
+    results, skipped = benchmark.score(["controller"], ["nominal"], ["line"], [0], {})
+    assert not skipped and len(results) == 1
+    metrics = results[0].metrics[0]
+    assert np.isfinite(metrics["tracking_rms"]) and metrics["energy_per_m"] >= 0
