@@ -163,12 +163,20 @@ def load_sb3(argument: str, env: gym.Env) -> SB3Policy:
 
 # -- policies from modules that may be absent ------------------------------------------------------
 def load_controller(argument: str, env: gym.Env) -> Policy:
-    """``controller``: the centre-of-mass-shift controller of :mod:`rollbot_gym.controllers`."""
+    """``controller[:TUNING[,BASES]]``: the centre-of-mass-shift controller of :mod:`rollbot_gym.controllers`.
+
+    ``TUNING`` is ``improved`` (default) or ``report``; ``BASES`` the VSS spring-base schedule,
+    ``home`` (default) or ``share`` (unavailable on robots without moving, stiff spring bases).
+    """
     try:
         from rollbot_gym.controllers import ComShiftController
     except ImportError as exc:
         raise PolicyUnavailable(f"rollbot_gym.controllers.ComShiftController does not import: {exc}") from exc
-    return ComShiftController(env)
+    tuning, _, bases = argument.partition(",")
+    params = env.unwrapped.params
+    if bases == "share" and not (params.moving_spring_bases and params.spring_stiffness > 0):
+        raise PolicyUnavailable("the 'share' spring-base schedule needs the VSS robot with stiff springs")
+    return ComShiftController(env, tuning=tuning or "improved", spring_bases=bases or "home")
 
 
 def load_rllib(argument: str, env: gym.Env) -> Policy:

@@ -273,3 +273,14 @@ def test_benchmark_scores_the_controller():
     assert not skipped and len(results) == 1
     metrics = results[0].metrics[0]
     assert np.isfinite(metrics["tracking_rms"]) and metrics["energy_per_m"] >= 0
+
+
+def test_controller_specs_choose_tuning_and_spring_bases():
+    from rollbot_gym.policies import PolicyUnavailable, load_policy
+
+    vss = gym.make("rollbot_gym/RollbotVSS-v0", spring_stiffness=200.0)
+    policy = load_policy("controller:report,share", vss)
+    assert policy.tuning.kp == 1.0 and policy.spring_bases == "share"
+    assert load_policy("controller", vss).spring_bases == "home"
+    with pytest.raises(PolicyUnavailable, match="share"):
+        load_policy("controller:improved,share", gym.make("rollbot_gym/RollbotNominal-v0"))
