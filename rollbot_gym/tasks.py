@@ -64,6 +64,13 @@ def _random_direction(rng: np.random.Generator) -> np.ndarray:
     return np.array([np.cos(angle), np.sin(angle)])
 
 
+def _goal(options: dict, rng: np.random.Generator, distance_range: tuple[float, float]) -> np.ndarray:
+    """``options["goal"]`` if given, else a point at a random direction and distance."""
+    if "goal" in options:
+        return _vector(options["goal"], "goal")
+    return rng.uniform(*distance_range) * _random_direction(rng)
+
+
 class Task:
     """Base class: ``reset`` draws an episode's reference; the rest reads it."""
 
@@ -108,11 +115,7 @@ class LineTask(Task):
 
     def reset(self, rng, start, options):
         options = options or {}
-        goal = (
-            _vector(options["goal"], "goal")
-            if "goal" in options
-            else rng.uniform(*self.length_range) * _random_direction(rng)
-        )
+        goal = _goal(options, rng, self.length_range)
         if np.linalg.norm(goal) == 0:
             raise ValueError("goal must differ from the start")
         travel = float(options.get("duration", rng.uniform(*self.duration_range)))
@@ -144,11 +147,7 @@ class GoalTask(Task):
 
     def reset(self, rng, start, options):
         options = options or {}
-        goal = (
-            _vector(options["goal"], "goal")
-            if "goal" in options
-            else rng.uniform(*self.distance_range) * _random_direction(rng)
-        )
+        goal = _goal(options, rng, self.distance_range)
         self.goal = goal
         self.duration = self.episode_time
         self._tabulate(start, lambda t: (np.broadcast_to(goal, (len(t), 2)), np.zeros((len(t), 2)), np.zeros((len(t), 2))))
