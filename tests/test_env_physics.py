@@ -221,3 +221,15 @@ def test_domain_randomisation_is_off_by_default_and_seeded_when_on():
         assert np.all((0.9 <= body_mass[mass_ids]) & (body_mass[mass_ids] <= 1.1))
         assert 0.25 <= friction[env.model.geom("shell").id] <= 0.6
         assert np.all((0.8 * 7.5 <= stiffness) & (stiffness <= 1.2 * 7.5))
+
+
+def test_the_same_seed_draws_the_same_task_on_every_robot():
+    """Benchmarks compare robots on the same episodes: the task is drawn before robot-specific noise."""
+    for task in ("line", "goal", "velocity"):
+        references = []
+        for robot in ROBOTS:
+            env = RollbotEnv(robot=robot, task=task)
+            env.reset(seed=12)
+            references.append(env.task.reference.position - env.task.reference.position[0])
+        for other in references[1:]:
+            np.testing.assert_array_equal(other, references[0])

@@ -300,9 +300,10 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             self._randomize_physics()
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
         rng = self.np_random
+        # The task first: every robot then draws the same task from the same seed.
+        self.task.reset(rng, self.data.qpos[0:2].copy(), options)
         draw_initial_state(rng, self.data.qpos, self.layout, self.reset_noise_scale)
         mujoco.mj_forward(self.model, self.data)
-        self.task.reset(rng, self.data.qpos[0:2].copy(), options)
         self._horizon = self.task.horizon_steps
         self._setpoint = self.servo.home.copy()
         self._command()

@@ -140,14 +140,13 @@ class RollbotVectorEnv(VectorEnv):
                     self._model_fields[name][i] = value
             self.batch.set_const()
         self.batch.reset(ids=ids, keyframe=self._home_key, stage=0)
-        for i in ids:
-            draw_initial_state(self._rngs[i], self.qpos[i], self.layout, template.reset_noise_scale)
-        self.batch.forward(ids=ids)
-        for i in ids:
+        for i in ids:  # task, then initial state, as in RollbotEnv.reset
             task = self.tasks[i]
             task.reset(self._rngs[i], self.qpos[i, 0:2].copy(), options)
             self._store_reference(i, task.reference)
             self._horizons[i] = task.horizon_steps
+            draw_initial_state(self._rngs[i], self.qpos[i], self.layout, template.reset_noise_scale)
+        self.batch.forward(ids=ids)
         self._steps[ids] = 0
         self._episode_energy[ids] = 0.0
         self._ended[ids] = False
