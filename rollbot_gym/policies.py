@@ -26,6 +26,7 @@ that robot and task, an optional module missing, spaces that do not match) raise
 
 from __future__ import annotations
 
+import importlib
 import json
 import pickle
 import warnings
@@ -94,6 +95,31 @@ class SB3Policy:
         return self.model.predict(observation, state, episode_start, deterministic)
 
 
+def wrapper_path(model_path: str | Path) -> Path:
+    """``NAME.zip`` -> ``NAME_wrapper.yml``: the env wrappers the agent was trained through, if any."""
+    path = Path(model_path)
+    return path.with_name(path.name.removesuffix(".zip") + "_wrapper.yml")
+
+
+def env_wrappers(entry: Any) -> list[tuple[type, dict[str, Any]]]:
+    """rl-zoo3's ``env_wrapper`` (``"module.Class"``, ``{"module.Class": kwargs}`` or a list of them)
+    as ``(class, kwargs)`` pairs, in the order they wrap the env."""
+    items = entry if isinstance(entry, list) else [entry]
+    pairs = []
+    for item in items:
+        name, kwargs = (item, {}) if isinstance(item, str) else next(iter(item.items()))
+        module, _, cls = name.rpartition(".")
+        pairs.append((getattr(importlib.import_module(module), cls), dict(kwargs or {})))
+    return pairs
+
+
+def apply_wrappers(env: gym.Env, entries: list[tuple[type, dict[str, Any]]]) -> gym.Env:
+    """``env`` inside each ``(class, kwargs)`` wrapper of :func:`env_wrappers`, innermost first."""
+    for cls, kwargs in entries:
+        env = cls(env, **kwargs)
+    return env
+
+
 def vecnormalize_path(model_path: str | Path) -> Path:
     """Where the ``VecNormalize`` statistics of a saved model live.
 
@@ -158,7 +184,19 @@ def load_sb3(argument: str, env: gym.Env) -> SB3Policy:
     stats = next((c for c in candidates if c.is_file()), None)
     if stats is None:
         warnings.warn(f"no VecNormalize statistics {candidates[0]}: {path} gets raw observations", stacklevel=2)
-    return SB3Policy(model, load_vecnormalize(stats) if stats else None)
+    policy = SB3Policy(model, load_vecnormalize(stats) if stats else None)
+    wrappers = wrapper_path(path)
+    if not wrappers.is_file():
+        return policy
+    # Trained through a residual wrapper: act on the bare env through the same wrapper's combine().
+    import yaml
+
+    from rollbot_gym.wrappers import ResidualOnController, ResidualPolicy
+
+    entries = env_wrappers(yaml.safe_load(wrappers.read_text())["env_wrapper"])
+    if [cls for cls, _ in entries] != [ResidualOnController]:
+        raise PolicyUnavailable(f"{path}: the benchmark replays only ResidualOnController, not {entries}")
+    return ResidualPolicy(policy, ResidualOnController(env, **entries[0][1]))
 
 
 # -- policies from modules that may be absent ------------------------------------------------------

@@ -36,6 +36,7 @@ replay buffer (buffers are not saved: they reach hundreds of MB).
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib.util
 import os
 import resource
@@ -57,7 +58,14 @@ from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
 
 import rollbot_gym
-from rollbot_gym.policies import parse_env_kwargs, sb3_algorithm, vecnormalize_path
+from rollbot_gym.policies import (
+    apply_wrappers,
+    env_wrappers,
+    parse_env_kwargs,
+    sb3_algorithm,
+    vecnormalize_path,
+    wrapper_path,
+)
 from rollbot_gym.tasks import TASKS
 
 ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC}
@@ -79,6 +87,7 @@ class Hyperparameters:
     normalize: dict[str, Any] | None  # VecNormalize keyword arguments, or None for no normalisation
     env_kwargs: dict[str, Any]
     algo_kwargs: dict[str, Any]  # for the algorithm's constructor, policy included
+    env_wrapper: Any = None  # rl-zoo3's env_wrapper entry, as written in the file (see env_wrappers)
 
 
 def bare_env_id(env_id: str) -> str:
@@ -134,6 +143,7 @@ def parse_section(section: dict[str, Any]) -> Hyperparameters:
     n_envs = int(section.pop("n_envs", 1))
     normalize = _normalize_kwargs(section.pop("normalize", False), section.get("gamma"))
     env_kwargs = dict(section.pop("env_kwargs", None) or {})
+    env_wrapper = section.pop("env_wrapper", None)
     for key in EVALUATED:
         if isinstance(section.get(key), str):
             section[key] = eval(section[key], {"__builtins__": {}}, EXPRESSION_NAMES)
@@ -142,7 +152,7 @@ def parse_section(section: dict[str, Any]) -> Hyperparameters:
             section[key] = _schedule(key, section[key])
     if isinstance(section.get("train_freq"), list):
         section["train_freq"] = tuple(section["train_freq"])
-    return Hyperparameters(n_timesteps, n_envs, normalize, env_kwargs, section)
+    return Hyperparameters(n_timesteps, n_envs, normalize, env_kwargs, section, env_wrapper)
 
 
 # -- environments ------------------------------------------------------------------------------------
@@ -158,12 +168,13 @@ def run_name(algo: str, env_id: str, task: str) -> str:
 
 
 def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], vec_env: str = "dummy",
-              monitor_dir: Path | None = None) -> VecEnv:
+              monitor_dir: Path | None = None, env_wrapper: Any = None) -> VecEnv:
     """``n_envs`` monitored copies; ``SubprocVecEnv`` (one process each) unless ``vec_env="dummy"`` or one env."""
     cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
     return make_vec_env(
         importable_env_id(env_id), n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, vec_env_cls=cls,
         monitor_dir=str(monitor_dir) if monitor_dir else None, monitor_kwargs={"info_keywords": MONITOR_KEYS},
+        wrapper_class=functools.partial(apply_wrappers, entries=env_wrappers(env_wrapper)) if env_wrapper else None,
     )
 
 
@@ -176,9 +187,9 @@ def normalized(venv: VecEnv, normalize: dict[str, Any] | None, resume_stats: Pat
     return VecNormalize(venv, **normalize) if normalize is not None else venv
 
 
-def eval_envs(env_id: str, seed: int, env_kwargs: dict[str, Any], normalize: bool) -> VecEnv:
+def eval_envs(env_id: str, seed: int, env_kwargs: dict[str, Any], normalize: bool, env_wrapper: Any = None) -> VecEnv:
     """One env for evaluation; its ``VecNormalize`` is frozen and EvalCallback copies the training stats in."""
-    venv = make_envs(env_id, 1, seed + EVAL_SEED_OFFSET, env_kwargs, vec_env="dummy")
+    venv = make_envs(env_id, 1, seed + EVAL_SEED_OFFSET, env_kwargs, vec_env="dummy", env_wrapper=env_wrapper)
     return VecNormalize(venv, training=False, norm_reward=False) if normalize else venv
 
 
@@ -259,14 +270,18 @@ def versions() -> dict[str, str]:
     return {"python": sys.version.split()[0], **{name: str(module.__version__) for name, module in modules.items()}}
 
 
-def save_final(model: BaseAlgorithm, out: Path, name: str, export: Path | None) -> list[Path]:
-    """``<name>.zip`` and ``<name>_vecnormalize.pkl`` in ``out`` (and copies in ``export``)."""
+def save_final(model: BaseAlgorithm, out: Path, name: str, export: Path | None, env_wrapper: Any = None) -> list[Path]:
+    """``<name>.zip``, ``<name>_vecnormalize.pkl`` and (if the envs were wrapped) ``<name>_wrapper.yml``
+    in ``out`` (and copies in ``export``): what it takes to run the agent again."""
     files = [out / f"{name}.zip"]
     model.save(files[0])
     normalizer = model.get_vec_normalize_env()
     if normalizer is not None:
         files.append(vecnormalize_path(files[0]))
-        normalizer.save(str(files[1]))
+        normalizer.save(str(files[-1]))
+    if env_wrapper:
+        files.append(wrapper_path(files[0]))
+        files[-1].write_text(yaml.safe_dump({"env_wrapper": env_wrapper}))
     if export is not None:
         export.mkdir(parents=True, exist_ok=True)
         files += [Path(shutil.copy2(file, export / file.name)) for file in files]
@@ -305,9 +320,10 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     torch.set_num_threads(args.torch_threads)
 
     resume_stats = vecnormalize_path(args.resume) if args.resume and hyper.normalize is not None else None
-    venv = normalized(make_envs(args.env_id, n_envs, args.seed, env_kwargs, args.vec_env, out / "monitor"),
+    venv = normalized(make_envs(args.env_id, n_envs, args.seed, env_kwargs, args.vec_env, out / "monitor",
+                                hyper.env_wrapper),
                       hyper.normalize, resume_stats)
-    eval_env = eval_envs(args.env_id, args.seed, env_kwargs, hyper.normalize is not None)
+    eval_env = eval_envs(args.env_id, args.seed, env_kwargs, hyper.normalize is not None, hyper.env_wrapper)
     try:
         model = build_model(args, hyper, venv, out)
         steps = steps_to_run(args, hyper, model)
@@ -318,7 +334,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
                         tb_log_name=name, reset_num_timesteps=not args.resume, progress_bar=args.progress_bar)
         wall = time.perf_counter() - wall
         cpu = own_cpu_seconds() - cpu + worker_cpu_seconds(venv)
-        files = save_final(model, out, name, Path(args.export) if args.export else None)
+        files = save_final(model, out, name, Path(args.export) if args.export else None, hyper.env_wrapper)
     finally:
         venv.close()
         eval_env.close()

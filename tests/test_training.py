@@ -284,3 +284,47 @@ def test_controller_specs_choose_tuning_and_spring_bases():
     assert load_policy("controller", vss).spring_bases == "home"
     with pytest.raises(PolicyUnavailable, match="share"):
         load_policy("controller:improved,share", gym.make("rollbot_gym/RollbotNominal-v0"))
+
+
+# -- learning as a residual on the controller ------------------------------------------------------------
+def test_a_zero_residual_is_the_controller():
+    from rollbot_gym.controllers import ComShiftController
+    from rollbot_gym.wrappers import ResidualOnController
+
+    plain, wrapped = gym.make("rollbot_gym/RollbotVSS-v0"), ResidualOnController(gym.make("rollbot_gym/RollbotVSS-v0"))
+    controller = ComShiftController(plain)
+    obs, _ = plain.reset(seed=4)
+    wrapped_obs, _ = wrapped.reset(seed=4)
+    for _ in range(30):
+        obs, reward, *_ = plain.step(controller.predict(obs)[0])
+        wrapped_obs, wrapped_reward, *_ = wrapped.step(np.zeros(8))
+    np.testing.assert_array_equal(wrapped_obs, obs)
+    assert wrapped_reward == reward
+    with pytest.raises(ValueError, match="shape"):
+        wrapped.step(np.zeros(4))
+
+
+def test_env_wrapper_entries_in_rl_zoo3_forms():
+    from rollbot_gym.policies import env_wrappers
+    from rollbot_gym.wrappers import ResidualOnController
+
+    name = "rollbot_gym.wrappers.ResidualOnController"
+    assert env_wrappers(name) == [(ResidualOnController, {})]
+    assert env_wrappers([{name: {"mass_scale": 0.2}}]) == [(ResidualOnController, {"mass_scale": 0.2})]
+
+
+def test_residual_agent_trains_saves_its_wrapper_and_replays_on_the_bare_env(tmp_path):
+    from rollbot_gym.wrappers import ResidualPolicy
+
+    sections = {NOMINAL: {**TINY_PPO[NOMINAL], "env_wrapper": [{"rollbot_gym.wrappers.ResidualOnController": {"mass_scale": 0.05}}]}}
+    conf = write_conf(tmp_path, sections)
+    train.main(["--algo", "ppo", "--env-id", NOMINAL, "--task", "line", "--conf", str(conf), "--out", str(tmp_path),
+                "--eval-freq", "100000", *QUIET])
+    model = tmp_path / "ppo_nominal_line.zip"
+    assert yaml.safe_load((tmp_path / "ppo_nominal_line_wrapper.yml").read_text())["env_wrapper"]
+    env = gym.make(NOMINAL)
+    policy = load_policy(f"sb3:{model}", env)
+    assert isinstance(policy, ResidualPolicy) and policy.wrapper.scale[0] == 0.05
+    obs, _ = env.reset(seed=0)
+    action, _ = policy.predict(obs)
+    assert action.shape == (4,) and np.all(np.abs(action) <= 1)

@@ -1,0 +1,33 @@
+# PPO as a residual on the COM-shift controller (rollbot_gym.wrappers.ResidualOnController): the
+# robot gets controller(obs) + scale * action, so a zero policy already tracks. Same layout as
+# ppo.yml; the wrapper is rl-zoo3's env_wrapper entry, recorded beside the saved agent
+# (<name>_wrapper.yml) so that the benchmark replays it.
+#   python scripts/train.py --algo ppo --conf baselines/ppo_residual.yml \
+#       --env-id rollbot_gym/RollbotVSS-v0 --task line --env-kwargs spring_stiffness=200.0
+
+rollbot_gym/RollbotVSS-v0: &residual
+  n_timesteps: 500000
+  policy: MlpPolicy
+  n_envs: 2
+  normalize: true
+  env_wrapper:
+    - rollbot_gym.wrappers.ResidualOnController:
+        mass_scale: 0.1    # 1 cm of mass setpoint per unit action: corrections, not a new steering law
+        base_scale: 1.0    # the spring bases' whole span: the controller leaves them at home
+  n_steps: 1024
+  batch_size: 128
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 0.0003
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs: "dict(log_std_init=-2.0, net_arch=dict(pi=[128, 128], vf=[128, 128]), activation_fn=nn.Tanh)"
+
+rollbot_gym/RollbotNominal-v0:
+  <<: *residual
+
+rollbot_gym/RollbotSpring-v0:
+  <<: *residual

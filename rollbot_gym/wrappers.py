@@ -1,0 +1,67 @@
+"""Wrappers for learning on the rolling robot.
+
+:class:`ResidualOnController` turns the env's action into a correction of the COM-shift
+controller's: the robot receives ``clip(controller(obs) + scale * action, -1, 1)``. A policy that
+outputs zeros is the controller, so learning starts from a robot that already tracks and only has
+to find what the controller leaves on the table (e.g. how to use the VSS spring bases).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from rollbot_gym.controllers import ComShiftController
+
+
+class ResidualOnController(gym.Wrapper):
+    """Actions as residuals on :class:`~rollbot_gym.controllers.ComShiftController`.
+
+    ``mass_scale`` and ``base_scale`` are the residual's reach in action units (the spoke's setpoint
+    span) for the masses and the VSS spring bases; ``tuning`` is the controller's. The action and
+    observation spaces are the env's.
+    """
+
+    def __init__(self, env: gym.Env, mass_scale: float = 0.1, base_scale: float = 1.0, tuning: str = "improved"):
+        super().__init__(env)
+        for name, value in (("mass_scale", mass_scale), ("base_scale", base_scale)):
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        self.controller = ComShiftController(env, tuning=tuning)
+        n = env.action_space.shape[0]
+        self.scale = np.where(np.arange(n) < 4, mass_scale, base_scale)
+        self._observation: np.ndarray | None = None
+
+    def combine(self, observation: np.ndarray, residual: np.ndarray) -> np.ndarray:
+        """The action the robot receives for ``observation`` and the policy's ``residual``."""
+        base = self.controller.act(np.asarray(observation, dtype=np.float64))
+        return np.clip(base + self.scale * np.asarray(residual, dtype=np.float64), -1.0, 1.0).astype(np.float32)
+
+    def reset(self, **kwargs: Any):
+        observation, info = self.env.reset(**kwargs)
+        self._observation = observation
+        return observation, info
+
+    def step(self, action):
+        if self._observation is None:
+            raise RuntimeError("call reset() before step()")
+        action = np.asarray(action, dtype=np.float64)
+        if action.shape != self.action_space.shape or not np.isfinite(action).all():
+            raise ValueError(f"action must be a finite array of shape {self.action_space.shape}, got {action!r}")
+        observation, reward, terminated, truncated, info = self.env.step(self.combine(self._observation, action))
+        self._observation = observation
+        return observation, reward, terminated, truncated, info
+
+
+class ResidualPolicy:
+    """A policy trained through :class:`ResidualOnController`, acting on the bare env (SB3's ``predict``)."""
+
+    def __init__(self, residual_policy: Any, wrapper: ResidualOnController):
+        self.residual_policy = residual_policy
+        self.wrapper = wrapper
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        residual, state = self.residual_policy.predict(observation, state, episode_start, deterministic)
+        return self.wrapper.combine(observation, residual), state
