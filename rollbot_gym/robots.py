@@ -84,7 +84,7 @@ def build_model(robot: str, **overrides: float) -> mujoco.MjModel:
 
 
 def _apply_overrides(spec: mujoco.MjSpec, robot: str, overrides: dict) -> None:
-    current = robot_params(mujoco.MjSpec.from_file(str(asset_path(robot))).compile(), robot)
+    current = robot_params(spec.compile(), robot)  # the values before the overrides
     p = {k: getattr(current, k) for k in OVERRIDES if robot in OVERRIDES[k]}
     for name, value in overrides.items():
         allow_zero = name in ("spring_stiffness", "spring_base_home", "friction")

@@ -12,6 +12,7 @@ from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 from rollbot_gym import analytic
 from rollbot_gym.energy import ENERGY_MODELS, MOTOR_CONSTANT, step_energy
 from rollbot_gym.envs.observation import observation_blocks, observe
+from rollbot_gym.params import RobotParams
 from rollbot_gym.robots import OVERRIDES, ROBOTS, RobotLayout, asset_path, build_model, robot_params
 from rollbot_gym.servo import SetpointServo
 from rollbot_gym.tasks import TASKS, make_task
@@ -80,6 +81,21 @@ def draw_initial_state(rng: np.random.Generator, qpos: np.ndarray, layout: Robot
     qpos[layout.shell_qpos.start + 3 : layout.shell_qpos.stop] = quat / np.linalg.norm(quat)
     joints = np.concatenate([layout.mass_qpos, layout.base_qpos])
     qpos[joints] += rng.uniform(-noise_scale, noise_scale, len(joints))
+
+
+def stored_spring_energy(
+    params: RobotParams, layout: RobotLayout, qpos: np.ndarray, stiffness: float | np.ndarray
+) -> np.ndarray:
+    """Energy stored in the four springs, ``(...)`` for ``qpos`` of shape ``(..., nq)``.
+
+    ``stiffness`` is the springs' actual stiffness (randomised or not), scalar or ``(...)``; zero
+    on the nominal robot.
+    """
+    if not params.has_springs:
+        return np.zeros(qpos.shape[:-1])
+    base = qpos[..., layout.base_qpos] if layout.base_qpos.size else params.spring_base_home
+    stiffness = np.asarray(stiffness, dtype=float)[..., None]
+    return analytic.spring_energy(qpos[..., layout.mass_qpos], base, stiffness, params.spring_free_length).sum(axis=-1)
 
 
 def tracking_reward(error: np.ndarray, scale: float, weight: float) -> np.ndarray:
@@ -340,19 +356,20 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
 
         if self._physics_error:
             energy = step_energy(np.zeros_like(self._force), np.zeros_like(self._velocity), 0.0)
+            charged = 0.0
             obs, error, rewards = self._last_obs.copy(), float("nan"), {"tracking": 0.0, "energy": 0.0}
             success = False
         else:
             energy = step_energy(self._force, self._velocity, self.model.opt.timestep, self.motor_constant)
+            charged = float(energy.charged(self.energy_model))
             obs = self._get_obs()
             error, velocity = self._tracking()
             rewards = {
                 "tracking": float(tracking_reward(error, self.task.tracking_scale, self.tracking_weight)),
-                "energy": -self.energy_weight * float(energy.charged(self.energy_model)),
+                "energy": -self.energy_weight * charged,
             }
             success = bool(self.task.success(self._step, error, velocity))
         self._last_obs = obs
-        charged = float(energy.charged(self.energy_model))
         self._episode_energy += charged
         reward = float(sum(rewards.values()))
         info = {
@@ -408,12 +425,8 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         return float(np.linalg.norm(self.data.qpos[0:2] - p_ref)), self.data.qvel[0:2].copy()
 
     def _spring_energy(self) -> float:
-        if not self.params.has_springs:
-            return 0.0
-        p, lay = self.params, self.layout
-        base = self.data.qpos[lay.base_qpos] if self.servo.moving_bases else p.spring_base_home
-        stiffness = float(self.model.tendon_stiffness[0])
-        return float(np.sum(analytic.spring_energy(self.data.qpos[lay.mass_qpos], base, stiffness, p.spring_free_length)))
+        stiffness = self.model.tendon_stiffness[0] if self.model.ntendon else 0.0
+        return float(stored_spring_energy(self.params, self.layout, self.data.qpos, stiffness))
 
     def _get_obs(self) -> np.ndarray:
         ref = self.task.reference

@@ -33,6 +33,7 @@ from rollbot_gym.envs.rollbot import (
     diverged,
     draw_initial_state,
     randomized_fields,
+    stored_spring_energy,
     tracking_reward,
 )
 from rollbot_gym.tasks import make_task
@@ -99,7 +100,6 @@ class RollbotVectorEnv(VectorEnv):
         self._setpoints = np.tile(self.servo.home, (n, 1))
         self._last_obs = np.zeros((n, self.single_observation_space.shape[0]))
         self._ended = np.zeros(n, dtype=bool)
-        self._errors = [""] * n
         self._references = None  # (n, L, 6): position, velocity, acceleration of each task
         self._lengths = np.zeros(n, dtype=int)
         self._velocity = np.zeros((n, self.frame_skip + 1, nu))
@@ -150,8 +150,6 @@ class RollbotVectorEnv(VectorEnv):
         self._steps[ids] = 0
         self._episode_energy[ids] = 0.0
         self._ended[ids] = False
-        for i in ids:
-            self._errors[i] = ""
         self._setpoints[ids] = self.servo.home
         self.ctrl[np.ix_(ids, self._actuators)] = self.servo.ctrl(
             self._setpoints[ids], self.qpos[ids], self.qvel[ids], self.qacc[ids]
@@ -189,7 +187,7 @@ class RollbotVectorEnv(VectorEnv):
         info = _empty_step_info(n, len(self._actuators))
         restart = np.flatnonzero(self._ended) if self.autoreset_mode == AutoresetMode.NEXT_STEP else np.array([], int)
         self._reset_envs(restart, None)
-        active = np.flatnonzero(~self._ended) if len(restart) == 0 else np.setdiff1d(np.arange(n), restart)
+        active = np.setdiff1d(np.arange(n), restart)  # robots reset this step do not step
         if len(active):
             self._step_active(active, actions, rewards, terminated, truncated, info)
         obs = self._last_obs.copy()
@@ -258,7 +256,6 @@ class RollbotVectorEnv(VectorEnv):
         for j, i in enumerate(good):
             info["is_success"][i] = bool(self.tasks[i].success(self._steps[i], error[j], speeds[j]))
         for i, message in zip(ids, errors):
-            self._errors[i] = message
             info["physics_error"][i] = message
         rewards[ids] = info["reward_tracking"][ids] + info["reward_energy"][ids]
         terminated[ids] = failed
@@ -286,14 +283,13 @@ class RollbotVectorEnv(VectorEnv):
         return np.linalg.norm(self.qpos[ids, 0:2] - reference, axis=-1)
 
     def _spring_energy(self, ids: np.ndarray) -> np.ndarray:
-        p, lay = self.template.params, self.layout
-        if not p.has_springs:
-            return np.zeros(len(ids))
-        q = self.qpos[np.ix_(ids, lay.mass_qpos)]
-        base = self.qpos[np.ix_(ids, lay.base_qpos)] if self.servo.moving_bases else p.spring_base_home
-        stiffness = (self._model_fields["tendon_stiffness"][ids, 0] if self.template.randomize
-                     else np.full(len(ids), self.model.tendon_stiffness[0]))
-        return 0.5 * stiffness * np.sum((q - base - p.spring_free_length) ** 2, axis=-1)
+        if not self.model.ntendon:
+            stiffness = 0.0
+        elif self.template.randomize:
+            stiffness = self._model_fields["tendon_stiffness"][ids, 0]
+        else:
+            stiffness = self.model.tendon_stiffness[0]
+        return stored_spring_energy(self.template.params, self.layout, self.qpos[ids], stiffness)
 
     def _reset_info(self, ids: np.ndarray) -> dict[str, Any]:
         n = self.num_envs
