@@ -258,27 +258,42 @@ def shell_angular_acceleration_simplified(
     return moment / inertia
 
 
+def _rotation_quadratic_form() -> np.ndarray:
+    """``C`` with ``R_ij = sum_ab C_ij,ab q_a q_b`` for a unit quaternion ``q = (w, x, y, z)``, as ``(9, 16)``.
+
+    From ``R = (w^2 - v.v) I + 2 v v^T + 2 w [v]x``, ``v = (x, y, z)``: every entry of ``R`` is a
+    quadratic form of ``q``.
+    """
+    form = np.zeros((3, 3, 4, 4))
+    for i in range(3):
+        form[i, i, 0, 0] = 1.0  # w^2
+        for k in range(3):
+            form[i, i, k + 1, k + 1] = 1.0 if k == i else -1.0  # -v.v, plus 2 v_i^2 on the diagonal
+        for j in range(3):
+            if j != i:
+                form[i, j, i + 1, j + 1] = 2.0  # 2 v_i v_j
+    for i, j, k, sign in ((0, 1, 2, -1), (1, 0, 2, 1), (0, 2, 1, 1), (2, 0, 1, -1), (1, 2, 0, -1), (2, 1, 0, 1)):
+        form[i, j, 0, k + 1] = 2.0 * sign  # 2 w [v]x
+    return form.reshape(9, 16)
+
+
+_ROTATION_FORM_T = np.ascontiguousarray(_rotation_quadratic_form().T)
+
+
 def quat_to_rotation(quat: np.ndarray) -> np.ndarray:
     """Rotation matrices of unit quaternions ``(w, x, y, z)``, shape ``(..., 4) -> (..., 3, 3)``.
 
-    ``R = (w^2 - v.v) I + 2 v v^T + 2 w [v]x`` with ``v = (x, y, z)``.
+    ``R = (w^2 - v.v) I + 2 v v^T + 2 w [v]x`` with ``v = (x, y, z)``, evaluated as one quadratic
+    form of the quaternion (:func:`_rotation_quadratic_form`).
     """
     quat = np.asarray(quat, dtype=float)
     if quat.ndim == 1:  # one robot: MuJoCo's own routine is several times faster than numpy here
         out = np.empty(9)
         mujoco.mju_quat2Mat(out, quat)
         return out.reshape(3, 3)
-    w, v = quat[..., 0, None, None], quat[..., 1:]
-    out = 2.0 * v[..., :, None] * v[..., None, :]
-    out += (w * w - np.sum(v * v, axis=-1)[..., None, None]) * np.eye(3)
-    wv = 2.0 * w[..., 0] * v
-    out[..., 0, 1] -= wv[..., 2]
-    out[..., 1, 0] += wv[..., 2]
-    out[..., 0, 2] += wv[..., 1]
-    out[..., 2, 0] -= wv[..., 1]
-    out[..., 1, 2] -= wv[..., 0]
-    out[..., 2, 1] += wv[..., 0]
-    return out
+    lead = quat.shape[:-1]
+    products = (quat[..., :, None] * quat[..., None, :]).reshape(lead + (16,))
+    return (products @ _ROTATION_FORM_T).reshape(lead + (3, 3))
 
 
 def _quat_rate(quat: np.ndarray, omega_world: np.ndarray) -> np.ndarray:
@@ -383,10 +398,10 @@ def euler_zyx(rotation: np.ndarray) -> np.ndarray:
 
 def spoke_loads(
     mass: float | np.ndarray,
-    centre_acceleration_shell: np.ndarray,
-    gravity_shell: np.ndarray,
+    specific_force_shell: np.ndarray,
     omega_shell: np.ndarray,
     q: np.ndarray,
+    axes: np.ndarray = SPOKE_AXES,
 ) -> np.ndarray:
     """Force along each spoke that holds a point still on it (``qddot = 0``), eqs. 3.9 + 3.12.
 
@@ -397,11 +412,14 @@ def spoke_loads(
 
         F_i = m (p_i . (a_c - g) - q_i (|omega|^2 - (p_i . omega)^2)),
 
-    evaluated here in the shell frame {C}, where the spokes are the constant :data:`SPOKE_AXES`:
-    all vectors are {C} components, shape ``(..., 3)``; ``q`` has shape ``(..., 4)``. Equal to
-    :func:`actuator_forces` of :func:`point_accelerations` with ``qddot = 0`` and no spring.
+    evaluated here in the shell frame {C}, where the spokes are constant: ``specific_force_shell``
+    is ``a_c - g`` and ``omega_shell`` the angular velocity, {C} components ``(..., 3)``; ``q``
+    ``(..., n)`` the points' positions on the spokes ``axes`` ``(n, 3)`` (default: the four
+    :data:`SPOKE_AXES`; a spoke may carry several points, e.g. a mass and a spring base), of
+    masses ``mass`` (scalar or ``(n,)``). Equal to :func:`actuator_forces` of
+    :func:`point_accelerations` with ``qddot = 0`` and no spring.
     """
-    along = (centre_acceleration_shell - gravity_shell) @ SPOKE_AXES.T
-    spin = omega_shell @ SPOKE_AXES.T
-    speed2 = np.sum(omega_shell * omega_shell, axis=-1, keepdims=True)
+    along = specific_force_shell @ axes.T
+    spin = omega_shell @ axes.T
+    speed2 = (omega_shell * omega_shell).sum(axis=-1, keepdims=True)
     return mass * (along - q * (speed2 - spin * spin))

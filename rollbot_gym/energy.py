@@ -72,10 +72,12 @@ def step_energy(
     power = step_power(force, velocity)
     joule = force * force * (1.0 / motor_constant**2)
     axes = (-2, -1)
+    net = power.sum(axis=axes) * timestep
+    positive = np.maximum(power, 0.0).sum(axis=axes) * timestep
     return StepEnergy(
-        work_net=power.sum(axis=axes) * timestep,
-        work_positive=np.maximum(power, 0.0).sum(axis=axes) * timestep,
-        work_absolute=np.abs(power).sum(axis=axes) * timestep,
+        work_net=net,
+        work_positive=positive,
+        work_absolute=2.0 * positive - net,  # |P| = 2 max(P, 0) - P
         joule_loss=joule.sum(axis=axes) * timestep,
         electrical=np.maximum(power + joule, 0.0).sum(axis=axes) * timestep,
     )

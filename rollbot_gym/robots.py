@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import mujoco
@@ -65,9 +66,20 @@ def _check_value(name: str, value: float, low: float = 0.0, allow_zero: bool = F
     return value
 
 
-def load_spec(robot: str, **overrides: float) -> mujoco.MjSpec:
-    """The robot's ``MjSpec`` with ``overrides`` (names in :data:`OVERRIDES`, SI units) applied."""
+def load_spec(robot: str, timestep: float | None = None, **overrides: float) -> mujoco.MjSpec:
+    """The robot's ``MjSpec`` with ``overrides`` (names in :data:`OVERRIDES`, SI units) applied.
+
+    ``timestep`` (s) replaces the file's physics step (2 ms); it must resolve the floor contact,
+    so it may be at most half the contact's time constant (solref, 0.02 s): MuJoCo would
+    otherwise stiffen the contact silently.
+    """
     spec = mujoco.MjSpec.from_file(str(asset_path(robot)))
+    if timestep is not None:
+        limit = 0.5 * spec.geom("shell").solref[0]
+        timestep = _check_value("timestep", timestep)
+        if timestep > limit:
+            raise ValueError(f"timestep must be <= {limit} s (half the contact time constant), got {timestep}")
+        spec.option.timestep = timestep
     for name, value in overrides.items():
         if name not in OVERRIDES:
             raise ValueError(f"unknown robot parameter {name!r}; expected one of {sorted(OVERRIDES)}")
@@ -78,9 +90,10 @@ def load_spec(robot: str, **overrides: float) -> mujoco.MjSpec:
     return spec
 
 
-def build_model(robot: str, **overrides: float) -> mujoco.MjModel:
-    """Compile a robot with parameter overrides; see :data:`OVERRIDES` for the names."""
-    return load_spec(robot, **overrides).compile()
+def build_model(robot: str, timestep: float | None = None, **overrides: float) -> mujoco.MjModel:
+    """Compile a robot with parameter overrides (see :data:`OVERRIDES`) and physics ``timestep``
+    (see :func:`load_spec`)."""
+    return load_spec(robot, timestep, **overrides).compile()
 
 
 def _apply_overrides(spec: mujoco.MjSpec, robot: str, overrides: dict) -> None:
@@ -204,13 +217,42 @@ class RobotLayout:
     base_qpos: np.ndarray
     base_qvel: np.ndarray
     base_actuators: np.ndarray
+    nq: int  # size of qpos
+
+    # Everything on the spokes, masses first then spring bases: the order of actions and actuators.
+    # (Computed once: index arrays read in every step.)
+    @cached_property
+    def spoke_qpos(self) -> np.ndarray:
+        return np.concatenate([self.mass_qpos, self.base_qpos])
+
+    @cached_property
+    def spoke_qvel(self) -> np.ndarray:
+        return np.concatenate([self.mass_qvel, self.base_qvel])
+
+    @cached_property
+    def actuators(self) -> np.ndarray:
+        return np.concatenate([self.mass_actuators, self.base_actuators])
+
+    @property
+    def shell_quat(self) -> slice:
+        return slice(self.shell_qpos.start + 3, self.shell_qpos.stop)
+
+    @property
+    def shell_linear_velocity(self) -> slice:
+        """World frame."""
+        return slice(self.shell_qvel.start, self.shell_qvel.start + 3)
+
+    @property
+    def shell_angular_velocity(self) -> slice:
+        """Shell frame (MuJoCo's free joint)."""
+        return slice(self.shell_qvel.start + 3, self.shell_qvel.stop)
 
     def shell_rotation(self, data: mujoco.MjData) -> np.ndarray:
         """Shell orientation matrix (shell frame -> world) from ``qpos``.
 
         Read from ``qpos`` rather than ``xmat``, which lags one physics step behind after ``mj_step``.
         """
-        return quat_to_rotation(data.qpos[self.shell_qpos][3:7])
+        return quat_to_rotation(data.qpos[self.shell_quat])
 
     @classmethod
     def from_model(cls, model: mujoco.MjModel) -> "RobotLayout":
@@ -236,4 +278,5 @@ class RobotLayout:
             slice(vadr, vadr + 6),
             *mass,
             *base,
+            model.nq,
         )

@@ -40,13 +40,20 @@ class SetpointServo:
         self.params = params
         self.layout = layout
         self.moving_bases = layout.base_qpos.size > 0
-        self.actuators = np.concatenate([layout.mass_actuators, layout.base_actuators])
+        self.actuators = layout.actuators
         self.kp = model.actuator_gainprm[self.actuators, 0].copy()
         self.kv = -model.actuator_biasprm[self.actuators, 2].copy()
         self.force_limit = model.actuator_forcerange[self.actuators].copy()
         homes = [params.mass_home] * 4 + [params.spring_base_home] * (4 if self.moving_bases else 0)
         self.home = np.array(homes)
         self._gravity = np.asarray(params.gravity, dtype=float)
+        self._inverse_kp = 1.0 / self.kp
+        self._quat, self._linear = layout.shell_quat, layout.shell_linear_velocity
+        self._angular, self._point_qpos = layout.shell_angular_velocity, layout.spoke_qpos
+        # The points the actuators hold: the masses, then (VSS) the spring bases on the same spokes.
+        n_bases = layout.base_qpos.size
+        self._point_axes = np.concatenate([analytic.SPOKE_AXES, analytic.SPOKE_AXES[:n_bases]])
+        self._point_mass = np.array([params.mass] * 4 + [params.spring_base_mass] * n_bases)
         joints = model.actuator_trnid[self.actuators, 0]
         low, high = model.jnt_range[joints].T
         margin = np.where(np.arange(len(joints)) < 4, MASS_MARGIN, BASE_MARGIN)
@@ -80,25 +87,23 @@ class SetpointServo:
 
         From the state (``qpos``, ``qvel``, shape ``(..., nq)``, ``(..., nv)``) and the shell's
         acceleration in the last physics step (``qacc``), with :func:`analytic.spoke_loads` in the
-        shell frame.
+        shell frame for the masses and spring bases at once.
         """
-        p, lay = self.params, self.layout
-        to_shell = np.swapaxes(quat_to_rotation(qpos[..., lay.shell_qpos][..., 3:7]), -1, -2)
-        shell_v, shell_a = qvel[..., lay.shell_qvel], qacc[..., lay.shell_qvel]
-        centre_acc = (to_shell @ shell_a[..., :3, None])[..., 0]
-        gravity = to_shell @ self._gravity
-        omega = shell_v[..., 3:]  # the free joint's angular velocity is already in the shell frame
-        q = qpos[..., lay.mass_qpos]
-        force = analytic.spoke_loads(p.mass, centre_acc, gravity, omega, q)
-        if not p.has_springs:
-            return force
-        base = qpos[..., lay.base_qpos] if self.moving_bases else p.spring_base_home
-        spring = p.spring_stiffness * analytic.spring_extension(q, base, p.spring_free_length)
-        if not self.moving_bases:
-            return force + spring
-        base_force = analytic.spoke_loads(p.spring_base_mass, centre_acc, gravity, omega, base) - spring
-        return np.concatenate([force + spring, base_force], axis=-1)
+        p = self.params
+        rotation = quat_to_rotation(qpos[..., self._quat])  # shell frame -> world
+        # a_c - g in the shell frame, R^T (a_c - g); the free joint's angular velocity is in {C}.
+        specific_force = ((qacc[..., None, self._linear] - self._gravity) @ rotation)[..., 0, :]
+        q = qpos[..., self._point_qpos]
+        omega = qvel[..., self._angular]
+        force = analytic.spoke_loads(self._point_mass, specific_force, omega, q, self._point_axes)
+        if p.has_springs:
+            base = q[..., 4:] if self.moving_bases else p.spring_base_home
+            spring = p.spring_stiffness * analytic.spring_extension(q[..., :4], base, p.spring_free_length)
+            force[..., :4] += spring
+            if self.moving_bases:
+                force[..., 4:] -= spring
+        return force
 
     def ctrl(self, setpoint: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray) -> np.ndarray:
         """Servo commands that track ``setpoint`` with feed-forward: ``q_set + F_model / kp``."""
-        return setpoint + self.feedforward(qpos, qvel, qacc) / self.kp
+        return setpoint + self.feedforward(qpos, qvel, qacc) * self._inverse_kp

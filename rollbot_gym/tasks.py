@@ -18,6 +18,7 @@ Goals are relative to the centre's start; positions are metres in the world's ho
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,6 +53,12 @@ class Reference:
         return self.position[k], self.velocity[k], self.acceleration[k]
 
 
+def succeeded(elapsed, error, speed, success_time, success_radius, success_speed):
+    """The success test, elementwise over arrays: from ``success_time`` (s) on, within
+    ``success_radius`` (m) of the reference, slower than ``success_speed`` (m/s)."""
+    return (elapsed >= success_time) & (error <= success_radius) & (speed <= success_speed)
+
+
 def _vector(value, name: str) -> np.ndarray:
     vec = np.asarray(value, dtype=float)
     if vec.shape != (2,) or not np.all(np.isfinite(vec)):
@@ -76,7 +83,10 @@ class Task:
 
     name: str
     tracking_scale: float  # m, width of the tracking reward kernel
+    # Success: within success_radius of the reference, slower than success_speed, from success_time on.
     success_radius: float  # m
+    success_speed = math.inf  # m/s
+    success_time = 0.0  # s; the line task sets its travel time at reset
     moving_reference = True  # False: a fixed point, whose acceleration and preview say nothing
 
     def __init__(self, dt: float, preview: tuple[float, ...]):
@@ -100,7 +110,9 @@ class Task:
         self.reference = Reference(self.dt, start + p, v, a)
 
     def success(self, k: int, error: float, velocity: np.ndarray) -> bool:
-        return error <= self.success_radius
+        """The success test at control step ``k``, tracking error ``error`` (m), centre velocity ``velocity``."""
+        speed = math.sqrt(velocity @ velocity)
+        return bool(succeeded(k * self.dt, error, speed, self.success_time, self.success_radius, self.success_speed))
 
 
 class LineTask(Task):
@@ -122,6 +134,7 @@ class LineTask(Task):
         if not np.isfinite(travel) or travel <= 0:
             raise ValueError(f"duration must be a positive number of seconds, got {travel!r}")
         self.goal, self.travel_time = goal, travel
+        self.success_time = travel
         self.duration = travel + self.settle_time
 
         def fn(t):
@@ -129,9 +142,6 @@ class LineTask(Task):
             return s[:, None] * goal, ds[:, None] * goal / travel, dds[:, None] * goal / travel**2
 
         self._tabulate(start, fn)
-
-    def success(self, k, error, velocity):
-        return k * self.dt >= self.travel_time and error <= self.success_radius
 
 
 class GoalTask(Task):
@@ -151,9 +161,6 @@ class GoalTask(Task):
         self.goal = goal
         self.duration = self.episode_time
         self._tabulate(start, lambda t: (np.broadcast_to(goal, (len(t), 2)), np.zeros((len(t), 2)), np.zeros((len(t), 2))))
-
-    def success(self, k, error, velocity):
-        return error <= self.success_radius and float(np.linalg.norm(velocity)) <= self.success_speed
 
 
 class VelocityTask(Task):

@@ -321,8 +321,8 @@ def series(record: Record) -> Series:
         for fn in (analytic.shell_angular_acceleration_exact, analytic.shell_angular_acceleration_simplified)
     }
 
-    actuated = np.concatenate([lay.mass_qvel, lay.base_qvel])
-    f_all = record.actuator_force[:, np.concatenate([lay.mass_actuators, lay.base_actuators])]
+    actuated = lay.spoke_qvel
+    f_all = record.actuator_force[:, lay.actuators]
     v_all = record.qvel[:, actuated]
     point_masses = np.concatenate([np.full(4, p.mass), np.full(4 if moving else 0, p.spring_base_mass)])
     kinetic, gravitational = analytic.mechanical_energy(p, centre, v_c, omega, point_masses, pos, vel)

@@ -4,13 +4,17 @@ Measured, each over ``--repeats`` interleaved rounds (medians reported):
 
 - raw physics: ``mujoco.mj_step`` of each robot model for the env's substeps (``frame_skip``);
 - ``env.step`` of each robot (unwrapped, and as ``gym.make`` returns it), and Gymnasium's
-  ``Hopper-v5`` as an outside reference;
+  ``Hopper-v5`` as an outside reference; also the coarser physics step (``timestep=0.005,
+  frame_skip=4``: the same 20 ms control step);
 - vector envs of N robots: ``gym.make_vec`` sync and async, SB3 ``DummyVecEnv`` and
   ``SubprocVecEnv``, and the native batched env (``vector_entry_point``) at several N;
-- memory per robot of the batched env, and SB3 PPO's training throughput on our env and Hopper.
+- memory per robot of the batched env, and SB3 PPO's training throughput (same PPO settings and
+  number of envs) on our env, through ``DummyVecEnv`` and through the native adapter
+  (:class:`~rollbot_gym.envs.sb3.RollbotSb3VecEnv`), and on Hopper.
 
     python scripts/bench_speed.py            # full table (a few minutes)
     python scripts/bench_speed.py --quick    # fewer repeats and sizes
+    python scripts/bench_speed.py --profile  # where one env.step spends its time (pyinstrument)
 
 Ratios are against raw physics (single env) and against ``SyncVectorEnv`` (vector envs), always
 from the same run.
@@ -42,8 +46,11 @@ def rate(step: Callable[[], None], count: int, calls: int) -> float:
     return count * calls / (time.perf_counter() - start)
 
 
-def raw_physics(robot: str, frame_skip: int) -> Callable[[], None]:
-    model = build_model(robot)
+FAST_PHYSICS = {"timestep": 0.005, "frame_skip": 4}  # the README's coarser physics step, same control step
+
+
+def raw_physics(robot: str, frame_skip: int, timestep: float | None = None) -> Callable[[], None]:
+    model = build_model(robot, timestep)
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
     return lambda: mujoco.mj_step(model, data, nstep=frame_skip)
@@ -91,11 +98,11 @@ def memory_per_robot(n: int) -> float:
     return used / n / 2**20
 
 
-def ppo_fps(env_id: str, n_envs: int, steps: int) -> float:
+def ppo_fps(make_env: Callable[[], object], steps: int) -> float:
+    """SB3 PPO's training throughput (env steps/s) on a fresh VecEnv, fixed settings."""
     from stable_baselines3 import PPO
-    from stable_baselines3.common.env_util import make_vec_env
 
-    env = make_vec_env(env_id, n_envs=n_envs, seed=0)
+    env = make_env()
     model = PPO("MlpPolicy", env, n_steps=256, batch_size=256, n_epochs=2, seed=0, device="cpu")
     start = time.perf_counter()
     model.learn(steps)
@@ -104,13 +111,58 @@ def ppo_fps(env_id: str, n_envs: int, steps: int) -> float:
     return fps
 
 
+def ppo_table(sizes: list[int], steps: int, repeats: int) -> None:
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from rollbot_gym.envs.sb3 import RollbotSb3VecEnv
+
+    print(f"\n## SB3 PPO training throughput (fps; {steps} steps, n_steps=256, batch 256, 2 epochs; "
+          f"medians of {repeats})\n")
+    print("| n_envs | env | vectorisation | fps | ratio to Hopper-v5 |")
+    print("|---|---|---|---|---|")
+    for n in sizes:
+        makers = {
+            ("Hopper-v5", "DummyVecEnv"): lambda: make_vec_env("Hopper-v5", n_envs=n, seed=0),
+            ("rollbot nominal", "DummyVecEnv"): lambda: make_vec_env("rollbot_gym:" + IDS["nominal"], n_envs=n, seed=0),
+            ("rollbot nominal", "RollbotSb3VecEnv"): lambda: VecMonitor(RollbotSb3VecEnv(n, robot="nominal")),
+        }
+        runs: dict = {key: [] for key in makers}
+        for _ in range(repeats):
+            for key, make in makers.items():
+                runs[key].append(ppo_fps(make, steps))
+        hopper = float(np.median(runs[("Hopper-v5", "DummyVecEnv")]))
+        for (env, vectorisation), values in runs.items():
+            fps = float(np.median(values))
+            print(f"| {n} | {env} | {vectorisation} | {fps:,.0f} | {fps / hopper:.2f} |")
+
+
+def profile_step(robot: str, steps: int) -> None:
+    """Print pyinstrument's call tree of ``steps`` calls of ``env.step`` (as ``gym.make`` returns it)."""
+    from pyinstrument import Profiler
+
+    step = single_env(gym.make(IDS[robot]))
+    profiler = Profiler(interval=1e-4)
+    profiler.start()
+    for _ in range(steps):
+        step()
+    profiler.stop()
+    print(profiler.output_text(unicode=False, color=False))
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats and sizes")
     parser.add_argument("--repeats", type=int, default=None, help="interleaved rounds (default 7, quick 3)")
     parser.add_argument("--vector-sizes", type=int, nargs="+", default=None, help="N for the vector envs")
     parser.add_argument("--no-ppo", action="store_true", help="skip the SB3 PPO throughput")
+    parser.add_argument("--ppo-envs", type=int, nargs="+", default=[4, 16], help="n_envs of the PPO runs")
+    parser.add_argument("--profile", choices=ROBOTS, help="only profile env.step of this robot (needs pyinstrument)")
     args = parser.parse_args(argv)
+    if args.profile:
+        gym.register_envs(rollbot_gym)
+        profile_step(args.profile, 20_000)
+        return
     repeats = args.repeats or (3 if args.quick else 7)
     sizes = args.vector_sizes or ([8, 64] if args.quick else [1, 8, 64, 256])
     calls = 100 if args.quick else 300
@@ -127,6 +179,10 @@ def main(argv: list[str] | None = None) -> None:
         single[f"raw mj_step x{frame_skip} ({robot})"] = raw_physics(robot, frame_skip)
         single[f"env.step unwrapped ({robot})"] = single_env(gym.make(IDS[robot]).unwrapped)
         single[f"gym.make env.step ({robot})"] = single_env(gym.make(IDS[robot]))
+    for robot in ("nominal", "vss"):
+        fast = FAST_PHYSICS["frame_skip"]
+        single[f"raw mj_step x{fast} at 5 ms ({robot})"] = raw_physics(robot, fast, FAST_PHYSICS["timestep"])
+        single[f"gym.make env.step at 5 ms ({robot})"] = single_env(gym.make(IDS[robot], **FAST_PHYSICS))
     single["Hopper-v5 env.step"] = single_env(gym.make("Hopper-v5"))
 
     vector: dict[tuple[str, int], Callable[[], None]] = {}
@@ -164,6 +220,11 @@ def main(argv: list[str] | None = None) -> None:
         raw = median[f"raw mj_step x{frame_skip} ({robot})"]
         for label in (f"raw mj_step x{frame_skip} ({robot})", f"env.step unwrapped ({robot})", f"gym.make env.step ({robot})"):
             print(f"| {label} | {median[label]:,.0f} | {median[label] / raw:.2f} | {median[label] / hopper:.2f} |")
+    for robot in ("nominal", "vss"):
+        raw_label = f"raw mj_step x{FAST_PHYSICS['frame_skip']} at 5 ms ({robot})"
+        for label in (raw_label, f"gym.make env.step at 5 ms ({robot})"):
+            value = median[label]
+            print(f"| {label} | {value:,.0f} | {value / median[raw_label]:.2f} | {value / hopper:.2f} |")
     print(f"| Hopper-v5 env.step | {hopper:,.0f} | | 1.00 |")
 
     print(f"\n## Vector environments, nominal robot (robot steps/s; medians of {repeats})\n")
@@ -177,10 +238,7 @@ def main(argv: list[str] | None = None) -> None:
 
     print(f"\nMemory of the batched env (VSS), per robot at N=64: {memory_per_robot(64):.2f} MiB")
     if not args.no_ppo:
-        steps = 4096 if args.quick else 16384
-        ours, hop = ppo_fps("rollbot_gym:" + IDS["nominal"], 4, steps), ppo_fps("Hopper-v5", 4, steps)
-        print(f"SB3 PPO ({steps} steps, 4 DummyVecEnv envs, n_steps=256, 2 epochs): "
-              f"rollbot {ours:,.0f} fps, Hopper-v5 {hop:,.0f} fps, ratio {ours / hop:.2f}")
+        ppo_table(args.ppo_envs, 4096 if args.quick else 16384, 1 if args.quick else 3)
 
 
 if __name__ == "__main__":

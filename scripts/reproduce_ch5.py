@@ -80,7 +80,7 @@ class Record:
         self.velocity.append(data.qvel[0:2].copy())
         self.reference_position.append(reference["position"])
         self.reference_velocity.append(reference["velocity"])
-        self.spokes.append(data.qpos[np.concatenate([layout.mass_qpos, layout.base_qpos])].copy())
+        self.spokes.append(data.qpos[layout.spoke_qpos].copy())
         self.force.append(np.asarray(info["actuator_force"], dtype=float).copy())
         self.tracking_error.append(float(info["tracking_error"]))
         if "work_net" in info:  # a step, not the reset

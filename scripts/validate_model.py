@@ -33,7 +33,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from rollbot_gym.robots import ROBOTS
+from rollbot_gym.robots import ROBOTS, build_model
 from rollbot_gym.validation import (
     EXPERIMENTS, TOLERANCES, Comparison, Series, compare, failures, run_experiment, series,
 )
@@ -93,6 +93,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--out", type=Path, default=Path("outputs/validation"), help="folder for the PNG figures"
     )
     parser.add_argument("--no-plots", action="store_true", help="skip the figures")
+    parser.add_argument(
+        "--timestep", type=float, default=None,
+        help="physics step, s (default: the MJCF's 2 ms); e.g. 0.005 for the env's coarser option",
+    )
     args = parser.parse_args(argv)
     if not args.duration > 0.0:
         parser.error("--duration must be positive")
@@ -119,9 +123,11 @@ def figure_writer(out: Path) -> SaveFigures:
     return lambda s, robot, experiment: save_figures(s, robot, experiment, out)
 
 
-def run_one(robot: str, experiment: str, duration: float, save: SaveFigures | None) -> Comparison:
+def run_one(
+    robot: str, experiment: str, duration: float, save: SaveFigures | None, timestep: float | None = None
+) -> Comparison:
     """Run, compare and (optionally) plot one pair."""
-    record = run_experiment(robot, experiment, duration=duration)
+    record = run_experiment(robot, experiment, duration=duration, model=build_model(robot, timestep))
     s = series(record)
     if save is not None:
         save(s, robot, experiment)
@@ -156,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
     for n, (robot, experiment) in enumerate(pairs, start=1):
         start = time.perf_counter()
         print(f"[{n}/{len(pairs)}] {robot} {experiment} ...", end=" ", file=sys.stderr, flush=True)
-        comparisons.append(run_one(robot, experiment, args.duration, save))
+        comparisons.append(run_one(robot, experiment, args.duration, save, args.timestep))
         verdict = "FAIL" if failures(comparisons[-1]) else "pass"
         print(f"{verdict} ({time.perf_counter() - start:.1f} s)", file=sys.stderr, flush=True)
     if save is not None:

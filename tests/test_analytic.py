@@ -63,7 +63,7 @@ def _random_state(robot, seed):
     data.qvel[:] = rng.normal(scale=2.0, size=model.nv)
     data.qpos[lay.mass_qpos] = rng.uniform(0.05, 0.25, 4)
     data.qpos[lay.base_qpos] = rng.uniform(0.02, 0.1, lay.base_qpos.size)
-    data.ctrl[:] = data.qpos[np.concatenate([lay.mass_qpos, lay.base_qpos])] + rng.normal(scale=0.01, size=model.nu)
+    data.ctrl[:] = data.qpos[lay.spoke_qpos] + rng.normal(scale=0.01, size=model.nu)
     mujoco.mj_forward(model, data)
     mujoco.mj_rnePostConstraint(model, data)
     return model, data, lay, robot_params(model, robot)
@@ -155,7 +155,7 @@ def test_spoke_loads_equal_the_full_actuator_force_of_a_point_held_still(seed):
     q, qdot = rng.uniform(0.05, 0.25, 4), rng.normal(size=4)
     acc = analytic.point_accelerations(a_c, omega, omega_dot, rotation, q, qdot, np.zeros(4))
     full = analytic.actuator_forces(1.3, acc, rotation, g, q)
-    loads = analytic.spoke_loads(1.3, rotation.T @ a_c, rotation.T @ g, rotation.T @ omega, q)
+    loads = analytic.spoke_loads(1.3, rotation.T @ (a_c - g), rotation.T @ omega, q)
     np.testing.assert_allclose(loads, full, atol=1e-12)
 
 

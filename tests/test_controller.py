@@ -246,3 +246,23 @@ def test_load_sharing_needs_the_vss_robot():
         ComShiftController(gym.make("rollbot_gym/RollbotSpring-v0"), spring_bases="share")
     with pytest.raises(ValueError, match="unknown spring_bases"):
         ComShiftController(gym.make("rollbot_gym/RollbotVSS-v0"), spring_bases="sometimes")
+
+
+@pytest.mark.parametrize("robot", ["nominal", "vss"])
+def test_a_5_ms_physics_step_keeps_the_line_run(robot):
+    """The coarser physics step the README offers for speed (5 ms x 4, the same 20 ms control
+    step) leaves the controller's line run as the default 2 ms x 10 gives it."""
+    env_id = f"rollbot_gym/Rollbot{'VSS' if robot == 'vss' else 'Nominal'}-v0"
+    fine, fine_error = _line_energy(env_id)
+    coarse, coarse_error = _line_energy(env_id, timestep=0.005, frame_skip=4)
+    assert coarse == pytest.approx(fine, rel=0.005)
+    assert abs(coarse_error - fine_error) <= 0.1e-3 and coarse_error <= 2e-3
+
+
+def test_timestep_must_resolve_the_contact():
+    env = gym.make("rollbot_gym/RollbotNominal-v0", timestep=0.005, frame_skip=4).unwrapped
+    assert env.model.opt.timestep == 0.005 and env.dt == pytest.approx(0.02)
+    with pytest.raises(ValueError, match="contact time constant"):
+        gym.make("rollbot_gym/RollbotNominal-v0", timestep=0.02, frame_skip=1)
+    with pytest.raises(ValueError, match="timestep must be > 0"):
+        gym.make("rollbot_gym/RollbotNominal-v0", timestep=-0.001)

@@ -52,3 +52,14 @@ def test_failures_reports_a_missed_tolerance(comparison):
     assert validation.failures(comparison) == []
     broken = validation.Comparison(**{**comparison.__dict__, "force": 1e-3})
     assert validation.failures(broken) == ["force=0.001 > 1e-06"]
+
+
+@pytest.mark.parametrize("robot, experiment", [("nominal", "exp2"), ("vss", "vss2")])
+def test_the_coarser_5_ms_physics_step_meets_every_tolerance(robot, experiment):
+    """The env's ``timestep=0.005`` option (README, Speed) is validated like the default step."""
+    from rollbot_gym.robots import build_model
+
+    model = build_model(robot, timestep=0.005)
+    comparison = validation.compare(validation.run_experiment(robot, experiment, duration=5.0, model=model))
+    assert validation.failures(comparison) == []
+    assert comparison.forward_exact <= 0.001 and comparison.work_energy_max <= 0.002

@@ -74,6 +74,25 @@ def test_a_diverging_robot_ends_alone():
     assert np.isfinite(obs).all() and np.isfinite(rewards).all()
 
 
+def test_a_robot_mujoco_stops_as_unstable_ends_as_the_single_env_does(tmp_path, monkeypatch):
+    """MuJoCo's batch stops a world whose instability warnings rise (here NaN in qvel, which MuJoCo
+    answers by resetting that world): the env must end it with MuJoCo's warning, not carry on."""
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warnings to MUJOCO_LOG.TXT here
+    venv = RollbotVectorEnv(3, robot="nominal")
+    venv.reset(seed=0)
+    env = gym.make(IDS["nominal"]).unwrapped
+    env.reset(seed=1)
+    venv.qvel[1, venv.layout.mass_qvel[0]] = np.nan
+    env.data.qvel[env.layout.mass_qvel[0]] = np.nan
+    obs, rewards, terminated, truncated, info = venv.step(np.zeros((3, 4)))
+    _, reward, term, _, single = env.step(np.zeros(4))
+    assert terminated.tolist() == [False, True, False] and term
+    assert "mjWARN_BADQVEL" in info["physics_error"][1] and "mjWARN_BADQVEL" in single["physics_error"]
+    assert info["physics_error"][0] == info["physics_error"][2] == ""
+    assert rewards[1] == reward == 0.0 and info["energy"][1] == 0.0
+    assert np.isfinite(obs).all()
+
+
 def test_vector_env_rejects_bad_input():
     venv = RollbotVectorEnv(2, robot="vss")
     with pytest.raises(RuntimeError, match="reset"):
@@ -105,6 +124,9 @@ def test_sb3_adapter_trains_and_follows_sb3_semantics():
         assert rewards.dtype == np.float32 and len(infos) == 2
     assert dones.all()
     assert all(info["TimeLimit.truncated"] and info["terminal_observation"].shape == (33,) for info in infos)
+    for info in infos:  # every step key, as Python scalars (arrays for per-actuator values)
+        assert type(info["energy"]) is float and type(info["is_success"]) is bool
+        assert type(info["physics_error"]) is str and info["actuator_force"].shape == (4,)
 
     model = sb3.PPO("MlpPolicy", VecMonitor(RollbotSb3VecEnv(4, robot="vss")), n_steps=32, batch_size=64, n_epochs=1)
     model.learn(256)

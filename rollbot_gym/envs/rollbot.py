@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import mujoco
@@ -11,7 +12,7 @@ from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from rollbot_gym import analytic
 from rollbot_gym.energy import ENERGY_MODELS, MOTOR_CONSTANT, step_energy
-from rollbot_gym.envs.observation import observation_blocks, observe
+from rollbot_gym.envs.observation import Observer, reference_rows
 from rollbot_gym.params import RobotParams
 from rollbot_gym.robots import OVERRIDES, ROBOTS, RobotLayout, asset_path, build_model, robot_params
 from rollbot_gym.servo import SetpointServo
@@ -26,29 +27,41 @@ _MAX_SPOKE_SPEED = 20.0  # m/s
 _INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQPOS)
 
 
+def _state_tests(qpos: np.ndarray, qvel: np.ndarray, layout: RobotLayout, shell_radius: float):
+    """The divergence tests of states ``(..., nq)``, ``(..., nv)``: ``(value, passed)`` per test
+    of :func:`diverged`, in its order. Comparisons are written so that NaN fails them."""
+    omega = qvel[..., layout.shell_angular_velocity]
+    omega = np.sqrt((omega * omega).sum(axis=-1))
+    spoke_speed = np.abs(qvel[..., layout.spoke_qvel]).max(axis=-1)
+    height = qpos[..., 2] * (1.0 / shell_radius)
+    return (
+        (omega, omega < _MAX_ANGULAR_SPEED),
+        (spoke_speed, spoke_speed < _MAX_SPOKE_SPEED),
+        (height, (0.9 < height) & (height < 1.5)),
+        (None, np.isfinite(qpos).all(axis=-1)),
+    )
+
+
 def diverged(qpos: np.ndarray, qvel: np.ndarray, layout: RobotLayout, shell_radius: float) -> np.ndarray:
-    """Whether each state has diverged, ``(...)`` bools: see :func:`divergence` for the tests."""
-    omega = np.linalg.norm(qvel[..., layout.shell_qvel][..., 3:], axis=-1)
-    spoke_speed = np.abs(qvel[..., np.concatenate([layout.mass_qvel, layout.base_qvel])]).max(axis=-1)
-    height = qpos[..., 2] / shell_radius
-    # Comparisons written so that NaN fails them.
-    fine = (omega < _MAX_ANGULAR_SPEED) & (spoke_speed < _MAX_SPOKE_SPEED) & (0.9 < height) & (height < 1.5)
-    return ~(fine & np.isfinite(qpos).all(axis=-1))
+    """Whether each state has diverged, ``(...)`` bools: the shell's angular speed past
+    :data:`_MAX_ANGULAR_SPEED`, a spoke speed past :data:`_MAX_SPOKE_SPEED`, the shell centre
+    outside 0.9-1.5 radii above the floor, or a non-finite position. :func:`divergence` says which."""
+    (_, spinning), (_, sliding), (_, on_floor), (_, finite) = _state_tests(qpos, qvel, layout, shell_radius)
+    return ~(spinning & sliding & on_floor & finite)
 
 
 def divergence(qpos: np.ndarray, qvel: np.ndarray, layout: RobotLayout, shell_radius: float, time: float) -> str:
-    """What is wrong with a state that diverged, or ``""``: speeds past bounds, the shell off the
-    floor, non-finite values. Comparisons are written so that NaN fails them."""
-    omega = np.linalg.norm(qvel[layout.shell_qvel][3:])
-    if not omega < _MAX_ANGULAR_SPEED:
+    """What is wrong with one robot's state (see :func:`diverged`), or ``""`` if nothing is."""
+    (omega, spinning), (spoke_speed, sliding), (height, on_floor), (_, finite) = _state_tests(
+        qpos, qvel, layout, shell_radius
+    )
+    if not spinning:
         return f"shell angular speed {omega:.4g} rad/s exceeds {_MAX_ANGULAR_SPEED} rad/s at t={time:.3f} s"
-    spoke_speed = np.abs(qvel[np.concatenate([layout.mass_qvel, layout.base_qvel])]).max()
-    if not spoke_speed < _MAX_SPOKE_SPEED:
+    if not sliding:
         return f"spoke speed {spoke_speed:.4g} m/s exceeds {_MAX_SPOKE_SPEED} m/s at t={time:.3f} s"
-    height = qpos[2] / shell_radius
-    if not 0.9 < height < 1.5:
+    if not on_floor:
         return f"shell centre at {height:.4g} R above the floor at t={time:.3f} s: it left or sank into the floor"
-    if not np.isfinite(qpos).all():
+    if not finite:
         return f"non-finite state at t={time:.3f} s"
     return ""
 
@@ -78,8 +91,8 @@ def draw_initial_state(rng: np.random.Generator, qpos: np.ndarray, layout: Robot
     (any orientation is an equilibrium with the masses at home, since the spokes sum to zero) and
     uniform noise of ``noise_scale`` on the masses' (and spring bases') positions."""
     quat = rng.normal(size=4)
-    qpos[layout.shell_qpos.start + 3 : layout.shell_qpos.stop] = quat / np.linalg.norm(quat)
-    joints = np.concatenate([layout.mass_qpos, layout.base_qpos])
+    qpos[layout.shell_quat] = quat / np.linalg.norm(quat)
+    joints = layout.spoke_qpos
     qpos[joints] += rng.uniform(-noise_scale, noise_scale, len(joints))
 
 
@@ -103,11 +116,17 @@ def tracking_reward(error: np.ndarray, scale: float, weight: float) -> np.ndarra
     return weight * np.exp(-((error / scale) ** 2))
 
 
-def _contiguous_view(array: np.ndarray, index: np.ndarray) -> np.ndarray:
-    """``array[index]`` as a view, for an index of consecutive addresses (the robots' layout)."""
+def consecutive(index: np.ndarray) -> slice:
+    """The slice of an index of consecutive addresses (the robots' layout), which gives views."""
     if not np.array_equal(index, np.arange(index[0], index[0] + len(index))):
         raise ValueError(f"expected consecutive addresses, got {index}")
-    return array[index[0] : index[0] + len(index)]
+    return slice(int(index[0]), int(index[0]) + len(index))
+
+
+def instability(warning_counts: np.ndarray, time: float) -> str:
+    """What MuJoCo's instability warnings say, from an ``MjData.warning.number``, or ``""``."""
+    names = [w.name for w in _INSTABILITY_WARNINGS if warning_counts[w] > 0]
+    return f"MuJoCo reported {', '.join(names)} (simulation unstable) by t={time:.3f} s" if names else ""
 
 
 class RollbotEnv(MujocoEnv, utils.EzPickle):
@@ -203,7 +222,8 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     |---------------------|------------------|-----------------------------------------------------------|
     | robot               | ``"nominal"``    | ``"nominal"``, ``"spring"`` or ``"vss"``                  |
     | task                | ``"line"``       | ``"line"``, ``"goal"`` or ``"velocity"`` (:mod:`rollbot_gym.tasks`) |
-    | frame_skip          | 10               | physics steps (2 ms) per control step                     |
+    | frame_skip          | 10               | physics steps per control step                            |
+    | timestep            | None             | physics step, s; None: the file's 2 ms. At most 0.01 (half the contact time constant); ``timestep=0.005, frame_skip=4`` keeps the 20 ms control step at less than half the physics cost (see the README) |
     | energy_model        | ``"electrical"`` | see Rewards                                               |
     | energy_weight       | 10.0             | 1/J                                                       |
     | tracking_weight     | 1.0              |                                                           |
@@ -226,6 +246,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         robot: str = "nominal",
         task: str = "line",
         frame_skip: int = 10,
+        timestep: float | None = None,
         energy_model: str = "electrical",
         energy_weight: float = 10.0,
         tracking_weight: float = 1.0,
@@ -239,7 +260,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         **physical: float,
     ):
         utils.EzPickle.__init__(
-            self, robot, task, frame_skip, energy_model, energy_weight, tracking_weight, motor_constant,
+            self, robot, task, frame_skip, timestep, energy_model, energy_weight, tracking_weight, motor_constant,
             randomize, reset_noise_scale, render_mode, width, height, camera_name, **physical,
         )
         if robot not in ROBOTS:
@@ -267,7 +288,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self.motor_constant = float(motor_constant)
         self.randomize = bool(randomize)
         self.reset_noise_scale = float(reset_noise_scale)
-        self._built = build_model(robot, **physical)
+        self._built = build_model(robot, timestep, **physical)
         self.params = robot_params(self._built, robot)
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / (self._built.opt.timestep * frame_skip)))}
 
@@ -282,26 +303,25 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self.task = make_task(task, self.dt)
         n_act = len(self.servo.actuators)
         self.action_space = spaces.Box(-1.0, 1.0, (n_act,), dtype=np.float32)
-        self._actuated_dofs = np.concatenate([self.layout.mass_qvel, self.layout.base_qvel])
-        self._actuated_qpos = np.concatenate([self.layout.mass_qpos, self.layout.base_qpos])
-        self._reference_offsets = np.array((0,) + self.task.preview_steps)
         self._force = np.zeros((frame_skip, n_act))
         self._velocity = np.zeros((frame_skip + 1, n_act))
         self._nominal = {name: getattr(self.model, name).copy() for name in RANDOMIZED_FIELDS}
         self._contact_geoms = np.array([self.model.geom("shell").id, self.model.geom("floor").id])
-        self.observation_structure = observation_blocks(
-            self.servo.moving_bases, self.task.moving_reference, len(self.task.preview_steps)
+        self.observer = Observer(
+            self.layout, self.servo.home, self.servo.span, self.task.moving_reference, len(self.task.preview_steps)
         )
-        size = max(block.stop for block in self.observation_structure.values())
-        self.observation_space = spaces.Box(-np.inf, np.inf, (size,), dtype=np.float64)
+        self.observation_structure = self.observer.blocks
+        self.observation_space = spaces.Box(-np.inf, np.inf, (self.observer.size,), dtype=np.float64)
         self._step = 0
         self._episode_energy = 0.0
         self._physics_error = ""
         self._last_obs = None
-        self._instability_warnings = np.array([int(w) for w in _INSTABILITY_WARNINGS])
+        self._reference_rows = None
         # Views into MjData (its buffers never move), read after every physics step.
-        self._force_view = _contiguous_view(self.data.actuator_force, self.servo.actuators)
-        self._speed_view = _contiguous_view(self.data.qvel, self._actuated_dofs)
+        self._force_view = self.data.actuator_force[consecutive(self.servo.actuators)]
+        self._speed_view = self.data.qvel[consecutive(self.layout.spoke_qvel)]
+        warnings = consecutive(np.array(sorted(int(w) for w in _INSTABILITY_WARNINGS)))
+        self._warning_view = self.data.warning.number[warnings]
 
     # -- MujocoEnv hooks --------------------------------------------------------------------------
     def _initialize_simulation(self):
@@ -318,6 +338,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         rng = self.np_random
         # The task first: every robot then draws the same task from the same seed.
         self.task.reset(rng, self.data.qpos[0:2].copy(), options)
+        self._reference_rows = reference_rows(self.task.reference, self.task.moving_reference, self.task.preview_steps)
         draw_initial_state(rng, self.data.qpos, self.layout, self.reset_noise_scale)
         mujoco.mj_forward(self.model, self.data)
         self._horizon = self.task.horizon_steps
@@ -355,41 +376,40 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._physics_error = self._check_physics()
 
         if self._physics_error:
-            energy = step_energy(np.zeros_like(self._force), np.zeros_like(self._velocity), 0.0)
-            charged = 0.0
-            obs, error, rewards = self._last_obs.copy(), float("nan"), {"tracking": 0.0, "energy": 0.0}
-            success = False
+            work_net = work_positive = joule_loss = charged = reward_tracking = 0.0
+            obs, error, success, spring_energy = self._last_obs.copy(), float("nan"), False, float("nan")
         else:
             energy = step_energy(self._force, self._velocity, self.model.opt.timestep, self.motor_constant)
+            work_net, work_positive = float(energy.work_net), float(energy.work_positive)
+            joule_loss = float(energy.joule_loss)
             charged = float(energy.charged(self.energy_model))
             obs = self._get_obs()
             error, velocity = self._tracking()
-            rewards = {
-                "tracking": float(tracking_reward(error, self.task.tracking_scale, self.tracking_weight)),
-                "energy": -self.energy_weight * charged,
-            }
+            reward_tracking = float(tracking_reward(error, self.task.tracking_scale, self.tracking_weight))
             success = bool(self.task.success(self._step, error, velocity))
+            spring_energy = self._spring_energy()
         self._last_obs = obs
         self._episode_energy += charged
-        reward = float(sum(rewards.values()))
+        reward_energy = -self.energy_weight * charged
         info = {
             "tracking_error": error,
             "actuator_force": self._force[-1].copy(),
-            "work_net": float(energy.work_net),
-            "work_positive": float(energy.work_positive),
-            "joule_loss": float(energy.joule_loss),
+            "work_net": work_net,
+            "work_positive": work_positive,
+            "joule_loss": joule_loss,
             "energy": charged,
-            "spring_energy": self._spring_energy() if not self._physics_error else float("nan"),
+            "spring_energy": spring_energy,
             "episode_energy": self._episode_energy,
             "is_success": success,
             "physics_error": self._physics_error,
-            **{f"reward_{name}": value for name, value in rewards.items()},
+            "reward_tracking": reward_tracking,
+            "reward_energy": reward_energy,
         }
         terminated = bool(self._physics_error)
         truncated = not terminated and self._step >= self._horizon
         if self.render_mode == "human":
             self.render()
-        return obs, reward, terminated, truncated, info
+        return obs, reward_tracking + reward_energy, terminated, truncated, info
 
     # -- the loop's parts ---------------------------------------------------------------------------
     def _checked_action(self, action) -> np.ndarray:
@@ -415,34 +435,38 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
 
     def _check_physics(self) -> str:
         data = self.data
-        if data.warning.number[self._instability_warnings].any():
-            names = [w.name for w in _INSTABILITY_WARNINGS if data.warning.number[w] > 0]
-            return f"MuJoCo reported {', '.join(names)} (simulation unstable) by t={data.time:.3f} s"
-        return divergence(data.qpos, data.qvel, self.layout, self.params.shell_radius, data.time)
+        if self._warning_view.any():
+            return instability(data.warning.number, data.time)
+        if diverged(data.qpos, data.qvel, self.layout, self.params.shell_radius):
+            return divergence(data.qpos, data.qvel, self.layout, self.params.shell_radius, data.time)
+        return ""
+
+    def _reference_row(self) -> np.ndarray:
+        """The reference rows (see :func:`~rollbot_gym.envs.observation.reference_rows`) at this step."""
+        return self._reference_rows[min(self._step, len(self._reference_rows) - 1)]
 
     def _tracking(self):
-        p_ref, _, _ = self.task.reference.at(self._step)
-        return float(np.linalg.norm(self.data.qpos[0:2] - p_ref)), self.data.qvel[0:2].copy()
+        error = self.data.qpos[0:2] - self._reference_row()[0]
+        return math.sqrt(error @ error), self.data.qvel[0:2].copy()
 
     def _spring_energy(self) -> float:
         stiffness = self.model.tendon_stiffness[0] if self.model.ntendon else 0.0
         return float(stored_spring_energy(self.params, self.layout, self.data.qpos, stiffness))
 
     def _get_obs(self) -> np.ndarray:
-        ref = self.task.reference
-        k = np.minimum(self._step + self._reference_offsets, len(ref.position) - 1)
-        return observe(
-            self.layout, self.servo.home, self.servo.span, self.data.qpos, self.data.qvel,
-            ref.position[k[0]], ref.velocity[k[0]],
-            ref.acceleration[k[0]] if self.task.moving_reference else None, ref.position[k[1:]],
-            max(0.0, 1.0 - self._step / self._horizon),
-        )
+        remaining = max(0.0, 1.0 - self._step / self._horizon)
+        return self.observer(self.data.qpos, self.data.qvel, self._reference_row(), remaining)
 
     def _randomize_physics(self) -> None:
         """Draw masses, friction and stiffness from :data:`RANDOMIZATION` (the servo keeps nominal values)."""
-        for name, value in randomized_fields(self.np_random, self._nominal, self.layout, self._contact_geoms).items():
+        for name, value in self.randomized_fields(self.np_random).items():
             getattr(self.model, name)[:] = value
         mujoco.mj_setConst(self.model, self.data)
+
+    def randomized_fields(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
+        """A draw of the randomised model fields (:data:`RANDOMIZED_FIELDS`) around this env's
+        nominal model, from ``rng``; the batched env draws each robot's with this too."""
+        return randomized_fields(rng, self._nominal, self.layout, self._contact_geoms)
 
     # -- conveniences ----------------------------------------------------------------------------------
     @property

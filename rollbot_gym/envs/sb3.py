@@ -78,13 +78,20 @@ class RollbotSb3VecEnv(VecEnv):
 
 
 def _split(info: dict[str, Any], n: int) -> list[dict[str, Any]]:
-    """Gymnasium's batched info dict (arrays plus ``_key`` masks) as SB3's list of dicts."""
+    """Gymnasium's batched info dict (arrays plus ``_key`` masks) as SB3's list of dicts.
+
+    Scalars become Python scalars (``tolist``); rows of 2-D arrays stay arrays.
+    """
     out: list[dict[str, Any]] = [{} for _ in range(n)]
     for key, values in info.items():
         if key.startswith("_") or key == "final_obs":
             continue
-        mask = info.get(f"_{key}", np.ones(n, dtype=bool))
-        for i in np.flatnonzero(mask):
-            value = values[i]
-            out[i][key] = value.item() if isinstance(value, np.generic) else value
+        column = values.tolist() if values.ndim == 1 and values.dtype != object else list(values)
+        mask = info.get(f"_{key}")
+        if mask is None or mask.all():
+            for item, value in zip(out, column):
+                item[key] = value
+        else:
+            for i in np.flatnonzero(mask):
+                out[i][key] = column[i]
     return out

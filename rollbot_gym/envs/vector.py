@@ -6,7 +6,8 @@ builds :class:`RollbotVectorEnv`. It gives the observations, rewards and ``info`
 match), but steps the physics of all robots in one call to ``mujoco.batch.Batch.rollout`` on
 MuJoCo's own threads, and computes servo commands, energy, observations and rewards with numpy over
 the batch. The per-physics-step actuator forces and speeds that the energy accounting integrates
-are recorded by the rollout itself.
+are recorded by the rollout itself. A robot whose simulation MuJoCo stops (its instability
+warnings rose, or it raised) ends its episode with ``info["physics_error"]``, as the single env's.
 
 Autoreset follows Gymnasium's default, ``AutoresetMode.NEXT_STEP``: the step after an episode
 ends resets that robot and returns its first observation (reward 0, not done). ``SAME_STEP``
@@ -25,18 +26,19 @@ from gymnasium.vector.utils import batch_space
 from mujoco import batch as mjbatch
 
 from rollbot_gym.energy import step_energy
-from rollbot_gym.envs.observation import observe
+from rollbot_gym.envs.observation import reference_rows
 from rollbot_gym.envs.rollbot import (
     RANDOMIZED_FIELDS,
     RollbotEnv,
+    consecutive,
     divergence,
     diverged,
     draw_initial_state,
-    randomized_fields,
+    instability,
     stored_spring_energy,
     tracking_reward,
 )
-from rollbot_gym.tasks import make_task
+from rollbot_gym.tasks import make_task, succeeded
 
 
 class RollbotVectorEnv(VectorEnv):
@@ -89,10 +91,11 @@ class RollbotVectorEnv(VectorEnv):
             self._model_fields = {name: self.batch.expand(name) for name in RANDOMIZED_FIELDS}
 
         n, nu = self.num_envs, len(self.servo.actuators)
-        self._actuators = self.servo.actuators
-        self._dofs = template._actuated_dofs
+        self._actuators = consecutive(self.servo.actuators)
+        self._dofs = consecutive(self.layout.spoke_qvel)
+        self._robots = np.arange(n)
         self.tasks = [make_task(template.task.name, self.dt) for _ in range(n)]
-        self._offsets = template._reference_offsets
+        self.observer = template.observer
         self._rngs = [seeding.np_random()[0] for _ in range(n)]
         self._steps = np.zeros(n, dtype=int)
         self._horizons = np.zeros(n, dtype=int)
@@ -100,9 +103,15 @@ class RollbotVectorEnv(VectorEnv):
         self._setpoints = np.tile(self.servo.home, (n, 1))
         self._last_obs = np.zeros((n, self.single_observation_space.shape[0]))
         self._ended = np.zeros(n, dtype=bool)
-        self._references = None  # (n, L, 6): position, velocity, acceleration of each task
+        self._references = None  # (n, L, n_rows, 2): each task's reference_rows, held past its end
         self._lengths = np.zeros(n, dtype=int)
+        self._success_time = np.zeros(n)
         self._velocity = np.zeros((n, self.frame_skip + 1, nu))
+        # What the rollout records after each physics step, into these buffers when all robots step.
+        self._record = {
+            "actuator_force": np.empty((n, self.frame_skip, self.model.nu)),
+            "qvel": np.empty((n, self.frame_skip, self.model.nv)),
+        }
         self._started = False
 
     # -- reset ----------------------------------------------------------------------------------------
@@ -135,7 +144,7 @@ class RollbotVectorEnv(VectorEnv):
         template = self.template
         if template.randomize:  # first, as in RollbotEnv.reset
             for i in ids:
-                fields = randomized_fields(self._rngs[i], template._nominal, self.layout, template._contact_geoms)
+                fields = template.randomized_fields(self._rngs[i])
                 for name, value in fields.items():
                     self._model_fields[name][i] = value
             self.batch.set_const()
@@ -143,32 +152,33 @@ class RollbotVectorEnv(VectorEnv):
         for i in ids:  # task, then initial state, as in RollbotEnv.reset
             task = self.tasks[i]
             task.reset(self._rngs[i], self.qpos[i, 0:2].copy(), options)
-            self._store_reference(i, task.reference)
+            self._store_reference(i, task)
             self._horizons[i] = task.horizon_steps
+            self._success_time[i] = task.success_time
             draw_initial_state(self._rngs[i], self.qpos[i], self.layout, template.reset_noise_scale)
         self.batch.forward(ids=ids)
         self._steps[ids] = 0
         self._episode_energy[ids] = 0.0
         self._ended[ids] = False
         self._setpoints[ids] = self.servo.home
-        self.ctrl[np.ix_(ids, self._actuators)] = self.servo.ctrl(
+        self.ctrl[ids, self._actuators] = self.servo.ctrl(
             self._setpoints[ids], self.qpos[ids], self.qvel[ids], self.qacc[ids]
         )
         self.batch.forward(ids=ids)  # forces and accelerations under the first command
-        self._last_obs[ids] = self._observe(ids)
+        self._last_obs[ids] = self._observe(ids, self._reference_rows(ids))
 
-    def _store_reference(self, i: int, reference) -> None:
-        table = np.concatenate([reference.position, reference.velocity, reference.acceleration], axis=1)
+    def _store_reference(self, i: int, task) -> None:
+        table = reference_rows(task.reference, task.moving_reference, task.preview_steps)
         length = len(table)
         if self._references is None or length > self._references.shape[1]:
-            grown = np.zeros((self.num_envs, length, 6))
+            grown = np.zeros((self.num_envs, length) + table.shape[1:])
             if self._references is not None:
                 old = self._references.shape[1]
                 grown[:, :old] = self._references
                 grown[:, old:] = self._references[:, -1:]
             self._references = grown
         self._references[i, :length] = table
-        self._references[i, length:] = table[-1]  # held past the end, as Reference.at does
+        self._references[i, length:] = table[-1]  # held past the end, as the single env does
         self._lengths[i] = length
 
     # -- step -----------------------------------------------------------------------------------------
@@ -184,12 +194,16 @@ class RollbotVectorEnv(VectorEnv):
 
         n = self.num_envs
         rewards, terminated, truncated = np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
-        info = _empty_step_info(n, len(self._actuators))
-        restart = np.flatnonzero(self._ended) if self.autoreset_mode == AutoresetMode.NEXT_STEP else np.array([], int)
-        self._reset_envs(restart, None)
-        active = np.setdiff1d(np.arange(n), restart)  # robots reset this step do not step
-        if len(active):
-            self._step_active(active, actions, rewards, terminated, truncated, info)
+        info = _empty_step_info(n, len(self.servo.actuators))
+        restart = self._ended & (self.autoreset_mode == AutoresetMode.NEXT_STEP)
+        if restart.any():  # robots reset this step do not step
+            self._reset_envs(np.flatnonzero(restart), None)
+            active = np.flatnonzero(~restart)
+            if len(active):
+                self._step_active(active, actions, rewards, terminated, truncated, info)
+            info.update({f"_{k}": ~restart for k in _STEP_KEYS})
+        else:
+            self._step_active(slice(None), actions, rewards, terminated, truncated, info)
         obs = self._last_obs.copy()
         done = terminated | truncated
         self._ended = done
@@ -202,61 +216,65 @@ class RollbotVectorEnv(VectorEnv):
             self._reset_envs(ended, None)
             obs[ended] = self._last_obs[ended]
             self._ended[:] = False
-        if len(restart):
-            info.update({f"_{k}": np.isin(np.arange(n), active) for k in _STEP_KEYS})
         return obs, rewards, terminated, truncated, info
 
     def _step_active(self, ids, actions, rewards, terminated, truncated, info) -> None:
-        servo, template = self.servo, self.template
+        """Step the robots ``ids`` (an index array, or ``slice(None)`` for all, which keeps views)."""
+        servo, template, timestep = self.servo, self.template, self.model.opt.timestep
         self._setpoints[ids] = servo.setpoints(actions[ids])
-        self.ctrl[np.ix_(ids, self._actuators)] = servo.ctrl(
+        self.ctrl[ids, self._actuators] = servo.ctrl(
             self._setpoints[ids], self.qpos[ids], self.qvel[ids], self.qacc[ids]
         )
-        velocity = self._velocity[: len(ids)]
-        velocity[:, 0] = self.qvel[np.ix_(ids, self._dofs)]
-        record = self.batch.rollout(self.frame_skip, record=("actuator_force", "qvel"), ids=ids)
+        robots = self._robots[ids]
+        velocity = self._velocity[: len(robots)]
+        velocity[:, 0] = self.qvel[ids, self._dofs]
+        start = self.time[ids].copy()
+        every = len(robots) == self.num_envs
+        record = self._record if every else {
+            name: np.empty((len(robots),) + buffer.shape[1:]) for name, buffer in self._record.items()
+        }
+        try:
+            self.batch.rollout(self.frame_skip, record=tuple(record), ids=None if every else robots, out=record)
+        except mjbatch.SimulationError:  # those robots kept their state; ``stopped`` below catches them
+            pass
         force = record["actuator_force"][:, :, self._actuators]
         velocity[:, 1:] = record["qvel"][:, :, self._dofs]
         self._steps[ids] += 1
+        qpos, qvel = self.qpos[ids], self.qvel[ids]
 
-        # The batch stops a simulation whose MuJoCo warnings rise and says why in error().
-        suspect = diverged(self.qpos[ids], self.qvel[ids], self.layout, template.params.shell_radius)
-        errors = [""] * len(ids)
-        for j, i in enumerate(ids):
-            message = self.batch.error(i)
-            if message or suspect[j]:
-                errors[j] = message or divergence(
-                    self.qpos[i], self.qvel[i], self.layout, template.params.shell_radius, float(self.time[i])
-                )
-        failed = np.array([bool(e) for e in errors])
-        energy = step_energy(force, velocity, self.model.opt.timestep, template.motor_constant)
-        charged = energy.charged(template.energy_model)
+        # MuJoCo stops a simulation whose warnings rise (or that raised): it ran fewer physics steps.
+        stopped = self.time[ids] < start + (self.frame_skip - 0.5) * timestep
+        failed = stopped | diverged(qpos, qvel, self.layout, template.params.shell_radius)
+        for j in np.flatnonzero(failed):
+            info["physics_error"][robots[j]] = self._failure(robots[j], stopped[j])
+        energy = step_energy(force, velocity, timestep, template.motor_constant)
         fields = {
             "work_net": energy.work_net, "work_positive": energy.work_positive,
-            "joule_loss": energy.joule_loss, "energy": charged,
+            "joule_loss": energy.joule_loss, "energy": energy.charged(template.energy_model),
         }
         for name, value in fields.items():
             info[name][ids] = np.where(failed, 0.0, value)
         self._episode_energy[ids] += info["energy"][ids]
-
-        good = ids[~failed]
-        obs = self._observe(good)
-        self._last_obs[good] = obs
-        error = self._tracking_error(good)
-        tracking = tracking_reward(error, self.tasks[0].tracking_scale, template.tracking_weight)
-        info["reward_tracking"][good] = tracking
-        info["reward_energy"][ids] = -template.energy_weight * info["energy"][ids]
-        info["tracking_error"][good] = error
-        info["tracking_error"][ids[failed]] = np.nan
-        info["spring_energy"][good] = self._spring_energy(good)
-        info["spring_energy"][ids[failed]] = np.nan
-        info["actuator_force"][ids] = force[:, -1]
         info["episode_energy"][ids] = self._episode_energy[ids]
-        speeds = self.qvel[good, 0:2]
-        for j, i in enumerate(good):
-            info["is_success"][i] = bool(self.tasks[i].success(self._steps[i], error[j], speeds[j]))
-        for i, message in zip(ids, errors):
-            info["physics_error"][i] = message
+        info["reward_energy"][ids] = -template.energy_weight * info["energy"][ids]
+        info["actuator_force"][ids] = force[:, -1]
+
+        good = ids if not failed.any() else robots[~failed]
+        rows = self._reference_rows(good)
+        self._last_obs[good] = self._observe(good, rows)
+        error = np.linalg.norm(self.qpos[good, 0:2] - rows[:, 0], axis=-1)
+        info["tracking_error"][good] = error
+        info["reward_tracking"][good] = tracking_reward(error, self.tasks[0].tracking_scale, template.tracking_weight)
+        info["spring_energy"][good] = self._spring_energy(good)
+        speed = np.linalg.norm(self.qvel[good, 0:2], axis=-1)
+        task = self.tasks[0]
+        info["is_success"][good] = succeeded(
+            self._steps[good] * self.dt, error, speed, self._success_time[good], task.success_radius, task.success_speed
+        )
+        if failed.any():
+            lost = robots[failed]
+            info["tracking_error"][lost] = np.nan
+            info["spring_energy"][lost] = np.nan
         rewards[ids] = info["reward_tracking"][ids] + info["reward_energy"][ids]
         terminated[ids] = failed
         limit = self._horizons[ids]
@@ -264,23 +282,26 @@ class RollbotVectorEnv(VectorEnv):
             limit = np.minimum(limit, self.max_episode_steps)
         truncated[ids] = ~failed & (self._steps[ids] >= limit)
 
-    # -- the parts ----------------------------------------------------------------------------------------
-    def _reference_rows(self, ids: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-        k = np.minimum(self._steps[ids, None] + offsets, self._lengths[ids, None] - 1)
-        return self._references[ids[:, None], k]
+    def _failure(self, i: int, stopped: bool) -> str:
+        """What went wrong with robot ``i`` this step (see :meth:`RollbotEnv._check_physics`)."""
+        if stopped:
+            message = self.batch.error(i)  # MuJoCo raised; else its warnings rose
+            return message or instability(self.batch.get_data(i).warning.number, float(self.time[i]))
+        radius = self.template.params.shell_radius
+        return divergence(self.qpos[i], self.qvel[i], self.layout, radius, float(self.time[i]))
 
-    def _observe(self, ids: np.ndarray) -> np.ndarray:
-        rows = self._reference_rows(ids, self._offsets)
+    # -- the parts ----------------------------------------------------------------------------------------
+    def _reference_rows(self, ids) -> np.ndarray:
+        """Each robot's reference rows (:func:`~rollbot_gym.envs.observation.reference_rows`) at its step."""
+        robots = self._robots[ids]
+        return self._references[robots, np.minimum(self._steps[robots], self._lengths[robots] - 1)]
+
+    def _observe(self, ids, rows: np.ndarray) -> np.ndarray:
         remaining = np.maximum(0.0, 1.0 - self._steps[ids] / self._horizons[ids])
-        return observe(
-            self.layout, self.servo.home, self.servo.span, self.qpos[ids], self.qvel[ids],
-            rows[:, 0, 0:2], rows[:, 0, 2:4], rows[:, 0, 4:6] if self.tasks[0].moving_reference else None,
-            rows[:, 1:, 0:2], remaining,
-        )
+        return self.observer(self.qpos[ids], self.qvel[ids], rows, remaining)
 
     def _tracking_error(self, ids: np.ndarray) -> np.ndarray:
-        reference = self._reference_rows(ids, np.zeros(1, dtype=int))[:, 0, 0:2]
-        return np.linalg.norm(self.qpos[ids, 0:2] - reference, axis=-1)
+        return np.linalg.norm(self.qpos[ids, 0:2] - self._reference_rows(ids)[:, 0], axis=-1)
 
     def _spring_energy(self, ids: np.ndarray) -> np.ndarray:
         if not self.model.ntendon:
@@ -297,14 +318,14 @@ class RollbotVectorEnv(VectorEnv):
         mask[ids] = True
         info = {
             "tracking_error": np.zeros(n),
-            "actuator_force": np.zeros((n, len(self._actuators))),
+            "actuator_force": np.zeros((n, len(self.servo.actuators))),
             "spring_energy": np.zeros(n),
             "episode_energy": np.zeros(n),
             "is_success": np.zeros(n, dtype=bool),
             "physics_error": np.full(n, "", dtype=object),
         }
         info["tracking_error"][ids] = self._tracking_error(ids)
-        info["actuator_force"][ids] = self.batch.bind("actuator_force")[np.ix_(ids, self._actuators)]
+        info["actuator_force"][ids] = self.batch.bind("actuator_force")[ids, self._actuators]
         info["spring_energy"][ids] = self._spring_energy(ids)
         info.update({f"_{k}": mask.copy() for k in list(info)})
         return info
@@ -320,9 +341,11 @@ _STEP_KEYS = (
 
 
 def _empty_step_info(n: int, nu: int) -> dict[str, np.ndarray]:
-    info: dict[str, np.ndarray] = {key: np.zeros(n) for key in _STEP_KEYS}
+    """A step's info arrays, zeros, with all-True ``_key`` masks (rows of two blocks: fewer allocations)."""
+    floats = np.zeros((len(_STEP_KEYS), n))
+    info: dict[str, np.ndarray] = dict(zip(_STEP_KEYS, floats))
     info["actuator_force"] = np.zeros((n, nu))
     info["is_success"] = np.zeros(n, dtype=bool)
     info["physics_error"] = np.full(n, "", dtype=object)
-    info.update({f"_{key}": np.ones(n, dtype=bool) for key in _STEP_KEYS})
+    info.update(zip([f"_{key}" for key in _STEP_KEYS], np.ones((len(_STEP_KEYS), n), dtype=bool)))
     return info
