@@ -13,7 +13,8 @@ key per env id (or ``default``) holding ``n_timesteps``, ``policy``, ``n_envs``,
 
 ``n_envs`` copies of the env run in this process (``DummyVecEnv``), or one process each with
 ``--vec-env subproc`` (``SubprocVecEnv``, built from the ``"rollbot_gym:..."`` id spelling so
-that forkserver workers register the envs themselves). Observations and rewards are normalised
+that forkserver workers register the envs themselves), or all in one MuJoCo batch with
+``--vec-env batched`` (``rollbot_gym.envs.sb3.RollbotSb3VecEnv``). Observations and rewards are normalised
 by ``VecNormalize`` when the file says ``normalize``; a separate env, its normalisation frozen
 (``training=False``, ``norm_reward=False``) and synced from training, is evaluated every
 ``--eval-freq`` steps.
@@ -55,7 +56,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.utils import LinearSchedule
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor, VecNormalize
 
 import rollbot_gym
 from rollbot_gym.policies import (
@@ -169,13 +170,34 @@ def run_name(algo: str, env_id: str, task: str) -> str:
 
 def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], vec_env: str = "dummy",
               monitor_dir: Path | None = None, env_wrapper: Any = None) -> VecEnv:
-    """``n_envs`` monitored copies; ``SubprocVecEnv`` (one process each) unless ``vec_env="dummy"`` or one env."""
+    """``n_envs`` monitored copies: ``DummyVecEnv``, ``SubprocVecEnv`` (one process each; not for one
+    env), or ``"batched"``: the robots in one MuJoCo batch (``RollbotSb3VecEnv``), seeded as
+    ``make_vec_env`` seeds its copies."""
+    if vec_env == "batched":
+        return batched_envs(env_id, n_envs, seed, env_kwargs, monitor_dir, env_wrapper)
     cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
     return make_vec_env(
         importable_env_id(env_id), n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, vec_env_cls=cls,
         monitor_dir=str(monitor_dir) if monitor_dir else None, monitor_kwargs={"info_keywords": MONITOR_KEYS},
         wrapper_class=functools.partial(apply_wrappers, entries=env_wrappers(env_wrapper)) if env_wrapper else None,
     )
+
+
+def batched_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], monitor_dir: Path | None,
+                 env_wrapper: Any) -> VecEnv:
+    """The native batched env behind SB3's ``VecEnv``, with ``VecMonitor`` logging one file."""
+    from rollbot_gym.envs.sb3 import RollbotSb3VecEnv
+
+    if env_wrapper:
+        raise ValueError("--vec-env batched steps the bare robots in one MuJoCo batch; the file's env_wrapper "
+                         "needs --vec-env dummy or subproc")
+    spec = gym.spec(bare_env_id(env_id))
+    venv = RollbotSb3VecEnv(n_envs, max_episode_steps=spec.max_episode_steps, **{**spec.kwargs, **env_kwargs})
+    venv.seed(seed)  # robot i gets seed + i, as with make_vec_env
+    if monitor_dir is not None:
+        monitor_dir.mkdir(parents=True, exist_ok=True)
+    filename = str(monitor_dir / "batched") if monitor_dir else None
+    return VecMonitor(venv, filename=filename, info_keywords=MONITOR_KEYS)
 
 
 def normalized(venv: VecEnv, normalize: dict[str, Any] | None, resume_stats: Path | None) -> VecEnv:
@@ -361,10 +383,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--timesteps", type=int, help="env steps to train (default: the file's n_timesteps, or what is "
                    "left of them when resuming)")
     p.add_argument("--n-envs", type=int, help="parallel envs (default: the file's n_envs)")
-    p.add_argument("--vec-env", choices=("dummy", "subproc"), default="dummy",
-                   help="all envs in this process, or one process each (SubprocVecEnv). Default %(default)s: on 2 "
-                        "cores with 2 envs the pipes cost more than the parallel stepping gains (measured: PPO "
-                        "1315 vs 941 steps/s); subproc pays with more cores and envs")
+    p.add_argument("--vec-env", choices=("dummy", "subproc", "batched"), default="dummy",
+                   help="all envs in this process, one process each (SubprocVecEnv), or all robots in one MuJoCo "
+                        "batch (RollbotSb3VecEnv: fastest from about 8 envs, see the README's Speed; no "
+                        "env_wrapper). Default %(default)s: on 2 cores with 2 envs the pipes cost more than the "
+                        "parallel stepping gains (measured: PPO 1315 vs 941 steps/s)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", help="run folder (default outputs/train/<algo>_<robot>_<task>)")
     p.add_argument("--conf", help="hyperparameter file (default baselines/<algo>.yml)")

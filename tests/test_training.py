@@ -144,6 +144,31 @@ def test_subprocess_envs_step():
         venv.close()
 
 
+def test_batched_envs_match_dummy_copies_and_train(tmp_path):
+    """``--vec-env batched`` gives what ``make_vec_env`` copies give (seeds, TimeLimit, numbers)."""
+    kwargs = {"task": "goal"}
+    batched = train.make_envs(NOMINAL, 3, seed=5, env_kwargs=kwargs, vec_env="batched", monitor_dir=tmp_path / "m")
+    dummy = train.make_envs(NOMINAL, 3, seed=5, env_kwargs=kwargs, vec_env="dummy")
+    np.testing.assert_allclose(batched.reset(), dummy.reset(), atol=1e-12)
+    actions = np.random.default_rng(0).uniform(-1, 1, (5, 3) + batched.action_space.shape)
+    for action in actions:
+        obs, reward, done, info = batched.step(action)
+        expected_obs, expected_reward, expected_done, expected_info = dummy.step(action)
+        np.testing.assert_allclose(obs, expected_obs, atol=1e-9)
+        np.testing.assert_allclose(reward, expected_reward, rtol=1e-6)  # SB3 hands rewards as float32
+        assert info[1]["energy"] == pytest.approx(expected_info[1]["energy"], abs=1e-12)
+    with pytest.raises(ValueError, match="env_wrapper"):
+        train.make_envs(NOMINAL, 2, 0, kwargs, vec_env="batched", env_wrapper="rollbot_gym.wrappers.ResidualOnController")
+    out = tmp_path / "run"
+    summary = train.train(train.parser().parse_args([
+        "--algo", "ppo", "--env-id", NOMINAL, "--conf", str(write_conf(tmp_path, TINY_PPO)), "--out", str(out),
+        "--timesteps", "1024", "--eval-freq", "100000", "--vec-env", "batched", "--no-progress-bar",
+        "--eval-episodes", "1",
+    ]))
+    assert summary["steps_this_run"] >= 1024 and (out / "ppo_nominal_line.zip").is_file()
+    assert (out / "monitor" / "batched.monitor.csv").is_file()
+
+
 def test_sac_smoke(tmp_path):
     train.main(["--algo", "sac", "--env-id", NOMINAL, "--conf", str(write_conf(tmp_path, TINY_SAC)),
                 "--out", str(tmp_path), "--eval-freq", "100000", *QUIET])

@@ -252,26 +252,28 @@ class RollbotVectorEnv(VectorEnv):
             "work_net": energy.work_net, "work_positive": energy.work_positive,
             "joule_loss": energy.joule_loss, "energy": energy.charged(template.energy_model),
         }
+        any_failed = failed.any()
         for name, value in fields.items():
-            info[name][ids] = np.where(failed, 0.0, value)
+            info[name][ids] = np.where(failed, 0.0, value) if any_failed else value
         self._episode_energy[ids] += info["energy"][ids]
         info["episode_energy"][ids] = self._episode_energy[ids]
         info["reward_energy"][ids] = -template.energy_weight * info["energy"][ids]
         info["actuator_force"][ids] = force[:, -1]
 
-        good = ids if not failed.any() else robots[~failed]
+        good = robots[~failed] if any_failed else ids
         rows = self._reference_rows(good)
         self._last_obs[good] = self._observe(good, rows)
-        error = np.linalg.norm(self.qpos[good, 0:2] - rows[:, 0], axis=-1)
+        offset = self.qpos[good, 0:2] - rows[:, 0]
+        error = np.hypot(offset[:, 0], offset[:, 1])
         info["tracking_error"][good] = error
         info["reward_tracking"][good] = tracking_reward(error, self.tasks[0].tracking_scale, template.tracking_weight)
         info["spring_energy"][good] = self._spring_energy(good)
-        speed = np.linalg.norm(self.qvel[good, 0:2], axis=-1)
+        speed = np.hypot(self.qvel[good, 0], self.qvel[good, 1])
         task = self.tasks[0]
         info["is_success"][good] = succeeded(
             self._steps[good] * self.dt, error, speed, self._success_time[good], task.success_radius, task.success_speed
         )
-        if failed.any():
+        if any_failed:
             lost = robots[failed]
             info["tracking_error"][lost] = np.nan
             info["spring_energy"][lost] = np.nan
