@@ -123,9 +123,9 @@ def consecutive(index: np.ndarray) -> slice:
     return slice(int(index[0]), int(index[0]) + len(index))
 
 
-def instability(warning_counts: np.ndarray, time: float) -> str:
-    """What MuJoCo's instability warnings say, from an ``MjData.warning.number``, or ``""``."""
-    names = [w.name for w in _INSTABILITY_WARNINGS if warning_counts[w] > 0]
+def instability(warning_counts: np.ndarray, time: float, warnings=_INSTABILITY_WARNINGS) -> str:
+    """What MuJoCo's ``warnings`` say, from an ``MjData.warning.number``, or ``""`` if none rose."""
+    names = [w.name for w in warnings if warning_counts[w] > 0]
     return f"MuJoCo reported {', '.join(names)} (simulation unstable) by t={time:.3f} s" if names else ""
 
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import mujoco
 import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
@@ -39,6 +40,8 @@ from rollbot_gym.envs.rollbot import (
     tracking_reward,
 )
 from rollbot_gym.tasks import make_task, succeeded
+
+_ALL_WARNINGS = tuple(w for w in mujoco.mjtWarning.__members__.values() if w != mujoco.mjtWarning.mjNWARNING)
 
 
 class RollbotVectorEnv(VectorEnv):
@@ -286,9 +289,10 @@ class RollbotVectorEnv(VectorEnv):
 
     def _failure(self, i: int, stopped: bool) -> str:
         """What went wrong with robot ``i`` this step (see :meth:`RollbotEnv._check_physics`)."""
-        if stopped:
-            message = self.batch.error(i)  # MuJoCo raised; else its warnings rose
-            return message or instability(self.batch.get_data(i).warning.number, float(self.time[i]))
+        if stopped:  # MuJoCo raised (error), or a warning rose: the batch stops at any of them
+            counts, time = self.batch.get_data(i).warning.number, float(self.time[i])
+            reported = self.batch.error(i) or instability(counts, time, _ALL_WARNINGS)
+            return reported or f"MuJoCo stopped the simulation at t={time:.3f} s"
         radius = self.template.params.shell_radius
         return divergence(self.qpos[i], self.qvel[i], self.layout, radius, float(self.time[i]))
 
