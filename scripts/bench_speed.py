@@ -6,6 +6,8 @@ Measured, each over ``--repeats`` interleaved rounds (medians reported):
 - ``env.step`` of each robot (unwrapped, and as ``gym.make`` returns it), and Gymnasium's
   ``Hopper-v5`` as an outside reference; also the coarser physics step (``timestep=0.005,
   frame_skip=4``: the same 20 ms control step);
+- the floor of any Python step around the same physics (:class:`FloorEnv`: action check, the
+  physics steps with their force and speed records, an ``info``, and nothing else);
 - vector envs of N robots: ``gym.make_vec`` sync and async, SB3 ``DummyVecEnv`` and
   ``SubprocVecEnv``, and the native batched env (``vector_entry_point``) at several N;
 - memory per robot of the batched env, and SB3 PPO's training throughput (same PPO settings and
@@ -54,6 +56,54 @@ def raw_physics(robot: str, frame_skip: int, timestep: float | None = None) -> C
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
     return lambda: mujoco.mj_step(model, data, nstep=frame_skip)
+
+
+class FloorEnv(gym.Env):
+    """The least a Python ``env.step`` around the same physics does: check and clip the action, set
+    ``ctrl``, run the physics steps recording each one's actuator forces and speeds (what the energy
+    accounting needs), return an observation and an ``info`` of the env's size. No servo, energy,
+    observation or reward arithmetic: its speed bounds what any Python step can reach."""
+
+    def __init__(self, robot: str, frame_skip: int, timestep: float | None = None):
+        from rollbot_gym.robots import RobotLayout
+
+        self.model = build_model(robot, timestep)
+        self.data = mujoco.MjData(self.model)
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
+        layout = RobotLayout.from_model(self.model)
+        nu, self.frame_skip = len(layout.actuators), frame_skip
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (nu,), dtype=np.float32)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (33,), dtype=np.float64)
+        self._force, self._velocity = np.zeros((frame_skip, nu)), np.zeros((frame_skip + 1, nu))
+        self._obs = np.zeros(33)
+        self._force_view = self.data.actuator_force[layout.actuators[0] : layout.actuators[0] + nu]
+        self._speed_view = self.data.qvel[layout.spoke_qvel[0] : layout.spoke_qvel[0] + nu]
+        self._ctrl = self.data.ctrl[layout.actuators[0] : layout.actuators[0] + nu]
+        self._home = self.data.ctrl[layout.actuators].copy()
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        return self._obs.copy(), {}
+
+    def step(self, action):
+        action = np.asarray(action, dtype=np.float64)
+        if action.shape != self.action_space.shape or not np.isfinite(action).all():
+            raise ValueError("bad action")
+        self._ctrl[:] = self._home + 0.1 * action.clip(-1.0, 1.0)
+        self._velocity[0] = self._speed_view
+        for k in range(self.frame_skip):
+            mujoco.mj_step(self.model, self.data)
+            self._force[k] = self._force_view
+            self._velocity[k + 1] = self._speed_view
+        info = {key: 0.0 for key in ("tracking_error", "work_net", "work_positive", "joule_loss", "energy",
+                                     "spring_energy", "episode_energy", "reward_tracking", "reward_energy")}
+        info.update(actuator_force=self._force[-1].copy(), is_success=False, physics_error="")
+        return self._obs.copy(), 0.0, False, False, info
+
+
+def as_made(env: gym.Env) -> gym.Env:
+    """``env`` behind the wrappers ``gym.make`` adds to a registered env."""
+    return gym.wrappers.TimeLimit(gym.wrappers.OrderEnforcing(gym.wrappers.PassiveEnvChecker(env)), 10**9)
 
 
 def single_env(env: gym.Env) -> Callable[[], None]:
@@ -179,10 +229,13 @@ def main(argv: list[str] | None = None) -> None:
         single[f"raw mj_step x{frame_skip} ({robot})"] = raw_physics(robot, frame_skip)
         single[f"env.step unwrapped ({robot})"] = single_env(gym.make(IDS[robot]).unwrapped)
         single[f"gym.make env.step ({robot})"] = single_env(gym.make(IDS[robot]))
+        single[f"floor: FloorEnv.step ({robot})"] = single_env(as_made(FloorEnv(robot, frame_skip)))
     for robot in ("nominal", "vss"):
         fast = FAST_PHYSICS["frame_skip"]
         single[f"raw mj_step x{fast} at 5 ms ({robot})"] = raw_physics(robot, fast, FAST_PHYSICS["timestep"])
         single[f"gym.make env.step at 5 ms ({robot})"] = single_env(gym.make(IDS[robot], **FAST_PHYSICS))
+        floor = FloorEnv(robot, fast, FAST_PHYSICS["timestep"])
+        single[f"floor: FloorEnv.step at 5 ms ({robot})"] = single_env(as_made(floor))
     single["Hopper-v5 env.step"] = single_env(gym.make("Hopper-v5"))
 
     vector: dict[tuple[str, int], Callable[[], None]] = {}
@@ -218,11 +271,12 @@ def main(argv: list[str] | None = None) -> None:
     hopper = median["Hopper-v5 env.step"]
     for robot in ROBOTS:
         raw = median[f"raw mj_step x{frame_skip} ({robot})"]
-        for label in (f"raw mj_step x{frame_skip} ({robot})", f"env.step unwrapped ({robot})", f"gym.make env.step ({robot})"):
+        for label in (f"raw mj_step x{frame_skip} ({robot})", f"env.step unwrapped ({robot})",
+                      f"gym.make env.step ({robot})", f"floor: FloorEnv.step ({robot})"):
             print(f"| {label} | {median[label]:,.0f} | {median[label] / raw:.2f} | {median[label] / hopper:.2f} |")
     for robot in ("nominal", "vss"):
         raw_label = f"raw mj_step x{FAST_PHYSICS['frame_skip']} at 5 ms ({robot})"
-        for label in (raw_label, f"gym.make env.step at 5 ms ({robot})"):
+        for label in (raw_label, f"gym.make env.step at 5 ms ({robot})", f"floor: FloorEnv.step at 5 ms ({robot})"):
             value = median[label]
             print(f"| {label} | {value:,.0f} | {value / median[raw_label]:.2f} | {value / hopper:.2f} |")
     print(f"| Hopper-v5 env.step | {hopper:,.0f} | | 1.00 |")
