@@ -65,6 +65,7 @@ class FloorEnv(gym.Env):
     observation or reward arithmetic: its speed bounds what any Python step can reach."""
 
     def __init__(self, robot: str, frame_skip: int, timestep: float | None = None):
+        from rollbot_gym.envs.rollbot import consecutive
         from rollbot_gym.robots import RobotLayout
 
         self.model = build_model(robot, timestep)
@@ -76,10 +77,11 @@ class FloorEnv(gym.Env):
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (33,), dtype=np.float64)
         self._force, self._velocity = np.zeros((frame_skip, nu)), np.zeros((frame_skip + 1, nu))
         self._obs = np.zeros(33)
-        self._force_view = self.data.actuator_force[layout.actuators[0] : layout.actuators[0] + nu]
-        self._speed_view = self.data.qvel[layout.spoke_qvel[0] : layout.spoke_qvel[0] + nu]
-        self._ctrl = self.data.ctrl[layout.actuators[0] : layout.actuators[0] + nu]
-        self._home = self.data.ctrl[layout.actuators].copy()
+        actuators = consecutive(layout.actuators)  # views, as RollbotEnv reads them
+        self._force_view = self.data.actuator_force[actuators]
+        self._speed_view = self.data.qvel[consecutive(layout.spoke_qvel)]
+        self._ctrl = self.data.ctrl[actuators]
+        self._home = self._ctrl.copy()
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)

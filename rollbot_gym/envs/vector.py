@@ -266,8 +266,7 @@ class RollbotVectorEnv(VectorEnv):
         good = robots[~failed] if any_failed else ids
         rows = self._reference_rows(good)
         self._last_obs[good] = self._observe(good, rows)
-        offset = self.qpos[good, 0:2] - rows[:, 0]
-        error = np.hypot(offset[:, 0], offset[:, 1])
+        error = self._tracking_error(good, rows)
         info["tracking_error"][good] = error
         info["reward_tracking"][good] = tracking_reward(error, self.tasks[0].tracking_scale, template.tracking_weight)
         info["spring_energy"][good] = self._spring_energy(good)
@@ -306,8 +305,10 @@ class RollbotVectorEnv(VectorEnv):
         remaining = np.maximum(0.0, 1.0 - self._steps[ids] / self._horizons[ids])
         return self.observer(self.qpos[ids], self.qvel[ids], rows, remaining)
 
-    def _tracking_error(self, ids: np.ndarray) -> np.ndarray:
-        return np.linalg.norm(self.qpos[ids, 0:2] - self._reference_rows(ids)[:, 0], axis=-1)
+    def _tracking_error(self, ids, rows: np.ndarray) -> np.ndarray:
+        """Distance of each centre from its reference point, row 0 of ``rows``."""
+        offset = self.qpos[ids, 0:2] - rows[:, 0]
+        return np.hypot(offset[:, 0], offset[:, 1])
 
     def _spring_energy(self, ids: np.ndarray) -> np.ndarray:
         if not self.model.ntendon:
@@ -330,7 +331,7 @@ class RollbotVectorEnv(VectorEnv):
             "is_success": np.zeros(n, dtype=bool),
             "physics_error": np.full(n, "", dtype=object),
         }
-        info["tracking_error"][ids] = self._tracking_error(ids)
+        info["tracking_error"][ids] = self._tracking_error(ids, self._reference_rows(ids))
         info["actuator_force"][ids] = self.batch.bind("actuator_force")[ids, self._actuators]
         info["spring_energy"][ids] = self._spring_energy(ids)
         info.update({f"_{k}": mask.copy() for k in list(info)})
