@@ -189,12 +189,21 @@ def masses_centre(q: np.ndarray, qdot: np.ndarray, omega: np.ndarray) -> tuple[n
     return offset, np.asarray(qdot) @ SPOKE_AXES / 4.0 + np.cross(omega, offset)
 
 
+def preview_fit(horizons: np.ndarray) -> np.ndarray:
+    """The least-squares map, ``(2, n)``, from the preview's residuals at the horizons ``s_k`` (s) to
+    the reference's jerk and snap: the pseudo-inverse of ``[s^3/6, s^4/24]`` (see
+    :func:`reference_derivatives`). Constant for a controller, so computed once."""
+    s = np.asarray(horizons, dtype=float)[:, None]
+    return np.linalg.pinv(np.concatenate([s**3 / 6, s**4 / 24], axis=1))
+
+
 def reference_derivatives(
     position_error: np.ndarray,
     reference_velocity: np.ndarray,
     reference_acceleration: np.ndarray,
     preview: np.ndarray,
     horizons: np.ndarray,
+    fit: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Jerk and snap of the reference (eq. 5.10 differentiated twice more), fitted to its preview.
 
@@ -202,12 +211,13 @@ def reference_derivatives(
     previewed positions: ``p_ref(t + s) - p = e_p + v_ref s + a_ref s^2/2 + j s^3/6 + c s^4/24``
     at the horizons ``s_k`` (s). Exact for a reference of degree 4 or less; for the line's quintic it smooths
     the jerk's jumps at the start and end of travel over the preview. ``preview``: ``(..., n, 3)``,
-    the others ``(..., 3)``, one frame; returns ``(jerk, snap)``, ``(..., 3)`` each.
+    the others ``(..., 3)``, one frame; returns ``(jerk, snap)``, ``(..., 3)`` each. ``fit``:
+    :func:`preview_fit` of ``horizons``, if already computed.
     """
     s = np.asarray(horizons, dtype=float)[:, None]
     p, v, a = (x[..., None, :] for x in (position_error, reference_velocity, reference_acceleration))
     known = p + v * s + a * s**2 / 2
-    fit = np.linalg.pinv(np.concatenate([s**3 / 6, s**4 / 24], axis=1))
+    fit = preview_fit(horizons) if fit is None else fit
     jerk, snap = np.moveaxis(np.einsum("jn,...nk->...jk", fit, preview - known), -2, 0)
     return jerk, snap
 
@@ -297,6 +307,7 @@ class ComShiftController:
         self.horizons = np.array(base.task.preview_steps, dtype=float) * base.dt
         if self.tuning.reaction and len(self.horizons) == 1:
             raise ValueError("reaction compensation fits jerk and snap to the preview: it needs two horizons")
+        self._preview_fit = preview_fit(self.horizons) if len(self.horizons) else None
         self._servo = base.servo
         self._mass_home = base.servo.home[:4].copy()
         self._mass_span = base.servo.span[:4].copy()
@@ -369,7 +380,8 @@ class ComShiftController:
         if len(self.horizons):
             reference_velocity = obs.velocity_error + obs.velocity
             jerk, snap = reference_derivatives(
-                obs.position_error, reference_velocity, obs.reference_acceleration, obs.preview, self.horizons
+                obs.position_error, reference_velocity, obs.reference_acceleration, obs.preview, self.horizons,
+                self._preview_fit,
             )
         else:  # a fixed reference point
             jerk = snap = np.zeros_like(obs.position_error)
