@@ -3,9 +3,9 @@
 # ppo.yml; the wrapper is rl-zoo3's env_wrapper entry, recorded beside the saved agent
 # (<name>_wrapper.yml) so that the benchmark replays it.
 #   python scripts/train.py --algo ppo --conf baselines/ppo_residual.yml \
-#       --env-id rollbot_gym/RollbotVSS-v0 --task line --env-kwargs spring_stiffness=200.0
+#       --env-id rollbot_gym/RollbotVSS-v1 --task line --env-kwargs spring_stiffness=200.0
 
-rollbot_gym/RollbotVSS-v0: &residual
+rollbot_gym/RollbotVSS-v1: &residual
   n_timesteps: 500000
   policy: MlpPolicy
   n_envs: 2
@@ -26,8 +26,8 @@ rollbot_gym/RollbotVSS-v0: &residual
   max_grad_norm: 0.5
   policy_kwargs: "dict(log_std_init=-2.0, net_arch=dict(pi=[128, 128], vf=[128, 128]), activation_fn=nn.Tanh)"
 
-rollbot_gym/RollbotNominal-v0:
+rollbot_gym/RollbotNominal-v1:
   <<: *residual
 
-rollbot_gym/RollbotSpring-v0:
+rollbot_gym/RollbotSpring-v1:
   <<: *residual

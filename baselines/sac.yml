@@ -1,26 +1,30 @@
 # SAC hyperparameters for rollbot_gym, in rl-zoo3's format (one section per env id).
 # Read by scripts/train.py and by `python -m rl_zoo3.train --gym-packages rollbot_gym --algo sac
-# --env <id> --conf-file baselines/sac.yml`. Sized for a 2-core CPU.
+# --env <id> --conf-file baselines/sac.yml`. Sized for the batched env on a 2-core CPU
+# (`--vec-env batched`): 32 robots, 8 gradient steps per batch of 32 transitions.
 # The task is an env argument (train.py --task, rl_zoo3 --env-kwargs task:"'goal'"); default line.
 
-rollbot_gym/RollbotNominal-v0: &sac
-  n_timesteps: 300000
+rollbot_gym/RollbotNominal-v1: &sac
+  n_timesteps: 500000
   policy: MlpPolicy
-  n_envs: 2
+  n_envs: 32
   normalize: "{'norm_obs': True, 'norm_reward': False}"
+  env_kwargs:
+    timestep: 0.005
+    frame_skip: 4
   learning_rate: 0.0003
-  buffer_size: 300000
+  buffer_size: 1000000
   batch_size: 256
-  learning_starts: 5000
+  learning_starts: 10000
   gamma: 0.99
   tau: 0.005
-  train_freq: 1              # every vector step (2 transitions with 2 envs) ...
-  gradient_steps: 1          # ... one gradient step
+  train_freq: 1              # every vector step (32 transitions) ...
+  gradient_steps: 2          # ... 2 gradient steps: one per 16 transitions
   ent_coef: auto
-  policy_kwargs: "dict(net_arch=[256, 256])"
+  policy_kwargs: "dict(net_arch=[128, 128])"
 
-rollbot_gym/RollbotSpring-v0:
+rollbot_gym/RollbotSpring-v1:
   <<: *sac
 
-rollbot_gym/RollbotVSS-v0:
+rollbot_gym/RollbotVSS-v1:
   <<: *sac

@@ -1,12 +1,22 @@
 """rollbot_gym: Gymnasium/MuJoCo environments of a spherical robot rolled by four sliding masses.
 
-Importing the package registers three environments (Gymnasium 1.x reads no plugin entry points):
+Importing the package registers three robots, each in two versions (Gymnasium 1.x reads no plugin
+entry points):
 
-- ``rollbot_gym/RollbotNominal-v0``: no springs (report sec. 3.1);
-- ``rollbot_gym/RollbotSpring-v0``: a fixed-stiffness spring in parallel with each mass actuator (3.2);
-- ``rollbot_gym/RollbotVSS-v0``: springs with actuated bases, variable stiffness (3.3).
+- ``rollbot_gym/RollbotNominal-v1``: no springs (report sec. 3.1);
+- ``rollbot_gym/RollbotSpring-v1``: a fixed-stiffness spring in parallel with each mass actuator (3.2);
+- ``rollbot_gym/RollbotVSS-v1``: springs with actuated bases, variable stiffness (3.3).
 
-``gymnasium.make("rollbot_gym:rollbot_gym/RollbotVSS-v0")`` imports the package itself, so it works
+and one configuration, :data:`RECOMMENDED_ID`: the VSS robot that the energy study
+(``baselines/README.md``) recommends for spending the least, springs of :data:`RECOMMENDED_KWARGS`
+on self-locking spring-base drives, made to carry the spokes' loads (the controller's
+``spring_bases="support"``, :mod:`rollbot_gym.controllers`).
+
+``-v1`` is the current reward (:data:`rollbot_gym.rewards.REWARD_V1`); ``-v0`` keeps the first
+release's (:data:`~rollbot_gym.rewards.REWARD_V0`) for reproducing its results. The version history
+is in the docstring of :class:`rollbot_gym.envs.RollbotEnv`.
+
+``gymnasium.make("rollbot_gym:rollbot_gym/RollbotVSS-v1")`` imports the package itself, so it works
 in fresh processes (e.g. ``SubprocVecEnv`` workers); ``gymnasium.register_envs(rollbot_gym)`` is the
 idiom after ``import rollbot_gym``. Other projects can register variants of
 ``rollbot_gym.envs:RollbotEnv`` with their own keyword arguments.
@@ -14,23 +24,39 @@ idiom after ``import rollbot_gym``. Other projects can register variants of
 
 from gymnasium.envs.registration import register, registry
 
-__version__ = "0.1.0"
+from rollbot_gym.rewards import REWARD_V0
+
+__version__ = "0.2.0"
 
 ENTRY_POINT = "rollbot_gym.envs:RollbotEnv"
 VECTOR_ENTRY_POINT = "rollbot_gym.envs.vector:RollbotVectorEnv"
-MAX_EPISODE_STEPS = 1000  # 20 s at the default 50 Hz control rate: the longest task episode
-ENV_IDS = {
-    "rollbot_gym/RollbotNominal-v0": "nominal",
-    "rollbot_gym/RollbotSpring-v0": "spring",
-    "rollbot_gym/RollbotVSS-v0": "vss",
+# No TimeLimit: the env truncates at its task's end, round(duration / dt) control steps, whatever
+# the control step or the duration; a fixed step count would cut episodes at other control steps.
+MAX_EPISODE_STEPS = None
+ROBOTS_BY_NAME = {"Nominal": "nominal", "Spring": "spring", "VSS": "vss"}
+VERSIONS = {"v0": REWARD_V0, "v1": {}}  # kwargs of each version on top of the constructor's defaults
+LATEST = "v1"
+ENV_IDS = {f"rollbot_gym/Rollbot{name}-{LATEST}": robot for name, robot in ROBOTS_BY_NAME.items()}
+ALL_ENV_IDS = {
+    f"rollbot_gym/Rollbot{name}-{version}": robot for version in VERSIONS for name, robot in ROBOTS_BY_NAME.items()
 }
 
-for _env_id, _robot in ENV_IDS.items():
+# The energy study's pick (baselines/README.md); not one of the three robots of ENV_IDS.
+RECOMMENDED_ID = f"rollbot_gym/RollbotVSSLocking-{LATEST}"
+RECOMMENDED_KWARGS = {"robot": "vss", "spring_stiffness": 400.0, "base_drive": "self_locking", "base_efficiency": 0.3}
+_KWARGS = {env_id: {"robot": robot, **VERSIONS[env_id.rpartition("-")[2]]} for env_id, robot in ALL_ENV_IDS.items()}
+_KWARGS[RECOMMENDED_ID] = {**VERSIONS[LATEST], **RECOMMENDED_KWARGS}
+
+for _env_id, _kwargs in _KWARGS.items():
     if _env_id not in registry:
         register(
             id=_env_id,
             entry_point=ENTRY_POINT,
             vector_entry_point=VECTOR_ENTRY_POINT,
             max_episode_steps=MAX_EPISODE_STEPS,
-            kwargs={"robot": _robot},
+            # Gymnasium 1.4's PassiveEnvChecker marks its first reset done before calling it, so a
+            # first reset that raises (a bad option) broke every later step(); the test suite runs
+            # gymnasium's and SB3's check_env on every robot and task instead.
+            disable_env_checker=True,
+            kwargs=_kwargs,
         )

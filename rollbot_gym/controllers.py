@@ -51,6 +51,16 @@ Spring bases of the VSS robot, ``spring_bases``:
     holding loss drops to about half. The springs must be stiff enough to carry half a weight
     within the bases' travel (about 100 N/m or more): on the 1 m line in 10 s with 200 N/m, the
     electrical energy falls from 16.7 J (nominal robot) to 9.3 J, tracking within 0.6 mm.
+``support``
+    placed so that each spring carries its spoke's whole load and the mass motor nothing
+    (:func:`supporting_bases`): the schedule for bases on self-locking drives
+    (``base_drive="self_locking"``, :mod:`rollbot_gym.energy`), which hold that load without
+    power and pay only to move. The load is the feed-forward's (gravity, the centre's
+    acceleration and the shell's rotation; :func:`rollbot_gym.analytic.spoke_loads`), evaluated
+    for the masses where the steering law puts them, with the acceleration their offset gives
+    (5.6-5.7) and the observed angular velocity. The bases move by ``dG / k`` as the loads turn,
+    so stiffer springs need less travel and less base work: 9.81 N takes 49 mm at 200 N/m,
+    against the bases' +-50 mm.
 """
 
 from __future__ import annotations
@@ -61,7 +71,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from rollbot_gym.analytic import SPOKE_AXES
+from rollbot_gym.analytic import SPOKE_AXES, spoke_loads
+from rollbot_gym.checks import choice
 from rollbot_gym.envs.observation import (
     ACCELERATION_SCALE,
     ANGULAR_VELOCITY_SCALE,
@@ -70,6 +81,7 @@ from rollbot_gym.envs.observation import (
     VELOCITY_SCALE,
 )
 from rollbot_gym.params import RobotParams
+from rollbot_gym.servo import MIN_SPRING_LENGTH
 
 
 @dataclass(frozen=True)
@@ -82,7 +94,7 @@ class Tuning:
     lead: bool  # lead the setpoints by the servo's lag
 
 
-SPRING_BASE_SCHEDULES = ("home", "share")  # hold the VSS bases at home (the report), or share loads
+SPRING_BASE_SCHEDULES = ("home", "share", "support")  # VSS bases: at home (the report), share or carry loads
 
 TUNINGS = {
     "report": Tuning(kp=1.0, kd=2.0, reaction=False, lead=False),
@@ -263,6 +275,33 @@ def load_sharing_bases(q: np.ndarray, up: np.ndarray, params: RobotParams) -> np
     return q - params.spring_free_length - spring / params.spring_stiffness
 
 
+def supporting_bases(
+    q: np.ndarray,
+    specific_force: np.ndarray,
+    omega: np.ndarray,
+    params: RobotParams,
+    low: np.ndarray,
+    high: np.ndarray,
+) -> np.ndarray:
+    """Spring-base positions at which each spring carries its spoke's whole load (schedule ``support``).
+
+    The mass motor carries ``F_i = G_i + k (q_i - q_s,i - l_s)`` (eq. 3.21), with the spoke's load
+    on a mass held on it (eqs. 3.9, 3.12 with ``qddot = 0``, :func:`~rollbot_gym.analytic.spoke_loads`)
+
+        G_i = m (p_i . (a_c - g) - q_i (|omega|^2 - (p_i . omega)^2)).
+
+    ``F_i = 0`` at ``q_s,i = q_i - l_s + G_i / k``; the base actuator then carries
+    ``F_s,i = G_s,i + G_i`` (eq. 3.22), which a self-locking drive holds without power. Each base
+    is kept within its travel ``[low, high]`` (m) and ``MIN_SPRING_LENGTH`` below its mass, as
+    the servo would; where that clips, the spring carries what it can and the mass motor the rest,
+    ``k`` times the clipped distance. ``q``: ``(..., 4)`` mass positions; ``specific_force``:
+    ``a_c - g`` in {C}, ``(..., 3)``; ``omega``: the shell's angular velocity in {C}, ``(..., 3)``.
+    """
+    load = spoke_loads(params.mass, specific_force, omega, q)
+    base = q - params.spring_free_length + load / params.spring_stiffness
+    return np.clip(base, low, np.minimum(high, q - MIN_SPRING_LENGTH))
+
+
 def horizontal(vector: np.ndarray, up: np.ndarray) -> np.ndarray:
     """``vector`` without its component along the unit vector ``up``, shape ``(..., 3)``."""
     return vector - np.sum(vector * up, axis=-1, keepdims=True) * up
@@ -297,13 +336,19 @@ class ComShiftController:
         base = env.unwrapped
         if spring_bases not in SPRING_BASE_SCHEDULES:
             raise ValueError(f"unknown spring_bases {spring_bases!r}; expected one of {SPRING_BASE_SCHEDULES}")
-        if spring_bases == "share" and not (base.params.moving_spring_bases and base.params.spring_stiffness > 0):
-            raise ValueError("spring_bases='share' needs the VSS robot with a positive spring_stiffness")
+        if spring_bases != "home" and not (base.params.moving_spring_bases and base.params.spring_stiffness > 0):
+            raise ValueError(f"spring_bases={spring_bases!r} needs the VSS robot with a positive spring_stiffness")
         self.spring_bases = spring_bases
-        self.tuning = TUNINGS[tuning] if isinstance(tuning, str) else tuning
+        if isinstance(tuning, str):
+            self.tuning = TUNINGS[choice("tuning", tuning, TUNINGS)]
+        elif isinstance(tuning, Tuning):
+            self.tuning = tuning
+        else:
+            raise TypeError(f"tuning must be a name in {tuple(TUNINGS)} or a Tuning, got {tuning!r}")
         self.params: RobotParams = base.params
         self.inertia = contact_inertia(self.params)
         self.structure = dict(base.observation_structure)
+        self._observation_size = base.observation_space.shape[0]
         self.horizons = np.array(base.task.preview_steps, dtype=float) * base.dt
         if self.tuning.reaction and len(self.horizons) == 1:
             raise ValueError("reaction compensation fits jerk and snap to the preview: it needs two horizons")
@@ -312,6 +357,7 @@ class ComShiftController:
         self._mass_home = base.servo.home[:4].copy()
         self._mass_span = base.servo.span[:4].copy()
         self._other_setpoints = base.servo.home[4:].copy()  # spring bases held at home
+        self._base_low, self._base_high = base.servo.setpoint_low[4:], base.servo.setpoint_high[4:]
         self.lag = float(np.mean(base.servo.kv[:4] / base.servo.kp[:4])) + base.dt / 2.0  # s
         self.max_offset = float(np.min(self._mass_span)) / 3.0  # m: keeps every |q_i - q_init| in span
 
@@ -326,28 +372,44 @@ class ComShiftController:
         """Actions for an observation ``(n,)`` or a batch ``(k, n)``: float32 in ``[-1, 1]``.
 
         The controller has no memory: ``state`` is returned as given, ``episode_start`` is unused.
+        An observation of another size, or with NaN or inf in it, raises ``ValueError``.
         """
-        return self.act(np.asarray(observation, dtype=np.float64)), state
+        observation = np.asarray(observation, dtype=np.float64)
+        if observation.ndim not in (1, 2) or observation.shape[-1] != self._observation_size:
+            raise ValueError(f"observation must have shape ({self._observation_size},) or (k, "
+                             f"{self._observation_size}), got {observation.shape}")
+        if not np.isfinite(observation).all():
+            raise ValueError(f"observation must be finite, got NaN or inf in {observation}")
+        return self.act(observation), state
 
     # -- the chain -------------------------------------------------------------------------------------
     def act(self, observation: np.ndarray) -> np.ndarray:
         """Actions for observations of shape ``(..., n)``."""
         obs = self._unpack(observation)
         offset, offset_rate = self._offset(obs)
-        return self.action_for_offset(offset, offset_rate, obs.up)
+        return self.action_for_offset(offset, offset_rate, obs.up, obs.omega)
 
-    def action_for_offset(self, offset: np.ndarray, offset_rate: np.ndarray, up: np.ndarray | None = None) -> np.ndarray:
+    def action_for_offset(
+        self, offset: np.ndarray, offset_rate: np.ndarray, up: np.ndarray | None = None, omega: np.ndarray | None = None
+    ) -> np.ndarray:
         """Actions that put the masses' centre at ``offset`` (m, {C}), moving at ``offset_rate`` (m/s, {C}).
 
         Steering law (5.4-5.5), led by the servo's lag when the tuning asks for it. Spring bases
-        at home, or (``spring_bases="share"``) where :func:`load_sharing_bases` puts them, for
-        which ``up`` (the world's vertical in {C}) is needed. Also the entry point of scripted
-        manoeuvres (the constant moment of sec. 5.2.1).
+        at home, where :func:`load_sharing_bases` (``"share"``) or :func:`supporting_bases`
+        (``"support"``) puts them; those need ``up`` (the world's vertical in {C}), and
+        ``"support"`` the shell's angular velocity ``omega`` (rad/s, {C}). Also the entry point of
+        scripted manoeuvres (the constant moment of sec. 5.2.1).
         """
         target = offset + self.lag * offset_rate if self.tuning.lead else offset
         q = steering_law(target, self.params.mass_home)
         if self.spring_bases == "share":
             others = load_sharing_bases(q, up, self.params)
+        elif self.spring_bases == "support":
+            # Where the masses are (the lead is for their servo, 63 ms behind; the bases' lags 20 ms),
+            # accelerating as their offset makes the centre (5.6-5.7).
+            at = steering_law(offset, self.params.mass_home)
+            specific_force = acceleration_for_offset(offset, self.inertia, self.params) - self.params.gravity[2] * up
+            others = supporting_bases(at, specific_force, omega, self.params, self._base_low, self._base_high)
         else:
             others = np.broadcast_to(self._other_setpoints, q.shape[:-1] + self._other_setpoints.shape)
         return self._servo.action_of(np.concatenate([q, others], axis=-1)).astype(np.float32)

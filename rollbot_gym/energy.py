@@ -15,6 +15,36 @@ The force of a physics step is held over the step while the velocity changes, so
 work is ``F_k (qdot_k + qdot_k+1) / 2 dt`` (the rule that closes MuJoCo's own energy balance);
 the clipped measures clip that step's average power per actuator.
 
+An energy model (:data:`ENERGY_MODELS`) charges the mass motors ``max(P, 0)``
+(``positive_work``), ``|P|`` (``absolute_work``) or the electrical power (``electrical``). The
+spring bases of the VSS robot have one of two drives (:data:`BASE_DRIVES`):
+
+``direct``
+    motors like the mass motors, charged by the same energy model: holding a base against its
+    spring costs copper loss.
+``self_locking``
+    a lead screw or worm of efficiency ``eta`` that holds its load without power. Per physics
+    step and base, with ``P = F qdot`` on the base's actuator:
+
+    ====================================  ========================
+    against the load, ``P > 0``           ``P / eta``
+    with the load, ``P < 0``              ``|P| (1/eta - 2)``
+    holding, ``P = 0``                    ``0``
+    ====================================  ========================
+
+    Nothing is regenerated. For a screw of lead angle ``lambda`` and friction angle ``phi``,
+    ``eta = tan(lambda) / tan(lambda + phi)``; lowering with the load still takes
+    ``|P| tan(phi - lambda) / tan(lambda)``, which is ``|P| (1/eta - 2)`` to first order in the
+    angles. It is positive, and the load cannot back-drive the screw, exactly when
+    ``phi > lambda``, i.e. ``eta < 1/2``. This input work is what every energy model charges
+    (it is never negative, so regeneration does not arise); the copper loss of the motor
+    behind the screw is neglected: through a 2 mm lead at ``eta = 0.3``, 10 N takes 0.011 N m,
+    0.01 W of copper loss at a motor constant of 0.1 N m/sqrt(W), and only while the base moves.
+
+The physics is the same under both drives (MuJoCo holds every base with its position servo);
+only the accounting differs. Per control step, :class:`EnergyMeter` returns the energy charged
+to each group (mass motors, base drives) beside the mechanical work of all actuators.
+
 :data:`MOTOR_CONSTANT` is representative of a small DC motor (0.1 N m/sqrt(W)) on a 10 mm
 pulley: holding a 1 kg mass against gravity (9.81 N) costs about 1 W of copper loss.
 """
@@ -27,11 +57,15 @@ import numpy as np
 
 MOTOR_CONSTANT = 10.0  # N/sqrt(W)
 ENERGY_MODELS = ("positive_work", "absolute_work", "electrical")
+BASE_DRIVES = ("direct", "self_locking")
+BASE_EFFICIENCY = 0.3  # a typical self-locking lead screw (0.2-0.4)
+MASS_ACTUATORS = 4  # actuators 0-3 drive the masses; any after them, the spring bases
 
 
 @dataclass(frozen=True)
 class StepEnergy:
-    """Energy figures of one control step (J), summed over actuators and physics steps.
+    """Energy figures of one control step (J), summed over physics steps and (by :func:`step_energy`)
+    actuators.
 
     Each field has the leading (batch) shape of the inputs of :func:`step_energy`.
     """
@@ -62,6 +96,15 @@ def step_power(force: np.ndarray, velocity: np.ndarray) -> np.ndarray:
     return force * 0.5 * (velocity[..., :-1, :] + velocity[..., 1:, :])
 
 
+def _actuator_sums(force: np.ndarray, velocity: np.ndarray, motor_constant: float) -> tuple[np.ndarray, ...]:
+    """Per actuator, summed over the physics steps (W): ``P``, ``max(P, 0)``, ``F^2 / K_m^2`` and
+    ``max(P + F^2 / K_m^2, 0)``, each ``(..., nu)``."""
+    power = step_power(force, velocity)
+    joule = force * force * (1.0 / motor_constant**2)
+    return (power.sum(axis=-2), np.maximum(power, 0.0).sum(axis=-2), joule.sum(axis=-2),
+            np.maximum(power + joule, 0.0).sum(axis=-2))
+
+
 def step_energy(
     force: np.ndarray, velocity: np.ndarray, timestep: float, motor_constant: float = MOTOR_CONSTANT
 ) -> StepEnergy:
@@ -69,15 +112,81 @@ def step_energy(
 
     Inputs may carry leading batch dimensions, ``(..., n, nu)`` and ``(..., n + 1, nu)``.
     """
-    power = step_power(force, velocity)
-    joule = force * force * (1.0 / motor_constant**2)
-    axes = (-2, -1)
-    net = power.sum(axis=axes) * timestep
-    positive = np.maximum(power, 0.0).sum(axis=axes) * timestep
+    sums = _actuator_sums(force, velocity, motor_constant)
+    net, positive, joule, electrical = (x.sum(axis=-1) * timestep for x in sums)
     return StepEnergy(
         work_net=net,
         work_positive=positive,
         work_absolute=2.0 * positive - net,  # |P| = 2 max(P, 0) - P
-        joule_loss=joule.sum(axis=axes) * timestep,
-        electrical=np.maximum(power + joule, 0.0).sum(axis=axes) * timestep,
+        joule_loss=joule,
+        electrical=electrical,
     )
+
+
+def self_locking_energy(work_positive: np.ndarray, work_net: np.ndarray, efficiency: float) -> np.ndarray:
+    """Input work (J) of self-locking drives from their mechanical work (see the module docstring).
+
+    ``W+ / eta + W- (1/eta - 2)``, with ``W+`` the work done against the load (``work_positive``)
+    and ``W- = W+ - W_net`` the work the load does (``sum max(-P, 0) dt``): each physics step's
+    ``P / eta`` or ``|P| (1/eta - 2)`` is linear in its own sign's part, so the sums suffice.
+    """
+    return work_positive / efficiency + (work_positive - work_net) * (1.0 / efficiency - 2.0)
+
+
+@dataclass(frozen=True)
+class ChargedEnergy:
+    """What :class:`EnergyMeter` makes of one control step (J), leading (batch) shape of its inputs."""
+
+    work_net: np.ndarray  # signed mechanical work of all actuators
+    work_positive: np.ndarray  # sum of max(P, 0) dt over all actuators
+    joule_loss: np.ndarray  # copper loss of the direct-drive motors (the masses', and direct bases')
+    masses: np.ndarray  # charged to the mass motors
+    bases: np.ndarray  # charged to the spring-base drives (0 without moving bases)
+
+    @property
+    def total(self) -> np.ndarray:
+        """Everything charged: what the reward's energy term weighs."""
+        return self.masses + self.bases
+
+
+@dataclass(frozen=True)
+class EnergyMeter:
+    """The energy an energy model and a base drive charge (see the module docstring).
+
+    Actuators ``0 .. MASS_ACTUATORS - 1`` are the mass motors, any others spring-base drives.
+    ``base_efficiency`` is read for ``self_locking`` only, and must then lie in ``(0, 0.5)``.
+    """
+
+    model: str = "electrical"
+    base_drive: str = "direct"
+    base_efficiency: float = BASE_EFFICIENCY
+    motor_constant: float = MOTOR_CONSTANT
+
+    def __post_init__(self):
+        if self.model not in ENERGY_MODELS:
+            raise ValueError(f"unknown energy model {self.model!r}; expected one of {ENERGY_MODELS}")
+        if self.base_drive not in BASE_DRIVES:
+            raise ValueError(f"unknown base_drive {self.base_drive!r}; expected one of {BASE_DRIVES}")
+        if self.base_drive == "self_locking" and not 0.0 < self.base_efficiency < 0.5:
+            raise ValueError(
+                f"base_efficiency of a self-locking drive must lie in (0, 0.5), got {self.base_efficiency!r}"
+            )
+
+    def __call__(self, force: np.ndarray, velocity: np.ndarray, timestep: float) -> ChargedEnergy:
+        """One control step from its physics steps' forces and speeds (as :func:`step_power`),
+        ``(..., n, nu)`` and ``(..., n + 1, nu)``."""
+        net, positive, joule, electrical = (x * timestep for x in _actuator_sums(force, velocity, self.motor_constant))
+        charged = StepEnergy(net, positive, 2.0 * positive - net, joule, electrical).charged(self.model)  # per actuator
+        m = MASS_ACTUATORS
+        if self.base_drive == "self_locking":
+            bases = self_locking_energy(positive[..., m:].sum(axis=-1), net[..., m:].sum(axis=-1), self.base_efficiency)
+            joule = joule[..., :m]  # the screws' motors are not charged copper loss
+        else:
+            bases = charged[..., m:].sum(axis=-1)
+        return ChargedEnergy(
+            work_net=net.sum(axis=-1),
+            work_positive=positive.sum(axis=-1),
+            joule_loss=joule.sum(axis=-1),
+            masses=charged[..., :m].sum(axis=-1),
+            bases=bases,
+        )

@@ -152,6 +152,29 @@ def aggregate(per_episode: Sequence[dict[str, float]]) -> dict[str, dict[str, fl
     return {key: _statistics(np.array([m[key] for m in per_episode], dtype=float)) for key in per_episode[0]}
 
 
+class EpisodeMetrics(gym.Wrapper):
+    """Records each episode as :func:`run_episode` does and, at its last step, adds its
+    :func:`episode_metrics` to ``info["episode_metrics"]``: the same numbers as the benchmark's, for
+    loops that step the env themselves (SB3's ``EvalCallback``, a ``VecEnv``)."""
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        observation, info = self.env.reset(seed=seed, options=options)
+        core = self.env.unwrapped
+        self.episode = Episode(seed, float(core.params.total_mass), float(np.linalg.norm(core.model.opt.gravity)),
+                               core.energy_model)
+        _observe(self.env, self.episode)
+        return observation, info
+
+    def step(self, action):
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        self.episode.rewards.append(float(reward))
+        self.episode.infos.append(info)
+        _observe(self.env, self.episode)
+        if terminated or truncated:
+            info = {**info, "episode_metrics": episode_metrics(self.episode)}
+        return observation, reward, terminated, truncated, info
+
+
 def evaluate(env: gym.Env, policy: Policy, seeds: Iterable[int], deterministic: bool = True) -> list[Episode]:
     """One episode per seed, in order, each from ``reset(seed=seed)``."""
     return [run_episode(env, policy, seed, deterministic) for seed in seeds]

@@ -6,9 +6,10 @@ for one environment's observation, as Stable-Baselines3 models do. A spec names 
 after a colon, its argument:
 
 ========================================  ==========================================================
-``sb3:PATH.zip``                          an SB3 agent; the ``VecNormalize`` statistics saved beside
-                                          it (``PATH_vecnormalize.pkl``, or rl-zoo3's
-                                          ``PATH/vecnormalize.pkl``) normalise its observations.
+``sb3:PATH.zip``                          an SB3 agent. Its sidecar ``PATH.yml`` (:func:`read_sidecar`)
+                                          names its ``VecNormalize`` statistics and its wrapper;
+                                          without one, ``PATH_vecnormalize.pkl`` or rl-zoo3's
+                                          ``PATH/vecnormalize.pkl`` normalise its observations.
                                           ``{robot}`` and ``{task}`` in PATH are filled in from the
                                           environment, so one spec covers every robot and task
 ``ppo``, ``sac``                          ``sb3:baselines/agents/<algo>_{robot}_{task}.zip``
@@ -40,6 +41,9 @@ import numpy as np
 
 AGENTS_DIR = Path("baselines/agents")
 VECNORMALIZE_SUFFIX = "_vecnormalize.pkl"
+SIDECAR_SUFFIX = ".yml"
+SIDECAR_KEYS = ("algo", "env_id", "env_kwargs", "vecnormalize", "wrapper", "from_scratch", "timesteps", "seed",
+                "wall_time_s")
 
 
 class Policy(Protocol):
@@ -95,10 +99,54 @@ class SB3Policy:
         return self.model.predict(observation, state, episode_start, deterministic)
 
 
-def wrapper_path(model_path: str | Path) -> Path:
-    """``NAME.zip`` -> ``NAME_wrapper.yml``: the env wrappers the agent was trained through, if any."""
+def sidecar_path(model_path: str | Path) -> Path:
+    """``NAME.zip`` -> ``NAME.yml``: the agent's sidecar (:func:`read_sidecar`)."""
     path = Path(model_path)
-    return path.with_name(path.name.removesuffix(".zip") + "_wrapper.yml")
+    return path.with_name(path.name.removesuffix(".zip") + SIDECAR_SUFFIX)
+
+
+def read_sidecar(path: str | Path) -> dict[str, Any]:
+    """An agent's sidecar: what it takes to replay the agent without knowing how it was trained.
+
+    ==================  ==========================================================================
+    ``algo``            ``ppo`` or ``sac``
+    ``env_id``          the registered id it was trained on
+    ``env_kwargs``      everything passed to ``gym.make`` besides the id (task included)
+    ``vecnormalize``    file name of its ``VecNormalize`` statistics beside it, or null
+    ``wrapper``         null, or ``{class: dotted.path, kwargs: {...}}`` (e.g. the residual wrapper)
+    ``from_scratch``    true when no controller or demonstration was in the loop
+    ``timesteps``       environment steps trained
+    ``seed``            the training seed (robot ``i`` of the batch is seeded ``seed + i``)
+    ``wall_time_s``     wall-clock training time on the machine that trained it
+    ==================  ==========================================================================
+    """
+    import yaml  # in the "train" extra, as SB3 is
+
+    sidecar = yaml.safe_load(Path(path).read_text()) or {}
+    missing = [key for key in SIDECAR_KEYS if key not in sidecar]
+    if missing:
+        raise ValueError(f"{path}: the sidecar lacks {missing}")
+    return sidecar
+
+
+def sidecar_wrappers(wrapper: Any) -> list[tuple[type, dict[str, Any]]]:
+    """A sidecar's ``wrapper`` (null, one ``{class, kwargs}`` or a list of them) as ``(class, kwargs)`` pairs."""
+    if not wrapper:
+        return []
+    items = wrapper if isinstance(wrapper, list) else [wrapper]
+    return env_wrappers([{item["class"]: item.get("kwargs") or {}} for item in items])
+
+
+def agent_env(sidecar: dict[str, Any], **overrides: Any) -> gym.Env:
+    """The (bare) env an agent was trained on, from its sidecar; ``overrides`` change env kwargs."""
+    return gym.make(sidecar["env_id"], **{**sidecar["env_kwargs"], **overrides})
+
+
+def load_agent(path: str | Path, **overrides: Any) -> tuple[gym.Env, Policy]:
+    """An agent and its env from a model ``.zip`` or its sidecar ``.yml`` alone."""
+    model = Path(path).with_suffix(".zip")
+    env = agent_env(read_sidecar(sidecar_path(model)), **overrides)
+    return env, load_sb3(str(model), env)
 
 
 def env_wrappers(entry: Any) -> list[tuple[type, dict[str, Any]]]:
@@ -174,29 +222,44 @@ def load_sb3(argument: str, env: gym.Env) -> SB3Policy:
     path = fill_placeholders(argument, env)
     if not path.is_file():
         raise PolicyUnavailable(f"no agent file {path}")
+    sidecar = read_sidecar(sidecar_path(path)) if sidecar_path(path).is_file() else None
+    if sidecar is not None:
+        _check_trained_for(path, sidecar, env)
     model = sb3_algorithm(path).load(path, device="cpu")
     for kind, ours, theirs in (("observation", env.observation_space, model.observation_space),
                                ("action", env.action_space, model.action_space)):
         if ours.shape != theirs.shape:
             raise PolicyUnavailable(f"{path} was trained with {kind} shape {theirs.shape}; this env has {ours.shape}")
-    # Ours beside the model, or rl-zoo3's layout: <log>/<env>.zip with <log>/<env>/vecnormalize.pkl.
+    policy = SB3Policy(model, _normalizer(path, sidecar))
+    wrappers = sidecar_wrappers(sidecar["wrapper"]) if sidecar else []
+    if not wrappers:
+        return policy
+    # Trained through a residual wrapper: act on the bare env through the same wrapper's combine().
+    from rollbot_gym.wrappers import ResidualOnController, ResidualPolicy
+
+    if [cls for cls, _ in wrappers] != [ResidualOnController]:
+        raise PolicyUnavailable(f"{path}: the benchmark replays only ResidualOnController, not {wrappers}")
+    return ResidualPolicy(policy, ResidualOnController(env, **wrappers[0][1]))
+
+
+def _check_trained_for(path: Path, sidecar: dict[str, Any], env: gym.Env) -> None:
+    """An agent serves only the robot and task it was trained on."""
+    trained = (gym.spec(sidecar["env_id"]).kwargs.get("robot"), sidecar["env_kwargs"].get("task", "line"))
+    here = (env.unwrapped.robot, env.unwrapped.task.name)
+    if trained != here:
+        raise PolicyUnavailable(f"{path} was trained on robot/task {'/'.join(trained)}, not {'/'.join(here)}")
+
+
+def _normalizer(path: Path, sidecar: dict[str, Any] | None) -> Any | None:
+    """The agent's frozen ``VecNormalize``: the sidecar's file; without a sidecar, ours beside the
+    model or rl-zoo3's layout (``<log>/<env>.zip`` with ``<log>/<env>/vecnormalize.pkl``)."""
+    if sidecar is not None:
+        return load_vecnormalize(path.with_name(sidecar["vecnormalize"])) if sidecar["vecnormalize"] else None
     candidates = (vecnormalize_path(path), path.with_suffix("") / "vecnormalize.pkl")
     stats = next((c for c in candidates if c.is_file()), None)
     if stats is None:
-        warnings.warn(f"no VecNormalize statistics {candidates[0]}: {path} gets raw observations", stacklevel=2)
-    policy = SB3Policy(model, load_vecnormalize(stats) if stats else None)
-    wrappers = wrapper_path(path)
-    if not wrappers.is_file():
-        return policy
-    # Trained through a residual wrapper: act on the bare env through the same wrapper's combine().
-    import yaml
-
-    from rollbot_gym.wrappers import ResidualOnController, ResidualPolicy
-
-    entries = env_wrappers(yaml.safe_load(wrappers.read_text())["env_wrapper"])
-    if [cls for cls, _ in entries] != [ResidualOnController]:
-        raise PolicyUnavailable(f"{path}: the benchmark replays only ResidualOnController, not {entries}")
-    return ResidualPolicy(policy, ResidualOnController(env, **entries[0][1]))
+        warnings.warn(f"no VecNormalize statistics {candidates[0]}: {path} gets raw observations", stacklevel=3)
+    return load_vecnormalize(stats) if stats else None
 
 
 # -- policies from modules that may be absent ------------------------------------------------------
@@ -273,7 +336,12 @@ def load_policy(spec: str, env: gym.Env) -> Policy:
 
 
 def parse_env_kwargs(items: list[str]) -> dict[str, Any]:
-    """The scripts' ``--env-kwargs key=value ...`` -> dict, each value read as YAML (numbers, booleans, lists)."""
+    """The scripts' ``--env-kwargs key=value ...`` -> dict.
+
+    A value that Python reads as a number is that number (``1e-3`` included, which YAML 1.1 reads as
+    a string); any other is read as YAML (booleans, lists, ``null``), and what YAML leaves a string
+    stays one (``robot=vss``).
+    """
     if not items:
         return {}
     import yaml  # in the "train" extra: needed only when there is something to read
@@ -283,5 +351,17 @@ def parse_env_kwargs(items: list[str]) -> dict[str, Any]:
         key, sep, value = item.partition("=")
         if not sep or not key:
             raise ValueError(f"--env-kwargs takes key=value pairs, got {item!r}")
-        kwargs[key] = yaml.safe_load(value)
+        number = _number(value)
+        kwargs[key] = yaml.safe_load(value) if number is None else number
     return kwargs
+
+
+def _number(text: str) -> int | float | None:
+    """``text`` as an int or a finite float, or None if it is not one."""
+    for kind in (int, float):
+        try:
+            number = kind(text)
+        except ValueError:
+            continue
+        return number if np.isfinite(number) else None
+    return None

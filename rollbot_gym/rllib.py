@@ -4,7 +4,7 @@ Everything here needs the ``rllib`` extra (``pip install "rollbot-gym[rllib]"``)
 module does not: Ray, RLlib and torch are imported inside the functions that use them, so the
 package (and its test suite) stays importable where Ray is absent.
 
-- :func:`rllib_env_id` turns ``rollbot_gym/RollbotVSS-v0`` into the ``rollbot_gym:``-prefixed ID
+- :func:`rllib_env_id` turns ``rollbot_gym/RollbotVSS-v1`` into the ``rollbot_gym:``-prefixed ID
   that RLlib's env runners hand to ``gymnasium.make_vec``; the prefix makes every worker process,
   on any node, import (and so register) the package itself.
 - :func:`env_creator` and :func:`register_rllib_env` are the ``tune.register_env`` route instead,
@@ -39,8 +39,8 @@ _PREFIX = "rollbot_gym:"
 def rllib_env_id(env_id: str) -> str:
     """The ``rollbot_gym:``-prefixed form of a registered ID, which imports the package where it is made.
 
-    Accepts ``"rollbot_gym/RollbotSpring-v0"``, ``"rollbot_gym:rollbot_gym/RollbotSpring-v0"`` or a
-    short name (``"RollbotSpring-v0"``); raises ``ValueError`` for an ID the package does not register.
+    Accepts ``"rollbot_gym/RollbotSpring-v1"``, ``"rollbot_gym:rollbot_gym/RollbotSpring-v1"`` or a
+    short name (``"RollbotSpring-v1"``); raises ``ValueError`` for an ID the package does not register.
     """
     import rollbot_gym
 
@@ -63,7 +63,7 @@ def env_creator(config: dict[str, Any] | None = None):
 
     kwargs = dict(config or {})
     kwargs.pop("num_envs", None)  # added by RLlib for vector entry points; one env is made here
-    env_id = rllib_env_id(kwargs.pop("env_id", "rollbot_gym/RollbotNominal-v0"))
+    env_id = rllib_env_id(kwargs.pop("env_id", "rollbot_gym/RollbotNominal-v1"))
     return gym.make(env_id, **kwargs)
 
 

@@ -14,6 +14,16 @@ arrays during an episode:
 =============  ================================================================================
 
 Goals are relative to the centre's start; positions are metres in the world's horizontal plane.
+:meth:`Task.check_options` validates the options before anything is drawn: a key the task does not
+read is refused (naming the task that reads it), and so are values out of these bounds:
+
+=====================  ===========================================================================
+``goal``               a finite ``(x, y)`` within :data:`MAX_DISTANCE` of the start (on ``line``,
+                       not the start itself)
+``duration``           from one control step to :data:`MAX_DURATION`
+``commands``           1 to :attr:`VelocityTask.n_segments` rows of finite ``(vx, vy)``, each at
+                       most :data:`MAX_SPEED`; the last one holds if they run out
+=====================  ===========================================================================
 """
 
 from __future__ import annotations
@@ -23,7 +33,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rollbot_gym.checks import keys, number, planar
+
 TASKS = ("line", "goal", "velocity")
+MAX_DISTANCE = 100.0  # m, the farthest goal an option may set
+MAX_DURATION = 60.0  # s, the longest travel time an option may set (the random draw is 8-15 s)
+MAX_SPEED = 1.0  # m/s, the fastest velocity command an option may set (the random draw is 0-0.2 m/s)
 
 
 def quintic_profile(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -59,22 +74,15 @@ def succeeded(elapsed, error, speed, success_time, success_radius, success_speed
     return (elapsed >= success_time) & (error <= success_radius) & (speed <= success_speed)
 
 
-def _vector(value, name: str) -> np.ndarray:
-    vec = np.asarray(value, dtype=float)
-    if vec.shape != (2,) or not np.all(np.isfinite(vec)):
-        raise ValueError(f"{name} must be a finite (x, y) pair in metres, got {value!r}")
-    return vec
-
-
 def _random_direction(rng: np.random.Generator) -> np.ndarray:
     angle = rng.uniform(0.0, 2.0 * np.pi)
     return np.array([np.cos(angle), np.sin(angle)])
 
 
 def _goal(options: dict, rng: np.random.Generator, distance_range: tuple[float, float]) -> np.ndarray:
-    """``options["goal"]`` if given, else a point at a random direction and distance."""
+    """``options["goal"]`` (checked) if given, else a point at a random direction and distance."""
     if "goal" in options:
-        return _vector(options["goal"], "goal")
+        return options["goal"]
     return rng.uniform(*distance_range) * _random_direction(rng)
 
 
@@ -88,6 +96,7 @@ class Task:
     success_speed = math.inf  # m/s
     success_time = 0.0  # s; the line task sets its travel time at reset
     moving_reference = True  # False: a fixed point, whose acceleration and preview say nothing
+    options: tuple[str, ...] = ()  # the reset options the task reads
 
     def __init__(self, dt: float, preview: tuple[float, ...]):
         self.dt = dt
@@ -100,7 +109,25 @@ class Task:
         """Control steps in an episode of this task."""
         return int(round(self.duration / self.dt))
 
+    def check_options(self, options: dict | None) -> dict:
+        """``options`` validated and in canonical types (see the module docstring); raises
+        ``TypeError`` or ``ValueError`` naming the option, and changes nothing."""
+        owners = {key: f"the {cls.name!r} task" for cls in TASK_CLASSES.values() for key in cls.options}
+        checked = keys(f"reset option of the {self.name!r} task", options, self.options, owners)
+        if "goal" in checked:
+            checked["goal"] = planar("goal", checked["goal"], MAX_DISTANCE)
+        return self._checked(checked)
+
+    def _checked(self, options: dict) -> dict:
+        """The task's own checks of its options (the goal is checked already)."""
+        return options
+
     def reset(self, rng: np.random.Generator, start: np.ndarray, options: dict | None) -> None:
+        """Draw an episode's reference from ``rng``, the centre starting at ``start``; ``options``
+        as :meth:`check_options` accepts (checked here again, before anything is drawn)."""
+        self._reset(rng, start, self.check_options(options))
+
+    def _reset(self, rng: np.random.Generator, start: np.ndarray, options: dict) -> None:
         raise NotImplementedError
 
     def _tabulate(self, start: np.ndarray, fn) -> None:
@@ -124,15 +151,22 @@ class LineTask(Task):
     length_range = (0.5, 1.2)  # m
     duration_range = (8.0, 15.0)  # s
     settle_time = 3.0  # s held at the goal after the line ends
+    options = ("goal", "duration")
 
-    def reset(self, rng, start, options):
-        options = options or {}
-        goal = _goal(options, rng, self.length_range)
-        if np.linalg.norm(goal) == 0:
+    def _checked(self, options):
+        if "goal" in options and not options["goal"].any():
             raise ValueError("goal must differ from the start")
-        travel = float(options.get("duration", rng.uniform(*self.duration_range)))
-        if not np.isfinite(travel) or travel <= 0:
-            raise ValueError(f"duration must be a positive number of seconds, got {travel!r}")
+        if "duration" in options:
+            duration = number("duration", options["duration"])
+            if not self.dt <= duration <= MAX_DURATION:
+                raise ValueError(f"duration must be a positive number of seconds from one control step "
+                                 f"({self.dt:g} s) to {MAX_DURATION:g} s, got {options['duration']!r}")
+            options["duration"] = duration
+        return options
+
+    def _reset(self, rng, start, options):
+        goal = _goal(options, rng, self.length_range)
+        travel = options["duration"] if "duration" in options else float(rng.uniform(*self.duration_range))
         self.goal, self.travel_time = goal, travel
         self.success_time = travel
         self.duration = travel + self.settle_time
@@ -154,9 +188,9 @@ class GoalTask(Task):
     success_speed = 0.02  # m/s
     distance_range = (0.3, 1.0)
     episode_time = 15.0
+    options = ("goal",)
 
-    def reset(self, rng, start, options):
-        options = options or {}
+    def _reset(self, rng, start, options):
         goal = _goal(options, rng, self.distance_range)
         self.goal = goal
         self.duration = self.episode_time
@@ -173,17 +207,33 @@ class VelocityTask(Task):
     segment_time = 4.0  # s per command
     blend_time = 1.0  # s to blend from one command to the next
     episode_time = 20.0
+    options = ("commands",)
 
-    def reset(self, rng, start, options):
-        options = options or {}
-        n_segments = int(np.ceil(self.episode_time / self.segment_time)) + 1
+    @property
+    def n_segments(self) -> int:
+        """Commands an episode uses, the preview's included (later ones would never be read)."""
+        return int(np.ceil(self.episode_time / self.segment_time)) + 1
+
+    def _checked(self, options):
         if "commands" in options:
-            commands = np.asarray(options["commands"], dtype=float)
-            if commands.ndim != 2 or commands.shape[1] != 2 or not np.all(np.isfinite(commands)):
-                raise ValueError(f"commands must be a finite (n, 2) array of velocities in m/s, got {commands!r}")
+            value = options["commands"]
+            try:
+                commands = np.array(value, dtype=float)
+            except (TypeError, ValueError):
+                commands = np.empty(0)
+            if (commands.ndim != 2 or commands.shape[1] != 2 or not 1 <= len(commands) <= self.n_segments
+                    or not np.all(np.isfinite(commands)) or np.hypot(*commands.T).max() > MAX_SPEED):
+                raise ValueError(f"commands must be a finite (n, 2) array of velocities in m/s, 1 <= n <= "
+                                 f"{self.n_segments}, each at most {MAX_SPEED:g} m/s, got {value!r}")
+            options["commands"] = commands
+        return options
+
+    def _reset(self, rng, start, options):
+        if "commands" in options:
+            commands = options["commands"]
         else:
             commands = np.stack(
-                [rng.uniform(*self.speed_range) * _random_direction(rng) for _ in range(n_segments)]
+                [rng.uniform(*self.speed_range) * _random_direction(rng) for _ in range(self.n_segments)]
             )
         self.commands = commands
         self.duration = self.episode_time

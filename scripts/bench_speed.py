@@ -37,7 +37,7 @@ import rollbot_gym
 from rollbot_gym.robots import ROBOTS, build_model
 
 MAX_PROCESSES = 8  # N up to which the process-based vector envs are measured
-IDS = {"nominal": "rollbot_gym/RollbotNominal-v0", "spring": "rollbot_gym/RollbotSpring-v0", "vss": "rollbot_gym/RollbotVSS-v0"}
+IDS = {"nominal": "rollbot_gym/RollbotNominal-v1", "spring": "rollbot_gym/RollbotSpring-v1", "vss": "rollbot_gym/RollbotVSS-v1"}
 
 
 def rate(step: Callable[[], None], count: int, calls: int) -> float:

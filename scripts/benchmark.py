@@ -15,7 +15,10 @@ and max of every metric of :mod:`rollbot_gym.metrics` per policy, robot and task
 ``episodes.csv`` (one row per episode); ``results.json`` (all of it, with the settings);
 ``trajectory_<task>.png`` (the centre's path over the reference, first seed, each policy and
 robot) and ``energy_per_metre.png``. ``--readme FILE`` rewrites the part of FILE between
-``<!-- benchmark:start -->`` and ``<!-- benchmark:end -->`` with the table.
+``<!-- benchmark:start -->`` and ``<!-- benchmark:end -->`` with the table. ``--video N`` also
+writes ``videos/<policy>_<robot>_<task>[_<setting>]_seed<s>.mp4``, the first N episodes of each
+row as they were scored, with the task drawn and the numbers on every frame (:mod:`rollbot_gym.video`;
+rendering needs an OpenGL backend, ``MUJOCO_GL=egl`` on a headless machine).
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ import argparse
 import csv
 import json
 import math
+import re
 import shlex
 import sys
 import time
@@ -37,14 +41,25 @@ import numpy as np
 
 import rollbot_gym
 from rollbot_gym.metrics import Episode, aggregate, episode_metrics, evaluate
-from rollbot_gym.policies import PolicyUnavailable, load_policy, parse_env_kwargs, policy_label
+from rollbot_gym.policies import (
+    AGENTS_DIR,
+    PolicyUnavailable,
+    agent_env,
+    load_policy,
+    parse_env_kwargs,
+    policy_label,
+    read_sidecar,
+    sidecar_path,
+)
 from rollbot_gym.tasks import TASKS
+from rollbot_gym.video import episode_frames, write_video
 
 matplotlib.use("Agg")  # files only: no display needed
 import matplotlib.pyplot as plt  # noqa: E402
 
 ENV_IDS = {robot: env_id for env_id, robot in rollbot_gym.ENV_IDS.items()}
 README_START, README_END = "<!-- benchmark:start -->", "<!-- benchmark:end -->"
+AGENTS = Path(__file__).resolve().parents[1] / AGENTS_DIR
 
 # Table columns: header, metric, statistic ("mean±std", "mean" or "max"), factor, decimals.
 COLUMNS = (
@@ -73,6 +88,7 @@ class Result:
     metrics: list[dict[str, float]]  # per episode
     summary: dict[str, dict[str, float]]  # per metric: mean, std, max
     example: Episode  # the first seed's episode, for the trajectory plot
+    env: str = ""  # the env's id and kwargs where they are not the grid's (an agent's own env)
 
 
 @dataclass
@@ -112,29 +128,96 @@ def unique_labels(specs: list[str]) -> dict[str, str]:
     return {spec: label if names.count(label) == 1 else spec for spec, label in short.items()}
 
 
-def score(specs: list[str], robots: list[str], tasks: list[str], seeds: list[int],
-          env_kwargs: dict[str, Any]) -> tuple[list[Result], list[Skipped]]:
-    """Every policy on every robot and task, one episode per seed."""
+def score(specs: list[str], robots: list[str], tasks: list[str], seeds: list[int], env_kwargs: dict[str, Any],
+          videos: int = 0, video_dir: Path = Path("videos")) -> tuple[list[Result], list[Skipped]]:
+    """Every policy on every robot and task, one episode per seed; videos of the first ``videos`` in ``video_dir``."""
     results, skipped = [], []
     labels = unique_labels(specs)
     for robot in robots:
         for task in tasks:
             env = gym.make(ENV_IDS[robot], task=task, **env_kwargs)
-            for spec in specs:
-                label = labels[spec]
-                try:
-                    policy = load_policy(spec, env)
-                except PolicyUnavailable as exc:
-                    skipped.append(Skipped(label, robot, task, str(exc)))
-                    print(f"skipped {label} on {robot}/{task}: {exc}", file=sys.stderr)
-                    continue
-                start = time.perf_counter()
-                episodes = evaluate(env, policy, seeds)
-                metrics = [episode_metrics(episode) for episode in episodes]
-                results.append(Result(label, spec, robot, task, seeds, metrics, aggregate(metrics), episodes[0]))
-                print(f"scored {label} on {robot}/{task}: {len(seeds)} episodes in {time.perf_counter() - start:.1f} s",
-                      file=sys.stderr)
+            _score_on(env, [(labels[spec], spec) for spec in specs], seeds, "", results, skipped, videos, video_dir)
             env.close()
+    return results, skipped
+
+
+def _score_on(env: gym.Env, policies: list[tuple[str, str]], seeds: list[int], setting: str, results: list[Result],
+              skipped: list[Skipped], videos: int = 0, video_dir: Path = Path("videos")) -> None:
+    """Each ``(label, spec)`` on ``env``, one episode per seed, appended to ``results`` or ``skipped``;
+    videos of the first ``videos`` episodes in ``video_dir``."""
+    robot, task = env.unwrapped.robot, env.unwrapped.task.name
+    where = f"{robot}/{task}" + (f" [{setting}]" if setting else "")
+    for label, spec in policies:
+        try:
+            policy = load_policy(spec, env)
+        except PolicyUnavailable as exc:
+            skipped.append(Skipped(label, robot, task, str(exc)))
+            print(f"skipped {label} on {where}: {exc}", file=sys.stderr)
+            continue
+        start = time.perf_counter()
+        episodes = evaluate(env, policy, seeds)
+        metrics = [episode_metrics(episode) for episode in episodes]
+        results.append(Result(label, spec, robot, task, seeds, metrics, aggregate(metrics), episodes[0], setting))
+        print(f"scored {label} on {where}: {len(seeds)} episodes in {time.perf_counter() - start:.1f} s",
+              file=sys.stderr)
+        if videos:
+            for path in record_videos(env, label, spec, seeds[:videos], setting, video_dir):
+                print(f"wrote {path}", file=sys.stderr)
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9.=-]+", "_", text).strip("_")
+
+
+def record_videos(env: gym.Env, label: str, spec: str, seeds: list[int], setting: str, folder: Path) -> list[Path]:
+    """Videos of ``spec``'s episodes on ``seeds`` as the benchmark scores them: a fresh policy, on
+    ``env`` made anew to render, plays the seeds in the same order."""
+    core = env.unwrapped
+    name = "_".join(_slug(part) for part in (label, core.robot, core.task.name, setting) if part)
+    paths = []
+    with gym.make(env.spec, render_mode="rgb_array") as render_env:
+        policy = load_policy(spec, render_env)
+        for seed in seeds:
+            paths.append(folder / f"{name}_seed{seed}.mp4")
+            write_video(paths[-1], episode_frames(render_env, policy, seed, title=label), render_env.metadata["render_fps"])
+    return paths
+
+
+# -- shipped agents ----------------------------------------------------------------------------------
+def shipped_agents(folder: Path = AGENTS) -> list[Path]:
+    """Every agent with a sidecar under ``folder``, its model files in sorted order."""
+    return sorted(p.with_suffix(".zip") for p in folder.rglob("*.yml") if p.with_suffix(".zip").is_file())
+
+
+def trained_on(agent: Path) -> tuple[str, str]:
+    """The robot and task of an agent, from its sidecar."""
+    sidecar = read_sidecar(sidecar_path(agent))
+    return gym.spec(sidecar["env_id"]).kwargs["robot"], sidecar["env_kwargs"].get("task", "line")
+
+
+def setting_label(sidecar: dict[str, Any]) -> str:
+    """What an agent's env is beyond its robot and task: the id's version and the other kwargs."""
+    version = sidecar["env_id"].rpartition("-")[2]
+    extra = {k: v for k, v in sidecar["env_kwargs"].items() if k != "task"}
+    return ", ".join([version] + [f"{k}={v}" for k, v in sorted(extra.items())])
+
+
+def score_agents(agents: list[Path], baselines: list[str], seeds: list[int], env_kwargs: dict[str, Any],
+                 videos: int = 0, video_dir: Path = Path("videos")) -> tuple[list[Result], list[Skipped]]:
+    """Each agent on the env of its sidecar, with the ``baselines`` policies on the same env and
+    episodes (once per distinct env, shared by the agents trained on it); videos as :func:`score`."""
+    groups: dict[str, tuple[dict[str, Any], list[Path]]] = {}
+    for agent in agents:
+        sidecar = read_sidecar(sidecar_path(agent))
+        key = json.dumps([sidecar["env_id"], sidecar["env_kwargs"]], sort_keys=True)
+        groups.setdefault(key, (sidecar, []))[1].append(agent)
+    results, skipped = [], []
+    for sidecar, members in groups.values():
+        env = agent_env(sidecar, **env_kwargs)
+        policies = [(policy_label(spec), spec) for spec in baselines]
+        policies += [(agent.stem, f"sb3:{agent}") for agent in members]
+        _score_on(env, policies, seeds, setting_label(sidecar), results, skipped, videos, video_dir)
+        env.close()
     return results, skipped
 
 
@@ -150,10 +233,10 @@ def _cell(summary: dict[str, dict[str, float]], metric: str, statistic: str, fac
 
 def markdown_table(results: list[Result]) -> str:
     """One row per policy, robot and task."""
-    headers = ["policy", "robot", "task"] + [column[0] for column in COLUMNS]
+    headers = ["policy", "robot", "task", "env"] + [column[0] for column in COLUMNS]
     lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
     for r in results:
-        cells = [r.policy, r.robot, r.task] + [_cell(r.summary, *column[1:]) for column in COLUMNS]
+        cells = [r.policy, r.robot, r.task, r.env or "default"] + [_cell(r.summary, *column[1:]) for column in COLUMNS]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -206,23 +289,23 @@ def write_csv(results: list[Result], out: Path) -> tuple[Path, Path]:
     summary_path, episodes_path = out / "results.csv", out / "episodes.csv"
     with open(summary_path, "w", newline="") as file:
         writer = csv.writer(file)
-        writer.writerow(["policy", "spec", "robot", "task", "episodes"] + [f"{m}_{s}" for m in metrics
-                                                                           for s in ("mean", "std", "max")])
+        writer.writerow(["policy", "spec", "robot", "task", "env", "episodes"] + [f"{m}_{s}" for m in metrics
+                                                                                  for s in ("mean", "std", "max")])
         for r in results:
-            writer.writerow([r.policy, r.spec, r.robot, r.task, len(r.seeds)]
+            writer.writerow([r.policy, r.spec, r.robot, r.task, r.env, len(r.seeds)]
                             + [r.summary[m][s] for m in metrics for s in ("mean", "std", "max")])
     with open(episodes_path, "w", newline="") as file:
         writer = csv.writer(file)
-        writer.writerow(["policy", "robot", "task", "seed"] + metrics)
+        writer.writerow(["policy", "robot", "task", "env", "seed"] + metrics)
         for r in results:
             for seed, values in zip(r.seeds, r.metrics, strict=True):
-                writer.writerow([r.policy, r.robot, r.task, seed] + [values[m] for m in metrics])
+                writer.writerow([r.policy, r.robot, r.task, r.env, seed] + [values[m] for m in metrics])
     return summary_path, episodes_path
 
 
 def write_json(results: list[Result], skipped: list[Skipped], settings: dict[str, Any], out: Path) -> Path:
     """``results.json``: settings, every row's statistics and episodes, what was not scored (NaN -> null)."""
-    rows = [{"policy": r.policy, "spec": r.spec, "robot": r.robot, "task": r.task, "seeds": r.seeds,
+    rows = [{"policy": r.policy, "spec": r.spec, "robot": r.robot, "task": r.task, "env": r.env, "seeds": r.seeds,
              "summary": {m: {s: _finite(v) for s, v in stats.items()} for m, stats in r.summary.items()},
              "episodes": [{m: _finite(v) for m, v in values.items()} for values in r.metrics]} for r in results]
     document = {"settings": settings, "results": rows, "skipped": [vars(s) for s in skipped]}
@@ -297,8 +380,13 @@ def plot_energy(results: list[Result], robots: list[str], tasks: list[str], ener
 # -- command line ------------------------------------------------------------------------------------
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--policies", nargs="+", default=["controller", "random", "ppo", "sac"],
-                   help="policy specs (default: %(default)s)")
+    p.add_argument("--policies", nargs="*", default=["controller", "random"],
+                   help="policy specs scored on every robot and task of the default envs (default: %(default)s)")
+    p.add_argument("--agents", nargs="*", type=Path,
+                   help="agent .zip files with sidecars, each scored on its own env (default: every agent under "
+                        "baselines/agents; give the flag alone for none)")
+    p.add_argument("--baselines", nargs="*", default=["controller"],
+                   help="policies scored beside the agents on each agent's env (default: %(default)s)")
     p.add_argument("--robots", nargs="+", default=list(ENV_IDS), choices=list(ENV_IDS))
     p.add_argument("--tasks", nargs="+", default=list(TASKS), choices=list(TASKS))
     p.add_argument("--seeds", nargs="+", default=["0..9"], help="integers and inclusive ranges A..B (default 0..9)")
@@ -306,6 +394,8 @@ def parser() -> argparse.ArgumentParser:
                    help="environment arguments for every env, e.g. energy_model=positive_work")
     p.add_argument("--out", default="outputs/benchmark", help="output folder (default %(default)s)")
     p.add_argument("--readme", type=Path, help="Markdown file whose benchmark section to rewrite")
+    p.add_argument("--video", type=int, default=0, metavar="N",
+                   help="also record the first N episodes of each row to OUT/videos (default %(default)s)")
     p.add_argument("--torch-threads", type=int, default=1,
                    help="torch threads for SB3 agents (default %(default)s: one observation at a time gains "
                         "nothing from more, and on a busy machine extra threads cost ~10x)")
@@ -328,7 +418,11 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     limit_torch_threads(args.torch_threads)
-    results, skipped = score(args.policies, args.robots, args.tasks, seeds, env_kwargs)
+    results, skipped = score(args.policies, args.robots, args.tasks, seeds, env_kwargs, args.video, out / "videos")
+    agents = [a for a in (shipped_agents() if args.agents is None else args.agents)
+              if trained_on(a) in {(robot, task) for robot in args.robots for task in args.tasks}]
+    more, more_skipped = score_agents(agents, args.baselines, seeds, env_kwargs, args.video, out / "videos")
+    results, skipped = results + more, skipped + more_skipped
     energy_model = results[0].example.energy_model if results else str(env_kwargs.get("energy_model", "default"))
     command = shlex.join(["python", "scripts/benchmark.py", *argv])
     section = report(results, skipped, command, seeds, energy_model)

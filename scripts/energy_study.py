@@ -1,4 +1,4 @@
-"""The energy study with the COM-shift controller: springs, stiffness and speed (report ch. 1, 6).
+"""The energy study with the COM-shift controller: springs, stiffness, base drives and speed (report ch. 1, 6).
 
 On the ``line`` task (1 m, rest to rest), at several travel times, each robot follows the same
 lines with :class:`~rollbot_gym.controllers.ComShiftController`:
@@ -6,20 +6,38 @@ lines with :class:`~rollbot_gym.controllers.ComShiftController`:
 - ``nominal``: no springs;
 - ``spring``: fixed springs in parallel over a stiffness sweep (rest length at home, Table 4.2);
 - ``vss home``: the VSS robot with its bases held at home (the report's scheme), same sweep;
-- ``vss share``: the VSS robot whose bases split each spoke's weight between its two motors.
+- ``vss share``: the VSS robot whose bases split each spoke's load between its two motors;
+- ``vss support``: the VSS robot whose springs carry each spoke's whole load.
 
-Energy per metre of the centre's path is reported for each measure (electrical — the env's
-default —, positive work and copper loss), with the worst tracking error. Writes a Markdown table
-(stdout), ``energy_study.csv`` and ``energy_study.png`` (electrical energy per metre against
-stiffness, one panel per travel time) under ``--out``.
+Neither the energy model nor the base drive changes the physics, so each variant runs once and
+the forces and speeds of every physics step are charged afterwards under every energy model
+(:data:`~rollbot_gym.energy.ENERGY_MODELS`) and, on the VSS robot, both base drives
+(:data:`~rollbot_gym.energy.BASE_DRIVES`; without driven bases the two are the same). Measured per
+metre of the centre's path: those energies; where the electrical joules go (copper loss of the
+direct-drive motors, the rest of the mass motors' draw, the rest of the base drives'); what the
+springs store and give back (each spring's energy, summed over control steps where it rises and
+where it falls); and the worst tracking error.
 
-    python scripts/energy_study.py [--durations 7 10 15 20] [--stiffness 7.5 25 50 100 200 400]
+The scheme (schedule and base drive) that spends the least over the travel times, tracking within
+1 % of the path, is then checked against the controller on the nominal robot on the random lines
+of the line task from ``--target-seeds`` (seeds no tuning used), at each ``--target-stiffness``,
+with the robots' nominal parameters and with domain randomisation. The recommended stiffness is
+the one that spends the least under randomisation, among those that track within 1 % with nominal
+parameters: a robot's true stiffness is never the one its servo assumes.
+
+Writes Markdown tables (stdout), ``energy_study.csv``, ``target_check.csv``, ``energy_study.png``
+(electrical energy per metre against stiffness, one panel per travel time) and
+``energy_breakdown.png`` (stacked bars of where the joules go, and the springs' store and release)
+under ``--out``.
+
+    python scripts/energy_study.py [--quick] [--durations 7 10 15 20] [--stiffness 7.5 50 ...]
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,12 +45,18 @@ import gymnasium as gym
 import numpy as np
 
 import rollbot_gym  # noqa: F401  (registers the environments)
+from rollbot_gym import analytic
 from rollbot_gym.controllers import ComShiftController
-from rollbot_gym.metrics import episode_metrics, run_episode
+from rollbot_gym.energy import BASE_DRIVES, BASE_EFFICIENCY, ENERGY_MODELS, EnergyMeter
+from rollbot_gym.metrics import episode_metrics, path_length, run_episode
 
-IDS = {"nominal": "rollbot_gym/RollbotNominal-v0", "spring": "rollbot_gym/RollbotSpring-v0", "vss": "rollbot_gym/RollbotVSS-v0"}
+IDS = {"nominal": "rollbot_gym/RollbotNominal-v1", "spring": "rollbot_gym/RollbotSpring-v1", "vss": "rollbot_gym/RollbotVSS-v1"}
 DIRECTIONS = (90.0, 210.0, 330.0)  # degrees: three headings 120 degrees apart, the same for every variant
 LENGTH = 1.0  # m
+SCHEDULES = {"vss home": "home", "vss share": "share", "vss support": "support"}
+PARTS = ("copper", "mass_motion", "base_drive")  # where the electrical joules go
+PART_LABELS = {"copper": "copper loss (holding)", "mass_motion": "mass motors, rest", "base_drive": "base drives, rest"}
+MAX_ERROR = 0.01  # of the path: the issue's tracking bound
 
 
 @dataclass(frozen=True)
@@ -46,31 +70,170 @@ class Variant:
 def variants(stiffnesses: list[float]) -> list[Variant]:
     out = [Variant("nominal", "nominal", 0.0)]
     for k in stiffnesses:
-        out += [Variant("spring", "spring", k), Variant("vss home", "vss", k), Variant("vss share", "vss", k, "share")]
+        out.append(Variant("spring", "spring", k))
+        out += [Variant(label, "vss", k, schedule) for label, schedule in SCHEDULES.items()]
     return out
 
 
-def measure(variant: Variant, duration: float, seed: int) -> dict[str, float]:
+class Ledger(gym.Wrapper):
+    """Charges each step's physics steps under every energy model and base drive, and follows the
+    energy of each spring, for one episode at a time (totals reset with the env).
+
+    The per-physics-step forces and speeds are the env's own record (``RollbotEnv._force`` and
+    ``_velocity``, not in ``info``: ``frame_skip`` rows per step); :meth:`check` compares this
+    ledger's total for the env's own model and drive with what the env charged.
+    """
+
+    def __init__(self, env: gym.Env, base_efficiency: float):
+        super().__init__(env)
+        self.meters = {
+            (model, drive): EnergyMeter(model, drive, base_efficiency) for model in ENERGY_MODELS for drive in BASE_DRIVES
+        }
+        self.totals: dict[str, float] = defaultdict(float)
+        self._springs = np.zeros(4)
+
+    def reset(self, **kwargs):
+        out = self.env.reset(**kwargs)
+        self.totals = defaultdict(float)
+        self._springs = self._spring_energies()
+        return out
+
+    def step(self, action):
+        out = self.env.step(action)
+        core = self.env.unwrapped
+        for (model, drive), meter in self.meters.items():
+            energy = meter(core._force, core._velocity, core.model.opt.timestep)
+            self.totals[f"{model}_{drive}"] += float(energy.total)
+            if model == "electrical":
+                self.totals[f"masses_{drive}"] += float(energy.masses)
+                self.totals[f"bases_{drive}"] += float(energy.bases)
+                self.totals[f"copper_{drive}"] += float(energy.joule_loss)
+        self.totals["charged_by_env"] += out[4]["energy"]
+        springs = self._spring_energies()
+        change = springs - self._springs
+        self.totals["stored"] += float(np.maximum(change, 0.0).sum())
+        self.totals["released"] += float(np.maximum(-change, 0.0).sum())
+        self._springs = springs
+        return out
+
+    def check(self) -> None:
+        core = self.env.unwrapped
+        own = self.totals[f"{core.energy_model}_{core.base_drive}"]
+        if not np.isclose(own, self.totals["charged_by_env"], rtol=1e-9, atol=1e-12):
+            raise RuntimeError(f"the ledger charged {own} J where the env charged {self.totals['charged_by_env']} J")
+
+    def _spring_energies(self) -> np.ndarray:
+        """Each spring's stored energy, ``k (q_i - q_s,i - l_s)^2 / 2`` (J), from the state."""
+        core = self.env.unwrapped
+        params, layout, qpos = core.params, core.layout, core.data.qpos
+        if not params.has_springs:
+            return np.zeros(4)
+        base = qpos[layout.base_qpos] if layout.base_qpos.size else params.spring_base_home
+        return analytic.spring_energy(qpos[layout.mass_qpos], base, params.spring_stiffness, params.spring_free_length)
+
+
+def make(variant: Variant, base_efficiency: float, base_drive: str = "direct",
+         randomize: bool = False) -> tuple[Ledger, ComShiftController]:
+    """The variant's env, in a :class:`Ledger`, and its controller; ``base_drive`` on the VSS robot only."""
+    kwargs: dict = {"randomize": randomize}
+    if variant.robot != "nominal":
+        kwargs["spring_stiffness"] = variant.stiffness
+    if variant.robot == "vss":
+        kwargs.update(base_drive=base_drive, base_efficiency=base_efficiency)
+    env = Ledger(gym.make(IDS[variant.robot], task="line", **kwargs), base_efficiency)
+    return env, ComShiftController(env, spring_bases=variant.spring_bases)
+
+
+def per_metre(totals: dict[str, float], distance: float) -> dict[str, float]:
+    """The ledger's totals per metre (J/m): every energy model and drive, the electrical joules split
+    into :data:`PARTS` per drive, and the springs' store and release."""
+    out = {f"{model}_{drive}_per_m": totals[f"{model}_{drive}"] / distance
+           for model in ENERGY_MODELS for drive in BASE_DRIVES}
+    mass_copper = totals["copper_self_locking"]  # a self-locking drive leaves only the mass motors' copper loss
+    for drive in BASE_DRIVES:
+        copper = totals[f"copper_{drive}"]
+        out[f"copper_{drive}_per_m"] = copper / distance
+        out[f"mass_motion_{drive}_per_m"] = (totals[f"masses_{drive}"] - mass_copper) / distance
+        out[f"base_drive_{drive}_per_m"] = (totals[f"bases_{drive}"] - (copper - mass_copper)) / distance
+    out["stored_per_m"], out["released_per_m"] = totals["stored"] / distance, totals["released"] / distance
+    return out
+
+
+def measure(variant: Variant, duration: float, seed: int, base_efficiency: float) -> dict[str, float]:
     """Mean energies per metre and worst tracking errors of the variant over :data:`DIRECTIONS`."""
-    kwargs = {"spring_stiffness": variant.stiffness} if variant.robot != "nominal" else {}
-    env = gym.make(IDS[variant.robot], task="line", **kwargs)
-    controller = ComShiftController(env, spring_bases=variant.spring_bases)
-    results = []
+    env, controller = make(variant, base_efficiency)
+    energies, metrics = [], []
     for heading in np.radians(DIRECTIONS):
         goal = (LENGTH * np.cos(heading), LENGTH * np.sin(heading))
         episode = run_episode(env, controller, seed, options={"goal": goal, "duration": duration})
-        results.append(episode_metrics(episode))
+        env.check()
+        metrics.append(episode_metrics(episode))
+        energies.append(per_metre(env.totals, metrics[-1]["distance"]))
     env.close()
-    mean = lambda key: float(np.mean([r[key] for r in results]))  # noqa: E731
-    worst = lambda key: float(np.max([r[key] for r in results]))  # noqa: E731
     return {
-        "electrical_per_m": mean("energy_per_m"),
-        "work_positive_per_m": mean("work_positive_per_m"),
-        "joule_loss_per_m": mean("joule_loss_per_m"),
-        "tracking_max_mm": 1e3 * worst("tracking_max"),
-        "final_error_mm": 1e3 * worst("final_error"),
-        "success": mean("success"),
+        **{key: float(np.mean([e[key] for e in energies])) for key in energies[0]},
+        "tracking_max_mm": 1e3 * max(m["tracking_max"] for m in metrics),
+        "final_error_mm": 1e3 * max(m["final_error"] for m in metrics),
+        "success": float(np.mean([m["success"] for m in metrics])),
     }
+
+
+def best_scheme(rows: list[dict], durations: list[float]) -> tuple[str, str, float]:
+    """The VSS schedule and base drive, and the stiffness, with the least mean electrical energy over
+    the travel times, among those tracking within :data:`MAX_ERROR` of the path at every one."""
+    runs: dict[tuple[str, str, float], list[dict]] = defaultdict(list)
+    for r in rows:
+        for drive in BASE_DRIVES if r["variant"].startswith("vss") else ():
+            runs[r["variant"], drive, r["stiffness"]].append(r)
+    scores = {
+        key: np.mean([r[f"electrical_{key[1]}_per_m"] for r in here])
+        for key, here in runs.items()
+        if len(here) == len(durations) and all(r["tracking_max_mm"] <= 1e3 * MAX_ERROR * LENGTH for r in here)
+    }
+    return min(scores, key=scores.get)
+
+
+def target_check(variant: str, drive: str, stiffnesses: list[float], seeds: list[int],
+                 base_efficiency: float) -> list[dict]:
+    """The scheme at each stiffness against the controller on the nominal robot, on the random lines of
+    ``seeds``, without and with domain randomisation (each seed draws the same line and physics on
+    every robot of one setting). Energy per metre is the mean over episodes."""
+    rows = []
+    for randomize in (False, True):
+        robots = [Variant("nominal", "nominal", 0.0)] + [Variant(variant, "vss", k, SCHEDULES[variant]) for k in stiffnesses]
+        energies = []
+        for robot in robots:
+            env, controller = make(robot, base_efficiency, drive, randomize=randomize)
+            energy, error = [], []
+            for seed in seeds:
+                episode = run_episode(env, controller, seed)
+                env.check()
+                metrics = episode_metrics(episode)
+                energy.append(metrics["energy_per_m"])
+                error.append(metrics["tracking_max"] / path_length(episode.reference_path))
+            env.close()
+            energies.append(np.array(energy))
+            rows.append({
+                "randomize": randomize, "variant": robot.label, "stiffness": robot.stiffness,
+                "energy_per_m": float(np.mean(energy)),
+                "vs_nominal": float(np.mean(energy) / np.mean(energies[0])),
+                "worst_episode_vs_nominal": float(np.max(energies[-1] / energies[0])),
+                "max_error_pct": 100 * float(np.max(error)),
+            })
+    return rows
+
+
+def recommended(target: list[dict]) -> dict:
+    """The stiffness that spends the least under domain randomisation, among those tracking within
+    :data:`MAX_ERROR` of the path with nominal physics."""
+    tracking = {r["stiffness"] for r in target if not r["randomize"] and r["max_error_pct"] <= 100 * MAX_ERROR}
+    return min((r for r in target if r["randomize"] and r["stiffness"] in tracking and r["variant"] != "nominal"),
+               key=lambda r: r["energy_per_m"])
+
+
+def _styles():
+    colours = {"spring": "C0", "vss home": "C1", "vss share": "C2", "vss support": "C3"}
+    return colours, {"direct": "-", "self_locking": "--"}
 
 
 def plot(rows: list[dict], durations: list[float], path: Path) -> None:
@@ -79,61 +242,143 @@ def plot(rows: list[dict], durations: list[float], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(durations), figsize=(4.2 * len(durations), 3.8), sharey=True, squeeze=False)
+    colours, lines = _styles()
+    fig, axes = plt.subplots(1, len(durations), figsize=(4.4 * len(durations), 4.0), sharey=True, squeeze=False)
     for ax, duration in zip(axes[0], durations):
         here = [r for r in rows if r["duration_s"] == duration]
         nominal = next(r for r in here if r["variant"] == "nominal")
-        ax.axhline(nominal["electrical_per_m"], color="k", ls="--", label="nominal")
-        for label, style in (("spring", "o-"), ("vss home", "s-"), ("vss share", "^-")):
-            series = sorted((r["stiffness"], r["electrical_per_m"]) for r in here if r["variant"] == label)
-            ax.plot(*zip(*series), style, label=label)
-        ax.set_xscale("log")
-        ax.set_xlabel("spring stiffness k (N/m)")
-        ax.set_title(f"1 m in {duration:g} s (mean {LENGTH / duration:.3f} m/s)")
-        ax.grid(alpha=0.3)
+        ax.axhline(nominal["electrical_direct_per_m"], color="k", ls=":", label="nominal")
+        for label, colour in colours.items():
+            for drive in BASE_DRIVES if label.startswith("vss") else ("direct",):
+                series = sorted((r["stiffness"], r[f"electrical_{drive}_per_m"]) for r in here if r["variant"] == label)
+                name = label if label == "spring" else f"{label}, {drive.replace('_', '-')}"
+                ax.plot(*zip(*series), marker="o", ms=3, color=colour, ls=lines[drive], label=name)
+        ax.set(xscale="log", yscale="log", xlabel="spring stiffness k (N/m)",
+               title=f"1 m in {duration:g} s (mean {LENGTH / duration:.3f} m/s)")
+        ax.grid(alpha=0.3, which="both")
     axes[0][0].set_ylabel("electrical energy per metre (J/m)")
-    axes[0][0].legend()
-    fig.suptitle("COM-shift controller on the line task: energy per metre against stiffness")
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle("Electrical energy per metre against stiffness and base drive (COM-shift controller)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
+def plot_breakdown(rows: list[dict], duration: float, stiffnesses: list[float], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    here = [r for r in rows if r["duration_s"] == duration]
+    chosen = [r for r in here if r["variant"] == "nominal"]
+    chosen += [r for k in stiffnesses for r in here if r["stiffness"] == k and r["variant"] != "nominal"]
+    bars = [(r, drive) for r in chosen for drive in (BASE_DRIVES if r["variant"].startswith("vss") else ("direct",))]
+    names = [r["variant"] + ("" if r["variant"] == "nominal" else f" {r['stiffness']:g}")
+             + (f", {drive.replace('_', '-')}" if r["variant"].startswith("vss") else "") for r, drive in bars]
+    fig, (ax, springs) = plt.subplots(2, 1, figsize=(max(8.0, 0.55 * len(bars)), 8.5))
+    x = np.arange(len(bars))
+    bottom = np.zeros(len(bars))
+    for part in PARTS:
+        height = np.array([r[f"{part}_{drive}_per_m"] for r, drive in bars])
+        ax.bar(x, height, bottom=bottom, label=PART_LABELS[part])
+        bottom += height
+    ax.set_xticks(x, names, rotation=60, ha="right", fontsize=8)
+    ax.set(ylabel="electrical energy per metre (J/m)", title=f"Where the joules go: 1 m lines in {duration:g} s")
+    ax.legend()
+    ax.grid(axis="y", alpha=0.3)
+    springy = [r for r in chosen if r["variant"] != "nominal"]
+    x = np.arange(len(springy))
+    springs.bar(x - 0.2, [r["stored_per_m"] for r in springy], 0.4, label="stored")
+    springs.bar(x + 0.2, [r["released_per_m"] for r in springy], 0.4, label="released")
+    springs.set_xticks(x, [f"{r['variant']} {r['stiffness']:g}" for r in springy], rotation=60, ha="right", fontsize=8)
+    springs.set(ylabel="spring energy per metre (J/m)", title="What the springs store and give back (sum over the four)")
+    springs.legend()
+    springs.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def seed_list(text: str) -> list[int]:
+    """``A..B`` (inclusive) or one integer."""
+    first, _, last = text.partition("..")
+    return list(range(int(first), int(last or first) + 1))
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--durations", type=float, nargs="+", default=[7.0, 10.0, 15.0, 20.0], help="travel times, s")
-    parser.add_argument("--stiffness", type=float, nargs="+", default=[7.5, 25.0, 50.0, 100.0, 200.0, 400.0],
+    parser.add_argument("--stiffness", type=float, nargs="+", default=[7.5, 50.0, 200.0, 400.0, 800.0, 1600.0],
                         help="spring stiffnesses, N/m")
+    parser.add_argument("--base-efficiency", type=float, default=BASE_EFFICIENCY, help="eta of the self-locking drive")
+    parser.add_argument("--bars", type=float, nargs="+", default=[200.0, 800.0],
+                        help="stiffnesses of the stacked-bar figure, N/m")
+    parser.add_argument("--target-seeds", type=seed_list, default=seed_list("500..509"),
+                        help="random lines of the target check, A..B (default 500..509)")
+    parser.add_argument("--target-stiffness", type=float, nargs="+", default=[200.0, 400.0, 800.0, 1600.0],
+                        help="stiffnesses of the target check, N/m")
+    parser.add_argument("--quick", action="store_true",
+                        help="10 s lines, 200 and 800 N/m, 3 target seeds: a smoke run of a few minutes")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("outputs/energy_study"))
     args = parser.parse_args(argv)
+    if args.quick:
+        args.durations, args.stiffness, args.bars = [10.0], [200.0, 800.0], [200.0, 800.0]
+        args.target_seeds, args.target_stiffness = args.target_seeds[:3], [200.0, 800.0]
     args.out.mkdir(parents=True, exist_ok=True)
 
     rows = []
     for duration in args.durations:
         for variant in variants(args.stiffness):
-            result = measure(variant, duration, args.seed)
+            result = measure(variant, duration, args.seed, args.base_efficiency)
             rows.append({"duration_s": duration, "variant": variant.label, "stiffness": variant.stiffness, **result})
-            print(f"T={duration:g} s {variant.label:9s} k={variant.stiffness:6.1f}: "
-                  f"{result['electrical_per_m']:.2f} J/m, max err {result['tracking_max_mm']:.2f} mm", flush=True)
+            print(f"T={duration:g} s {variant.label:11s} k={variant.stiffness:6.1f}: "
+                  f"{result['electrical_direct_per_m']:.2f} J/m direct, {result['electrical_self_locking_per_m']:.2f} "
+                  f"self-locking, max err {result['tracking_max_mm']:.2f} mm", flush=True)
 
     with open(args.out / "energy_study.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
     plot(rows, args.durations, args.out / "energy_study.png")
+    bar_duration = 10.0 if 10.0 in args.durations else args.durations[0]
+    plot_breakdown(rows, bar_duration, args.bars, args.out / "energy_breakdown.png")
 
-    print("\n| T (s) | variant | k (N/m) | electrical (J/m) | vs nominal | positive work (J/m) | copper loss (J/m) "
-          "| max error (mm) | final error (mm) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    models = [(model, drive) for model in ENERGY_MODELS for drive in BASE_DRIVES]
+    print("\nEnergy per metre (J/m) under each energy model and base drive (d: direct, s: self-locking); "
+          f"self-locking efficiency {args.base_efficiency:g}")
+    print("\n| T (s) | variant | k (N/m) | " + " | ".join(f"{m} {d[0]}" for m, d in models)
+          + " | electrical s vs nominal | copper d | copper s | stored | released | max error (mm) |")
+    print("|---" * (len(models) + 9) + "|")
     for duration in args.durations:
         here = [r for r in rows if r["duration_s"] == duration]
-        nominal = next(r for r in here if r["variant"] == "nominal")["electrical_per_m"]
+        nominal = next(r for r in here if r["variant"] == "nominal")["electrical_direct_per_m"]
         for r in here:
-            print(f"| {duration:g} | {r['variant']} | {r['stiffness']:g} | {r['electrical_per_m']:.2f} | "
-                  f"{100 * (r['electrical_per_m'] / nominal - 1):+.0f} % | {r['work_positive_per_m']:.3f} | "
-                  f"{r['joule_loss_per_m']:.2f} | {r['tracking_max_mm']:.2f} | {r['final_error_mm']:.2f} |")
-    print(f"\nwritten: {args.out / 'energy_study.csv'}, {args.out / 'energy_study.png'}")
+            print(f"| {duration:g} | {r['variant']} | {r['stiffness']:g} | "
+                  + " | ".join(f"{r[f'{m}_{d}_per_m']:.2f}" for m, d in models)
+                  + f" | {100 * (r['electrical_self_locking_per_m'] / nominal - 1):+.0f} % | "
+                  f"{r['copper_direct_per_m']:.2f} | {r['copper_self_locking_per_m']:.2f} | "
+                  f"{r['stored_per_m']:.3f} | {r['released_per_m']:.3f} | {r['tracking_max_mm']:.2f} |")
+
+    variant, drive, stiffness = best_scheme(rows, args.durations)
+    print(f"\nleast energy within {100 * MAX_ERROR:g} % tracking: {variant}, {drive}, k = {stiffness:g} N/m")
+    target = target_check(variant, drive, args.target_stiffness, args.target_seeds, args.base_efficiency)
+    seeds = f"{args.target_seeds[0]}..{args.target_seeds[-1]}"
+    print(f"\nTarget check: {variant}, {drive}, on the random lines of seeds {seeds} (mean over episodes)\n")
+    print("| randomised | robot | k (N/m) | energy/m (J/m) | vs nominal | worst episode vs nominal | max error (% of path) |")
+    print("|---|---|---|---|---|---|---|")
+    for r in target:
+        print(f"| {'yes' if r['randomize'] else 'no'} | {r['variant']} | {r['stiffness']:g} | {r['energy_per_m']:.2f} | "
+              f"{r['vs_nominal']:.3f} | {r['worst_episode_vs_nominal']:.3f} | {r['max_error_pct']:.3f} |")
+    pick = recommended(target)
+    print(f"\nrecommended: {variant}, {drive}, k = {pick['stiffness']:g} N/m "
+          f"({pick['vs_nominal']:.3f} x nominal with domain randomisation)")
+    with open(args.out / "target_check.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(target[0]))
+        writer.writeheader()
+        writer.writerows(target)
+    print(f"\nwritten: {args.out}/energy_study.csv, energy_study.png, energy_breakdown.png, target_check.csv")
 
 
 if __name__ == "__main__":

@@ -37,9 +37,9 @@ from rollbot_gym.controllers import ComShiftController, acceleration_for_offset,
 from rollbot_gym.envs.observation import VELOCITY_SCALE  # noqa: E402
 
 ROBOTS = {
-    "nominal": "rollbot_gym/RollbotNominal-v0",
-    "spring": "rollbot_gym/RollbotSpring-v0",
-    "vss": "rollbot_gym/RollbotVSS-v0",
+    "nominal": "rollbot_gym/RollbotNominal-v1",
+    "spring": "rollbot_gym/RollbotSpring-v1",
+    "vss": "rollbot_gym/RollbotVSS-v1",
 }
 SEED = 0
 

@@ -1,6 +1,6 @@
 """Train a Stable-Baselines3 agent on a rollbot_gym environment, from an rl-zoo3-style YAML file.
 
-    python scripts/train.py --algo ppo --env-id rollbot_gym/RollbotVSS-v0 --task line \\
+    python scripts/train.py --algo ppo --env-id rollbot_gym/RollbotVSS-v1 --task line \\
         --seed 0 --out outputs/train/ppo_vss_line --export baselines/agents
 
 The hyperparameter file (default ``baselines/<algo>.yml``) has rl-zoo3's layout: a top-level
@@ -8,7 +8,7 @@ key per env id (or ``default``) holding ``n_timesteps``, ``policy``, ``n_envs``,
 ``policy_kwargs`` (a Python expression in a string; ``nn`` is ``torch.nn``), optionally
 ``env_kwargs``, and the algorithm's own arguments; ``lin_<x>`` for ``learning_rate`` or
 ``clip_range`` is a linear decay from x to 0. The same file therefore works with
-``python -m rl_zoo3.train --gym-packages rollbot_gym --algo ppo --env rollbot_gym/RollbotVSS-v0
+``python -m rl_zoo3.train --gym-packages rollbot_gym --algo ppo --env rollbot_gym/RollbotVSS-v1
 --conf-file baselines/ppo.yml``.
 
 ``n_envs`` copies of the env run in this process (``DummyVecEnv``), or one process each with
@@ -53,19 +53,22 @@ import torch
 import yaml
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
+from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor, VecNormalize
 
 import rollbot_gym
+from rollbot_gym.callbacks import MetricsEvalCallback
+from rollbot_gym.metrics import EpisodeMetrics
 from rollbot_gym.policies import (
     apply_wrappers,
     env_wrappers,
     parse_env_kwargs,
     sb3_algorithm,
+    SIDECAR_KEYS,
+    sidecar_path,
     vecnormalize_path,
-    wrapper_path,
 )
 from rollbot_gym.tasks import TASKS
 
@@ -169,12 +172,12 @@ def run_name(algo: str, env_id: str, task: str) -> str:
 
 
 def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], vec_env: str = "dummy",
-              monitor_dir: Path | None = None, env_wrapper: Any = None) -> VecEnv:
+              monitor_dir: Path | None = None, env_wrapper: Any = None, nthread: int = 1) -> VecEnv:
     """``n_envs`` monitored copies: ``DummyVecEnv``, ``SubprocVecEnv`` (one process each; not for one
     env), or ``"batched"``: the robots in one MuJoCo batch (``RollbotSb3VecEnv``), seeded as
-    ``make_vec_env`` seeds its copies."""
+    ``make_vec_env`` seeds its copies, on ``nthread`` MuJoCo threads."""
     if vec_env == "batched":
-        return batched_envs(env_id, n_envs, seed, env_kwargs, monitor_dir, env_wrapper)
+        return batched_envs(env_id, n_envs, seed, env_kwargs, monitor_dir, env_wrapper, nthread)
     cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
     return make_vec_env(
         importable_env_id(env_id), n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, vec_env_cls=cls,
@@ -184,7 +187,7 @@ def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], v
 
 
 def batched_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], monitor_dir: Path | None,
-                 env_wrapper: Any) -> VecEnv:
+                 env_wrapper: Any, nthread: int = 1) -> VecEnv:
     """The native batched env behind SB3's ``VecEnv``, with ``VecMonitor`` logging one file."""
     from rollbot_gym.envs.sb3 import RollbotSb3VecEnv
 
@@ -192,7 +195,8 @@ def batched_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any]
         raise ValueError("--vec-env batched steps the bare robots in one MuJoCo batch; the file's env_wrapper "
                          "needs --vec-env dummy or subproc")
     spec = gym.spec(bare_env_id(env_id))
-    venv = RollbotSb3VecEnv(n_envs, max_episode_steps=spec.max_episode_steps, **{**spec.kwargs, **env_kwargs})
+    venv = RollbotSb3VecEnv(n_envs, nthread=nthread, max_episode_steps=spec.max_episode_steps,
+                            **{**spec.kwargs, **env_kwargs})
     venv.seed(seed)  # robot i gets seed + i, as with make_vec_env
     if monitor_dir is not None:
         monitor_dir.mkdir(parents=True, exist_ok=True)
@@ -209,9 +213,20 @@ def normalized(venv: VecEnv, normalize: dict[str, Any] | None, resume_stats: Pat
     return VecNormalize(venv, **normalize) if normalize is not None else venv
 
 
-def eval_envs(env_id: str, seed: int, env_kwargs: dict[str, Any], normalize: bool, env_wrapper: Any = None) -> VecEnv:
-    """One env for evaluation; its ``VecNormalize`` is frozen and EvalCallback copies the training stats in."""
-    venv = make_envs(env_id, 1, seed + EVAL_SEED_OFFSET, env_kwargs, vec_env="dummy", env_wrapper=env_wrapper)
+def _metered(env: gym.Env, entries: list) -> gym.Env:
+    return EpisodeMetrics(apply_wrappers(env, entries))
+
+
+def eval_envs(env_id: str, seed: int, env_kwargs: dict[str, Any], normalize: bool, env_wrapper: Any = None,
+              vec_env: str = "dummy") -> VecEnv:
+    """One env for evaluation, reporting each episode's metrics (``EpisodeMetrics``); its
+    ``VecNormalize`` is frozen and the callback copies the training stats in. Its wrappers mirror
+    the training env's (``VecMonitor`` under batched training), as SB3's stats sync requires."""
+    entries = env_wrappers(env_wrapper) if env_wrapper else []
+    venv = make_vec_env(importable_env_id(env_id), n_envs=1, seed=seed + EVAL_SEED_OFFSET, env_kwargs=env_kwargs,
+                        vec_env_cls=DummyVecEnv, wrapper_class=functools.partial(_metered, entries=entries))
+    if vec_env == "batched":
+        venv = VecMonitor(venv)
     return VecNormalize(venv, training=False, norm_reward=False) if normalize else venv
 
 
@@ -230,11 +245,12 @@ class SaveVecNormalize(BaseCallback):
         return True
 
 
-def callbacks(out: Path, name: str, eval_env: VecEnv, n_envs: int, eval_freq: int, eval_episodes: int,
-              checkpoint_freq: int) -> list[BaseCallback]:
-    """Periodic evaluation (keeping the best model) and checkpoints; frequencies in total env steps."""
-    evaluation = EvalCallback(
-        eval_env, n_eval_episodes=eval_episodes, eval_freq=max(eval_freq // n_envs, 1),
+def callbacks(out: Path, name: str, eval_env: VecEnv, eval_seed: int, n_envs: int, eval_freq: int,
+              eval_episodes: int, checkpoint_freq: int) -> list[BaseCallback]:
+    """Periodic evaluation on the same seeded episodes each time (keeping the best model, and the
+    learning curve in ``eval/metrics.csv``) and checkpoints; frequencies in total env steps."""
+    evaluation = MetricsEvalCallback(
+        eval_env, eval_seed, n_eval_episodes=eval_episodes, eval_freq=max(eval_freq // n_envs, 1),
         best_model_save_path=str(out), log_path=str(out / "eval"), deterministic=True,
         callback_on_new_best=SaveVecNormalize(vecnormalize_path(out / "best_model.zip")),
     )
@@ -292,22 +308,43 @@ def versions() -> dict[str, str]:
     return {"python": sys.version.split()[0], **{name: str(module.__version__) for name, module in modules.items()}}
 
 
-def save_final(model: BaseAlgorithm, out: Path, name: str, export: Path | None, env_wrapper: Any = None) -> list[Path]:
-    """``<name>.zip``, ``<name>_vecnormalize.pkl`` and (if the envs were wrapped) ``<name>_wrapper.yml``
-    in ``out`` (and copies in ``export``): what it takes to run the agent again."""
+def sidecar_wrapper(env_wrapper: Any) -> Any:
+    """rl-zoo3's ``env_wrapper`` entry as the sidecar's ``wrapper``: null, or ``{class, kwargs}`` (a list
+    of them for several)."""
+    if not env_wrapper:
+        return None
+    items = [{"class": f"{cls.__module__}.{cls.__qualname__}", "kwargs": kwargs} for cls, kwargs in env_wrappers(env_wrapper)]
+    return items[0] if len(items) == 1 else items
+
+
+def save_final(model: BaseAlgorithm, out: Path, name: str, export: Path | None, sidecar: dict[str, Any]) -> list[Path]:
+    """``<name>.zip``, ``<name>_vecnormalize.pkl``, the learning curve ``<name>_curve.csv`` and the
+    sidecar ``<name>.yml`` (``sidecar`` plus those files' names) in ``out`` (and copies in
+    ``export``): what it takes to run the agent again, and how it learned."""
     files = [out / f"{name}.zip"]
     model.save(files[0])
     normalizer = model.get_vec_normalize_env()
     if normalizer is not None:
         files.append(vecnormalize_path(files[0]))
         normalizer.save(str(files[-1]))
-    if env_wrapper:
-        files.append(wrapper_path(files[0]))
-        files[-1].write_text(yaml.safe_dump({"env_wrapper": env_wrapper}))
+    curve = out / "eval" / "metrics.csv"
+    if curve.is_file():  # the learning curve, beside the agent for the README's figures
+        files.append(Path(shutil.copy2(curve, out / f"{name}_curve.csv")))
+    sidecar = {**sidecar, "vecnormalize": files[1].name if normalizer is not None else None,
+               "curve": files[-1].name if curve.is_file() else None}
+    files.append(sidecar_path(files[0]))
+    files[-1].write_text(yaml.safe_dump({key: sidecar[key] for key in SIDECAR_KEYS} | sidecar, sort_keys=False))
     if export is not None:
         export.mkdir(parents=True, exist_ok=True)
         files += [Path(shutil.copy2(file, export / file.name)) for file in files]
     return files
+
+
+def previous_wall_time(args: argparse.Namespace) -> float:
+    """Training wall time (s) already in the sidecar of the model being resumed (0 for a new run)."""
+    if not args.resume or not sidecar_path(args.resume).is_file():
+        return 0.0
+    return float(yaml.safe_load(sidecar_path(args.resume).read_text()).get("wall_time_s") or 0.0)
 
 
 def env_arguments(args: argparse.Namespace, hyper: Hyperparameters) -> dict[str, Any]:
@@ -343,24 +380,33 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
 
     resume_stats = vecnormalize_path(args.resume) if args.resume and hyper.normalize is not None else None
     venv = normalized(make_envs(args.env_id, n_envs, args.seed, env_kwargs, args.vec_env, out / "monitor",
-                                hyper.env_wrapper),
+                                hyper.env_wrapper, args.nthread),
                       hyper.normalize, resume_stats)
-    eval_env = eval_envs(args.env_id, args.seed, env_kwargs, hyper.normalize is not None, hyper.env_wrapper)
+    eval_env = eval_envs(args.env_id, args.seed, env_kwargs, hyper.normalize is not None, hyper.env_wrapper,
+                         args.vec_env)
     try:
         model = build_model(args, hyper, venv, out)
         steps = steps_to_run(args, hyper, model)
         start_steps, wall, cpu = model.num_timesteps, time.perf_counter(), own_cpu_seconds()
         if steps > 0:
-            model.learn(steps, callback=callbacks(out, name, eval_env, n_envs, args.eval_freq, args.eval_episodes,
-                                                  args.checkpoint_freq),
-                        tb_log_name=name, reset_num_timesteps=not args.resume, progress_bar=args.progress_bar)
+            evaluation = callbacks(out, name, eval_env, args.seed + EVAL_SEED_OFFSET, n_envs, args.eval_freq,
+                                   args.eval_episodes, args.checkpoint_freq)
+            model.learn(steps, callback=evaluation, tb_log_name=name, reset_num_timesteps=not args.resume,
+                        progress_bar=args.progress_bar)
         wall = time.perf_counter() - wall
         cpu = own_cpu_seconds() - cpu + worker_cpu_seconds(venv)
-        files = save_final(model, out, name, Path(args.export) if args.export else None, hyper.env_wrapper)
+        trained = model.num_timesteps - start_steps
+        sidecar = {
+            "algo": args.algo, "env_id": bare_env_id(args.env_id), "env_kwargs": env_kwargs, "vecnormalize": None,
+            "wrapper": sidecar_wrapper(hyper.env_wrapper), "from_scratch": not hyper.env_wrapper,
+            "timesteps": int(model.num_timesteps), "seed": args.seed,
+            "wall_time_s": round(wall + previous_wall_time(args), 1),
+            "n_envs": n_envs, "vec_env": args.vec_env, "hyperparameters": section, "versions": versions(),
+        }
+        files = save_final(model, out, name, Path(args.export) if args.export else None, sidecar)
     finally:
         venv.close()
         eval_env.close()
-    trained = model.num_timesteps - start_steps
     summary = {
         "algo": args.algo, "env_id": bare_env_id(args.env_id), "env_kwargs": env_kwargs, "seed": args.seed,
         "n_envs": n_envs, "vec_env": args.vec_env, "conf": str(conf), "hyperparameters": section,
@@ -377,7 +423,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--algo", choices=sorted(ALGOS), default="ppo")
-    p.add_argument("--env-id", default="rollbot_gym/RollbotNominal-v0",
+    p.add_argument("--env-id", default="rollbot_gym/RollbotNominal-v1",
                    help=f"a registered id, e.g. {', '.join(rollbot_gym.ENV_IDS)} (default %(default)s)")
     p.add_argument("--task", choices=TASKS, help="the env's task (default: the file's env_kwargs, else line)")
     p.add_argument("--timesteps", type=int, help="env steps to train (default: the file's n_timesteps, or what is "
@@ -398,6 +444,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--eval-freq", type=int, default=25_000, help="env steps between evaluations")
     p.add_argument("--eval-episodes", type=int, default=5)
     p.add_argument("--checkpoint-freq", type=int, default=100_000, help="env steps between checkpoints")
+    p.add_argument("--nthread", type=int, default=1,
+                   help="MuJoCo threads of --vec-env batched (default %(default)s: two runs side by side on 2 cores "
+                        "each keep one; 0 takes every core)")
     p.add_argument("--torch-threads", type=int, default=1, help="torch threads in this process (default %(default)s)")
     p.add_argument("--no-progress-bar", dest="progress_bar", action="store_false")
     p.add_argument("--verbose", type=int, default=0)

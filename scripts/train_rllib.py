@@ -3,7 +3,7 @@
 Usage::
 
     python scripts/train_rllib.py                                    # nominal robot, line task, local
-    python scripts/train_rllib.py --env-id rollbot_gym/RollbotVSS-v0 --task goal --iterations 200
+    python scripts/train_rllib.py --env-id rollbot_gym/RollbotVSS-v1 --task goal --iterations 200
     python scripts/train_rllib.py --address auto --num-env-runners 32 --num-envs-per-env-runner 4
 
 Without ``--address`` a local Ray instance is started with ``--num-cpus`` CPUs (2); with it the
@@ -42,7 +42,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     """The command line; defaults are sized for a 2-core machine (see baselines/ppo.yml)."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    p.add_argument("--env-id", default="rollbot_gym/RollbotNominal-v0",
+    p.add_argument("--env-id", default="rollbot_gym/RollbotNominal-v1",
                    help=f"registered env, with or without the 'rollbot_gym:' prefix: {', '.join(ENV_IDS)}")
     p.add_argument("--task", default="line", choices=TASKS)
     p.add_argument("--env-kwargs", type=json.loads, default={},

@@ -20,8 +20,8 @@ from rollbot_gym.controllers import (  # noqa: E402
     steering_law_report,
 )
 
-NOMINAL = "rollbot_gym/RollbotNominal-v0"
-VSS = "rollbot_gym/RollbotVSS-v0"
+NOMINAL = "rollbot_gym/RollbotNominal-v1"
+VSS = "rollbot_gym/RollbotVSS-v1"
 Q_INIT = 0.14
 
 
@@ -233,19 +233,31 @@ def _line_energy(env_id: str, spring_bases: str = "home", **kwargs) -> tuple[flo
 def test_load_sharing_spring_bases_cut_the_electrical_energy():
     """Two motors sharing a spoke's weight halve its copper loss (Sum F^2): the VSS robot with
     stiff springs and the 'share' schedule spends far less than the nominal robot, tracking alike."""
-    nominal, nominal_error = _line_energy("rollbot_gym/RollbotNominal-v0")
-    shared, shared_error = _line_energy("rollbot_gym/RollbotVSS-v0", "share", spring_stiffness=200.0)
-    held, _ = _line_energy("rollbot_gym/RollbotVSS-v0", spring_stiffness=200.0)
+    nominal, nominal_error = _line_energy("rollbot_gym/RollbotNominal-v1")
+    shared, shared_error = _line_energy("rollbot_gym/RollbotVSS-v1", "share", spring_stiffness=200.0)
+    held, _ = _line_energy("rollbot_gym/RollbotVSS-v1", spring_stiffness=200.0)
     assert shared <= 0.7 * nominal
     assert held > nominal  # stiff springs with bases at home only fight the masses
     assert nominal_error <= 2e-3 and shared_error <= 2e-3
 
 
+def test_support_schedule_on_self_locking_bases_spends_under_a_third():
+    """Springs that carry the spokes' loads on bases that hold for free: the issue's target of at most
+    0.3 x the nominal robot's energy, tracking within 1 % of the path; on direct-drive bases the same
+    schedule saves nothing (the base motors' copper loss replaces the masses')."""
+    nominal, _ = _line_energy("rollbot_gym/RollbotNominal-v1")
+    locking, error = _line_energy(VSS, "support", spring_stiffness=400.0, base_drive="self_locking")
+    direct, _ = _line_energy(VSS, "support", spring_stiffness=400.0)
+    assert locking <= 0.3 * nominal
+    assert error <= 0.01 * np.hypot(0.6, 0.6)
+    assert direct >= 0.9 * nominal
+
+
 def test_load_sharing_needs_the_vss_robot():
     with pytest.raises(ValueError, match="VSS"):
-        ComShiftController(gym.make("rollbot_gym/RollbotSpring-v0"), spring_bases="share")
+        ComShiftController(gym.make("rollbot_gym/RollbotSpring-v1"), spring_bases="share")
     with pytest.raises(ValueError, match="unknown spring_bases"):
-        ComShiftController(gym.make("rollbot_gym/RollbotVSS-v0"), spring_bases="sometimes")
+        ComShiftController(gym.make("rollbot_gym/RollbotVSS-v1"), spring_bases="sometimes")
 
 
 @pytest.mark.parametrize("robot", ["nominal", "vss"])
@@ -260,9 +272,9 @@ def test_a_5_ms_physics_step_keeps_the_line_run(robot):
 
 
 def test_timestep_must_resolve_the_contact():
-    env = gym.make("rollbot_gym/RollbotNominal-v0", timestep=0.005, frame_skip=4).unwrapped
+    env = gym.make("rollbot_gym/RollbotNominal-v1", timestep=0.005, frame_skip=4).unwrapped
     assert env.model.opt.timestep == 0.005 and env.dt == pytest.approx(0.02)
     with pytest.raises(ValueError, match="contact time constant"):
-        gym.make("rollbot_gym/RollbotNominal-v0", timestep=0.02, frame_skip=1)
+        gym.make("rollbot_gym/RollbotNominal-v1", timestep=0.02, frame_skip=1)
     with pytest.raises(ValueError, match="timestep must be > 0"):
-        gym.make("rollbot_gym/RollbotNominal-v0", timestep=-0.001)
+        gym.make("rollbot_gym/RollbotNominal-v1", timestep=-0.001)

@@ -29,9 +29,9 @@ import rollbot_gym
 from rollbot_gym.envs import RollbotEnv
 
 ENV_IDS = {
-    "rollbot_gym/RollbotNominal-v0": "nominal",
-    "rollbot_gym/RollbotSpring-v0": "spring",
-    "rollbot_gym/RollbotVSS-v0": "vss",
+    "rollbot_gym/RollbotNominal-v1": "nominal",
+    "rollbot_gym/RollbotSpring-v1": "spring",
+    "rollbot_gym/RollbotVSS-v1": "vss",
 }
 TASKS = ("line", "goal", "velocity")
 N_ACTIONS = {"nominal": 4, "spring": 4, "vss": 8}
@@ -125,7 +125,7 @@ def test_module_prefixed_id_works_in_a_fresh_process(tmp_path):
         import sys
         import gymnasium as gym
         assert "rollbot_gym" not in sys.modules
-        env = gym.make("rollbot_gym:rollbot_gym/RollbotVSS-v0")
+        env = gym.make("rollbot_gym:rollbot_gym/RollbotVSS-v1")
         obs, info = env.reset(seed=0)
         obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
         print(env.spec.id, obs.shape[0], env.unwrapped.robot)
@@ -134,7 +134,7 @@ def test_module_prefixed_id_works_in_a_fresh_process(tmp_path):
     # cwd is a temporary directory, so the checkout is not importable from the working directory
     result = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
-    assert result.stdout.split() == ["rollbot_gym/RollbotVSS-v0", "41", "vss"]
+    assert result.stdout.split() == ["rollbot_gym/RollbotVSS-v1", "41", "vss"]
 
 
 def test_other_projects_can_register_variants():
@@ -158,7 +158,7 @@ def test_other_projects_can_register_variants():
     finally:
         del gym.registry[variant]
     # the package's own registration is untouched
-    with gym.make("rollbot_gym/RollbotSpring-v0") as default:
+    with gym.make("rollbot_gym/RollbotSpring-v1") as default:
         assert default.unwrapped.params.spring_stiffness != 200.0
 
 
@@ -510,7 +510,7 @@ def test_gymnasium_vector_envs(env_id):
 def test_sb3_vector_envs_agree():
     vec_env = pytest.importorskip("stable_baselines3.common.vec_env",
                                   reason="stable-baselines3 is not installed (the train extra)")
-    env_id = "rollbot_gym/RollbotVSS-v0"
+    env_id = "rollbot_gym/RollbotVSS-v1"
     # module-prefixed ID: SubprocVecEnv's forkserver workers have not imported rollbot_gym
     factory = functools.partial(gym.make, "rollbot_gym:" + env_id)
     dummy = vec_env.DummyVecEnv([factory, factory])
@@ -594,7 +594,7 @@ for env_id, robot in rollbot_gym.ENV_IDS.items():
         mujoco.mj_forward(inner.model, inner.data)
         out[robot + "_" + tag + "_teleported"] = env.render().copy()
         env.close()
-with gym.make("rollbot_gym/RollbotNominal-v0", render_mode="rgb_array") as env:
+with gym.make("rollbot_gym/RollbotNominal-v1", render_mode="rgb_array") as env:
     env.reset(seed=0)
     out["default_size_rgb"] = env.render()
 np.savez(sys.argv[1], **out)
@@ -710,10 +710,10 @@ def test_constructor_rejects_bad_arguments(kwargs, error, match):
 @pytest.mark.parametrize(
     "env_id, kwargs, match",
     [
-        ("rollbot_gym/RollbotNominal-v0", {"task": "maze"}, "maze"),
-        ("rollbot_gym/RollbotSpring-v0", {"spring_stiffness": -1}, "spring_stiffness"),
-        ("rollbot_gym/RollbotVSS-v0", {"colour": "red"}, "colour"),
-        ("rollbot_gym/RollbotNominal-v0", {"spring_stiffness": 200.0}, "spring_stiffness"),
+        ("rollbot_gym/RollbotNominal-v1", {"task": "maze"}, "maze"),
+        ("rollbot_gym/RollbotSpring-v1", {"spring_stiffness": -1}, "spring_stiffness"),
+        ("rollbot_gym/RollbotVSS-v1", {"colour": "red"}, "colour"),
+        ("rollbot_gym/RollbotNominal-v1", {"spring_stiffness": 200.0}, "spring_stiffness"),
     ],
 )
 def test_make_reports_bad_arguments(env_id, kwargs, match):

@@ -26,7 +26,7 @@ import rollbot_gym  # noqa: E402
 from rollbot_gym.rllib import EPISODE_METRICS, RllibPolicy, env_creator, rllib_env_id  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-ENV_ID = "rollbot_gym/RollbotNominal-v0"
+ENV_ID = "rollbot_gym/RollbotNominal-v1"
 # Tiny on purpose: 50-step episodes so that a 200-step batch finishes some (and logs their metrics).
 ENV_CONFIG = {"task": "line", "max_episode_steps": 50}
 HIDDEN = [16, 16]
@@ -49,9 +49,9 @@ def _ppo_config(env: str, env_config: dict, num_env_runners: int = 1):
     )
 
 
-@pytest.mark.parametrize("given", ["rollbot_gym/RollbotVSS-v0", "rollbot_gym:rollbot_gym/RollbotVSS-v0", "RollbotVSS-v0"])
+@pytest.mark.parametrize("given", ["rollbot_gym/RollbotVSS-v1", "rollbot_gym:rollbot_gym/RollbotVSS-v1", "RollbotVSS-v1"])
 def test_rllib_env_id_adds_the_importing_prefix(given):
-    assert rllib_env_id(given) == "rollbot_gym:rollbot_gym/RollbotVSS-v0"
+    assert rllib_env_id(given) == "rollbot_gym:rollbot_gym/RollbotVSS-v1"
 
 
 def test_rllib_env_id_rejects_unknown_envs():
@@ -63,7 +63,7 @@ def test_helpers_import_without_ray():
     """``rollbot_gym.rllib`` imports where Ray is absent; only its RLlib parts need it."""
     code = ("import sys; sys.modules['ray'] = None\n"
             "import rollbot_gym.rllib as r\n"
-            "assert r.rllib_env_id('RollbotSpring-v0').endswith('RollbotSpring-v0')\n"
+            "assert r.rllib_env_id('RollbotSpring-v1').endswith('RollbotSpring-v1')\n"
             "try:\n    r.RollbotMetricsCallback\nexcept ImportError:\n    print('lazy')\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
     assert out.stdout.strip() == "lazy"
@@ -84,7 +84,7 @@ def test_rllib_makes_the_vector_env_it_will_sample():
 
 
 def test_env_creator_passes_kwargs_through():
-    env = env_creator({"env_id": "rollbot_gym/RollbotVSS-v0", "task": "goal", "max_episode_steps": 7})
+    env = env_creator({"env_id": "rollbot_gym/RollbotVSS-v1", "task": "goal", "max_episode_steps": 7})
     try:
         assert env.unwrapped.robot == "vss" and env.unwrapped.task.name == "goal"
         assert env.spec.max_episode_steps == 7 and env.action_space.shape == (8,)

@@ -18,18 +18,22 @@ pytest.importorskip("stable_baselines3")
 import rollbot_gym  # noqa: E402
 from rollbot_gym.metrics import ENERGY_MEASURES, Episode, aggregate, episode_metrics, run_episode  # noqa: E402
 from rollbot_gym.policies import (  # noqa: E402
+    load_agent,
     AGENTS_DIR,
     PolicyUnavailable,
     RandomPolicy,
     load_policy,
+    SIDECAR_KEYS,
     parse_env_kwargs,
     policy_label,
+    read_sidecar,
+    sidecar_path,
     split_spec,
     vecnormalize_path,
 )
 
 ROOT = Path(__file__).resolve().parents[1]
-NOMINAL = "rollbot_gym/RollbotNominal-v0"
+NOMINAL = "rollbot_gym/RollbotNominal-v1"
 TINY_PPO = {
     NOMINAL: {
         "n_timesteps": 2048, "policy": "MlpPolicy", "n_envs": 2, "normalize": True, "n_steps": 512,
@@ -90,6 +94,28 @@ def test_ppo_run_writes_model_stats_logs_and_checkpoints(ppo_run):
     assert summary["env_kwargs"] == {"task": "line"} and summary["n_envs"] == 2
 
 
+def test_sidecar_says_how_to_replay_the_agent(ppo_run):
+    sidecar = read_sidecar(ppo_run / "ppo_nominal_line.yml")
+    assert list(sidecar)[:9] == list(SIDECAR_KEYS)
+    assert sidecar["algo"] == "ppo" and sidecar["env_id"] == NOMINAL and sidecar["env_kwargs"] == {"task": "line"}
+    assert sidecar["vecnormalize"] == "ppo_nominal_line_vecnormalize.pkl" and sidecar["wrapper"] is None
+    assert sidecar["from_scratch"] is True and sidecar["timesteps"] == 2048 and sidecar["seed"] == 0
+    assert 0 < sidecar["wall_time_s"] < 600
+
+
+def test_evaluations_log_a_learning_curve_of_physical_metrics(ppo_run):
+    from rollbot_gym.callbacks import CURVE_METRICS, read_curve
+
+    curve = read_curve(ppo_run / "eval" / "metrics.csv")
+    assert list(curve["timesteps"]) == [1024, 2048] and set(CURVE_METRICS) <= set(curve)
+    assert np.all(curve["episodes"] == 1)
+    # Each evaluation re-seeds its env: the same episode, so the same reference and start, each time.
+    assert np.all((curve["tracking_rms"] > 0) & (curve["tracking_rms"] <= curve["tracking_max"]))
+    assert np.all(curve["energy_per_m"] > 0) and set(curve["success"]) <= {0.0, 1.0}
+    evaluations = np.load(ppo_run / "eval" / "evaluations.npz")
+    np.testing.assert_allclose(curve["return"], evaluations["results"].mean(axis=1), rtol=1e-5)
+
+
 def test_saved_agent_loads_with_frozen_stats_and_acts_deterministically(ppo_run):
     env = gym.make(NOMINAL, task="line")
     policy = load_policy(f"sb3:{ppo_run}/ppo_{{robot}}_{{task}}.zip", env)
@@ -105,7 +131,9 @@ def test_saved_agent_loads_with_frozen_stats_and_acts_deterministically(ppo_run)
 
 def test_exported_agent_is_what_the_ppo_alias_loads(ppo_run, monkeypatch):
     exported = ppo_run / "project" / AGENTS_DIR
-    assert sorted(p.name for p in exported.iterdir()) == ["ppo_nominal_line.zip", "ppo_nominal_line_vecnormalize.pkl"]
+    assert sorted(p.name for p in exported.iterdir()) == [
+        "ppo_nominal_line.yml", "ppo_nominal_line.zip", "ppo_nominal_line_curve.csv",
+        "ppo_nominal_line_vecnormalize.pkl"]
     monkeypatch.chdir(ppo_run / "project")  # the alias reads baselines/agents/ of the working directory
     policy = load_policy("ppo", gym.make(NOMINAL, task="line"))
     assert policy.normalizer is not None
@@ -162,11 +190,15 @@ def test_batched_envs_match_dummy_copies_and_train(tmp_path):
     out = tmp_path / "run"
     summary = train.train(train.parser().parse_args([
         "--algo", "ppo", "--env-id", NOMINAL, "--conf", str(write_conf(tmp_path, TINY_PPO)), "--out", str(out),
-        "--timesteps", "1024", "--eval-freq", "100000", "--vec-env", "batched", "--no-progress-bar",
+        "--timesteps", "1024", "--eval-freq", "512", "--vec-env", "batched", "--n-envs", "4", "--no-progress-bar",
         "--eval-episodes", "1",
     ]))
     assert summary["steps_this_run"] >= 1024 and (out / "ppo_nominal_line.zip").is_file()
     assert (out / "monitor" / "batched.monitor.csv").is_file()
+    # Evaluated on the way (the eval env mirrors the VecMonitor for SB3's stats sync), and replayable.
+    assert len((out / "eval" / "metrics.csv").read_text().splitlines()) == 3
+    sidecar = read_sidecar(out / "ppo_nominal_line.yml")
+    assert sidecar["vec_env"] == "batched" and sidecar["n_envs"] == 4 and sidecar["curve"] == "ppo_nominal_line_curve.csv"
 
 
 def test_sac_smoke(tmp_path):
@@ -203,7 +235,7 @@ def test_hyperparameter_parsing_follows_rl_zoo3():
     assert parse_env_kwargs(["energy_weight=5", "energy_model=positive_work"]) == {
         "energy_weight": 5, "energy_model": "positive_work"}
     assert train.importable_env_id(NOMINAL) == "rollbot_gym:" + NOMINAL
-    assert train.run_name("sac", "rollbot_gym:rollbot_gym/RollbotVSS-v0", "goal") == "sac_vss_goal"
+    assert train.run_name("sac", "rollbot_gym:rollbot_gym/RollbotVSS-v1", "goal") == "sac_vss_goal"
 
 
 # -- policies and metrics ------------------------------------------------------------------------------
@@ -256,12 +288,12 @@ def test_benchmark_writes_table_csv_json_plots_and_readme(ppo_run, tmp_path):
     readme = tmp_path / "README.md"
     readme.write_text(f"# Title\n\nbefore\n{benchmark.README_START}\nold table\n{benchmark.README_END}\nafter\n")
     out = tmp_path / "bench"
-    benchmark.main(["--policies", "random", agent, "sb3:/nowhere/x.zip", "--robots", "nominal", "--tasks", "line",
-                    "--seeds", "0..1", "--out", str(out), "--readme", str(readme)])
+    benchmark.main(["--policies", "random", agent, "sb3:/nowhere/x.zip", "--agents", "--robots", "nominal",
+                    "--tasks", "line", "--seeds", "0..1", "--out", str(out), "--readme", str(readme)])
 
     table = (out / "table.md").read_text()
-    assert "| policy | robot | task | success |" in table and "| random | nominal | line |" in table
-    assert "| ppo | nominal | line |" in table and "no agent file /nowhere/x.zip" in table
+    assert "| policy | robot | task | env | success |" in table and "| random | nominal | line | default |" in table
+    assert "| ppo | nominal | line | default |" in table and "no agent file /nowhere/x.zip" in table
     text = readme.read_text()
     assert text.startswith("# Title\n\nbefore\n") and text.endswith(f"{benchmark.README_END}\nafter\n")
     assert "old table" not in text and table in text
@@ -297,18 +329,20 @@ def test_benchmark_scores_the_controller():
     results, skipped = benchmark.score(["controller"], ["nominal"], ["line"], [0], {})
     assert not skipped and len(results) == 1
     metrics = results[0].metrics[0]
-    assert np.isfinite(metrics["tracking_rms"]) and metrics["energy_per_m"] >= 0
+    # The controller tracks the line (0.7 mm at most; a policy of zeros stays put, 0.95 m off the goal)
+    assert metrics["success"] == 1.0 and metrics["tracking_max"] < 0.005 and metrics["final_error"] < 0.01
+    assert metrics["distance"] > 0.5 and 0 < metrics["energy_per_m"] < 100.0
 
 
 def test_controller_specs_choose_tuning_and_spring_bases():
     from rollbot_gym.policies import PolicyUnavailable, load_policy
 
-    vss = gym.make("rollbot_gym/RollbotVSS-v0", spring_stiffness=200.0)
+    vss = gym.make("rollbot_gym/RollbotVSS-v1", spring_stiffness=200.0)
     policy = load_policy("controller:report,share", vss)
     assert policy.tuning.kp == 1.0 and policy.spring_bases == "share"
     assert load_policy("controller", vss).spring_bases == "home"
     with pytest.raises(PolicyUnavailable, match="share"):
-        load_policy("controller:improved,share", gym.make("rollbot_gym/RollbotNominal-v0"))
+        load_policy("controller:improved,share", gym.make("rollbot_gym/RollbotNominal-v1"))
 
 
 # -- learning as a residual on the controller ------------------------------------------------------------
@@ -316,7 +350,7 @@ def test_a_zero_residual_is_the_controller():
     from rollbot_gym.controllers import ComShiftController
     from rollbot_gym.wrappers import ResidualOnController
 
-    plain, wrapped = gym.make("rollbot_gym/RollbotVSS-v0"), ResidualOnController(gym.make("rollbot_gym/RollbotVSS-v0"))
+    plain, wrapped = gym.make("rollbot_gym/RollbotVSS-v1"), ResidualOnController(gym.make("rollbot_gym/RollbotVSS-v1"))
     controller = ComShiftController(plain)
     obs, _ = plain.reset(seed=4)
     wrapped_obs, _ = wrapped.reset(seed=4)
@@ -346,10 +380,44 @@ def test_residual_agent_trains_saves_its_wrapper_and_replays_on_the_bare_env(tmp
     train.main(["--algo", "ppo", "--env-id", NOMINAL, "--task", "line", "--conf", str(conf), "--out", str(tmp_path),
                 "--eval-freq", "100000", *QUIET])
     model = tmp_path / "ppo_nominal_line.zip"
-    assert yaml.safe_load((tmp_path / "ppo_nominal_line_wrapper.yml").read_text())["env_wrapper"]
+    sidecar = read_sidecar(sidecar_path(model))
+    assert sidecar["wrapper"] == {"class": "rollbot_gym.wrappers.ResidualOnController", "kwargs": {"mass_scale": 0.05}}
+    assert sidecar["from_scratch"] is False
     env = gym.make(NOMINAL)
     policy = load_policy(f"sb3:{model}", env)
     assert isinstance(policy, ResidualPolicy) and policy.wrapper.scale[0] == 0.05
     obs, _ = env.reset(seed=0)
     action, _ = policy.predict(obs)
     assert action.shape == (4,) and np.all(np.abs(action) <= 1)
+
+
+# -- shipped agents ------------------------------------------------------------------------------------
+SHIPPED = benchmark.shipped_agents()
+
+
+@pytest.mark.parametrize("agent", SHIPPED, ids=[str(a.relative_to(benchmark.AGENTS)) for a in SHIPPED])
+def test_every_shipped_agent_replays_from_its_sidecar_alone(agent):
+    env, policy = load_agent(sidecar_path(agent))
+    episode = run_episode(env, policy, seed=0)  # the benchmark's first seed, never a training seed
+    metrics = episode_metrics(episode)
+    assert metrics["success"] == 1.0, metrics
+    assert not episode.infos[-1]["physics_error"]
+    env.close()
+
+
+def test_benchmark_scores_an_agent_on_its_own_env_beside_the_controller(ppo_run, tmp_path):
+    out = tmp_path / "bench"
+    benchmark.main(["--policies", "--agents", str(ppo_run / "ppo_nominal_line.zip"), "--seeds", "3",
+                    "--out", str(out)])
+    with open(out / "results.csv") as file:
+        rows = list(csv.DictReader(file))
+    assert [(r["policy"], r["robot"], r["task"], r["env"]) for r in rows] == [
+        ("controller", "nominal", "line", "v1"), ("ppo_nominal_line", "nominal", "line", "v1")]
+    with open(out / "episodes.csv") as file:
+        episodes = list(csv.DictReader(file))
+    assert {e["distance"] for e in episodes} != {episodes[0]["distance"]}  # two policies, two paths
+
+
+def test_an_agent_refuses_a_robot_or_task_it_was_not_trained_on(ppo_run):
+    with pytest.raises(PolicyUnavailable, match="trained on robot/task nominal/line, not nominal/goal"):
+        load_policy(f"sb3:{ppo_run}/ppo_nominal_line.zip", gym.make(NOMINAL, task="goal"))

@@ -8,12 +8,15 @@ from gymnasium.vector import AutoresetMode
 import rollbot_gym  # noqa: F401  (registers the IDs)
 from rollbot_gym.envs.vector import RollbotVectorEnv
 
-IDS = {"nominal": "rollbot_gym/RollbotNominal-v0", "spring": "rollbot_gym/RollbotSpring-v0", "vss": "rollbot_gym/RollbotVSS-v0"}
-INFO_KEYS = ("tracking_error", "work_net", "work_positive", "joule_loss", "energy", "spring_energy",
-             "episode_energy", "reward_tracking", "reward_energy")
+IDS = {"nominal": "rollbot_gym/RollbotNominal-v1", "spring": "rollbot_gym/RollbotSpring-v1", "vss": "rollbot_gym/RollbotVSS-v1"}
+INFO_KEYS = ("tracking_error", "work_net", "work_positive", "joule_loss", "energy", "energy_masses", "energy_bases",
+             "spring_energy", "episode_energy", "reward_tracking", "reward_energy")
 
 
-@pytest.mark.parametrize("robot, kwargs", [("nominal", {}), ("spring", {"spring_stiffness": 60.0}), ("vss", {"randomize": True})])
+@pytest.mark.parametrize("robot, kwargs", [
+    ("nominal", {}), ("spring", {"spring_stiffness": 60.0}), ("vss", {"randomize": True}),
+    ("vss", {"spring_stiffness": 400.0, "base_drive": "self_locking", "base_efficiency": 0.25}),
+])
 def test_vector_env_equals_n_single_envs_across_autoresets(robot, kwargs):
     n, steps, limit = 3, 90, 40
     venv = gym.make_vec(IDS[robot], num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=limit, **kwargs)

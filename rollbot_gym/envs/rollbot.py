@@ -11,15 +11,21 @@ from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from rollbot_gym import analytic
-from rollbot_gym.energy import ENERGY_MODELS, MOTOR_CONSTANT, step_energy
+from rollbot_gym.config import RENDER_MODES, EnvConfig
+from rollbot_gym.energy import BASE_EFFICIENCY, MOTOR_CONSTANT, EnergyMeter
 from rollbot_gym.envs.observation import Observer, reference_rows
+from rollbot_gym.markers import SceneMarkers
 from rollbot_gym.params import RobotParams
-from rollbot_gym.robots import OVERRIDES, ROBOTS, RobotLayout, asset_path, build_model, robot_params
+from rollbot_gym.rewards import REWARD_TERMS, REWARD_V1, reward_terms
+from rollbot_gym.robots import RobotLayout, asset_path, build_model, robot_params
 from rollbot_gym.servo import SetpointServo
-from rollbot_gym.tasks import TASKS, make_task
+from rollbot_gym.tasks import make_task
 
-# Domain randomisation: multiplicative ranges on the nominal values, friction drawn directly.
-RANDOMIZATION = {"mass": (0.9, 1.1), "shell_mass": (0.9, 1.1), "spring_stiffness": (0.8, 1.2), "friction": (0.25, 0.6)}
+# Domain randomisation: multiplicative ranges around the env's own values (the files' or the ones
+# given to the constructor). Friction's gives 0.25-0.6 around the files' 0.3.
+RANDOMIZATION = {
+    "mass": (0.9, 1.1), "shell_mass": (0.9, 1.1), "spring_stiffness": (0.8, 1.2), "friction": (0.25 / 0.3, 0.6 / 0.3)
+}
 
 # Divergence: a state past these bounds ends the episode with info["physics_error"].
 _MAX_ANGULAR_SPEED = 50.0  # rad/s
@@ -77,7 +83,7 @@ def randomized_fields(
     scale[layout.mass_bodies] = rng.uniform(*RANDOMIZATION["mass"], 4)
     scale[layout.shell_body] = rng.uniform(*RANDOMIZATION["shell_mass"])
     friction = nominal["geom_friction"].copy()
-    friction[contact_geoms, 0] = rng.uniform(*RANDOMIZATION["friction"])
+    friction[contact_geoms, 0] *= rng.uniform(*RANDOMIZATION["friction"])
     return {
         "body_mass": nominal["body_mass"] * scale,
         "body_inertia": nominal["body_inertia"] * scale[:, None],
@@ -109,11 +115,6 @@ def stored_spring_energy(
     base = qpos[..., layout.base_qpos] if layout.base_qpos.size else params.spring_base_home
     stiffness = np.asarray(stiffness, dtype=float)[..., None]
     return analytic.spring_energy(qpos[..., layout.mass_qpos], base, stiffness, params.spring_free_length).sum(axis=-1)
-
-
-def tracking_reward(error: np.ndarray, scale: float, weight: float) -> np.ndarray:
-    """``weight * exp(-(error / scale)^2)``: the tracking term of the reward."""
-    return weight * np.exp(-((error / scale) ** 2))
 
 
 def consecutive(index: np.ndarray) -> slice:
@@ -182,18 +183,42 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     | time_remaining          | 1    | fraction of the task's duration left                       | 1          |
 
     ## Rewards
-    ``reward = reward_tracking + reward_energy``, both in ``info``:
+    ``reward = reward_tracking + reward_distance + reward_velocity + reward_energy``, each term in
+    ``info`` (:mod:`rollbot_gym.rewards`); ``e`` is the centre's distance from the reference
+    (``info["tracking_error"]``, m), ``v_ref - v`` the centre's planar velocity error (m/s):
 
-    - ``reward_tracking = tracking_weight * exp(-(e / s)^2)``, ``e`` the centre's distance from
-      the reference (``info["tracking_error"]``), ``s`` the task's kernel width (0.05 m for
-      ``line`` and ``velocity``, 0.25 m for ``goal``);
-    - ``reward_energy = -energy_weight * info["energy"]``, the energy (J) the ``energy_model``
-      charged this step: ``"electrical"`` (default: mechanical power plus motor copper loss,
-      no regeneration), ``"positive_work"`` or ``"absolute_work"``.
+    | Term            | Formula                                  | Weight (default, v1) | Unit of the weight |
+    |-----------------|------------------------------------------|----------------------|--------------------|
+    | reward_tracking | ``tracking_weight * exp(-(e / s)^2)``    | 1.0                  | per step           |
+    | reward_distance | ``-distance_weight * e``                 | 2.0                  | 1/m per step       |
+    | reward_velocity | ``-velocity_weight * abs(v_ref - v)``    | 1.0                  | s/m per step       |
+    | reward_energy   | ``-energy_weight * info["energy"]``      | 1.0                  | 1/J                |
+
+    ``s`` is the task's kernel width (0.05 m for ``line`` and ``velocity``, 0.25 m for ``goal``):
+    the kernel rewards precision but is flat beyond about ``2 s``, so on its own a robot a metre
+    off learns nothing about which way to roll. The distance term gives that slope everywhere, and
+    the velocity term rewards rolling with the reference before a position error has built up.
+    Why these weights: ``baselines/README.md`` compares the designs by training runs. The energy
+    is what the ``energy_model`` charged this step: ``"electrical"`` (default: mechanical power
+    plus motor copper loss, no regeneration), ``"positive_work"`` or ``"absolute_work"``. Holding
+    the masses against gravity costs about 1.3 W whatever the policy does (``baselines/README.md``),
+    so at 1/J the energy term is 0.026 per step of holding: it prices wasted motion without
+    drowning the tracking terms.
+
+    ## Version history
+    - v1: the reward above: a linear distance term and a velocity-error term beside the kernel,
+      energy weight 1/J. Observation, action, dynamics and episode end as in v0.
+    - v0: first release: ``reward_tracking + reward_energy`` only, ``energy_weight = 10``
+      (:data:`rollbot_gym.rewards.REWARD_V0`). Plain PPO learned to hold still on it. Still
+      registered; ``RollbotEnv(**REWARD_V0)`` gives the same reward.
 
     ## Episode end
     Truncated when the task's duration ends (``line``: travel time plus 3 s settling; ``goal``:
-    15 s; ``velocity``: 20 s). Terminated if the simulation diverges (non-finite or exploding
+    15 s; ``velocity``: 20 s), after ``env.unwrapped.task.horizon_steps = round(duration / dt)``
+    control steps whatever ``frame_skip``, ``timestep`` or the ``duration`` option; ``time_remaining``
+    reaches 0 on that step. The env keeps this limit itself: the registered IDs add no ``TimeLimit``
+    (their ``max_episode_steps`` is None), and ``gym.make(..., max_episode_steps=N)`` adds one that
+    may cut episodes short. Terminated if the simulation diverges (non-finite or exploding
     state, MuJoCo instability warning, the shell leaving the floor): ``info["physics_error"]``
     then says what happened and the observation is the last valid one.
 
@@ -206,13 +231,17 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     | actuator_force      | array, N: force of each actuator in action order, last physics step     |
     | work_net            | signed mechanical work of all actuators this step                       |
     | work_positive       | sum over actuators and physics steps of max(F qdot, 0) dt               |
-    | joule_loss          | motor copper loss F^2 / K_m^2 integrated this step                      |
-    | energy              | what the energy model charged this step                                 |
+    | joule_loss          | copper loss F^2 / K_m^2 of the direct-drive motors integrated this step |
+    | energy              | what the energy model charged this step: energy_masses + energy_bases   |
+    | energy_masses       | the part charged to the four mass motors                                |
+    | energy_bases        | the part charged to the spring-base drives (0 without moving bases)     |
     | spring_energy       | energy stored in the springs at the end of the step                     |
     | episode_energy      | running total of ``energy`` this episode                                |
     | is_success          | bool: the task's success test (line: after the travel time, within 1 cm) |
     | physics_error       | str: empty, or what went wrong in the simulation                        |
-    | reward_tracking     | tracking term of the reward                                             |
+    | reward_tracking     | kernel term of the reward (see Rewards)                                 |
+    | reward_distance     | distance term of the reward (negative)                                  |
+    | reward_velocity     | velocity-error term of the reward (negative)                            |
     | reward_energy       | energy term of the reward (negative)                                    |
 
     ``reset`` returns the same keys except the per-step ones (work, energy, reward terms).
@@ -223,23 +252,39 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     | robot               | ``"nominal"``    | ``"nominal"``, ``"spring"`` or ``"vss"``                  |
     | task                | ``"line"``       | ``"line"``, ``"goal"`` or ``"velocity"`` (:mod:`rollbot_gym.tasks`) |
     | frame_skip          | 10               | physics steps per control step                            |
-    | timestep            | None             | physics step, s; None: the file's 2 ms. At most 0.01 (half the contact time constant); ``timestep=0.005, frame_skip=4`` keeps the 20 ms control step at less than half the physics cost (see the README) |
+    | timestep            | None             | physics step, s; None: the file's 2 ms. From 0.0001 to 0.01 (half the contact time constant); ``timestep=0.005, frame_skip=4`` keeps the 20 ms control step at less than half the physics cost (see the README) |
     | energy_model        | ``"electrical"`` | see Rewards                                               |
-    | energy_weight       | 10.0             | 1/J                                                       |
-    | tracking_weight     | 1.0              |                                                           |
+    | energy_weight, tracking_weight, distance_weight, velocity_weight | :data:`~rollbot_gym.rewards.REWARD_V1` | see Rewards; each ``>= 0`` |
     | motor_constant      | 10.0             | K_m, N/sqrt(W), for the copper loss                       |
+    | base_drive          | ``"direct"``     | the VSS spring bases' drive (:mod:`rollbot_gym.energy`): ``"direct"``, motors charged as the mass motors; ``"self_locking"``, a lead screw that holds for free and costs P/eta moving against the load (P = F qdot > 0), -P (1/eta - 2) moving with it; VSS only |
+    | base_efficiency     | 0.3              | eta of the ``"self_locking"`` drive, in (0, 0.5)          |
     | spring_stiffness, spring_free_length, spring_base_home, spring_base_mass, shell_radius, shell_mass, mass, mass_home, friction | file values | physical parameters (SI), see :data:`rollbot_gym.robots.OVERRIDES` |
-    | randomize           | False            | domain randomisation at every reset (:data:`RANDOMIZATION`) |
-    | reset_noise_scale   | 0.002            | m, uniform noise on the masses' initial positions         |
-    | render_mode         | None             | ``"rgb_array"``, ``"depth_array"`` or ``"human"``         |
-    | width, height       | 640, 480         | rendered image size                                       |
-    | camera_name         | ``"track"``      | the camera following the shell                            |
+    | randomize           | False            | domain randomisation at every reset, multiplicative around the values above (:data:`RANDOMIZATION`) |
+    | reset_noise_scale   | 0.002            | m, uniform noise on the masses' (and bases') initial positions; at most the smallest setpoint half-range (0.1 m, 0.05 m on VSS by default) |
+    | render_mode         | None             | ``"rgb_array"``, ``"depth_array"`` or ``"human"`` (``RuntimeError`` where GLFW cannot open a display) |
+    | width, height       | 640, 480         | rendered image size, pixels, ``>= 1``                     |
+    | camera_name         | ``"track"``      | the camera following the shell; None: the free camera; any other name must be a camera of the model |
+    | render_reference    | True             | draw the task (reference path and point, goal, commanded direction) and the shell's trail in ``rgb_array`` and ``human`` renders (:mod:`rollbot_gym.markers`); never in ``depth_array`` |
+
+    Every argument is checked once, at construction (:class:`rollbot_gym.config.EnvConfig`): a
+    value of the wrong type raises ``TypeError`` (numbers are never read from strings, ``randomize``
+    and ``render_reference`` must be bools), one out of range ``ValueError``, both naming the argument.
+
+    ``shell_radius`` scales, by ``R / 0.29 m``, the shell, its height above the floor, the slide
+    joints' ranges, the spokes and the camera's distance. It does **not** scale ``mass_home``,
+    ``spring_free_length`` or ``spring_base_home`` (give them too), nor the servo's margins
+    (:mod:`rollbot_gym.servo`: 0.02 m to the mass joints' limits, 0.01 m to the bases', 0.02 m
+    minimum spring length): below about ``R = 0.18 m`` the default homes leave no setpoint range
+    and the constructor raises ``ValueError``.
 
     Reset options: ``{"goal": (x, y), "duration": T}`` on ``line``, ``{"goal": (x, y)}`` on
-    ``goal``, ``{"commands": [(vx, vy), ...]}`` on ``velocity``; goals in metres from the start.
+    ``goal``, ``{"commands": [(vx, vy), ...]}`` on ``velocity``; goals in metres from the start,
+    within 100 m; ``T`` from one control step to 60 s; 1 to 6 commands of at most 1 m/s
+    (:mod:`rollbot_gym.tasks`). A key the task does not read raises ``ValueError``. A reset that
+    raises changes nothing, and ``step`` then raises ``RuntimeError`` until a reset succeeds.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array", "depth_array"]}
+    metadata = {"render_modes": list(RENDER_MODES)}
 
     def __init__(
         self,
@@ -248,63 +293,71 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         frame_skip: int = 10,
         timestep: float | None = None,
         energy_model: str = "electrical",
-        energy_weight: float = 10.0,
-        tracking_weight: float = 1.0,
+        energy_weight: float = REWARD_V1["energy_weight"],
+        tracking_weight: float = REWARD_V1["tracking_weight"],
+        distance_weight: float = REWARD_V1["distance_weight"],
+        velocity_weight: float = REWARD_V1["velocity_weight"],
         motor_constant: float = MOTOR_CONSTANT,
+        base_drive: str = "direct",
+        base_efficiency: float = BASE_EFFICIENCY,
         randomize: bool = False,
         reset_noise_scale: float = 0.002,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
         camera_name: str = "track",
+        render_reference: bool = True,
         **physical: float,
     ):
         utils.EzPickle.__init__(
-            self, robot, task, frame_skip, timestep, energy_model, energy_weight, tracking_weight, motor_constant,
-            randomize, reset_noise_scale, render_mode, width, height, camera_name, **physical,
+            self, robot, task, frame_skip, timestep, energy_model, energy_weight, tracking_weight, distance_weight,
+            velocity_weight, motor_constant, base_drive, base_efficiency, randomize, reset_noise_scale, render_mode,
+            width, height, camera_name,
+            render_reference=render_reference, **physical,
         )
-        if robot not in ROBOTS:
-            raise ValueError(f"unknown robot {robot!r}; expected one of {ROBOTS}")
-        if task not in TASKS:
-            raise ValueError(f"unknown task {task!r}; expected one of {TASKS}")
-        if energy_model not in ENERGY_MODELS:
-            raise ValueError(f"unknown energy_model {energy_model!r}; expected one of {ENERGY_MODELS}")
-        if not isinstance(frame_skip, (int, np.integer)) or frame_skip < 1:
-            raise ValueError(f"frame_skip must be a positive integer, got {frame_skip!r}")
-        for name, value in (("energy_weight", energy_weight), ("tracking_weight", tracking_weight),
-                            ("reset_noise_scale", reset_noise_scale)):
-            if not np.isfinite(value) or value < 0:
-                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-        if not np.isfinite(motor_constant) or motor_constant <= 0:
-            raise ValueError(f"motor_constant must be a finite number > 0, got {motor_constant!r}")
-        unknown = set(physical) - set(OVERRIDES)
-        if unknown:
-            raise TypeError(f"unexpected arguments {sorted(unknown)}; physical parameters are {sorted(OVERRIDES)}")
-
-        self.robot = robot
-        self.energy_model = energy_model
-        self.energy_weight = float(energy_weight)
-        self.tracking_weight = float(tracking_weight)
-        self.motor_constant = float(motor_constant)
-        self.randomize = bool(randomize)
-        self.reset_noise_scale = float(reset_noise_scale)
-        self._built = build_model(robot, timestep, **physical)
-        self.params = robot_params(self._built, robot)
-        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / (self._built.opt.timestep * frame_skip)))}
+        self.config = config = EnvConfig.from_arguments(
+            robot=robot, task=task, frame_skip=frame_skip, timestep=timestep, energy_model=energy_model,
+            energy_weight=energy_weight, tracking_weight=tracking_weight, distance_weight=distance_weight,
+            velocity_weight=velocity_weight, motor_constant=motor_constant, base_drive=base_drive,
+            base_efficiency=base_efficiency, randomize=randomize, reset_noise_scale=reset_noise_scale,
+            render_mode=render_mode, width=width, height=height, camera_name=camera_name,
+            render_reference=render_reference, physical=physical,
+        )
+        self.weights = config.weights
+        self.energy_meter = EnergyMeter(config.energy_model, config.base_drive, config.base_efficiency,
+                                        config.motor_constant)
+        self.robot = config.robot
+        self.energy_model = config.energy_model
+        self.energy_weight = config.weights.energy
+        self.tracking_weight = config.weights.tracking
+        self.distance_weight = config.weights.distance
+        self.velocity_weight = config.weights.velocity
+        self.motor_constant = config.motor_constant
+        self.base_drive = config.base_drive
+        self.base_efficiency = config.base_efficiency
+        self.randomize = config.randomize
+        self.reset_noise_scale = config.reset_noise_scale
+        self.render_reference = config.render_reference
+        self._scene_markers = SceneMarkers()
+        self._built = build_model(config.robot, config.timestep, **dict(config.physical))
+        self.params = robot_params(self._built, config.robot)
+        control_step = self._built.opt.timestep * config.frame_skip
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / control_step))}
 
         MujocoEnv.__init__(
-            self, str(asset_path(robot)), frame_skip, observation_space=None, render_mode=render_mode,
-            width=width, height=height, camera_name=camera_name,
+            self, str(asset_path(config.robot)), config.frame_skip, observation_space=None,
+            render_mode=config.render_mode, width=config.width, height=config.height, camera_name=config.camera_name,
             # camera_name=None means the free camera; Gymnasium < 1.4 would pick the "track" camera.
-            camera_id=-1 if camera_name is None else None,
+            camera_id=-1 if config.camera_name is None else None,
         )
         self.layout = RobotLayout.from_model(self.model)
         self.servo = SetpointServo(self.model, self.params, self.layout)
-        self.task = make_task(task, self.dt)
+        config.check_model(self.model, self.servo.span)
+        self.task = make_task(config.task, self.dt)
         n_act = len(self.servo.actuators)
         self.action_space = spaces.Box(-1.0, 1.0, (n_act,), dtype=np.float32)
-        self._force = np.zeros((frame_skip, n_act))
-        self._velocity = np.zeros((frame_skip + 1, n_act))
+        self._force = np.zeros((config.frame_skip, n_act))
+        self._velocity = np.zeros((config.frame_skip + 1, n_act))
         self._nominal = {name: getattr(self.model, name).copy() for name in RANDOMIZED_FIELDS}
         self._contact_geoms = np.array([self.model.geom("shell").id, self.model.geom("floor").id])
         self.observer = Observer(
@@ -315,6 +368,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._step = 0
         self._episode_energy = 0.0
         self._physics_error = ""
+        self._step_refusal = "call reset() before step()"  # why step() must not run now; "" when it may
         self._last_obs = None
         self._reference_rows = None
         # Views into MjData (its buffers never move), read after every physics step.
@@ -324,6 +378,14 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._warning_view = self.data.warning.number[warnings]
 
     # -- MujocoEnv hooks --------------------------------------------------------------------------
+    def render(self):
+        # The markers join the viewer's scene for this frame only: the model, and so the physics, never sees them.
+        if self.render_reference and self.render_mode in ("rgb_array", "human"):
+            viewer = self.mujoco_renderer._get_viewer(self.render_mode)  # Gymnasium has no public way to the viewer
+            for marker in self._scene_markers(self):
+                viewer.add_marker(**marker)
+        return super().render()
+
     def _initialize_simulation(self):
         model = self._built
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
@@ -331,7 +393,16 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         return model, mujoco.MjData(model)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super(MujocoEnv, self).reset(seed=seed)
+        # All that can refuse the call runs before any state changes: a refused reset changes
+        # nothing (not even the generator), and step() refuses to go on until a reset succeeds.
+        try:
+            options = self.task.check_options(options)
+            super(MujocoEnv, self).reset(seed=seed)
+        except Exception as exc:
+            self._step_refusal = (f"the last reset() failed ({type(exc).__name__}: {exc}) and changed nothing; "
+                                  f"call reset() with valid arguments before step()")
+            raise
+        self._step_refusal = "the last reset() did not finish; call reset() before step()"  # until it has
         if self.randomize:  # first: mj_setConst overwrites the state with qpos0
             self._randomize_physics()
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
@@ -350,7 +421,8 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._physics_error = ""
         obs = self._get_obs()
         self._last_obs = obs
-        error, _ = self._tracking()
+        self._step_refusal = ""
+        error, _, _ = self._tracking()
         info = {
             "tracking_error": error,
             "actuator_force": self.data.actuator_force[self.servo.actuators].copy(),
@@ -364,8 +436,8 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         return obs, info
 
     def step(self, action):
-        if self._last_obs is None:
-            raise RuntimeError("call reset() before step()")
+        if self._step_refusal:
+            raise RuntimeError(self._step_refusal)
         if self._physics_error:
             raise RuntimeError(f"the episode ended with a physics error ({self._physics_error}); call reset()")
         action = self._checked_action(action)
@@ -376,21 +448,22 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._physics_error = self._check_physics()
 
         if self._physics_error:
-            work_net = work_positive = joule_loss = charged = reward_tracking = 0.0
+            work_net = work_positive = joule_loss = energy_masses = energy_bases = charged = 0.0
             obs, error, success, spring_energy = self._last_obs.copy(), float("nan"), False, float("nan")
+            rewards = dict.fromkeys(REWARD_TERMS, 0.0)
         else:
-            energy = step_energy(self._force, self._velocity, self.model.opt.timestep, self.motor_constant)
+            energy = self.energy_meter(self._force, self._velocity, self.model.opt.timestep)
             work_net, work_positive = float(energy.work_net), float(energy.work_positive)
-            joule_loss = float(energy.joule_loss)
-            charged = float(energy.charged(self.energy_model))
+            joule_loss, energy_masses, energy_bases = float(energy.joule_loss), float(energy.masses), float(energy.bases)
+            charged = energy_masses + energy_bases
             obs = self._get_obs()
-            error, velocity = self._tracking()
-            reward_tracking = float(tracking_reward(error, self.task.tracking_scale, self.tracking_weight))
+            error, velocity, velocity_error = self._tracking()
+            rewards = {name: float(value) for name, value in reward_terms(
+                error, velocity_error, charged, self.task.tracking_scale, self.weights).items()}
             success = bool(self.task.success(self._step, error, velocity))
             spring_energy = self._spring_energy()
         self._last_obs = obs
         self._episode_energy += charged
-        reward_energy = -self.energy_weight * charged
         info = {
             "tracking_error": error,
             "actuator_force": self._force[-1].copy(),
@@ -398,18 +471,19 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             "work_positive": work_positive,
             "joule_loss": joule_loss,
             "energy": charged,
+            "energy_masses": energy_masses,
+            "energy_bases": energy_bases,
             "spring_energy": spring_energy,
             "episode_energy": self._episode_energy,
             "is_success": success,
             "physics_error": self._physics_error,
-            "reward_tracking": reward_tracking,
-            "reward_energy": reward_energy,
+            **rewards,
         }
         terminated = bool(self._physics_error)
         truncated = not terminated and self._step >= self._horizon
         if self.render_mode == "human":
             self.render()
-        return obs, reward_tracking + reward_energy, terminated, truncated, info
+        return obs, sum(rewards.values()), terminated, truncated, info
 
     # -- the loop's parts ---------------------------------------------------------------------------
     def _checked_action(self, action) -> np.ndarray:
@@ -445,9 +519,14 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         """The reference rows (see :func:`~rollbot_gym.envs.observation.reference_rows`) at this step."""
         return self._reference_rows[min(self._step, len(self._reference_rows) - 1)]
 
-    def _tracking(self):
-        error = self.data.qpos[0:2] - self._reference_row()[0]
-        return math.sqrt(error @ error), self.data.qvel[0:2].copy()
+    def _tracking(self) -> tuple[float, np.ndarray, float]:
+        """The centre's distance from the reference point (m), its planar velocity and the norm of
+        its velocity error ``v_ref - v`` (m/s)."""
+        row = self._reference_row()
+        error = self.data.qpos[0:2] - row[0]
+        velocity = self.data.qvel[0:2].copy()
+        velocity_error = row[1] - velocity
+        return math.sqrt(error @ error), velocity, math.sqrt(velocity_error @ velocity_error)
 
     def _spring_energy(self) -> float:
         stiffness = self.model.tendon_stiffness[0] if self.model.ntendon else 0.0

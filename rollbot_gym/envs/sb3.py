@@ -10,6 +10,11 @@ SB3 resets a finished environment inside the same step and hands back its last o
     env = VecMonitor(RollbotSb3VecEnv(64, robot="vss"))
     PPO("MlpPolicy", env).learn(100_000)
 
+Episodes end with their task, as the single env's (``max_episode_steps`` may cut them sooner).
+``set_options`` gives each robot its own task options at the next ``reset``; ``get_attr`` answers
+each robot's ``task`` from that robot, the shared configuration from the one template env, and
+refuses per-robot state the batch does not hold as env attributes (``data``, ``setpoint``, ...).
+
 Requires stable-baselines3 (the ``train`` extra).
 """
 
@@ -24,6 +29,14 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvObs, Vec
 
 from rollbot_gym.envs.vector import RollbotVectorEnv
 
+# Attributes of RollbotEnv that every robot of the batch shares: the template answers for all.
+SHARED_ATTRIBUTES = frozenset({
+    "config", "robot", "energy_model", "weights", "energy_weight", "tracking_weight", "distance_weight",
+    "velocity_weight", "motor_constant", "base_drive", "base_efficiency", "energy_meter", "randomize",
+    "reset_noise_scale", "render_mode", "render_reference", "params", "layout", "servo", "observer",
+    "observation_structure", "observation_space", "action_space", "dt", "frame_skip", "metadata",
+})
+
 
 class RollbotSb3VecEnv(VecEnv):
     """``num_envs`` robots in one MuJoCo batch, as an SB3 ``VecEnv``; kwargs as :class:`RollbotVectorEnv`."""
@@ -36,8 +49,8 @@ class RollbotSb3VecEnv(VecEnv):
 
     def reset(self) -> VecEnvObs:
         seeds = None if all(s is None for s in self._seeds) else self._seeds
-        options = self._options[0] if self._options and self._options[0] else None
-        obs, info = self.venv.reset(seed=seeds, options=options)
+        own = [dict(options) if options else None for options in self._options]  # one per robot (SB3)
+        obs, info = self.venv.reset(seed=seeds, options={"robot_options": own} if any(own) else None)
         self.reset_infos = _split(info, self.num_envs)
         self._reset_seeds()
         self._reset_options()
@@ -60,7 +73,15 @@ class RollbotSb3VecEnv(VecEnv):
         self.venv.close()
 
     def get_attr(self, attr_name: str, indices=None) -> list[Any]:
-        return [getattr(self.venv.template, attr_name) for _ in self._indices(indices)]
+        """Each robot's ``task``, or an attribute all robots share (:data:`SHARED_ATTRIBUTES`)."""
+        indices = self._indices(indices)
+        if attr_name == "task":
+            return [self.venv.tasks[i] for i in indices]
+        if attr_name not in SHARED_ATTRIBUTES:
+            raise AttributeError(f"RollbotSb3VecEnv holds no per-robot env objects: {attr_name!r} is not one of "
+                                 f"the attributes its robots share ({sorted(SHARED_ATTRIBUTES)}) nor 'task'")
+        value = getattr(self.venv.template, attr_name)
+        return [value for _ in indices]
 
     def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
         raise AttributeError("RollbotSb3VecEnv shares one configuration across robots; set attributes at construction")

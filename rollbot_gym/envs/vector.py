@@ -1,6 +1,6 @@
 """A native vector environment: N robots stepped together by MuJoCo's batch API.
 
-``gym.make_vec("rollbot_gym/RollbotVSS-v0", num_envs=64, vectorization_mode="vector_entry_point")``
+``gym.make_vec("rollbot_gym/RollbotVSS-v1", num_envs=64, vectorization_mode="vector_entry_point")``
 builds :class:`RollbotVectorEnv`. It gives the observations, rewards and ``info`` of N
 :class:`~rollbot_gym.envs.RollbotEnv` seeded ``seed, seed + 1, ...`` (the tests check they
 match), but steps the physics of all robots in one call to ``mujoco.batch.Batch.rollout`` on
@@ -17,6 +17,7 @@ last observation in ``info["final_obs"]``. Rendering is not supported here; use 
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import mujoco
@@ -26,7 +27,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from mujoco import batch as mjbatch
 
-from rollbot_gym.energy import step_energy
+from rollbot_gym.checks import integer
 from rollbot_gym.envs.observation import reference_rows
 from rollbot_gym.envs.rollbot import (
     RANDOMIZED_FIELDS,
@@ -37,8 +38,8 @@ from rollbot_gym.envs.rollbot import (
     draw_initial_state,
     instability,
     stored_spring_energy,
-    tracking_reward,
 )
+from rollbot_gym.rewards import REWARD_TERMS, reward_terms
 from rollbot_gym.tasks import make_task, succeeded
 
 _ALL_WARNINGS = tuple(w for w in mujoco.mjtWarning.__members__.values() if w != mujoco.mjtWarning.mjNWARNING)
@@ -48,8 +49,19 @@ class RollbotVectorEnv(VectorEnv):
     """``num_envs`` robots stepped in one MuJoCo batch; arguments as :class:`RollbotEnv`.
 
     Extra arguments: ``nthread`` (MuJoCo threads, 0: all CPUs), ``autoreset_mode``
-    (``AutoresetMode.NEXT_STEP`` or ``SAME_STEP``), ``max_episode_steps`` (truncate there too, as
-    the ``TimeLimit`` of the registered single envs does; ``None``: the task's duration alone).
+    (``AutoresetMode.NEXT_STEP`` or ``SAME_STEP``), ``max_episode_steps`` (``None``, the registered
+    IDs' default: each episode ends with its task, as the single env's; a number cuts episodes
+    there too, as ``gym.make(..., max_episode_steps=N)`` does to a single env).
+
+    Reset options: the task's (:meth:`RollbotEnv.reset`), for every robot reset, and
+
+    - ``reset_mask``: bool array ``(num_envs,)``, the robots to reset (all if absent; the first
+      reset must reset all, since the others have no state to go on from);
+    - ``robot_options``: a sequence of ``num_envs`` dicts (or None), each robot's own task
+      options, over the shared ones.
+
+    Everything is checked before any robot changes: a reset that raises changes nothing, and
+    ``step`` then raises ``RuntimeError`` until a reset succeeds.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -63,11 +75,17 @@ class RollbotVectorEnv(VectorEnv):
         render_mode: str | None = None,
         **env_kwargs: Any,
     ):
-        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        num_envs = integer("num_envs", num_envs, low=1)
+        nthread = integer("nthread", nthread, low=0)
+        if max_episode_steps is not None:
+            max_episode_steps = integer("max_episode_steps", max_episode_steps, low=1)
         if render_mode is not None:
             raise ValueError("RollbotVectorEnv does not render; use RollbotEnv for render_mode")
-        autoreset_mode = AutoresetMode(autoreset_mode)
+        try:
+            autoreset_mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            modes = [mode.value for mode in AutoresetMode]
+            raise ValueError(f"unknown autoreset_mode {autoreset_mode!r}; expected one of {modes}") from None
         if autoreset_mode == AutoresetMode.DISABLED:
             raise ValueError("autoreset_mode DISABLED is not supported; use NEXT_STEP or SAME_STEP")
         # One single env holds the checked configuration, the model and the servo of all robots.
@@ -116,32 +134,65 @@ class RollbotVectorEnv(VectorEnv):
             "qvel": np.empty((n, self.frame_skip, self.model.nv)),
         }
         self._started = False
+        self._step_refusal = "call reset() before step()"  # why step() must not run now; "" when it may
 
     # -- reset ----------------------------------------------------------------------------------------
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
-        options = dict(options or {})
-        mask = np.asarray(options.pop("reset_mask", np.ones(self.num_envs, dtype=bool)), dtype=bool)
-        if mask.shape != (self.num_envs,):
-            raise ValueError(f"reset_mask must have shape ({self.num_envs},), got {mask.shape}")
-        seeds = self._seeds(seed)
-        ids = np.flatnonzero(mask)
+        """Reset the robots of ``options["reset_mask"]`` (all by default); see the class docstring."""
+        try:  # all that can refuse the call, before any robot changes
+            ids, seeds, robot_options = self._checked_reset(seed, options)
+        except Exception as exc:
+            self._step_refusal = (f"the last reset() failed ({type(exc).__name__}: {exc}) and changed nothing; "
+                                  f"call reset() with valid arguments before step()")
+            raise
+        self._step_refusal = "the last reset() did not finish; call reset() before step()"  # until it has
         for i in ids:
             if seeds[i] is not None or not self._started:
                 self._rngs[i] = seeding.np_random(seeds[i])[0]
-        self._reset_envs(ids, options)
+        self._reset_envs(ids, robot_options)
         self._started = True
+        self._step_refusal = ""
         return self._last_obs.copy(), self._reset_info(ids)
+
+    def _checked_reset(self, seed, options) -> tuple[np.ndarray, list[int | None], dict[int, dict]]:
+        """The robots to reset, every robot's seed and each reset robot's checked task options."""
+        n = self.num_envs
+        if options is not None and not isinstance(options, Mapping):
+            raise TypeError(f"options must be a dict or None, got {options!r}")
+        shared = dict(options or {})
+        mask = shared.pop("reset_mask", None)
+        mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask)
+        if mask.shape != (n,) or mask.dtype != bool:
+            raise ValueError(f"reset_mask must be a bool array of shape ({n},), got {options['reset_mask']!r}")
+        if not self._started and not mask.all():
+            raise ValueError("the first reset must reset every robot (reset_mask all True, or absent): "
+                             f"robots {np.flatnonzero(~mask).tolist()} have no state to go on from")
+        own = shared.pop("robot_options", None)
+        if own is None:
+            own = [None] * n
+        elif isinstance(own, (str, Mapping)) or not isinstance(own, Sequence) or len(own) != n:
+            raise ValueError(f"robot_options must be a sequence of {n} dicts (or None), one per robot, got {own!r}")
+        ids = np.flatnonzero(mask)
+        robot_options = {}
+        for i in ids:
+            if own[i] is not None and not isinstance(own[i], Mapping):
+                raise TypeError(f"robot_options[{i}] must be a dict or None, got {own[i]!r}")
+            robot_options[int(i)] = self.tasks[i].check_options({**shared, **(own[i] or {})})
+        return ids, self._seeds(seed), robot_options
 
     def _seeds(self, seed) -> list[int | None]:
         if seed is None:
             return [None] * self.num_envs
         if isinstance(seed, (int, np.integer)):
-            return [int(seed) + i for i in range(self.num_envs)]
-        if len(seed) != self.num_envs:
-            raise ValueError(f"expected {self.num_envs} seeds, got {len(seed)}")
-        return list(seed)
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        elif isinstance(seed, (Sequence, np.ndarray)) and len(seed) == self.num_envs:
+            seeds = list(seed)
+        else:
+            raise ValueError(f"seed must be None, an integer or a list of {self.num_envs} seeds, got {seed!r}")
+        return [None if s is None else integer("seed", s, low=0) for s in seeds]
 
-    def _reset_envs(self, ids: np.ndarray, options: dict | None) -> None:
+    def _reset_envs(self, ids: np.ndarray, options: dict[int, dict] | None) -> None:
+        """Reset robots ``ids``, each with its checked task options ``options[i]`` (None: none)."""
         if len(ids) == 0:
             return
         template = self.template
@@ -154,7 +205,7 @@ class RollbotVectorEnv(VectorEnv):
         self.batch.reset(ids=ids, keyframe=self._home_key, stage=0)
         for i in ids:  # task, then initial state, as in RollbotEnv.reset
             task = self.tasks[i]
-            task.reset(self._rngs[i], self.qpos[i, 0:2].copy(), options)
+            task.reset(self._rngs[i], self.qpos[i, 0:2].copy(), options[i] if options else None)
             self._store_reference(i, task)
             self._horizons[i] = task.horizon_steps
             self._success_time[i] = task.success_time
@@ -186,8 +237,8 @@ class RollbotVectorEnv(VectorEnv):
 
     # -- step -----------------------------------------------------------------------------------------
     def step(self, actions):
-        if not self._started:
-            raise RuntimeError("call reset() before step()")
+        if self._step_refusal:
+            raise RuntimeError(self._step_refusal)
         actions = np.asarray(actions, dtype=np.float64)
         if actions.shape != self.action_space.shape:
             raise ValueError(f"actions must have shape {self.action_space.shape}, got {actions.shape}")
@@ -250,17 +301,16 @@ class RollbotVectorEnv(VectorEnv):
         failed = stopped | diverged(qpos, qvel, self.layout, template.params.shell_radius)
         for j in np.flatnonzero(failed):
             info["physics_error"][robots[j]] = self._failure(robots[j], stopped[j])
-        energy = step_energy(force, velocity, timestep, template.motor_constant)
+        energy = template.energy_meter(force, velocity, timestep)
         fields = {
-            "work_net": energy.work_net, "work_positive": energy.work_positive,
-            "joule_loss": energy.joule_loss, "energy": energy.charged(template.energy_model),
+            "work_net": energy.work_net, "work_positive": energy.work_positive, "joule_loss": energy.joule_loss,
+            "energy": energy.total, "energy_masses": energy.masses, "energy_bases": energy.bases,
         }
         any_failed = failed.any()
         for name, value in fields.items():
             info[name][ids] = np.where(failed, 0.0, value) if any_failed else value
         self._episode_energy[ids] += info["energy"][ids]
         info["episode_energy"][ids] = self._episode_energy[ids]
-        info["reward_energy"][ids] = -template.energy_weight * info["energy"][ids]
         info["actuator_force"][ids] = force[:, -1]
 
         good = robots[~failed] if any_failed else ids
@@ -268,7 +318,11 @@ class RollbotVectorEnv(VectorEnv):
         self._last_obs[good] = self._observe(good, rows)
         error = self._tracking_error(good, rows)
         info["tracking_error"][good] = error
-        info["reward_tracking"][good] = tracking_reward(error, self.tasks[0].tracking_scale, template.tracking_weight)
+        velocity_error = rows[:, 1] - self.qvel[good, 0:2]
+        terms = reward_terms(error, np.hypot(velocity_error[:, 0], velocity_error[:, 1]), info["energy"][good],
+                             self.tasks[0].tracking_scale, template.weights)
+        for name, value in terms.items():
+            info[name][good] = value
         info["spring_energy"][good] = self._spring_energy(good)
         speed = np.hypot(self.qvel[good, 0], self.qvel[good, 1])
         task = self.tasks[0]
@@ -279,7 +333,7 @@ class RollbotVectorEnv(VectorEnv):
             lost = robots[failed]
             info["tracking_error"][lost] = np.nan
             info["spring_energy"][lost] = np.nan
-        rewards[ids] = info["reward_tracking"][ids] + info["reward_energy"][ids]
+        rewards[ids] = sum(info[name][ids] for name in REWARD_TERMS)
         terminated[ids] = failed
         limit = self._horizons[ids]
         if self.max_episode_steps is not None:
@@ -342,8 +396,8 @@ class RollbotVectorEnv(VectorEnv):
 
 
 _STEP_KEYS = (
-    "tracking_error", "actuator_force", "work_net", "work_positive", "joule_loss", "energy", "spring_energy",
-    "episode_energy", "is_success", "physics_error", "reward_tracking", "reward_energy",
+    "tracking_error", "actuator_force", "work_net", "work_positive", "joule_loss", "energy", "energy_masses",
+    "energy_bases", "spring_energy", "episode_energy", "is_success", "physics_error", *REWARD_TERMS,
 )
 
 

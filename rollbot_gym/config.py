@@ -1,0 +1,151 @@
+"""The configuration of a :class:`~rollbot_gym.envs.RollbotEnv`: its constructor's arguments, checked once.
+
+:meth:`EnvConfig.from_arguments` coerces or refuses every argument (:mod:`rollbot_gym.checks`)
+before anything is built, so a bad value fails with its name and never as a numpy or MuJoCo error
+later; :meth:`EnvConfig.check_model` adds the checks that need the compiled model. The physical
+parameters' ranges (and which robot takes which) are checked where they are applied,
+:func:`rollbot_gym.robots.load_spec`. Reset options are the task's: :meth:`rollbot_gym.tasks.Task.check_options`.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from rollbot_gym.checks import choice, flag, integer, number
+from rollbot_gym.energy import BASE_DRIVES, ENERGY_MODELS
+from rollbot_gym.rewards import RewardWeights
+from rollbot_gym.robots import OVERRIDES, ROBOTS
+from rollbot_gym.tasks import TASKS
+
+RENDER_MODES = ("human", "rgb_array", "depth_array")
+MIN_TIMESTEP = 1e-4  # s: a finer physics step resolves nothing of this robot and costs 20x the default's
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Every constructor argument of :class:`~rollbot_gym.envs.RollbotEnv`, in canonical types."""
+
+    robot: str
+    task: str
+    frame_skip: int
+    timestep: float | None  # None: the MJCF file's
+    energy_model: str
+    weights: RewardWeights
+    motor_constant: float  # N/sqrt(W)
+    base_drive: str
+    base_efficiency: float  # range checked by EnergyMeter, for the drive that reads it
+    randomize: bool
+    reset_noise_scale: float  # m
+    render_mode: str | None
+    width: int
+    height: int
+    camera_name: str | None  # None: the free camera
+    render_reference: bool
+    physical: tuple[tuple[str, float], ...]  # (name, value) overrides of the MJCF's parameters
+
+    @classmethod
+    def from_arguments(
+        cls,
+        *,
+        robot: Any,
+        task: Any,
+        frame_skip: Any,
+        timestep: Any,
+        energy_model: Any,
+        energy_weight: Any,
+        tracking_weight: Any,
+        distance_weight: Any,
+        velocity_weight: Any,
+        motor_constant: Any,
+        base_drive: Any,
+        base_efficiency: Any,
+        randomize: Any,
+        reset_noise_scale: Any,
+        render_mode: Any,
+        width: Any,
+        height: Any,
+        camera_name: Any,
+        render_reference: Any,
+        physical: Mapping[str, Any],
+    ) -> EnvConfig:
+        """The checked configuration; raises ``TypeError``/``ValueError`` naming the first bad argument
+        (``RuntimeError`` for ``render_mode="human"`` where no display can be opened)."""
+        unknown = set(physical) - set(OVERRIDES)
+        if unknown:
+            raise TypeError(f"unexpected arguments {sorted(unknown)}; physical parameters are {sorted(OVERRIDES)}")
+        if render_mode is not None:
+            choice("render_mode", render_mode, RENDER_MODES)
+        if camera_name is not None and not isinstance(camera_name, str):
+            raise TypeError(f"camera_name must be a camera's name or None, got {camera_name!r}")
+        config = cls(
+            robot=choice("robot", robot, ROBOTS),
+            task=choice("task", task, TASKS),
+            frame_skip=integer("frame_skip", frame_skip, low=1),
+            timestep=None if timestep is None else _timestep(timestep),
+            energy_model=choice("energy_model", energy_model, ENERGY_MODELS),
+            weights=RewardWeights(
+                tracking=number("tracking_weight", tracking_weight, 0.0),
+                distance=number("distance_weight", distance_weight, 0.0),
+                velocity=number("velocity_weight", velocity_weight, 0.0),
+                energy=number("energy_weight", energy_weight, 0.0),
+            ),
+            motor_constant=number("motor_constant", motor_constant, 0.0, open_low=True),
+            base_drive=choice("base_drive", base_drive, BASE_DRIVES),
+            base_efficiency=number("base_efficiency", base_efficiency),
+            randomize=flag("randomize", randomize),
+            reset_noise_scale=number("reset_noise_scale", reset_noise_scale, 0.0),
+            render_mode=render_mode,
+            width=integer("width", width, low=1),
+            height=integer("height", height, low=1),
+            camera_name=camera_name,
+            render_reference=flag("render_reference", render_reference),
+            physical=tuple((name, number(name, value)) for name, value in physical.items()),
+        )
+        if config.base_drive == "self_locking" and config.robot != "vss":
+            raise ValueError("base_drive='self_locking' needs the VSS robot, the one with driven spring bases")
+        if render_mode == "human":
+            check_display()
+        return config
+
+    def check_model(self, model: mujoco.MjModel, setpoint_span: np.ndarray) -> None:
+        """The checks that need the compiled model: the camera exists, and the reset noise keeps
+        every initial position inside the setpoint range (``setpoint_span``: the servo's, m)."""
+        cameras = [model.camera(i).name for i in range(model.ncam)]
+        if self.camera_name is not None and self.camera_name not in cameras:
+            raise ValueError(f"unknown camera_name {self.camera_name!r}; the model's cameras are {cameras} "
+                             f"(None: the free camera)")
+        limit = float(np.min(setpoint_span))
+        if self.reset_noise_scale > limit:
+            raise ValueError(f"reset_noise_scale must be <= {limit:.4g} m, the smallest setpoint half-range "
+                             f"(larger noise starts masses where the servo cannot command them), "
+                             f"got {self.reset_noise_scale!r}")
+
+
+def _timestep(value: Any) -> float:
+    """A physics step (s): positive, and at least :data:`MIN_TIMESTEP` (its upper bound, set by the
+    contact, is checked where the model is built)."""
+    number("timestep", value, 0.0, open_low=True)
+    return number("timestep", value, MIN_TIMESTEP)
+
+
+def check_display() -> None:
+    """Raise ``RuntimeError`` unless GLFW (Gymnasium's ``human`` viewer) can open a display.
+
+    Without this, the viewer's first frame aborts the whole process on a headless machine (a C
+    assertion inside GLFW, not an exception).
+    """
+    import glfw  # installed with mujoco; only the human viewer needs it
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        opened = glfw.init()
+    if not opened:
+        reasons = "; ".join(str(w.message) for w in caught) or "glfw.init() failed"
+        raise RuntimeError(f"render_mode='human' needs a display and GLFW cannot open one ({reasons}); "
+                           f"use render_mode='rgb_array' on a headless machine")

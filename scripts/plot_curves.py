@@ -1,0 +1,94 @@
+"""Learning curves of trained agents: return, success, tracking error and energy per metre against steps.
+
+    python scripts/plot_curves.py baselines/agents/ppo_nominal_line_curve.csv --out baselines/curves/ppo_nominal_line.png
+    python scripts/plot_curves.py baselines/curves/seeds/ppo_nominal_line_seed*_curve.csv \\
+        --labels "seed 1000" "seed 2000" "seed 3000" --out baselines/curves/ppo_nominal_line_seeds.png
+
+Each CSV is an evaluation log of ``scripts/train.py`` (``<run>/eval/metrics.csv``, copied beside an
+exported agent as ``<stem>_curve.csv``): the means over the same seeded evaluation episodes at
+every evaluation (:class:`rollbot_gym.callbacks.MetricsEvalCallback`). Several CSVs go into one
+figure, one line each, e.g. the training seeds of one agent. ``--reference NAME=VALUE`` draws a
+horizontal line on the energy panel (e.g. the controller's energy per metre on the same robot).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import matplotlib
+
+from rollbot_gym.callbacks import read_curve
+
+matplotlib.use("Agg")  # files only: no display needed
+import matplotlib.pyplot as plt  # noqa: E402
+
+# Panel: column, axis label, factor, log scale.
+PANELS = (
+    ("return", "evaluation return", 1.0, False),
+    ("success", "success rate (1 cm test)", 1.0, False),
+    ("tracking_rms", "RMS tracking error (mm)", 1e3, True),
+    ("energy_per_m", "energy per metre (J/m)", 1.0, True),
+)
+
+
+def plot(curves: list[Path], labels: list[str], out: Path, title: str = "",
+         references: dict[str, float] | None = None) -> Path:
+    """One figure of the four panels, a line per curve file; returns the image path."""
+    fig, axes = plt.subplots(1, len(PANELS), figsize=(4.2 * len(PANELS), 3.4))
+    for path, label in zip(curves, labels, strict=True):
+        curve = read_curve(path)
+        steps = curve["timesteps"] / 1e6
+        for ax, (column, _, factor, _) in zip(axes, PANELS, strict=True):
+            ax.plot(steps, curve[column] * factor, lw=1.4, label=label)
+    for name, value in (references or {}).items():
+        axes[3].axhline(value, color="k", ls="--", lw=1.0, label=name)
+    axes[2].axhline(10.0, color="grey", ls=":", lw=1.0, label="1 cm")
+    for ax, (_, ylabel, _, log) in zip(axes, PANELS, strict=True):
+        ax.set(xlabel="environment steps (millions)", ylabel=ylabel)
+        if log:
+            ax.set_yscale("log")
+        ax.grid(alpha=0.3)
+    axes[1].set_ylim(-0.05, 1.05)
+    for ax in axes[2:]:
+        ax.legend(fontsize=8)
+    if len(curves) > 1:
+        axes[0].legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+    return out
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("curves", nargs="+", type=Path, help="metrics.csv / <stem>_curve.csv files")
+    p.add_argument("--labels", nargs="+", help="one legend label per file (default: the file stems)")
+    p.add_argument("--title", default="")
+    p.add_argument("--reference", nargs="*", default=[], metavar="NAME=J_PER_M",
+                   help="horizontal lines on the energy panel")
+    p.add_argument("--out", type=Path, required=True, help="image file to write")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    labels = args.labels or [path.stem.removesuffix("_curve") for path in args.curves]
+    if len(labels) != len(args.curves):
+        raise SystemExit(f"{len(args.curves)} curves but {len(labels)} labels")
+    references = {}
+    for item in args.reference:
+        name, sep, value = item.rpartition("=")
+        if not sep:
+            raise SystemExit(f"--reference takes NAME=VALUE, got {item!r}")
+        references[name] = float(value)
+    print(plot(args.curves, labels, args.out, args.title, references))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
