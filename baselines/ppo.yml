@@ -35,6 +35,9 @@ rollbot_gym/RollbotSpring-v1:
 rollbot_gym/RollbotVSS-v1:
   <<: *ppo
 
+rollbot_gym/RollbotVSSLocking-v1:
+  <<: *ppo
+
 # The first release's reward; kept so that its agents can be retrained as they were.
 rollbot_gym/RollbotNominal-v0: &ppo_v0
   n_timesteps: 1000000

@@ -28,3 +28,6 @@ rollbot_gym/RollbotSpring-v1:
 
 rollbot_gym/RollbotVSS-v1:
   <<: *sac
+
+rollbot_gym/RollbotVSSLocking-v1:
+  <<: *sac

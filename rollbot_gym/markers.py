@@ -94,7 +94,8 @@ def path_markers(positions: np.ndarray) -> list[Marker]:
 def goal_markers(goal: np.ndarray, height: float) -> list[Marker]:
     """A disc on the floor at the planar ``goal`` and a pole from it up to ``height`` (m)."""
     disc = connector(mujoco.mjtGeom.mjGEOM_CYLINDER, GOAL_RADIUS, _floor(goal, 0.0), _floor(goal), MARKER_RGBA)
-    return [disc, connector(mujoco.mjtGeom.mjGEOM_CYLINDER, LINE_RADIUS, _floor(goal), _floor(goal, height), MARKER_RGBA)]
+    pole = connector(mujoco.mjtGeom.mjGEOM_CYLINDER, LINE_RADIUS, _floor(goal), _floor(goal, height), MARKER_RGBA)
+    return [disc, pole]
 
 
 def velocity_markers(point: np.ndarray, velocity: np.ndarray) -> list[Marker]:
@@ -152,12 +153,12 @@ class SceneMarkers:
         reference = env.reference()
         point = reference["position"]
         if task.name == "goal":
-            markers = goal_markers(point, env.params.shell_radius)
-        elif task.name == "line":
-            markers = [*path_markers(task.reference.position), sphere(_floor(point), POINT_RADIUS, MARKER_RGBA)]
-        else:  # velocity, or any other moving reference: where the reference is and where it heads
-            markers = [*velocity_markers(point, reference["velocity"]), sphere(_floor(point), POINT_RADIUS, MARKER_RGBA)]
-        return markers + self.trail.markers(time, centre)
+            return goal_markers(point, env.params.shell_radius) + self.trail.markers(time, centre)
+        if task.name == "line":
+            markers = path_markers(task.reference.position)
+        else:  # velocity, or any other moving reference: where it heads
+            markers = velocity_markers(point, reference["velocity"])
+        return [*markers, sphere(_floor(point), POINT_RADIUS, MARKER_RGBA), *self.trail.markers(time, centre)]
 
 
 def add_to_scene(scene: mujoco.MjvScene, markers: list[Marker]) -> int:

@@ -267,7 +267,8 @@ def load_controller(argument: str, env: gym.Env) -> Policy:
     """``controller[:TUNING[,BASES]]``: the centre-of-mass-shift controller of :mod:`rollbot_gym.controllers`.
 
     ``TUNING`` is ``improved`` (default) or ``report``; ``BASES`` the VSS spring-base schedule,
-    ``home`` (default) or ``share`` (unavailable on robots without moving, stiff spring bases).
+    ``home`` (default), ``share`` or ``support`` (the last two unavailable on robots without
+    moving, stiff spring bases).
     """
     try:
         from rollbot_gym.controllers import ComShiftController
@@ -275,8 +276,8 @@ def load_controller(argument: str, env: gym.Env) -> Policy:
         raise PolicyUnavailable(f"rollbot_gym.controllers.ComShiftController does not import: {exc}") from exc
     tuning, _, bases = argument.partition(",")
     params = env.unwrapped.params
-    if bases == "share" and not (params.moving_spring_bases and params.spring_stiffness > 0):
-        raise PolicyUnavailable("the 'share' spring-base schedule needs the VSS robot with stiff springs")
+    if bases in ("share", "support") and not (params.moving_spring_bases and params.spring_stiffness > 0):
+        raise PolicyUnavailable(f"the {bases!r} spring-base schedule needs the VSS robot with stiff springs")
     return ComShiftController(env, tuning=tuning or "improved", spring_bases=bases or "home")
 
 

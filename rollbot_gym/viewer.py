@@ -25,7 +25,6 @@ import mujoco
 import mujoco.viewer
 import numpy as np
 
-import rollbot_gym  # noqa: F401  (registers the environments)
 from rollbot_gym.markers import SceneMarkers, add_to_scene
 from rollbot_gym.policies import Policy, PolicyUnavailable, load_policy, parse_env_kwargs
 
@@ -92,7 +91,8 @@ def parser() -> argparse.ArgumentParser:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--policy", default="controller", metavar="SPEC", help="policy spec (default %(default)s)")
     p.add_argument("--env-id", default="rollbot_gym/RollbotNominal-v1", help="(default %(default)s)")
-    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="environment arguments, e.g. task=goal")
+    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="environment arguments, e.g. task=goal")
     p.add_argument("--seed", type=int, help="seed of the first episode's reset")
     return p
 

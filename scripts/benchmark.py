@@ -179,7 +179,8 @@ def record_videos(env: gym.Env, label: str, spec: str, seeds: list[int], setting
         policy = load_policy(spec, render_env)
         for seed in seeds:
             paths.append(folder / f"{name}_seed{seed}.mp4")
-            write_video(paths[-1], episode_frames(render_env, policy, seed, title=label), render_env.metadata["render_fps"])
+            frames = episode_frames(render_env, policy, seed, title=label)
+            write_video(paths[-1], frames, render_env.metadata["render_fps"])
     return paths
 
 

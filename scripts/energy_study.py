@@ -87,7 +87,8 @@ class Ledger(gym.Wrapper):
     def __init__(self, env: gym.Env, base_efficiency: float):
         super().__init__(env)
         self.meters = {
-            (model, drive): EnergyMeter(model, drive, base_efficiency) for model in ENERGY_MODELS for drive in BASE_DRIVES
+            (model, drive): EnergyMeter(model, drive, base_efficiency)
+            for model in ENERGY_MODELS for drive in BASE_DRIVES
         }
         self.totals: dict[str, float] = defaultdict(float)
         self._springs = np.zeros(4)
@@ -200,7 +201,8 @@ def target_check(variant: str, drive: str, stiffnesses: list[float], seeds: list
     every robot of one setting). Energy per metre is the mean over episodes."""
     rows = []
     for randomize in (False, True):
-        robots = [Variant("nominal", "nominal", 0.0)] + [Variant(variant, "vss", k, SCHEDULES[variant]) for k in stiffnesses]
+        robots = [Variant("nominal", "nominal", 0.0)]
+        robots += [Variant(variant, "vss", k, SCHEDULES[variant]) for k in stiffnesses]
         energies = []
         for robot in robots:
             env, controller = make(robot, base_efficiency, drive, randomize=randomize)
@@ -292,7 +294,8 @@ def plot_breakdown(rows: list[dict], duration: float, stiffnesses: list[float], 
     springs.bar(x - 0.2, [r["stored_per_m"] for r in springy], 0.4, label="stored")
     springs.bar(x + 0.2, [r["released_per_m"] for r in springy], 0.4, label="released")
     springs.set_xticks(x, [f"{r['variant']} {r['stiffness']:g}" for r in springy], rotation=60, ha="right", fontsize=8)
-    springs.set(ylabel="spring energy per metre (J/m)", title="What the springs store and give back (sum over the four)")
+    springs.set(ylabel="spring energy per metre (J/m)",
+                title="What the springs store and give back (sum over the four)")
     springs.legend()
     springs.grid(axis="y", alpha=0.3)
     fig.tight_layout()
@@ -366,10 +369,12 @@ def main(argv: list[str] | None = None) -> None:
     target = target_check(variant, drive, args.target_stiffness, args.target_seeds, args.base_efficiency)
     seeds = f"{args.target_seeds[0]}..{args.target_seeds[-1]}"
     print(f"\nTarget check: {variant}, {drive}, on the random lines of seeds {seeds} (mean over episodes)\n")
-    print("| randomised | robot | k (N/m) | energy/m (J/m) | vs nominal | worst episode vs nominal | max error (% of path) |")
+    print("| randomised | robot | k (N/m) | energy/m (J/m) | vs nominal | worst episode vs nominal "
+          "| max error (% of path) |")
     print("|---|---|---|---|---|---|---|")
     for r in target:
-        print(f"| {'yes' if r['randomize'] else 'no'} | {r['variant']} | {r['stiffness']:g} | {r['energy_per_m']:.2f} | "
+        print(f"| {'yes' if r['randomize'] else 'no'} | {r['variant']} | {r['stiffness']:g} | "
+              f"{r['energy_per_m']:.2f} | "
               f"{r['vs_nominal']:.3f} | {r['worst_episode_vs_nominal']:.3f} | {r['max_error_pct']:.3f} |")
     pick = recommended(target)
     print(f"\nrecommended: {variant}, {drive}, k = {pick['stiffness']:g} N/m "

@@ -36,7 +36,7 @@ PANELS = (
 def plot(curves: list[Path], labels: list[str], out: Path, title: str = "",
          references: dict[str, float] | None = None) -> Path:
     """One figure of the four panels, a line per curve file; returns the image path."""
-    fig, axes = plt.subplots(1, len(PANELS), figsize=(4.2 * len(PANELS), 3.4))
+    fig, axes = plt.subplots(1, len(PANELS), figsize=(4.2 * len(PANELS), 3.9))
     for path, label in zip(curves, labels, strict=True):
         curve = read_curve(path)
         steps = curve["timesteps"] / 1e6
@@ -51,13 +51,17 @@ def plot(curves: list[Path], labels: list[str], out: Path, title: str = "",
             ax.set_yscale("log")
         ax.grid(alpha=0.3)
     axes[1].set_ylim(-0.05, 1.05)
-    for ax in axes[2:]:
-        ax.legend(fontsize=8)
-    if len(curves) > 1:
-        axes[0].legend(fontsize=8)
+    # One legend for the figure, below the panels: the curves, then the reference lines.
+    handles, names = {}, []
+    for ax in axes:
+        for handle, name in zip(*ax.get_legend_handles_labels(), strict=True):
+            if name not in handles:
+                handles[name] = handle
+                names.append(name)
+    fig.legend([handles[n] for n in names], names, loc="lower center", ncol=min(len(names), 5), fontsize=8)
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=100)
     plt.close(fig)

@@ -37,13 +37,14 @@ TASKS = ("line", "goal", "velocity")
 N_ACTIONS = {"nominal": 4, "spring": 4, "vss": 8}
 N_OBS = {"nominal": 33, "spring": 33, "vss": 41}
 STEP_KEYS = {
-    "tracking_error", "actuator_force", "work_net", "work_positive", "joule_loss", "energy", "spring_energy",
-    "episode_energy", "is_success", "physics_error", "reward_tracking", "reward_energy",
+    "tracking_error", "actuator_force", "work_net", "work_positive", "joule_loss", "energy", "energy_masses",
+    "energy_bases", "spring_energy", "episode_energy", "is_success", "physics_error", "reward_tracking",
+    "reward_distance", "reward_velocity", "reward_energy",
 }
 RESET_KEYS = {"tracking_error", "actuator_force", "spring_energy", "episode_energy", "is_success", "physics_error"}
 FLOAT_KEYS = {
-    "tracking_error", "work_net", "work_positive", "joule_loss", "energy", "spring_energy", "episode_energy",
-    "reward_tracking", "reward_energy",
+    "tracking_error", "work_net", "work_positive", "joule_loss", "energy", "energy_masses", "energy_bases",
+    "spring_energy", "episode_energy", "reward_tracking", "reward_distance", "reward_velocity", "reward_energy",
 }
 # The documented observation blocks, in order (RollbotEnv docstring).
 OBS_BLOCKS = [
@@ -457,7 +458,8 @@ def test_info_keys_and_types(env_id, task):
             _check_info_types(info, n_act)
             assert type(reward) is float
             assert type(terminated) is bool and type(truncated) is bool
-            assert reward == info["reward_tracking"] + info["reward_energy"]
+            assert reward == info["reward_tracking"] + info["reward_distance"] + info["reward_velocity"] \
+                + info["reward_energy"]
             assert info["physics_error"] == "" and not terminated
             total += info["energy"]
             assert info["episode_energy"] == pytest.approx(total, rel=1e-12, abs=1e-15)

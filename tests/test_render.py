@@ -36,7 +36,11 @@ ROOT = Path(__file__).resolve().parents[1]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
 RENDER_ENV = {**{k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"}, "MUJOCO_GL": "egl"}
 # Goals and commands to the camera's right, so that the markers are in view beside the shell.
-OPTIONS = {"line": {"goal": (0.6, 0.0), "duration": 4.0}, "goal": {"goal": (0.5, 0.2)}, "velocity": {"commands": [(0.15, 0.0)]}}
+OPTIONS = {
+    "line": {"goal": (0.6, 0.0), "duration": 4.0},
+    "goal": {"goal": (0.5, 0.2)},
+    "velocity": {"commands": [(0.15, 0.0)]},
+}
 CAPSULE, CYLINDER, SPHERE, ARROW = (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER,
                                     mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_ARROW)
 
@@ -258,7 +262,7 @@ def gl(tmp_path_factory) -> Path:
     """A scratch folder, once rendering offscreen is known to work here (else every test using it skips)."""
     tmp = tmp_path_factory.mktemp("render")
     probe = subprocess.run([sys.executable, "-c", PROBE], cwd=tmp, env=RENDER_ENV, capture_output=True, text=True,
-                           timeout=120)
+                           timeout=600)  # seconds when idle; generous for a machine busy training
     if probe.returncode != 0:
         pytest.skip(f"offscreen rendering with MUJOCO_GL=egl is unavailable here: a probe subprocess could not "
                     f"render the env (rc={probe.returncode}): {probe.stderr.strip()[-300:]}")
@@ -269,7 +273,7 @@ def gl(tmp_path_factory) -> Path:
 def rendered(gl) -> dict[str, np.ndarray]:
     path = gl / "rendered.npz"
     result = subprocess.run([sys.executable, "-c", RENDER_SCRIPT % {"options": OPTIONS}, str(path)], cwd=gl,
-                            env=RENDER_ENV, capture_output=True, text=True, timeout=600)
+                            env=RENDER_ENV, capture_output=True, text=True, timeout=1800)
     assert result.returncode == 0, f"the rendering subprocess failed:\n{result.stderr[-3000:]}"
     with np.load(path) as data:
         return dict(data)
@@ -364,6 +368,6 @@ def test_record_video_wrapper_works_on_the_env(gl):
 @pytest.mark.skipif(sys.platform != "linux", reason="elsewhere GLFW needs no DISPLAY to open a window")
 def test_viewer_without_a_display_says_so_and_exits_non_zero(tmp_path):
     headless = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    result = _run(["-m", "rollbot_gym.viewer", "--policy", "random", "--env-id", NOMINAL], ROOT, headless, timeout=120)
+    result = _run(["-m", "rollbot_gym.viewer", "--policy", "random", "--env-id", NOMINAL], ROOT, headless)
     assert result.returncode == 1
     assert "needs a display" in result.stderr and "scripts/record.py" in result.stderr

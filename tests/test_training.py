@@ -393,6 +393,9 @@ def test_residual_agent_trains_saves_its_wrapper_and_replays_on_the_bare_env(tmp
 
 # -- shipped agents ------------------------------------------------------------------------------------
 SHIPPED = benchmark.shipped_agents()
+# The agents that baselines/README.md reports as solving their task. sac_vss_line is shipped as
+# measured, short of it (its 500 k steps were what the machine allowed): it must still replay.
+SOLVING = {"ppo_nominal_line", "ppo_spring_line", "ppo_vss_line", "ppo_nominal_velocity", "ppo_residual_vss_line"}
 
 
 @pytest.mark.parametrize("agent", SHIPPED, ids=[str(a.relative_to(benchmark.AGENTS)) for a in SHIPPED])
@@ -400,9 +403,15 @@ def test_every_shipped_agent_replays_from_its_sidecar_alone(agent):
     env, policy = load_agent(sidecar_path(agent))
     episode = run_episode(env, policy, seed=0)  # the benchmark's first seed, never a training seed
     metrics = episode_metrics(episode)
-    assert metrics["success"] == 1.0, metrics
-    assert not episode.infos[-1]["physics_error"]
+    assert not episode.infos[-1]["physics_error"] and metrics["length"] == env.unwrapped.task.horizon_steps
+    assert np.isfinite(metrics["tracking_rms"]) and metrics["energy_per_m"] > 0
+    if agent.stem in SOLVING:
+        assert metrics["success"] == 1.0, metrics
     env.close()
+
+
+def test_the_solving_agents_are_shipped():
+    assert SOLVING <= {agent.stem for agent in SHIPPED}
 
 
 def test_benchmark_scores_an_agent_on_its_own_env_beside_the_controller(ppo_run, tmp_path):

@@ -10,7 +10,7 @@ from rollbot_gym.envs.vector import RollbotVectorEnv
 
 IDS = {"nominal": "rollbot_gym/RollbotNominal-v1", "spring": "rollbot_gym/RollbotSpring-v1", "vss": "rollbot_gym/RollbotVSS-v1"}
 INFO_KEYS = ("tracking_error", "work_net", "work_positive", "joule_loss", "energy", "energy_masses", "energy_bases",
-             "spring_energy", "episode_energy", "reward_tracking", "reward_energy")
+             "spring_energy", "episode_energy", "reward_tracking", "reward_distance", "reward_velocity", "reward_energy")
 
 
 @pytest.mark.parametrize("robot, kwargs", [
