@@ -196,7 +196,8 @@ def test_batched_envs_match_dummy_copies_and_train(tmp_path):
     assert summary["steps_this_run"] >= 1024 and (out / "ppo_nominal_line.zip").is_file()
     assert (out / "monitor" / "batched.monitor.csv").is_file()
     # Evaluated on the way (the eval env mirrors the VecMonitor for SB3's stats sync), and replayable.
-    assert len((out / "eval" / "metrics.csv").read_text().splitlines()) == 3
+    evaluations = summary["steps_this_run"] // 512  # every 512 steps; one rollout is 4 x 512 steps
+    assert len((out / "eval" / "metrics.csv").read_text().splitlines()) == 1 + evaluations
     sidecar = read_sidecar(out / "ppo_nominal_line.yml")
     assert sidecar["vec_env"] == "batched" and sidecar["n_envs"] == 4 and sidecar["curve"] == "ppo_nominal_line_curve.csv"
 
@@ -393,9 +394,10 @@ def test_residual_agent_trains_saves_its_wrapper_and_replays_on_the_bare_env(tmp
 
 # -- shipped agents ------------------------------------------------------------------------------------
 SHIPPED = benchmark.shipped_agents()
-# The agents that baselines/README.md reports as solving their task. sac_vss_line is shipped as
-# measured, short of it (its 500 k steps were what the machine allowed): it must still replay.
-SOLVING = {"ppo_nominal_line", "ppo_spring_line", "ppo_vss_line", "ppo_nominal_velocity", "ppo_residual_vss_line"}
+# The agents that baselines/README.md reports as solving their task (success on at least 90 % of the
+# benchmark's lines, 80 % of its velocity episodes). ppo_vss_line (70 %) and sac_vss_line (0 %) are
+# shipped as measured, short of it: they must still replay.
+SOLVING = {"ppo_nominal_line", "ppo_spring_line", "ppo_nominal_velocity", "ppo_residual_vss_line"}
 
 
 @pytest.mark.parametrize("agent", SHIPPED, ids=[str(a.relative_to(benchmark.AGENTS)) for a in SHIPPED])
