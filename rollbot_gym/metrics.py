@@ -80,14 +80,20 @@ def _observe(env: gym.Env, episode: Episode) -> None:
     episode.references.append(np.asarray(core.reference()["position"], dtype=float))
 
 
-def run_episode(env: gym.Env, policy: Policy, seed: int | None, deterministic: bool = True,
-                options: dict | None = None) -> Episode:
-    """One episode from ``env.reset(seed=seed, options=options)`` to termination or truncation."""
+def _start(env: gym.Env, seed: int | None) -> Episode:
+    """A new record of the episode ``env`` was just reset to, holding its first position."""
     core = env.unwrapped
-    observation, _ = env.reset(seed=seed, options=options)
     episode = Episode(seed, float(core.params.total_mass), float(np.linalg.norm(core.model.opt.gravity)),
                       core.energy_model)
     _observe(env, episode)
+    return episode
+
+
+def run_episode(env: gym.Env, policy: Policy, seed: int | None, deterministic: bool = True,
+                options: dict | None = None) -> Episode:
+    """One episode from ``env.reset(seed=seed, options=options)`` to termination or truncation."""
+    observation, _ = env.reset(seed=seed, options=options)
+    episode = _start(env, seed)
     state, start = None, np.array([True])
     done = False
     while not done:
@@ -159,10 +165,7 @@ class EpisodeMetrics(gym.Wrapper):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         observation, info = self.env.reset(seed=seed, options=options)
-        core = self.env.unwrapped
-        self.episode = Episode(seed, float(core.params.total_mass), float(np.linalg.norm(core.model.opt.gravity)),
-                               core.energy_model)
-        _observe(self.env, self.episode)
+        self.episode = _start(self.env, seed)
         return observation, info
 
     def step(self, action):

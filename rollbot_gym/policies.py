@@ -242,9 +242,14 @@ def load_sb3(argument: str, env: gym.Env) -> SB3Policy:
     return ResidualPolicy(policy, ResidualOnController(env, **wrappers[0][1]))
 
 
+def trained_on(sidecar: dict[str, Any]) -> tuple[str, str]:
+    """The robot and task an agent was trained on, from its sidecar."""
+    return gym.spec(sidecar["env_id"]).kwargs.get("robot"), sidecar["env_kwargs"].get("task", "line")
+
+
 def _check_trained_for(path: Path, sidecar: dict[str, Any], env: gym.Env) -> None:
     """An agent serves only the robot and task it was trained on."""
-    trained = (gym.spec(sidecar["env_id"]).kwargs.get("robot"), sidecar["env_kwargs"].get("task", "line"))
+    trained = trained_on(sidecar)
     here = (env.unwrapped.robot, env.unwrapped.task.name)
     if trained != here:
         raise PolicyUnavailable(f"{path} was trained on robot/task {'/'.join(trained)}, not {'/'.join(here)}")

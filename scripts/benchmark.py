@@ -50,6 +50,7 @@ from rollbot_gym.policies import (
     policy_label,
     read_sidecar,
     sidecar_path,
+    trained_on,
 )
 from rollbot_gym.tasks import TASKS
 from rollbot_gym.video import episode_frames, write_video
@@ -190,10 +191,6 @@ def shipped_agents(folder: Path = AGENTS) -> list[Path]:
     return sorted(p.with_suffix(".zip") for p in folder.rglob("*.yml") if p.with_suffix(".zip").is_file())
 
 
-def trained_on(agent: Path) -> tuple[str, str]:
-    """The robot and task of an agent, from its sidecar."""
-    sidecar = read_sidecar(sidecar_path(agent))
-    return gym.spec(sidecar["env_id"]).kwargs["robot"], sidecar["env_kwargs"].get("task", "line")
 
 
 def setting_label(sidecar: dict[str, Any]) -> str:
@@ -420,8 +417,9 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     limit_torch_threads(args.torch_threads)
     results, skipped = score(args.policies, args.robots, args.tasks, seeds, env_kwargs, args.video, out / "videos")
+    wanted = {(robot, task) for robot in args.robots for task in args.tasks}
     agents = [a for a in (shipped_agents() if args.agents is None else args.agents)
-              if trained_on(a) in {(robot, task) for robot in args.robots for task in args.tasks}]
+              if trained_on(read_sidecar(sidecar_path(a))) in wanted]
     more, more_skipped = score_agents(agents, args.baselines, seeds, env_kwargs, args.video, out / "videos")
     results, skipped = results + more, skipped + more_skipped
     energy_model = results[0].example.energy_model if results else str(env_kwargs.get("energy_model", "default"))
