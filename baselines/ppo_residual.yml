@@ -31,3 +31,25 @@ rollbot_gym/RollbotNominal-v1:
 
 rollbot_gym/RollbotSpring-v1:
   <<: *residual
+
+# Issue 12's learned agent: a residual on the support schedule of the recommended robot (400 N/m
+# springs on self-locking bases). Energy is weighted 30 /J so that the few joules per line the
+# screws draw weigh against tracking (v1's 1 /J makes them ~0.7 % of the return); the benchmark
+# reports J/m, not this reward. base_scale 0.2 lets the agent move a base up to 10 mm off the
+# schedule: enough to leave small load changes to the mass motors, whose copper loss is quadratic.
+#   python scripts/train.py --algo ppo --conf baselines/ppo_residual.yml \
+#       --env-id rollbot_gym/RollbotVSSLocking-v1 --task line
+rollbot_gym/RollbotVSSLocking-v1:
+  <<: *residual
+  n_timesteps: 1000000
+  n_envs: 4
+  n_steps: 512
+  env_kwargs:
+    timestep: 0.005
+    frame_skip: 4
+    energy_weight: 30.0
+  env_wrapper:
+    - rollbot_gym.wrappers.ResidualOnController:
+        mass_scale: 0.1
+        base_scale: 0.2
+        spring_bases: support

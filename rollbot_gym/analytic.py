@@ -287,10 +287,10 @@ def quat_to_rotation(quat: np.ndarray) -> np.ndarray:
     form of the quaternion (:func:`_rotation_quadratic_form`).
     """
     quat = np.asarray(quat, dtype=float)
-    if quat.ndim == 1:  # one robot: MuJoCo's own routine is several times faster than numpy here
-        out = np.empty(9)
-        mujoco.mju_quat2Mat(out, quat)
-        return out.reshape(3, 3)
+    if quat.size == 4:  # one robot: MuJoCo's own routine is several times faster than numpy here
+        out = np.empty(quat.shape[:-1] + (3, 3))
+        mujoco.mju_quat2Mat(out.reshape(9), quat.reshape(4))
+        return out
     lead = quat.shape[:-1]
     products = (quat[..., :, None] * quat[..., None, :]).reshape(lead + (16,))
     return (products @ _ROTATION_FORM_T).reshape(lead + (3, 3))

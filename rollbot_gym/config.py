@@ -1,4 +1,7 @@
-"""The configuration of a :class:`~rollbot_gym.envs.RollbotEnv`: its constructor's arguments, checked once.
+"""The configuration of a robot environment: its constructor's arguments, checked once.
+
+:class:`~rollbot_gym.envs.RollbotEnv` and :class:`~rollbot_gym.envs.vector.RollbotVectorEnv` take the
+same arguments; each builds one :class:`EnvConfig`, and from it a :class:`~rollbot_gym.core.RobotCore`.
 
 :meth:`EnvConfig.from_arguments` coerces or refuses every argument (:mod:`rollbot_gym.checks`)
 before anything is built, so a bad value fails with its name and never as a numpy or MuJoCo error
@@ -18,12 +21,19 @@ import mujoco
 import numpy as np
 
 from rollbot_gym.checks import choice, flag, integer, number
-from rollbot_gym.energy import BASE_DRIVES, ENERGY_MODELS
-from rollbot_gym.rewards import RewardWeights
+from rollbot_gym.energy import BASE_DRIVES, BASE_EFFICIENCY, ENERGY_MODELS, MOTOR_CONSTANT
+from rollbot_gym.rewards import REWARD_V1, RewardWeights
 from rollbot_gym.robots import OVERRIDES, ROBOTS
 from rollbot_gym.tasks import TASKS
 
 RENDER_MODES = ("human", "rgb_array", "depth_array")
+# Every constructor argument's default (RollbotEnv's signature shows the same; a test keeps them equal).
+DEFAULTS: dict[str, Any] = {
+    "robot": "nominal", "task": "line", "frame_skip": 10, "timestep": None, "energy_model": "electrical",
+    **REWARD_V1, "motor_constant": MOTOR_CONSTANT, "base_drive": "direct", "base_efficiency": BASE_EFFICIENCY,
+    "randomize": False, "reset_noise_scale": 0.002, "render_mode": None, "width": 640, "height": 480,
+    "camera_name": "track", "render_reference": True,
+}
 MIN_TIMESTEP = 1e-4  # s: a finer physics step resolves nothing of this robot and costs 20x the default's
 
 
@@ -48,6 +58,13 @@ class EnvConfig:
     camera_name: str | None  # None: the free camera
     render_reference: bool
     physical: tuple[tuple[str, float], ...]  # (name, value) overrides of the MJCF's parameters
+
+    @classmethod
+    def from_kwargs(cls, **kwargs: Any) -> EnvConfig:
+        """The checked configuration of ``RollbotEnv(**kwargs)``: :data:`DEFAULTS` for what is not
+        given, the rest physical parameters."""
+        arguments = {name: kwargs.pop(name, default) for name, default in DEFAULTS.items()}
+        return cls.from_arguments(**arguments, physical=kwargs)
 
     @classmethod
     def from_arguments(

@@ -60,7 +60,11 @@ Spring bases of the VSS robot, ``spring_bases``:
     for the masses where the steering law puts them, with the acceleration their offset gives
     (5.6-5.7) and the observed angular velocity. The bases move by ``dG / k`` as the loads turn,
     so stiffer springs need less travel and less base work: 9.81 N takes 49 mm at 200 N/m,
-    against the bases' +-50 mm.
+    against the bases' +-50 mm. ``support_fraction`` ``f`` (default 1) has the springs carry
+    ``f G`` and leaves ``(1 - f) G`` to the mass motors: the screws' work falls as ``f``, the
+    copper loss rises as ``(1 - f)^2``, so a little less than the whole load costs less. On the
+    recommended robot (400 N/m, self-locking, ``rollbot_gym/RollbotVSSLocking-v1``) the sweep of
+    ``baselines/README.md`` puts the optimum near ``f = 0.9``.
 """
 
 from __future__ import annotations
@@ -72,8 +76,8 @@ import gymnasium as gym
 import numpy as np
 
 from rollbot_gym.analytic import SPOKE_AXES, spoke_loads
-from rollbot_gym.checks import choice
-from rollbot_gym.envs.observation import (
+from rollbot_gym.checks import choice, number
+from rollbot_gym.observation import (
     ACCELERATION_SCALE,
     ANGULAR_VELOCITY_SCALE,
     POSITION_SCALE,
@@ -282,8 +286,10 @@ def supporting_bases(
     params: RobotParams,
     low: np.ndarray,
     high: np.ndarray,
+    fraction: float = 1.0,
 ) -> np.ndarray:
-    """Spring-base positions at which each spring carries its spoke's whole load (schedule ``support``).
+    """Spring-base positions at which each spring carries its spoke's whole load (schedule ``support``),
+    or the ``fraction`` of it given.
 
     The mass motor carries ``F_i = G_i + k (q_i - q_s,i - l_s)`` (eq. 3.21), with the spoke's load
     on a mass held on it (eqs. 3.9, 3.12 with ``qddot = 0``, :func:`~rollbot_gym.analytic.spoke_loads`)
@@ -297,7 +303,7 @@ def supporting_bases(
     ``k`` times the clipped distance. ``q``: ``(..., 4)`` mass positions; ``specific_force``:
     ``a_c - g`` in {C}, ``(..., 3)``; ``omega``: the shell's angular velocity in {C}, ``(..., 3)``.
     """
-    load = spoke_loads(params.mass, specific_force, omega, q)
+    load = fraction * spoke_loads(params.mass, specific_force, omega, q)
     base = q - params.spring_free_length + load / params.spring_stiffness
     return np.clip(base, low, np.minimum(high, q - MIN_SPRING_LENGTH))
 
@@ -332,8 +338,12 @@ class ComShiftController:
     and no preview in the observation) the reference's acceleration and derivatives are zero.
     """
 
-    def __init__(self, env: gym.Env, tuning: str | Tuning = "improved", spring_bases: str = "home"):
+    def __init__(self, env: gym.Env, tuning: str | Tuning = "improved", spring_bases: str = "home",
+                 support_fraction: float = 1.0):
         base = env.unwrapped
+        self.support_fraction = number("support_fraction", support_fraction, 0.0, 1.0, open_low=True)
+        if self.support_fraction != 1.0 and spring_bases != "support":
+            raise ValueError(f"support_fraction applies to spring_bases='support', not {spring_bases!r}")
         if spring_bases not in SPRING_BASE_SCHEDULES:
             raise ValueError(f"unknown spring_bases {spring_bases!r}; expected one of {SPRING_BASE_SCHEDULES}")
         if spring_bases != "home" and not (base.params.moving_spring_bases and base.params.spring_stiffness > 0):
@@ -409,7 +419,8 @@ class ComShiftController:
             # accelerating as their offset makes the centre (5.6-5.7).
             at = steering_law(offset, self.params.mass_home)
             specific_force = acceleration_for_offset(offset, self.inertia, self.params) - self.params.gravity[2] * up
-            others = supporting_bases(at, specific_force, omega, self.params, self._base_low, self._base_high)
+            others = supporting_bases(at, specific_force, omega, self.params, self._base_low, self._base_high,
+                                      self.support_fraction)
         else:
             others = np.broadcast_to(self._other_setpoints, q.shape[:-1] + self._other_setpoints.shape)
         return self._servo.action_of(np.concatenate([q, others], axis=-1)).astype(np.float32)

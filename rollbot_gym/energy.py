@@ -175,18 +175,43 @@ class EnergyMeter:
     def __call__(self, force: np.ndarray, velocity: np.ndarray, timestep: float) -> ChargedEnergy:
         """One control step from its physics steps' forces and speeds (as :func:`step_power`),
         ``(..., n, nu)`` and ``(..., n + 1, nu)``."""
-        net, positive, joule, electrical = (x * timestep for x in _actuator_sums(force, velocity, self.motor_constant))
-        charged = StepEnergy(net, positive, 2.0 * positive - net, joule, electrical).charged(self.model)  # per actuator
-        m = MASS_ACTUATORS
-        if self.base_drive == "self_locking":
-            bases = self_locking_energy(positive[..., m:].sum(axis=-1), net[..., m:].sum(axis=-1), self.base_efficiency)
-            joule = joule[..., :m]  # the screws' motors are not charged copper loss
+        # Per physics step and actuator: 2 P (the sum of the step's end speeds), and F^2. Each measure
+        # is then summed over the physics steps, and over each group of actuators (masses, bases) at
+        # once by one product with the group matrix: few, whole-array numpy calls, since a control
+        # step has only a few dozen numbers and each call costs about a microsecond.
+        power2 = force * (velocity[..., :-1, :] + velocity[..., 1:, :])
+        joule = force * force
+        measures = [power2, np.maximum(power2, 0.0), joule]
+        scales = [0.5 * timestep, 0.5 * timestep, timestep / self.motor_constant**2]
+        if self.model == "electrical":
+            measures.append(np.maximum(power2 * 0.5 + joule * (1.0 / self.motor_constant**2), 0.0))
+            scales.append(timestep)
+        groups = _GROUPS[: force.shape[-1]]
+        # (measure, ..., group): group 0 the masses, 1 the bases, 2 all actuators. (np.array, not
+        # np.stack: the same array at a fraction of the call's cost.)
+        sums = np.array(measures).sum(axis=-2) @ groups
+        sums *= np.array(scales).reshape((-1,) + (1,) * (sums.ndim - 1))
+        net, positive, copper = sums[0], sums[1], sums[2]
+        if self.model == "positive_work":
+            charged = positive
+        elif self.model == "absolute_work":
+            charged = 2.0 * positive - net  # |P| = 2 max(P, 0) - P, summed per group
         else:
-            bases = charged[..., m:].sum(axis=-1)
+            charged = sums[3]
+        if self.base_drive == "self_locking":
+            bases = self_locking_energy(positive[..., 1], net[..., 1], self.base_efficiency)
+            joule_loss = copper[..., 0]  # the screws' motors are not charged copper loss
+        else:
+            bases = charged[..., 1]
+            joule_loss = copper[..., 2]
         return ChargedEnergy(
-            work_net=net.sum(axis=-1),
-            work_positive=positive.sum(axis=-1),
-            joule_loss=joule.sum(axis=-1),
-            masses=charged[..., :m].sum(axis=-1),
+            work_net=net[..., 2],
+            work_positive=positive[..., 2],
+            joule_loss=joule_loss,
+            masses=charged[..., 0],
             bases=bases,
         )
+
+
+# Columns: the mass motors, the spring-base drives, all actuators; a row per actuator (at most 8).
+_GROUPS = np.array([[1.0, 0.0, 1.0]] * MASS_ACTUATORS + [[0.0, 1.0, 1.0]] * MASS_ACTUATORS)

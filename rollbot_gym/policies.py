@@ -269,21 +269,28 @@ def _normalizer(path: Path, sidecar: dict[str, Any] | None) -> Any | None:
 
 # -- policies from modules that may be absent ------------------------------------------------------
 def load_controller(argument: str, env: gym.Env) -> Policy:
-    """``controller[:TUNING[,BASES]]``: the centre-of-mass-shift controller of :mod:`rollbot_gym.controllers`.
+    """``controller[:TUNING[,BASES[,FRACTION]]]``: the centre-of-mass-shift controller of
+    :mod:`rollbot_gym.controllers`.
 
     ``TUNING`` is ``improved`` (default) or ``report``; ``BASES`` the VSS spring-base schedule,
     ``home`` (default), ``share`` or ``support`` (the last two unavailable on robots without
-    moving, stiff spring bases).
+    moving, stiff spring bases); ``FRACTION`` the ``support_fraction`` of ``support`` (default 1).
     """
     try:
         from rollbot_gym.controllers import ComShiftController
     except ImportError as exc:
         raise PolicyUnavailable(f"rollbot_gym.controllers.ComShiftController does not import: {exc}") from exc
     tuning, _, bases = argument.partition(",")
+    bases, _, fraction = bases.partition(",")
     params = env.unwrapped.params
     if bases in ("share", "support") and not (params.moving_spring_bases and params.spring_stiffness > 0):
         raise PolicyUnavailable(f"the {bases!r} spring-base schedule needs the VSS robot with stiff springs")
-    return ComShiftController(env, tuning=tuning or "improved", spring_bases=bases or "home")
+    try:
+        support_fraction = float(fraction) if fraction else 1.0
+    except ValueError:
+        raise ValueError(f"the controller's support fraction must be a number, got {fraction!r}") from None
+    return ComShiftController(env, tuning=tuning or "improved", spring_bases=bases or "home",
+                              support_fraction=support_fraction)
 
 
 def load_rllib(argument: str, env: gym.Env) -> Policy:

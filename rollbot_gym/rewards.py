@@ -55,7 +55,7 @@ def reward_terms(
     """The reward's terms (see the module table) for tracking error ``error`` (m), velocity error
     ``velocity_error`` (m/s), step energy ``energy`` (J) and kernel width ``scale`` (m)."""
     return {
-        "reward_tracking": weights.tracking * np.exp(-((error / scale) ** 2)),
+        "reward_tracking": weights.tracking * np.exp(error * error * (-1.0 / scale**2)),
         "reward_distance": -weights.distance * error,
         "reward_velocity": -weights.velocity * velocity_error,
         "reward_energy": -weights.energy * energy,

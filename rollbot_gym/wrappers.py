@@ -20,16 +20,24 @@ class ResidualOnController(gym.Wrapper):
     """Actions as residuals on :class:`~rollbot_gym.controllers.ComShiftController`.
 
     ``mass_scale`` and ``base_scale`` are the residual's reach in action units (the spoke's setpoint
-    span) for the masses and the VSS spring bases; ``tuning`` is the controller's. The action and
-    observation spaces are the env's.
+    span) for the masses and the VSS spring bases; ``tuning`` and ``spring_bases`` (its base schedule:
+    ``"home"``, ``"share"`` or ``"support"``) are the controller's. The action and observation
+    spaces are the env's.
     """
 
-    def __init__(self, env: gym.Env, mass_scale: float = 0.1, base_scale: float = 1.0, tuning: str = "improved"):
+    def __init__(
+        self,
+        env: gym.Env,
+        mass_scale: float = 0.1,
+        base_scale: float = 1.0,
+        tuning: str = "improved",
+        spring_bases: str = "home",
+    ):
         super().__init__(env)
         for name, value in (("mass_scale", mass_scale), ("base_scale", base_scale)):
             if not np.isfinite(value) or value < 0:
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-        self.controller = ComShiftController(env, tuning=tuning)
+        self.controller = ComShiftController(env, tuning=tuning, spring_bases=spring_bases)
         n = env.action_space.shape[0]
         self.scale = np.where(np.arange(n) < 4, mass_scale, base_scale)
         self._observation: np.ndarray | None = None

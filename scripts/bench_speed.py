@@ -65,7 +65,7 @@ class FloorEnv(gym.Env):
     observation or reward arithmetic: its speed bounds what any Python step can reach."""
 
     def __init__(self, robot: str, frame_skip: int, timestep: float | None = None):
-        from rollbot_gym.envs.rollbot import consecutive
+        from rollbot_gym.core import consecutive
         from rollbot_gym.robots import RobotLayout
 
         self.model = build_model(robot, timestep)

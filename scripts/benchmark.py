@@ -52,6 +52,7 @@ from rollbot_gym.policies import (
     sidecar_path,
     trained_on,
 )
+from rollbot_gym.readme import markers, write_section
 from rollbot_gym.tasks import TASKS
 from rollbot_gym.video import episode_frames, write_video
 
@@ -59,7 +60,8 @@ matplotlib.use("Agg")  # files only: no display needed
 import matplotlib.pyplot as plt  # noqa: E402
 
 ENV_IDS = {robot: env_id for env_id, robot in rollbot_gym.ENV_IDS.items()}
-README_START, README_END = "<!-- benchmark:start -->", "<!-- benchmark:end -->"
+README_SECTION = "benchmark"
+README_START, README_END = markers(README_SECTION)
 AGENTS = Path(__file__).resolve().parents[1] / AGENTS_DIR
 
 # Table columns: header, metric, statistic ("mean±std", "mean" or "max"), factor, decimals.
@@ -137,7 +139,9 @@ def score(specs: list[str], robots: list[str], tasks: list[str], seeds: list[int
     for robot in robots:
         for task in tasks:
             env = gym.make(ENV_IDS[robot], task=task, **env_kwargs)
-            _score_on(env, [(labels[spec], spec) for spec in specs], seeds, "", results, skipped, videos, video_dir)
+            setting = ", ".join(f"{k}={v}" for k, v in sorted(env_kwargs.items()))
+            _score_on(env, [(labels[spec], spec) for spec in specs], seeds, setting, results, skipped, videos,
+                      video_dir)
             env.close()
     return results, skipped
 
@@ -193,10 +197,11 @@ def shipped_agents(folder: Path = AGENTS) -> list[Path]:
 
 
 
-def setting_label(sidecar: dict[str, Any]) -> str:
-    """What an agent's env is beyond its robot and task: the id's version and the other kwargs."""
+def setting_label(sidecar: dict[str, Any], overrides: dict[str, Any] | None = None) -> str:
+    """What an agent's env is beyond its robot and task: the id's version and the other kwargs,
+    the sidecar's and the command line's ``overrides`` over them."""
     version = sidecar["env_id"].rpartition("-")[2]
-    extra = {k: v for k, v in sidecar["env_kwargs"].items() if k != "task"}
+    extra = {k: v for k, v in {**sidecar["env_kwargs"], **(overrides or {})}.items() if k != "task"}
     return ", ".join([version] + [f"{k}={v}" for k, v in sorted(extra.items())])
 
 
@@ -214,7 +219,7 @@ def score_agents(agents: list[Path], baselines: list[str], seeds: list[int], env
         env = agent_env(sidecar, **env_kwargs)
         policies = [(policy_label(spec), spec) for spec in baselines]
         policies += [(agent.stem, f"sb3:{agent}") for agent in members]
-        _score_on(env, policies, seeds, setting_label(sidecar), results, skipped, videos, video_dir)
+        _score_on(env, policies, seeds, setting_label(sidecar, env_kwargs), results, skipped, videos, video_dir)
         env.close()
     return results, skipped
 
@@ -264,16 +269,6 @@ def report(results: list[Result], skipped: list[Skipped], command: str, seeds: l
     if skipped:
         lines += ["", "Not scored:", *skipped_lines(skipped)]
     return "\n".join(lines) + "\n"
-
-
-def update_readme(path: Path, section: str) -> None:
-    """Replace what lies between the benchmark markers of ``path`` with ``section``."""
-    text = path.read_text()
-    head, start, rest = text.partition(README_START)
-    _, end, tail = rest.partition(README_END)
-    if not start or not end:
-        raise ValueError(f"{path} lacks the markers {README_START} ... {README_END}")
-    path.write_text(f"{head}{README_START}\n{section}{README_END}{tail}")
 
 
 # -- files -------------------------------------------------------------------------------------------
@@ -434,7 +429,7 @@ def main(argv: list[str] | None = None) -> int:
         plot_trajectories(results, args.robots, args.tasks, out)
         plot_energy(results, args.robots, args.tasks, energy_model, out)
     if args.readme:
-        update_readme(args.readme, section)
+        write_section(args.readme, README_SECTION, section)
     print(section)
     return 0
 

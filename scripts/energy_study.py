@@ -28,9 +28,11 @@ parameters: a robot's true stiffness is never the one its servo assumes.
 Writes Markdown tables (stdout), ``energy_study.csv``, ``target_check.csv``, ``energy_study.png``
 (electrical energy per metre against stiffness, one panel per travel time) and
 ``energy_breakdown.png`` (stacked bars of where the joules go, and the springs' store and release)
-under ``--out``.
+under ``--out``. ``--readme FILE`` rewrites FILE's three tables (between the ``energy-per-metre``,
+``energy-breakdown`` and ``energy-target-check`` markers) with the variants of :data:`README_COLUMNS`
+and :data:`README_BREAKDOWN` that the run measured.
 
-    python scripts/energy_study.py [--quick] [--durations 7 10 15 20] [--stiffness 7.5 50 ...]
+    python scripts/energy_study.py [--quick] [--durations 7 10 15 20] [--stiffness 7.5 50 ...] [--readme FILE]
 """
 
 from __future__ import annotations
@@ -49,6 +51,7 @@ from rollbot_gym import analytic
 from rollbot_gym.controllers import ComShiftController
 from rollbot_gym.energy import BASE_DRIVES, BASE_EFFICIENCY, ENERGY_MODELS, EnergyMeter
 from rollbot_gym.metrics import episode_metrics, path_length, run_episode
+from rollbot_gym.readme import write_section
 
 IDS = {"nominal": "rollbot_gym/RollbotNominal-v1", "spring": "rollbot_gym/RollbotSpring-v1", "vss": "rollbot_gym/RollbotVSS-v1"}
 DIRECTIONS = (90.0, 210.0, 330.0)  # degrees: three headings 120 degrees apart, the same for every variant
@@ -57,6 +60,23 @@ SCHEDULES = {"vss home": "home", "vss share": "share", "vss support": "support"}
 PARTS = ("copper", "mass_motion", "base_drive")  # where the electrical joules go
 PART_LABELS = {"copper": "copper loss (holding)", "mass_motion": "mass motors, rest", "base_drive": "base drives, rest"}
 MAX_ERROR = 0.01  # of the path: the issue's tracking bound
+
+Pick = tuple[str, float, str]
+"""A variant's label, its stiffness (N/m) and a base drive: one column or row of a README table."""
+
+# The README's three tables (their sections' names), and what they show of the sweep: the columns of
+# the energy-per-metre table and the rows of the breakdown.
+PER_METRE_SECTION, BREAKDOWN_SECTION, TARGET_SECTION = "energy-per-metre", "energy-breakdown", "energy-target-check"
+README_COLUMNS: tuple[Pick, ...] = (
+    ("nominal", 0.0, "direct"), ("spring", 400.0, "direct"), ("vss home", 200.0, "direct"),
+    ("vss share", 200.0, "direct"), ("vss share", 400.0, "self_locking"), ("vss support", 400.0, "direct"),
+    *(("vss support", k, "self_locking") for k in (200.0, 400.0, 800.0, 1600.0)),
+)
+README_BREAKDOWN: tuple[Pick, ...] = (
+    ("nominal", 0.0, "direct"), ("spring", 800.0, "direct"), ("vss share", 200.0, "direct"),
+    ("vss share", 200.0, "self_locking"), ("vss support", 400.0, "direct"), ("vss support", 400.0, "self_locking"),
+    ("vss support", 1600.0, "self_locking"),
+)
 
 
 @dataclass(frozen=True)
@@ -79,8 +99,8 @@ class Ledger(gym.Wrapper):
     """Charges each step's physics steps under every energy model and base drive, and follows the
     energy of each spring, for one episode at a time (totals reset with the env).
 
-    The per-physics-step forces and speeds are the env's own record (``RollbotEnv._force`` and
-    ``_velocity``, not in ``info``: ``frame_skip`` rows per step); :meth:`check` compares this
+    The per-physics-step forces and speeds are the env's own record (``RollbotEnv.substep_force``
+    and ``substep_velocity``, not in ``info``: ``frame_skip`` rows per step); :meth:`check` compares this
     ledger's total for the env's own model and drive with what the env charged.
     """
 
@@ -103,7 +123,7 @@ class Ledger(gym.Wrapper):
         out = self.env.step(action)
         core = self.env.unwrapped
         for (model, drive), meter in self.meters.items():
-            energy = meter(core._force, core._velocity, core.model.opt.timestep)
+            energy = meter(core.substep_force[0], core.substep_velocity[0], core.model.opt.timestep)
             self.totals[f"{model}_{drive}"] += float(energy.total)
             if model == "electrical":
                 self.totals[f"masses_{drive}"] += float(energy.masses)
@@ -303,6 +323,73 @@ def plot_breakdown(rows: list[dict], duration: float, stiffnesses: list[float], 
     plt.close(fig)
 
 
+# -- README tables ----------------------------------------------------------------------------------------
+def _minus(text: str) -> str:
+    return text.replace("-", "−")  # the README's typographic minus
+
+
+def _joules(value: float) -> str:
+    """J/m with two decimals, three below 0.1 J/m (where two would round most of it away)."""
+    return _minus(f"{value:.2f}" if abs(value) >= 0.1 else f"{value:.3f}")
+
+
+def _robot(variant: str, stiffness: float) -> str:
+    return variant if variant == "nominal" else f"{variant.replace('vss', 'VSS')} {stiffness:g}"
+
+
+def _drive(variant: str, drive: str) -> str:
+    """The drive as a README names it: only where the schedule moves the bases."""
+    return drive.replace("_", "-") if variant in ("vss share", "vss support") else ""
+
+
+def _row(rows: list[dict], duration: float, variant: str, stiffness: float) -> dict | None:
+    return next((r for r in rows if (r["duration_s"], r["variant"], r["stiffness"]) == (duration, variant, stiffness)),
+                None)
+
+
+def per_metre_table(rows: list[dict], durations: list[float]) -> str:
+    """Electrical energy per metre of :data:`README_COLUMNS` per travel time, and the change against nominal."""
+    picks = [p for p in README_COLUMNS if _row(rows, durations[0], p[0], p[1])]
+    names = [", ".join(filter(None, (_robot(v, k), _drive(v, d)))) for v, k, d in picks]
+    lines = ["| travel time (mean speed) | " + " | ".join(names) + " |", "|---" * (len(picks) + 1) + "|"]
+    for duration in durations:
+        nominal = _row(rows, duration, "nominal", 0.0)["electrical_direct_per_m"]
+        cells = []
+        for variant, stiffness, drive in picks:
+            value = _row(rows, duration, variant, stiffness)[f"electrical_{drive}_per_m"]
+            change = _minus(f" ({100 * (value / nominal - 1):+.0f} %)") if variant != "nominal" else ""
+            cells.append(f"{value:.2f}{change}")
+        lines.append(f"| {duration:g} s ({LENGTH / duration:#.2g} m/s) | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def breakdown_table(rows: list[dict], duration: float) -> str:
+    """Where the joules of :data:`README_BREAKDOWN` go on the ``duration`` lines, and the springs' store."""
+    lines = ["| robot | drive | copper loss (holding) | mass motors, the rest | base drives, the rest | springs store "
+             "| springs give back |", "|---|---|---|---|---|---|---|"]
+    for variant, stiffness, drive in README_BREAKDOWN:
+        r = _row(rows, duration, variant, stiffness)
+        if r is None:
+            continue
+        cells = [_robot(variant, stiffness), _drive(variant, drive), _joules(r[f"copper_{drive}_per_m"]),
+                 _joules(r[f"mass_motion_{drive}_per_m"]),
+                 _joules(r[f"base_drive_{drive}_per_m"]) if variant.startswith("vss") else "",
+                 *((_joules(r["stored_per_m"]), _joules(r["released_per_m"])) if variant != "nominal" else ("", ""))]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def target_table(target: list[dict], drive: str) -> str:
+    """The target check's rows."""
+    lines = ["| randomised | robot | energy/m (J/m) | × nominal | worst episode, × nominal | max tracking error "
+             "(% of path) |", "|---|---|---|---|---|---|"]
+    for r in target:
+        robot = ", ".join(filter(None, (_robot(r["variant"], r["stiffness"]), _drive(r["variant"], drive))))
+        lines.append(f"| {'yes' if r['randomize'] else 'no'} | {robot} | {r['energy_per_m']:.2f} | "
+                     f"{r['vs_nominal']:.3f} | {r['worst_episode_vs_nominal']:.3f} | {r['max_error_pct']:.3f} |")
+    return "\n".join(lines) + "\n"
+
+
 def seed_list(text: str) -> list[int]:
     """``A..B`` (inclusive) or one integer."""
     first, _, last = text.partition("..")
@@ -325,6 +412,7 @@ def main(argv: list[str] | None = None) -> None:
                         help="10 s lines, 200 and 800 N/m, 3 target seeds: a smoke run of a few minutes")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("outputs/energy_study"))
+    parser.add_argument("--readme", type=Path, help="Markdown file whose energy-study tables to rewrite")
     args = parser.parse_args(argv)
     if args.quick:
         args.durations, args.stiffness, args.bars = [10.0], [200.0, 800.0], [200.0, 800.0]
@@ -384,6 +472,11 @@ def main(argv: list[str] | None = None) -> None:
         writer.writeheader()
         writer.writerows(target)
     print(f"\nwritten: {args.out}/energy_study.csv, energy_study.png, energy_breakdown.png, target_check.csv")
+    if args.readme:
+        write_section(args.readme, PER_METRE_SECTION, per_metre_table(rows, args.durations))
+        write_section(args.readme, BREAKDOWN_SECTION, breakdown_table(rows, bar_duration))
+        write_section(args.readme, TARGET_SECTION, target_table(target, drive))
+        print(f"rewrote the energy-study tables of {args.readme}")
 
 
 if __name__ == "__main__":

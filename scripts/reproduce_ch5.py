@@ -11,8 +11,10 @@
 Prints a table, writes figures to ``outputs/ch5/`` and exits with status 1 if a bar is missed (the
 bars apply to the default, ``improved`` tuning; the ``report`` tuning is shown for comparison).
 ``--evaluate`` adds ``evaluate_policy`` on each robot's default task (random lines) over fixed seeds.
+``--readme FILE`` rewrites FILE's ch. 5 table (between the ``ch5-table`` markers; it quotes the
+evaluation, so the evaluation runs too); ``tests/test_numbers.py`` checks that table.
 
-    python scripts/reproduce_ch5.py [--evaluate] [--episodes 10] [--seed 0] [--out outputs/ch5]
+    python scripts/reproduce_ch5.py [--evaluate] [--episodes 10] [--seed 0] [--out outputs/ch5] [--readme README.md]
 """
 
 from __future__ import annotations
@@ -34,7 +36,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: E402
 
 import rollbot_gym  # noqa: E402,F401  (registers the environments)
 from rollbot_gym.controllers import ComShiftController, acceleration_for_offset, contact_inertia  # noqa: E402
-from rollbot_gym.envs.observation import VELOCITY_SCALE  # noqa: E402
+from rollbot_gym.observation import VELOCITY_SCALE  # noqa: E402
+from rollbot_gym.readme import write_section  # noqa: E402
 
 ROBOTS = {
     "nominal": "rollbot_gym/RollbotNominal-v1",
@@ -42,6 +45,7 @@ ROBOTS = {
     "vss": "rollbot_gym/RollbotVSS-v1",
 }
 SEED = 0
+EPISODES = 10  # of the evaluation, by default
 
 MOMENT_OFFSET = 0.010  # m, along world +x (sec. 5.2.1)
 MOMENT_DURATION = 4.0  # s: 0.8 m of travel, 0.4 m/s at the end
@@ -53,6 +57,24 @@ LINE_DURATION = 10.0  # s of travel; the task adds 3 s of settling
 LINE_DIRECTIONS = {"+y": 90.0, "+x": 0.0, "-x-y": 225.0, "150deg": 150.0}  # degrees from world +x
 LINE_MAX_ERROR = 2e-3  # m: 0.2 % of the line (the report's figure)
 LINE_FINAL_ERROR = 1e-3  # m
+LINE_RUNS = [("improved", name) for name in LINE_DIRECTIONS] + [("report", "+y")]  # (tuning, direction)
+
+Summary = dict[str, float]
+"""One robot's figures in the README table, each in the unit its cell shows."""
+
+README_SECTION = "ch5-table"
+README_HEADERS = {"nominal": "nominal", "spring": "spring", "vss": "VSS"}  # robot -> column
+README_ROWS = {  # row label -> cell template over a robot's Summary; {episodes} in a label is --episodes
+    "constant moment, 10 mm offset: measured vs predicted acceleration (bar 2 %)": "{moment_pct:+.2f} %",
+    "1 m line in 10 s, 4 directions, `improved`: max / final error (bars 2 mm / 1 mm)":
+        "≤ {line_max_mm:.2f} / {line_final_mm:.3f} mm",
+    "same, `report` tuning, +y": "{report_max_mm:.2f} / {report_final_mm:.2f} mm",
+    "energy of the 1 m line (`improved`, +y): positive work / copper loss / electrical":
+        "{work_positive:.2f} / {joule_loss:.1f} / {energy:.1f} J",
+    "`evaluate_policy`, random lines, {episodes} episodes: success, mean / max error":
+        "{success_pct:.0f} %, {error_mean_mm:.2f} / {error_max_mm:.2f} mm",
+    "electrical energy per metre, same episodes": "{energy_per_m:.1f} J/m",
+}
 
 ENERGY_KEYS = ("work_positive", "joule_loss", "energy", "work_net")
 
@@ -145,6 +167,45 @@ def straight_line(env_id: str, tuning: str, heading_deg: float) -> Record:
             break
     env.close()
     return record
+
+
+def line_records(env_id: str) -> dict[tuple[str, str], Record]:
+    """Every run of :data:`LINE_RUNS` on one robot, by (tuning, direction)."""
+    return {(tuning, name): straight_line(env_id, tuning, LINE_DIRECTIONS[name]) for tuning, name in LINE_RUNS}
+
+
+# -- the README table -----------------------------------------------------------------------------------------
+def moment_summary(measured: float, predicted: float) -> Summary:
+    """The constant moment's measured acceleration against the predicted one."""
+    return {"moment_pct": 100.0 * (measured / predicted - 1.0)}
+
+
+def line_summary(records: dict[tuple[str, str], Record]) -> Summary:
+    """The worst of the ``improved`` lines, the ``report`` line, the energy of the ``improved`` +y line."""
+    improved = [np.asarray(r.tracking_error) for (tuning, _), r in records.items() if tuning == "improved"]
+    report = np.asarray(records["report", "+y"].tracking_error)
+    energy = records["improved", "+y"].totals()
+    return {
+        "line_max_mm": 1e3 * max(e.max() for e in improved), "line_final_mm": 1e3 * max(e[-1] for e in improved),
+        "report_max_mm": 1e3 * report.max(), "report_final_mm": 1e3 * report[-1],
+        **{key: energy[key] for key in ("work_positive", "joule_loss", "energy")},
+    }
+
+
+def evaluation_summary(result: dict[str, float]) -> Summary:
+    """:func:`evaluate`'s result in the table's units."""
+    return {"success_pct": 100.0 * result["success"], "error_mean_mm": 1e3 * result["error_mean"],
+            "error_max_mm": 1e3 * result["error_max"], "energy_per_m": result["energy_per_m"]}
+
+
+def readme_table(summaries: dict[str, Summary], episodes: int) -> str:
+    """The Markdown table of :data:`README_ROWS`, one column per robot of ``summaries``."""
+    lines = ["| manoeuvre | " + " | ".join(README_HEADERS[robot] for robot in summaries) + " |",
+             "|---" * (len(summaries) + 1) + "|"]
+    for label, template in README_ROWS.items():
+        cells = [template.format(**summary) for summary in summaries.values()]
+        lines.append(f"| {label.format(episodes=episodes)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 # -- figures --------------------------------------------------------------------------------------------------
@@ -269,9 +330,9 @@ def evaluate(env_id: str, tuning: str, episodes: int, seed: int) -> dict[str, fl
 
 
 # -- main -----------------------------------------------------------------------------------------------------------
-def run_manoeuvres(out: Path) -> bool:
-    """Both manoeuvres on every robot: table, figures; True if every bar is met."""
-    passed = True
+def run_manoeuvres(out: Path) -> tuple[bool, dict[str, Summary]]:
+    """Both manoeuvres on every robot: table, figures; whether every bar is met, and each robot's figures."""
+    passed, summaries = True, {}
     print(f"Constant moment: masses' centre {MOMENT_OFFSET * 1e3:.0f} mm along world +x for {MOMENT_DURATION:.0f} s "
           f"(acceleration fitted from t = {MOMENT_FIT_FROM} s; bar {MOMENT_TOLERANCE:.0%})")
     print(f"{'robot':8s} {'tuning':9s} {'measured':>10s} {'predicted':>10s} {'rel. err':>9s}  bar")
@@ -281,6 +342,7 @@ def run_manoeuvres(out: Path) -> bool:
             ok = abs(measured / predicted - 1.0) <= MOMENT_TOLERANCE
             if tuning == "improved":
                 passed &= ok
+                summaries[robot] = moment_summary(measured, predicted)
                 plot_constant_moment(record, predicted, f"Constant moment, {robot} robot ({tuning} tuning)",
                                      out / f"constant_moment_{robot}.png")
             print(f"{robot:8s} {tuning:9s} {measured:10.5f} {predicted:10.5f} {measured / predicted - 1:+9.2%}  "
@@ -291,9 +353,9 @@ def run_manoeuvres(out: Path) -> bool:
     print(f"{'robot':8s} {'tuning':9s} {'dir':7s} {'max mm':>7s} {'final mm':>8s} {'work+':>7s} {'joule':>7s} "
           f"{'electr.':>7s} {'net':>7s}  bar")
     for robot, env_id in ROBOTS.items():
-        runs = [("improved", name) for name in LINE_DIRECTIONS] + [("report", "+y")]
-        for tuning, direction in runs:
-            record = straight_line(env_id, tuning, LINE_DIRECTIONS[direction])
+        records = line_records(env_id)
+        summaries[robot].update(line_summary(records))
+        for (tuning, direction), record in records.items():
             errors = np.asarray(record.tracking_error)
             ok = errors.max() <= LINE_MAX_ERROR and errors[-1] <= LINE_FINAL_ERROR
             if tuning == "improved":
@@ -305,10 +367,12 @@ def run_manoeuvres(out: Path) -> bool:
             print(f"{robot:8s} {tuning:9s} {direction:7s} {errors.max() * 1e3:7.3f} {errors[-1] * 1e3:8.3f} "
                   f"{e['work_positive']:7.3f} {e['joule_loss']:7.3f} {e['energy']:7.3f} {e['work_net']:7.3f}  "
                   f"{'ok' if ok else 'MISSED'}")
-    return passed
+    return passed, summaries
 
 
-def run_evaluation(episodes: int, seed: int) -> None:
+def run_evaluation(episodes: int, seed: int) -> dict[str, Summary]:
+    """``evaluate_policy`` on every robot and tuning: table; the ``improved`` tuning's figures per robot."""
+    summaries = {}
     print()
     print(f"evaluate_policy: default task (line, random goal and duration), {episodes} episodes, seed {seed}; "
           "energies per metre of the centre's path (J/m)")
@@ -321,19 +385,26 @@ def run_evaluation(episodes: int, seed: int) -> None:
                   f"{r['error_max'] * 1e3:6.3f}mm {r['success']:8.0%} {r['distance']:7.2f} "
                   f"{r['work_positive_per_m']:8.4f} {r['joule_loss_per_m']:8.3f} {r['energy_per_m']:8.3f} "
                   f"{r['work_net_per_m']:8.4f} {r['physics_errors']:8d}")
+            if tuning == "improved":
+                summaries[robot] = evaluation_summary(r)
+    return summaries
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--evaluate", action="store_true", help="also run evaluate_policy on the default task")
-    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--episodes", type=int, default=EPISODES)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("outputs/ch5"))
+    parser.add_argument("--readme", type=Path, help="Markdown file whose ch. 5 table to rewrite (runs --evaluate)")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    passed = run_manoeuvres(args.out)
-    if args.evaluate:
-        run_evaluation(args.episodes, args.seed)
+    passed, summaries = run_manoeuvres(args.out)
+    evaluation = run_evaluation(args.episodes, args.seed) if args.evaluate or args.readme else {}
+    if args.readme:
+        write_section(args.readme, README_SECTION,
+                      readme_table({robot: summaries[robot] | evaluation[robot] for robot in ROBOTS}, args.episodes))
+        print(f"\nrewrote the ch. 5 table of {args.readme}")
     print()
     print(f"figures in {args.out}/; bars {'met' if passed else 'MISSED'}")
     return 0 if passed else 1

@@ -161,14 +161,15 @@ def parse_section(section: dict[str, Any]) -> Hyperparameters:
 
 # -- environments ------------------------------------------------------------------------------------
 def robot_name(env_id: str) -> str:
-    """The robot an env id builds (its registered ``robot`` argument), for file names."""
-    spec = gym.spec(bare_env_id(env_id))
-    return str(spec.kwargs.get("robot") or spec.name.lower())
+    """The robot an env id names, for file names: ``RollbotVSS-v1`` gives ``vss``,
+    ``RollbotVSSLocking-v1`` gives ``vsslocking``."""
+    return gym.spec(bare_env_id(env_id)).name.removeprefix("Rollbot").lower()
 
 
-def run_name(algo: str, env_id: str, task: str) -> str:
-    """``<algo>_<robot>_<task>``, the stem of the saved model."""
-    return f"{algo}_{robot_name(env_id)}_{task}"
+def run_name(algo: str, env_id: str, task: str, residual: bool = False) -> str:
+    """``<algo>_<robot>_<task>``, the stem of the saved model; ``<algo>_residual_<robot>_<task>``
+    for an agent trained through an env wrapper."""
+    return f"{algo}{'_residual' if residual else ''}_{robot_name(env_id)}_{task}"
 
 
 def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], vec_env: str = "dummy",
@@ -373,7 +374,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     hyper = parse_section(section)
     n_envs = args.n_envs or hyper.n_envs
     env_kwargs = env_arguments(args, hyper)
-    name = run_name(args.algo, args.env_id, env_kwargs["task"])
+    name = run_name(args.algo, args.env_id, env_kwargs["task"], residual=bool(hyper.env_wrapper))
     out = Path(args.out) if args.out else Path("outputs/train") / name
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(args.torch_threads)

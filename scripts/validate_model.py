@@ -5,6 +5,7 @@ Usage::
     python scripts/validate_model.py                       # every experiment on every robot
     python scripts/validate_model.py --robots vss --no-plots
     python scripts/validate_model.py --experiments exp1 --duration 5 --out /tmp/validation
+    python scripts/validate_model.py --no-plots --readme README.md   # rewrite the README's table
 
 Each (robot, experiment) pair of :data:`rollbot_gym.validation.EXPERIMENTS` is run in MuJoCo with
 the experiment's mass (and spring-base) accelerations imposed; the analytic model is then evaluated
@@ -20,7 +21,9 @@ on the recorded state and compared with the simulator:
 The results go to stdout as a Markdown table, followed by the asserted tolerances
 (:data:`rollbot_gym.validation.TOLERANCES`) and any failures; progress goes to stderr. Unless
 ``--no-plots`` is given, five PNGs per run are written to ``--out`` (see
-:mod:`rollbot_gym.validation_plots`). The exit status is 1 if any run misses a tolerance, else 0.
+:mod:`rollbot_gym.validation_plots`). ``--readme FILE`` rewrites FILE's abridged table (between the
+``validation-table`` markers, :data:`README_COLUMNS`), which ``tests/test_numbers.py`` checks. The
+exit status is 1 if any run misses a tolerance, else 0.
 """
 
 from __future__ import annotations
@@ -32,7 +35,9 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from string import Formatter
 
+from rollbot_gym.readme import write_section
 from rollbot_gym.robots import ROBOTS, build_model
 from rollbot_gym.validation import (
     EXPERIMENTS, TOLERANCES, Comparison, Series, compare, failures, run_experiment, series,
@@ -80,6 +85,19 @@ COLUMNS = (
     Column("work_energy_max", "work–energy residual, max over run", "% of gross work", ".3g", 100.0),
 )
 
+README_SECTION = "validation-table"
+README_COLUMNS = {  # header -> cell template over the COLUMNS' keys, each in its COLUMNS unit
+    "tracking (mm)": "{tracking:.3f}",
+    "kinematics pos / vel / acc": "{position:.1e} / {velocity:.1e} / {acceleration:.1e}",
+    "force err": "{force:.1e}",
+    "base force err": "{base_force:.1e}",
+    "exact fwd (% path)": "{forward_exact:.3f}",
+    "3.18 fwd (% path)": "{forward_simplified:.1f}",
+    "path (m)": "{path_length:.3f}",
+    "contact slip (mm/s) / sinking (mm)": "{slip_speed:.2f} / {sinking:.2f}",
+    "work–energy end / max (%)": "{work_energy:.4f} / {work_energy_max:.3f}",
+}
+
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -97,11 +115,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--timestep", type=float, default=None,
         help="physics step, s (default: the MJCF's 2 ms); e.g. 0.005 for the env's coarser option",
     )
+    parser.add_argument("--readme", type=Path, help="Markdown file whose validation table to rewrite")
     args = parser.parse_args(argv)
     if not args.duration > 0.0:
         parser.error("--duration must be positive")
     if not runs(args.robots, args.experiments):
         parser.error("none of the chosen experiments applies to the chosen robots")
+    everything = runs(args.robots, args.experiments) == runs(list(ROBOTS), list(EXPERIMENTS))
+    if args.readme and not (everything and args.duration == 10.0 and args.timestep is None):
+        parser.error("--readme quotes the default runs: every robot and experiment, 10 s, the MJCF's time step")
     return args
 
 
@@ -144,6 +166,25 @@ def table(comparisons: list[Comparison]) -> str:
     return "\n".join(lines)
 
 
+def readme_cells(c: Comparison) -> dict[str, str]:
+    """The cells of :data:`README_COLUMNS` for one run; "—" where a value does not apply (NaN)."""
+    values = {col.key: getattr(c, col.key) * col.scale for col in COLUMNS}
+    cells = {}
+    for header, template in README_COLUMNS.items():
+        keys = [key for _, key, _, _ in Formatter().parse(template) if key]
+        cells[header] = "—" if any(math.isnan(values[key]) for key in keys) else template.format(**values)
+    return cells
+
+
+def readme_table(comparisons: list[Comparison]) -> str:
+    """The abridged Markdown table of the README, one row per run."""
+    headers = ["robot", "exp.", *README_COLUMNS]
+    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    for c in comparisons:
+        lines.append("| " + " | ".join([c.robot, c.experiment, *readme_cells(c).values()]) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def legend() -> str:
     """One line with the tolerances behind the result column, in the table's units."""
     by_key = {col.key: col for col in COLUMNS}
@@ -174,6 +215,9 @@ def main(argv: list[str] | None = None) -> int:
     missed = [f"- {c.robot} {c.experiment}: {', '.join(failures(c))}" for c in comparisons if failures(c)]
     if missed:
         print("\nFailures:\n" + "\n".join(missed))
+    if args.readme:
+        write_section(args.readme, README_SECTION, readme_table(comparisons))
+        print(f"\nrewrote the validation table of {args.readme}")
     return 1 if missed else 0
 
 

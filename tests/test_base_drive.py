@@ -62,7 +62,7 @@ def test_the_env_charges_its_recorded_forces_and_speeds_as_by_hand():
     charged_bases = 0.0
     for _ in range(60):
         obs, _, _, _, info = env.step(controller.predict(obs)[0])
-        masses, bases = _hand_charge(env._force, env._velocity, env.model.opt.timestep, 0.35, env.motor_constant)
+        masses, bases = _hand_charge(env.substep_force[0], env.substep_velocity[0], env.model.opt.timestep, 0.35, env.motor_constant)
         assert info["energy_masses"] == pytest.approx(masses, rel=1e-9, abs=1e-12)
         assert info["energy_bases"] == pytest.approx(bases, rel=1e-9, abs=1e-12)
         assert info["energy"] == info["energy_masses"] + info["energy_bases"]
@@ -153,7 +153,7 @@ def test_the_recommended_id_steps_alike_in_the_single_and_batched_envs():
     single = gym.make(rollbot_gym.RECOMMENDED_ID).unwrapped
     assert (single.base_drive, single.params.spring_stiffness) == (kwargs["base_drive"], kwargs["spring_stiffness"])
     venv = gym.make_vec(rollbot_gym.RECOMMENDED_ID, num_envs=2, vectorization_mode="vector_entry_point")
-    assert isinstance(venv, RollbotVectorEnv) and venv.template.base_drive == "self_locking"
+    assert isinstance(venv, RollbotVectorEnv) and venv.core.base_drive == "self_locking"
     controller = ComShiftController(single, spring_bases="support")
     v_obs, _ = venv.reset(seed=4)
     single.reset(seed=4)
@@ -166,3 +166,24 @@ def test_the_recommended_id_steps_alike_in_the_single_and_batched_envs():
             assert v_info[key][0] == pytest.approx(info[key], abs=1e-9), key
         masses, bases = masses + info["energy_masses"], bases + info["energy_bases"]
     assert 0 < masses < bases  # the springs carry the loads: the mass motors hardly draw
+
+
+def test_a_partial_support_fraction_spends_less_than_the_whole_load():
+    """Below the whole load, the screws' work falls as f and the copper loss rises as (1 - f)^2:
+    f = 0.9 costs less than f = 1 on the same line, and f = 0.5 more, tracking alike."""
+    env = gym.make(rollbot_gym.RECOMMENDED_ID, timestep=0.005, frame_skip=4)
+    energy, error = {}, {}
+    for fraction in (1.0, 0.9, 0.5):
+        policy = ComShiftController(env, spring_bases="support", support_fraction=fraction)
+        obs, _ = env.reset(seed=4, options={"goal": (0.6, 0.2), "duration": 6.0})
+        done, worst = False, 0.0
+        while not done:
+            obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+            worst, done = max(worst, info["tracking_error"]), terminated or truncated
+        energy[fraction], error[fraction] = info["episode_energy"], worst
+    assert energy[0.9] < 0.97 * energy[1.0] and energy[0.5] > energy[1.0]
+    assert max(error.values()) < 0.01 * np.hypot(0.6, 0.2)
+    with pytest.raises(ValueError, match="support_fraction"):
+        ComShiftController(env, spring_bases="support", support_fraction=1.5)
+    with pytest.raises(ValueError, match="support_fraction applies"):
+        ComShiftController(env, spring_bases="share", support_fraction=0.9)

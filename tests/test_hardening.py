@@ -201,7 +201,15 @@ def test_sb3_adapter_applies_each_robots_options_and_answers_per_robot():
     assert env.get_attr("robot") == ["nominal", "nominal"]
     with pytest.raises(AttributeError, match="data"):
         env.get_attr("data")
-    assert not env.has_attr("setpoint")
+    with pytest.raises(AttributeError, match="render"):
+        env.env_method("render")
+    # Per-robot state answers per robot, as a DummyVecEnv of RollbotEnv would.
+    env.step(np.array([[0.5, 0.0, 0.0, 0.0], [0.0, -0.5, 0.0, 0.0]]))
+    first, second = env.get_attr("setpoint")
+    assert first[0] > second[0] and second[1] < first[1]
+    references = env.env_method("reference")
+    assert references[0]["position"] @ [1.0, 0.0] > 0 and references[1]["position"] @ [0.0, -1.0] > 0
+    assert env.get_attr("observation_space")[0].shape == (33,) and env.get_attr("energy_weight") == [1.0, 1.0]
     env.reset()  # the options were for one reset only
     assert not np.array_equal(env.get_attr("task")[0].goal, [0.5, 0.0])
     env.close()

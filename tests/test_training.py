@@ -237,6 +237,8 @@ def test_hyperparameter_parsing_follows_rl_zoo3():
         "energy_weight": 5, "energy_model": "positive_work"}
     assert train.importable_env_id(NOMINAL) == "rollbot_gym:" + NOMINAL
     assert train.run_name("sac", "rollbot_gym:rollbot_gym/RollbotVSS-v1", "goal") == "sac_vss_goal"
+    assert train.run_name("ppo", "rollbot_gym/RollbotVSSLocking-v1", "line", residual=True) == (
+        "ppo_residual_vsslocking_line")
 
 
 # -- policies and metrics ------------------------------------------------------------------------------
@@ -380,7 +382,7 @@ def test_residual_agent_trains_saves_its_wrapper_and_replays_on_the_bare_env(tmp
     conf = write_conf(tmp_path, sections)
     train.main(["--algo", "ppo", "--env-id", NOMINAL, "--task", "line", "--conf", str(conf), "--out", str(tmp_path),
                 "--eval-freq", "100000", *QUIET])
-    model = tmp_path / "ppo_nominal_line.zip"
+    model = tmp_path / "ppo_residual_nominal_line.zip"
     sidecar = read_sidecar(sidecar_path(model))
     assert sidecar["wrapper"] == {"class": "rollbot_gym.wrappers.ResidualOnController", "kwargs": {"mass_scale": 0.05}}
     assert sidecar["from_scratch"] is False
@@ -395,9 +397,9 @@ def test_residual_agent_trains_saves_its_wrapper_and_replays_on_the_bare_env(tmp
 # -- shipped agents ------------------------------------------------------------------------------------
 SHIPPED = benchmark.shipped_agents()
 # The agents that baselines/README.md reports as solving their task (success on at least 90 % of the
-# benchmark's lines, 80 % of its velocity episodes). ppo_vss_line (70 %) and sac_vss_line (0 %) are
-# shipped as measured, short of it: they must still replay.
-SOLVING = {"ppo_nominal_line", "ppo_spring_line", "ppo_nominal_velocity", "ppo_residual_vss_line"}
+# benchmark's lines, 80 % of its velocity episodes). sac_vss_line (0 %) is shipped as measured, short
+# of it: it must still replay.
+SOLVING = {"ppo_nominal_line", "ppo_spring_line", "ppo_vss_line", "ppo_nominal_velocity", "ppo_residual_vss_line"}
 
 
 @pytest.mark.parametrize("agent", SHIPPED, ids=[str(a.relative_to(benchmark.AGENTS)) for a in SHIPPED])

@@ -7,9 +7,9 @@ env_kwargs:
 vecnormalize: ppo_vss_line_vecnormalize.pkl
 wrapper: null
 from_scratch: true
-timesteps: 3006464
+timesteps: 5009408
 seed: 1000
-wall_time_s: 3573.4
+wall_time_s: 4566.1
 n_envs: 32
 vec_env: batched
 hyperparameters:

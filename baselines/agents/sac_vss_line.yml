@@ -7,9 +7,9 @@ env_kwargs:
 vecnormalize: sac_vss_line_vecnormalize.pkl
 wrapper: null
 from_scratch: true
-timesteps: 500000
+timesteps: 1500000
 seed: 1000
-wall_time_s: 2958.7
+wall_time_s: 5874.4
 n_envs: 32
 vec_env: batched
 hyperparameters:

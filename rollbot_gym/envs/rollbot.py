@@ -1,8 +1,12 @@
-"""The Gymnasium environment of the rolling robot: the loop that ties physics, servo, energy and task."""
+"""The Gymnasium environment of one rolling robot: a loop over :class:`~rollbot_gym.core.RobotCore`.
+
+The core holds the model and every piece of the control step (servo, divergence, energy,
+reward, observation) on batch-shaped arrays; this env owns one ``MjData``, the episode's task and
+counters, rendering, and calls the core with a batch of one (views of ``MjData``'s arrays).
+"""
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import mujoco
@@ -10,124 +14,14 @@ import numpy as np
 from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
-from rollbot_gym import analytic
-from rollbot_gym.config import RENDER_MODES, EnvConfig
-from rollbot_gym.energy import BASE_EFFICIENCY, MOTOR_CONSTANT, EnergyMeter
-from rollbot_gym.envs.observation import Observer, reference_rows
+from rollbot_gym.config import DEFAULTS, RENDER_MODES, EnvConfig
+from rollbot_gym.core import INSTABILITY_WARNINGS, SHARED_ATTRIBUTES, STEP_FIELDS, RobotCore, consecutive, instability
 from rollbot_gym.markers import SceneMarkers
-from rollbot_gym.params import RobotParams
-from rollbot_gym.rewards import REWARD_TERMS, REWARD_V1, reward_terms
-from rollbot_gym.robots import RobotLayout, asset_path, build_model, robot_params
-from rollbot_gym.servo import SetpointServo
-from rollbot_gym.tasks import make_task
+from rollbot_gym.observation import reference_rows
+from rollbot_gym.robots import asset_path
 
-# Domain randomisation: multiplicative ranges around the env's own values (the files' or the ones
-# given to the constructor). Friction's gives 0.25-0.6 around the files' 0.3.
-RANDOMIZATION = {
-    "mass": (0.9, 1.1), "shell_mass": (0.9, 1.1), "spring_stiffness": (0.8, 1.2), "friction": (0.25 / 0.3, 0.6 / 0.3)
-}
-
-# Divergence: a state past these bounds ends the episode with info["physics_error"].
-_MAX_ANGULAR_SPEED = 50.0  # rad/s
-_MAX_SPOKE_SPEED = 20.0  # m/s
-_INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQPOS)
-
-
-def _state_tests(qpos: np.ndarray, qvel: np.ndarray, layout: RobotLayout, shell_radius: float):
-    """The divergence tests of states ``(..., nq)``, ``(..., nv)``: ``(value, passed)`` per test
-    of :func:`diverged`, in its order. Comparisons are written so that NaN fails them."""
-    omega = qvel[..., layout.shell_angular_velocity]
-    omega = np.sqrt((omega * omega).sum(axis=-1))
-    spoke_speed = np.abs(qvel[..., layout.spoke_qvel]).max(axis=-1)
-    height = qpos[..., 2] * (1.0 / shell_radius)
-    return (
-        (omega, omega < _MAX_ANGULAR_SPEED),
-        (spoke_speed, spoke_speed < _MAX_SPOKE_SPEED),
-        (height, (0.9 < height) & (height < 1.5)),
-        (None, np.isfinite(qpos).all(axis=-1)),
-    )
-
-
-def diverged(qpos: np.ndarray, qvel: np.ndarray, layout: RobotLayout, shell_radius: float) -> np.ndarray:
-    """Whether each state has diverged, ``(...)`` bools: the shell's angular speed past
-    :data:`_MAX_ANGULAR_SPEED`, a spoke speed past :data:`_MAX_SPOKE_SPEED`, the shell centre
-    outside 0.9-1.5 radii above the floor, or a non-finite position. :func:`divergence` says which."""
-    (_, spinning), (_, sliding), (_, on_floor), (_, finite) = _state_tests(qpos, qvel, layout, shell_radius)
-    return ~(spinning & sliding & on_floor & finite)
-
-
-def divergence(qpos: np.ndarray, qvel: np.ndarray, layout: RobotLayout, shell_radius: float, time: float) -> str:
-    """What is wrong with one robot's state (see :func:`diverged`), or ``""`` if nothing is."""
-    (omega, spinning), (spoke_speed, sliding), (height, on_floor), (_, finite) = _state_tests(
-        qpos, qvel, layout, shell_radius
-    )
-    if not spinning:
-        return f"shell angular speed {omega:.4g} rad/s exceeds {_MAX_ANGULAR_SPEED} rad/s at t={time:.3f} s"
-    if not sliding:
-        return f"spoke speed {spoke_speed:.4g} m/s exceeds {_MAX_SPOKE_SPEED} m/s at t={time:.3f} s"
-    if not on_floor:
-        return f"shell centre at {height:.4g} R above the floor at t={time:.3f} s: it left or sank into the floor"
-    if not finite:
-        return f"non-finite state at t={time:.3f} s"
-    return ""
-
-
-RANDOMIZED_FIELDS = ("body_mass", "body_inertia", "geom_friction", "tendon_stiffness")
-
-
-def randomized_fields(
-    rng: np.random.Generator, nominal: dict[str, np.ndarray], layout: RobotLayout, contact_geoms: np.ndarray
-) -> dict[str, np.ndarray]:
-    """New values of :data:`RANDOMIZED_FIELDS`, drawn from :data:`RANDOMIZATION` around ``nominal``."""
-    scale = np.ones(len(nominal["body_mass"]))
-    scale[layout.mass_bodies] = rng.uniform(*RANDOMIZATION["mass"], 4)
-    scale[layout.shell_body] = rng.uniform(*RANDOMIZATION["shell_mass"])
-    friction = nominal["geom_friction"].copy()
-    friction[contact_geoms, 0] *= rng.uniform(*RANDOMIZATION["friction"])
-    return {
-        "body_mass": nominal["body_mass"] * scale,
-        "body_inertia": nominal["body_inertia"] * scale[:, None],
-        "geom_friction": friction,
-        "tendon_stiffness": nominal["tendon_stiffness"] * rng.uniform(*RANDOMIZATION["spring_stiffness"]),
-    }
-
-
-def draw_initial_state(rng: np.random.Generator, qpos: np.ndarray, layout: RobotLayout, noise_scale: float) -> None:
-    """Turn a home ``qpos`` into a random initial state, in place: a uniformly random orientation
-    (any orientation is an equilibrium with the masses at home, since the spokes sum to zero) and
-    uniform noise of ``noise_scale`` on the masses' (and spring bases') positions."""
-    quat = rng.normal(size=4)
-    qpos[layout.shell_quat] = quat / np.linalg.norm(quat)
-    joints = layout.spoke_qpos
-    qpos[joints] += rng.uniform(-noise_scale, noise_scale, len(joints))
-
-
-def stored_spring_energy(
-    params: RobotParams, layout: RobotLayout, qpos: np.ndarray, stiffness: float | np.ndarray
-) -> np.ndarray:
-    """Energy stored in the four springs, ``(...)`` for ``qpos`` of shape ``(..., nq)``.
-
-    ``stiffness`` is the springs' actual stiffness (randomised or not), scalar or ``(...)``; zero
-    on the nominal robot.
-    """
-    if not params.has_springs:
-        return np.zeros(qpos.shape[:-1])
-    base = qpos[..., layout.base_qpos] if layout.base_qpos.size else params.spring_base_home
-    stiffness = np.asarray(stiffness, dtype=float)[..., None]
-    return analytic.spring_energy(qpos[..., layout.mass_qpos], base, stiffness, params.spring_free_length).sum(axis=-1)
-
-
-def consecutive(index: np.ndarray) -> slice:
-    """The slice of an index of consecutive addresses (the robots' layout), which gives views."""
-    if not np.array_equal(index, np.arange(index[0], index[0] + len(index))):
-        raise ValueError(f"expected consecutive addresses, got {index}")
-    return slice(int(index[0]), int(index[0]) + len(index))
-
-
-def instability(warning_counts: np.ndarray, time: float, warnings=_INSTABILITY_WARNINGS) -> str:
-    """What MuJoCo's ``warnings`` say, from an ``MjData.warning.number``, or ``""`` if none rose."""
-    names = [w.name for w in warnings if warning_counts[w] > 0]
-    return f"MuJoCo reported {', '.join(names)} (simulation unstable) by t={time:.3f} s" if names else ""
+_D = DEFAULTS
+_FAILED_FIELDS = dict.fromkeys(STEP_FIELDS, 0.0) | {"tracking_error": float("nan"), "spring_energy": float("nan")}
 
 
 class RollbotEnv(MujocoEnv, utils.EzPickle):
@@ -259,7 +153,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     | base_drive          | ``"direct"``     | the VSS spring bases' drive (:mod:`rollbot_gym.energy`): ``"direct"``, motors charged as the mass motors; ``"self_locking"``, a lead screw that holds for free and costs P/eta moving against the load (P = F qdot > 0), -P (1/eta - 2) moving with it; VSS only |
     | base_efficiency     | 0.3              | eta of the ``"self_locking"`` drive, in (0, 0.5)          |
     | spring_stiffness, spring_free_length, spring_base_home, spring_base_mass, shell_radius, shell_mass, mass, mass_home, friction | file values | physical parameters (SI), see :data:`rollbot_gym.robots.OVERRIDES` |
-    | randomize           | False            | domain randomisation at every reset, multiplicative around the values above (:data:`RANDOMIZATION`) |
+    | randomize           | False            | domain randomisation at every reset, multiplicative around the values above (:data:`rollbot_gym.core.RANDOMIZATION`) |
     | reset_noise_scale   | 0.002            | m, uniform noise on the masses' (and bases') initial positions; at most the smallest setpoint half-range (0.1 m, 0.05 m on VSS by default) |
     | render_mode         | None             | ``"rgb_array"``, ``"depth_array"`` or ``"human"`` (``RuntimeError`` where GLFW cannot open a display) |
     | width, height       | 640, 480         | rendered image size, pixels, ``>= 1``                     |
@@ -288,25 +182,25 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
 
     def __init__(
         self,
-        robot: str = "nominal",
-        task: str = "line",
-        frame_skip: int = 10,
-        timestep: float | None = None,
-        energy_model: str = "electrical",
-        energy_weight: float = REWARD_V1["energy_weight"],
-        tracking_weight: float = REWARD_V1["tracking_weight"],
-        distance_weight: float = REWARD_V1["distance_weight"],
-        velocity_weight: float = REWARD_V1["velocity_weight"],
-        motor_constant: float = MOTOR_CONSTANT,
-        base_drive: str = "direct",
-        base_efficiency: float = BASE_EFFICIENCY,
-        randomize: bool = False,
-        reset_noise_scale: float = 0.002,
-        render_mode: str | None = None,
-        width: int = 640,
-        height: int = 480,
-        camera_name: str = "track",
-        render_reference: bool = True,
+        robot: str = _D["robot"],
+        task: str = _D["task"],
+        frame_skip: int = _D["frame_skip"],
+        timestep: float | None = _D["timestep"],
+        energy_model: str = _D["energy_model"],
+        energy_weight: float = _D["energy_weight"],
+        tracking_weight: float = _D["tracking_weight"],
+        distance_weight: float = _D["distance_weight"],
+        velocity_weight: float = _D["velocity_weight"],
+        motor_constant: float = _D["motor_constant"],
+        base_drive: str = _D["base_drive"],
+        base_efficiency: float = _D["base_efficiency"],
+        randomize: bool = _D["randomize"],
+        reset_noise_scale: float = _D["reset_noise_scale"],
+        render_mode: str | None = _D["render_mode"],
+        width: int = _D["width"],
+        height: int = _D["height"],
+        camera_name: str | None = _D["camera_name"],
+        render_reference: bool = _D["render_reference"],
         **physical: float,
     ):
         utils.EzPickle.__init__(
@@ -315,7 +209,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             width, height, camera_name,
             render_reference=render_reference, **physical,
         )
-        self.config = config = EnvConfig.from_arguments(
+        config = EnvConfig.from_arguments(
             robot=robot, task=task, frame_skip=frame_skip, timestep=timestep, energy_model=energy_model,
             energy_weight=energy_weight, tracking_weight=tracking_weight, distance_weight=distance_weight,
             velocity_weight=velocity_weight, motor_constant=motor_constant, base_drive=base_drive,
@@ -323,59 +217,40 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             render_mode=render_mode, width=width, height=height, camera_name=camera_name,
             render_reference=render_reference, physical=physical,
         )
-        self.weights = config.weights
-        self.energy_meter = EnergyMeter(config.energy_model, config.base_drive, config.base_efficiency,
-                                        config.motor_constant)
-        self.robot = config.robot
-        self.energy_model = config.energy_model
-        self.energy_weight = config.weights.energy
-        self.tracking_weight = config.weights.tracking
-        self.distance_weight = config.weights.distance
-        self.velocity_weight = config.weights.velocity
-        self.motor_constant = config.motor_constant
-        self.base_drive = config.base_drive
-        self.base_efficiency = config.base_efficiency
-        self.randomize = config.randomize
-        self.reset_noise_scale = config.reset_noise_scale
-        self.render_reference = config.render_reference
+        self.core = core = RobotCore(config)
+        for name in SHARED_ATTRIBUTES:
+            setattr(self, name, getattr(core, name))
         self._scene_markers = SceneMarkers()
-        self._built = build_model(config.robot, config.timestep, **dict(config.physical))
-        self.params = robot_params(self._built, config.robot)
-        control_step = self._built.opt.timestep * config.frame_skip
-        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / control_step))}
-
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / core.dt))}
         MujocoEnv.__init__(
             self, str(asset_path(config.robot)), config.frame_skip, observation_space=None,
             render_mode=config.render_mode, width=config.width, height=config.height, camera_name=config.camera_name,
             # camera_name=None means the free camera; Gymnasium < 1.4 would pick the "track" camera.
             camera_id=-1 if config.camera_name is None else None,
         )
-        self.layout = RobotLayout.from_model(self.model)
-        self.servo = SetpointServo(self.model, self.params, self.layout)
-        config.check_model(self.model, self.servo.span)
-        self.task = make_task(config.task, self.dt)
-        n_act = len(self.servo.actuators)
-        self.action_space = spaces.Box(-1.0, 1.0, (n_act,), dtype=np.float32)
-        self._force = np.zeros((config.frame_skip, n_act))
-        self._velocity = np.zeros((config.frame_skip + 1, n_act))
-        self._nominal = {name: getattr(self.model, name).copy() for name in RANDOMIZED_FIELDS}
-        self._contact_geoms = np.array([self.model.geom("shell").id, self.model.geom("floor").id])
-        self.observer = Observer(
-            self.layout, self.servo.home, self.servo.span, self.task.moving_reference, len(self.task.preview_steps)
-        )
-        self.observation_structure = self.observer.blocks
-        self.observation_space = spaces.Box(-np.inf, np.inf, (self.observer.size,), dtype=np.float64)
+        self.task = core.make_task()
+        self.action_space = spaces.Box(-1.0, 1.0, (core.n_actuators,), dtype=np.float32)
+        self.observation_space = spaces.Box(-np.inf, np.inf, (core.observer.size,), dtype=np.float64)
+        # The control step's physics-step record, (1, frame_skip, nu) forces and (1, frame_skip + 1, nu) speeds.
+        self.substep_force = np.zeros((1, config.frame_skip, core.n_actuators))
+        self.substep_velocity = np.zeros((1, config.frame_skip + 1, core.n_actuators))
         self._step = 0
+        self._horizon = 1
         self._episode_energy = 0.0
         self._physics_error = ""
         self._step_refusal = "call reset() before step()"  # why step() must not run now; "" when it may
         self._last_obs = None
         self._reference_rows = None
-        # Views into MjData (its buffers never move), read after every physics step.
-        self._force_view = self.data.actuator_force[consecutive(self.servo.actuators)]
-        self._speed_view = self.data.qvel[consecutive(self.layout.spoke_qvel)]
-        warnings = consecutive(np.array(sorted(int(w) for w in _INSTABILITY_WARNINGS)))
-        self._warning_view = self.data.warning.number[warnings]
+        self._setpoint = core.servo.home[None].copy()
+        # Views into MjData (its buffers never move): the state as a batch of one, and what the
+        # physics steps record.
+        data = self.data
+        self._qpos, self._qvel, self._qacc = data.qpos[None], data.qvel[None], data.qacc[None]
+        self._ctrl = data.ctrl[None, core.actuators]
+        self._force_view = data.actuator_force[core.actuators]
+        self._speed_view = data.qvel[core.spoke_dofs]
+        warnings = consecutive(np.array(sorted(int(w) for w in INSTABILITY_WARNINGS)))
+        self._warning_view = data.warning.number[warnings]
 
     # -- MujocoEnv hooks --------------------------------------------------------------------------
     def render(self):
@@ -387,7 +262,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         return super().render()
 
     def _initialize_simulation(self):
-        model = self._built
+        model = self.core.model
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
         return model, mujoco.MjData(model)
@@ -403,30 +278,33 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
                                   f"call reset() with valid arguments before step()")
             raise
         self._step_refusal = "the last reset() did not finish; call reset() before step()"  # until it has
+        core, model, data = self.core, self.model, self.data
         if self.randomize:  # first: mj_setConst overwrites the state with qpos0
-            self._randomize_physics()
-        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
+            for name, value in core.randomized_fields(self.np_random).items():
+                getattr(model, name)[:] = value
+            mujoco.mj_setConst(model, data)
+        mujoco.mj_resetDataKeyframe(model, data, core.home_key)
         rng = self.np_random
         # The task first: every robot then draws the same task from the same seed.
-        self.task.reset(rng, self.data.qpos[0:2].copy(), options)
+        self.task.reset(rng, data.qpos[0:2].copy(), options)
         self._reference_rows = reference_rows(self.task.reference, self.task.moving_reference, self.task.preview_steps)
-        draw_initial_state(rng, self.data.qpos, self.layout, self.reset_noise_scale)
-        mujoco.mj_forward(self.model, self.data)
+        core.draw_initial_state(rng, data.qpos)
+        mujoco.mj_forward(model, data)
         self._horizon = self.task.horizon_steps
-        self._setpoint = self.servo.home.copy()
-        self._command()
-        mujoco.mj_forward(self.model, self.data)  # forces and accelerations under the first command
+        self._setpoint, self._ctrl[:] = core.commands(core.servo.home[None], self._qpos, self._qvel, self._qacc)
+        mujoco.mj_forward(model, data)  # forces and accelerations under the first command
         self._step = 0
         self._episode_energy = 0.0
         self._physics_error = ""
-        obs = self._get_obs()
+        rows = self._rows()
+        obs = self._get_obs(rows)
         self._last_obs = obs
         self._step_refusal = ""
-        error, _, _ = self._tracking()
+        offset = data.qpos[0:2] - rows[0, 0]
         info = {
-            "tracking_error": error,
-            "actuator_force": self.data.actuator_force[self.servo.actuators].copy(),
-            "spring_energy": self._spring_energy(),
+            "tracking_error": float(np.sqrt(offset @ offset)),
+            "actuator_force": self._force_view.copy(),
+            "spring_energy": float(core.spring_energy(self._qpos, self._stiffness())[0]),
             "episode_energy": 0.0,
             "is_success": False,
             "physics_error": "",
@@ -440,118 +318,68 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             raise RuntimeError(self._step_refusal)
         if self._physics_error:
             raise RuntimeError(f"the episode ended with a physics error ({self._physics_error}); call reset()")
-        action = self._checked_action(action)
-        self._setpoint = self.servo.setpoints(action)
-        self._command()
+        core = self.core
+        action = core.checked_actions(action, self.action_space.shape)
+        self._setpoint, self._ctrl[:] = core.commands(action[None], self._qpos, self._qvel, self._qacc)
         self._simulate()
         self._step += 1
-        self._physics_error = self._check_physics()
+        self._physics_error = error = self._check_physics()
 
-        if self._physics_error:
-            work_net = work_positive = joule_loss = energy_masses = energy_bases = charged = 0.0
-            obs, error, success, spring_energy = self._last_obs.copy(), float("nan"), False, float("nan")
-            rewards = dict.fromkeys(REWARD_TERMS, 0.0)
+        if error:
+            info, success, obs = dict(_FAILED_FIELDS), False, self._last_obs.copy()
         else:
-            energy = self.energy_meter(self._force, self._velocity, self.model.opt.timestep)
-            work_net, work_positive = float(energy.work_net), float(energy.work_positive)
-            joule_loss, energy_masses, energy_bases = float(energy.joule_loss), float(energy.masses), float(energy.bases)
-            charged = energy_masses + energy_bases
-            obs = self._get_obs()
-            error, velocity, velocity_error = self._tracking()
-            rewards = {name: float(value) for name, value in reward_terms(
-                error, velocity_error, charged, self.task.tracking_scale, self.weights).items()}
-            success = bool(self.task.success(self._step, error, velocity))
-            spring_energy = self._spring_energy()
+            rows = self._rows()
+            fields, speed = core.evaluate(self._qpos, self._qvel, rows, self.substep_force, self.substep_velocity,
+                                          self._stiffness())
+            info = dict(zip(STEP_FIELDS, fields[:, 0].tolist()))
+            success = bool(core.succeeded(self._step, fields[0, 0], speed[0], self.task.success_time))
+            obs = self._get_obs(rows)
         self._last_obs = obs
-        self._episode_energy += charged
-        info = {
-            "tracking_error": error,
-            "actuator_force": self._force[-1].copy(),
-            "work_net": work_net,
-            "work_positive": work_positive,
-            "joule_loss": joule_loss,
-            "energy": charged,
-            "energy_masses": energy_masses,
-            "energy_bases": energy_bases,
-            "spring_energy": spring_energy,
-            "episode_energy": self._episode_energy,
-            "is_success": success,
-            "physics_error": self._physics_error,
-            **rewards,
-        }
-        terminated = bool(self._physics_error)
+        self._episode_energy += info["energy"]
+        reward = info["reward_tracking"] + info["reward_distance"] + info["reward_velocity"] + info["reward_energy"]
+        info.update(actuator_force=self.substep_force[0, -1].copy(), episode_energy=self._episode_energy,
+                    is_success=success, physics_error=error)
+        terminated = bool(error)
         truncated = not terminated and self._step >= self._horizon
         if self.render_mode == "human":
             self.render()
-        return obs, sum(rewards.values()), terminated, truncated, info
+        return obs, reward, terminated, truncated, info
 
     # -- the loop's parts ---------------------------------------------------------------------------
-    def _checked_action(self, action) -> np.ndarray:
-        action = np.asarray(action, dtype=np.float64)
-        if action.shape != self.action_space.shape:
-            raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
-        if not np.isfinite(action).all():
-            raise ValueError(f"action must be finite, got {action} (NaN or inf)")
-        return action.clip(-1.0, 1.0)
-
     def _simulate(self) -> None:
         """Run the control step's physics steps, recording each one's forces and speeds."""
         model, data, force, speed = self.model, self.data, self._force_view, self._speed_view
-        self._velocity[0] = speed
+        forces, speeds = self.substep_force[0], self.substep_velocity[0]
+        speeds[0] = speed
         for k in range(self.frame_skip):
             mujoco.mj_step(model, data)
-            self._force[k] = force
-            self._velocity[k + 1] = speed
-
-    def _command(self) -> None:
-        data = self.data
-        data.ctrl[self.servo.actuators] = self.servo.ctrl(self._setpoint, data.qpos, data.qvel, data.qacc)
+            forces[k] = force
+            speeds[k + 1] = speed
 
     def _check_physics(self) -> str:
         data = self.data
         if self._warning_view.any():
             return instability(data.warning.number, data.time)
-        if diverged(data.qpos, data.qvel, self.layout, self.params.shell_radius):
-            return divergence(data.qpos, data.qvel, self.layout, self.params.shell_radius, data.time)
+        if self.core.diverged(self._qpos, self._qvel)[0]:
+            return self.core.divergence(data.qpos, data.qvel, data.time)
         return ""
 
-    def _reference_row(self) -> np.ndarray:
-        """The reference rows (see :func:`~rollbot_gym.envs.observation.reference_rows`) at this step."""
-        return self._reference_rows[min(self._step, len(self._reference_rows) - 1)]
+    def _rows(self) -> np.ndarray:
+        """The reference rows (:func:`~rollbot_gym.observation.reference_rows`) at this step, ``(1, n_rows, 2)``."""
+        return self._reference_rows[None, min(self._step, len(self._reference_rows) - 1)]
 
-    def _tracking(self) -> tuple[float, np.ndarray, float]:
-        """The centre's distance from the reference point (m), its planar velocity and the norm of
-        its velocity error ``v_ref - v`` (m/s)."""
-        row = self._reference_row()
-        error = self.data.qpos[0:2] - row[0]
-        velocity = self.data.qvel[0:2].copy()
-        velocity_error = row[1] - velocity
-        return math.sqrt(error @ error), velocity, math.sqrt(velocity_error @ velocity_error)
-
-    def _spring_energy(self) -> float:
-        stiffness = self.model.tendon_stiffness[0] if self.model.ntendon else 0.0
-        return float(stored_spring_energy(self.params, self.layout, self.data.qpos, stiffness))
-
-    def _get_obs(self) -> np.ndarray:
+    def _get_obs(self, rows: np.ndarray | None = None) -> np.ndarray:
         remaining = max(0.0, 1.0 - self._step / self._horizon)
-        return self.observer(self.data.qpos, self.data.qvel, self._reference_row(), remaining)
+        return self.core.observe(self._qpos, self._qvel, self._rows() if rows is None else rows, np.array([remaining]))[0]
 
-    def _randomize_physics(self) -> None:
-        """Draw masses, friction and stiffness from :data:`RANDOMIZATION` (the servo keeps nominal values)."""
-        for name, value in self.randomized_fields(self.np_random).items():
-            getattr(self.model, name)[:] = value
-        mujoco.mj_setConst(self.model, self.data)
-
-    def randomized_fields(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
-        """A draw of the randomised model fields (:data:`RANDOMIZED_FIELDS`) around this env's
-        nominal model, from ``rng``; the batched env draws each robot's with this too."""
-        return randomized_fields(rng, self._nominal, self.layout, self._contact_geoms)
+    def _stiffness(self) -> float:
+        return float(self.model.tendon_stiffness[0]) if self.model.ntendon else 0.0
 
     # -- conveniences ----------------------------------------------------------------------------------
     @property
     def setpoint(self) -> np.ndarray:
         """The setpoints (m) the servo is tracking, in action order."""
-        return self._setpoint.copy()
+        return self._setpoint[0].copy()
 
     def reference(self) -> dict[str, Any]:
         """The task's reference at the current step: position, velocity, acceleration (world, m)."""

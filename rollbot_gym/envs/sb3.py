@@ -11,9 +11,11 @@ SB3 resets a finished environment inside the same step and hands back its last o
     PPO("MlpPolicy", env).learn(100_000)
 
 Episodes end with their task, as the single env's (``max_episode_steps`` may cut them sooner).
-``set_options`` gives each robot its own task options at the next ``reset``; ``get_attr`` answers
-each robot's ``task`` from that robot, the shared configuration from the one template env, and
-refuses per-robot state the batch does not hold as env attributes (``data``, ``setpoint``, ...).
+``set_options`` gives each robot its own task options at the next ``reset``. ``get_attr`` and
+``env_method`` answer per robot, as a ``DummyVecEnv`` of :class:`~rollbot_gym.envs.RollbotEnv` would:
+each robot's ``task`` and ``setpoint``, ``env_method("reference")``, and the configuration all
+robots share (:data:`SHARED_ATTRIBUTES`: one :class:`~rollbot_gym.core.RobotCore`); they refuse
+what the batch does not hold per robot (``data``, ...).
 
 Requires stable-baselines3 (the ``train`` extra).
 """
@@ -27,15 +29,14 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvObs, VecEnvStepReturn
 
+from rollbot_gym import core
 from rollbot_gym.envs.vector import RollbotVectorEnv
 
-# Attributes of RollbotEnv that every robot of the batch shares: the template answers for all.
-SHARED_ATTRIBUTES = frozenset({
-    "config", "robot", "energy_model", "weights", "energy_weight", "tracking_weight", "distance_weight",
-    "velocity_weight", "motor_constant", "base_drive", "base_efficiency", "energy_meter", "randomize",
-    "reset_noise_scale", "render_mode", "render_reference", "params", "layout", "servo", "observer",
-    "observation_structure", "observation_space", "action_space", "dt", "frame_skip", "metadata",
-})
+# Attributes of RollbotEnv that every robot of the batch shares: the core's, and the spaces and
+# constants of one robot.
+SHARED_ATTRIBUTES = frozenset(core.SHARED_ATTRIBUTES) | {
+    "render_mode", "observation_space", "action_space", "dt", "frame_skip", "metadata"}
+_SINGLE = {"observation_space": "single_observation_space", "action_space": "single_action_space"}
 
 
 class RollbotSb3VecEnv(VecEnv):
@@ -73,21 +74,33 @@ class RollbotSb3VecEnv(VecEnv):
         self.venv.close()
 
     def get_attr(self, attr_name: str, indices=None) -> list[Any]:
-        """Each robot's ``task``, or an attribute all robots share (:data:`SHARED_ATTRIBUTES`)."""
+        """Each robot's ``task`` or ``setpoint``, or an attribute all robots share (:data:`SHARED_ATTRIBUTES`)."""
         indices = self._indices(indices)
+        venv = self.venv
         if attr_name == "task":
-            return [self.venv.tasks[i] for i in indices]
+            return [venv.tasks[i] for i in indices]
+        if attr_name == "setpoint":
+            return [venv.setpoint(i) for i in indices]
         if attr_name not in SHARED_ATTRIBUTES:
             raise AttributeError(f"RollbotSb3VecEnv holds no per-robot env objects: {attr_name!r} is not one of "
-                                 f"the attributes its robots share ({sorted(SHARED_ATTRIBUTES)}) nor 'task'")
-        value = getattr(self.venv.template, attr_name)
+                                 f"the attributes its robots share ({sorted(SHARED_ATTRIBUTES)}), 'task' or 'setpoint'")
+        if attr_name in _SINGLE:
+            value = getattr(venv, _SINGLE[attr_name])
+        elif attr_name in core.SHARED_ATTRIBUTES:
+            value = getattr(venv.core, attr_name)
+        else:
+            value = getattr(venv, attr_name)
         return [value for _ in indices]
 
     def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
         raise AttributeError("RollbotSb3VecEnv shares one configuration across robots; set attributes at construction")
 
     def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
-        raise AttributeError("RollbotSb3VecEnv has no per-robot env objects to call methods on")
+        """``"reference"``, each robot's reference at its step; no other method has a per-robot object."""
+        if method_name != "reference":
+            raise AttributeError(f"RollbotSb3VecEnv has no per-robot env objects: of RollbotEnv's methods it "
+                                 f"answers only 'reference', not {method_name!r}")
+        return [self.venv.reference(i, *method_args, **method_kwargs) for i in self._indices(indices)]
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
         return [False for _ in self._indices(indices)]

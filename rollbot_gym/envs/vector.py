@@ -1,4 +1,5 @@
-"""A native vector environment: N robots stepped together by MuJoCo's batch API.
+"""A native vector environment: N robots stepped together by MuJoCo's batch API, a loop over
+:class:`~rollbot_gym.core.RobotCore` with a batch of N.
 
 ``gym.make_vec("rollbot_gym/RollbotVSS-v1", num_envs=64, vectorization_mode="vector_entry_point")``
 builds :class:`RollbotVectorEnv`. It gives the observations, rewards and ``info`` of N
@@ -22,25 +23,17 @@ from typing import Any
 
 import mujoco
 import numpy as np
+from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from mujoco import batch as mjbatch
 
 from rollbot_gym.checks import integer
-from rollbot_gym.envs.observation import reference_rows
-from rollbot_gym.envs.rollbot import (
-    RANDOMIZED_FIELDS,
-    RollbotEnv,
-    consecutive,
-    divergence,
-    diverged,
-    draw_initial_state,
-    instability,
-    stored_spring_energy,
-)
-from rollbot_gym.rewards import REWARD_TERMS, reward_terms
-from rollbot_gym.tasks import make_task, succeeded
+from rollbot_gym.config import EnvConfig
+from rollbot_gym.core import RANDOMIZED_FIELDS, STEP_FIELDS, RobotCore, instability
+from rollbot_gym.observation import reference_rows
+from rollbot_gym.rewards import REWARD_TERMS
 
 _ALL_WARNINGS = tuple(w for w in mujoco.mjtWarning.__members__.values() if w != mujoco.mjtWarning.mjNWARNING)
 
@@ -88,35 +81,32 @@ class RollbotVectorEnv(VectorEnv):
             raise ValueError(f"unknown autoreset_mode {autoreset_mode!r}; expected one of {modes}") from None
         if autoreset_mode == AutoresetMode.DISABLED:
             raise ValueError("autoreset_mode DISABLED is not supported; use NEXT_STEP or SAME_STEP")
-        # One single env holds the checked configuration, the model and the servo of all robots.
-        self.template = template = RollbotEnv(**env_kwargs)
+        self.core = core = RobotCore(EnvConfig.from_kwargs(**env_kwargs))
         self.num_envs = int(num_envs)
         self.metadata = {**self.metadata, "autoreset_mode": autoreset_mode}
         self.autoreset_mode = autoreset_mode
         self.max_episode_steps = max_episode_steps
         self.render_mode = None
-        self.single_observation_space = template.observation_space
-        self.single_action_space = template.action_space
+        self.single_observation_space = spaces.Box(-np.inf, np.inf, (core.observer.size,), dtype=np.float64)
+        self.single_action_space = spaces.Box(-1.0, 1.0, (core.n_actuators,), dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self.observation_structure = template.observation_structure
+        self.observation_structure = core.observation_structure
 
-        self.model, self.layout, self.servo = template.model, template.layout, template.servo
-        self.frame_skip, self.dt = template.frame_skip, template.dt
+        self.model, self.layout, self.servo = core.model, core.layout, core.servo
+        self.frame_skip, self.dt = core.frame_skip, core.dt
         self.batch = mjbatch.Batch(self.model, self.num_envs, nthread=nthread, persistent=True)
         self.qpos, self.qvel = self.batch.bind("qpos"), self.batch.bind("qvel")
         self.qacc, self.ctrl = self.batch.bind("qacc"), self.batch.bind("ctrl")
         self.time = self.batch.bind("time")
-        self._home_key = self.model.key("home").id
-        if template.randomize:
+        if core.randomize:
             self._model_fields = {name: self.batch.expand(name) for name in RANDOMIZED_FIELDS}
 
-        n, nu = self.num_envs, len(self.servo.actuators)
-        self._actuators = consecutive(self.servo.actuators)
-        self._dofs = consecutive(self.layout.spoke_qvel)
+        n, nu = self.num_envs, core.n_actuators
+        self._actuators = core.actuators
+        self._dofs = core.spoke_dofs
         self._robots = np.arange(n)
-        self.tasks = [make_task(template.task.name, self.dt) for _ in range(n)]
-        self.observer = template.observer
+        self.tasks = [core.make_task() for _ in range(n)]
         self._rngs = [seeding.np_random()[0] for _ in range(n)]
         self._steps = np.zeros(n, dtype=int)
         self._horizons = np.zeros(n, dtype=int)
@@ -195,29 +185,28 @@ class RollbotVectorEnv(VectorEnv):
         """Reset robots ``ids``, each with its checked task options ``options[i]`` (None: none)."""
         if len(ids) == 0:
             return
-        template = self.template
-        if template.randomize:  # first, as in RollbotEnv.reset
+        core = self.core
+        if core.randomize:  # first, as in RollbotEnv.reset
             for i in ids:
-                fields = template.randomized_fields(self._rngs[i])
+                fields = core.randomized_fields(self._rngs[i])
                 for name, value in fields.items():
                     self._model_fields[name][i] = value
             self.batch.set_const()
-        self.batch.reset(ids=ids, keyframe=self._home_key, stage=0)
+        self.batch.reset(ids=ids, keyframe=core.home_key, stage=0)
         for i in ids:  # task, then initial state, as in RollbotEnv.reset
             task = self.tasks[i]
             task.reset(self._rngs[i], self.qpos[i, 0:2].copy(), options[i] if options else None)
             self._store_reference(i, task)
             self._horizons[i] = task.horizon_steps
             self._success_time[i] = task.success_time
-            draw_initial_state(self._rngs[i], self.qpos[i], self.layout, template.reset_noise_scale)
+            core.draw_initial_state(self._rngs[i], self.qpos[i])
         self.batch.forward(ids=ids)
         self._steps[ids] = 0
         self._episode_energy[ids] = 0.0
         self._ended[ids] = False
-        self._setpoints[ids] = self.servo.home
-        self.ctrl[ids, self._actuators] = self.servo.ctrl(
-            self._setpoints[ids], self.qpos[ids], self.qvel[ids], self.qacc[ids]
-        )
+        home = np.broadcast_to(self.servo.home, (len(ids), core.n_actuators))
+        self._setpoints[ids], self.ctrl[ids, self._actuators] = core.commands(
+            home, self.qpos[ids], self.qvel[ids], self.qacc[ids])
         self.batch.forward(ids=ids)  # forces and accelerations under the first command
         self._last_obs[ids] = self._observe(ids, self._reference_rows(ids))
 
@@ -239,12 +228,7 @@ class RollbotVectorEnv(VectorEnv):
     def step(self, actions):
         if self._step_refusal:
             raise RuntimeError(self._step_refusal)
-        actions = np.asarray(actions, dtype=np.float64)
-        if actions.shape != self.action_space.shape:
-            raise ValueError(f"actions must have shape {self.action_space.shape}, got {actions.shape}")
-        if not np.isfinite(actions).all():
-            raise ValueError("actions must be finite (NaN or inf found)")
-        actions = actions.clip(-1.0, 1.0)
+        actions = self.core.checked_actions(actions, self.action_space.shape, "actions")
 
         n = self.num_envs
         rewards, terminated, truncated = np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
@@ -274,11 +258,9 @@ class RollbotVectorEnv(VectorEnv):
 
     def _step_active(self, ids, actions, rewards, terminated, truncated, info) -> None:
         """Step the robots ``ids`` (an index array, or ``slice(None)`` for all, which keeps views)."""
-        servo, template, timestep = self.servo, self.template, self.model.opt.timestep
-        self._setpoints[ids] = servo.setpoints(actions[ids])
-        self.ctrl[ids, self._actuators] = servo.ctrl(
-            self._setpoints[ids], self.qpos[ids], self.qvel[ids], self.qacc[ids]
-        )
+        core, timestep = self.core, self.core.timestep
+        self._setpoints[ids], self.ctrl[ids, self._actuators] = core.commands(
+            actions[ids], self.qpos[ids], self.qvel[ids], self.qacc[ids])
         robots = self._robots[ids]
         velocity = self._velocity[: len(robots)]
         velocity[:, 0] = self.qvel[ids, self._dofs]
@@ -294,45 +276,28 @@ class RollbotVectorEnv(VectorEnv):
         force = record["actuator_force"][:, :, self._actuators]
         velocity[:, 1:] = record["qvel"][:, :, self._dofs]
         self._steps[ids] += 1
-        qpos, qvel = self.qpos[ids], self.qvel[ids]
 
         # MuJoCo stops a simulation whose warnings rise (or that raised): it ran fewer physics steps.
         stopped = self.time[ids] < start + (self.frame_skip - 0.5) * timestep
-        failed = stopped | diverged(qpos, qvel, self.layout, template.params.shell_radius)
+        failed = stopped | core.diverged(self.qpos[ids], self.qvel[ids])
+        any_failed = failed.any()
         for j in np.flatnonzero(failed):
             info["physics_error"][robots[j]] = self._failure(robots[j], stopped[j])
-        energy = template.energy_meter(force, velocity, timestep)
-        fields = {
-            "work_net": energy.work_net, "work_positive": energy.work_positive, "joule_loss": energy.joule_loss,
-            "energy": energy.total, "energy_masses": energy.masses, "energy_bases": energy.bases,
-        }
-        any_failed = failed.any()
-        for name, value in fields.items():
-            info[name][ids] = np.where(failed, 0.0, value) if any_failed else value
-        self._episode_energy[ids] += info["energy"][ids]
-        info["episode_energy"][ids] = self._episode_energy[ids]
-        info["actuator_force"][ids] = force[:, -1]
-
         good = robots[~failed] if any_failed else ids
-        rows = self._reference_rows(good)
-        self._last_obs[good] = self._observe(good, rows)
-        error = self._tracking_error(good, rows)
-        info["tracking_error"][good] = error
-        velocity_error = rows[:, 1] - self.qvel[good, 0:2]
-        terms = reward_terms(error, np.hypot(velocity_error[:, 0], velocity_error[:, 1]), info["energy"][good],
-                             self.tasks[0].tracking_scale, template.weights)
-        for name, value in terms.items():
-            info[name][good] = value
-        info["spring_energy"][good] = self._spring_energy(good)
-        speed = np.hypot(self.qvel[good, 0], self.qvel[good, 1])
-        task = self.tasks[0]
-        info["is_success"][good] = succeeded(
-            self._steps[good] * self.dt, error, speed, self._success_time[good], task.success_radius, task.success_speed
-        )
+        info["actuator_force"][ids] = force[:, -1]
         if any_failed:
+            force, velocity = force[~failed], velocity[~failed]
             lost = robots[failed]
             info["tracking_error"][lost] = np.nan
             info["spring_energy"][lost] = np.nan
+        rows = self._reference_rows(good)
+        fields, speed = core.evaluate(self.qpos[good], self.qvel[good], rows, force, velocity, self._stiffness(good))
+        for name, value in zip(STEP_FIELDS, fields):
+            info[name][good] = value
+        self._last_obs[good] = self._observe(good, rows)
+        info["is_success"][good] = core.succeeded(self._steps[good], fields[0], speed, self._success_time[good])
+        self._episode_energy[ids] += info["energy"][ids]
+        info["episode_energy"][ids] = self._episode_energy[ids]
         rewards[ids] = sum(info[name][ids] for name in REWARD_TERMS)
         terminated[ids] = failed
         limit = self._horizons[ids]
@@ -341,37 +306,40 @@ class RollbotVectorEnv(VectorEnv):
         truncated[ids] = ~failed & (self._steps[ids] >= limit)
 
     def _failure(self, i: int, stopped: bool) -> str:
-        """What went wrong with robot ``i`` this step (see :meth:`RollbotEnv._check_physics`)."""
+        """What went wrong with robot ``i`` this step (as :meth:`RollbotEnv.step` reports it)."""
         if stopped:  # MuJoCo raised (error), or a warning rose: the batch stops at any of them
             counts, time = self.batch.get_data(i).warning.number, float(self.time[i])
             reported = self.batch.error(i) or instability(counts, time, _ALL_WARNINGS)
             return reported or f"MuJoCo stopped the simulation at t={time:.3f} s"
-        radius = self.template.params.shell_radius
-        return divergence(self.qpos[i], self.qvel[i], self.layout, radius, float(self.time[i]))
+        return self.core.divergence(self.qpos[i], self.qvel[i], float(self.time[i]))
+
+    # -- per-robot views, as the single env's ------------------------------------------------------------
+    def setpoint(self, i: int) -> np.ndarray:
+        """Robot ``i``'s servo setpoints (m), as :attr:`RollbotEnv.setpoint`."""
+        return self._setpoints[i].copy()
+
+    def reference(self, i: int) -> dict[str, Any]:
+        """Robot ``i``'s reference at its current step, as :meth:`RollbotEnv.reference`."""
+        p, v, a = self.tasks[i].reference.at(int(self._steps[i]))
+        return {"position": p.copy(), "velocity": v.copy(), "acceleration": a.copy()}
 
     # -- the parts ----------------------------------------------------------------------------------------
     def _reference_rows(self, ids) -> np.ndarray:
-        """Each robot's reference rows (:func:`~rollbot_gym.envs.observation.reference_rows`) at its step."""
+        """Each robot's reference rows (:func:`~rollbot_gym.observation.reference_rows`) at its step."""
         robots = self._robots[ids]
         return self._references[robots, np.minimum(self._steps[robots], self._lengths[robots] - 1)]
 
     def _observe(self, ids, rows: np.ndarray) -> np.ndarray:
         remaining = np.maximum(0.0, 1.0 - self._steps[ids] / self._horizons[ids])
-        return self.observer(self.qpos[ids], self.qvel[ids], rows, remaining)
+        return self.core.observe(self.qpos[ids], self.qvel[ids], rows, remaining)
 
-    def _tracking_error(self, ids, rows: np.ndarray) -> np.ndarray:
-        """Distance of each centre from its reference point, row 0 of ``rows``."""
-        offset = self.qpos[ids, 0:2] - rows[:, 0]
-        return np.hypot(offset[:, 0], offset[:, 1])
-
-    def _spring_energy(self, ids: np.ndarray) -> np.ndarray:
+    def _stiffness(self, ids) -> float | np.ndarray:
+        """The springs' stiffness of robots ``ids`` (per robot when randomised)."""
         if not self.model.ntendon:
-            stiffness = 0.0
-        elif self.template.randomize:
-            stiffness = self._model_fields["tendon_stiffness"][ids, 0]
-        else:
-            stiffness = self.model.tendon_stiffness[0]
-        return stored_spring_energy(self.template.params, self.layout, self.qpos[ids], stiffness)
+            return 0.0
+        if self.core.randomize:
+            return self._model_fields["tendon_stiffness"][ids, 0]
+        return float(self.model.tendon_stiffness[0])
 
     def _reset_info(self, ids: np.ndarray) -> dict[str, Any]:
         n = self.num_envs
@@ -379,26 +347,20 @@ class RollbotVectorEnv(VectorEnv):
         mask[ids] = True
         info = {
             "tracking_error": np.zeros(n),
-            "actuator_force": np.zeros((n, len(self.servo.actuators))),
+            "actuator_force": np.zeros((n, self.core.n_actuators)),
             "spring_energy": np.zeros(n),
             "episode_energy": np.zeros(n),
             "is_success": np.zeros(n, dtype=bool),
             "physics_error": np.full(n, "", dtype=object),
         }
-        info["tracking_error"][ids] = self._tracking_error(ids, self._reference_rows(ids))
+        offset = self.qpos[ids, 0:2] - self._reference_rows(ids)[:, 0]
+        info["tracking_error"][ids] = np.sqrt((offset * offset).sum(axis=1))
         info["actuator_force"][ids] = self.batch.bind("actuator_force")[ids, self._actuators]
-        info["spring_energy"][ids] = self._spring_energy(ids)
+        info["spring_energy"][ids] = self.core.spring_energy(self.qpos[ids], self._stiffness(ids))
         info.update({f"_{k}": mask.copy() for k in list(info)})
         return info
 
-    def close_extras(self, **kwargs: Any) -> None:
-        self.template.close()
-
-
-_STEP_KEYS = (
-    "tracking_error", "actuator_force", "work_net", "work_positive", "joule_loss", "energy", "energy_masses",
-    "energy_bases", "spring_energy", "episode_energy", "is_success", "physics_error", *REWARD_TERMS,
-)
+_STEP_KEYS = (*STEP_FIELDS, "actuator_force", "episode_energy", "is_success", "physics_error")
 
 
 def _empty_step_info(n: int, nu: int) -> dict[str, np.ndarray]:

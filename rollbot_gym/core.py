@@ -1,0 +1,253 @@
+"""One robot model, and every piece of its control step, on arrays with a leading batch axis.
+
+dm_control's suite splits an environment into a Physics (the model and what derives from it), a
+Task (observation, reward, termination) and the Environment (the loop). :class:`RobotCore` holds
+the first two for one configuration (:class:`~rollbot_gym.config.EnvConfig`), built once. The two
+environments are loops over it: :class:`~rollbot_gym.envs.RollbotEnv` steps one ``MjData`` and
+calls it with a batch of one (views of its arrays), :class:`~rollbot_gym.envs.vector.RollbotVectorEnv`
+steps N worlds in one MuJoCo batch and calls it with N. Neither knows the other.
+
+====================================  =================================================================
+piece of a control step               where
+====================================  =================================================================
+actions -> setpoints -> servo ctrl    :meth:`RobotCore.checked_actions`, :meth:`RobotCore.commands`
+                                      (:mod:`rollbot_gym.servo`, eq. 5.1)
+divergence                            :meth:`RobotCore.diverged`, :meth:`RobotCore.divergence`,
+                                      :func:`instability` (MuJoCo's own warnings)
+initial state, randomisation          :meth:`RobotCore.draw_initial_state`, :meth:`RobotCore.randomized_fields`
+energy, spring energy, tracking,      :meth:`RobotCore.evaluate` (:mod:`rollbot_gym.energy`,
+reward terms                          :mod:`rollbot_gym.rewards`), one ``(len(STEP_FIELDS), n)`` array
+success                               :meth:`RobotCore.succeeded` (:mod:`rollbot_gym.tasks`)
+observation                           :meth:`RobotCore.observe` (:mod:`rollbot_gym.observation`)
+====================================  =================================================================
+
+What stays in the envs is what a loop owns: the ``MjData`` (or the batch), the step counters, each
+episode's task and reference table, autoreset and Gymnasium's API.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from rollbot_gym import analytic
+from rollbot_gym.config import EnvConfig
+from rollbot_gym.energy import EnergyMeter
+from rollbot_gym.observation import Observer
+from rollbot_gym.rewards import REWARD_TERMS, reward_terms
+from rollbot_gym.robots import RobotLayout, build_model, robot_params
+from rollbot_gym.servo import SetpointServo
+from rollbot_gym.tasks import Task, make_task, succeeded
+
+# Domain randomisation: multiplicative ranges around the env's own values (the files' or the ones
+# given to the constructor). Friction's gives 0.25-0.6 around the files' 0.3.
+RANDOMIZATION = {
+    "mass": (0.9, 1.1), "shell_mass": (0.9, 1.1), "spring_stiffness": (0.8, 1.2), "friction": (0.25 / 0.3, 0.6 / 0.3)
+}
+RANDOMIZED_FIELDS = ("body_mass", "body_inertia", "geom_friction", "tendon_stiffness")
+
+# Divergence: a state past these bounds ends the episode with info["physics_error"].
+MAX_ANGULAR_SPEED = 50.0  # rad/s
+MAX_SPOKE_SPEED = 20.0  # m/s
+HEIGHT_RANGE = (0.9, 1.5)  # shell radii: the centre's height above the floor
+# Non-finite or huge (> 1e10) states are MuJoCo's to catch: it raises these warnings and resets.
+INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
+                        mujoco.mjtWarning.mjWARN_BADQPOS)
+
+# The per-step numbers of info, in the rows of RobotCore.evaluate's array.
+STEP_FIELDS = ("tracking_error", "work_net", "work_positive", "joule_loss", "energy", "energy_masses",
+               "energy_bases", "spring_energy", *REWARD_TERMS)
+
+# Attributes of a RobotCore that both envs expose under the same names (and the SB3 adapter answers).
+SHARED_ATTRIBUTES = (
+    "config", "robot", "energy_model", "weights", "energy_weight", "tracking_weight", "distance_weight",
+    "velocity_weight", "motor_constant", "base_drive", "base_efficiency", "energy_meter", "randomize",
+    "reset_noise_scale", "render_reference", "params", "layout", "servo", "observer", "observation_structure",
+)
+
+
+def consecutive(index: np.ndarray) -> slice:
+    """The slice of an index of consecutive addresses (the robots' layout), which gives views."""
+    if not np.array_equal(index, np.arange(index[0], index[0] + len(index))):
+        raise ValueError(f"expected consecutive addresses, got {index}")
+    return slice(int(index[0]), int(index[0]) + len(index))
+
+
+def instability(warning_counts: np.ndarray, time: float, warnings=INSTABILITY_WARNINGS) -> str:
+    """What MuJoCo's ``warnings`` say, from an ``MjData.warning.number``, or ``""`` if none rose."""
+    names = [w.name for w in warnings if warning_counts[w] > 0]
+    return f"MuJoCo reported {', '.join(names)} (simulation unstable) by t={time:.3f} s" if names else ""
+
+
+class RobotCore:
+    """The model, its derived quantities and the batch-shaped pieces of a control step (module docstring).
+
+    Built once from a checked :class:`~rollbot_gym.config.EnvConfig`; holds no per-robot state, so
+    one core serves any number of robots. State arrays are ``(n, nq)``/``(n, nv)``, per-robot
+    reference rows ``(n, n_rows, 2)`` (:func:`~rollbot_gym.observation.reference_rows`), the
+    control step's physics-step record ``(n, frame_skip, nu)`` forces and ``(n, frame_skip + 1, nu)``
+    speeds.
+    """
+
+    def __init__(self, config: EnvConfig):
+        self.config = config
+        self.model = model = build_model(config.robot, config.timestep, **dict(config.physical))
+        self.params = robot_params(model, config.robot)
+        self.layout = layout = RobotLayout.from_model(model)
+        self.servo = SetpointServo(model, self.params, layout)
+        config.check_model(model, self.servo.span)
+        self.energy_meter = EnergyMeter(config.energy_model, config.base_drive, config.base_efficiency,
+                                        config.motor_constant)
+        self.weights = config.weights
+        self.frame_skip = config.frame_skip
+        self.timestep = float(model.opt.timestep)
+        self.dt = self.timestep * config.frame_skip
+        task = self.make_task()
+        self.task_type = type(task)
+        self.observer = Observer(layout, self.servo.home, self.servo.span, task.moving_reference,
+                                 len(task.preview_steps))
+        self.observation_structure = self.observer.blocks
+        self.n_actuators = len(self.servo.actuators)
+        self.actuators = consecutive(self.servo.actuators)  # ctrl and actuator_force columns
+        self.spoke_dofs = consecutive(layout.spoke_qvel)  # qvel columns the energy integrates
+        self.home_key = model.key("home").id
+        self._nominal = {name: getattr(model, name).copy() for name in RANDOMIZED_FIELDS}
+        self._contact_geoms = np.array([model.geom("shell").id, model.geom("floor").id])
+        radius = self.params.shell_radius
+        self._height_range = (HEIGHT_RANGE[0] * radius, HEIGHT_RANGE[1] * radius)
+        self._spin = consecutive(np.arange(layout.shell_angular_velocity.start, layout.shell_angular_velocity.stop))
+
+    # -- the configuration, under the envs' attribute names ----------------------------------------
+    robot = property(lambda self: self.config.robot)
+    energy_model = property(lambda self: self.config.energy_model)
+    energy_weight = property(lambda self: self.config.weights.energy)
+    tracking_weight = property(lambda self: self.config.weights.tracking)
+    distance_weight = property(lambda self: self.config.weights.distance)
+    velocity_weight = property(lambda self: self.config.weights.velocity)
+    motor_constant = property(lambda self: self.config.motor_constant)
+    base_drive = property(lambda self: self.config.base_drive)
+    base_efficiency = property(lambda self: self.config.base_efficiency)
+    randomize = property(lambda self: self.config.randomize)
+    reset_noise_scale = property(lambda self: self.config.reset_noise_scale)
+    render_reference = property(lambda self: self.config.render_reference)
+
+    def make_task(self) -> Task:
+        """A new task of the configured kind on this control step (one per robot: it holds the episode)."""
+        return make_task(self.config.task, self.dt)
+
+    # -- actions and servo -------------------------------------------------------------------------------
+    def checked_actions(self, actions: Any, shape: tuple[int, ...], name: str = "action") -> np.ndarray:
+        """``actions`` as floats of ``shape``, clipped to ``[-1, 1]``; ``ValueError`` for a wrong
+        shape or a NaN/inf, before anything reaches the physics."""
+        actions = np.asarray(actions, dtype=np.float64)
+        if actions.shape != shape:
+            raise ValueError(f"{name} must have shape {shape}, got {actions.shape}")
+        if not np.isfinite(actions).all():
+            raise ValueError(f"{name} must be finite, got {actions} (NaN or inf)")
+        return actions.clip(-1.0, 1.0)
+
+    def commands(self, actions: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray):
+        """``(setpoints, ctrl)`` of checked ``actions`` ``(n, nu)`` in states ``(n, ...)``: the
+        servo's setpoints (m) and its commands with feed-forward (eq. 5.1)."""
+        setpoints = self.servo.setpoints(actions)
+        return setpoints, self.servo.ctrl(setpoints, qpos, qvel, qacc)
+
+    # -- divergence ----------------------------------------------------------------------------------------
+    def diverged(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        """``(n,)`` bools: the shell spins faster than :data:`MAX_ANGULAR_SPEED`, a spoke moves faster
+        than :data:`MAX_SPOKE_SPEED`, or the centre left :data:`HEIGHT_RANGE`. Written so that a NaN
+        fails; non-finite states are also MuJoCo's :data:`INSTABILITY_WARNINGS`, checked before this."""
+        spin = qvel[:, self._spin]
+        height = qpos[:, 2]
+        low, high = self._height_range
+        fine = ((spin * spin).sum(axis=1) < MAX_ANGULAR_SPEED**2) & (
+            np.abs(qvel[:, self.spoke_dofs]).max(axis=1) < MAX_SPOKE_SPEED) & (height > low) & (height < high)
+        return ~fine
+
+    def divergence(self, qpos: np.ndarray, qvel: np.ndarray, time: float) -> str:
+        """What is wrong with one robot's state ``(nq,)``, ``(nv,)`` (see :meth:`diverged`), or ``""``."""
+        omega = float(np.sqrt(np.sum(qvel[self._spin] ** 2)))
+        spoke_speed = float(np.abs(qvel[self.spoke_dofs]).max())
+        height = float(qpos[2] / self.params.shell_radius)
+        if not omega < MAX_ANGULAR_SPEED:
+            return f"shell angular speed {omega:.4g} rad/s exceeds {MAX_ANGULAR_SPEED} rad/s at t={time:.3f} s"
+        if not spoke_speed < MAX_SPOKE_SPEED:
+            return f"spoke speed {spoke_speed:.4g} m/s exceeds {MAX_SPOKE_SPEED} m/s at t={time:.3f} s"
+        if not HEIGHT_RANGE[0] < height < HEIGHT_RANGE[1]:
+            return f"shell centre at {height:.4g} R above the floor at t={time:.3f} s: it left or sank into the floor"
+        if not (np.isfinite(qpos).all() and np.isfinite(qvel).all()):
+            return f"non-finite state at t={time:.3f} s"
+        return ""
+
+    # -- reset ---------------------------------------------------------------------------------------------
+    def randomized_fields(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
+        """New values of :data:`RANDOMIZED_FIELDS` for one robot, drawn from :data:`RANDOMIZATION`
+        around the configured model."""
+        nominal, layout = self._nominal, self.layout
+        scale = np.ones(len(nominal["body_mass"]))
+        scale[layout.mass_bodies] = rng.uniform(*RANDOMIZATION["mass"], 4)
+        scale[layout.shell_body] = rng.uniform(*RANDOMIZATION["shell_mass"])
+        friction = nominal["geom_friction"].copy()
+        friction[self._contact_geoms, 0] *= rng.uniform(*RANDOMIZATION["friction"])
+        return {
+            "body_mass": nominal["body_mass"] * scale,
+            "body_inertia": nominal["body_inertia"] * scale[:, None],
+            "geom_friction": friction,
+            "tendon_stiffness": nominal["tendon_stiffness"] * rng.uniform(*RANDOMIZATION["spring_stiffness"]),
+        }
+
+    def draw_initial_state(self, rng: np.random.Generator, qpos: np.ndarray) -> None:
+        """Turn one robot's home ``qpos`` ``(nq,)`` into a random initial state, in place: a uniformly
+        random orientation (any orientation is an equilibrium with the masses at home, since the
+        spokes sum to zero) and uniform noise of ``reset_noise_scale`` on the spoke positions."""
+        quat = rng.normal(size=4)
+        qpos[self.layout.shell_quat] = quat / np.linalg.norm(quat)
+        joints = self.layout.spoke_qpos
+        noise = self.config.reset_noise_scale
+        qpos[joints] += rng.uniform(-noise, noise, len(joints))
+
+    # -- the step's numbers -----------------------------------------------------------------------------
+    def spring_energy(self, qpos: np.ndarray, stiffness: float | np.ndarray) -> np.ndarray:
+        """Energy stored in the four springs (eq. 3.19's potential), ``(n,)`` for ``qpos`` ``(n, nq)``;
+        ``stiffness`` the springs' actual stiffness, scalar or ``(n,)`` (zero on the nominal robot)."""
+        params = self.params
+        if not params.has_springs:
+            return np.zeros(len(qpos))
+        base = qpos[:, self.layout.base_qpos] if self.layout.base_qpos.size else params.spring_base_home
+        stiffness = np.asarray(stiffness, dtype=float)
+        if stiffness.ndim:
+            stiffness = stiffness[:, None]
+        return analytic.spring_energy(qpos[:, self.layout.mass_qpos], base, stiffness,
+                                      params.spring_free_length).sum(axis=1)
+
+    def evaluate(self, qpos: np.ndarray, qvel: np.ndarray, rows: np.ndarray, force: np.ndarray,
+                 velocity: np.ndarray, stiffness: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The step's numbers after its physics: ``(fields, speed)``.
+
+        ``fields`` is ``(len(STEP_FIELDS), n)``, a row per :data:`STEP_FIELDS` name: tracking error
+        (m, from row 0 of ``rows``), the energy of ``force``/``velocity`` (:class:`EnergyMeter`),
+        the springs' energy, and the reward terms (:func:`~rollbot_gym.rewards.reward_terms`);
+        ``speed`` is the centre's planar speed (m/s), for :meth:`succeeded`.
+        """
+        energy = self.energy_meter(force, velocity, self.timestep)
+        planar_velocity = qvel[:, 0:2]
+        # (np.array rather than np.stack: the same arrays, at a fraction of the call's cost.)
+        offsets = np.array([qpos[:, 0:2] - rows[:, 0], rows[:, 1] - planar_velocity, planar_velocity])
+        error, velocity_error, speed = np.sqrt((offsets * offsets).sum(axis=2))
+        charged = energy.total
+        terms = reward_terms(error, velocity_error, charged, self.task_type.tracking_scale, self.weights)
+        fields = np.array([error, energy.work_net, energy.work_positive, energy.joule_loss, charged, energy.masses,
+                           energy.bases, self.spring_energy(qpos, stiffness), *terms.values()])
+        return fields, speed
+
+    def succeeded(self, steps: np.ndarray, error: np.ndarray, speed: np.ndarray, success_time: np.ndarray) -> np.ndarray:
+        """The task's success test per robot at control steps ``steps`` (:func:`~rollbot_gym.tasks.succeeded`)."""
+        task = self.task_type
+        return succeeded(steps * self.dt, error, speed, success_time, task.success_radius, task.success_speed)
+
+    def observe(self, qpos: np.ndarray, qvel: np.ndarray, rows: np.ndarray, remaining: np.ndarray) -> np.ndarray:
+        """Observations ``(n, size)`` (the env docstring's table); ``remaining`` the fraction of each
+        task's duration left, ``(n,)``."""
+        return self.observer(qpos, qvel, rows, remaining)

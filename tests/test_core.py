@@ -1,0 +1,99 @@
+"""The shared robot core: both envs are loops over it, and its pieces are batch-shaped."""
+
+import ast
+import inspect
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rollbot_gym import core as core_module
+from rollbot_gym.config import DEFAULTS, EnvConfig
+from rollbot_gym.core import STEP_FIELDS, RobotCore
+from rollbot_gym.envs import RollbotEnv
+from rollbot_gym.envs.vector import RollbotVectorEnv
+
+ENVS = Path(core_module.__file__).parent / "envs"
+
+
+def _imports(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text())
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module:
+            names.add(node.module)
+        elif isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+    return names
+
+
+def test_neither_env_imports_the_other():
+    single, batched = _imports(ENVS / "rollbot.py"), _imports(ENVS / "vector.py")
+    assert "rollbot_gym.core" in single and "rollbot_gym.core" in batched
+    assert not any(name.startswith("rollbot_gym.envs") for name in single)
+    assert not any(name.startswith("rollbot_gym.envs") for name in batched)
+
+
+def test_the_single_envs_defaults_are_the_configurations():
+    signature = inspect.signature(RollbotEnv.__init__)
+    defaults = {name: p.default for name, p in signature.parameters.items() if p.default is not inspect.Parameter.empty}
+    assert defaults == DEFAULTS
+
+
+def test_both_envs_build_the_same_configuration():
+    kwargs = {"robot": "vss", "task": "goal", "frame_skip": 4, "timestep": 0.005, "spring_stiffness": 300.0,
+              "energy_weight": 2.0, "base_drive": "self_locking"}
+    single, batched = RollbotEnv(**kwargs), RollbotVectorEnv(2, **kwargs)
+    assert single.core.config == batched.core.config == EnvConfig.from_kwargs(**kwargs)
+    assert batched.core is not single.core  # each env owns its model
+
+
+@pytest.mark.parametrize("robot", ["nominal", "vss"])
+def test_each_piece_gives_per_robot_what_it_gives_a_batch_of_one(robot):
+    """A batch of N robots in N different states equals N batches of one, row by row."""
+    env = RollbotVectorEnv(3, robot=robot, randomize=True)
+    env.reset(seed=3)
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        env.step(rng.uniform(-1, 1, env.action_space.shape))
+    core, n = env.core, env.num_envs
+    qpos, qvel, qacc = env.qpos.copy(), env.qvel.copy(), env.qacc.copy()
+    rows = env._reference_rows(np.arange(n))
+    force = rng.normal(scale=5.0, size=(n, core.frame_skip, core.n_actuators))
+    velocity = rng.normal(scale=0.05, size=(n, core.frame_skip + 1, core.n_actuators))
+    stiffness = np.array([300.0, 400.0, 500.0]) if robot == "vss" else 0.0
+    actions = rng.uniform(-1, 1, (n, core.n_actuators))
+    remaining = np.array([0.9, 0.5, 0.1])
+
+    fields, speed = core.evaluate(qpos, qvel, rows, force, velocity, stiffness)
+    assert fields.shape == (len(STEP_FIELDS), n)
+    setpoints, ctrl = core.commands(actions, qpos, qvel, qacc)
+    obs = core.observe(qpos, qvel, rows, remaining)
+    for i in range(n):
+        one = slice(i, i + 1)
+        k = stiffness[i] if np.ndim(stiffness) else stiffness
+        f1, s1 = core.evaluate(qpos[one], qvel[one], rows[one], force[one], velocity[one], k)
+        np.testing.assert_allclose(f1[:, 0], fields[:, i], rtol=1e-12, atol=1e-15)
+        assert s1[0] == pytest.approx(speed[i], rel=1e-12)
+        p1, c1 = core.commands(actions[one], qpos[one], qvel[one], qacc[one])
+        np.testing.assert_allclose(c1[0], ctrl[i], rtol=1e-12, atol=1e-15)
+        np.testing.assert_array_equal(p1[0], setpoints[i])
+        np.testing.assert_allclose(core.observe(qpos[one], qvel[one], rows[one], remaining[one])[0], obs[i],
+                                   rtol=1e-12, atol=1e-15)
+    # The pieces read the state they are given, not the env's: another robot's state gives other numbers.
+    swapped = core.evaluate(qpos[::-1], qvel[::-1], rows, force, velocity, stiffness)[0]
+    assert not np.allclose(swapped[0], fields[0])
+
+
+def test_divergence_flags_each_bound_per_robot():
+    core = RobotCore(EnvConfig.from_kwargs(robot="spring"))
+    env = RollbotEnv(robot="spring")
+    env.reset(seed=0)
+    qpos, qvel = np.tile(env.data.qpos, (4, 1)), np.tile(env.data.qvel, (4, 1))
+    qvel[1, core.layout.shell_angular_velocity] = [40.0, 40.0, 0.0]  # |omega| = 56.6 rad/s
+    qvel[2, core.layout.mass_qvel[2]] = -25.0
+    qpos[3, 2] = 2.0 * core.params.shell_radius
+    assert core.diverged(qpos, qvel).tolist() == [False, True, True, True]
+    messages = [core.divergence(qpos[i], qvel[i], 1.0) for i in range(4)]
+    assert messages[0] == ""
+    assert "angular speed" in messages[1] and "spoke speed" in messages[2] and "floor" in messages[3]

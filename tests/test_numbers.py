@@ -1,0 +1,181 @@
+"""The numbers the READMEs quote still hold.
+
+Each table that a script rewrites with ``--readme`` lies between markers (:mod:`rollbot_gym.readme`).
+These tests read the committed table back and recompute a cheap part of it with the script's own
+functions, each number tied to its row and column. The runs are deterministic given their seeds,
+so a number agrees when it is the measured value as the table rounds it: within half a unit of its
+last digit (plus 1e-9, for a value on a rounding edge). Numbers in e-notation are floating-point
+round-off (about 1e-13, and it differs between machines): they agree within a factor of 10.
+
+A failure means that the physics, a controller or a script changed and the table was not
+regenerated: the message names the command that regenerates it.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import re
+import sys
+from pathlib import Path
+from string import Formatter
+from types import ModuleType, SimpleNamespace
+
+import numpy as np
+import pytest
+
+from rollbot_gym import validation
+from rollbot_gym.energy import BASE_EFFICIENCY
+from rollbot_gym.readme import markers, read_section, write_section
+
+ROOT = Path(__file__).resolve().parents[1]
+README, BASELINES = ROOT / "README.md", ROOT / "baselines" / "README.md"
+NUMBER = re.compile(r"[-+−]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+
+Cells = dict[str, tuple[str, str]]
+"""Where in a table -> (the template its cell was written from, the committed cell)."""
+
+
+def script(name: str) -> ModuleType:
+    """A module of ``scripts/`` (not a package), loaded from its file."""
+    spec = importlib.util.spec_from_file_location(f"rollbot_script_{name}", ROOT / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+ch5, validate_model, energy_study = script("reproduce_ch5"), script("validate_model"), script("energy_study")
+
+
+def table(path: Path, section: str) -> list[dict[str, str]]:
+    """The Markdown table of ``section`` in ``path``: one dict per row, by column header."""
+    lines = [line.strip() for line in read_section(path, section).splitlines() if line.startswith("|")]
+    rows = [[cell.strip() for cell in line.strip("|").split("|")] for line in lines]
+    return [dict(zip(rows[0], row, strict=True)) for row in rows[2:]]
+
+
+def names(template: str) -> list[str]:
+    """The fields of a cell template, in order."""
+    return [name for _, name, _, _ in Formatter().parse(template) if name]
+
+
+def fields(template: str, cell: str) -> dict[str, str]:
+    """The numbers of ``cell``, by the field of ``template`` each was written from (literal text
+    in the templates has no digits, so the numbers come in the fields' order)."""
+    numbers = NUMBER.findall(cell)
+    assert len(numbers) == len(names(template)), f"cell {cell!r} does not fit its template {template!r}"
+    return dict(zip(names(template), numbers, strict=True))
+
+
+def agrees(committed: str, measured: float) -> bool:
+    value = float(committed.replace("−", "-"))
+    mantissa, exponent, _ = committed.partition("e")
+    if exponent:
+        return abs(value) / 10 <= abs(measured) <= abs(value) * 10
+    half_unit = 0.5 * 10.0 ** -len(mantissa.partition(".")[2])
+    return abs(measured - value) <= half_unit + 1e-9
+
+
+def assert_table_holds(cells: Cells, measured: dict[str, float], command: str) -> None:
+    """Every number of ``cells`` written from a field of ``measured`` agrees with it, and every
+    field of ``measured`` is somewhere in ``cells``."""
+    seen, wrong = set(), []
+    for where, (template, cell) in cells.items():
+        for name, committed in fields(template, cell).items():
+            if name in measured:
+                seen.add(name)
+                if not agrees(committed, measured[name]):
+                    wrong.append(f"{where}, {name}: the table says {committed}, measured {measured[name]:.6g}")
+    assert seen == set(measured), f"measured but not in the table: {sorted(set(measured) - seen)}"
+    assert not wrong, f"regenerate with `{command}`:\n" + "\n".join(wrong)
+
+
+# -- ch. 5: the controller's manoeuvres (README.md) ----------------------------------------------------------
+CH5_COMMAND = "python scripts/reproduce_ch5.py --readme README.md"
+
+
+def ch5_cells(robot: str) -> Cells:
+    """The robot's column of the committed ch. 5 table, by row label."""
+    rows = {row["manoeuvre"]: row for row in table(README, ch5.README_SECTION)}
+    labels = {label: label.format(episodes=ch5.EPISODES) for label in ch5.README_ROWS}
+    return {f"ch. 5 table, {labels[label]!r}, {robot}": (template, rows[labels[label]][ch5.README_HEADERS[robot]])
+            for label, template in ch5.README_ROWS.items()}
+
+
+@pytest.mark.parametrize("robot", list(ch5.ROBOTS))
+def test_ch5_constant_moment_row_holds(robot):
+    _, measured, predicted = ch5.constant_moment(ch5.ROBOTS[robot], "improved")
+    assert_table_holds(ch5_cells(robot), ch5.moment_summary(measured, predicted), CH5_COMMAND)
+
+
+def test_ch5_line_rows_hold_on_the_nominal_robot():
+    """The line and energy rows (the spring and VSS columns differ from it in the second decimal at most)."""
+    summary = ch5.line_summary(ch5.line_records(ch5.ROBOTS["nominal"]))
+    assert_table_holds(ch5_cells("nominal"), summary, CH5_COMMAND)
+
+
+# -- ch. 4: the validation table (README.md) ---------------------------------------------------------------
+def test_validation_row_holds_for_the_nominal_robot_exp1(monkeypatch):
+    """Every column but the two forward models, which integrate the model step by step in Python
+    (most of a minute for the row): they are stubbed out here; tests/test_validation.py asserts
+    their tolerance."""
+    def no_forward_model(params, acceleration, motion_at, time, *initial_state):
+        return SimpleNamespace(centre=np.full((len(time), 3), np.nan))
+
+    monkeypatch.setattr(validation.analytic, "integrate_rolling", no_forward_model)
+    comparison = validate_model.run_one("nominal", "exp1", 10.0, None)
+    values = {col.key: getattr(comparison, col.key) * col.scale for col in validate_model.COLUMNS}
+    rows = table(README, validate_model.README_SECTION)
+    row = next(r for r in rows if (r["robot"], r["exp."]) == ("nominal", "exp1"))
+    assert row["base force err"] == "—" and math.isnan(values["base_force"])  # no spring bases to move
+    stubbed = {"forward_exact", "forward_simplified", "base_force"}
+    cells = {f"validation table, nominal exp1, {header!r}": (template, row[header])
+             for header, template in validate_model.README_COLUMNS.items() if not stubbed & set(names(template))}
+    measured = {name: values[name] for template, _ in cells.values() for name in names(template)}
+    assert_table_holds(cells, measured, "python scripts/validate_model.py --no-plots --readme README.md")
+
+
+# -- the energy study (baselines/README.md) ------------------------------------------------------------------
+def test_energy_study_nominal_10_s_holds():
+    """The nominal robot's 10 s cell of the energy-per-metre table and its row of the breakdown."""
+    nominal = energy_study.Variant("nominal", "nominal", 0.0)
+    measured = energy_study.measure(nominal, 10.0, 0, BASE_EFFICIENCY)
+    per_metre = next(r for r in table(BASELINES, energy_study.PER_METRE_SECTION)
+                     if r["travel time (mean speed)"].startswith("10 s"))
+    breakdown = next(r for r in table(BASELINES, energy_study.BREAKDOWN_SECTION) if r["robot"] == "nominal")
+    cells = {
+        "energy-per-metre table, 10 s, nominal": ("{electrical_direct_per_m}", per_metre["nominal"]),
+        "breakdown table, nominal, copper loss": ("{copper_direct_per_m}", breakdown["copper loss (holding)"]),
+        "breakdown table, nominal, mass motors": ("{mass_motion_direct_per_m}", breakdown["mass motors, the rest"]),
+    }
+    wanted = ("electrical_direct_per_m", "copper_direct_per_m", "mass_motion_direct_per_m")
+    assert_table_holds(cells, {key: measured[key] for key in wanted},
+                       "python scripts/energy_study.py --readme baselines/README.md (about 45 min)")
+
+
+# -- the helpers themselves ------------------------------------------------------------------------------------
+def test_write_section_replaces_only_between_the_markers(tmp_path):
+    start, end = markers("numbers")
+    path = tmp_path / "README.md"
+    path.write_text(f"# Title\n\nbefore\n{start}\nold\n{end}\nafter\n")
+    write_section(path, "numbers", "| a |\n|---|\n| 1.0 |\n")
+    assert path.read_text() == f"# Title\n\nbefore\n{start}\n| a |\n|---|\n| 1.0 |\n{end}\nafter\n"
+    assert table(path, "numbers") == [{"a": "1.0"}]
+    with pytest.raises(ValueError, match="lacks the markers"):
+        write_section(path, "other", "x")
+
+
+def test_every_section_is_in_the_readmes():
+    for path, section in [(README, ch5.README_SECTION), (README, validate_model.README_SECTION),
+                          (BASELINES, energy_study.PER_METRE_SECTION), (BASELINES, energy_study.BREAKDOWN_SECTION),
+                          (BASELINES, energy_study.TARGET_SECTION), (BASELINES, "benchmark")]:
+        assert table(path, section), f"{path.name}: section {section!r} holds no table"
+
+
+@pytest.mark.parametrize("committed, measured, ok", [
+    ("0.47", 0.474999, True), ("0.47", 0.4751, False), ("+0.51", 0.505, True), ("−0.004", -0.0037, True),
+    ("5.9e-14", 2e-14, True), ("5.9e-14", 1e-12, False), ("100", 99.6, True), ("100", 99.4, False),
+])
+def test_agrees_is_the_rounding_of_the_table(committed, measured, ok):
+    assert agrees(committed, measured) is ok
