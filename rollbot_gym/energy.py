@@ -62,31 +62,6 @@ BASE_EFFICIENCY = 0.3  # a typical self-locking lead screw (0.2-0.4)
 MASS_ACTUATORS = 4  # actuators 0-3 drive the masses; any after them, the spring bases
 
 
-@dataclass(frozen=True)
-class StepEnergy:
-    """Energy figures of one control step (J), summed over physics steps and (by :func:`step_energy`)
-    actuators.
-
-    Each field has the leading (batch) shape of the inputs of :func:`step_energy`.
-    """
-
-    work_net: np.ndarray  # signed mechanical work
-    work_positive: np.ndarray  # sum of max(P, 0) dt
-    work_absolute: np.ndarray  # sum of |P| dt
-    joule_loss: np.ndarray  # sum of F^2 / K_m^2 dt
-    electrical: np.ndarray  # sum of max(P + F^2/K_m^2, 0) dt
-
-    def charged(self, model: str) -> np.ndarray:
-        """The energy an energy model charges for this step (see :data:`ENERGY_MODELS`)."""
-        if model == "positive_work":
-            return self.work_positive
-        if model == "absolute_work":
-            return self.work_absolute
-        if model == "electrical":
-            return self.electrical
-        raise ValueError(f"unknown energy model {model!r}; expected one of {ENERGY_MODELS}")
-
-
 def step_power(force: np.ndarray, velocity: np.ndarray) -> np.ndarray:
     """Average power of each physics step, ``F_k (qdot_k + qdot_k+1) / 2``, shape ``(n, nu)``.
 
@@ -94,33 +69,6 @@ def step_power(force: np.ndarray, velocity: np.ndarray) -> np.ndarray:
     ``(n + 1, nu)``, the joint speeds at the start of the first step and the end of each step.
     """
     return force * 0.5 * (velocity[..., :-1, :] + velocity[..., 1:, :])
-
-
-def _actuator_sums(force: np.ndarray, velocity: np.ndarray, motor_constant: float) -> tuple[np.ndarray, ...]:
-    """Per actuator, summed over the physics steps (W): ``P``, ``max(P, 0)``, ``F^2 / K_m^2`` and
-    ``max(P + F^2 / K_m^2, 0)``, each ``(..., nu)``."""
-    power = step_power(force, velocity)
-    joule = force * force * (1.0 / motor_constant**2)
-    return (power.sum(axis=-2), np.maximum(power, 0.0).sum(axis=-2), joule.sum(axis=-2),
-            np.maximum(power + joule, 0.0).sum(axis=-2))
-
-
-def step_energy(
-    force: np.ndarray, velocity: np.ndarray, timestep: float, motor_constant: float = MOTOR_CONSTANT
-) -> StepEnergy:
-    """Energy of one control step from its physics steps' forces and speeds (as :func:`step_power`).
-
-    Inputs may carry leading batch dimensions, ``(..., n, nu)`` and ``(..., n + 1, nu)``.
-    """
-    sums = _actuator_sums(force, velocity, motor_constant)
-    net, positive, joule, electrical = (x.sum(axis=-1) * timestep for x in sums)
-    return StepEnergy(
-        work_net=net,
-        work_positive=positive,
-        work_absolute=2.0 * positive - net,  # |P| = 2 max(P, 0) - P
-        joule_loss=joule,
-        electrical=electrical,
-    )
 
 
 def self_locking_energy(work_positive: np.ndarray, work_net: np.ndarray, efficiency: float) -> np.ndarray:

@@ -4,12 +4,13 @@ import ast
 import inspect
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 
 from rollbot_gym import core as core_module
 from rollbot_gym.config import DEFAULTS, EnvConfig
-from rollbot_gym.core import STEP_FIELDS, RobotCore
+from rollbot_gym.core import STEP_FIELDS, RobotCore, instability
 from rollbot_gym.envs import RollbotEnv
 from rollbot_gym.envs.vector import RollbotVectorEnv
 
@@ -97,3 +98,62 @@ def test_divergence_flags_each_bound_per_robot():
     messages = [core.divergence(qpos[i], qvel[i], 1.0) for i in range(4)]
     assert messages[0] == ""
     assert "angular speed" in messages[1] and "spoke speed" in messages[2] and "floor" in messages[3]
+
+
+def test_instability_names_only_the_warnings_that_rose():
+    counts = np.zeros(len(mujoco.mjtWarning.__members__))
+    assert instability(counts, 1.0) == ""
+    counts[mujoco.mjtWarning.mjWARN_BADQACC] = 1
+    message = instability(counts, 2.5)
+    assert "mjWARN_BADQACC" in message and "mjWARN_BADQVEL" not in message and "t=2.500 s" in message
+
+
+def test_checked_actions_refuse_any_non_finite_element_and_clip():
+    core = RobotCore(EnvConfig.from_kwargs())
+    with pytest.raises(ValueError, match="finite"):
+        core.checked_actions([0.0, 0.0, np.nan, 0.0], (4,))
+    with pytest.raises(ValueError, match="shape"):
+        core.checked_actions([0.0, 0.0, 0.0], (4,))
+    np.testing.assert_array_equal(core.checked_actions([2.0, -3.0, 0.5, 0.0], (4,)), [1.0, -1.0, 0.5, 0.0])
+
+
+def test_success_counts_control_steps_in_seconds():
+    core = RobotCore(EnvConfig.from_kwargs(frame_skip=5))  # 10 ms control step
+    steps = np.array([99, 100, 100])
+    error, speed = np.array([0.0, 0.0, 0.02]), np.zeros(3)
+    # From the success time (1 s = 100 steps) on, within the line task's 1 cm.
+    assert core.succeeded(steps, error, speed, np.full(3, 1.0)).tolist() == [False, True, False]
+
+
+def test_randomisation_spans_each_range_around_the_configured_values():
+    core = RobotCore(EnvConfig.from_kwargs(robot="spring", randomize=True, spring_stiffness=60.0))
+    rng = np.random.default_rng(0)
+    draws = [core.randomized_fields(rng) for _ in range(400)]
+    layout, shell = core.layout, core.model.geom("shell").id
+    nominal_mass = core.model.body_mass
+    scales = {
+        "mass": np.array([d["body_mass"][layout.mass_bodies] / nominal_mass[layout.mass_bodies] for d in draws]),
+        "shell_mass": np.array([d["body_mass"][layout.shell_body] / nominal_mass[layout.shell_body] for d in draws]),
+        "spring_stiffness": np.array([d["tendon_stiffness"] / 60.0 for d in draws]),
+        "friction": np.array([d["geom_friction"][shell, 0] / core.model.geom_friction[shell, 0] for d in draws]),
+    }
+    # The documented ranges (the env docstring's and the README's), not the constants themselves.
+    expected = {"mass": (0.9, 1.1), "shell_mass": (0.9, 1.1), "spring_stiffness": (0.8, 1.2),
+                "friction": (0.25 / 0.3, 0.6 / 0.3)}
+    for name, scale in scales.items():
+        low, high = expected[name]
+        margin = 0.2 * (high - low)  # 400 uniform draws come this close to each end
+        assert low <= scale.min() < low + margin and high - margin < scale.max() <= high, name
+
+
+def test_a_non_finite_state_is_named_as_such():
+    core = RobotCore(EnvConfig.from_kwargs())
+    env = RollbotEnv()
+    env.reset(seed=0)
+    qpos, qvel = env.data.qpos.copy(), env.data.qvel.copy()
+    qpos[core.layout.mass_qpos[1]] = np.inf  # a spoke position: not one of the bounded quantities
+    assert "non-finite" in core.divergence(qpos, qvel, 0.0)
+    qpos[core.layout.mass_qpos[1]] = env.data.qpos[core.layout.mass_qpos[1]]
+    qvel[core.layout.shell_linear_velocity.start] = np.nan  # the centre's velocity: not bounded either
+    assert "non-finite" in core.divergence(qpos, qvel, 0.0)
+    assert core.divergence(env.data.qpos, env.data.qvel, 0.0) == ""

@@ -4,7 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from rollbot_gym.energy import step_energy
+from rollbot_gym.energy import EnergyMeter
 from rollbot_gym.envs import RollbotEnv
 from rollbot_gym.robots import ROBOTS
 from rollbot_gym.tasks import LineTask
@@ -73,17 +73,23 @@ def test_energy_measures_are_consistent():
     assert info["energy"] == info["work_positive"]
 
 
-def test_step_energy_integrates_every_physics_step():
-    force = np.array([[2.0, -1.0], [4.0, 3.0]])  # N, two physics steps, two actuators
+def test_the_energy_models_integrate_every_physics_step():
+    force = np.array([[2.0, -1.0], [4.0, 3.0]])  # N, two physics steps, two (mass) actuators
     velocity = np.array([[0.0, 1.0], [1.0, 1.0], [3.0, -1.0]])  # m/s at the step boundaries
-    e = step_energy(force, velocity, timestep=0.5, motor_constant=2.0)
-    # mean powers: step 1: (2*0.5, -1*1) = (1, -1); step 2: (4*2, 3*0) = (8, 0)
-    assert e.work_net == pytest.approx((1 - 1 + 8 + 0) * 0.5)
-    assert e.work_positive == pytest.approx((1 + 8) * 0.5)
-    assert e.work_absolute == pytest.approx((1 + 1 + 8) * 0.5)
+    # mean powers: step 1: (2*0.5, -1*1) = (1, -1); step 2: (4*2, 3*0) = (8, 0); copper F^2/4
     joule = np.array([[1.0, 0.25], [4.0, 2.25]])
-    assert e.joule_loss == pytest.approx(joule.sum() * 0.5)
-    assert e.electrical == pytest.approx((2 + 0 + 12 + 2.25) * 0.5)
+    expected = {"positive_work": (1 + 8) * 0.5, "absolute_work": (1 + 1 + 8) * 0.5,
+                "electrical": (2 + 0 + 12 + 2.25) * 0.5}
+    for model, charged in expected.items():
+        e = EnergyMeter(model, motor_constant=2.0)(force, velocity, 0.5)
+        assert e.work_net == pytest.approx((1 - 1 + 8 + 0) * 0.5)
+        assert e.work_positive == pytest.approx((1 + 8) * 0.5)
+        assert e.joule_loss == pytest.approx(joule.sum() * 0.5)
+        assert e.masses == pytest.approx(charged) and e.bases == 0.0 and e.total == e.masses, model
+    # A batch of control steps gives each step's numbers.
+    batch = EnergyMeter("electrical", motor_constant=2.0)(np.stack([force, -force]), np.stack([velocity] * 2), 0.5)
+    assert batch.masses[0] == pytest.approx(expected["electrical"])
+    assert batch.work_net[1] == pytest.approx(-(1 - 1 + 8 + 0) * 0.5)
 
 
 @pytest.mark.parametrize("robot", ROBOTS)
