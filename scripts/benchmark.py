@@ -131,6 +131,10 @@ def unique_labels(specs: list[str]) -> dict[str, str]:
     return {spec: label if names.count(label) == 1 else spec for spec, label in short.items()}
 
 
+# Arguments that change what a render looks like, never an episode: left out of the env column.
+RENDER_ARGUMENTS = frozenset({"render_mode", "width", "height", "camera_name", "render_reference"})
+
+
 def score(specs: list[str], robots: list[str], tasks: list[str], seeds: list[int], env_kwargs: dict[str, Any],
           videos: int = 0, video_dir: Path = Path("videos")) -> tuple[list[Result], list[Skipped]]:
     """Every policy on every robot and task, one episode per seed; videos of the first ``videos`` in ``video_dir``."""
@@ -139,7 +143,7 @@ def score(specs: list[str], robots: list[str], tasks: list[str], seeds: list[int
     for robot in robots:
         for task in tasks:
             env = gym.make(ENV_IDS[robot], task=task, **env_kwargs)
-            setting = ", ".join(f"{k}={v}" for k, v in sorted(env_kwargs.items()))
+            setting = ", ".join(f"{k}={v}" for k, v in sorted(env_kwargs.items()) if k not in RENDER_ARGUMENTS)
             _score_on(env, [(labels[spec], spec) for spec in specs], seeds, setting, results, skipped, videos,
                       video_dir)
             env.close()
@@ -201,7 +205,8 @@ def setting_label(sidecar: dict[str, Any], overrides: dict[str, Any] | None = No
     """What an agent's env is beyond its robot and task: the id's version and the other kwargs,
     the sidecar's and the command line's ``overrides`` over them."""
     version = sidecar["env_id"].rpartition("-")[2]
-    extra = {k: v for k, v in {**sidecar["env_kwargs"], **(overrides or {})}.items() if k != "task"}
+    extra = {k: v for k, v in {**sidecar["env_kwargs"], **(overrides or {})}.items()
+             if k != "task" and k not in RENDER_ARGUMENTS}
     return ", ".join([version] + [f"{k}={v}" for k, v in sorted(extra.items())])
 
 

@@ -339,7 +339,9 @@ def test_benchmark_video_records_the_first_episodes_of_each_row(gl):
                    "--env-kwargs", "max_episode_steps=10", "width=96", "height=64"], gl)
     assert result.returncode == 0, result.stderr[-3000:]
     videos = sorted(p.name for p in (out / "videos").iterdir())
-    assert videos == ["controller_nominal_goal_seed0.mp4", "random_nominal_goal_seed0.mp4"]
+    # The env's settings beyond its robot and task name the files, as they fill the table's env column.
+    assert videos == ["controller_nominal_goal_max_episode_steps=10_seed0.mp4",
+                      "random_nominal_goal_max_episode_steps=10_seed0.mp4"]
     assert iio.imread(out / "videos" / videos[0], plugin="FFMPEG", index=None).shape == (11, 64, 96, 3)
 
 

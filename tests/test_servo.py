@@ -1,0 +1,46 @@
+"""The servo's action map and gains as documented, and the residual wrapper's contract."""
+
+import numpy as np
+import pytest
+
+from rollbot_gym.envs import RollbotEnv
+from rollbot_gym.servo import MIN_SPRING_LENGTH
+from rollbot_gym.wrappers import ResidualOnController
+
+
+def test_the_action_map_is_the_documented_one():
+    """The env docstring's table: masses 0.04 / 0.14 / 0.24 m, VSS bases 0.02 / 0.07 / 0.12 m at a = -1 / 0 / 1."""
+    servo = RollbotEnv(robot="vss").servo
+    np.testing.assert_allclose(servo.setpoint_low, [0.04] * 4 + [0.02] * 4, atol=1e-12)
+    np.testing.assert_allclose(servo.home, [0.14] * 4 + [0.07] * 4, atol=1e-12)
+    np.testing.assert_allclose(servo.setpoint_high, [0.24] * 4 + [0.12] * 4, atol=1e-12)
+    np.testing.assert_allclose(servo.kp, [1000.0] * 4 + [500.0] * 4)
+    np.testing.assert_allclose(servo.kv, [63.0] * 4 + [10.0] * 4)
+
+
+def test_action_of_inverts_setpoints_and_keeps_the_spring_length():
+    servo = RollbotEnv(robot="vss").servo
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (50, 8))
+    actions[:, 4:] = np.minimum(actions[:, 4:], actions[:, :4])  # bases below their masses
+    setpoints = servo.setpoints(actions)
+    assert np.all(setpoints[:, 4:] <= setpoints[:, :4] - MIN_SPRING_LENGTH + 1e-12)
+    kept = setpoints[:, 4:] < setpoints[:, :4] - MIN_SPRING_LENGTH - 1e-9  # not moved by the spring-length rule
+    np.testing.assert_allclose(servo.action_of(setpoints)[:, :4], actions[:, :4], atol=1e-12)
+    np.testing.assert_allclose(servo.action_of(setpoints)[:, 4:][kept], actions[:, 4:][kept], atol=1e-12)
+    np.testing.assert_array_equal(servo.action_of(servo.home + 10.0), np.ones(8))
+
+
+def test_the_residual_wrapper_checks_its_inputs():
+    env = RollbotEnv()
+    wrapper = ResidualOnController(env)
+    np.testing.assert_array_equal(wrapper.scale, [0.1] * 4)  # the documented default reach
+    with pytest.raises(RuntimeError, match="reset"):
+        wrapper.step(np.zeros(4))
+    wrapper.reset(seed=0)
+    for bad in (np.array([0.0, np.nan, 0.0, 0.0]), np.zeros(3)):
+        with pytest.raises(ValueError, match="finite array of shape"):
+            wrapper.step(bad)
+    for kwargs in ({"mass_scale": -0.1}, {"mass_scale": np.inf}, {"base_scale": np.nan}):
+        with pytest.raises(ValueError, match="finite number >= 0"):
+            ResidualOnController(env, **kwargs)
