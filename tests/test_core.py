@@ -157,3 +157,15 @@ def test_a_non_finite_state_is_named_as_such():
     qvel[core.layout.shell_linear_velocity.start] = np.nan  # the centre's velocity: not bounded either
     assert "non-finite" in core.divergence(qpos, qvel, 0.0)
     assert core.divergence(env.data.qpos, env.data.qvel, 0.0) == ""
+
+
+def test_time_remaining_falls_linearly_to_zero_at_the_horizon():
+    env = RollbotEnv(frame_skip=5)
+    obs, _ = env.reset(seed=1, options={"duration": 0.5})
+    block = env.observation_structure["time_remaining"]
+    horizon = env.task.horizon_steps
+    assert obs[block][0] == 1.0
+    for k in range(1, horizon + 1):
+        obs, _, _, truncated, _ = env.step(np.zeros(4))
+        assert obs[block][0] == pytest.approx(1.0 - k / horizon, abs=1e-12)
+    assert truncated and obs[block][0] == 0.0

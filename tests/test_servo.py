@@ -29,6 +29,7 @@ def test_action_of_inverts_setpoints_and_keeps_the_spring_length():
     np.testing.assert_allclose(servo.action_of(setpoints)[:, :4], actions[:, :4], atol=1e-12)
     np.testing.assert_allclose(servo.action_of(setpoints)[:, 4:][kept], actions[:, 4:][kept], atol=1e-12)
     np.testing.assert_array_equal(servo.action_of(servo.home + 10.0), np.ones(8))
+    np.testing.assert_array_equal(servo.action_of(servo.home - 10.0), -np.ones(8))
 
 
 def test_the_residual_wrapper_checks_its_inputs():
@@ -44,3 +45,16 @@ def test_the_residual_wrapper_checks_its_inputs():
     for kwargs in ({"mass_scale": -0.1}, {"mass_scale": np.inf}, {"base_scale": np.nan}):
         with pytest.raises(ValueError, match="finite number >= 0"):
             ResidualOnController(env, **kwargs)
+
+
+def test_the_residual_adds_its_scaled_action_to_the_controllers():
+    env = RollbotEnv(robot="vss", spring_stiffness=200.0)
+    wrapper = ResidualOnController(env, mass_scale=0.1, base_scale=0.5)
+    obs, _ = wrapper.reset(seed=0)
+    base = wrapper.controller.act(obs)
+    residual = np.array([0.5, -0.5, 0.0, 20.0, -0.2, 0.2, 0.0, -20.0])
+    expected = np.clip(base + np.array([0.1] * 4 + [0.5] * 4) * residual, -1.0, 1.0)
+    np.testing.assert_allclose(wrapper.combine(obs, residual), expected, atol=1e-7)
+    assert wrapper.combine(obs, residual)[3] == 1.0 and wrapper.combine(obs, residual)[7] == -1.0
+    np.testing.assert_array_equal(ResidualOnController(env, mass_scale=0.0).combine(obs, np.ones(8))[:4],
+                                  base[:4].astype(np.float32))  # zero reach: the controller alone

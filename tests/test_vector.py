@@ -145,3 +145,30 @@ def test_partial_reset_leaves_the_other_robots_alone():
     venv.reset(options={"reset_mask": np.array([True, False, False])})
     np.testing.assert_array_equal(venv.qpos[1:], before[1:])
     assert not np.array_equal(venv.qpos[0], before[0])
+
+
+def test_spaces_and_a_batch_of_one():
+    venv = RollbotVectorEnv(1, robot="vss")
+    assert venv.single_action_space == gym.spaces.Box(-1.0, 1.0, (8,), np.float32)
+    assert venv.action_space.shape == (1, 8) and venv.observation_space.shape == (1, 41)
+    obs, _ = venv.reset(seed=0)
+    assert obs.shape == (1, 41)
+
+
+def test_same_step_autoreset_resets_only_the_robot_that_ended():
+    venv = RollbotVectorEnv(2, robot="nominal", autoreset_mode=AutoresetMode.SAME_STEP)
+    venv.reset(seed=0, options={"robot_options": [{"duration": 0.1}, {"duration": 5.0}]})
+    steps = venv.tasks[0].horizon_steps
+    for _ in range(steps):
+        obs, _, _, truncated, info = venv.step(np.zeros((2, 4)))
+    assert truncated.tolist() == [True, False]
+    assert info["_final_obs"].tolist() == [True, False] and info["final_obs"][1] is None
+    remaining = venv.observation_structure["time_remaining"]
+    assert obs[0][remaining][0] == 1.0 and obs[1][remaining][0] < 1.0  # robot 0 starts anew, robot 1 goes on
+
+
+def test_robot_options_must_be_one_per_robot():
+    venv = RollbotVectorEnv(2, robot="nominal")
+    for bad in ([{"duration": 1.0}], [{}, {}, {}], {"duration": 1.0}, "duration"):
+        with pytest.raises(ValueError, match="robot_options must be a sequence of 2"):
+            venv.reset(seed=0, options={"robot_options": bad})
