@@ -97,7 +97,10 @@ def test_divergence_flags_each_bound_per_robot():
     assert core.diverged(qpos, qvel).tolist() == [False, True, True, True]
     messages = [core.divergence(qpos[i], qvel[i], 1.0) for i in range(4)]
     assert messages[0] == ""
-    assert "angular speed" in messages[1] and "spoke speed" in messages[2] and "floor" in messages[3]
+    assert "angular speed 56.57 rad/s" in messages[1] and "spoke speed 25 m/s" in messages[2]
+    assert "2 R above the floor" in messages[3]
+    qvel[1, core.layout.shell_angular_velocity] = [30.0, 0.0, 0.0]  # fast, but under the 50 rad/s bound
+    assert not core.diverged(qpos, qvel)[1] and core.divergence(qpos[1], qvel[1], 1.0) == ""
 
 
 def test_instability_names_only_the_warnings_that_rose():
@@ -169,3 +172,55 @@ def test_time_remaining_falls_linearly_to_zero_at_the_horizon():
         obs, _, _, truncated, _ = env.step(np.zeros(4))
         assert obs[block][0] == pytest.approx(1.0 - k / horizon, abs=1e-12)
     assert truncated and obs[block][0] == 0.0
+
+
+def test_consecutive_addresses_give_a_slice_and_others_refuse():
+    assert core_module.consecutive(np.array([3, 4, 5])) == slice(3, 6)
+    with pytest.raises(ValueError, match="consecutive"):
+        core_module.consecutive(np.array([3, 5, 6]))
+
+
+def test_the_initial_state_is_a_unit_quaternion_and_bounded_noise_around_home():
+    core = RobotCore(EnvConfig.from_kwargs(robot="vss", reset_noise_scale=0.004))
+    rng = np.random.default_rng(5)
+    home = core.model.key("home").qpos.copy()
+    noise = []
+    for _ in range(50):
+        qpos = home.copy()
+        core.draw_initial_state(rng, qpos)
+        assert np.linalg.norm(qpos[core.layout.shell_quat]) == pytest.approx(1.0, abs=1e-12)
+        noise.append(qpos[core.layout.spoke_qpos] - home[core.layout.spoke_qpos])
+    noise = np.array(noise)
+    assert np.abs(noise).max() <= 0.004 and noise.min() < -0.003 and noise.max() > 0.003
+
+
+def test_step_numbers_follow_their_definitions():
+    """Tracking error from reference row 0, velocity error from row 1, speed of the centre; the
+    springs' energy zero without springs, and k x^2 / 2 summed over the spokes with them."""
+    env = RollbotVectorEnv(2, robot="spring", spring_stiffness=80.0)
+    env.reset(seed=2)
+    for _ in range(30):
+        env.step(np.full((2, 4), 0.3))
+    core, qpos, qvel = env.core, env.qpos.copy(), env.qvel.copy()
+    rows = env._reference_rows(np.arange(2))
+    force, velocity = np.zeros((2, core.frame_skip, 4)), np.zeros((2, core.frame_skip + 1, 4))
+    fields, speed = core.evaluate(qpos, qvel, rows, force, velocity, 80.0)
+    row = dict(zip(STEP_FIELDS, fields))
+    np.testing.assert_allclose(row["tracking_error"], np.linalg.norm(qpos[:, 0:2] - rows[:, 0], axis=1), rtol=1e-12)
+    np.testing.assert_allclose(row["reward_velocity"], -1.0 * np.linalg.norm(rows[:, 1] - qvel[:, 0:2], axis=1),
+                               rtol=1e-12)
+    np.testing.assert_allclose(speed, np.linalg.norm(qvel[:, 0:2], axis=1), rtol=1e-12)
+    params = core.params
+    extension = qpos[:, core.layout.mass_qpos] - params.spring_base_home - params.spring_free_length
+    np.testing.assert_allclose(row["spring_energy"], 0.5 * 80.0 * (extension**2).sum(axis=1), rtol=1e-9)
+    assert row["spring_energy"].min() > 0
+    nominal = RobotCore(EnvConfig.from_kwargs())
+    np.testing.assert_array_equal(nominal.spring_energy(qpos[:, :nominal.model.nq], 0.0), [0.0, 0.0])
+
+
+def test_randomised_inertia_scales_with_its_bodys_mass():
+    core = RobotCore(EnvConfig.from_kwargs(randomize=True))
+    fields = core.randomized_fields(np.random.default_rng(3))
+    scale = fields["body_mass"][1:] / core.model.body_mass[1:]
+    np.testing.assert_allclose(fields["body_inertia"][1:], core.model.body_inertia[1:] * scale[:, None], rtol=1e-12)
+    assert not np.allclose(scale, 1.0)
