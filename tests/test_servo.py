@@ -58,3 +58,31 @@ def test_the_residual_adds_its_scaled_action_to_the_controllers():
     assert wrapper.combine(obs, residual)[3] == 1.0 and wrapper.combine(obs, residual)[7] == -1.0
     np.testing.assert_array_equal(ResidualOnController(env, mass_scale=0.0).combine(obs, np.ones(8))[:4],
                                   base[:4].astype(np.float32))  # zero reach: the controller alone
+
+
+def test_a_base_setpoint_stays_two_centimetres_below_its_mass():
+    servo = RollbotEnv(robot="vss").servo
+    setpoint = servo.setpoints(np.array([-1.0] * 4 + [1.0] * 4))  # masses low, bases high
+    np.testing.assert_allclose(setpoint[:4], 0.04, atol=1e-12)
+    np.testing.assert_allclose(setpoint[4:], 0.02, atol=1e-12)  # 0.04 - 0.02 m, not the asked 0.12
+
+
+@pytest.mark.parametrize("robot, stiffness", [("nominal", None), ("spring", 150.0), ("vss", 300.0)])
+def test_the_feed_forward_holds_every_point_still_on_its_spoke(robot, stiffness):
+    """With the setpoints where the points are, only F_model acts (eqs. 3.19/3.21/3.22): it must
+    cancel gravity, the springs and the shell's motion along each spoke, so MuJoCo's spoke
+    accelerations vanish, in any orientation and while the shell rolls."""
+    import mujoco
+
+    env = RollbotEnv(robot=robot, **({} if stiffness is None else {"spring_stiffness": stiffness}))
+    env.reset(seed=3)
+    core, data = env.core, env.data
+    data.qvel[env.layout.shell_angular_velocity] = [0.4, -0.3, 0.2]  # rolling and spinning
+    q = data.qpos[env.layout.spoke_qpos].copy()
+    # F_model reads the shell's acceleration, which depends on the forces: iterate to the fixed point.
+    for _ in range(20):
+        mujoco.mj_forward(env.model, data)
+        _, ctrl = core.commands(core.servo.action_of(q)[None], data.qpos[None], data.qvel[None], data.qacc[None])
+        data.ctrl[core.actuators] = ctrl[0] - core.servo.setpoints(core.servo.action_of(q)[None])[0] + q
+    mujoco.mj_forward(env.model, data)
+    assert np.abs(data.qacc[env.layout.spoke_qvel]).max() < 1e-6
