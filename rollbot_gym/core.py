@@ -60,6 +60,10 @@ INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWA
 STEP_FIELDS = ("tracking_error", "work_net", "work_positive", "joule_loss", "energy", "energy_masses",
                "energy_bases", "spring_energy", *REWARD_TERMS)
 
+# What a step whose simulation diverged reports: no energy charged, no reward, and no tracking
+# error or spring energy (the state they would be read from is not valid).
+FAILED_STEP_FIELDS = dict.fromkeys(STEP_FIELDS, 0.0) | {"tracking_error": float("nan"), "spring_energy": float("nan")}
+
 # Attributes of a RobotCore that both envs expose under the same names (and the SB3 adapter answers).
 SHARED_ATTRIBUTES = (
     "config", "robot", "energy_model", "weights", "energy_weight", "tracking_weight", "distance_weight",
@@ -209,6 +213,12 @@ class RobotCore:
         qpos[joints] += rng.uniform(-noise, noise, len(joints))
 
     # -- the step's numbers -----------------------------------------------------------------------------
+    def tracking_error(self, qpos: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """The centre's distance from its reference point (m, row 0 of ``rows``), ``(n,)``: what
+        :meth:`evaluate` reports as ``tracking_error``, for a state with no step behind it (a reset)."""
+        offset = qpos[:, 0:2] - rows[:, 0]
+        return np.sqrt((offset * offset).sum(axis=1))
+
     def spring_energy(self, qpos: np.ndarray, stiffness: float | np.ndarray) -> np.ndarray:
         """Energy stored in the four springs (eq. 3.19's potential), ``(n,)`` for ``qpos`` ``(n, nq)``;
         ``stiffness`` the springs' actual stiffness, scalar or ``(n,)`` (zero on the nominal robot)."""

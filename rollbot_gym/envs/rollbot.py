@@ -15,13 +15,13 @@ from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from rollbot_gym.config import DEFAULTS, RENDER_MODES, EnvConfig
-from rollbot_gym.core import INSTABILITY_WARNINGS, SHARED_ATTRIBUTES, STEP_FIELDS, RobotCore, consecutive, instability
+from rollbot_gym.core import (FAILED_STEP_FIELDS, INSTABILITY_WARNINGS, SHARED_ATTRIBUTES, STEP_FIELDS, RobotCore,
+                              consecutive, instability)
 from rollbot_gym.markers import SceneMarkers
 from rollbot_gym.observation import reference_rows
 from rollbot_gym.robots import asset_path
 
 _D = DEFAULTS
-_FAILED_FIELDS = dict.fromkeys(STEP_FIELDS, 0.0) | {"tracking_error": float("nan"), "spring_energy": float("nan")}
 
 
 class RollbotEnv(MujocoEnv, utils.EzPickle):
@@ -300,9 +300,8 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         obs = self._get_obs(rows)
         self._last_obs = obs
         self._step_refusal = ""
-        offset = data.qpos[0:2] - rows[0, 0]
         info = {
-            "tracking_error": float(np.sqrt(offset @ offset)),
+            "tracking_error": float(core.tracking_error(self._qpos, rows)[0]),
             "actuator_force": self._force_view.copy(),
             "spring_energy": float(core.spring_energy(self._qpos, self._stiffness())[0]),
             "episode_energy": 0.0,
@@ -326,7 +325,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._physics_error = error = self._check_physics()
 
         if error:
-            info, success, obs = dict(_FAILED_FIELDS), False, self._last_obs.copy()
+            info, success, obs = dict(FAILED_STEP_FIELDS), False, self._last_obs.copy()
         else:
             rows = self._rows()
             fields, speed = core.evaluate(self._qpos, self._qvel, rows, self.substep_force, self.substep_velocity,

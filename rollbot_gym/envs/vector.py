@@ -31,7 +31,7 @@ from mujoco import batch as mjbatch
 
 from rollbot_gym.checks import integer
 from rollbot_gym.config import EnvConfig
-from rollbot_gym.core import RANDOMIZED_FIELDS, STEP_FIELDS, RobotCore, instability
+from rollbot_gym.core import FAILED_STEP_FIELDS, RANDOMIZED_FIELDS, STEP_FIELDS, RobotCore, instability
 from rollbot_gym.observation import reference_rows
 from rollbot_gym.rewards import REWARD_TERMS
 
@@ -287,9 +287,8 @@ class RollbotVectorEnv(VectorEnv):
         info["actuator_force"][ids] = force[:, -1]
         if any_failed:
             force, velocity = force[~failed], velocity[~failed]
-            lost = robots[failed]
-            info["tracking_error"][lost] = np.nan
-            info["spring_energy"][lost] = np.nan
+            for name, value in FAILED_STEP_FIELDS.items():
+                info[name][robots[failed]] = value
         rows = self._reference_rows(good)
         fields, speed = core.evaluate(self.qpos[good], self.qvel[good], rows, force, velocity, self._stiffness(good))
         for name, value in zip(STEP_FIELDS, fields):
@@ -353,8 +352,7 @@ class RollbotVectorEnv(VectorEnv):
             "is_success": np.zeros(n, dtype=bool),
             "physics_error": np.full(n, "", dtype=object),
         }
-        offset = self.qpos[ids, 0:2] - self._reference_rows(ids)[:, 0]
-        info["tracking_error"][ids] = np.sqrt((offset * offset).sum(axis=1))
+        info["tracking_error"][ids] = self.core.tracking_error(self.qpos[ids], self._reference_rows(ids))
         info["actuator_force"][ids] = self.batch.bind("actuator_force")[ids, self._actuators]
         info["spring_energy"][ids] = self.core.spring_energy(self.qpos[ids], self._stiffness(ids))
         info.update({f"_{k}": mask.copy() for k in list(info)})
