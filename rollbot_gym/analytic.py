@@ -21,6 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import mujoco
+import numba
 import numpy as np
 
 from rollbot_gym.params import RobotParams
@@ -294,6 +295,19 @@ def quat_to_rotation(quat: np.ndarray) -> np.ndarray:
     lead = quat.shape[:-1]
     products = (quat[..., :, None] * quat[..., None, :]).reshape(lead + (16,))
     return (products @ _ROTATION_FORM_T).reshape(lead + (3, 3))
+
+
+@numba.njit(cache=True)
+def rotation_into(quat: np.ndarray, out: np.ndarray) -> None:
+    """:func:`quat_to_rotation` of one quaternion ``(4,)`` into ``out`` ``(3, 3)``, for compiled code."""
+    w, x, y, z = quat[0], quat[1], quat[2], quat[3]
+    diagonal = w * w - x * x - y * y - z * z
+    out[0, 0] = diagonal + 2.0 * x * x
+    out[1, 1] = diagonal + 2.0 * y * y
+    out[2, 2] = diagonal + 2.0 * z * z
+    out[0, 1], out[1, 0] = 2.0 * (x * y - w * z), 2.0 * (x * y + w * z)
+    out[0, 2], out[2, 0] = 2.0 * (x * z + w * y), 2.0 * (x * z - w * y)
+    out[1, 2], out[2, 1] = 2.0 * (y * z - w * x), 2.0 * (y * z + w * x)
 
 
 def _quat_rate(quat: np.ndarray, omega_world: np.ndarray) -> np.ndarray:

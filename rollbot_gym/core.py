@@ -21,6 +21,14 @@ success                               :meth:`RobotCore.succeeded` (:mod:`rollbot
 observation                           :meth:`RobotCore.observe` (:mod:`rollbot_gym.observation`)
 ====================================  =================================================================
 
+The arithmetic of a step runs compiled (numba, ``cache=True``: compiled once per machine, then
+loaded): the servo's (:func:`rollbot_gym.servo._commands`), the energy's
+(:func:`rollbot_gym.energy._charge`), the observation's (:func:`rollbot_gym.observation._observe`)
+and the divergence, tracking, spring-energy and reward numbers here. A robot's step has a few dozen
+numbers, where numpy's cost per call, not the arithmetic, would set the speed (README, "Speed").
+Each compiled piece loops over the batch, so N robots in one batch and N batches of one compute
+the same operations in the same order.
+
 What stays in the envs is what a loop owns: the ``MjData`` (or the batch), the step counters, each
 episode's task and reference table, autoreset and Gymnasium's API.
 """
@@ -30,13 +38,14 @@ from __future__ import annotations
 from typing import Any
 
 import mujoco
+import numba
 import numpy as np
 
 from rollbot_gym import analytic
 from rollbot_gym.config import EnvConfig
 from rollbot_gym.energy import EnergyMeter
 from rollbot_gym.observation import Observer
-from rollbot_gym.rewards import REWARD_TERMS, reward_terms
+from rollbot_gym.rewards import REWARD_TERMS, term_values
 from rollbot_gym.robots import RobotLayout, build_model, robot_params
 from rollbot_gym.servo import SetpointServo
 from rollbot_gym.tasks import Task, make_task, succeeded
@@ -122,6 +131,18 @@ class RobotCore:
         radius = self.params.shell_radius
         self._height_range = (HEIGHT_RANGE[0] * radius, HEIGHT_RANGE[1] * radius)
         self._spin = consecutive(np.arange(layout.shell_angular_velocity.start, layout.shell_angular_velocity.stop))
+        # What the compiled pieces read (see _diverged, _step_numbers).
+        self._spin_start = self._spin.start
+        self._spoke_dofs = np.ascontiguousarray(layout.spoke_qvel, dtype=np.int64)
+        self._bounds = np.array([MAX_ANGULAR_SPEED**2, MAX_SPOKE_SPEED, *self._height_range])
+        params = self.params
+        bases = layout.base_qpos if layout.base_qpos.size else np.full(4, -1)  # -1: the base is fixed
+        self._springs = np.concatenate([layout.mass_qpos, bases]).astype(np.int64) if params.has_springs \
+            else np.zeros(0, dtype=np.int64)
+        self._spring_constants = np.array([params.spring_base_home, params.spring_free_length])
+        weights = config.weights
+        self._reward = np.array([self.task_type.tracking_scale, weights.tracking, weights.distance,
+                                 weights.velocity, weights.energy])
 
     # -- the configuration, under the envs' attribute names ----------------------------------------
     robot = property(lambda self: self.config.robot)
@@ -148,27 +169,22 @@ class RobotCore:
         actions = np.asarray(actions, dtype=np.float64)
         if actions.shape != shape:
             raise ValueError(f"{name} must have shape {shape}, got {actions.shape}")
-        if not np.isfinite(actions).all():
+        clipped, finite = _clipped(actions.reshape(-1))
+        if not finite:
             raise ValueError(f"{name} must be finite, got {actions} (NaN or inf)")
-        return actions.clip(-1.0, 1.0)
+        return clipped.reshape(shape)
 
     def commands(self, actions: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray):
         """``(setpoints, ctrl)`` of checked ``actions`` ``(n, nu)`` in states ``(n, ...)``: the
         servo's setpoints (m) and its commands with feed-forward (eq. 5.1)."""
-        setpoints = self.servo.setpoints(actions)
-        return setpoints, self.servo.ctrl(setpoints, qpos, qvel, qacc)
+        return self.servo.commands(actions, qpos, qvel, qacc)
 
     # -- divergence ----------------------------------------------------------------------------------------
     def diverged(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         """``(n,)`` bools: the shell spins faster than :data:`MAX_ANGULAR_SPEED`, a spoke moves faster
         than :data:`MAX_SPOKE_SPEED`, or the centre left :data:`HEIGHT_RANGE`. Written so that a NaN
         fails; non-finite states are also MuJoCo's :data:`INSTABILITY_WARNINGS`, checked before this."""
-        spin = qvel[:, self._spin]
-        height = qpos[:, 2]
-        low, high = self._height_range
-        fine = ((spin * spin).sum(axis=1) < MAX_ANGULAR_SPEED**2) & (
-            np.abs(qvel[:, self.spoke_dofs]).max(axis=1) < MAX_SPOKE_SPEED) & (height > low) & (height < high)
-        return ~fine
+        return _diverged(qpos, qvel, self._spin_start, self._spoke_dofs, self._bounds)
 
     def divergence(self, qpos: np.ndarray, qvel: np.ndarray, time: float) -> str:
         """What is wrong with one robot's state ``(nq,)``, ``(nv,)`` (see :meth:`diverged`), or ``""``."""
@@ -241,16 +257,11 @@ class RobotCore:
         the springs' energy, and the reward terms (:func:`~rollbot_gym.rewards.reward_terms`);
         ``speed`` is the centre's planar speed (m/s), for :meth:`succeeded`.
         """
-        energy = self.energy_meter(force, velocity, self.timestep)
-        planar_velocity = qvel[:, 0:2]
-        # (np.array rather than np.stack: the same arrays, at a fraction of the call's cost.)
-        offsets = np.array([qpos[:, 0:2] - rows[:, 0], rows[:, 1] - planar_velocity, planar_velocity])
-        error, velocity_error, speed = np.sqrt((offsets * offsets).sum(axis=2))
-        charged = energy.total
-        terms = reward_terms(error, velocity_error, charged, self.task_type.tracking_scale, self.weights)
-        fields = np.array([error, energy.work_net, energy.work_positive, energy.joule_loss, charged, energy.masses,
-                           energy.bases, self.spring_energy(qpos, stiffness), *terms.values()])
-        return fields, speed
+        energy = self.energy_meter.rows(force, velocity, self.timestep)
+        stiffness = np.asarray(stiffness, dtype=float).reshape(-1)
+        if len(stiffness) not in (1, len(qpos)):
+            raise ValueError(f"stiffness must be a number or one per robot ({len(qpos)}), got {len(stiffness)}")
+        return _step_numbers(qpos, qvel, rows, energy, stiffness, self._springs, self._spring_constants, self._reward)
 
     def succeeded(self, steps: np.ndarray, error: np.ndarray, speed: np.ndarray, success_time: np.ndarray) -> np.ndarray:
         """The task's success test per robot at control steps ``steps`` (:func:`~rollbot_gym.tasks.succeeded`)."""
@@ -261,3 +272,61 @@ class RobotCore:
         """Observations ``(n, size)`` (the env docstring's table); ``remaining`` the fraction of each
         task's duration left, ``(n,)``."""
         return self.observer(qpos, qvel, rows, remaining)
+
+
+# -- the compiled pieces (a robot's step has a few dozen numbers: numpy's per-call cost would dominate) --
+@numba.njit(cache=True)
+def _clipped(actions):
+    """``(actions clipped to [-1, 1], all finite)`` of a flat array."""
+    out = np.empty_like(actions)
+    finite = True
+    for i in range(len(actions)):
+        a = actions[i]
+        finite &= np.isfinite(a)
+        out[i] = min(max(a, -1.0), 1.0)
+    return out, finite
+
+
+@numba.njit(cache=True)
+def _diverged(qpos, qvel, spin, spoke_dofs, bounds):
+    """:meth:`RobotCore.diverged`; ``bounds`` the squared angular speed, spoke speed and height
+    bounds. Each test is written as what a fine state satisfies, so that a NaN fails it."""
+    n = len(qpos)
+    out = np.empty(n, dtype=np.bool_)
+    for robot in range(n):
+        w = qvel[robot, spin:spin + 3]
+        fine = w[0] * w[0] + w[1] * w[1] + w[2] * w[2] < bounds[0]
+        for dof in spoke_dofs:
+            fine &= abs(qvel[robot, dof]) < bounds[1]
+        height = qpos[robot, 2]
+        out[robot] = not (fine and height > bounds[2] and height < bounds[3])
+    return out
+
+
+@numba.njit(cache=True)
+def _step_numbers(qpos, qvel, rows, energy, stiffness, springs, spring_constants, reward):
+    """:meth:`RobotCore.evaluate`'s ``(fields, speed)`` from the energy rows of
+    :meth:`EnergyMeter.rows`. ``springs``: the masses' then the bases' ``qpos`` addresses (-1 for a
+    fixed base; empty without springs); ``spring_constants``: the fixed base position and the free
+    length; ``stiffness`` one per robot, or one for all; ``reward``: the kernel width and the four weights."""
+    n = len(qpos)
+    fields = np.empty((len(STEP_FIELDS), n))
+    speed = np.empty(n)
+    for robot in range(n):
+        ex, ey = qpos[robot, 0] - rows[robot, 0, 0], qpos[robot, 1] - rows[robot, 0, 1]
+        vx, vy = qvel[robot, 0], qvel[robot, 1]
+        ux, uy = rows[robot, 1, 0] - vx, rows[robot, 1, 1] - vy
+        error, velocity_error = np.sqrt(ex * ex + ey * ey), np.sqrt(ux * ux + uy * uy)
+        speed[robot] = np.sqrt(vx * vx + vy * vy)
+        stored = 0.0  # eq. 3.19's potential, k (q - q_s - l_s)^2 / 2 per spring
+        for i in range(len(springs) // 2):
+            base = qpos[robot, springs[4 + i]] if springs[4 + i] >= 0 else spring_constants[0]
+            extension = qpos[robot, springs[i]] - base - spring_constants[1]
+            stored += 0.5 * stiffness[robot if len(stiffness) > 1 else 0] * extension * extension
+        charged = energy[3, robot] + energy[4, robot]
+        terms = term_values(error, velocity_error, charged, reward[0], reward[1], reward[2], reward[3], reward[4])
+        column = (error, energy[0, robot], energy[1, robot], energy[2, robot], charged, energy[3, robot],
+                  energy[4, robot], stored, terms[0], terms[1], terms[2], terms[3])
+        for row in range(len(column)):
+            fields[row, robot] = column[row]
+    return fields, speed

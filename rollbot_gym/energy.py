@@ -53,6 +53,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 MOTOR_CONSTANT = 10.0  # N/sqrt(W)
@@ -71,6 +72,7 @@ def step_power(force: np.ndarray, velocity: np.ndarray) -> np.ndarray:
     return force * 0.5 * (velocity[..., :-1, :] + velocity[..., 1:, :])
 
 
+@numba.njit(cache=True)
 def self_locking_energy(work_positive: np.ndarray, work_net: np.ndarray, efficiency: float) -> np.ndarray:
     """Input work (J) of self-locking drives from their mechanical work (see the module docstring).
 
@@ -123,43 +125,63 @@ class EnergyMeter:
     def __call__(self, force: np.ndarray, velocity: np.ndarray, timestep: float) -> ChargedEnergy:
         """One control step from its physics steps' forces and speeds (as :func:`step_power`),
         ``(..., n, nu)`` and ``(..., n + 1, nu)``."""
-        # Per physics step and actuator: 2 P (the sum of the step's end speeds), and F^2. Each measure
-        # is then summed over the physics steps, and over each group of actuators (masses, bases) at
-        # once by one product with the group matrix: few, whole-array numpy calls, since a control
-        # step has only a few dozen numbers and each call costs about a microsecond.
-        power2 = force * (velocity[..., :-1, :] + velocity[..., 1:, :])
-        joule = force * force
-        measures = [power2, np.maximum(power2, 0.0), joule]
-        scales = [0.5 * timestep, 0.5 * timestep, timestep / self.motor_constant**2]
-        if self.model == "electrical":
-            measures.append(np.maximum(power2 * 0.5 + joule * (1.0 / self.motor_constant**2), 0.0))
-            scales.append(timestep)
-        groups = _GROUPS[: force.shape[-1]]
-        # (measure, ..., group): group 0 the masses, 1 the bases, 2 all actuators. (np.array, not
-        # np.stack: the same array at a fraction of the call's cost.)
-        sums = np.array(measures).sum(axis=-2) @ groups
-        sums *= np.array(scales).reshape((-1,) + (1,) * (sums.ndim - 1))
-        net, positive, copper = sums[0], sums[1], sums[2]
-        if self.model == "positive_work":
-            charged = positive
-        elif self.model == "absolute_work":
-            charged = 2.0 * positive - net  # |P| = 2 max(P, 0) - P, summed per group
-        else:
-            charged = sums[3]
-        if self.base_drive == "self_locking":
-            bases = self_locking_energy(positive[..., 1], net[..., 1], self.base_efficiency)
-            joule_loss = copper[..., 0]  # the screws' motors are not charged copper loss
-        else:
-            bases = charged[..., 1]
-            joule_loss = copper[..., 2]
-        return ChargedEnergy(
-            work_net=net[..., 2],
-            work_positive=positive[..., 2],
-            joule_loss=joule_loss,
-            masses=charged[..., 0],
-            bases=bases,
-        )
+        force, velocity = np.asarray(force, dtype=float), np.asarray(velocity, dtype=float)
+        lead, (steps, nu) = force.shape[:-2], force.shape[-2:]
+        if velocity.shape != lead + (steps + 1, nu):
+            raise ValueError(f"velocity must have shape {lead + (steps + 1, nu)} for forces {force.shape}, got {velocity.shape}")
+        rows = self.rows(force.reshape(-1, steps, nu), velocity.reshape(-1, steps + 1, nu), timestep)
+        return ChargedEnergy(*rows.reshape((5,) + lead))
+
+    def rows(self, force: np.ndarray, velocity: np.ndarray, timestep: float) -> np.ndarray:
+        """:meth:`__call__` of a flat batch, ``(n, steps, nu)`` and ``(n, steps + 1, nu)``, as one
+        ``(5, n)`` array in :class:`ChargedEnergy`'s field order (the envs' hot path)."""
+        return _charge(force, velocity, timestep, ENERGY_MODELS.index(self.model), self.base_drive == "self_locking",
+                       self.base_efficiency, self.motor_constant)
 
 
-# Columns: the mass motors, the spring-base drives, all actuators; a row per actuator (at most 8).
-_GROUPS = np.array([[1.0, 0.0, 1.0]] * MASS_ACTUATORS + [[0.0, 1.0, 1.0]] * MASS_ACTUATORS)
+@numba.njit(cache=True)
+def _charge(force, velocity, timestep, model, self_locking, efficiency, motor_constant):
+    """The energy of every robot of a batch, rows ``(work_net, work_positive, joule_loss, masses,
+    bases)``: one pass over its physics steps and actuators (compiled: a control step has a few
+    dozen numbers, and numpy's per-call cost would dominate)."""
+    n, steps, nu = force.shape
+    out = np.empty((5, n))
+    copper_per_force2 = 1.0 / motor_constant**2
+    for robot in range(n):
+        # Per group (masses, bases): the sums over steps of 2 P, max(2 P, 0), F^2 and max(P + F^2 / K_m^2, 0).
+        net = [0.0, 0.0]
+        positive = [0.0, 0.0]
+        copper = [0.0, 0.0]
+        electrical = [0.0, 0.0]
+        for k in range(steps):
+            for a in range(nu):
+                group = 0 if a < MASS_ACTUATORS else 1
+                f = force[robot, k, a]
+                power2 = f * (velocity[robot, k, a] + velocity[robot, k + 1, a])
+                joule = f * f
+                net[group] += power2
+                positive[group] += max(power2, 0.0)
+                copper[group] += joule
+                electrical[group] += max(power2 * 0.5 + joule * copper_per_force2, 0.0)
+        charged = [0.0, 0.0]
+        for group in range(2):
+            net[group] *= 0.5 * timestep
+            positive[group] *= 0.5 * timestep
+            copper[group] *= timestep * copper_per_force2
+            electrical[group] *= timestep
+            if model == 0:  # positive_work
+                charged[group] = positive[group]
+            elif model == 1:  # absolute_work: |P| = 2 max(P, 0) - P, summed per group
+                charged[group] = 2.0 * positive[group] - net[group]
+            else:  # electrical
+                charged[group] = electrical[group]
+        out[0, robot] = net[0] + net[1]
+        out[1, robot] = positive[0] + positive[1]
+        out[3, robot] = charged[0]
+        if self_locking:
+            out[2, robot] = copper[0]  # the screws' motors are not charged copper loss
+            out[4, robot] = self_locking_energy(positive[1], net[1], efficiency)
+        else:
+            out[2, robot] = copper[0] + copper[1]
+            out[4, robot] = charged[1]
+    return out

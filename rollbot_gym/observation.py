@@ -8,9 +8,10 @@ is divided by a scale so that typical values are O(1); see :func:`observation_bl
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
-from rollbot_gym.analytic import quat_to_rotation
+from rollbot_gym.analytic import rotation_into
 from rollbot_gym.robots import RobotLayout
 from rollbot_gym.tasks import Reference
 
@@ -60,16 +61,16 @@ def reference_rows(reference: Reference, moving_reference: bool, preview_steps: 
 class Observer:
     """Builds the observation vector(s) of one robot layout and task shape.
 
-    Call it with ``qpos`` ``(..., nq)``, ``qvel`` ``(..., nv)``, the step's
-    :func:`reference_rows` ``(..., n_rows, 2)`` and the fraction of the task's duration left
-    ``(...)``; it returns ``(..., n)``, blocks as in :attr:`blocks`.
+    Call it with a batch: ``qpos`` ``(n, nq)``, ``qvel`` ``(n, nv)``, the step's
+    :func:`reference_rows` ``(n, n_rows, 2)`` and the fraction of the task's duration left
+    ``(n,)``, floats; it returns ``(n, size)``, blocks as in :attr:`blocks`.
     """
 
     def __init__(self, layout: RobotLayout, home: np.ndarray, span: np.ndarray, moving_reference: bool, n_preview: int):
         moving_bases = layout.base_qpos.size > 0
         self.blocks = observation_blocks(moving_bases, moving_reference, n_preview)
         self.size = max(block.stop for block in self.blocks.values())
-        self._quat, self._linear = layout.shell_quat, layout.shell_linear_velocity
+        self._shell = np.array([layout.shell_quat.start, layout.shell_linear_velocity.start], dtype=np.int64)
         # The blocks read straight from the state, x = state[index] * gain - offset over
         # state = (qpos, qvel), in observation order: the angular velocity (the free joint's is
         # already in {C}), then per spoke group (masses, spring bases) positions and speeds.
@@ -80,31 +81,53 @@ class Observer:
             index += [layout.spoke_qpos[group], nq + layout.spoke_qvel[group]]
             gain += [1.0 / span[group], np.full(len(span[group]), 1.0 / SPOKE_SPEED_SCALE)]
             offset += [home[group] / span[group], np.zeros(len(span[group]))]
-        self._direct_index, self._direct_gain = np.concatenate(index), np.concatenate(gain)
-        self._direct_offset = np.concatenate(offset)
+        self._direct_index = np.concatenate(index).astype(np.int64)
+        self._direct = np.column_stack([np.concatenate(gain), np.concatenate(offset)])
         # Each reference row becomes (row - centre position) for positions, (row - centre
         # velocity) for the velocity row, the acceleration as it is; then divided by its scale.
         kinds = ["position", "velocity"] + (["acceleration"] if moving_reference else []) + ["position"] * n_preview
         scale = {"position": POSITION_SCALE, "velocity": VELOCITY_SCALE, "acceleration": ACCELERATION_SCALE}
-        self._inverse_scale = np.array([[1.0 / scale[kind]] for kind in kinds])
-        self._is_position = np.array([[kind == "position"] for kind in kinds], dtype=float)
-        self._is_velocity = np.array([[kind == "velocity"] for kind in kinds], dtype=float)
+        self._rows = np.array([[1.0 / scale[kind], kind == "position", kind == "velocity"] for kind in kinds])
 
-    def __call__(self, qpos: np.ndarray, qvel: np.ndarray, rows: np.ndarray, time_remaining) -> np.ndarray:
-        rotation = quat_to_rotation(qpos[..., self._quat])  # shell frame -> world
-        lead = qpos.shape[:-1]
-        centre, velocity = qpos[..., None, 0:2], qvel[..., None, 0:2]
-        planar = (rows - self._is_position * centre - self._is_velocity * velocity) * self._inverse_scale
-        # World vectors into the shell frame, v_C = R^T v (as rows, v^T R); the task's are horizontal.
-        task_terms = (planar @ rotation[..., :2, :]).reshape(lead + (-1,))
-        centre_velocity = (qvel[..., None, self._linear] @ rotation)[..., 0, :]
-        state = np.concatenate([qpos, qvel], axis=-1)
-        direct = state[..., self._direct_index] * self._direct_gain - self._direct_offset
-        return np.concatenate([
-            -rotation[..., 2, :],  # gravity direction (0, 0, -1) in the shell frame
-            direct[..., :3],  # angular velocity
-            centre_velocity * (1.0 / VELOCITY_SCALE),
-            direct[..., 3:],  # spoke positions and speeds
-            task_terms,
-            np.asarray(time_remaining, dtype=float)[..., None],
-        ], axis=-1)
+    def __call__(self, qpos: np.ndarray, qvel: np.ndarray, rows: np.ndarray, time_remaining: np.ndarray) -> np.ndarray:
+        if not qpos.ndim == qvel.ndim == 2 or rows.shape != (len(qpos), len(self._rows), 2) \
+                or np.shape(time_remaining) != (len(qpos),):
+            raise ValueError(f"expected a batch: qpos (n, nq), qvel (n, nv), rows (n, {len(self._rows)}, 2), "
+                             f"time_remaining (n,); got {qpos.shape}, {qvel.shape}, {rows.shape}, "
+                             f"{np.shape(time_remaining)}")
+        return _observe(qpos, qvel, rows, time_remaining, self._shell, self._direct_index, self._direct, self._rows)
+
+
+@numba.njit(cache=True)
+def _observe(qpos, qvel, rows, remaining, shell, direct_index, direct, row_table):
+    """:class:`Observer`'s vectors of a batch, ``(n, size)``, in one compiled pass (a robot's
+    observation is a few dozen numbers, so numpy's per-call cost would dominate). ``direct``
+    columns: gain, offset of each state entry read straight; ``row_table`` columns: 1 / scale, is a
+    position row, is the velocity row."""
+    n, nq = qpos.shape
+    n_direct, n_rows = len(direct_index), len(row_table)
+    out = np.empty((n, n_direct + 7 + 3 * n_rows))
+    rotation = np.empty((3, 3))
+    quat, linear = shell[0], shell[1]
+    for robot in range(n):
+        rotation_into(qpos[robot, quat:quat + 4], rotation)  # shell frame -> world
+        x = out[robot]
+        for j in range(3):
+            x[j] = -rotation[2, j]  # gravity direction (0, 0, -1) in the shell frame
+            # the centre's velocity in the shell frame, v_C = R^T v
+            x[6 + j] = (qvel[robot, linear] * rotation[0, j] + qvel[robot, linear + 1] * rotation[1, j]
+                        + qvel[robot, linear + 2] * rotation[2, j]) * (1.0 / VELOCITY_SCALE)
+        for k in range(n_direct):  # angular velocity (3), then spoke positions and speeds
+            i = direct_index[k]
+            value = qpos[robot, i] if i < nq else qvel[robot, i - nq]
+            x[3 + k if k < 3 else 6 + k] = value * direct[k, 0] - direct[k, 1]
+        # Each reference row: (row - centre position) or (row - centre velocity) or as it is, over
+        # its scale, into the shell frame (the task's vectors are horizontal).
+        start = 6 + n_direct
+        for r in range(n_rows):
+            px = (rows[robot, r, 0] - row_table[r, 1] * qpos[robot, 0] - row_table[r, 2] * qvel[robot, 0]) * row_table[r, 0]
+            py = (rows[robot, r, 1] - row_table[r, 1] * qpos[robot, 1] - row_table[r, 2] * qvel[robot, 1]) * row_table[r, 0]
+            for j in range(3):
+                x[start + 3 * r + j] = px * rotation[0, j] + py * rotation[1, j]
+        x[start + 3 * n_rows] = remaining[robot]
+    return out

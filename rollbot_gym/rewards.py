@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 REWARD_TERMS = ("reward_tracking", "reward_distance", "reward_velocity", "reward_energy")
@@ -54,9 +55,14 @@ def reward_terms(
 ) -> dict[str, np.ndarray]:
     """The reward's terms (see the module table) for tracking error ``error`` (m), velocity error
     ``velocity_error`` (m/s), step energy ``energy`` (J) and kernel width ``scale`` (m)."""
-    return {
-        "reward_tracking": weights.tracking * np.exp(error * error * (-1.0 / scale**2)),
-        "reward_distance": -weights.distance * error,
-        "reward_velocity": -weights.velocity * velocity_error,
-        "reward_energy": -weights.energy * energy,
-    }
+    values = term_values(error, velocity_error, energy, scale, weights.tracking, weights.distance, weights.velocity,
+                         weights.energy)
+    return dict(zip(REWARD_TERMS, values))
+
+
+@numba.njit(cache=True)
+def term_values(error, velocity_error, energy, scale, tracking, distance, velocity, energy_weight):
+    """:func:`reward_terms` as a tuple in :data:`REWARD_TERMS` order, on floats or arrays alike
+    (compiled: the envs' step calls it per robot from compiled code)."""
+    return (tracking * np.exp(error * error * (-1.0 / scale**2)), -distance * error, -velocity * velocity_error,
+            -energy_weight * energy)

@@ -21,10 +21,11 @@ the base and the mass share the spoke.
 from __future__ import annotations
 
 import mujoco
+import numba
 import numpy as np
 
 from rollbot_gym import analytic
-from rollbot_gym.analytic import quat_to_rotation
+from rollbot_gym.analytic import rotation_into
 from rollbot_gym.params import RobotParams
 from rollbot_gym.robots import RobotLayout
 
@@ -46,14 +47,6 @@ class SetpointServo:
         self.force_limit = model.actuator_forcerange[self.actuators].copy()
         homes = [params.mass_home] * 4 + [params.spring_base_home] * (4 if self.moving_bases else 0)
         self.home = np.array(homes)
-        self._gravity = np.asarray(params.gravity, dtype=float)
-        self._inverse_kp = 1.0 / self.kp
-        self._quat, self._linear = layout.shell_quat, layout.shell_linear_velocity
-        self._angular, self._point_qpos = layout.shell_angular_velocity, layout.spoke_qpos
-        # The points the actuators hold: the masses, then (VSS) the spring bases on the same spokes.
-        n_bases = layout.base_qpos.size
-        self._point_axes = np.concatenate([analytic.SPOKE_AXES, analytic.SPOKE_AXES[:n_bases]])
-        self._point_mass = np.array([params.mass] * 4 + [params.spring_base_mass] * n_bases)
         joints = model.actuator_trnid[self.actuators, 0]
         low, high = model.jnt_range[joints].T
         margin = np.where(np.arange(len(joints)) < 4, MASS_MARGIN, BASE_MARGIN)
@@ -62,6 +55,18 @@ class SetpointServo:
             raise ValueError(
                 f"home positions {self.home} leave no setpoint range inside the joint ranges {model.jnt_range[joints]}"
             )
+        # What the compiled step reads, packed into few arrays (each argument of a compiled call costs).
+        # The points the actuators hold: the masses, then (VSS) the spring bases on the same spokes.
+        n_bases = layout.base_qpos.size
+        axes = np.concatenate([analytic.SPOKE_AXES, analytic.SPOKE_AXES[:n_bases]])
+        point_mass = np.array([params.mass] * 4 + [params.spring_base_mass] * n_bases)
+        self._points = np.ascontiguousarray(layout.spoke_qpos, dtype=np.int64)
+        self._shell = np.array([layout.shell_quat.start, layout.shell_linear_velocity.start,
+                                layout.shell_angular_velocity.start], dtype=np.int64)
+        self._table = np.column_stack([axes, point_mass, self.home, self.span, 1.0 / self.kp])
+        self._constants = np.array([*params.gravity, float(params.has_springs), params.spring_stiffness,
+                                    params.spring_base_home, params.spring_free_length, MIN_SPRING_LENGTH,
+                                    float(self.moving_bases)])
 
     @property
     def setpoint_low(self) -> np.ndarray:
@@ -86,24 +91,63 @@ class SetpointServo:
         """``F_model`` of every actuator, eqs. 3.19/3.21/3.22 (N), shape ``(..., nu)``.
 
         From the state (``qpos``, ``qvel``, shape ``(..., nq)``, ``(..., nv)``) and the shell's
-        acceleration in the last physics step (``qacc``), with :func:`analytic.spoke_loads` in the
-        shell frame for the masses and spring bases at once.
+        acceleration in the last physics step (``qacc``): :func:`analytic.spoke_loads` in the
+        shell frame for the masses and spring bases at once, plus the springs' pull.
         """
-        p = self.params
-        rotation = quat_to_rotation(qpos[..., self._quat])  # shell frame -> world
-        # a_c - g in the shell frame, R^T (a_c - g); the free joint's angular velocity is in {C}.
-        specific_force = ((qacc[..., None, self._linear] - self._gravity) @ rotation)[..., 0, :]
-        q = qpos[..., self._point_qpos]
-        omega = qvel[..., self._angular]
-        force = analytic.spoke_loads(self._point_mass, specific_force, omega, q, self._point_axes)
-        if p.has_springs:
-            base = q[..., 4:] if self.moving_bases else p.spring_base_home
-            spring = p.spring_stiffness * analytic.spring_extension(q[..., :4], base, p.spring_free_length)
-            force[..., :4] += spring
-            if self.moving_bases:
-                force[..., 4:] -= spring
-        return force
+        qpos, qvel, qacc = (np.asarray(x, dtype=float) for x in (qpos, qvel, qacc))
+        lead = qpos.shape[:-1]
+        flat = [x.reshape(-1, x.shape[-1]) for x in (qpos, qvel, qacc)]
+        actions = np.zeros((len(flat[0]), len(self.home)))
+        force = _commands(actions, *flat, self._points, self._shell, self._table, self._constants)[2]
+        return force.reshape(lead + (-1,))
 
-    def ctrl(self, setpoint: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray) -> np.ndarray:
-        """Servo commands that track ``setpoint`` with feed-forward: ``q_set + F_model / kp``."""
-        return setpoint + self.feedforward(qpos, qvel, qacc) * self._inverse_kp
+    def commands(self, actions: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray):
+        """``(setpoints, ctrl)`` of checked actions ``(n, nu)`` in states ``(n, nq)``, ``(n, nv)``:
+        :meth:`setpoints`, and the servo commands that track them with feed-forward,
+        ``q_set + F_model / kp`` (:meth:`feedforward`)."""
+        setpoint, ctrl, _ = _commands(actions, qpos, qvel, qacc, self._points, self._shell, self._table,
+                                      self._constants)
+        return setpoint, ctrl
+
+
+@numba.njit(cache=True)
+def _commands(actions, qpos, qvel, qacc, points, shell, table, constants):
+    """Setpoints, ``ctrl`` and ``F_model`` of a batch, ``(n, nu)`` each: :meth:`SetpointServo.setpoints`
+    and :meth:`SetpointServo.feedforward` in one compiled pass (a robot's step has a few dozen
+    numbers, so numpy's per-call cost would dominate). ``table`` columns: spoke axis (3), point
+    mass, home, span, 1/kp; ``constants``: gravity (3), has springs, stiffness, base home, spring
+    free length, minimum spring length, moving bases."""
+    n, nu = actions.shape
+    quat, linear, angular = shell[0], shell[1], shell[2]
+    has_springs, stiffness, base_home = constants[3] > 0.0, constants[4], constants[5]
+    free_length, min_length, moving_bases = constants[6], constants[7], constants[8] > 0.0
+    setpoint, ctrl, force = np.empty((n, nu)), np.empty((n, nu)), np.empty((n, nu))
+    rotation = np.empty((3, 3))
+    shell_force = np.empty(3)
+    for robot in range(n):
+        rotation_into(qpos[robot, quat:quat + 4], rotation)  # shell frame -> world
+        # a_c - g in the shell frame, R^T (a_c - g); the free joint's angular velocity is in {C}.
+        for j in range(3):
+            shell_force[j] = ((qacc[robot, linear] - constants[0]) * rotation[0, j]
+                              + (qacc[robot, linear + 1] - constants[1]) * rotation[1, j]
+                              + (qacc[robot, linear + 2] - constants[2]) * rotation[2, j])
+        wx, wy, wz = qvel[robot, angular], qvel[robot, angular + 1], qvel[robot, angular + 2]
+        speed2 = wx * wx + wy * wy + wz * wz
+        for p in range(nu):  # analytic.spoke_loads: F = m (p . (a_c - g) - q (|w|^2 - (p . w)^2))
+            along = shell_force[0] * table[p, 0] + shell_force[1] * table[p, 1] + shell_force[2] * table[p, 2]
+            spin = wx * table[p, 0] + wy * table[p, 1] + wz * table[p, 2]
+            force[robot, p] = table[p, 3] * (along - qpos[robot, points[p]] * (speed2 - spin * spin))
+            setpoint[robot, p] = table[p, 4] + table[p, 5] * actions[robot, p]
+        if has_springs:  # the spring pulls its mass in and (VSS) its base out: k (q - q_s - l_s)
+            for i in range(4):
+                base = qpos[robot, points[4 + i]] if moving_bases else base_home
+                spring = stiffness * (qpos[robot, points[i]] - base - free_length)
+                force[robot, i] += spring
+                if moving_bases:
+                    force[robot, 4 + i] -= spring
+        if moving_bases:  # a base stays min_length below its mass
+            for i in range(4):
+                setpoint[robot, 4 + i] = min(setpoint[robot, 4 + i], setpoint[robot, i] - min_length)
+        for p in range(nu):
+            ctrl[robot, p] = setpoint[robot, p] + force[robot, p] * table[p, 6]
+    return setpoint, ctrl, force

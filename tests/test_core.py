@@ -224,3 +224,59 @@ def test_randomised_inertia_scales_with_its_bodys_mass():
     scale = fields["body_mass"][1:] / core.model.body_mass[1:]
     np.testing.assert_allclose(fields["body_inertia"][1:], core.model.body_inertia[1:] * scale[:, None], rtol=1e-12)
     assert not np.allclose(scale, 1.0)
+
+
+@pytest.mark.parametrize("robot, task", [("nominal", "line"), ("vss", "goal")])
+def test_the_observation_is_the_documented_one(robot, task):
+    """The compiled observation against its definition (RollbotEnv's table, observation.py's scales),
+    on a batch of random states and reference rows."""
+    from rollbot_gym import analytic, observation as ob
+
+    core = RobotCore(EnvConfig.from_kwargs(robot=robot, task=task))
+    layout, servo, rng, n = core.layout, core.servo, np.random.default_rng(5), 4
+    qpos = np.tile(core.model.qpos0, (n, 1)) + rng.normal(scale=0.01, size=(n, core.model.nq))
+    quat = rng.normal(size=(n, 4))
+    qpos[:, layout.shell_quat] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+    qvel = rng.normal(size=(n, core.model.nv))
+    n_rows = len(core.observer._rows)
+    rows, remaining = rng.normal(size=(n, n_rows, 2)), rng.uniform(0, 1, n)
+    obs = core.observe(qpos, qvel, rows, remaining)
+    blocks = core.observation_structure
+    to_shell = np.transpose(analytic.quat_to_rotation(qpos[:, layout.shell_quat]), (0, 2, 1))
+
+    def block(name):
+        return obs[:, blocks[name]]
+
+    np.testing.assert_allclose(block("gravity"), to_shell @ [0.0, 0.0, -1.0], atol=1e-12)
+    np.testing.assert_allclose(block("angular_velocity"), qvel[:, layout.shell_angular_velocity], atol=1e-12)
+    np.testing.assert_allclose(block("centre_velocity"),
+                               np.einsum("nij,nj->ni", to_shell, qvel[:, 0:3]) / ob.VELOCITY_SCALE, atol=1e-12)
+    masses = slice(0, 4)
+    np.testing.assert_allclose(block("mass_position"),
+                               (qpos[:, layout.mass_qpos] - servo.home[masses]) / servo.span[masses], atol=1e-12)
+    np.testing.assert_allclose(block("mass_velocity"), qvel[:, layout.mass_qvel] / ob.SPOKE_SPEED_SCALE, atol=1e-12)
+    if robot == "vss":
+        bases = slice(4, 8)
+        np.testing.assert_allclose(block("spring_base_position"),
+                                   (qpos[:, layout.base_qpos] - servo.home[bases]) / servo.span[bases], atol=1e-12)
+        np.testing.assert_allclose(block("spring_base_velocity"), qvel[:, layout.base_qvel] / ob.SPOKE_SPEED_SCALE,
+                                   atol=1e-12)
+
+    def in_shell(world_xy):
+        return np.einsum("nij,nj->ni", to_shell, np.concatenate([world_xy, np.zeros((n, 1))], axis=1))
+
+    np.testing.assert_allclose(block("position_error"), in_shell(rows[:, 0] - qpos[:, 0:2]) / ob.POSITION_SCALE,
+                               atol=1e-12)
+    np.testing.assert_allclose(block("velocity_error"), in_shell(rows[:, 1] - qvel[:, 0:2]) / ob.VELOCITY_SCALE,
+                               atol=1e-12)
+    if "reference_acceleration" in blocks:
+        np.testing.assert_allclose(block("reference_acceleration"), in_shell(rows[:, 2]) / ob.ACCELERATION_SCALE,
+                                   atol=1e-12)
+    if "preview" in blocks:
+        preview = block("preview").reshape(n, -1, 3)
+        for j in range(preview.shape[1]):
+            np.testing.assert_allclose(preview[:, j], in_shell(rows[:, 3 + j] - qpos[:, 0:2]) / ob.POSITION_SCALE,
+                                       atol=1e-12)
+    np.testing.assert_array_equal(block("time_remaining")[:, 0], remaining)
+    with pytest.raises(ValueError, match="expected a batch"):
+        core.observe(qpos[0], qvel[0], rows[0], remaining[:1])

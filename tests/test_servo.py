@@ -86,3 +86,39 @@ def test_the_feed_forward_holds_every_point_still_on_its_spoke(robot, stiffness)
         data.ctrl[core.actuators] = ctrl[0] - core.servo.setpoints(core.servo.action_of(q)[None])[0] + q
     mujoco.mj_forward(env.model, data)
     assert np.abs(data.qacc[env.layout.spoke_qvel]).max() < 1e-6
+
+
+@pytest.mark.parametrize("robot", ["nominal", "spring", "vss"])
+def test_the_feed_forward_is_the_analytic_spoke_load_and_the_springs(robot):
+    """The compiled servo step against the analytic model it implements (eqs. 3.19/3.21/3.22), on a
+    batch of random states: spoke loads of analytic.spoke_loads plus the springs' pull, setpoints as
+    ``setpoints`` gives them, and ``ctrl = q_set + F_model / kp``."""
+    from rollbot_gym import analytic
+
+    env = RollbotEnv(robot=robot)
+    servo, layout, params, rng = env.servo, env.layout, env.params, np.random.default_rng(4)
+    n = 5
+    qpos = np.tile(env.data.qpos, (n, 1))
+    quat = rng.normal(size=(n, 4))
+    qpos[:, layout.shell_quat] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+    qpos[:, layout.spoke_qpos] += rng.uniform(-0.03, 0.03, (n, layout.spoke_qpos.size))
+    qvel, qacc = rng.normal(size=(n, env.model.nv)), rng.normal(size=(n, env.model.nv))
+    actions = rng.uniform(-1, 1, (n, len(servo.home)))
+
+    rotation = analytic.quat_to_rotation(qpos[:, layout.shell_quat])
+    specific_force = np.einsum("ni,nij->nj", qacc[:, layout.shell_linear_velocity] - np.array(params.gravity), rotation)
+    n_bases = layout.base_qpos.size
+    axes = np.concatenate([analytic.SPOKE_AXES, analytic.SPOKE_AXES[:n_bases]])
+    q = qpos[:, layout.spoke_qpos]
+    expected = analytic.spoke_loads(np.array([params.mass] * 4 + [params.spring_base_mass] * n_bases),
+                                    specific_force, qvel[:, layout.shell_angular_velocity], q, axes)
+    if params.has_springs:
+        base = q[:, 4:] if n_bases else params.spring_base_home
+        spring = params.spring_stiffness * analytic.spring_extension(q[:, :4], base, params.spring_free_length)
+        expected[:, :4] += spring
+        if n_bases:
+            expected[:, 4:] -= spring
+    np.testing.assert_allclose(servo.feedforward(qpos, qvel, qacc), expected, rtol=1e-12, atol=1e-12)
+    setpoints, ctrl = servo.commands(actions, qpos, qvel, qacc)
+    np.testing.assert_array_equal(setpoints, servo.setpoints(actions))
+    np.testing.assert_allclose(ctrl, setpoints + expected / servo.kp, rtol=1e-12, atol=1e-12)

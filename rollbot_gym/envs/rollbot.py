@@ -251,6 +251,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._speed_view = data.qvel[core.spoke_dofs]
         warnings = consecutive(np.array(sorted(int(w) for w in INSTABILITY_WARNINGS)))
         self._warning_view = data.warning.number[warnings]
+        self._stiffness_view = self.model.tendon_stiffness[:1] if self.model.ntendon else np.zeros(1)
 
     # -- MujocoEnv hooks --------------------------------------------------------------------------
     def render(self):
@@ -331,7 +332,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             fields, speed = core.evaluate(self._qpos, self._qvel, rows, self.substep_force, self.substep_velocity,
                                           self._stiffness())
             info = dict(zip(STEP_FIELDS, fields[:, 0].tolist()))
-            success = bool(core.succeeded(self._step, fields[0, 0], speed[0], self.task.success_time))
+            success = bool(core.succeeded(self._step, info["tracking_error"], float(speed[0]), self.task.success_time))
             obs = self._get_obs(rows)
         self._last_obs = obs
         self._episode_energy += info["energy"]
@@ -357,7 +358,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
 
     def _check_physics(self) -> str:
         data = self.data
-        if self._warning_view.any():
+        if any(self._warning_view.tolist()):  # (tolist: a tenth of the cost of ndarray.any on 3 numbers)
             return instability(data.warning.number, data.time)
         if self.core.diverged(self._qpos, self._qvel)[0]:
             return self.core.divergence(data.qpos, data.qvel, data.time)
@@ -371,8 +372,9 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         remaining = max(0.0, 1.0 - self._step / self._horizon)
         return self.core.observe(self._qpos, self._qvel, self._rows() if rows is None else rows, np.array([remaining]))[0]
 
-    def _stiffness(self) -> float:
-        return float(self.model.tendon_stiffness[0]) if self.model.ntendon else 0.0
+    def _stiffness(self) -> np.ndarray:
+        """The springs' stiffness, ``(1,)``: a view of the model's, which randomisation rewrites in place."""
+        return self._stiffness_view
 
     # -- conveniences ----------------------------------------------------------------------------------
     @property
