@@ -31,7 +31,9 @@ The run folder ``--out`` receives:
 
 ``--resume MODEL.zip`` loads a model and the statistics beside it and trains on: by default
 until the file's ``n_timesteps`` are done, or ``--timesteps`` more. SAC resumes with an empty
-replay buffer (buffers are not saved: they reach hundreds of MB).
+replay buffer (buffers are not saved: they reach hundreds of MB). ``--hyperparams KEY=VALUE ...``
+overrides entries of the file; on a resume those it names (a learning rate, ``gradient_steps``,
+``target_entropy``, not the networks' shapes) replace the saved model's.
 """
 
 from __future__ import annotations
@@ -79,6 +81,9 @@ EVALUATED = ("policy_kwargs", "replay_buffer_kwargs")  # Python expressions in s
 EXPRESSION_NAMES = {"dict": dict, "list": list, "tuple": tuple, "nn": torch.nn, "th": torch}
 MONITOR_KEYS = ("is_success", "episode_energy")  # last-step values: the outcome and the episode total
 EVAL_SEED_OFFSET = 10_000
+# Arguments that shape the saved networks or buffers: a resumed model keeps its own.
+FIXED_ON_RESUME = {"policy", "policy_kwargs", "buffer_size", "replay_buffer_class", "replay_buffer_kwargs",
+                   "ent_coef", "n_envs", "normalize", "env_kwargs", "env_wrapper", "n_timesteps"}
 
 
 # -- hyperparameters ---------------------------------------------------------------------------------
@@ -265,7 +270,13 @@ def build_model(args: argparse.Namespace, hyper: Hyperparameters, venv: VecEnv, 
     """A new model from the hyperparameters, or the one being resumed on the new envs."""
     algo = ALGOS[args.algo]
     if args.resume:
-        model = algo.load(args.resume, env=venv, device="cpu", tensorboard_log=str(out / "tb"))
+        # Only what --hyperparams names changes on a resume; the rest is the saved model's.
+        named = parse_env_kwargs(args.hyperparams)
+        frozen = sorted(set(named) & FIXED_ON_RESUME)
+        if frozen:
+            raise ValueError(f"--hyperparams {', '.join(frozen)}: fixed by the model being resumed")
+        overrides = {key: hyper.algo_kwargs[key] for key in named}
+        model = algo.load(args.resume, env=venv, device="cpu", tensorboard_log=str(out / "tb"), **overrides)
         model.set_random_seed(args.seed)
         return model
     return algo(env=venv, seed=args.seed, device="cpu", tensorboard_log=str(out / "tb"), verbose=args.verbose,
@@ -370,7 +381,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     if args.resume:
         check_resume(args)
     conf = Path(args.conf) if args.conf else BASELINES / f"{args.algo}.yml"
-    section = read_section(conf, args.env_id)
+    section = {**read_section(conf, args.env_id), **parse_env_kwargs(args.hyperparams)}
     hyper = parse_section(section)
     n_envs = args.n_envs or hyper.n_envs
     env_kwargs = env_arguments(args, hyper)
@@ -440,6 +451,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--conf", help="hyperparameter file (default baselines/<algo>.yml)")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
                    help="environment arguments, e.g. energy_weight=5 energy_model=positive_work")
+    p.add_argument("--hyperparams", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="override the file's entries, as rl-zoo3's --hyperparams does, e.g. learning_rate=1e-4 "
+                        "gradient_steps=4; with --resume, these (and only these) change the loaded model")
     p.add_argument("--resume", help="model .zip to continue training (its VecNormalize stats are loaded too)")
     p.add_argument("--export", help="also copy the final model and stats here, e.g. baselines/agents")
     p.add_argument("--eval-freq", type=int, default=25_000, help="env steps between evaluations")

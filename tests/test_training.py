@@ -15,6 +15,8 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
+from stable_baselines3 import PPO  # noqa: E402
+
 import rollbot_gym  # noqa: E402
 from rollbot_gym.metrics import ENERGY_MEASURES, Episode, aggregate, episode_metrics, run_episode  # noqa: E402
 from rollbot_gym.policies import (  # noqa: E402
@@ -157,6 +159,26 @@ def test_resume_continues_model_and_stats(ppo_run, tmp_path):
     old = load_policy(f"sb3:{model}", gym.make(NOMINAL)).normalizer.obs_rms.count
     new = load_policy(f"sb3:{tmp_path}/ppo_nominal_line.zip", gym.make(NOMINAL)).normalizer.obs_rms.count
     assert new > old
+
+
+def test_hyperparams_override_the_file_and_change_a_resumed_model(ppo_run, tmp_path):
+    """rl-zoo3's --hyperparams: a new run takes them over the file; a resume applies only those it
+    names (here the learning rate and epochs) and refuses what the saved networks fix."""
+    model = ppo_run / "ppo_nominal_line.zip"
+    conf = str(write_conf(tmp_path, TINY_PPO))
+    train.main(["--algo", "ppo", "--env-id", NOMINAL, "--conf", conf, "--out", str(tmp_path), "--resume", str(model),
+                "--timesteps", "256", "--hyperparams", "learning_rate=1e-5", "n_epochs=4", *QUIET])
+    resumed = PPO.load(tmp_path / "ppo_nominal_line.zip")
+    assert resumed.learning_rate == 1e-5 and resumed.n_epochs == 4
+    assert PPO.load(model).learning_rate != 1e-5
+    with pytest.raises(ValueError, match="policy_kwargs: fixed by the model being resumed"):
+        train.main(["--algo", "ppo", "--env-id", NOMINAL, "--conf", conf, "--out", str(tmp_path), "--resume",
+                    str(model), "--hyperparams", "policy_kwargs=dict(net_arch=[8])", *QUIET])
+    fresh = tmp_path / "fresh"
+    train.main(["--algo", "ppo", "--env-id", NOMINAL, "--conf", conf, "--out", str(fresh), "--timesteps", "256",
+                "--hyperparams", "n_epochs=3", *QUIET])
+    assert PPO.load(fresh / "ppo_nominal_line.zip").n_epochs == 3
+    assert yaml.safe_load((fresh / "run.yml").read_text())["hyperparameters"]["n_epochs"] == 3
 
 
 def test_subprocess_envs_step():
