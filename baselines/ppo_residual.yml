@@ -37,6 +37,8 @@ rollbot_gym/RollbotSpring-v1:
 # screws draw weigh against tracking (v1's 1 /J makes them ~0.7 % of the return); the benchmark
 # reports J/m, not this reward. base_scale 0.2 lets the agent move a base up to 10 mm off the
 # schedule: enough to leave small load changes to the mass motors, whose copper loss is quadratic.
+# The residual starts on the best analytic schedule (support_fraction 0.9), with a smaller learning
+# rate and initial noise than the other sections; it did not beat that schedule (baselines/README.md).
 #   python scripts/train.py --algo ppo --conf baselines/ppo_residual.yml \
 #       --env-id rollbot_gym/RollbotVSSLocking-v1 --task line
 rollbot_gym/RollbotVSSLocking-v1:
@@ -53,3 +55,6 @@ rollbot_gym/RollbotVSSLocking-v1:
         mass_scale: 0.1
         base_scale: 0.2
         spring_bases: support
+        support_fraction: 0.9
+  learning_rate: 0.0001
+  policy_kwargs: "dict(log_std_init=-3.0, net_arch=dict(pi=[128, 128], vf=[128, 128]), activation_fn=nn.Tanh)"

@@ -122,3 +122,19 @@ def test_the_feed_forward_is_the_analytic_spoke_load_and_the_springs(robot):
     setpoints, ctrl = servo.commands(actions, qpos, qvel, qacc)
     np.testing.assert_array_equal(setpoints, servo.setpoints(actions))
     np.testing.assert_allclose(ctrl, setpoints + expected / servo.kp, rtol=1e-12, atol=1e-12)
+
+
+def test_the_residual_passes_the_support_fraction_to_its_controller():
+    """A zero residual on the support schedule at f = 0.9 is that schedule's action; f = 1 is another."""
+    from rollbot_gym.controllers import ComShiftController
+
+    env = RollbotEnv(robot="vss", spring_stiffness=400.0, base_drive="self_locking")
+    obs, _ = env.reset(seed=2)
+    wrapper = ResidualOnController(env, base_scale=0.2, spring_bases="support", support_fraction=0.9)
+    assert wrapper.controller.support_fraction == 0.9
+    expected = ComShiftController(env, spring_bases="support", support_fraction=0.9).act(obs)
+    np.testing.assert_array_equal(wrapper.combine(obs, np.zeros(8)), expected.astype(np.float32))
+    whole = ComShiftController(env, spring_bases="support").act(obs)
+    assert not np.allclose(expected[4:], whole[4:])
+    with pytest.raises(ValueError, match="support_fraction"):
+        ResidualOnController(env, support_fraction=0.9)  # the home schedule has no fraction
