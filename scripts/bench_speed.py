@@ -28,14 +28,17 @@ import argparse
 import os
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 
 import rollbot_gym
+from rollbot_gym.readme import write_section
 from rollbot_gym.robots import ROBOTS, build_model
 
+README_SECTION = "speed-table"
 MAX_PROCESSES = 8  # N up to which the process-based vector envs are measured
 IDS = {"nominal": "rollbot_gym/RollbotNominal-v1", "spring": "rollbot_gym/RollbotSpring-v1", "vss": "rollbot_gym/RollbotVSS-v1"}
 
@@ -209,6 +212,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--vector-sizes", type=int, nargs="+", default=None, help="N for the vector envs")
     parser.add_argument("--no-ppo", action="store_true", help="skip the SB3 PPO throughput")
     parser.add_argument("--ppo-envs", type=int, nargs="+", default=[4, 16], help="n_envs of the PPO runs")
+    parser.add_argument("--readme", type=Path, help=f"Markdown file whose {README_SECTION!r} section to rewrite "
+                        "with the tables (the PPO table stays on stdout)")
     parser.add_argument("--profile", choices=ROBOTS, help="only profile env.step of this robot (needs pyinstrument)")
     args = parser.parse_args(argv)
     if args.profile:
@@ -267,32 +272,34 @@ def main(argv: list[str] | None = None) -> None:
     for env in closers:
         env.close()
 
-    print(f"## Single environment (env steps/s; {frame_skip} physics steps each; medians of {repeats})\n")
-    print("| what | steps/s | ratio to raw physics | ratio to Hopper-v5 |")
-    print("|---|---|---|---|")
+    lines = [f"**Single environment** (env steps/s; {frame_skip} physics steps each; medians of {repeats})", "",
+             "| what | steps/s | ratio to raw physics | ratio to Hopper-v5 |", "|---|---|---|---|"]
     hopper = median["Hopper-v5 env.step"]
     for robot in ROBOTS:
         raw = median[f"raw mj_step x{frame_skip} ({robot})"]
         for label in (f"raw mj_step x{frame_skip} ({robot})", f"env.step unwrapped ({robot})",
                       f"gym.make env.step ({robot})", f"floor: FloorEnv.step ({robot})"):
-            print(f"| {label} | {median[label]:,.0f} | {median[label] / raw:.2f} | {median[label] / hopper:.2f} |")
+            lines.append(f"| {label} | {median[label]:,.0f} | {median[label] / raw:.2f} | {median[label] / hopper:.2f} |")
     for robot in ("nominal", "vss"):
         raw_label = f"raw mj_step x{FAST_PHYSICS['frame_skip']} at 5 ms ({robot})"
         for label in (raw_label, f"gym.make env.step at 5 ms ({robot})", f"floor: FloorEnv.step at 5 ms ({robot})"):
             value = median[label]
-            print(f"| {label} | {value:,.0f} | {value / median[raw_label]:.2f} | {value / hopper:.2f} |")
-    print(f"| Hopper-v5 env.step | {hopper:,.0f} | | 1.00 |")
+            lines.append(f"| {label} | {value:,.0f} | {value / median[raw_label]:.2f} | {value / hopper:.2f} |")
+    lines.append(f"| Hopper-v5 env.step | {hopper:,.0f} | | 1.00 |")
 
-    print(f"\n## Vector environments, nominal robot (robot steps/s; medians of {repeats})\n")
-    print("| N | what | robot steps/s | ratio to SyncVectorEnv |")
-    print("|---|---|---|---|")
+    lines += ["", f"**Vector environments**, nominal robot (robot steps/s; medians of {repeats})", "",
+              "| N | what | robot steps/s | ratio to SyncVectorEnv |", "|---|---|---|---|"]
     for n in sizes:
         sync = median[("gym SyncVectorEnv", n)]
         for (name, size), value in ((k, v) for k, v in median.items() if isinstance(k, tuple)):
             if size == n:
-                print(f"| {n} | {name} | {value:,.0f} | {value / sync:.2f} |")
+                lines.append(f"| {n} | {name} | {value:,.0f} | {value / sync:.2f} |")
 
-    print(f"\nMemory of the batched env (VSS), per robot at N=64: {memory_per_robot(64):.2f} MiB")
+    lines += ["", f"Memory of the batched env (VSS), per robot at N=64: {memory_per_robot(64):.2f} MiB"]
+    text = "\n".join(lines)
+    print(text)
+    if args.readme:
+        write_section(args.readme, README_SECTION, text)
     if not args.no_ppo:
         ppo_table(args.ppo_envs, 4096 if args.quick else 16384, 1 if args.quick else 3)
 
