@@ -1,7 +1,8 @@
 # SAC hyperparameters for rollbot_gym, in rl-zoo3's format (one section per env id).
 # Read by scripts/train.py and by `python -m rl_zoo3.train --gym-packages rollbot_gym --algo sac
 # --env <id> --conf-file baselines/sac.yml`. Sized for the batched env on a 2-core CPU
-# (`--vec-env batched`): 32 robots, 8 gradient steps per batch of 32 transitions.
+# (`--vec-env batched`): 32 robots, 2 gradient steps per batch of 32 transitions (a step costs
+# about 20 ms on one core here; --hyperparams gradient_steps=4 doubles the updates per sample).
 # The task is an env argument (train.py --task, rl_zoo3 --env-kwargs task:"'goal'"); default line.
 
 rollbot_gym/RollbotNominal-v1: &sac
