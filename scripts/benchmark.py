@@ -15,7 +15,10 @@ and max of every metric of :mod:`rollbot_gym.metrics` per policy, robot and task
 ``episodes.csv`` (one row per episode); ``results.json`` (all of it, with the settings);
 ``trajectory_<task>.png`` (the centre's path over the reference, first seed, each policy and
 robot) and ``energy_per_metre.png``. ``--readme FILE`` rewrites the part of FILE between
-``<!-- benchmark:start -->`` and ``<!-- benchmark:end -->`` with the table. ``--video N`` also
+``<!-- benchmark:start -->`` and ``<!-- benchmark:end -->`` with the table, and the section
+``agents`` with one row per agent scored: its training (from the sidecar) and its scores beside
+the controller's, against the learning targets (:data:`LINE_TARGETS`). ``--section NAME`` sends
+the table to another section instead (a comparison of controller settings, say). ``--video N`` also
 writes ``videos/<policy>_<robot>_<task>[_<setting>]_seed<s>.mp4``, the first N episodes of each
 row as they were scored, with the task drawn and the numbers on every frame (:mod:`rollbot_gym.video`;
 rendering needs an OpenGL backend, ``MUJOCO_GL=egl`` on a headless machine).
@@ -62,6 +65,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 ENV_IDS = {robot: env_id for env_id, robot in rollbot_gym.ENV_IDS.items()}
 README_SECTION = "benchmark"
 README_START, README_END = markers(README_SECTION)
+AGENTS_SECTION = "agents"  # the agents beside the controller on their own envs (written with --readme)
+# What a from-scratch agent should reach (the learning issue's targets): on the line task the 1 cm
+# success test on at least 90 % of the episodes, RMS tracking of at most 1 cm and energy per metre of
+# at most 1.1 x the controller's on the same env and episodes; on the other tasks, 80 % success.
+LINE_TARGETS = {"success": 0.9, "tracking_rms": 0.01, "energy_ratio": 1.1}
+OTHER_SUCCESS_TARGET = 0.8
 AGENTS = Path(__file__).resolve().parents[1] / AGENTS_DIR
 
 # Table columns: header, metric, statistic ("mean±std", "mean" or "max"), factor, decimals.
@@ -276,6 +285,44 @@ def report(results: list[Result], skipped: list[Skipped], command: str, seeds: l
     return "\n".join(lines) + "\n"
 
 
+def targets_met(task: str, agent: dict[str, dict[str, float]], controller: dict[str, dict[str, float]]) -> str:
+    """Which of the targets (:data:`LINE_TARGETS`, :data:`OTHER_SUCCESS_TARGET`) an agent's summary meets."""
+    success = agent["success"]["mean"]
+    if task != "line":
+        return f"{'met' if success >= OTHER_SUCCESS_TARGET else 'missed'} (success >= {OTHER_SUCCESS_TARGET:.0%})"
+    met = [success >= LINE_TARGETS["success"], agent["tracking_rms"]["mean"] <= LINE_TARGETS["tracking_rms"],
+           agent["energy_per_m"]["mean"] <= LINE_TARGETS["energy_ratio"] * controller["energy_per_m"]["mean"]]
+    if all(met):
+        return "all met"
+    if not any(met):
+        return "all missed"
+    names = ("success", "RMS", "energy")
+    return "missed: " + ", ".join(name for name, ok in zip(names, met) if not ok)
+
+
+def agents_table(results: list[Result], agents: list[Path], controller: str = "controller") -> str:
+    """One row per shipped agent: its sidecar's training (steps, wall time, from scratch or not) and
+    its scores beside the controller's on the same env and episodes (:func:`score_agents`)."""
+    lines = ["| agent | from scratch | steps | wall time | success | RMS tracking | energy/m (controller's) | targets |",
+             "|---|---|---|---|---|---|---|---|"]
+    for agent in agents:
+        sidecar = read_sidecar(sidecar_path(agent))
+        mine = [r for r in results if r.spec == f"sb3:{agent}"]
+        if not mine:
+            continue
+        r = mine[0]
+        base = next((c for c in results if c.policy == controller and (c.robot, c.task, c.env) == (r.robot, r.task, r.env)),
+                    None)
+        energy = f"{r.summary['energy_per_m']['mean']:.2f} J/m"
+        energy += f" ({base.summary['energy_per_m']['mean']:.2f})" if base else ""
+        scratch = bool(sidecar["from_scratch"])
+        targets = targets_met(r.task, r.summary, base.summary) if scratch and base else "n/a"
+        lines.append(f"| `{agent.stem}` | {'yes' if scratch else 'no'} | {sidecar['timesteps'] / 1e6:.1f} M | "
+                     f"{sidecar['wall_time_s'] / 60:.0f} min | {r.summary['success']['mean']:.0%} | "
+                     f"{r.summary['tracking_rms']['mean'] * 1e3:.2f} mm | {energy} | {targets} |")
+    return "\n".join(lines) + "\n"
+
+
 # -- files -------------------------------------------------------------------------------------------
 def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
@@ -392,6 +439,9 @@ def parser() -> argparse.ArgumentParser:
                    help="environment arguments for every env, e.g. energy_model=positive_work")
     p.add_argument("--out", default="outputs/benchmark", help="output folder (default %(default)s)")
     p.add_argument("--readme", type=Path, help="Markdown file whose benchmark section to rewrite")
+    p.add_argument("--section", default=README_SECTION,
+                   help=f"the --readme section the table goes to (default %(default)s; the agents table goes to "
+                        f"{AGENTS_SECTION!r} only with the default)")
     p.add_argument("--video", type=int, default=0, metavar="N",
                    help="also record the first N episodes of each row to OUT/videos (default %(default)s)")
     p.add_argument("--torch-threads", type=int, default=1,
@@ -434,7 +484,9 @@ def main(argv: list[str] | None = None) -> int:
         plot_trajectories(results, args.robots, args.tasks, out)
         plot_energy(results, args.robots, args.tasks, energy_model, out)
     if args.readme:
-        write_section(args.readme, README_SECTION, section)
+        write_section(args.readme, args.section, section)
+        if agents and args.section == README_SECTION:
+            write_section(args.readme, AGENTS_SECTION, agents_table(results, agents))
     print(section)
     return 0
 

@@ -169,7 +169,8 @@ def test_write_section_replaces_only_between_the_markers(tmp_path):
 def test_every_section_is_in_the_readmes():
     for path, section in [(README, ch5.README_SECTION), (README, validate_model.README_SECTION),
                           (BASELINES, energy_study.PER_METRE_SECTION), (BASELINES, energy_study.BREAKDOWN_SECTION),
-                          (BASELINES, energy_study.TARGET_SECTION), (BASELINES, "benchmark")]:
+                          (BASELINES, energy_study.TARGET_SECTION), (BASELINES, "benchmark"), (BASELINES, "agents"),
+                          (BASELINES, "support-fraction"), (README, "speed-table")]:
         assert table(path, section), f"{path.name}: section {section!r} holds no table"
 
 
@@ -179,3 +180,67 @@ def test_every_section_is_in_the_readmes():
 ])
 def test_agrees_is_the_rounding_of_the_table(committed, measured, ok):
     assert agrees(committed, measured) is ok
+
+
+def test_the_agents_table_is_the_benchmark_runs_and_the_sidecars():
+    """baselines/README.md's agents section and its benchmark section come from one benchmark run
+    (``scripts/benchmark.py --seeds 0..19 --readme baselines/README.md``): each agent's success, RMS
+    tracking and energy per metre are its benchmark row's, and its steps and wall time its sidecar's."""
+    from rollbot_gym.policies import read_sidecar
+
+    scored = {row["policy"]: row for row in table(BASELINES, "benchmark")}
+    sidecars = {path.stem: read_sidecar(path) for path in (ROOT / "baselines" / "agents").rglob("*.yml")
+                if path.with_suffix(".zip").is_file()}
+    rows = table(BASELINES, "agents")
+    assert {row["agent"].strip("`") for row in rows} == set(sidecars), "an agent is missing from the table"
+    for row in rows:
+        stem = row["agent"].strip("`")
+        mine, sidecar = scored[stem], sidecars[stem]
+        assert float(row["success"].rstrip("%")) / 100 == pytest.approx(float(mine["success"]), abs=0.005 + 1e-9)
+        assert float(row["RMS tracking"].split()[0]) == pytest.approx(
+            float(mine["tracking RMS (mm)"].split("±")[0]), abs=0.005 + 1e-9)
+        assert float(row["energy/m (controller's)"].split()[0]) == pytest.approx(
+            float(mine["energy/m (J/m)"].split("±")[0]), abs=0.005 + 1e-9)
+        assert row["steps"] == f"{sidecar['timesteps'] / 1e6:.1f} M"
+        assert row["wall time"] == f"{sidecar['wall_time_s'] / 60:.0f} min"
+        assert row["from scratch"] == ("yes" if sidecar["from_scratch"] else "no")
+
+
+# -- the benchmark (baselines/README.md) ----------------------------------------------------------------------
+BENCHMARK_COMMAND = "python scripts/benchmark.py --seeds 0..19 --readme baselines/README.md"
+BENCHMARK_TEMPLATES = {"success": "{success}", "tracking RMS (mm)": "{tracking_rms} ± {tracking_rms_std}",
+                       "tracking max (mm)": "{tracking_max}", "energy/m (J/m)": "{energy_per_m} ± {energy_per_m_std}"}
+
+
+def assert_benchmark_rows_hold(results: list, section: str, command: str) -> None:
+    """Each result's row of a benchmark table (by policy, robot, task and env): success, tracking and energy."""
+    rows = {(row["policy"], row["robot"], row["task"], row["env"]): row for row in table(BASELINES, section)}
+    for result in results:
+        row, summary = rows[(result.policy, result.robot, result.task, result.env)], result.summary
+        measured = {"success": summary["success"]["mean"], "tracking_rms": summary["tracking_rms"]["mean"] * 1e3,
+                    "tracking_rms_std": summary["tracking_rms"]["std"] * 1e3,
+                    "tracking_max": summary["tracking_max"]["max"] * 1e3,
+                    "energy_per_m": summary["energy_per_m"]["mean"], "energy_per_m_std": summary["energy_per_m"]["std"]}
+        cells = {f"{section} table, {result.policy}, {header!r}": (template, row[header])
+                 for header, template in BENCHMARK_TEMPLATES.items()}
+        assert_table_holds(cells, measured, command)
+
+
+def test_benchmark_rows_hold_for_an_agent_and_the_controller_beside_it():
+    """``ppo_nominal_line`` and the controller on its env, over the table's 20 seeds."""
+    benchmark = script("benchmark")
+    agent = ROOT / "baselines" / "agents" / "ppo_nominal_line.zip"
+    results, skipped = benchmark.score_agents([agent], ["controller"], list(range(20)), {})
+    assert not skipped and len(results) == 2
+    assert_benchmark_rows_hold(results, "benchmark", BENCHMARK_COMMAND)
+
+
+def test_the_best_support_fractions_row_holds():
+    """The ``f`` = 0.9 row of the support-fraction table (its command is in baselines/README.md)."""
+    benchmark = script("benchmark")
+    kwargs = {"spring_stiffness": 400, "base_drive": "self_locking", "base_efficiency": 0.3, "timestep": 0.005,
+              "frame_skip": 4}
+    results, skipped = benchmark.score(["controller:improved,support,0.9"], ["vss"], ["line"], list(range(20)), kwargs)
+    assert not skipped and len(results) == 1
+    assert_benchmark_rows_hold(results, "support-fraction",
+                               "the benchmark command above the support-fraction table of baselines/README.md")

@@ -442,8 +442,11 @@ def test_the_solving_agents_are_shipped():
 
 def test_benchmark_scores_an_agent_on_its_own_env_beside_the_controller(ppo_run, tmp_path):
     out = tmp_path / "bench"
+    readme = tmp_path / "README.md"
+    start, end = benchmark.markers(benchmark.AGENTS_SECTION)
+    readme.write_text(f"{benchmark.README_START}\n{benchmark.README_END}\n{start}\nold\n{end}\n")
     benchmark.main(["--policies", "--agents", str(ppo_run / "ppo_nominal_line.zip"), "--seeds", "3",
-                    "--out", str(out)])
+                    "--out", str(out), "--readme", str(readme)])
     with open(out / "results.csv") as file:
         rows = list(csv.DictReader(file))
     assert [(r["policy"], r["robot"], r["task"], r["env"]) for r in rows] == [
@@ -451,6 +454,28 @@ def test_benchmark_scores_an_agent_on_its_own_env_beside_the_controller(ppo_run,
     with open(out / "episodes.csv") as file:
         episodes = list(csv.DictReader(file))
     assert {e["distance"] for e in episodes} != {episodes[0]["distance"]}  # two policies, two paths
+    # The agents section: the sidecar's training beside the scores, against the targets.
+    agent_row = [line for line in readme.read_text().splitlines() if line.startswith("| `ppo_nominal_line`")]
+    summaries = [{m: {"mean": float(r[f"{m}_mean"])} for m in ("success", "tracking_rms", "energy_per_m")} for r in rows]
+    targets = benchmark.targets_met("line", summaries[1], summaries[0])  # checked on its own below
+    minutes = read_sidecar(sidecar_path(ppo_run / "ppo_nominal_line.zip"))["wall_time_s"] / 60
+    assert agent_row == [f"| `ppo_nominal_line` | yes | 0.0 M | {minutes:.0f} min | {float(rows[1]['success_mean']):.0%} | "
+                         f"{float(rows[1]['tracking_rms_mean']) * 1e3:.2f} mm | "
+                         f"{float(rows[1]['energy_per_m_mean']):.2f} J/m ({float(rows[0]['energy_per_m_mean']):.2f}) | "
+                         f"{targets} |"]
+
+
+def test_the_targets_of_a_line_agent_and_of_the_other_tasks():
+    def summary(success, rms, energy):
+        return {"success": {"mean": success}, "tracking_rms": {"mean": rms}, "energy_per_m": {"mean": energy}}
+
+    controller = summary(1.0, 0.0001, 20.0)
+    assert benchmark.targets_met("line", summary(0.9, 0.01, 22.0), controller) == "all met"
+    assert benchmark.targets_met("line", summary(0.85, 0.01, 22.0), controller) == "missed: success"
+    assert benchmark.targets_met("line", summary(0.95, 0.011, 22.1), controller) == "missed: RMS, energy"
+    assert benchmark.targets_met("line", summary(0.2, 0.03, 30.0), controller) == "all missed"
+    assert benchmark.targets_met("velocity", summary(0.8, 0.5, 99.0), controller) == "met (success >= 80%)"
+    assert benchmark.targets_met("goal", summary(0.75, 0.0, 1.0), controller) == "missed (success >= 80%)"
 
 
 def test_an_agent_refuses_a_robot_or_task_it_was_not_trained_on(ppo_run):
