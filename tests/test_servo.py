@@ -86,3 +86,20 @@ def test_the_feed_forward_holds_every_point_still_on_its_spoke(robot, stiffness)
         data.ctrl[core.actuators] = ctrl[0] - core.servo.setpoints(core.servo.action_of(q)[None])[0] + q
     mujoco.mj_forward(env.model, data)
     assert np.abs(data.qacc[env.layout.spoke_qvel]).max() < 1e-6
+
+
+@pytest.mark.parametrize("actuator", [2, 6])  # one mass, one spring base
+def test_one_actuator_without_a_setpoint_range_is_refused(actuator: int):
+    """Every actuator needs room around its home, not just some: narrowing one joint's range to end
+    at its home (the others untouched) must be refused, not give that actuator a span <= 0."""
+    from rollbot_gym.robots import RobotLayout, build_model, robot_params
+    from rollbot_gym.servo import SetpointServo
+
+    model = build_model("vss")
+    params, layout = robot_params(model, "vss"), RobotLayout.from_model(model)
+    assert np.all(SetpointServo(model, params, layout).span > 0)  # the unedited model is fine
+    joint = model.actuator_trnid[layout.actuators[actuator], 0]
+    home = params.mass_home if actuator < 4 else params.spring_base_home
+    model.jnt_range[joint, 1] = home  # no room above home: span = -margin here, > 0 elsewhere
+    with pytest.raises(ValueError, match="no setpoint range"):
+        SetpointServo(model, params, layout)
