@@ -74,7 +74,9 @@ def test_the_table_covers_the_episode_and_its_farthest_preview(name, options, ho
     task = make_task(name, DT)
     task.reset(np.random.default_rng(0), np.zeros(2), options)
     assert task.horizon_steps == horizon
-    assert len(task.reference.position) == len(task.reference.velocity) == len(task.reference.acceleration) == rows
+    reference = task.reference
+    # Planar rows in all three, also where velocity and acceleration are only zeros (the goal task).
+    assert reference.position.shape == reference.velocity.shape == reference.acceleration.shape == (rows, 2)
 
 
 def test_the_velocity_reference_is_tabulated_up_to_the_last_preview_point():
