@@ -36,6 +36,8 @@ def test_the_residual_wrapper_checks_its_inputs():
     env = RollbotEnv()
     wrapper = ResidualOnController(env)
     np.testing.assert_array_equal(wrapper.scale, [0.1] * 4)  # the documented default reach
+    # On the VSS robot the spring bases get a reach of their own, by default the whole span.
+    np.testing.assert_array_equal(ResidualOnController(RollbotEnv(robot="vss")).scale, [0.1] * 4 + [1.0] * 4)
     with pytest.raises(RuntimeError, match="reset"):
         wrapper.step(np.zeros(4))
     wrapper.reset(seed=0)
