@@ -62,6 +62,31 @@ def test_the_residual_adds_its_scaled_action_to_the_controllers():
                                   base[:4].astype(np.float32))  # zero reach: the controller alone
 
 
+def test_the_residual_policy_acts_deterministically_unless_told_otherwise():
+    """A trained residual replays on the bare env as controller + scale * residual; by default it
+    asks its policy for the deterministic action (evaluation), and passes the recurrent state on."""
+    from rollbot_gym.wrappers import ResidualPolicy
+
+    class Recorder:  # stands in for an SB3 model: a fixed residual, and the arguments it was given
+        def __init__(self):
+            self.calls: list[tuple] = []
+
+        def predict(self, observation, state, episode_start, deterministic):
+            self.calls.append((state, episode_start, deterministic))
+            return np.full(4, 0.5), "next state"
+
+    env = RollbotEnv()
+    wrapper, recorder = ResidualOnController(env, mass_scale=0.1), Recorder()
+    policy = ResidualPolicy(recorder, wrapper)
+    obs, _ = env.reset(seed=0)
+    action, state = policy.predict(obs)
+    expected = np.clip(wrapper.controller.act(obs) + 0.1 * 0.5, -1.0, 1.0)
+    np.testing.assert_allclose(action, expected, atol=1e-7)
+    assert state == "next state" and recorder.calls == [(None, None, True)]
+    policy.predict(obs, "state", np.array([True]), deterministic=False)
+    assert recorder.calls[-1][0] == "state" and recorder.calls[-1][2] is False
+
+
 def test_a_base_setpoint_stays_two_centimetres_below_its_mass():
     servo = RollbotEnv(robot="vss").servo
     setpoint = servo.setpoints(np.array([-1.0] * 4 + [1.0] * 4))  # masses low, bases high
