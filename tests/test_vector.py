@@ -150,6 +150,7 @@ def test_partial_reset_leaves_the_other_robots_alone():
 def test_spaces_and_a_batch_of_one():
     venv = RollbotVectorEnv(1, robot="vss")
     assert venv.single_action_space == gym.spaces.Box(-1.0, 1.0, (8,), np.float32)
+    assert venv.single_observation_space == gym.spaces.Box(-np.inf, np.inf, (41,), np.float64)  # the single env's
     assert venv.action_space.shape == (1, 8) and venv.observation_space.shape == (1, 41)
     obs, _ = venv.reset(seed=0)
     assert obs.shape == (1, 41)
@@ -172,3 +173,38 @@ def test_robot_options_must_be_one_per_robot():
     for bad in ([{"duration": 1.0}], [{}, {}, {}], {"duration": 1.0}, "duration"):
         with pytest.raises(ValueError, match="robot_options must be a sequence of 2"):
             venv.reset(seed=0, options={"robot_options": bad})
+
+
+def test_next_step_autoreset_restarts_only_the_robot_that_ended():
+    """Robot 0's episode ends first: the next step resets it alone (reward 0, not done, a fresh
+    observation), while robot 1 steps on exactly as a single env seeded like it does."""
+    from rollbot_gym.envs import RollbotEnv
+
+    own = [{"duration": 0.1}, {"duration": 5.0}]
+    venv = RollbotVectorEnv(2, robot="nominal")
+    venv.reset(seed=0, options={"robot_options": own})
+    single = RollbotEnv()
+    single.reset(seed=1, options=own[1])
+    steps = venv.tasks[0].horizon_steps
+    for _ in range(steps):
+        venv.step(np.zeros((2, 4)))
+        single.step(np.zeros(4))
+    obs, rewards, terminated, truncated, info = venv.step(np.zeros((2, 4)))
+    single_obs, single_reward, *_ = single.step(np.zeros(4))
+    remaining = venv.observation_structure["time_remaining"]
+    assert obs[0][remaining][0] == 1.0 and rewards[0] == 0.0  # robot 0 only reset
+    assert not terminated.any() and not truncated.any()
+    assert info["_energy"].tolist() == [False, True]  # the step's numbers are robot 1's only
+    np.testing.assert_allclose(obs[1], single_obs, atol=1e-9)
+    assert rewards[1] == pytest.approx(single_reward, abs=1e-9)
+
+
+def test_a_partial_reset_reports_the_robots_it_reset():
+    venv = RollbotVectorEnv(3, robot="nominal")
+    venv.reset(seed=0)
+    for _ in range(5):
+        venv.step(np.full((3, 4), 0.5))
+    _, info = venv.reset(options={"reset_mask": np.array([False, True, False])})
+    for key in ("tracking_error", "actuator_force", "spring_energy", "episode_energy", "is_success", "physics_error"):
+        assert info[f"_{key}"].tolist() == [False, True, False], key
+    assert info["actuator_force"][0].tolist() == [0.0] * 4 and np.abs(info["actuator_force"][1]).max() > 0
