@@ -208,3 +208,23 @@ def test_a_partial_reset_reports_the_robots_it_reset():
     for key in ("tracking_error", "actuator_force", "spring_energy", "episode_energy", "is_success", "physics_error"):
         assert info[f"_{key}"].tolist() == [False, True, False], key
     assert info["actuator_force"][0].tolist() == [0.0] * 4 and np.abs(info["actuator_force"][1]).max() > 0
+
+
+def test_a_seed_restarts_each_robots_stream_and_no_seed_goes_on_with_it():
+    """reset(seed=s) reseeds every robot (s, s + 1, ...) also after the first reset; reset() without
+    a seed draws on from each robot's stream, so two envs with one seed history stay equal."""
+    a, b = RollbotVectorEnv(2, robot="nominal"), RollbotVectorEnv(2, robot="nominal")
+    first, _ = a.reset(seed=3)
+    b.reset(seed=3)
+    for _ in range(3):
+        a.step(np.full((2, 4), 0.2))
+    again, _ = a.reset(seed=3)
+    np.testing.assert_array_equal(again, first)
+    np.testing.assert_array_equal(a.reset()[0], b.reset()[0])  # the next draw of the same streams
+    assert not np.array_equal(a.tasks[0].goal, a.tasks[1].goal)  # each robot has its own stream
+
+
+def test_max_episode_steps_may_be_a_single_step():
+    venv = RollbotVectorEnv(2, robot="nominal", max_episode_steps=1)
+    venv.reset(seed=0)
+    assert venv.step(np.zeros((2, 4)))[3].tolist() == [True, True]  # cut after one step, before the task's end
