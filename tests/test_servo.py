@@ -36,6 +36,8 @@ def test_the_residual_wrapper_checks_its_inputs():
     env = RollbotEnv()
     wrapper = ResidualOnController(env)
     np.testing.assert_array_equal(wrapper.scale, [0.1] * 4)  # the documented default reach
+    # On the VSS robot the spring bases get a reach of their own, by default the whole span.
+    np.testing.assert_array_equal(ResidualOnController(RollbotEnv(robot="vss")).scale, [0.1] * 4 + [1.0] * 4)
     with pytest.raises(RuntimeError, match="reset"):
         wrapper.step(np.zeros(4))
     wrapper.reset(seed=0)
@@ -58,6 +60,31 @@ def test_the_residual_adds_its_scaled_action_to_the_controllers():
     assert wrapper.combine(obs, residual)[3] == 1.0 and wrapper.combine(obs, residual)[7] == -1.0
     np.testing.assert_array_equal(ResidualOnController(env, mass_scale=0.0).combine(obs, np.ones(8))[:4],
                                   base[:4].astype(np.float32))  # zero reach: the controller alone
+
+
+def test_the_residual_policy_acts_deterministically_unless_told_otherwise():
+    """A trained residual replays on the bare env as controller + scale * residual; by default it
+    asks its policy for the deterministic action (evaluation), and passes the recurrent state on."""
+    from rollbot_gym.wrappers import ResidualPolicy
+
+    class Recorder:  # stands in for an SB3 model: a fixed residual, and the arguments it was given
+        def __init__(self):
+            self.calls: list[tuple] = []
+
+        def predict(self, observation, state, episode_start, deterministic):
+            self.calls.append((state, episode_start, deterministic))
+            return np.full(4, 0.5), "next state"
+
+    env = RollbotEnv()
+    wrapper, recorder = ResidualOnController(env, mass_scale=0.1), Recorder()
+    policy = ResidualPolicy(recorder, wrapper)
+    obs, _ = env.reset(seed=0)
+    action, state = policy.predict(obs)
+    expected = np.clip(wrapper.controller.act(obs) + 0.1 * 0.5, -1.0, 1.0)
+    np.testing.assert_allclose(action, expected, atol=1e-7)
+    assert state == "next state" and recorder.calls == [(None, None, True)]
+    policy.predict(obs, "state", np.array([True]), deterministic=False)
+    assert recorder.calls[-1][0] == "state" and recorder.calls[-1][2] is False
 
 
 def test_a_base_setpoint_stays_two_centimetres_below_its_mass():
@@ -138,3 +165,20 @@ def test_the_residual_passes_the_support_fraction_to_its_controller():
     assert not np.allclose(expected[4:], whole[4:])
     with pytest.raises(ValueError, match="support_fraction"):
         ResidualOnController(env, support_fraction=0.9)  # the home schedule has no fraction
+
+
+@pytest.mark.parametrize("actuator", [2, 6])  # one mass, one spring base
+def test_one_actuator_without_a_setpoint_range_is_refused(actuator: int):
+    """Every actuator needs room around its home, not just some: narrowing one joint's range to end
+    at its home (the others untouched) must be refused, not give that actuator a span <= 0."""
+    from rollbot_gym.robots import RobotLayout, build_model, robot_params
+    from rollbot_gym.servo import SetpointServo
+
+    model = build_model("vss")
+    params, layout = robot_params(model, "vss"), RobotLayout.from_model(model)
+    assert np.all(SetpointServo(model, params, layout).span > 0)  # the unedited model is fine
+    joint = model.actuator_trnid[layout.actuators[actuator], 0]
+    home = params.mass_home if actuator < 4 else params.spring_base_home
+    model.jnt_range[joint, 1] = home  # no room above home: span = -margin here, > 0 elsewhere
+    with pytest.raises(ValueError, match="no setpoint range"):
+        SetpointServo(model, params, layout)
