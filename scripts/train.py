@@ -352,11 +352,26 @@ def save_final(model: BaseAlgorithm, out: Path, name: str, export: Path | None, 
     return files
 
 
+def resumed_sidecar(args: argparse.Namespace) -> dict[str, Any]:
+    """The sidecar of the model being resumed (empty for a new run, or a model without one)."""
+    if not args.resume or not sidecar_path(args.resume).is_file():
+        return {}
+    return yaml.safe_load(sidecar_path(args.resume).read_text()) or {}
+
+
 def previous_wall_time(args: argparse.Namespace) -> float:
     """Training wall time (s) already in the sidecar of the model being resumed (0 for a new run)."""
-    if not args.resume or not sidecar_path(args.resume).is_file():
-        return 0.0
-    return float(yaml.safe_load(sidecar_path(args.resume).read_text()).get("wall_time_s") or 0.0)
+    return float(resumed_sidecar(args).get("wall_time_s") or 0.0)
+
+
+def trained_hyperparameters(args: argparse.Namespace, section: dict[str, Any]) -> dict[str, Any]:
+    """What the model was trained with: the file's section (and ``--hyperparams``) for a new run; for a
+    resume, the resumed model's record with the ``--hyperparams`` it changed (the file's networks and
+    the like do not apply to it)."""
+    recorded = resumed_sidecar(args).get("hyperparameters")
+    if recorded is None:
+        return section
+    return {**recorded, **parse_env_kwargs(args.hyperparams)}
 
 
 def env_arguments(args: argparse.Namespace, hyper: Hyperparameters) -> dict[str, Any]:
@@ -413,7 +428,8 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
             "wrapper": sidecar_wrapper(hyper.env_wrapper), "from_scratch": not hyper.env_wrapper,
             "timesteps": int(model.num_timesteps), "seed": args.seed,
             "wall_time_s": round(wall + previous_wall_time(args), 1),
-            "n_envs": n_envs, "vec_env": args.vec_env, "hyperparameters": section, "versions": versions(),
+            "n_envs": n_envs, "vec_env": args.vec_env, "hyperparameters": trained_hyperparameters(args, section),
+            "versions": versions(),
         }
         files = save_final(model, out, name, Path(args.export) if args.export else None, sidecar)
     finally:

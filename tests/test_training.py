@@ -166,11 +166,20 @@ def test_hyperparams_override_the_file_and_change_a_resumed_model(ppo_run, tmp_p
     names (here the learning rate and epochs) and refuses what the saved networks fix."""
     model = ppo_run / "ppo_nominal_line.zip"
     conf = str(write_conf(tmp_path, TINY_PPO))
-    train.main(["--algo", "ppo", "--env-id", NOMINAL, "--conf", conf, "--out", str(tmp_path), "--resume", str(model),
-                "--timesteps", "256", "--hyperparams", "learning_rate=1e-5", "n_epochs=4", *QUIET])
-    resumed = PPO.load(tmp_path / "ppo_nominal_line.zip")
+    # The file now names other networks: a resume keeps the saved ones, and its sidecar says so.
+    edited = {NOMINAL: {**TINY_PPO[NOMINAL], "policy_kwargs": "dict(net_arch=[8])"}}
+    resumed_out = tmp_path / "resumed"
+    resumed_out.mkdir()
+    train.main(["--algo", "ppo", "--env-id", NOMINAL, "--conf", str(write_conf(resumed_out, edited)),
+                "--out", str(resumed_out), "--resume", str(model), "--timesteps", "256",
+                "--hyperparams", "learning_rate=1e-5", "n_epochs=4", *QUIET])
+    resumed = PPO.load(resumed_out / "ppo_nominal_line.zip")
     assert resumed.learning_rate == 1e-5 and resumed.n_epochs == 4
     assert PPO.load(model).learning_rate != 1e-5
+    recorded = read_sidecar(resumed_out / "ppo_nominal_line.yml")["hyperparameters"]
+    assert recorded == {**read_sidecar(ppo_run / "ppo_nominal_line.yml")["hyperparameters"], "learning_rate": 1e-5,
+                        "n_epochs": 4}
+    assert recorded["policy_kwargs"] == TINY_PPO[NOMINAL]["policy_kwargs"]
     with pytest.raises(ValueError, match="policy_kwargs: fixed by the model being resumed"):
         train.main(["--algo", "ppo", "--env-id", NOMINAL, "--conf", conf, "--out", str(tmp_path), "--resume",
                     str(model), "--hyperparams", "policy_kwargs=dict(net_arch=[8])", *QUIET])
@@ -419,9 +428,9 @@ def test_residual_agent_trains_saves_its_wrapper_and_replays_on_the_bare_env(tmp
 # -- shipped agents ------------------------------------------------------------------------------------
 SHIPPED = benchmark.shipped_agents()
 # The agents that baselines/README.md reports as solving their task (success on at least 90 % of the
-# benchmark's lines, 80 % of its velocity episodes). sac_vss_line (0 %) is shipped as measured, short
-# of it: it must still replay.
-SOLVING = {"ppo_nominal_line", "ppo_spring_line", "ppo_vss_line", "ppo_nominal_velocity", "ppo_residual_vss_line"}
+# benchmark's lines, 80 % of its velocity episodes): every shipped one.
+SOLVING = {"ppo_nominal_line", "ppo_spring_line", "ppo_vss_line", "sac_vss_line", "ppo_nominal_velocity",
+           "ppo_residual_vss_line"}
 
 
 @pytest.mark.parametrize("agent", SHIPPED, ids=[str(a.relative_to(benchmark.AGENTS)) for a in SHIPPED])

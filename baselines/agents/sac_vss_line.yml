@@ -7,9 +7,9 @@ env_kwargs:
 vecnormalize: sac_vss_line_vecnormalize.pkl
 wrapper: null
 from_scratch: true
-timesteps: 1500000
-seed: 1000
-wall_time_s: 5874.4
+timesteps: 2000000
+seed: 2000
+wall_time_s: 2882.0
 n_envs: 32
 vec_env: batched
 hyperparameters:
@@ -29,7 +29,7 @@ hyperparameters:
   train_freq: 1
   gradient_steps: 2
   ent_coef: auto
-  policy_kwargs: dict(net_arch=[128, 128])
+  policy_kwargs: dict(net_arch=[256, 256])
 versions:
   python: 3.11.7
   rollbot_gym: 0.2.0
