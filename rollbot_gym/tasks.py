@@ -70,7 +70,7 @@ class Reference:
 
 def succeeded(elapsed, error, speed, success_time, success_radius, success_speed):
     """The success test, elementwise over arrays: from ``success_time`` (s) on, within
-    ``success_radius`` (m) of the reference, slower than ``success_speed`` (m/s)."""
+    ``success_radius`` (m) of the reference, no faster than ``success_speed`` (m/s)."""
     return (elapsed >= success_time) & (error <= success_radius) & (speed <= success_speed)
 
 
@@ -91,7 +91,7 @@ class Task:
 
     name: str
     tracking_scale: float  # m, width of the tracking reward kernel
-    # Success: within success_radius of the reference, slower than success_speed, from success_time on.
+    # Success: within success_radius of the reference, no faster than success_speed, from success_time on.
     success_radius: float  # m
     success_speed = math.inf  # m/s
     success_time = 0.0  # s; the line task sets its travel time at reset
