@@ -115,21 +115,30 @@ def test_the_feed_forward_holds_every_point_still_on_its_spoke(robot, stiffness)
     assert np.abs(data.qacc[env.layout.spoke_qvel]).max() < 1e-6
 
 
-@pytest.mark.parametrize("robot", ["nominal", "spring", "vss"])
-def test_the_feed_forward_is_the_analytic_spoke_load_and_the_springs(robot):
+@pytest.mark.parametrize("robot, overrides, gravity", [
+    ("nominal", {}, None), ("spring", {}, None), ("vss", {}, None),
+    # a free length other than the base's home, and a tilted gravity (each component is read)
+    ("spring", {"spring_free_length": 0.05, "spring_stiffness": 150.0}, (0.8, -1.5, -9.6)),
+])
+def test_the_feed_forward_is_the_analytic_spoke_load_and_the_springs(robot, overrides, gravity):
     """The compiled servo step against the analytic model it implements (eqs. 3.19/3.21/3.22), on a
     batch of random states: spoke loads of analytic.spoke_loads plus the springs' pull, setpoints as
     ``setpoints`` gives them, and ``ctrl = q_set + F_model / kp``."""
     from rollbot_gym import analytic
+    from rollbot_gym.robots import RobotLayout, build_model, robot_params
+    from rollbot_gym.servo import SetpointServo
 
-    env = RollbotEnv(robot=robot)
-    servo, layout, params, rng = env.servo, env.layout, env.params, np.random.default_rng(4)
+    model = build_model(robot, **overrides)
+    if gravity is not None:
+        model.opt.gravity[:] = gravity
+    params, layout = robot_params(model, robot), RobotLayout.from_model(model)
+    servo, rng = SetpointServo(model, params, layout), np.random.default_rng(4)
     n = 5
-    qpos = np.tile(env.data.qpos, (n, 1))
+    qpos = np.tile(model.key("home").qpos, (n, 1))
     quat = rng.normal(size=(n, 4))
     qpos[:, layout.shell_quat] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
     qpos[:, layout.spoke_qpos] += rng.uniform(-0.03, 0.03, (n, layout.spoke_qpos.size))
-    qvel, qacc = rng.normal(size=(n, env.model.nv)), rng.normal(size=(n, env.model.nv))
+    qvel, qacc = rng.normal(size=(n, model.nv)), rng.normal(size=(n, model.nv))
     actions = rng.uniform(-1, 1, (n, len(servo.home)))
 
     rotation = analytic.quat_to_rotation(qpos[:, layout.shell_quat])
@@ -149,6 +158,23 @@ def test_the_feed_forward_is_the_analytic_spoke_load_and_the_springs(robot):
     setpoints, ctrl = servo.commands(actions, qpos, qvel, qacc)
     np.testing.assert_array_equal(setpoints, servo.setpoints(actions))
     np.testing.assert_allclose(ctrl, setpoints + expected / servo.kp, rtol=1e-12, atol=1e-12)
+
+
+def test_the_feed_forward_keeps_the_states_leading_shape():
+    """``feedforward`` takes states of shape ``(..., nq)``: one state gives ``(nu,)``, a ``(2, 3)``
+    batch ``(2, 3, nu)``, each the flat batch's row for that state."""
+    env = RollbotEnv(robot="vss", spring_stiffness=200.0)
+    servo, layout, rng = env.servo, env.layout, np.random.default_rng(5)
+    qpos = np.tile(env.data.qpos, (6, 1))
+    quat = rng.normal(size=(6, 4))
+    qpos[:, layout.shell_quat] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+    qpos[:, layout.spoke_qpos] += rng.uniform(-0.03, 0.03, (6, layout.spoke_qpos.size))
+    qvel, qacc = rng.normal(size=(6, env.model.nv)), rng.normal(size=(6, env.model.nv))
+    flat = servo.feedforward(qpos, qvel, qacc)
+    assert flat.shape == (6, 8) and np.unique(flat[:, 0]).size == 6
+    np.testing.assert_array_equal(servo.feedforward(qpos[2], qvel[2], qacc[2]), flat[2])
+    nested = servo.feedforward(*(x.reshape(2, 3, -1) for x in (qpos, qvel, qacc)))
+    np.testing.assert_array_equal(nested, flat.reshape(2, 3, 8))
 
 
 def test_the_residual_passes_the_support_fraction_to_its_controller():
