@@ -92,6 +92,29 @@ def test_the_energy_models_integrate_every_physics_step():
     assert batch.work_net[1] == pytest.approx(-(1 - 1 + 8 + 0) * 0.5)
 
 
+def test_step_power_is_force_times_mean_speed_and_sums_to_the_meters_work():
+    """The ch. 4 validation's rule, F_k (qdot_k + qdot_k+1) / 2, on the numbers above; summed over
+    steps and actuators it is the meter's signed work, also for a batch of control steps."""
+    from rollbot_gym.energy import step_power
+
+    force = np.array([[2.0, -1.0], [4.0, 3.0]])
+    velocity = np.array([[0.0, 1.0], [1.0, 1.0], [3.0, -1.0]])
+    np.testing.assert_allclose(step_power(force, velocity), [[1.0, -1.0], [8.0, 0.0]], rtol=0, atol=1e-15)
+    batch = step_power(np.stack([force, -2 * force]), np.stack([velocity, velocity]))
+    np.testing.assert_allclose(batch, [[[1.0, -1.0], [8.0, 0.0]], [[-2.0, 2.0], [-16.0, 0.0]]], rtol=0, atol=1e-15)
+    assert step_power(force, velocity).sum() * 0.5 == pytest.approx(EnergyMeter()(force, velocity, 0.5).work_net)
+
+
+def test_the_meter_names_the_speeds_shape_it_needs():
+    """Speeds at the step boundaries: one more row than forces. Any other shape is refused with the
+    shape wanted (batch included), not integrated."""
+    meter = EnergyMeter()
+    with pytest.raises(ValueError, match=r"velocity must have shape \(4, 2\) for forces \(3, 2\), got \(3, 2\)"):
+        meter(np.zeros((3, 2)), np.zeros((3, 2)), 0.5)
+    with pytest.raises(ValueError, match=r"velocity must have shape \(5, 4, 2\) .*got \(5, 3, 2\)"):
+        meter(np.zeros((5, 3, 2)), np.zeros((5, 3, 2)), 0.5)
+
+
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_info_is_consistent_with_the_state(robot):
     env = RollbotEnv(robot=robot, **({} if robot == "nominal" else {"spring_stiffness": 80.0}))
