@@ -228,9 +228,9 @@ def test_randomised_inertia_scales_with_its_bodys_mass():
 
 @pytest.mark.parametrize("robot, task", [("nominal", "line"), ("vss", "goal")])
 def test_the_observation_is_the_documented_one(robot, task):
-    """The compiled observation against its definition (RollbotEnv's table, observation.py's scales),
+    """The compiled observation against its definition (RollbotEnv's table, with the scales it documents),
     on a batch of random states and reference rows."""
-    from rollbot_gym import analytic, observation as ob
+    from rollbot_gym import analytic
 
     core = RobotCore(EnvConfig.from_kwargs(robot=robot, task=task))
     layout, servo, rng, n = core.layout, core.servo, np.random.default_rng(5), 4
@@ -250,33 +250,55 @@ def test_the_observation_is_the_documented_one(robot, task):
     np.testing.assert_allclose(block("gravity"), to_shell @ [0.0, 0.0, -1.0], atol=1e-12)
     np.testing.assert_allclose(block("angular_velocity"), qvel[:, layout.shell_angular_velocity], atol=1e-12)
     np.testing.assert_allclose(block("centre_velocity"),
-                               np.einsum("nij,nj->ni", to_shell, qvel[:, 0:3]) / ob.VELOCITY_SCALE, atol=1e-12)
+                               np.einsum("nij,nj->ni", to_shell, qvel[:, 0:3]) / 0.2, atol=1e-12)
     masses = slice(0, 4)
     np.testing.assert_allclose(block("mass_position"),
                                (qpos[:, layout.mass_qpos] - servo.home[masses]) / servo.span[masses], atol=1e-12)
-    np.testing.assert_allclose(block("mass_velocity"), qvel[:, layout.mass_qvel] / ob.SPOKE_SPEED_SCALE, atol=1e-12)
+    np.testing.assert_allclose(block("mass_velocity"), qvel[:, layout.mass_qvel] / 0.5, atol=1e-12)
     if robot == "vss":
         bases = slice(4, 8)
         np.testing.assert_allclose(block("spring_base_position"),
                                    (qpos[:, layout.base_qpos] - servo.home[bases]) / servo.span[bases], atol=1e-12)
-        np.testing.assert_allclose(block("spring_base_velocity"), qvel[:, layout.base_qvel] / ob.SPOKE_SPEED_SCALE,
+        np.testing.assert_allclose(block("spring_base_velocity"), qvel[:, layout.base_qvel] / 0.5,
                                    atol=1e-12)
 
     def in_shell(world_xy):
         return np.einsum("nij,nj->ni", to_shell, np.concatenate([world_xy, np.zeros((n, 1))], axis=1))
 
-    np.testing.assert_allclose(block("position_error"), in_shell(rows[:, 0] - qpos[:, 0:2]) / ob.POSITION_SCALE,
+    np.testing.assert_allclose(block("position_error"), in_shell(rows[:, 0] - qpos[:, 0:2]) / 0.5,
                                atol=1e-12)
-    np.testing.assert_allclose(block("velocity_error"), in_shell(rows[:, 1] - qvel[:, 0:2]) / ob.VELOCITY_SCALE,
+    np.testing.assert_allclose(block("velocity_error"), in_shell(rows[:, 1] - qvel[:, 0:2]) / 0.2,
                                atol=1e-12)
     if "reference_acceleration" in blocks:
-        np.testing.assert_allclose(block("reference_acceleration"), in_shell(rows[:, 2]) / ob.ACCELERATION_SCALE,
+        np.testing.assert_allclose(block("reference_acceleration"), in_shell(rows[:, 2]) / 0.1,
                                    atol=1e-12)
     if "preview" in blocks:
         preview = block("preview").reshape(n, -1, 3)
         for j in range(preview.shape[1]):
-            np.testing.assert_allclose(preview[:, j], in_shell(rows[:, 3 + j] - qpos[:, 0:2]) / ob.POSITION_SCALE,
+            np.testing.assert_allclose(preview[:, j], in_shell(rows[:, 3 + j] - qpos[:, 0:2]) / 0.5,
                                        atol=1e-12)
     np.testing.assert_array_equal(block("time_remaining")[:, 0], remaining)
-    with pytest.raises(ValueError, match="expected a batch"):
-        core.observe(qpos[0], qvel[0], rows[0], remaining[:1])
+    for bad in ((qpos[0], qvel[0], rows[0], remaining[:1]), (qpos, qvel, rows[:, :-1], remaining),
+                (qpos, qvel, rows, remaining[:-1])):  # all wrong, or only the rows, or only the time left
+        with pytest.raises(ValueError, match="expected a batch"):
+            core.observe(*bad)
+
+
+def test_the_preview_rows_look_ahead_and_hold_at_the_end():
+    """reference_rows: p_ref(k), v_ref(k), a_ref(k) (moving references only), then p_ref(k + o) for
+    each preview offset o, held at the table's last step."""
+    from rollbot_gym.observation import reference_rows
+    from rollbot_gym.tasks import Reference
+
+    k = np.arange(5.0)
+    position, velocity, acceleration = (np.stack([k + c, 10 * k + c], axis=1) for c in (0.0, 100.0, 200.0))
+    reference = Reference(0.1, position, velocity, acceleration)
+    rows = reference_rows(reference, True, (2, 3))
+    assert rows.shape == (5, 5, 2)
+    np.testing.assert_array_equal(rows[:, 0], position)
+    np.testing.assert_array_equal(rows[:, 1], velocity)
+    np.testing.assert_array_equal(rows[:, 2], acceleration)
+    np.testing.assert_array_equal(rows[:, 3], position[[2, 3, 4, 4, 4]])
+    np.testing.assert_array_equal(rows[:, 4], position[[3, 4, 4, 4, 4]])
+    fixed = reference_rows(reference, False, ())  # no acceleration row, no preview
+    np.testing.assert_array_equal(fixed, np.stack([position, velocity], axis=1))
