@@ -101,6 +101,11 @@ def test_divergence_flags_each_bound_per_robot():
     assert "2 R above the floor" in messages[3]
     qvel[1, core.layout.shell_angular_velocity] = [30.0, 0.0, 0.0]  # fast, but under the 50 rad/s bound
     assert not core.diverged(qpos, qvel)[1] and core.divergence(qpos[1], qvel[1], 1.0) == ""
+    for spin in ([55.0, 0.0, 0.0], [0.0, 0.0, 55.0]):  # each component counts
+        qvel[1, core.layout.shell_angular_velocity] = spin
+        assert core.diverged(qpos, qvel)[1] and "angular speed 55 rad/s" in core.divergence(qpos[1], qvel[1], 1.0)
+    qvel[2, core.layout.mass_qvel[2]] = -15.0  # fast, but under the 20 m/s bound
+    assert not core.diverged(qpos, qvel)[2]
 
 
 def test_instability_names_only_the_warnings_that_rose():
@@ -197,15 +202,20 @@ def test_the_initial_state_is_a_unit_quaternion_and_bounded_noise_around_home():
 def test_step_numbers_follow_their_definitions():
     """Tracking error from reference row 0, velocity error from row 1, speed of the centre; the
     springs' energy zero without springs, and k x^2 / 2 summed over the spokes with them."""
-    env = RollbotVectorEnv(2, robot="spring", spring_stiffness=80.0)
+    env = RollbotVectorEnv(2, robot="spring", spring_stiffness=80.0, spring_free_length=0.05)  # != base home
     env.reset(seed=2)
     for _ in range(30):
         env.step(np.full((2, 4), 0.3))
     core, qpos, qvel = env.core, env.qpos.copy(), env.qvel.copy()
     rows = env._reference_rows(np.arange(2))
-    force, velocity = np.zeros((2, core.frame_skip, 4)), np.zeros((2, core.frame_skip + 1, 4))
+    rng = np.random.default_rng(8)
+    force, velocity = rng.normal(size=(2, core.frame_skip, 4)), rng.normal(size=(2, core.frame_skip + 1, 4))
     fields, speed = core.evaluate(qpos, qvel, rows, force, velocity, 80.0)
     row = dict(zip(STEP_FIELDS, fields))
+    energy = core.energy_meter.rows(force, velocity, core.timestep)  # each meter row in its own field
+    for name, meter_row in zip(("work_net", "work_positive", "joule_loss", "energy_masses", "energy_bases"), energy):
+        np.testing.assert_array_equal(row[name], meter_row)
+    assert len(set(energy[:4].ravel())) == 8
     np.testing.assert_allclose(row["tracking_error"], np.linalg.norm(qpos[:, 0:2] - rows[:, 0], axis=1), rtol=1e-12)
     np.testing.assert_allclose(row["reward_velocity"], -1.0 * np.linalg.norm(rows[:, 1] - qvel[:, 0:2], axis=1),
                                rtol=1e-12)
@@ -302,3 +312,25 @@ def test_the_preview_rows_look_ahead_and_hold_at_the_end():
     np.testing.assert_array_equal(rows[:, 4], position[[3, 4, 4, 4, 4]])
     fixed = reference_rows(reference, False, ())  # no acceleration row, no preview
     np.testing.assert_array_equal(fixed, np.stack([position, velocity], axis=1))
+
+
+def test_the_reset_numbers_follow_their_definitions():
+    """What a reset reports without a step behind it: the distance from reference row 0, and the
+    springs' k x^2 / 2 summed over the spokes (a fixed base at its home, or each VSS base where it
+    is; one stiffness for all, or one per robot)."""
+    rng = np.random.default_rng(7)
+    for robot in ("spring", "vss"):
+        core = RobotCore(EnvConfig.from_kwargs(robot=robot))
+        layout, params, n = core.layout, core.params, 3
+        qpos = np.tile(core.model.qpos0, (n, 1))
+        qpos[:, layout.spoke_qpos] += rng.uniform(-0.02, 0.02, (n, layout.spoke_qpos.size))
+        qpos[:, 0:2] = rng.normal(size=(n, 2))
+        rows = rng.normal(size=(n, len(core.observer._rows), 2))
+        np.testing.assert_allclose(core.tracking_error(qpos, rows), np.linalg.norm(qpos[:, 0:2] - rows[:, 0], axis=1),
+                                   rtol=1e-12)
+        base = qpos[:, layout.base_qpos] if robot == "vss" else params.spring_base_home
+        extension2 = ((qpos[:, layout.mass_qpos] - base - params.spring_free_length) ** 2).sum(axis=1)
+        np.testing.assert_allclose(core.spring_energy(qpos, 80.0), 0.5 * 80.0 * extension2, rtol=1e-12)
+        stiffness = np.array([50.0, 80.0, 120.0])
+        np.testing.assert_allclose(core.spring_energy(qpos, stiffness), 0.5 * stiffness * extension2, rtol=1e-12)
+        assert extension2.min() > 0

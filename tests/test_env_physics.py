@@ -223,7 +223,9 @@ def test_a_diverging_simulation_ends_the_episode_with_a_physics_error():
     assert terminated and not truncated
     assert info["physics_error"]
     assert np.all(np.isfinite(obs))
-    assert np.isfinite(reward)
+    # No energy charged and no reward; no tracking error or spring energy from the invalid state.
+    assert reward == 0.0 and info["energy"] == info["work_net"] == info["joule_loss"] == 0.0
+    assert np.isnan(info["tracking_error"]) and np.isnan(info["spring_energy"])
     with pytest.raises(RuntimeError, match="physics error"):
         env.step(np.zeros(4))
     env.reset(seed=1)  # reset recovers
