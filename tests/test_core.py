@@ -101,6 +101,11 @@ def test_divergence_flags_each_bound_per_robot():
     assert "2 R above the floor" in messages[3]
     qvel[1, core.layout.shell_angular_velocity] = [30.0, 0.0, 0.0]  # fast, but under the 50 rad/s bound
     assert not core.diverged(qpos, qvel)[1] and core.divergence(qpos[1], qvel[1], 1.0) == ""
+    for spin in ([55.0, 0.0, 0.0], [0.0, 0.0, 55.0]):  # each component counts
+        qvel[1, core.layout.shell_angular_velocity] = spin
+        assert core.diverged(qpos, qvel)[1] and "angular speed 55 rad/s" in core.divergence(qpos[1], qvel[1], 1.0)
+    qvel[2, core.layout.mass_qvel[2]] = -15.0  # fast, but under the 20 m/s bound
+    assert not core.diverged(qpos, qvel)[2]
 
 
 def test_instability_names_only_the_warnings_that_rose():
@@ -197,15 +202,20 @@ def test_the_initial_state_is_a_unit_quaternion_and_bounded_noise_around_home():
 def test_step_numbers_follow_their_definitions():
     """Tracking error from reference row 0, velocity error from row 1, speed of the centre; the
     springs' energy zero without springs, and k x^2 / 2 summed over the spokes with them."""
-    env = RollbotVectorEnv(2, robot="spring", spring_stiffness=80.0)
+    env = RollbotVectorEnv(2, robot="spring", spring_stiffness=80.0, spring_free_length=0.05)  # != base home
     env.reset(seed=2)
     for _ in range(30):
         env.step(np.full((2, 4), 0.3))
     core, qpos, qvel = env.core, env.qpos.copy(), env.qvel.copy()
     rows = env._reference_rows(np.arange(2))
-    force, velocity = np.zeros((2, core.frame_skip, 4)), np.zeros((2, core.frame_skip + 1, 4))
+    rng = np.random.default_rng(8)
+    force, velocity = rng.normal(size=(2, core.frame_skip, 4)), rng.normal(size=(2, core.frame_skip + 1, 4))
     fields, speed = core.evaluate(qpos, qvel, rows, force, velocity, 80.0)
     row = dict(zip(STEP_FIELDS, fields))
+    energy = core.energy_meter.rows(force, velocity, core.timestep)  # each meter row in its own field
+    for name, meter_row in zip(("work_net", "work_positive", "joule_loss", "energy_masses", "energy_bases"), energy):
+        np.testing.assert_array_equal(row[name], meter_row)
+    assert len(set(energy[:4].ravel())) == 8
     np.testing.assert_allclose(row["tracking_error"], np.linalg.norm(qpos[:, 0:2] - rows[:, 0], axis=1), rtol=1e-12)
     np.testing.assert_allclose(row["reward_velocity"], -1.0 * np.linalg.norm(rows[:, 1] - qvel[:, 0:2], axis=1),
                                rtol=1e-12)
@@ -228,9 +238,9 @@ def test_randomised_inertia_scales_with_its_bodys_mass():
 
 @pytest.mark.parametrize("robot, task", [("nominal", "line"), ("vss", "goal")])
 def test_the_observation_is_the_documented_one(robot, task):
-    """The compiled observation against its definition (RollbotEnv's table, observation.py's scales),
+    """The compiled observation against its definition (RollbotEnv's table, with the scales it documents),
     on a batch of random states and reference rows."""
-    from rollbot_gym import analytic, observation as ob
+    from rollbot_gym import analytic
 
     core = RobotCore(EnvConfig.from_kwargs(robot=robot, task=task))
     layout, servo, rng, n = core.layout, core.servo, np.random.default_rng(5), 4
@@ -250,33 +260,77 @@ def test_the_observation_is_the_documented_one(robot, task):
     np.testing.assert_allclose(block("gravity"), to_shell @ [0.0, 0.0, -1.0], atol=1e-12)
     np.testing.assert_allclose(block("angular_velocity"), qvel[:, layout.shell_angular_velocity], atol=1e-12)
     np.testing.assert_allclose(block("centre_velocity"),
-                               np.einsum("nij,nj->ni", to_shell, qvel[:, 0:3]) / ob.VELOCITY_SCALE, atol=1e-12)
+                               np.einsum("nij,nj->ni", to_shell, qvel[:, 0:3]) / 0.2, atol=1e-12)
     masses = slice(0, 4)
     np.testing.assert_allclose(block("mass_position"),
                                (qpos[:, layout.mass_qpos] - servo.home[masses]) / servo.span[masses], atol=1e-12)
-    np.testing.assert_allclose(block("mass_velocity"), qvel[:, layout.mass_qvel] / ob.SPOKE_SPEED_SCALE, atol=1e-12)
+    np.testing.assert_allclose(block("mass_velocity"), qvel[:, layout.mass_qvel] / 0.5, atol=1e-12)
     if robot == "vss":
         bases = slice(4, 8)
         np.testing.assert_allclose(block("spring_base_position"),
                                    (qpos[:, layout.base_qpos] - servo.home[bases]) / servo.span[bases], atol=1e-12)
-        np.testing.assert_allclose(block("spring_base_velocity"), qvel[:, layout.base_qvel] / ob.SPOKE_SPEED_SCALE,
+        np.testing.assert_allclose(block("spring_base_velocity"), qvel[:, layout.base_qvel] / 0.5,
                                    atol=1e-12)
 
     def in_shell(world_xy):
         return np.einsum("nij,nj->ni", to_shell, np.concatenate([world_xy, np.zeros((n, 1))], axis=1))
 
-    np.testing.assert_allclose(block("position_error"), in_shell(rows[:, 0] - qpos[:, 0:2]) / ob.POSITION_SCALE,
+    np.testing.assert_allclose(block("position_error"), in_shell(rows[:, 0] - qpos[:, 0:2]) / 0.5,
                                atol=1e-12)
-    np.testing.assert_allclose(block("velocity_error"), in_shell(rows[:, 1] - qvel[:, 0:2]) / ob.VELOCITY_SCALE,
+    np.testing.assert_allclose(block("velocity_error"), in_shell(rows[:, 1] - qvel[:, 0:2]) / 0.2,
                                atol=1e-12)
     if "reference_acceleration" in blocks:
-        np.testing.assert_allclose(block("reference_acceleration"), in_shell(rows[:, 2]) / ob.ACCELERATION_SCALE,
+        np.testing.assert_allclose(block("reference_acceleration"), in_shell(rows[:, 2]) / 0.1,
                                    atol=1e-12)
     if "preview" in blocks:
         preview = block("preview").reshape(n, -1, 3)
         for j in range(preview.shape[1]):
-            np.testing.assert_allclose(preview[:, j], in_shell(rows[:, 3 + j] - qpos[:, 0:2]) / ob.POSITION_SCALE,
+            np.testing.assert_allclose(preview[:, j], in_shell(rows[:, 3 + j] - qpos[:, 0:2]) / 0.5,
                                        atol=1e-12)
     np.testing.assert_array_equal(block("time_remaining")[:, 0], remaining)
-    with pytest.raises(ValueError, match="expected a batch"):
-        core.observe(qpos[0], qvel[0], rows[0], remaining[:1])
+    for bad in ((qpos[0], qvel[0], rows[0], remaining[:1]), (qpos, qvel, rows[:, :-1], remaining),
+                (qpos, qvel, rows, remaining[:-1])):  # all wrong, or only the rows, or only the time left
+        with pytest.raises(ValueError, match="expected a batch"):
+            core.observe(*bad)
+
+
+def test_the_preview_rows_look_ahead_and_hold_at_the_end():
+    """reference_rows: p_ref(k), v_ref(k), a_ref(k) (moving references only), then p_ref(k + o) for
+    each preview offset o, held at the table's last step."""
+    from rollbot_gym.observation import reference_rows
+    from rollbot_gym.tasks import Reference
+
+    k = np.arange(5.0)
+    position, velocity, acceleration = (np.stack([k + c, 10 * k + c], axis=1) for c in (0.0, 100.0, 200.0))
+    reference = Reference(0.1, position, velocity, acceleration)
+    rows = reference_rows(reference, True, (2, 3))
+    assert rows.shape == (5, 5, 2)
+    np.testing.assert_array_equal(rows[:, 0], position)
+    np.testing.assert_array_equal(rows[:, 1], velocity)
+    np.testing.assert_array_equal(rows[:, 2], acceleration)
+    np.testing.assert_array_equal(rows[:, 3], position[[2, 3, 4, 4, 4]])
+    np.testing.assert_array_equal(rows[:, 4], position[[3, 4, 4, 4, 4]])
+    fixed = reference_rows(reference, False, ())  # no acceleration row, no preview
+    np.testing.assert_array_equal(fixed, np.stack([position, velocity], axis=1))
+
+
+def test_the_reset_numbers_follow_their_definitions():
+    """What a reset reports without a step behind it: the distance from reference row 0, and the
+    springs' k x^2 / 2 summed over the spokes (a fixed base at its home, or each VSS base where it
+    is; one stiffness for all, or one per robot)."""
+    rng = np.random.default_rng(7)
+    for robot in ("spring", "vss"):
+        core = RobotCore(EnvConfig.from_kwargs(robot=robot))
+        layout, params, n = core.layout, core.params, 3
+        qpos = np.tile(core.model.qpos0, (n, 1))
+        qpos[:, layout.spoke_qpos] += rng.uniform(-0.02, 0.02, (n, layout.spoke_qpos.size))
+        qpos[:, 0:2] = rng.normal(size=(n, 2))
+        rows = rng.normal(size=(n, len(core.observer._rows), 2))
+        np.testing.assert_allclose(core.tracking_error(qpos, rows), np.linalg.norm(qpos[:, 0:2] - rows[:, 0], axis=1),
+                                   rtol=1e-12)
+        base = qpos[:, layout.base_qpos] if robot == "vss" else params.spring_base_home
+        extension2 = ((qpos[:, layout.mass_qpos] - base - params.spring_free_length) ** 2).sum(axis=1)
+        np.testing.assert_allclose(core.spring_energy(qpos, 80.0), 0.5 * 80.0 * extension2, rtol=1e-12)
+        stiffness = np.array([50.0, 80.0, 120.0])
+        np.testing.assert_allclose(core.spring_energy(qpos, stiffness), 0.5 * stiffness * extension2, rtol=1e-12)
+        assert extension2.min() > 0
