@@ -334,3 +334,22 @@ def test_the_reset_numbers_follow_their_definitions():
         stiffness = np.array([50.0, 80.0, 120.0])
         np.testing.assert_allclose(core.spring_energy(qpos, stiffness), 0.5 * stiffness * extension2, rtol=1e-12)
         assert extension2.min() > 0
+
+
+def test_each_robot_of_a_batch_gets_its_own_stiffness():
+    """A stiffness per robot, for a batch of two (the smallest batch where one per robot and one for
+    all differ): each robot's spring energy is its own stiffness's, k (q - q_s - l_s)^2 / 2 summed."""
+    core = RobotCore(EnvConfig.from_kwargs(robot="spring"))
+    layout, params = core.layout, core.params
+    qpos = np.tile(core.model.qpos0, (2, 1))
+    qpos[:, layout.mass_qpos] += np.array([[0.01, 0.02, -0.01, 0.03], [0.02, -0.02, 0.01, 0.0]])
+    qvel, rows = np.zeros((2, core.model.nv)), np.zeros((2, len(core.observer._rows), 2))
+    force = np.zeros((2, core.frame_skip, core.n_actuators))
+    velocity = np.zeros((2, core.frame_skip + 1, core.n_actuators))
+    stiffness = np.array([100.0, 300.0])
+    extension = qpos[:, layout.mass_qpos] - params.spring_base_home - params.spring_free_length
+    expected = 0.5 * stiffness * (extension**2).sum(axis=1)
+    fields, _ = core.evaluate(qpos, qvel, rows, force, velocity, stiffness)
+    np.testing.assert_allclose(fields[STEP_FIELDS.index("spring_energy")], expected, rtol=1e-12)
+    with pytest.raises(ValueError, match="one per robot"):
+        core.evaluate(qpos, qvel, rows, force, velocity, np.array([1.0, 2.0, 3.0]))
