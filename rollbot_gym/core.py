@@ -41,7 +41,6 @@ import mujoco
 import numba
 import numpy as np
 
-from rollbot_gym import analytic
 from rollbot_gym.config import EnvConfig
 from rollbot_gym.energy import EnergyMeter
 from rollbot_gym.observation import Observer
@@ -238,15 +237,7 @@ class RobotCore:
     def spring_energy(self, qpos: np.ndarray, stiffness: float | np.ndarray) -> np.ndarray:
         """Energy stored in the four springs (eq. 3.19's potential), ``(n,)`` for ``qpos`` ``(n, nq)``;
         ``stiffness`` the springs' actual stiffness, scalar or ``(n,)`` (zero on the nominal robot)."""
-        params = self.params
-        if not params.has_springs:
-            return np.zeros(len(qpos))
-        base = qpos[:, self.layout.base_qpos] if self.layout.base_qpos.size else params.spring_base_home
-        stiffness = np.asarray(stiffness, dtype=float)
-        if stiffness.ndim:
-            stiffness = stiffness[:, None]
-        return analytic.spring_energy(qpos[:, self.layout.mass_qpos], base, stiffness,
-                                      params.spring_free_length).sum(axis=1)
+        return _spring_energies(qpos, _per_robot(stiffness, len(qpos)), self._springs, self._spring_constants)
 
     def evaluate(self, qpos: np.ndarray, qvel: np.ndarray, rows: np.ndarray, force: np.ndarray,
                  velocity: np.ndarray, stiffness: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -258,10 +249,8 @@ class RobotCore:
         ``speed`` is the centre's planar speed (m/s), for :meth:`succeeded`.
         """
         energy = self.energy_meter.rows(force, velocity, self.timestep)
-        stiffness = np.asarray(stiffness, dtype=float).reshape(-1)
-        if len(stiffness) not in (1, len(qpos)):
-            raise ValueError(f"stiffness must be a number or one per robot ({len(qpos)}), got {len(stiffness)}")
-        return _step_numbers(qpos, qvel, rows, energy, stiffness, self._springs, self._spring_constants, self._reward)
+        return _step_numbers(qpos, qvel, rows, energy, _per_robot(stiffness, len(qpos)), self._springs,
+                             self._spring_constants, self._reward)
 
     def succeeded(self, steps: np.ndarray, error: np.ndarray, speed: np.ndarray, success_time: np.ndarray) -> np.ndarray:
         """The task's success test per robot at control steps ``steps`` (:func:`~rollbot_gym.tasks.succeeded`)."""
@@ -272,6 +261,14 @@ class RobotCore:
         """Observations ``(n, size)`` (the env docstring's table); ``remaining`` the fraction of each
         task's duration left, ``(n,)``."""
         return self.observer(qpos, qvel, rows, remaining)
+
+
+def _per_robot(stiffness: float | np.ndarray, n: int) -> np.ndarray:
+    """A stiffness for all ``n`` robots, or one each, as the compiled pieces read it: ``(1,)`` or ``(n,)``."""
+    stiffness = np.asarray(stiffness, dtype=float).reshape(-1)
+    if len(stiffness) not in (1, n):
+        raise ValueError(f"stiffness must be a number or one per robot ({n}), got {len(stiffness)}")
+    return stiffness
 
 
 # -- the compiled pieces (a robot's step has a few dozen numbers: numpy's per-call cost would dominate) --
@@ -304,11 +301,34 @@ def _diverged(qpos, qvel, spin, spoke_dofs, bounds):
 
 
 @numba.njit(cache=True)
+def _stored_energy(qpos, robot, stiffness, springs, spring_constants):
+    """Robot ``robot``'s spring energy, eq. 3.19's potential ``k (q - q_s - l_s)^2 / 2`` summed over
+    its springs. ``springs``: the masses' then the bases' ``qpos`` addresses (-1 for a fixed base;
+    empty without springs); ``spring_constants``: the fixed base position and the free length;
+    ``stiffness`` one per robot, or one for all."""
+    k = stiffness[robot if len(stiffness) > 1 else 0]
+    stored = 0.0
+    for i in range(len(springs) // 2):
+        base = qpos[robot, springs[4 + i]] if springs[4 + i] >= 0 else spring_constants[0]
+        extension = qpos[robot, springs[i]] - base - spring_constants[1]
+        stored += 0.5 * k * extension * extension
+    return stored
+
+
+@numba.njit(cache=True)
+def _spring_energies(qpos, stiffness, springs, spring_constants):
+    """:meth:`RobotCore.spring_energy` of a batch (:func:`_stored_energy` per robot)."""
+    out = np.empty(len(qpos))
+    for robot in range(len(qpos)):
+        out[robot] = _stored_energy(qpos, robot, stiffness, springs, spring_constants)
+    return out
+
+
+@numba.njit(cache=True)
 def _step_numbers(qpos, qvel, rows, energy, stiffness, springs, spring_constants, reward):
     """:meth:`RobotCore.evaluate`'s ``(fields, speed)`` from the energy rows of
-    :meth:`EnergyMeter.rows`. ``springs``: the masses' then the bases' ``qpos`` addresses (-1 for a
-    fixed base; empty without springs); ``spring_constants``: the fixed base position and the free
-    length; ``stiffness`` one per robot, or one for all; ``reward``: the kernel width and the four weights."""
+    :meth:`EnergyMeter.rows`; the springs as :func:`_stored_energy` reads them; ``reward``: the
+    kernel width and the four weights."""
     n = len(qpos)
     fields = np.empty((len(STEP_FIELDS), n))
     speed = np.empty(n)
@@ -318,11 +338,7 @@ def _step_numbers(qpos, qvel, rows, energy, stiffness, springs, spring_constants
         ux, uy = rows[robot, 1, 0] - vx, rows[robot, 1, 1] - vy
         error, velocity_error = np.sqrt(ex * ex + ey * ey), np.sqrt(ux * ux + uy * uy)
         speed[robot] = np.sqrt(vx * vx + vy * vy)
-        stored = 0.0  # eq. 3.19's potential, k (q - q_s - l_s)^2 / 2 per spring
-        for i in range(len(springs) // 2):
-            base = qpos[robot, springs[4 + i]] if springs[4 + i] >= 0 else spring_constants[0]
-            extension = qpos[robot, springs[i]] - base - spring_constants[1]
-            stored += 0.5 * stiffness[robot if len(stiffness) > 1 else 0] * extension * extension
+        stored = _stored_energy(qpos, robot, stiffness, springs, spring_constants)
         charged = energy[3, robot] + energy[4, robot]
         terms = term_values(error, velocity_error, charged, reward[0], reward[1], reward[2], reward[3], reward[4])
         column = (error, energy[0, robot], energy[1, robot], energy[2, robot], charged, energy[3, robot],
