@@ -17,15 +17,19 @@ Measured, each over ``--repeats`` interleaved rounds (medians reported):
     python scripts/bench_speed.py            # full table (a few minutes)
     python scripts/bench_speed.py --quick    # fewer repeats and sizes
     python scripts/bench_speed.py --profile  # where one env.step spends its time (pyinstrument)
+    python scripts/bench_speed.py --no-ppo --vector-sizes 64 --repeats 3 --check README.md
 
 Ratios are against raw physics (single env) and against ``SyncVectorEnv`` (vector envs), always
-from the same run.
+from the same run. Steps per second are the machine's; the ratios are the code's, so ``--check
+FILE`` compares them with the committed table and exits 1 naming each that moved by more than
+``--tolerance`` (a timing, so a script's check and never a test).
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -35,7 +39,7 @@ import mujoco
 import numpy as np
 
 import rollbot_gym
-from rollbot_gym.readme import write_section
+from rollbot_gym.readme import read_section, write_section
 from rollbot_gym.robots import ROBOTS, build_model
 
 README_SECTION = "speed-table"
@@ -205,7 +209,34 @@ def profile_step(robot: str, steps: int) -> None:
     print(profiler.output_text(unicode=False, color=False))
 
 
-def main(argv: list[str] | None = None) -> None:
+def ratios(text: str) -> dict[str, float]:
+    """The ratio columns of the speed tables in ``text``, by row and column ("row: column")."""
+    found, header = {}, []
+    for line in text.splitlines():
+        if not line.startswith("|") or line.startswith("|---"):
+            continue
+        cells = [cell.strip() for cell in line.strip("|").split("|")]
+        if cells[0] in ("what", "N"):
+            header = cells
+            continue
+        row = " ".join(cells[:2]) if header[0] == "N" else cells[0]
+        for column, cell in zip(header, cells, strict=True):
+            if column.startswith("ratio") and cell:
+                found[f"{row}: {column}"] = float(cell)
+    return found
+
+
+def drifted(committed: dict[str, float], measured: dict[str, float], tolerance: float) -> list[str]:
+    """The ratios that moved by more than ``tolerance`` (relative), and any the other table lacks."""
+    lines = [f"{key}: committed {committed.get(key)}, measured {measured.get(key)}"
+             for key in sorted(set(committed) ^ set(measured))]
+    for key in sorted(set(committed) & set(measured)):
+        if abs(measured[key] - committed[key]) > tolerance * committed[key]:
+            lines.append(f"{key}: committed {committed[key]:.2f}, measured {measured[key]:.2f}")
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats and sizes")
     parser.add_argument("--repeats", type=int, default=None, help="interleaved rounds (default 7, quick 3)")
@@ -214,12 +245,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--ppo-envs", type=int, nargs="+", default=[4, 16], help="n_envs of the PPO runs")
     parser.add_argument("--readme", type=Path, help=f"Markdown file whose {README_SECTION!r} section to rewrite "
                         "with the tables (the PPO table stays on stdout)")
+    parser.add_argument("--check", type=Path, help=f"compare the ratios with FILE's {README_SECTION!r} section; "
+                        "exit 1 if any moved by more than --tolerance")
+    parser.add_argument("--tolerance", type=float, default=0.25, help="relative change --check allows (0.25)")
     parser.add_argument("--profile", choices=ROBOTS, help="only profile env.step of this robot (needs pyinstrument)")
     args = parser.parse_args(argv)
     if args.profile:
         gym.register_envs(rollbot_gym)
         profile_step(args.profile, 20_000)
-        return
+        return 0
     repeats = args.repeats or (3 if args.quick else 7)
     sizes = args.vector_sizes or ([8, 64] if args.quick else [1, 8, 64, 256])
     calls = 100 if args.quick else 300
@@ -302,7 +336,13 @@ def main(argv: list[str] | None = None) -> None:
         write_section(args.readme, README_SECTION, text)
     if not args.no_ppo:
         ppo_table(args.ppo_envs, 4096 if args.quick else 16384, 1 if args.quick else 3)
+    if args.check:
+        moved = drifted(ratios(read_section(args.check, README_SECTION)), ratios(text), args.tolerance)
+        print(f"\n{len(moved)} ratios moved by more than {args.tolerance:.0%} from {args.check}'s table"
+              + "".join(f"\n  {line}" for line in moved))
+        return 1 if moved else 0
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

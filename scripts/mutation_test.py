@@ -133,7 +133,9 @@ def run_tests(workdir: Path, tests: list[str], keyword: str | None, timeout: flo
     command = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", *tests]
     if keyword:
         command += ["-k", keyword]
-    env = {**os.environ, "PYTHONPATH": str(workdir), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    # The suite's kernels run with bounds checks (tests/conftest.py); the copy keeps their cache.
+    env = {**os.environ, "PYTHONPATH": str(workdir), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
+           "NUMBA_CACHE_DIR": str(workdir / ".numba_cache")}
     try:
         result = subprocess.run(command, cwd=workdir, env=env, capture_output=True, timeout=timeout,
                                 preexec_fn=lambda: os.nice(10))

@@ -353,3 +353,22 @@ def test_each_robot_of_a_batch_gets_its_own_stiffness():
     np.testing.assert_allclose(fields[STEP_FIELDS.index("spring_energy")], expected, rtol=1e-12)
     with pytest.raises(ValueError, match="one per robot"):
         core.evaluate(qpos, qvel, rows, force, velocity, np.array([1.0, 2.0, 3.0]))
+
+
+@pytest.mark.parametrize("argument, axis", [("qvel", 0), ("rows", 0), ("force", 0), ("velocity", 0), ("velocity", 1)])
+def test_evaluate_refuses_arguments_of_other_shapes(argument, axis):
+    """The kernels read as many robots as ``qpos`` holds from every argument, and one more speed
+    than forces: an argument of another count is refused, not read past or half read."""
+    core = RobotCore(EnvConfig.from_kwargs(robot="spring"))
+    n = 2
+    given = {
+        "qpos": np.tile(core.model.qpos0, (n, 1)), "qvel": np.zeros((n, core.model.nv)),
+        "rows": np.zeros((n, len(core.observer._rows), 2)),
+        "force": np.zeros((n, core.frame_skip, core.n_actuators)),
+        "velocity": np.zeros((n, core.frame_skip + 1, core.n_actuators)),
+    }
+    core.evaluate(**given, stiffness=7.5)
+    extra = given[argument][:1] if axis == 0 else given[argument][:, :1]
+    given[argument] = np.concatenate([given[argument], extra], axis=axis)
+    with pytest.raises(ValueError, match="must hold the same robots"):
+        core.evaluate(**given, stiffness=7.5)

@@ -451,6 +451,7 @@ def test_info_keys_and_types(env_id, task):
         assert set(info) == RESET_KEYS
         _check_info_types(info, n_act)
         assert info["episode_energy"] == 0.0 and info["physics_error"] == ""
+        assert info["is_success"] is False  # success needs the travel done; no task's ends at reset
         total = 0.0
         for action in _actions(env_id, 25):
             obs, reward, terminated, truncated, info = env.step(action)

@@ -226,6 +226,7 @@ def test_a_diverging_simulation_ends_the_episode_with_a_physics_error():
     # No energy charged and no reward; no tracking error or spring energy from the invalid state.
     assert reward == 0.0 and info["energy"] == info["work_net"] == info["joule_loss"] == 0.0
     assert np.isnan(info["tracking_error"]) and np.isnan(info["spring_energy"])
+    assert info["is_success"] is False  # a failed step never succeeds
     with pytest.raises(RuntimeError, match="physics error"):
         env.step(np.zeros(4))
     env.reset(seed=1)  # reset recovers

@@ -46,6 +46,7 @@ def script(name: str) -> ModuleType:
 
 
 ch5, validate_model, energy_study = script("reproduce_ch5"), script("validate_model"), script("energy_study")
+curve_table, bench_speed = script("curve_table"), script("bench_speed")
 
 
 def table(path: Path, section: str) -> list[dict[str, str]]:
@@ -170,7 +171,8 @@ def test_every_section_is_in_the_readmes():
     for path, section in [(README, ch5.README_SECTION), (README, validate_model.README_SECTION),
                           (BASELINES, energy_study.PER_METRE_SECTION), (BASELINES, energy_study.BREAKDOWN_SECTION),
                           (BASELINES, energy_study.TARGET_SECTION), (BASELINES, "benchmark"), (BASELINES, "agents"),
-                          (BASELINES, "support-fraction"), (README, "speed-table")]:
+                          (BASELINES, "support-fraction"), (README, "speed-table"),
+                          *((BASELINES, section) for section in curve_table.load_spec())]:
         assert table(path, section), f"{path.name}: section {section!r} holds no table"
 
 
@@ -180,6 +182,32 @@ def test_every_section_is_in_the_readmes():
 ])
 def test_agrees_is_the_rounding_of_the_table(committed, measured, ok):
     assert agrees(committed, measured) is ok
+
+
+@pytest.mark.parametrize("section", sorted(curve_table.load_spec()))
+def test_a_table_of_training_runs_is_their_committed_curves(section):
+    """The training runs' tables are read off the curves in the repository, so they must equal a
+    fresh rendering: a curve replaced, a row's step or label changed, or (for the residual runs) a
+    controller whose zero action now spends differently shows here."""
+    fresh = curve_table.render(curve_table.load_spec()[section])
+    assert read_section(BASELINES, section).strip() == fresh.strip(), (
+        f"baselines/README.md section {section!r} is stale: run {curve_table.COMMAND}")
+
+
+def test_the_speed_check_reads_every_ratio_and_names_the_ones_that_moved():
+    """``bench_speed.py --check`` (a timing: run by hand, never here) compares the ratio columns."""
+    committed = bench_speed.ratios(read_section(README, bench_speed.README_SECTION))
+    assert committed["Hopper-v5 env.step: ratio to Hopper-v5"] == 1.0
+    assert committed["64 gym SyncVectorEnv: ratio to SyncVectorEnv"] == 1.0
+    assert sum(key.endswith("ratio to Hopper-v5") for key in committed) >= 19
+    assert bench_speed.drifted(committed, dict(committed), 0.25) == []
+    key = "gym.make env.step (vss): ratio to Hopper-v5"
+    moved = {**committed, key: committed[key] * 1.3}
+    assert bench_speed.drifted(committed, moved, 0.25) == [
+        f"{key}: committed {committed[key]:.2f}, measured {moved[key]:.2f}"]
+    assert bench_speed.drifted(committed, {**committed, key: committed[key] * 1.2}, 0.25) == []
+    fewer = {k: v for k, v in committed.items() if k != key}
+    assert bench_speed.drifted(committed, fewer, 0.25) == [f"{key}: committed {committed[key]}, measured None"]
 
 
 def test_the_agents_table_is_the_benchmark_runs_and_the_sidecars():

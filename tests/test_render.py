@@ -247,6 +247,11 @@ class OffscreenViewer:
         self.frames.append(self.renderer.render())
 
 
+# a frame larger than the models' offscreen buffer (640 x 480 in the MJCF files): the env grows it
+with gym.make("rollbot_gym/RollbotNominal-v1", render_mode="rgb_array", width=800, height=600) as env:
+    env.reset(seed=0)
+    out["large_frame"] = env.render()
+
 with gym.make("rollbot_gym/RollbotNominal-v1", max_episode_steps=5) as env:
     core = env.unwrapped
     viewer = OffscreenViewer(core.model, core.data)
@@ -295,6 +300,14 @@ def test_rendering_markers_and_recording_change_no_state(rendered, variant):
     bare = rendered["states_bare"]
     assert bare.shape[0] == 61 and np.abs(np.diff(bare[:, :2], axis=0)).max() > 0  # the shell moved
     np.testing.assert_array_equal(rendered[f"states_{variant}"], bare)  # bit for bit
+
+
+def test_a_frame_larger_than_the_models_offscreen_buffer_renders(rendered):
+    frame = rendered["large_frame"]
+    assert frame.shape == (600, 800, 3)
+    # A buffer smaller than the frame leaves the rows or columns past it black: the scene has none.
+    blank = frame.max(axis=2) == 0
+    assert not blank.all(axis=1).any() and not blank.all(axis=0).any()
 
 
 def test_viewer_loop_runs_offscreen_and_resets_at_episode_end(rendered):

@@ -6,7 +6,7 @@ import pytest
 from gymnasium.vector import AutoresetMode
 
 import rollbot_gym  # noqa: F401  (registers the IDs)
-from rollbot_gym.envs.vector import RollbotVectorEnv
+from rollbot_gym.envs.vector import RollbotVectorEnv, ran_short
 
 IDS = {"nominal": "rollbot_gym/RollbotNominal-v1", "spring": "rollbot_gym/RollbotSpring-v1", "vss": "rollbot_gym/RollbotVSS-v1"}
 INFO_KEYS = ("tracking_error", "work_net", "work_positive", "joule_loss", "energy", "energy_masses", "energy_bases",
@@ -85,6 +85,9 @@ def test_a_robot_mujoco_stops_as_unstable_ends_as_the_single_env_does(tmp_path, 
     venv.reset(seed=0)
     env = gym.make(IDS["nominal"]).unwrapped
     env.reset(seed=1)
+    for _ in range(5):  # late in an episode, so that the reset clock falls back
+        venv.step(np.zeros((3, 4)))
+        env.step(np.zeros(4))
     venv.qvel[1, venv.layout.mass_qvel[0]] = np.nan
     env.data.qvel[env.layout.mass_qvel[0]] = np.nan
     obs, rewards, terminated, truncated, info = venv.step(np.zeros((3, 4)))
@@ -94,6 +97,23 @@ def test_a_robot_mujoco_stops_as_unstable_ends_as_the_single_env_does(tmp_path, 
     assert info["physics_error"][0] == info["physics_error"][2] == ""
     assert rewards[1] == reward == 0.0 and info["energy"][1] == 0.0
     assert np.isfinite(obs).all()
+
+
+@pytest.mark.parametrize("frame_skip", [2, 10])
+def test_a_robot_stopped_in_any_substep_but_the_last_ran_short(frame_skip):
+    """The stopped-simulation test reads the clock: a robot MuJoCo stopped after k < frame_skip
+    substeps, even k = frame_skip - 1 late in a long episode, ran short; one that ran them all did
+    not. The clock is summed one step at a time, as MuJoCo advances it."""
+    timestep = RollbotVectorEnv(1, robot="nominal", frame_skip=frame_skip).core.timestep
+    for start in (0.0, 12.99, 1e3):
+        clocks = []
+        for substeps in range(frame_skip + 1):
+            clock = start
+            for _ in range(substeps):
+                clock += timestep
+            clocks.append(clock)
+        short = ran_short(np.array(clocks) - start, frame_skip, timestep)
+        assert short.tolist() == [True] * frame_skip + [False]
 
 
 def test_vector_env_rejects_bad_input():

@@ -277,8 +277,7 @@ class RollbotVectorEnv(VectorEnv):
         velocity[:, 1:] = record["qvel"][:, :, self._dofs]
         self._steps[ids] += 1
 
-        # MuJoCo stops a simulation whose warnings rise (or that raised): it ran fewer physics steps.
-        stopped = self.time[ids] < start + (self.frame_skip - 0.5) * timestep
+        stopped = ran_short(self.time[ids] - start, self.frame_skip, timestep)
         failed = stopped | core.diverged(self.qpos[ids], self.qvel[ids])
         any_failed = failed.any()
         for j in np.flatnonzero(failed):
@@ -359,6 +358,16 @@ class RollbotVectorEnv(VectorEnv):
         return info
 
 _STEP_KEYS = (*STEP_FIELDS, "actuator_force", "episode_energy", "is_success", "physics_error")
+
+
+def ran_short(elapsed: np.ndarray, substeps: int, timestep: float) -> np.ndarray:
+    """Which robots' clocks advanced by fewer than ``substeps`` physics steps in a rollout.
+
+    MuJoCo's batch stops a simulation whose warnings rise (or that raised), and resets one whose
+    state went bad: either way its clock falls short. Half a step of margin absorbs the rounding of
+    the clock's sum, so a robot stopped in the last-but-one substep is still caught.
+    """
+    return elapsed < (substeps - 0.5) * timestep
 
 
 def _empty_step_info(n: int, nu: int) -> dict[str, np.ndarray]:

@@ -1,0 +1,39 @@
+# Tables of training runs, read off their committed learning curves and written into
+# baselines/README.md by `python scripts/curve_table.py --readme baselines/README.md`.
+# Each section: the curve metrics a cell shows, the steps of the columns, and one row per run
+# (a label, and the run's curve: the evaluation log of scripts/train.py). A residual run's row may
+# add `zero_action`: the sidecar whose env and wrapper it ran on, wrapper overrides, and the
+# evaluation seed (the run's seed + 10000), to simulate the controller alone on its episodes.
+
+reward-comparison:
+  metrics: [success, tracking_rms]
+  steps: [500000, 1000000]
+  rows:
+    - label: "`-v1` (kernel + distance + velocity + energy), the settings above"
+      curve: baselines/agents/ppo_nominal_line_curve.csv
+    - label: "`-v1` without the velocity term (`velocity_weight=0`)"
+      curve: baselines/runs/ppo_nominal_line_novel/ppo_nominal_line_curve.csv
+    - label: "`-v1`, minibatches of 1024 for 5 epochs"
+      curve: baselines/curves/comparison/v1_batch1024_5epochs_curve.csv
+    - label: "`-v1` without the velocity term, minibatches of 1024 for 5 epochs"
+      curve: baselines/curves/comparison/v1_no_velocity_batch1024_5epochs_curve.csv
+
+residual-runs:
+  metrics: [energy_per_m]
+  steps: [50000, 100000, 200000, 300000, 400000, 500000]
+  rows:
+    - label: "on `f` = 1, energy weighted 30 /J, lr 3e-4, `log_std_init` −2 (first attempt)"
+      curve: baselines/runs/ppo_residual_vsslocking_line/ppo_residual_vsslocking_line_curve.csv
+      zero_action: {sidecar: baselines/runs/ppo_residual_vsslocking_f09/ppo_residual_vsslocking_line.yml, eval_seed: 11000, wrapper_kwargs: {support_fraction: 1.0}}
+    - label: "on `f` = 0.9 (the file's section now): lr 1e-4, `log_std_init` −3"
+      curve: baselines/runs/ppo_residual_vsslocking_f09/ppo_residual_vsslocking_line_curve.csv
+      zero_action: {sidecar: baselines/runs/ppo_residual_vsslocking_f09/ppo_residual_vsslocking_line.yml, eval_seed: 11000}
+    - label: "the same, energy weighted 100 /J, lr 3e-5 (`--env-kwargs energy_weight=100 --hyperparams learning_rate=3e-5`), stopped"
+      curve: baselines/runs/ppo_residual_vsslocking_f09_w100/ppo_residual_vsslocking_line_curve.csv
+      zero_action: {sidecar: baselines/runs/ppo_residual_vsslocking_f09/ppo_residual_vsslocking_line.yml, eval_seed: 11000}
+    - label: "the same as row 2 with gSDE (`--hyperparams use_sde=true sde_sample_freq=-1`, `log_std_init` −5), stopped"
+      curve: baselines/runs/ppo_residual_vsslocking_f09_sde/ppo_residual_vsslocking_line_curve.csv
+      zero_action: {sidecar: baselines/runs/ppo_residual_vsslocking_f09/ppo_residual_vsslocking_line.yml, eval_seed: 11000}
+    - label: "on `share` (VSS, 200 N/m, direct drive), energy weighted 10 /J, lr 1e-4, `log_std_init` −3 (item 5)"
+      curve: baselines/runs/ppo_residual_vss_share200/ppo_residual_vss_line_curve.csv
+      zero_action: {sidecar: baselines/runs/ppo_residual_vss_share200/ppo_residual_vss_line.yml, eval_seed: 11000}
