@@ -2,8 +2,9 @@
 ``<!-- NAME:start -->`` and ``<!-- NAME:end -->``, which Markdown renders as nothing.
 
 The scripts that measure (``validate_model.py``, ``reproduce_ch5.py``, ``energy_study.py``,
-``benchmark.py``) rewrite their sections with ``--readme FILE``; ``tests/test_numbers.py`` reads
-them back to check that the committed numbers still hold.
+``benchmark.py``, ``bench_speed.py``) or read committed learning curves (``curve_table.py``)
+rewrite their sections with ``--readme FILE``; ``tests/test_numbers.py`` reads them back to check
+that the committed numbers still hold.
 """
 
 from __future__ import annotations

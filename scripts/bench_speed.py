@@ -17,12 +17,13 @@ Measured, each over ``--repeats`` interleaved rounds (medians reported):
     python scripts/bench_speed.py            # full table (a few minutes)
     python scripts/bench_speed.py --quick    # fewer repeats and sizes
     python scripts/bench_speed.py --profile  # where one env.step spends its time (pyinstrument)
-    python scripts/bench_speed.py --no-ppo --vector-sizes 64 --repeats 3 --check README.md
+    python scripts/bench_speed.py --no-ppo --vector-sizes 64 --check README.md
 
 Ratios are against raw physics (single env) and against ``SyncVectorEnv`` (vector envs), always
 from the same run. Steps per second are the machine's; the ratios are the code's, so ``--check
 FILE`` compares them with the committed table and exits 1 naming each that moved by more than
-``--tolerance`` (a timing, so a script's check and never a test).
+``--tolerance`` (a timing, so a script's check and never a test; 7 rounds, the default, keep a
+stray slow round from tripping it).
 """
 
 from __future__ import annotations

@@ -30,8 +30,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 COPIED = ("rollbot_gym", "envs_assets", "tests", "scripts", "baselines", "pyproject.toml")
-DEFAULT_MODULES = ("rollbot_gym/energy.py", "rollbot_gym/tasks.py", "rollbot_gym/servo.py", "rollbot_gym/core.py",
-                   "rollbot_gym/envs/rollbot.py", "rollbot_gym/envs/vector.py", "rollbot_gym/wrappers.py")
+DEFAULT_MODULES = ("rollbot_gym/energy.py", "rollbot_gym/tasks.py", "rollbot_gym/servo.py", "rollbot_gym/observation.py",
+                   "rollbot_gym/core.py", "rollbot_gym/envs/rollbot.py", "rollbot_gym/envs/vector.py",
+                   "rollbot_gym/wrappers.py")
 
 SWAPS = {
     ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult, ast.Pow: ast.Mult,
