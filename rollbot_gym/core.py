@@ -249,12 +249,13 @@ class RobotCore:
         ``speed`` is the centre's planar speed (m/s), for :meth:`succeeded`.
         """
         # The kernels read n robots from each argument, and one more speed than forces per robot.
-        n, (_, steps, nu) = len(qpos), force.shape
-        if not len(qvel) == len(rows) == len(force) == n or velocity.shape != (n, steps + 1, nu):
+        n = len(qpos)
+        if not (len(qvel) == len(rows) == n and force.ndim == 3 and len(force) == n
+                and velocity.shape == (n, force.shape[1] + 1, force.shape[2])):
             raise ValueError(f"qpos, qvel, rows, force and velocity must hold the same robots, and velocity one "
                              f"more step than force: got {n}, {len(qvel)}, {len(rows)}, {force.shape} and {velocity.shape}")
         energy = self.energy_meter.rows(force, velocity, self.timestep)
-        return _step_numbers(qpos, qvel, rows, energy, _per_robot(stiffness, len(qpos)), self._springs,
+        return _step_numbers(qpos, qvel, rows, energy, _per_robot(stiffness, n), self._springs,
                              self._spring_constants, self._reward)
 
     def succeeded(self, steps: np.ndarray, error: np.ndarray, speed: np.ndarray, success_time: np.ndarray) -> np.ndarray:

@@ -372,3 +372,12 @@ def test_evaluate_refuses_arguments_of_other_shapes(argument, axis):
     given[argument] = np.concatenate([given[argument], extra], axis=axis)
     with pytest.raises(ValueError, match="must hold the same robots"):
         core.evaluate(**given, stiffness=7.5)
+
+
+def test_evaluate_refuses_a_force_record_without_its_steps_axis():
+    core = RobotCore(EnvConfig.from_kwargs(robot="spring"))
+    force = np.zeros((2, core.frame_skip * core.n_actuators))  # (n, steps * nu): the steps flattened away
+    with pytest.raises(ValueError, match="must hold the same robots"):
+        core.evaluate(np.tile(core.model.qpos0, (2, 1)), np.zeros((2, core.model.nv)),
+                      np.zeros((2, len(core.observer._rows), 2)), force,
+                      np.zeros((2, core.frame_skip + 1, core.n_actuators)), 7.5)
