@@ -58,7 +58,8 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.utils import LinearSchedule
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor, VecNormalize
+from stable_baselines3.common.vec_env import (DummyVecEnv, SubprocVecEnv, VecEnv, VecEnvWrapper, VecMonitor,
+                                              VecNormalize)
 
 import rollbot_gym
 from rollbot_gym.callbacks import MetricsEvalCallback
@@ -97,6 +98,7 @@ class Hyperparameters:
     env_kwargs: dict[str, Any]
     algo_kwargs: dict[str, Any]  # for the algorithm's constructor, policy included
     env_wrapper: Any = None  # rl-zoo3's env_wrapper entry, as written in the file (see env_wrappers)
+    vec_env_wrapper: Any = None  # rl-zoo3's vec_env_wrapper entry: VecEnv wrappers of training only
 
 
 def bare_env_id(env_id: str) -> str:
@@ -153,6 +155,7 @@ def parse_section(section: dict[str, Any]) -> Hyperparameters:
     normalize = _normalize_kwargs(section.pop("normalize", False), section.get("gamma"))
     env_kwargs = dict(section.pop("env_kwargs", None) or {})
     env_wrapper = section.pop("env_wrapper", None)
+    vec_env_wrapper = section.pop("vec_env_wrapper", None)
     for key in EVALUATED:
         if isinstance(section.get(key), str):
             section[key] = eval(section[key], {"__builtins__": {}}, EXPRESSION_NAMES)
@@ -161,7 +164,7 @@ def parse_section(section: dict[str, Any]) -> Hyperparameters:
             section[key] = _schedule(key, section[key])
     if isinstance(section.get("train_freq"), list):
         section["train_freq"] = tuple(section["train_freq"])
-    return Hyperparameters(n_timesteps, n_envs, normalize, env_kwargs, section, env_wrapper)
+    return Hyperparameters(n_timesteps, n_envs, normalize, env_kwargs, section, env_wrapper, vec_env_wrapper)
 
 
 # -- environments ------------------------------------------------------------------------------------
@@ -223,8 +226,19 @@ def _metered(env: gym.Env, entries: list) -> gym.Env:
     return EpisodeMetrics(apply_wrappers(env, entries))
 
 
+class PassThrough(VecEnvWrapper):
+    """A layer that changes nothing: stands in the evaluation env for each training-only VecEnv
+    wrapper, so that SB3's statistics sync finds the same chain of wrappers in both."""
+
+    def reset(self):
+        return self.venv.reset()
+
+    def step_wait(self):
+        return self.venv.step_wait()
+
+
 def eval_envs(env_id: str, seed: int, env_kwargs: dict[str, Any], normalize: bool, env_wrapper: Any = None,
-              vec_env: str = "dummy") -> VecEnv:
+              vec_env: str = "dummy", vec_env_wrapper: Any = None) -> VecEnv:
     """One env for evaluation, reporting each episode's metrics (``EpisodeMetrics``); its
     ``VecNormalize`` is frozen and the callback copies the training stats in. Its wrappers mirror
     the training env's (``VecMonitor`` under batched training), as SB3's stats sync requires."""
@@ -233,6 +247,8 @@ def eval_envs(env_id: str, seed: int, env_kwargs: dict[str, Any], normalize: boo
                         vec_env_cls=DummyVecEnv, wrapper_class=functools.partial(_metered, entries=entries))
     if vec_env == "batched":
         venv = VecMonitor(venv)
+    for _ in env_wrappers(vec_env_wrapper) if vec_env_wrapper else []:
+        venv = PassThrough(venv)
     return VecNormalize(venv, training=False, norm_reward=False) if normalize else venv
 
 
@@ -406,11 +422,13 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     torch.set_num_threads(args.torch_threads)
 
     resume_stats = vecnormalize_path(args.resume) if args.resume and hyper.normalize is not None else None
-    venv = normalized(make_envs(args.env_id, n_envs, args.seed, env_kwargs, args.vec_env, out / "monitor",
-                                hyper.env_wrapper, args.nthread),
+    venv = make_envs(args.env_id, n_envs, args.seed, env_kwargs, args.vec_env, out / "monitor", hyper.env_wrapper,
+                     args.nthread)
+    # Training-only VecEnv wrappers (reward shaping) sit under the normaliser; evaluation sees the bare env.
+    venv = normalized(apply_wrappers(venv, env_wrappers(hyper.vec_env_wrapper)) if hyper.vec_env_wrapper else venv,
                       hyper.normalize, resume_stats)
     eval_env = eval_envs(args.env_id, args.seed, env_kwargs, hyper.normalize is not None, hyper.env_wrapper,
-                         args.vec_env)
+                         args.vec_env, hyper.vec_env_wrapper)
     try:
         model = build_model(args, hyper, venv, out)
         steps = steps_to_run(args, hyper, model)
@@ -426,6 +444,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         sidecar = {
             "algo": args.algo, "env_id": bare_env_id(args.env_id), "env_kwargs": env_kwargs, "vecnormalize": None,
             "wrapper": sidecar_wrapper(hyper.env_wrapper), "from_scratch": not hyper.env_wrapper,
+            "vec_env_wrapper": sidecar_wrapper(hyper.vec_env_wrapper),
             "timesteps": int(model.num_timesteps), "seed": args.seed,
             "wall_time_s": round(wall + previous_wall_time(args), 1),
             "n_envs": n_envs, "vec_env": args.vec_env, "hyperparameters": trained_hyperparameters(args, section),

@@ -1,0 +1,153 @@
+"""Potential-based shaping of the holding power: a training aid for learning to use the springs.
+
+Holding the masses against their spokes' loads is almost all the energy this robot spends (energy
+study, ``baselines/README.md``), and on the VSS robot a spring base placed at
+``q_s = q - l_s + G / k`` takes that load off the mass motor. A policy that explores with noise on
+its setpoints pays far more for the noise than the springs can save (exploration noise of 0.37 on
+the base actions costs the self-locking robot about 340 J/m, against a saving of 20 J/m), so the
+energy term alone tells it to move less, not to load the springs. Shaping with the potential
+
+    Phi(s) = -energy_weight * horizon * P_hold(s)
+
+pays a policy at once for each watt of holding power that an action removes, as much as holding
+for ``horizon`` seconds would cost, and takes it back when the watt returns. ``P_hold`` is the
+copper loss of the motors that hold their points still on the spokes in state ``s``:
+``sum_i F_i^2 / K_m^2`` with the static load of eq. 3.21,
+
+    F_i = m (g (p_i . up) - q_i (|omega|^2 - (p_i . omega)^2)) + k (q_i - q_s,i - l_s),
+
+(:func:`~rollbot_gym.analytic.spoke_loads` without the centre's acceleration), plus the spring-base
+motors' ``F_s,i = m_s (...) - k (q_i - q_s,i - l_s)`` (eq. 3.22) where they are direct drives; a
+self-locking base holds for free. The shaping term ``gamma Phi(s') - Phi(s)`` is potential-based
+(Ng, Harada and Russell 1999): with the learner's ``gamma`` it leaves the optimal policies of the
+env's own reward unchanged, so the agent is still judged, and evaluated, on the env's energy.
+
+:class:`VecHoldingShaping` adds it to a Stable-Baselines3 ``VecEnv`` of rollbot envs (under
+``VecNormalize``), as rl-zoo3's ``vec_env_wrapper`` entry of a hyperparameter file. It reads the
+nominal parameters; on a randomised robot the potential is an estimate, which shaping allows.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
+
+from rollbot_gym.analytic import spoke_loads
+from rollbot_gym.observation import ANGULAR_VELOCITY_SCALE
+
+
+class HoldingPotential:
+    """``Phi`` of observations ``(n, size)`` of one robot configuration (module docstring).
+
+    ``attributes``: the env's ``params``, ``servo``, ``observation_structure``, ``motor_constant``,
+    ``base_drive`` and ``energy_weight`` (a ``RollbotEnv`` or its vector env's, by name).
+    """
+
+    def __init__(self, attributes: dict[str, Any], horizon: float):
+        if not np.isfinite(horizon) or horizon < 0:
+            raise ValueError(f"horizon must be a finite number of seconds >= 0, got {horizon!r}")
+        self.params = params = attributes["params"]
+        servo = attributes["servo"]
+        self.blocks = dict(attributes["observation_structure"])
+        self.home, self.span = servo.home, servo.span
+        self.scale = -float(attributes["energy_weight"]) * horizon / float(attributes["motor_constant"]) ** 2
+        self.moving_bases = "spring_base_position" in self.blocks
+        self.base_motors = self.moving_bases and attributes["base_drive"] == "direct"
+
+    def holding_power(self, observation: np.ndarray) -> np.ndarray:
+        """``P_hold * K_m^2`` (N^2): the squared holding forces summed, ``(n,)``."""
+        params, block = self.params, self.blocks
+        up = -observation[:, block["gravity"]]
+        omega = observation[:, block["angular_velocity"]] * ANGULAR_VELOCITY_SCALE
+        specific_force = -params.gravity[2] * up  # a_c - g in {C} for a centre at rest
+        q = self.home[:4] + self.span[:4] * observation[:, block["mass_position"]]
+        force = spoke_loads(params.mass, specific_force, omega, q)
+        if not params.has_springs:
+            return np.sum(force * force, axis=1)
+        if self.moving_bases:
+            base = self.home[4:] + self.span[4:] * observation[:, block["spring_base_position"]]
+        else:
+            base = np.full_like(q, params.spring_base_home)
+        spring = params.spring_stiffness * (q - base - params.spring_free_length)
+        total = np.sum((force + spring) ** 2, axis=1)
+        if self.base_motors:
+            base_force = spoke_loads(params.spring_base_mass, specific_force, omega, base) - spring
+            total += np.sum(base_force * base_force, axis=1)
+        return total
+
+    def __call__(self, observation: np.ndarray) -> np.ndarray:
+        return self.scale * self.holding_power(np.asarray(observation, dtype=np.float64))
+
+
+class VecHoldingShaping(VecEnvWrapper):
+    """Adds ``gamma Phi(s') - Phi(s)`` (:class:`HoldingPotential`) to every robot's reward.
+
+    ``horizon`` (s) sizes the potential; ``gamma`` must be the learner's discount. At the end of an
+    episode ``s'`` is the last observation (``info["terminal_observation"]``), and ``Phi(s') = 0``
+    where the episode terminated rather than being truncated. Each step's term is in
+    ``info["reward_shaping"]``; the monitor below this wrapper logs the env's own reward.
+    """
+
+    def __init__(self, venv: VecEnv, horizon: float = 1.0, gamma: float = 0.99):
+        super().__init__(venv)
+        if not 0.0 <= gamma <= 1.0:
+            raise ValueError(f"gamma must lie in [0, 1], got {gamma!r}")
+        names = ("params", "servo", "observation_structure", "motor_constant", "base_drive", "energy_weight")
+        self.potential = HoldingPotential({name: venv.get_attr(name, [0])[0] for name in names}, horizon)
+        self.gamma = gamma
+        self._last = np.zeros(venv.num_envs)
+
+    def reset(self):
+        observation = self.venv.reset()
+        self._last = self.potential(observation)
+        return observation
+
+    def step_wait(self):
+        observation, reward, done, infos = self.venv.step_wait()
+        following = observation.copy()
+        for i in np.flatnonzero(done):
+            following[i] = infos[i]["terminal_observation"]
+        after = self.potential(following)
+        terminated = done & ~np.array([info.get("TimeLimit.truncated", False) for info in infos])
+        after[terminated] = 0.0
+        shaping = self.gamma * after - self._last
+        for info, value in zip(infos, shaping):
+            info["reward_shaping"] = float(value)
+        self._last = self.potential(observation)  # the first observation of a new episode where one ended
+        return observation, (reward + shaping).astype(reward.dtype), done, infos
+
+
+class VecHoldingCost(VecEnvWrapper):
+    """Charges the holding power once more, ``-weight * P_hold(s') * dt``, on top of the env's reward.
+
+    Not potential-based: it weighs the copper loss of holding (which the springs can take off the
+    mass motors) more than the rest of the energy, with ``weight`` in 1/J. Its optimum is close to
+    the env's, since holding is nearly all of this robot's energy, and it is dense and smooth in the
+    state, where the charged energy of an exploring policy is dominated by the noise's own cost.
+    Each step's term is in ``info["reward_holding"]``.
+    """
+
+    def __init__(self, venv: VecEnv, weight: float = 10.0):
+        super().__init__(venv)
+        if not np.isfinite(weight) or weight < 0:
+            raise ValueError(f"weight must be a finite number >= 0 (1/J), got {weight!r}")
+        names = ("params", "servo", "observation_structure", "motor_constant", "base_drive", "energy_weight")
+        attributes = {name: venv.get_attr(name, [0])[0] for name in names}
+        attributes["energy_weight"] = weight
+        # Phi of a one-second horizon is -weight * P_hold; a control step charges dt of it.
+        self.potential = HoldingPotential(attributes, horizon=venv.get_attr("dt", [0])[0])
+
+    def reset(self):
+        return self.venv.reset()
+
+    def step_wait(self):
+        observation, reward, done, infos = self.venv.step_wait()
+        following = observation.copy()
+        for i in np.flatnonzero(done):
+            following[i] = infos[i]["terminal_observation"]
+        cost = self.potential(following)
+        for info, value in zip(infos, cost):
+            info["reward_holding"] = float(value)
+        return observation, (reward + cost).astype(reward.dtype), done, infos
