@@ -20,6 +20,11 @@ after a colon, its argument:
                                           when asked for; placeholders as for ``sb3``)
 ========================================  ==========================================================
 
+**Load only agents you trust.** An SB3 ``.zip`` holds pickled objects and a ``VecNormalize``
+``.pkl`` is a pickle: loading one runs whatever code its author put in it, as ``pickle`` does. A
+sidecar names only files beside it: :func:`read_sidecar` refuses a ``vecnormalize`` or ``curve``
+entry that resolves outside the sidecar's folder (an absolute path, ``..``, a link out of it).
+
 :func:`register_loader` adds kinds. A loader that cannot serve an environment (no agent file for
 that robot and task, an optional module missing, spaces that do not match) raises
 :class:`PolicyUnavailable`, which callers may treat as "skip" rather than as a failure.
@@ -42,6 +47,7 @@ import numpy as np
 AGENTS_DIR = Path("baselines/agents")
 VECNORMALIZE_SUFFIX = "_vecnormalize.pkl"
 SIDECAR_SUFFIX = ".yml"
+SIDECAR_FILES = ("vecnormalize", "curve")  # entries that name a file beside the sidecar
 SIDECAR_KEYS = ("algo", "env_id", "env_kwargs", "vecnormalize", "wrapper", "from_scratch", "timesteps", "seed",
                 "wall_time_s")
 
@@ -119,6 +125,9 @@ def read_sidecar(path: str | Path) -> dict[str, Any]:
     ``seed``            the training seed (robot ``i`` of the batch is seeded ``seed + i``)
     ``wall_time_s``     wall-clock training time on the machine that trained it
     ==================  ==========================================================================
+
+    The files it names (``vecnormalize``, ``curve``) must resolve inside the sidecar's folder: any
+    other is refused with a ``ValueError`` that names it, as the statistics are a pickle.
     """
     import yaml  # in the "train" extra, as SB3 is
 
@@ -126,7 +135,21 @@ def read_sidecar(path: str | Path) -> dict[str, Any]:
     missing = [key for key in SIDECAR_KEYS if key not in sidecar]
     if missing:
         raise ValueError(f"{path}: the sidecar lacks {missing}")
+    for key in SIDECAR_FILES:
+        if sidecar.get(key):
+            beside(path, key, sidecar[key])
     return sidecar
+
+
+def beside(sidecar: str | Path, key: str, name: str) -> Path:
+    """The file ``name`` that a sidecar's ``key`` names, in the sidecar's folder; refused (``ValueError``)
+    where it resolves anywhere else: an absolute path, a ``..``, a link that leads out."""
+    folder = Path(sidecar).resolve().parent
+    path = (folder / str(name)).resolve()
+    if not path.is_relative_to(folder):
+        raise ValueError(f"{sidecar}: its {key} {name!r} resolves to {path}, outside the sidecar's folder {folder}; "
+                         "refused: an agent's files are loaded only from beside its sidecar")
+    return path
 
 
 def sidecar_wrappers(wrapper: Any) -> list[tuple[type, dict[str, Any]]]:
@@ -143,7 +166,11 @@ def agent_env(sidecar: dict[str, Any], **overrides: Any) -> gym.Env:
 
 
 def load_agent(path: str | Path, **overrides: Any) -> tuple[gym.Env, Policy]:
-    """An agent and its env from a model ``.zip`` or its sidecar ``.yml`` alone."""
+    """An agent and its env from a model ``.zip`` or its sidecar ``.yml`` alone.
+
+    The model and its ``VecNormalize`` statistics are pickles, which can run any code as they load:
+    load only agents you trust. The statistics must lie in the sidecar's folder (:func:`read_sidecar`).
+    """
     model = Path(path).with_suffix(".zip")
     env = agent_env(read_sidecar(sidecar_path(model)), **overrides)
     return env, load_sb3(str(model), env)
@@ -202,7 +229,8 @@ def sb3_algorithm(model_path: str | Path) -> type:
 
 
 def load_vecnormalize(path: str | Path) -> Any:
-    """Frozen ``VecNormalize`` statistics (no venv attached): observations only, no updates."""
+    """Frozen ``VecNormalize`` statistics (no venv attached): observations only, no updates.
+    A pickle: load only files you trust."""
     with open(path, "rb") as file:
         normalizer = pickle.load(file)
     normalizer.training = False
@@ -259,7 +287,8 @@ def _normalizer(path: Path, sidecar: dict[str, Any] | None) -> Any | None:
     """The agent's frozen ``VecNormalize``: the sidecar's file; without a sidecar, ours beside the
     model or rl-zoo3's layout (``<log>/<env>.zip`` with ``<log>/<env>/vecnormalize.pkl``)."""
     if sidecar is not None:
-        return load_vecnormalize(path.with_name(sidecar["vecnormalize"])) if sidecar["vecnormalize"] else None
+        stats = sidecar["vecnormalize"]
+        return load_vecnormalize(beside(sidecar_path(path), "vecnormalize", stats)) if stats else None
     candidates = (vecnormalize_path(path), path.with_suffix("") / "vecnormalize.pkl")
     stats = next((c for c in candidates if c.is_file()), None)
     if stats is None:
@@ -355,17 +384,18 @@ def parse_env_kwargs(items: list[str]) -> dict[str, Any]:
     a string); any other is read as YAML (booleans, lists, ``null``), and what YAML leaves a string
     stays one (``robot=vss``).
     """
-    if not items:
-        return {}
-    import yaml  # in the "train" extra: needed only when there is something to read
-
     kwargs = {}
     for item in items:
         key, sep, value = item.partition("=")
         if not sep or not key:
             raise ValueError(f"--env-kwargs takes key=value pairs, got {item!r}")
         number = _number(value)
-        kwargs[key] = yaml.safe_load(value) if number is None else number
+        if number is None:
+            import yaml  # in the "train" extra: needed only for values that are not numbers
+
+            kwargs[key] = yaml.safe_load(value)
+        else:
+            kwargs[key] = number
     return kwargs
 
 

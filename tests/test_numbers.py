@@ -13,18 +13,18 @@ regenerated: the message names the command that regenerates it.
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import re
-import sys
 from pathlib import Path
 from string import Formatter
-from types import ModuleType, SimpleNamespace
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from rollbot_gym import validation
+from rollbot_gym.cli import bench_speed, benchmark, ch5, curve_table, energy_study
+from rollbot_gym.cli import validate as validate_model
 from rollbot_gym.energy import BASE_EFFICIENCY
 from rollbot_gym.readme import markers, read_section, write_section
 
@@ -36,17 +36,7 @@ Cells = dict[str, tuple[str, str]]
 """Where in a table -> (the template its cell was written from, the committed cell)."""
 
 
-def script(name: str) -> ModuleType:
-    """A module of ``scripts/`` (not a package), loaded from its file."""
-    spec = importlib.util.spec_from_file_location(f"rollbot_script_{name}", ROOT / "scripts" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
-
-
-ch5, validate_model, energy_study = script("reproduce_ch5"), script("validate_model"), script("energy_study")
-curve_table, bench_speed = script("curve_table"), script("bench_speed")
+CURVE_TABLES = ROOT / "baselines" / "curve_tables.yml"
 
 
 def table(path: Path, section: str) -> list[dict[str, str]]:
@@ -172,7 +162,7 @@ def test_every_section_is_in_the_readmes():
                           (BASELINES, energy_study.PER_METRE_SECTION), (BASELINES, energy_study.BREAKDOWN_SECTION),
                           (BASELINES, energy_study.TARGET_SECTION), (BASELINES, "benchmark"), (BASELINES, "agents"),
                           (BASELINES, "support-fraction"), (README, "speed-table"),
-                          *((BASELINES, section) for section in curve_table.load_spec())]:
+                          *((BASELINES, section) for section in curve_table.load_spec(CURVE_TABLES))]:
         assert table(path, section), f"{path.name}: section {section!r} holds no table"
 
 
@@ -184,12 +174,12 @@ def test_agrees_is_the_rounding_of_the_table(committed, measured, ok):
     assert agrees(committed, measured) is ok
 
 
-@pytest.mark.parametrize("section", sorted(curve_table.load_spec()))
+@pytest.mark.parametrize("section", sorted(curve_table.load_spec(CURVE_TABLES)))
 def test_a_table_of_training_runs_is_their_committed_curves(section):
     """The training runs' tables are read off the curves in the repository, so they must equal a
     fresh rendering: a curve replaced, a row's step or label changed, or (for the residual runs) a
     controller whose zero action now spends differently shows here."""
-    fresh = curve_table.render(curve_table.load_spec()[section])
+    fresh = curve_table.render(curve_table.load_spec(CURVE_TABLES)[section], ROOT)
     assert read_section(BASELINES, section).strip() == fresh.strip(), (
         f"baselines/README.md section {section!r} is stale: run {curve_table.COMMAND}")
 
@@ -256,7 +246,6 @@ def assert_benchmark_rows_hold(results: list, section: str, command: str) -> Non
 
 def test_benchmark_rows_hold_for_an_agent_and_the_controller_beside_it():
     """``ppo_nominal_line`` and the controller on its env, over the table's 20 seeds."""
-    benchmark = script("benchmark")
     agent = ROOT / "baselines" / "agents" / "ppo_nominal_line.zip"
     results, skipped = benchmark.score_agents([agent], ["controller"], list(range(20)), {})
     assert not skipped and len(results) == 2
@@ -265,7 +254,6 @@ def test_benchmark_rows_hold_for_an_agent_and_the_controller_beside_it():
 
 def test_the_best_support_fractions_row_holds():
     """The ``f`` = 0.9 row of the support-fraction table (its command is in baselines/README.md)."""
-    benchmark = script("benchmark")
     kwargs = {"spring_stiffness": 400, "base_drive": "self_locking", "base_efficiency": 0.3, "timestep": 0.005,
               "frame_skip": 4}
     results, skipped = benchmark.score(["controller:improved,support,0.9"], ["vss"], ["line"], list(range(20)), kwargs)

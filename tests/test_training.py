@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
-import sys
+import warnings
 from pathlib import Path
 
 import gymnasium as gym
@@ -16,8 +15,10 @@ import yaml
 pytest.importorskip("stable_baselines3")
 
 from stable_baselines3 import PPO  # noqa: E402
+from stable_baselines3.common.vec_env import VecMonitor, VecNormalize  # noqa: E402
 
 import rollbot_gym  # noqa: E402
+from rollbot_gym.cli import benchmark, train  # noqa: E402
 from rollbot_gym.metrics import ENERGY_MEASURES, Episode, aggregate, episode_metrics, run_episode  # noqa: E402
 from rollbot_gym.policies import (  # noqa: E402
     load_agent,
@@ -51,17 +52,6 @@ TINY_SAC = {
 QUIET = ["--vec-env", "dummy", "--no-progress-bar", "--eval-episodes", "1"]
 
 
-def script(name: str):
-    """A module of ``scripts/`` (not a package), loaded from its file."""
-    spec = importlib.util.spec_from_file_location(f"rollbot_script_{name}", ROOT / "scripts" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
-
-
-train = script("train")
-benchmark = script("benchmark")
 
 
 def write_conf(folder: Path, sections: dict) -> Path:
@@ -219,11 +209,15 @@ def test_batched_envs_match_dummy_copies_and_train(tmp_path):
     with pytest.raises(ValueError, match="env_wrapper"):
         train.make_envs(NOMINAL, 2, 0, kwargs, vec_env="batched", env_wrapper="rollbot_gym.wrappers.ResidualOnController")
     out = tmp_path / "run"
-    summary = train.train(train.parser().parse_args([
-        "--algo", "ppo", "--env-id", NOMINAL, "--conf", str(write_conf(tmp_path, TINY_PPO)), "--out", str(out),
-        "--timesteps", "1024", "--eval-freq", "512", "--vec-env", "batched", "--n-envs", "4", "--no-progress-bar",
-        "--eval-episodes", "1",
-    ]))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        summary = train.train(train.parser().parse_args([
+            "--algo", "ppo", "--env-id", NOMINAL, "--conf", str(write_conf(tmp_path, TINY_PPO)), "--out", str(out),
+            "--timesteps", "1024", "--eval-freq", "512", "--vec-env", "batched", "--n-envs", "4", "--no-progress-bar",
+            "--eval-episodes", "1",
+        ]))
+    # Each env is monitored once: the eval env's VecMonitor stands alone, with no Monitor under it.
+    assert not [w for w in caught if "already wrapped with a Monitor" in str(w.message)]
     assert summary["steps_this_run"] >= 1024 and (out / "ppo_nominal_line.zip").is_file()
     assert (out / "monitor" / "batched.monitor.csv").is_file()
     # Evaluated on the way (the eval env mirrors the VecMonitor for SB3's stats sync), and replayable.
@@ -231,6 +225,19 @@ def test_batched_envs_match_dummy_copies_and_train(tmp_path):
     assert len((out / "eval" / "metrics.csv").read_text().splitlines()) == 1 + evaluations
     sidecar = read_sidecar(out / "ppo_nominal_line.yml")
     assert sidecar["vec_env"] == "batched" and sidecar["n_envs"] == 4 and sidecar["curve"] == "ppo_nominal_line_curve.csv"
+
+
+@pytest.mark.parametrize("vec_env", ["dummy", "batched"])
+def test_the_eval_env_is_monitored_once_and_mirrors_the_training_wrappers(vec_env):
+    from stable_baselines3.common.monitor import Monitor
+
+    venv = train.eval_envs(NOMINAL, 0, {"task": "line"}, normalize=True, vec_env=vec_env)
+    try:
+        assert isinstance(venv, VecNormalize) and not venv.training
+        assert isinstance(venv.venv, VecMonitor) is (vec_env == "batched")
+        assert venv.env_is_wrapped(Monitor) == [vec_env != "batched"]
+    finally:
+        venv.close()
 
 
 def test_sac_smoke(tmp_path):
@@ -426,14 +433,15 @@ def test_residual_agent_trains_saves_its_wrapper_and_replays_on_the_bare_env(tmp
 
 
 # -- shipped agents ------------------------------------------------------------------------------------
-SHIPPED = benchmark.shipped_agents()
+AGENTS = ROOT / AGENTS_DIR
+SHIPPED = benchmark.shipped_agents(AGENTS)
 # The agents that baselines/README.md reports as solving their task (success on at least 90 % of the
 # benchmark's lines, 80 % of its velocity episodes): every shipped one.
 SOLVING = {"ppo_nominal_line", "ppo_spring_line", "ppo_vss_line", "sac_vss_line", "ppo_nominal_velocity",
            "ppo_residual_vss_line"}
 
 
-@pytest.mark.parametrize("agent", SHIPPED, ids=[str(a.relative_to(benchmark.AGENTS)) for a in SHIPPED])
+@pytest.mark.parametrize("agent", SHIPPED, ids=[str(a.relative_to(AGENTS)) for a in SHIPPED])
 def test_every_shipped_agent_replays_from_its_sidecar_alone(agent):
     env, policy = load_agent(sidecar_path(agent))
     episode = run_episode(env, policy, seed=0)  # the benchmark's first seed, never a training seed

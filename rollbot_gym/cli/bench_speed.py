@@ -14,10 +14,14 @@ Measured, each over ``--repeats`` interleaved rounds (medians reported):
   number of envs) on our env, through ``DummyVecEnv`` and through the native adapter
   (:class:`~rollbot_gym.envs.sb3.RollbotSb3VecEnv`), and on Hopper.
 
-    python scripts/bench_speed.py            # full table (a few minutes)
-    python scripts/bench_speed.py --quick    # fewer repeats and sizes
-    python scripts/bench_speed.py --profile  # where one env.step spends its time (pyinstrument)
-    python scripts/bench_speed.py --no-ppo --vector-sizes 64 --check README.md
+    rollbot-gym bench-speed            # full table (a few minutes)
+    rollbot-gym bench-speed --quick    # fewer repeats and sizes
+    rollbot-gym bench-speed --profile  # where one env.step spends its time (pyinstrument)
+    rollbot-gym bench-speed --no-ppo --vector-sizes 64 --check README.md
+
+(``python scripts/bench_speed.py`` in a checkout is the same command.) The tables go to stdout;
+``--readme FILE`` rewrites FILE's ``speed`` section, only when it is given. The SB3 rows need
+Stable-Baselines3 (the ``train`` extra).
 
 Ratios are against raw physics (single env) and against ``SyncVectorEnv`` (vector envs), always
 from the same run. Steps per second are the machine's; the ratios are the code's, so ``--check
@@ -238,7 +242,8 @@ def drifted(committed: dict[str, float], measured: dict[str, float], tolerance: 
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="rollbot-gym bench-speed", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="fewer repeats and sizes")
     parser.add_argument("--repeats", type=int, default=None, help="interleaved rounds (default 7, quick 3)")
     parser.add_argument("--vector-sizes", type=int, nargs="+", default=None, help="N for the vector envs")

@@ -1,7 +1,9 @@
 """Score policies on the same seeded episodes of every robot and task: table, CSV, JSON, plots.
 
-    python scripts/benchmark.py --policies controller random ppo sac --seeds 0..9 \\
+    rollbot-gym benchmark --policies controller random ppo sac --seeds 0..9 \\
         --readme baselines/README.md
+
+(``python scripts/benchmark.py`` in a checkout is the same command.)
 
 Each policy (a spec of :mod:`rollbot_gym.policies`: ``controller``, ``random``, ``ppo``, ``sac``,
 ``sb3:path/to/agent.zip`` with optional ``{robot}``/``{task}`` placeholders, ``rllib:checkpoint``)
@@ -9,12 +11,16 @@ runs one episode per seed on each robot and task, every episode from ``reset(see
 policies face the same goals and start orientations. SB3 agents see observations normalised by
 their saved ``VecNormalize`` statistics and act deterministically. A policy that cannot serve a
 robot and task (no agent file for it, an optional module absent) is listed as not scored.
+``--agents`` names agent ``.zip`` files and folders of them (each agent found by its sidecar);
+by default the folder ``baselines/agents`` of the working directory, where it exists. Agents are
+pickles: score only agents you trust (:mod:`rollbot_gym.policies`).
 
 Written to ``--out`` (default ``outputs/benchmark``): ``table.md``; ``results.csv`` (mean, std
 and max of every metric of :mod:`rollbot_gym.metrics` per policy, robot and task);
 ``episodes.csv`` (one row per episode); ``results.json`` (all of it, with the settings);
 ``trajectory_<task>.png`` (the centre's path over the reference, first seed, each policy and
-robot) and ``energy_per_metre.png``. ``--readme FILE`` rewrites the part of FILE between
+robot) and ``energy_per_metre.png`` (where matplotlib is installed: the ``plots`` extra).
+``--readme`` writes only when it is given. ``--readme FILE`` rewrites the part of FILE between
 ``<!-- benchmark:start -->`` and ``<!-- benchmark:end -->`` with the table, and the section
 ``agents`` with one row per agent scored: its training (from the sidecar) and its scores beside
 the controller's, against the learning targets (:data:`LINE_TARGETS`). ``--section NAME`` sends
@@ -38,14 +44,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import importlib.util
+
 import gymnasium as gym
-import matplotlib
 import numpy as np
 
 import rollbot_gym
+from rollbot_gym.cli.paths import agents_folder
 from rollbot_gym.metrics import Episode, aggregate, episode_metrics, evaluate
 from rollbot_gym.policies import (
-    AGENTS_DIR,
     PolicyUnavailable,
     agent_env,
     load_policy,
@@ -59,9 +66,6 @@ from rollbot_gym.readme import markers, write_section
 from rollbot_gym.tasks import TASKS
 from rollbot_gym.video import episode_frames, write_video
 
-matplotlib.use("Agg")  # files only: no display needed
-import matplotlib.pyplot as plt  # noqa: E402
-
 ENV_IDS = {robot: env_id for env_id, robot in rollbot_gym.ENV_IDS.items()}
 README_SECTION = "benchmark"
 README_START, README_END = markers(README_SECTION)
@@ -71,7 +75,6 @@ AGENTS_SECTION = "agents"  # the agents beside the controller on their own envs 
 # at most 1.1 x the controller's on the same env and episodes; on the other tasks, 80 % success.
 LINE_TARGETS = {"success": 0.9, "tracking_rms": 0.01, "energy_ratio": 1.1}
 OTHER_SUCCESS_TARGET = 0.8
-AGENTS = Path(__file__).resolve().parents[1] / AGENTS_DIR
 
 # Table columns: header, metric, statistic ("mean±std", "mean" or "max"), factor, decimals.
 COLUMNS = (
@@ -203,10 +206,26 @@ def record_videos(env: gym.Env, label: str, spec: str, seeds: list[int], setting
 
 
 # -- shipped agents ----------------------------------------------------------------------------------
-def shipped_agents(folder: Path = AGENTS) -> list[Path]:
+def shipped_agents(folder: Path) -> list[Path]:
     """Every agent with a sidecar under ``folder``, its model files in sorted order."""
     return sorted(p.with_suffix(".zip") for p in folder.rglob("*.yml") if p.with_suffix(".zip").is_file())
 
+
+def agent_files(items: list[Path] | None) -> list[Path]:
+    """The agents ``--agents`` names: each ``.zip``, and every agent of each folder (:func:`shipped_agents`);
+    by default those of ``baselines/agents`` in the working directory, where it exists."""
+    if items is None:
+        folder = agents_folder()
+        items = [folder] if folder else []
+    files = []
+    for item in items:
+        if item.is_dir():
+            files += shipped_agents(item)
+        elif item.suffix == ".zip":
+            files.append(item)
+        else:
+            raise ValueError(f"--agents {item}: neither a folder nor an agent .zip")
+    return files
 
 
 
@@ -360,14 +379,25 @@ def write_json(results: list[Result], skipped: list[Skipped], settings: dict[str
 
 
 # -- plots -------------------------------------------------------------------------------------------
+def _pyplot() -> Any:
+    """matplotlib's pyplot on the Agg backend: files only, no display needed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
 def _colours(results: list[Result]) -> dict[str, Any]:
+    plt = _pyplot()
     policies = list(dict.fromkeys(r.policy for r in results))
     return {policy: plt.get_cmap("tab10")(i % 10) for i, policy in enumerate(policies)}
 
 
 def plot_trajectories(results: list[Result], robots: list[str], tasks: list[str], out: Path) -> list[Path]:
     """Per task, one panel per robot: each policy's centre path over the reference (first seed)."""
-    colours, paths = _colours(results), []
+    plt, colours, paths = _pyplot(), _colours(results), []
     for task in tasks:
         rows = [r for r in results if r.task == task]
         if not rows:
@@ -396,7 +426,7 @@ def plot_trajectories(results: list[Result], robots: list[str], tasks: list[str]
 
 def plot_energy(results: list[Result], robots: list[str], tasks: list[str], energy_model: str, out: Path) -> Path:
     """Bars of energy per metre (mean ± std) per policy and robot, one panel per task."""
-    colours = _colours(results)
+    plt, colours = _pyplot(), _colours(results)
     policies = list(colours)
     fig, axes = plt.subplots(1, len(tasks), figsize=(4.5 * len(tasks), 3.8), squeeze=False)
     width = 0.8 / max(len(policies), 1)
@@ -424,12 +454,14 @@ def plot_energy(results: list[Result], robots: list[str], tasks: list[str], ener
 
 # -- command line ------------------------------------------------------------------------------------
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(prog="rollbot-gym benchmark", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--policies", nargs="*", default=["controller", "random"],
                    help="policy specs scored on every robot and task of the default envs (default: %(default)s)")
     p.add_argument("--agents", nargs="*", type=Path,
-                   help="agent .zip files with sidecars, each scored on its own env (default: every agent under "
-                        "baselines/agents; give the flag alone for none)")
+                   help="agent .zip files with sidecars and folders of them, each agent scored on its own env "
+                        "(default: every agent under baselines/agents of the working directory, where it exists; "
+                        "give the flag alone for none)")
     p.add_argument("--baselines", nargs="*", default=["controller"],
                    help="policies scored beside the agents on each agent's env (default: %(default)s)")
     p.add_argument("--robots", nargs="+", default=list(ENV_IDS), choices=list(ENV_IDS))
@@ -468,7 +500,7 @@ def main(argv: list[str] | None = None) -> int:
     limit_torch_threads(args.torch_threads)
     results, skipped = score(args.policies, args.robots, args.tasks, seeds, env_kwargs, args.video, out / "videos")
     wanted = {(robot, task) for robot in args.robots for task in args.tasks}
-    agents = [a for a in (shipped_agents() if args.agents is None else args.agents)
+    agents = [a for a in agent_files(args.agents)
               if trained_on(read_sidecar(sidecar_path(a))) in wanted]
     more, more_skipped = score_agents(agents, args.baselines, seeds, env_kwargs, args.video, out / "videos")
     results, skipped = results + more, skipped + more_skipped
@@ -480,7 +512,9 @@ def main(argv: list[str] | None = None) -> int:
     settings = {"command": command, "policies": args.policies, "robots": args.robots, "tasks": args.tasks,
                 "seeds": seeds, "env_kwargs": env_kwargs, "energy_model": energy_model}
     write_json(results, skipped, settings, out)
-    if results:
+    if results and importlib.util.find_spec("matplotlib") is None:
+        print("no figures: matplotlib is not installed (pip install 'rollbot-gym[plots]')", file=sys.stderr)
+    elif results:
         plot_trajectories(results, args.robots, args.tasks, out)
         plot_energy(results, args.robots, args.tasks, energy_model, out)
     if args.readme:

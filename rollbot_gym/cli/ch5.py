@@ -8,13 +8,16 @@
   task's 3 s of settling, in several directions, with :class:`ComShiftController`; maximum and
   final tracking error and the energy spent.
 
-Prints a table, writes figures to ``outputs/ch5/`` and exits with status 1 if a bar is missed (the
+Prints a table, writes figures to ``outputs/ch5/`` of the working directory (``--out``) and exits with status 1 if a bar is missed (the
 bars apply to the default, ``improved`` tuning; the ``report`` tuning is shown for comparison).
 ``--evaluate`` adds ``evaluate_policy`` on each robot's default task (random lines) over fixed seeds.
 ``--readme FILE`` rewrites FILE's ch. 5 table (between the ``ch5-table`` markers; it quotes the
 evaluation, so the evaluation runs too); ``tests/test_numbers.py`` checks that table.
 
-    python scripts/reproduce_ch5.py [--evaluate] [--episodes 10] [--seed 0] [--out outputs/ch5] [--readme README.md]
+    rollbot-gym ch5 [--evaluate] [--episodes 10] [--seed 0] [--out outputs/ch5] [--readme README.md]
+
+(``python scripts/reproduce_ch5.py`` in a checkout is the same command.) ``--evaluate`` needs
+Stable-Baselines3 (the ``train`` extra), the figures matplotlib (``plots``).
 """
 
 from __future__ import annotations
@@ -30,9 +33,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from stable_baselines3.common.evaluation import evaluate_policy  # noqa: E402
-from stable_baselines3.common.monitor import Monitor  # noqa: E402
-from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: E402
 
 import rollbot_gym  # noqa: E402,F401  (registers the environments)
 from rollbot_gym.controllers import ComShiftController, acceleration_for_offset, contact_inertia  # noqa: E402
@@ -309,6 +309,10 @@ class EpisodeStats:
 
 def evaluate(env_id: str, tuning: str, episodes: int, seed: int) -> dict[str, float]:
     """``evaluate_policy`` of the controller on the robot's default task over ``episodes`` seeded episodes."""
+    from stable_baselines3.common.evaluation import evaluate_policy  # SB3 for --evaluate only
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
     venv = DummyVecEnv([lambda: Monitor(gym.make(env_id))])
     venv.seed(seed)
     base = venv.envs[0].unwrapped
@@ -391,7 +395,8 @@ def run_evaluation(episodes: int, seed: int) -> dict[str, Summary]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="rollbot-gym ch5", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--evaluate", action="store_true", help="also run evaluate_policy on the default task")
     parser.add_argument("--episodes", type=int, default=EPISODES)
     parser.add_argument("--seed", type=int, default=0)

@@ -1,7 +1,11 @@
 """Tables of training runs read off their committed learning curves.
 
-    python scripts/curve_table.py                                   # print every table
-    python scripts/curve_table.py --readme baselines/README.md      # rewrite their sections
+    rollbot-gym curves table                                   # print every table
+    rollbot-gym curves table --readme baselines/README.md      # rewrite their sections
+
+(``python scripts/curve_table.py`` in a checkout is the same command.) It prints the tables and
+writes only with ``--readme``; the spec and the curves it names are read from the working directory
+(the repository's root, whose ``baselines/`` holds them).
 
 A training result is a learning curve: ``scripts/train.py`` writes the means over the same seeded
 evaluation episodes at every evaluation (``<run>/eval/metrics.csv``, committed beside a run as
@@ -31,8 +35,8 @@ from rollbot_gym.metrics import EpisodeMetrics
 from rollbot_gym.policies import agent_env, apply_wrappers, read_sidecar, sidecar_wrappers
 from rollbot_gym.readme import write_section
 
-ROOT = Path(__file__).resolve().parents[1]
-SPEC = ROOT / "baselines" / "curve_tables.yml"
+ROOT = Path()  # the working directory: the spec's paths are relative to it
+SPEC = Path("baselines/curve_tables.yml")
 COMMAND = "python scripts/curve_table.py --readme baselines/README.md"
 STEP_TOLERANCE = 0.05  # an evaluation this close (relative) to a column's step stands for it
 
@@ -124,12 +128,15 @@ def load_spec(path: Path = SPEC) -> dict[str, dict]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--spec", type=Path, default=SPEC, help="the tables' YAML file")
+    p = argparse.ArgumentParser(prog="rollbot-gym curves table", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--spec", type=Path, default=SPEC, help="the tables' YAML file (default %(default)s)")
+    p.add_argument("--root", type=Path, default=ROOT,
+                   help="the folder the spec's paths are relative to (default: the working directory)")
     p.add_argument("--readme", type=Path, help="rewrite each table's section of this Markdown file")
     args = p.parse_args(argv)
     for name, table in load_spec(args.spec).items():
-        text = render(table)
+        text = render(table, args.root)
         print(f"## {name}\n{text}")
         if args.readme:
             write_section(args.readme, name, text)

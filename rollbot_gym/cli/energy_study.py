@@ -32,7 +32,7 @@ under ``--out``. ``--readme FILE`` rewrites FILE's three tables (between the ``e
 ``energy-breakdown`` and ``energy-target-check`` markers) with the variants of :data:`README_COLUMNS`
 and :data:`README_BREAKDOWN` that the run measured.
 
-    python scripts/energy_study.py [--quick] [--durations 7 10 15 20] [--stiffness 7.5 50 ...] [--readme FILE]
+    rollbot-gym energy-study [--quick] [--durations 7 10 15 20] [--stiffness 7.5 50 ...] [--readme FILE]
 """
 
 from __future__ import annotations
@@ -397,7 +397,8 @@ def seed_list(text: str) -> list[int]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="rollbot-gym energy-study", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--durations", type=float, nargs="+", default=[7.0, 10.0, 15.0, 20.0], help="travel times, s")
     parser.add_argument("--stiffness", type=float, nargs="+", default=[7.5, 50.0, 200.0, 400.0, 800.0, 1600.0],
                         help="spring stiffnesses, N/m")
@@ -411,7 +412,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--quick", action="store_true",
                         help="10 s lines, 200 and 800 N/m, 3 target seeds: a smoke run of a few minutes")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=Path("outputs/energy_study"))
+    parser.add_argument("--out", type=Path, default=Path("outputs/energy_study"),
+                        help="folder of the CSVs and figures (default %(default)s)")
     parser.add_argument("--readme", type=Path, help="Markdown file whose energy-study tables to rewrite")
     args = parser.parse_args(argv)
     if args.quick:

@@ -1,7 +1,7 @@
 """Learning curves of trained agents: return, success, tracking error and energy per metre against steps.
 
-    python scripts/plot_curves.py baselines/agents/ppo_nominal_line_curve.csv --out baselines/curves/ppo_nominal_line.png
-    python scripts/plot_curves.py baselines/curves/seeds/ppo_nominal_line_seed*_curve.csv \\
+    rollbot-gym curves plot baselines/agents/ppo_nominal_line_curve.csv --out baselines/curves/ppo_nominal_line.png
+    rollbot-gym curves plot baselines/curves/seeds/ppo_nominal_line_seed*_curve.csv \\
         --labels "seed 1000" "seed 2000" "seed 3000" --out baselines/curves/ppo_nominal_line_seeds.png
 
 Each CSV is an evaluation log of ``scripts/train.py`` (``<run>/eval/metrics.csv``, copied beside an
@@ -9,6 +9,8 @@ exported agent as ``<stem>_curve.csv``): the means over the same seeded evaluati
 every evaluation (:class:`rollbot_gym.callbacks.MetricsEvalCallback`). Several CSVs go into one
 figure, one line each, e.g. the training seeds of one agent. ``--reference NAME=VALUE`` draws a
 horizontal line on the energy panel (e.g. the controller's energy per metre on the same robot).
+Writes the one image ``--out`` names (``python scripts/plot_curves.py`` in a checkout is the same
+command; matplotlib is the ``plots`` extra).
 """
 
 from __future__ import annotations
@@ -69,7 +71,8 @@ def plot(curves: list[Path], labels: list[str], out: Path, title: str = "",
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(prog="rollbot-gym curves plot", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("curves", nargs="+", type=Path, help="metrics.csv / <stem>_curve.csv files")
     p.add_argument("--labels", nargs="+", help="one legend label per file (default: the file stems)")
     p.add_argument("--title", default="")

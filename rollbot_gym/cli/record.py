@@ -1,7 +1,10 @@
 """Record one seeded episode of a policy as a video, with the task drawn and the numbers on every frame.
 
-    MUJOCO_GL=egl python scripts/record.py --policy controller --env-id rollbot_gym/RollbotNominal-v1 \\
+    MUJOCO_GL=egl rollbot-gym record --policy controller --env-id rollbot_gym/RollbotNominal-v1 \\
         --seed 0 --out outputs/videos/controller.mp4
+
+(``python scripts/record.py`` in a checkout is the same command.) It writes the one file ``--out``
+names, relative to the working directory.
 
 SPEC is a policy spec of :mod:`rollbot_gym.policies` (``controller``, ``controller:report``,
 ``sb3:PATH.zip`` with its ``VecNormalize`` sidecar, ``rllib:PATH``, ``random``, ``ppo``, ``sac``).
@@ -11,7 +14,8 @@ reference, goal or commanded direction and the shell's trail (:mod:`rollbot_gym.
 sim time, the step's tracking error (mm) and the energy charged so far (J). ``--compare SPEC2``
 puts a second policy beside the first on the same seeded episode. Env arguments, the picture's
 size among them, go through ``--env-kwargs``: ``--env-kwargs task=goal width=320 height=240``.
-Offscreen rendering needs an OpenGL backend: ``MUJOCO_GL=egl`` on a headless machine.
+Offscreen rendering needs an OpenGL backend: ``MUJOCO_GL=egl`` on a headless machine. An ``sb3:``
+agent is a pickle: record only agents you trust (:mod:`rollbot_gym.policies`).
 """
 
 from __future__ import annotations
@@ -29,7 +33,8 @@ from rollbot_gym.video import episode_frames, side_by_side, write_video
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(prog="rollbot-gym record", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--policy", required=True, metavar="SPEC", help="policy spec, e.g. controller or sb3:agent.zip")
     p.add_argument("--env-id", default="rollbot_gym/RollbotNominal-v1", help="(default %(default)s)")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",

@@ -1,15 +1,19 @@
 """Train a Stable-Baselines3 agent on a rollbot_gym environment, from an rl-zoo3-style YAML file.
 
-    python scripts/train.py --algo ppo --env-id rollbot_gym/RollbotVSS-v1 --task line \\
+    rollbot-gym train --algo ppo --env-id rollbot_gym/RollbotVSS-v1 --task line \\
         --seed 0 --out outputs/train/ppo_vss_line --export baselines/agents
 
-The hyperparameter file (default ``baselines/<algo>.yml``) has rl-zoo3's layout: a top-level
+(``python scripts/train.py`` in a checkout is the same command.) The hyperparameter file (default
+``baselines/<algo>.yml`` of the working directory where it exists, else the copy the package ships)
+has rl-zoo3's layout: a top-level
 key per env id (or ``default``) holding ``n_timesteps``, ``policy``, ``n_envs``, ``normalize``,
 ``policy_kwargs`` (a Python expression in a string; ``nn`` is ``torch.nn``), optionally
 ``env_kwargs``, and the algorithm's own arguments; ``lin_<x>`` for ``learning_rate`` or
 ``clip_range`` is a linear decay from x to 0. The same file therefore works with
 ``python -m rl_zoo3.train --gym-packages rollbot_gym --algo ppo --env rollbot_gym/RollbotVSS-v1
---conf-file baselines/ppo.yml``.
+--conf-file baselines/ppo.yml``, and this command takes rl-zoo3's flag names beside its own:
+``--env``, ``--conf-file``, ``-n``/``--n-timesteps``, ``-i``/``--trained-agent``, ``--save-freq``,
+``--hyperparams``, ``--eval-freq``, ``--eval-episodes``, ``--seed``, ``--vec-env``.
 
 ``n_envs`` copies of the env run in this process (``DummyVecEnv``), or one process each with
 ``--vec-env subproc`` (``SubprocVecEnv``, built from the ``"rollbot_gym:..."`` id spelling so
@@ -19,7 +23,8 @@ by ``VecNormalize`` when the file says ``normalize``; a separate env, its normal
 (``training=False``, ``norm_reward=False``) and synced from training, is evaluated every
 ``--eval-freq`` steps.
 
-The run folder ``--out`` receives:
+The run folder ``--out`` (default ``outputs/train/<algo>_<robot>_<task>``, from the working
+directory) receives:
 
 - ``<algo>_<robot>_<task>.zip`` and ``<algo>_<robot>_<task>_vecnormalize.pkl``: the final model
   and its observation/reward normalisation statistics;
@@ -62,6 +67,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv,
 
 import rollbot_gym
 from rollbot_gym.callbacks import MetricsEvalCallback
+from rollbot_gym.cli.paths import hyperparameter_file
 from rollbot_gym.metrics import EpisodeMetrics
 from rollbot_gym.policies import (
     apply_wrappers,
@@ -75,7 +81,6 @@ from rollbot_gym.policies import (
 from rollbot_gym.tasks import TASKS
 
 ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC}
-BASELINES = Path(__file__).resolve().parents[1] / "baselines"
 SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")
 EVALUATED = ("policy_kwargs", "replay_buffer_kwargs")  # Python expressions in strings, as in rl-zoo3
 EXPRESSION_NAMES = {"dict": dict, "list": list, "tuple": tuple, "nn": torch.nn, "th": torch}
@@ -223,16 +228,23 @@ def _metered(env: gym.Env, entries: list) -> gym.Env:
     return EpisodeMetrics(apply_wrappers(env, entries))
 
 
+def _eval_env(env_id: str, env_kwargs: dict[str, Any], entries: list) -> gym.Env:
+    return _metered(gym.make(env_id, **env_kwargs), entries)
+
+
 def eval_envs(env_id: str, seed: int, env_kwargs: dict[str, Any], normalize: bool, env_wrapper: Any = None,
               vec_env: str = "dummy") -> VecEnv:
     """One env for evaluation, reporting each episode's metrics (``EpisodeMetrics``); its
     ``VecNormalize`` is frozen and the callback copies the training stats in. Its wrappers mirror
-    the training env's (``VecMonitor`` under batched training), as SB3's stats sync requires."""
+    the training env's (``VecMonitor`` under batched training), as SB3's stats sync requires; each
+    env is monitored once (``make_vec_env``'s ``Monitor``, or the ``VecMonitor`` alone)."""
     entries = env_wrappers(env_wrapper) if env_wrapper else []
-    venv = make_vec_env(importable_env_id(env_id), n_envs=1, seed=seed + EVAL_SEED_OFFSET, env_kwargs=env_kwargs,
-                        vec_env_cls=DummyVecEnv, wrapper_class=functools.partial(_metered, entries=entries))
     if vec_env == "batched":
-        venv = VecMonitor(venv)
+        venv = VecMonitor(DummyVecEnv([functools.partial(_eval_env, importable_env_id(env_id), env_kwargs, entries)]))
+        venv.seed(seed + EVAL_SEED_OFFSET)
+    else:
+        venv = make_vec_env(importable_env_id(env_id), n_envs=1, seed=seed + EVAL_SEED_OFFSET, env_kwargs=env_kwargs,
+                            vec_env_cls=DummyVecEnv, wrapper_class=functools.partial(_metered, entries=entries))
     return VecNormalize(venv, training=False, norm_reward=False) if normalize else venv
 
 
@@ -395,7 +407,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     """Run one training; returns the summary also written to ``<out>/run.yml``."""
     if args.resume:
         check_resume(args)
-    conf = Path(args.conf) if args.conf else BASELINES / f"{args.algo}.yml"
+    conf = Path(args.conf) if args.conf else hyperparameter_file(args.algo)
     section = {**read_section(conf, args.env_id), **parse_env_kwargs(args.hyperparams)}
     hyper = parse_section(section)
     n_envs = args.n_envs or hyper.n_envs
@@ -449,12 +461,13 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(prog="rollbot-gym train", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--algo", choices=sorted(ALGOS), default="ppo")
-    p.add_argument("--env-id", default="rollbot_gym/RollbotNominal-v1",
+    p.add_argument("--env-id", "--env", default="rollbot_gym/RollbotNominal-v1",
                    help=f"a registered id, e.g. {', '.join(rollbot_gym.ENV_IDS)} (default %(default)s)")
     p.add_argument("--task", choices=TASKS, help="the env's task (default: the file's env_kwargs, else line)")
-    p.add_argument("--timesteps", type=int, help="env steps to train (default: the file's n_timesteps, or what is "
+    p.add_argument("--timesteps", "-n", "--n-timesteps", type=int, help="env steps to train (default: the file's n_timesteps, or what is "
                    "left of them when resuming)")
     p.add_argument("--n-envs", type=int, help="parallel envs (default: the file's n_envs)")
     p.add_argument("--vec-env", choices=("dummy", "subproc", "batched"), default="dummy",
@@ -464,17 +477,17 @@ def parser() -> argparse.ArgumentParser:
                         "parallel stepping gains (measured: PPO 1315 vs 941 steps/s)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", help="run folder (default outputs/train/<algo>_<robot>_<task>)")
-    p.add_argument("--conf", help="hyperparameter file (default baselines/<algo>.yml)")
+    p.add_argument("--conf", "--conf-file", "-conf", help="hyperparameter file (default baselines/<algo>.yml here, else the package's copy)")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
                    help="environment arguments, e.g. energy_weight=5 energy_model=positive_work")
     p.add_argument("--hyperparams", nargs="*", default=[], metavar="KEY=VALUE",
                    help="override the file's entries, as rl-zoo3's --hyperparams does, e.g. learning_rate=1e-4 "
                         "gradient_steps=4; with --resume, these (and only these) change the loaded model")
-    p.add_argument("--resume", help="model .zip to continue training (its VecNormalize stats are loaded too)")
+    p.add_argument("--resume", "-i", "--trained-agent", help="model .zip to continue training (its VecNormalize stats are loaded too)")
     p.add_argument("--export", help="also copy the final model and stats here, e.g. baselines/agents")
     p.add_argument("--eval-freq", type=int, default=25_000, help="env steps between evaluations")
     p.add_argument("--eval-episodes", type=int, default=5)
-    p.add_argument("--checkpoint-freq", type=int, default=100_000, help="env steps between checkpoints")
+    p.add_argument("--checkpoint-freq", "--save-freq", type=int, default=100_000, help="env steps between checkpoints")
     p.add_argument("--nthread", type=int, default=1,
                    help="MuJoCo threads of --vec-env batched (default %(default)s: two runs side by side on 2 cores "
                         "each keep one; 0 takes every core)")

@@ -2,9 +2,12 @@
 
 Usage::
 
-    python scripts/train_rllib.py                                    # nominal robot, line task, local
-    python scripts/train_rllib.py --env-id rollbot_gym/RollbotVSS-v1 --task goal --iterations 200
-    python scripts/train_rllib.py --address auto --num-env-runners 32 --num-envs-per-env-runner 4
+    rollbot-gym train-rllib                                    # nominal robot, line task, local
+    rollbot-gym train-rllib --env-id rollbot_gym/RollbotVSS-v1 --task goal --iterations 200
+    rollbot-gym train-rllib --address auto --num-env-runners 32 --num-envs-per-env-runner 4
+
+(``python scripts/train_rllib.py`` in a checkout is the same command.) It needs the ``rllib``
+extra, in an environment of its own (Ray pins its Gymnasium): ``pip install 'rollbot-gym[rllib]'``.
 
 Without ``--address`` a local Ray instance is started with ``--num-cpus`` CPUs (2); with it the
 script joins an existing cluster (``auto``: the one ``ray start`` set up on this node) and the
@@ -17,7 +20,8 @@ Every iteration prints one line: the mean return, the env's episode metrics (ene
 error, success; :data:`rollbot_gym.rllib.EPISODE_METRICS`), the env steps sampled and the time.
 The full results go to TensorBoard (``--logdir``, default ``<checkpoint-dir>/tensorboard``; the
 episode metrics sit beside ``env_runners/episode_return_mean``) and, as one JSON object a line, to
-``<checkpoint-dir>/progress.jsonl``. Checkpoints (``Algorithm.save_to_path``) are written every
+``<checkpoint-dir>/progress.jsonl`` (default ``outputs/rllib/<robot>-<task>-seed<seed>`` of the
+working directory). Checkpoints (``Algorithm.save_to_path``) are written every
 ``--checkpoint-every`` iterations and at the end to ``<checkpoint-dir>/iter_NNNNNN``; load one
 for scoring with ``rollbot_gym.rllib.RllibPolicy.from_checkpoint(path)``, or resume training with
 ``--restore path``.
@@ -26,10 +30,12 @@ for scoring with ``rollbot_gym.rllib.RllibPolicy.from_checkpoint(path)``, or res
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import math
 import numbers
 import os
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -37,10 +43,13 @@ from rollbot_gym import ENV_IDS
 from rollbot_gym.rllib import EPISODE_METRICS, rllib_env_id
 from rollbot_gym.tasks import TASKS
 
+RLLIB_MISSING = ("rollbot-gym train-rllib needs the rllib extra, in an environment of its own (Ray pins its "
+                 "Gymnasium): pip install 'rollbot-gym[rllib]', or bash scripts/test_rllib.sh in a checkout")
+
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     """The command line; defaults are sized for a 2-core machine (see baselines/ppo.yml)."""
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+    p = argparse.ArgumentParser(prog="rollbot-gym train-rllib", description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("--env-id", default="rollbot_gym/RollbotNominal-v1",
                    help=f"registered env, with or without the 'rollbot_gym:' prefix: {', '.join(ENV_IDS)}")
@@ -171,6 +180,9 @@ def format_row(row: dict[str, float]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    if importlib.util.find_spec("ray") is None:
+        print(f"{RLLIB_MISSING} (no module named 'ray')", file=sys.stderr)
+        return 2
     # A local instance sends no usage statistics (on a cluster, `ray start` on the head decides).
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     import ray

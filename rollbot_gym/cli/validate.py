@@ -2,10 +2,12 @@
 
 Usage::
 
-    python scripts/validate_model.py                       # every experiment on every robot
-    python scripts/validate_model.py --robots vss --no-plots
-    python scripts/validate_model.py --experiments exp1 --duration 5 --out /tmp/validation
-    python scripts/validate_model.py --no-plots --readme README.md   # rewrite the README's table
+    rollbot-gym validate                       # every experiment on every robot
+    rollbot-gym validate --robots vss --no-plots
+    rollbot-gym validate --experiments exp1 --duration 5 --out /tmp/validation
+    rollbot-gym validate --no-plots --readme README.md   # rewrite the README's table
+
+(``python scripts/validate_model.py`` in a checkout is the same command.)
 
 Each (robot, experiment) pair of :data:`rollbot_gym.validation.EXPERIMENTS` is run in MuJoCo with
 the experiment's mass (and spring-base) accelerations imposed; the analytic model is then evaluated
@@ -18,10 +20,13 @@ on the recorded state and compared with the simulator:
   moment balance and by the simplified one of eq. 3.18 (the latter reported, not asserted);
 - energy: actuator work against MuJoCo's change of energy, with the contact's work beside it.
 
-The results go to stdout as a Markdown table, followed by the asserted tolerances
-(:data:`rollbot_gym.validation.TOLERANCES`) and any failures; progress goes to stderr. Unless
-``--no-plots`` is given, five PNGs per run are written to ``--out`` (see
-:mod:`rollbot_gym.validation_plots`). ``--readme FILE`` rewrites FILE's abridged table (between the
+The results go to stdout as a Markdown table of the abridged columns (:data:`README_COLUMNS`, all
+of them with ``--full``), followed by the asserted tolerances
+(:data:`rollbot_gym.validation.TOLERANCES`) and any failures; progress goes to stderr. The full
+table, every column of :data:`COLUMNS`, is written to ``<out>/validation.csv`` (``--out``,
+default ``outputs/validation`` of the working directory). Unless ``--no-plots`` is given, five
+PNGs per run are written there too (see :mod:`rollbot_gym.validation_plots`; where matplotlib,
+the ``plots`` extra, is installed). ``--readme FILE`` rewrites FILE's abridged table (between the
 ``validation-table`` markers, :data:`README_COLUMNS`), which ``tests/test_numbers.py`` checks. The
 exit status is 1 if any run misses a tolerance, else 0.
 """
@@ -29,6 +34,8 @@ exit status is 1 if any run misses a tolerance, else 0.
 from __future__ import annotations
 
 import argparse
+import csv
+import importlib.util
 import math
 import sys
 import time
@@ -100,7 +107,7 @@ README_COLUMNS = {  # header -> cell template over the COLUMNS' keys, each in it
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="rollbot-gym validate", description=__doc__.split("\n\n")[0])
     parser.add_argument("--robots", nargs="+", choices=ROBOTS, default=list(ROBOTS), help="robots to run")
     parser.add_argument(
         "--experiments", nargs="+", choices=list(EXPERIMENTS), default=list(EXPERIMENTS),
@@ -108,9 +115,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument("--duration", type=float, default=10.0, help="length of each run, s (default 10)")
     parser.add_argument(
-        "--out", type=Path, default=Path("outputs/validation"), help="folder for the PNG figures"
+        "--out", type=Path, default=Path("outputs/validation"),
+        help="folder for validation.csv (the full table) and the PNG figures (default %(default)s)",
     )
     parser.add_argument("--no-plots", action="store_true", help="skip the figures")
+    parser.add_argument("--full", action="store_true", help="print every column, not the abridged table")
     parser.add_argument(
         "--timestep", type=float, default=None,
         help="physics step, s (default: the MJCF's 2 ms); e.g. 0.005 for the env's coarser option",
@@ -166,6 +175,28 @@ def table(comparisons: list[Comparison]) -> str:
     return "\n".join(lines)
 
 
+def short_table(comparisons: list[Comparison]) -> str:
+    """The abridged columns of :data:`README_COLUMNS` with the result: what fits a terminal."""
+    headers = ["robot", "exp.", *README_COLUMNS, "result"]
+    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    for c in comparisons:
+        cells = [c.robot, c.experiment, *readme_cells(c).values(), "FAIL" if failures(c) else "pass"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def write_csv(comparisons: list[Comparison], path: Path) -> Path:
+    """Every column of :data:`COLUMNS` in its unit, one row per run, with the result."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="") as file:
+        writer = csv.writer(file)
+        writer.writerow(["robot", "experiment", *(col.header for col in COLUMNS), "result"])
+        for c in comparisons:
+            writer.writerow([c.robot, c.experiment, *(getattr(c, col.key) * col.scale for col in COLUMNS),
+                             "FAIL" if failures(c) else "pass"])
+    return path
+
+
 def readme_cells(c: Comparison) -> dict[str, str]:
     """The cells of :data:`README_COLUMNS` for one run; "—" where a value does not apply (NaN)."""
     values = {col.key: getattr(c, col.key) * col.scale for col in COLUMNS}
@@ -197,7 +228,10 @@ def legend() -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    save = None if args.no_plots else figure_writer(args.out)
+    plots = not args.no_plots and importlib.util.find_spec("matplotlib") is not None
+    if not args.no_plots and not plots:
+        print("no figures: matplotlib is not installed (pip install 'rollbot-gym[plots]')", file=sys.stderr)
+    save = figure_writer(args.out) if plots else None
     pairs = runs(args.robots, args.experiments)
     comparisons = []
     for n, (robot, experiment) in enumerate(pairs, start=1):
@@ -209,7 +243,8 @@ def main(argv: list[str] | None = None) -> int:
     if save is not None:
         print(f"figures in {args.out}", file=sys.stderr)
 
-    print(table(comparisons))
+    print(table(comparisons) if args.full else short_table(comparisons))
+    print(f"\nthe full table: {write_csv(comparisons, args.out / 'validation.csv')}", file=sys.stderr)
     print()
     print(legend())
     missed = [f"- {c.robot} {c.experiment}: {', '.join(failures(c))}" for c in comparisons if failures(c)]

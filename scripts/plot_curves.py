@@ -1,0 +1,8 @@
+"""Shim for the README's commands: ``rollbot-gym curves plot`` (:mod:`rollbot_gym.cli.plot_curves`) does the work."""
+
+import sys
+
+from rollbot_gym.cli.plot_curves import main
+
+if __name__ == "__main__":
+    sys.exit(main())
