@@ -40,7 +40,12 @@ def env_line(env_id: str) -> str:
     version = f"v{spec.version}" if spec.version is not None else ""
     for key in rollbot_gym.VERSIONS.get(version, {}):
         kwargs.pop(key, None)
-    reward = "the current reward" if version == rollbot_gym.LATEST else f"the {version} reward (kept to reproduce it)"
+    if version == rollbot_gym.LATEST:
+        reward = "the current reward"
+    elif version in rollbot_gym.VERSIONS:
+        reward = f"the {version} reward (kept to reproduce its results)"
+    else:
+        reward = f"version {version or 'none'}"
     line = f"{robot} robot, {reward}"
     if env_id == rollbot_gym.RECOMMENDED_ID:
         line += ", the energy study's recommended configuration"

@@ -1,0 +1,190 @@
+"""The ``rollbot-gym`` command: its dispatch, ``list``, the default paths, the shims, and the layout."""
+
+from __future__ import annotations
+
+import ast
+import importlib.util
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+import rollbot_gym
+from rollbot_gym import cli
+from rollbot_gym.cli import benchmark, listing, paths, validate
+from rollbot_gym.policies import parse_env_kwargs, read_sidecar
+from rollbot_gym.robots import ROBOTS
+from rollbot_gym.tasks import TASKS
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "rollbot_gym"
+SIDECAR = {"algo": "ppo", "env_id": "rollbot_gym/RollbotNominal-v1", "env_kwargs": {"task": "goal"},
+           "vecnormalize": "a_vecnormalize.pkl", "wrapper": None, "from_scratch": True, "timesteps": 2_500_000,
+           "seed": 0, "wall_time_s": 1.0}
+
+
+def write_agent(folder: Path, stem: str = "a", **entries) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / f"{stem}.yml").write_text(yaml.safe_dump({**SIDECAR, **entries}))
+    (folder / f"{stem}.zip").write_bytes(b"")
+    return folder / f"{stem}.zip"
+
+
+def test_help_names_every_command_with_what_it_writes(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(["--help"])
+    assert exit_.value.code == 0
+    text = capsys.readouterr().out
+    for name in cli.COMMANDS:
+        assert f"  {name} " in text
+    assert "outputs/benchmark/" in text and "outputs/validation/" in text
+
+
+def test_every_command_module_has_a_main_and_its_own_prog():
+    for name, command in cli.COMMANDS.items():
+        source = (ROOT / (command.module.replace(".", "/") + ".py")).read_text()
+        assert "def main(argv: list[str] | None = None)" in source, name
+        if command.module.startswith("rollbot_gym.cli."):
+            assert f'prog="rollbot-gym {name}' in source, name
+
+
+def test_an_unknown_command_is_refused_naming_the_choices(capsys):
+    with pytest.raises(SystemExit):
+        cli.main(["trian"])
+    assert "invalid choice: 'trian'" in capsys.readouterr().err
+
+
+def test_a_missing_extra_is_named(tmp_path, monkeypatch, capsys):
+    (tmp_path / "needs_extra.py").write_text("import no_such_package_rollbot\n\ndef main(argv=None):\n    return 0\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setitem(cli.COMMANDS, "train", cli.Command("needs_extra", "train", ""))
+    assert cli.main(["train", "--help"]) == 2
+    assert "pip install 'rollbot-gym[train]'" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(importlib.util.find_spec("ray") is not None, reason="Ray is installed here")
+def test_train_rllib_without_ray_says_which_extra(capsys):
+    assert cli.main(["train-rllib"]) == 2
+    assert "pip install 'rollbot-gym[rllib]'" in capsys.readouterr().err
+
+
+def test_list_reads_the_registry_and_the_agents_folder(tmp_path, capsys, monkeypatch):
+    import gymnasium as gym
+
+    gym.register("rollbot_gym/RollbotListed-v7", entry_point=rollbot_gym.ENTRY_POINT, kwargs={"robot": "spring"})
+    try:
+        write_agent(tmp_path / "agents" / "sub", "ppo_nominal_goal")
+        assert cli.main(["list", "--agents", str(tmp_path / "agents")]) == 0
+    finally:
+        del gym.registry["rollbot_gym/RollbotListed-v7"]
+    text = capsys.readouterr().out
+    for env_id in rollbot_gym.ALL_ENV_IDS:
+        assert env_id in text
+    assert re.search(r"\n  rollbot_gym/RollbotListed-v7 +spring robot, version v7\n", text)
+    assert re.search(r"\n  rollbot_gym/RollbotVSS-v0 +vss robot, the v0 reward", text)
+    for name in (*ROBOTS, *TASKS):
+        assert f"\n  {name} " in text
+    assert "sub/ppo_nominal_goal.zip" in text and "ppo on rollbot_gym/RollbotNominal-v1, task goal, 2.5 M steps" in text
+    monkeypatch.chdir(tmp_path)  # no baselines/agents here
+    assert cli.main(["list"]) == 0 and "agents: none" in capsys.readouterr().out
+    assert cli.main(["list", "--agents", "nowhere"]) == 2
+
+
+def test_every_robot_has_a_line_in_list():
+    assert set(listing.ROBOT_LINES) == set(ROBOTS)
+
+
+def test_defaults_resolve_from_the_working_directory_then_the_package(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert paths.agents_folder() is None and benchmark.agent_files(None) == []
+    monkeypatch.setattr(paths, "SHIPPED_HYPERPARAMS", tmp_path / "package")
+    with pytest.raises(FileNotFoundError, match="--conf"):
+        paths.hyperparameter_file("ppo")
+    (tmp_path / "package").mkdir()
+    (tmp_path / "package" / "ppo.yml").write_text("{}")
+    assert paths.hyperparameter_file("ppo") == tmp_path / "package" / "ppo.yml"
+    (tmp_path / "baselines").mkdir()
+    (tmp_path / "baselines" / "ppo.yml").write_text("{}")
+    assert paths.hyperparameter_file("ppo") == Path("baselines/ppo.yml")  # the working directory's wins
+    agent = write_agent(tmp_path / "baselines" / "agents")
+    assert paths.agents_folder() == Path("baselines/agents")
+    assert benchmark.agent_files(None) == [Path("baselines/agents/a.zip")]
+    assert benchmark.agent_files([tmp_path / "baselines" / "agents", agent]) == [agent, agent]
+    with pytest.raises(ValueError, match="neither a folder nor an agent .zip"):
+        benchmark.agent_files([tmp_path / "baselines" / "ppo.yml"])
+
+
+@pytest.mark.parametrize("name", ["../a_vecnormalize.pkl", "/tmp/a_vecnormalize.pkl", "link/a_vecnormalize.pkl"])
+def test_a_sidecar_naming_a_file_outside_its_folder_is_refused(tmp_path, name):
+    outside = tmp_path / "elsewhere"
+    outside.mkdir()
+    (tmp_path / "agents").mkdir()
+    (tmp_path / "agents" / "link").symlink_to(outside)
+    write_agent(tmp_path / "agents", vecnormalize=name)
+    with pytest.raises(ValueError, match=f"its vecnormalize {name!r} resolves to .*outside the sidecar's folder"):
+        read_sidecar(tmp_path / "agents" / "a.yml")
+    write_agent(tmp_path / "agents", vecnormalize=None, curve=name)
+    with pytest.raises(ValueError, match=f"its curve {name!r}"):
+        read_sidecar(tmp_path / "agents" / "a.yml")
+
+
+def test_a_sidecar_may_name_files_in_its_folder(tmp_path):
+    write_agent(tmp_path, vecnormalize="stats/a_vecnormalize.pkl", curve="a_curve.csv")
+    assert read_sidecar(tmp_path / "a.yml")["vecnormalize"] == "stats/a_vecnormalize.pkl"
+
+
+def test_numeric_env_kwargs_need_no_yaml(monkeypatch):
+    monkeypatch.setitem(sys.modules, "yaml", None)  # as in a venv with only the core dependencies
+    assert parse_env_kwargs(["width=96", "timestep=5e-3"]) == {"width": 96, "timestep": 0.005}
+    with pytest.raises(ImportError):
+        parse_env_kwargs(["task=goal"])
+
+
+def test_validate_prints_the_abridged_columns_and_keeps_every_column_in_the_csv(tmp_path, capsys):
+    common = ["--robots", "nominal", "--experiments", "exp1", "--duration", "0.5", "--no-plots", "--out", str(tmp_path)]
+    assert validate.main(common) == 0
+    header = capsys.readouterr().out.splitlines()[0]
+    assert header.count("|") - 1 == len(validate.README_COLUMNS) + 3  # robot, exp., the columns, result
+    csv_header = (tmp_path / "validation.csv").read_text().splitlines()[0]
+    assert all(column.header in csv_header for column in validate.COLUMNS)
+    assert validate.main([*common, "--full"]) == 0
+    assert capsys.readouterr().out.splitlines()[0].count("|") - 1 == len(validate.COLUMNS) + 3
+
+
+def test_scripts_are_shims_of_the_modules():
+    shims = sorted(p for p in (ROOT / "scripts").glob("*.py") if p.name != "mutation_test.py")
+    assert shims
+    for shim in shims:
+        tree = ast.parse(shim.read_text())
+        imports = [node for node in tree.body if isinstance(node, ast.ImportFrom)]
+        assert len(imports) == 1 and imports[0].names[0].name == "main", shim.name
+        module = PACKAGE.parent / (imports[0].module.replace(".", "/") + ".py")
+        assert module.is_file() and "def main(" in module.read_text(), shim.name
+        assert not [node for node in tree.body if isinstance(node, (ast.FunctionDef, ast.ClassDef))], shim.name
+
+
+def test_a_shim_runs_its_command(tmp_path):
+    result = subprocess.run([sys.executable, str(ROOT / "scripts" / "validate_model.py"), "--help"], cwd=tmp_path,
+                            capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert result.returncode == 0 and "usage: rollbot-gym validate" in result.stdout
+
+
+def test_python_dash_m_runs_the_command(tmp_path):
+    result = subprocess.run([sys.executable, "-m", "rollbot_gym", "list"], cwd=tmp_path, capture_output=True,
+                            text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert result.returncode == 0 and "rollbot_gym/RollbotVSS-v1" in result.stdout
+
+
+def test_no_env_module_imports_the_commands():
+    """The commands import the environments, never the other way round."""
+    for path in PACKAGE.rglob("*.py"):
+        if path.is_relative_to(PACKAGE / "cli") or path.name == "__main__.py":
+            continue
+        tree = ast.parse(path.read_text())
+        names = [node.module or "" for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)]
+        names += [alias.name for node in ast.walk(tree) if isinstance(node, ast.Import) for alias in node.names]
+        assert not [n for n in names if n == "rollbot_gym.cli" or n.startswith("rollbot_gym.cli.")], path
