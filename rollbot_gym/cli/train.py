@@ -5,9 +5,8 @@
 
 (``python scripts/train.py`` in a checkout is the same command.) The hyperparameter file (default
 ``baselines/<algo>.yml`` of the working directory where it exists, else the copy the package ships)
-has rl-zoo3's layout: a top-level
-key per env id (or ``default``) holding ``n_timesteps``, ``policy``, ``n_envs``, ``normalize``,
-``policy_kwargs`` (a Python expression in a string; ``nn`` is ``torch.nn``), optionally
+has rl-zoo3's layout: a top-level key per env id (or ``default``) holding ``n_timesteps``,
+``policy``, ``n_envs``, ``normalize``, ``policy_kwargs`` (a Python expression in a string; ``nn`` is ``torch.nn``), optionally
 ``env_kwargs``, and the algorithm's own arguments; ``lin_<x>`` for ``learning_rate`` or
 ``clip_range`` is a linear decay from x to 0. The same file therefore works with
 ``python -m rl_zoo3.train --gym-packages rollbot_gym --algo ppo --env rollbot_gym/RollbotVSS-v1
