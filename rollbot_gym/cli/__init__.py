@@ -46,6 +46,9 @@ COMMANDS = {
     "view": Command("rollbot_gym.viewer", None, "MuJoCo's live viewer with a policy driving; writes nothing"),
     "bench-speed": Command("rollbot_gym.cli.bench_speed", "train",
                            "steps per second of the envs and vector envs, and the ratios; tables on stdout"),
+    "spring-bases": Command("rollbot_gym.cli.spring_bases", "plots",
+                            "where policies put the VSS spring bases against the load-carrying position, one "
+                            "seeded episode each; numbers on stdout, the figure --out names"),
     "curves": Command("rollbot_gym.cli.curves", "train",
                       "'curves table': the tables of training runs from their curves (stdout); 'curves plot': "
                       "learning-curve figures, the file --out names"),
