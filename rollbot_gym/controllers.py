@@ -96,13 +96,22 @@ class Tuning:
     kd: float  # s^-1, velocity gain of eq. 5.11
     reaction: bool  # outer loop on the reaction-free point x + c d, jerk and snap from the preview
     lead: bool  # lead the setpoints by the servo's lag
+    bias_time: float = 0.0  # s, time constant of the estimate of the masses' centre bias; 0: none
 
 
+# The controller's memory per robot, in {C}: the bias estimate (m), and from the last observation
+# the reaction-free point's velocity (m/s), the masses' centre (m), the angular velocity (rad/s) and
+# whether there was one (1) or the episode starts (0).
+STATE = {"bias": slice(0, 3), "velocity": slice(3, 6), "offset": slice(6, 9), "omega": slice(9, 12), "seen": 12}
+STATE_SIZE = 13
+MAX_BIAS = 0.015  # m: the bias estimate is held to this (the masses' +-10 % give up to about 8 mm)
 SPRING_BASE_SCHEDULES = ("home", "share", "support")  # VSS bases: at home (the report), share or carry loads
+SPRING_FEEDFORWARDS = ("measured", "target")  # the servo's spring term as it is, or moved onto the target extension
 
 TUNINGS = {
     "report": Tuning(kp=1.0, kd=2.0, reaction=False, lead=False),
     "improved": Tuning(kp=9.0, kd=6.0, reaction=True, lead=True),
+    "adaptive": Tuning(kp=9.0, kd=6.0, reaction=True, lead=True, bias_time=0.3),
 }
 
 
@@ -308,6 +317,15 @@ def supporting_bases(
     return np.clip(base, low, np.minimum(high, q - MIN_SPRING_LENGTH))
 
 
+def _turned(vector: np.ndarray, omega: np.ndarray, dt: float) -> np.ndarray:
+    """A world-fixed ``vector`` in {C}, ``dt`` later, the shell turning at ``omega`` (rad/s, {C}) meanwhile:
+    rotated by ``-omega dt`` (Rodrigues), shapes ``(..., 3)``."""
+    angle = np.linalg.norm(omega, axis=-1, keepdims=True) * dt
+    axis = -omega / np.maximum(np.linalg.norm(omega, axis=-1, keepdims=True), 1e-12)
+    along = np.sum(axis * vector, axis=-1, keepdims=True)
+    return vector * np.cos(angle) + np.cross(axis, vector) * np.sin(angle) + axis * along * (1.0 - np.cos(angle))
+
+
 def horizontal(vector: np.ndarray, up: np.ndarray) -> np.ndarray:
     """``vector`` without its component along the unit vector ``up``, shape ``(..., 3)``."""
     return vector - np.sum(vector * up, axis=-1, keepdims=True) * up
@@ -326,6 +344,7 @@ class _Observation:
     velocity_error: np.ndarray
     reference_acceleration: np.ndarray
     preview: np.ndarray  # (..., n, 3); n = 0 for a fixed reference point
+    extension: np.ndarray | None  # (..., 4) the springs' q - q_s - l_s, VSS robot only
 
 
 class ComShiftController:
@@ -339,8 +358,11 @@ class ComShiftController:
     """
 
     def __init__(self, env: gym.Env, tuning: str | Tuning = "improved", spring_bases: str = "home",
-                 support_fraction: float = 1.0):
+                 support_fraction: float = 1.0, spring_feedforward: str = "measured"):
         base = env.unwrapped
+        self.spring_feedforward = choice("spring_feedforward", spring_feedforward, SPRING_FEEDFORWARDS)
+        if self.spring_feedforward == "target" and spring_bases == "home":
+            raise ValueError("spring_feedforward='target' applies to the 'share' and 'support' schedules")
         self.support_fraction = number("support_fraction", support_fraction, 0.0, 1.0, open_low=True)
         if self.support_fraction != 1.0 and spring_bases != "support":
             raise ValueError(f"support_fraction applies to spring_bases='support', not {spring_bases!r}")
@@ -359,6 +381,7 @@ class ComShiftController:
         self.inertia = contact_inertia(self.params)
         self.structure = dict(base.observation_structure)
         self._observation_size = base.observation_space.shape[0]
+        self.dt = float(base.dt)  # s, the control period the integral steps by
         self.horizons = np.array(base.task.preview_steps, dtype=float) * base.dt
         if self.tuning.reaction and len(self.horizons) == 1:
             raise ValueError("reaction compensation fits jerk and snap to the preview: it needs two horizons")
@@ -367,6 +390,7 @@ class ComShiftController:
         self._mass_home = base.servo.home[:4].copy()
         self._mass_span = base.servo.span[:4].copy()
         self._other_setpoints = base.servo.home[4:].copy()  # spring bases held at home
+        self._base_home, self._base_span = base.servo.home[4:].copy(), base.servo.span[4:].copy()
         self._base_low, self._base_high = base.servo.setpoint_low[4:], base.servo.setpoint_high[4:]
         self.lag = float(np.mean(base.servo.kv[:4] / base.servo.kp[:4])) + base.dt / 2.0  # s
         self.max_offset = float(np.min(self._mass_span)) / 3.0  # m: keeps every |q_i - q_init| in span
@@ -375,14 +399,19 @@ class ComShiftController:
     def predict(
         self,
         observation: np.ndarray,
-        state: Any = None,
+        state: np.ndarray | None = None,
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """Actions for an observation ``(n,)`` or a batch ``(k, n)``: float32 in ``[-1, 1]``.
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Actions for an observation ``(n,)`` or a batch ``(k, n)``: float32 in ``[-1, 1]``; and the
+        memory to pass back with the next observation, as SB3's recurrent policies do (a tuning
+        without memory, :attr:`has_memory`, returns ``state`` as given).
 
-        The controller has no memory: ``state`` is returned as given, ``episode_start`` is unused.
-        An observation of another size, or with NaN or inf in it, raises ``ValueError``.
+        ``state``: what the last call returned, or ``None`` at the start of an episode (:meth:`initial_state`);
+        ``episode_start``: ``(k,)`` bools (``(1,)`` for one observation), ``True`` where an episode
+        starts with this observation, whose memory is then cleared. An observation of another size,
+        or with NaN or inf in it, or a state that is not this controller's for that batch, raises
+        ``ValueError``.
         """
         observation = np.asarray(observation, dtype=np.float64)
         if observation.ndim not in (1, 2) or observation.shape[-1] != self._observation_size:
@@ -390,50 +419,109 @@ class ComShiftController:
                              f"{self._observation_size}), got {observation.shape}")
         if not np.isfinite(observation).all():
             raise ValueError(f"observation must be finite, got NaN or inf in {observation}")
-        return self.act(observation), state
+        if not self.has_memory:  # the state is the caller's, returned as given
+            return self.act(observation), state
+        return self.respond(observation, self._started(observation.shape[:-1], state, episode_start))
+
+    @property
+    def has_memory(self) -> bool:
+        """Whether the tuning keeps memory between calls (then callers pass ``state`` back)."""
+        return self.tuning.bias_time > 0.0
+
+    def initial_state(self, batch: tuple[int, ...] = ()) -> np.ndarray:
+        """The memory at an episode's start, for observations of leading shape ``batch``:
+        :data:`STATE_SIZE` zeros each (no bias estimated, no observation before, :data:`STATE`)."""
+        return np.zeros(tuple(batch) + (STATE_SIZE,))
+
+    def _started(self, batch: tuple[int, ...], state: Any, episode_start: Any) -> np.ndarray:
+        """``state`` checked against the batch, as a new array, cleared where ``episode_start``."""
+        if state is None:
+            return self.initial_state(batch)
+        state = np.array(state, dtype=np.float64)
+        if state.shape != batch + (STATE_SIZE,) or not np.isfinite(state).all():
+            raise ValueError(f"state must be a finite array of shape {batch + (STATE_SIZE,)} (what predict "
+                             f"returned for this batch, or None), got {state.shape}")
+        if episode_start is not None:
+            start = np.asarray(episode_start, dtype=bool).reshape(-1)
+            if start.size != int(np.prod(batch)):
+                raise ValueError(f"episode_start must hold one flag per observation ({int(np.prod(batch))}), "
+                                 f"got {start.size}")
+            state[start.reshape(batch)] = 0.0
+        return state
 
     # -- the chain -------------------------------------------------------------------------------------
     def act(self, observation: np.ndarray) -> np.ndarray:
-        """Actions for observations of shape ``(..., n)``."""
+        """Actions for observations of shape ``(..., n)`` with the memory of an episode's start (no
+        integral yet): the stateless chain. :meth:`respond` carries the memory."""
+        return self.respond(observation, self.initial_state(np.shape(observation)[:-1]))[0]
+
+    def respond(self, observation: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Actions for observations ``(..., n)`` and the memory ``state`` ``(..., STATE_SIZE)`` (from
+        :meth:`initial_state` or the last call), and the memory after this control step."""
         obs = self._unpack(observation)
-        offset, offset_rate = self._offset(obs)
-        return self.action_for_offset(offset, offset_rate, obs.up, obs.omega)
+        offset, offset_rate, state = self._offset(obs, state)
+        return self.action_for_offset(offset, offset_rate, obs.up, obs.omega, obs.extension), state
 
     def action_for_offset(
-        self, offset: np.ndarray, offset_rate: np.ndarray, up: np.ndarray | None = None, omega: np.ndarray | None = None
+        self, offset: np.ndarray, offset_rate: np.ndarray, up: np.ndarray | None = None, omega: np.ndarray | None = None,
+        extension: np.ndarray | None = None,
     ) -> np.ndarray:
         """Actions that put the masses' centre at ``offset`` (m, {C}), moving at ``offset_rate`` (m/s, {C}).
 
         Steering law (5.4-5.5), led by the servo's lag when the tuning asks for it. Spring bases
         at home, where :func:`load_sharing_bases` (``"share"``) or :func:`supporting_bases`
         (``"support"``) puts them; those need ``up`` (the world's vertical in {C}), and
-        ``"support"`` the shell's angular velocity ``omega`` (rad/s, {C}). Also the entry point of
-        scripted manoeuvres (the constant moment of sec. 5.2.1).
+        ``"support"`` the shell's angular velocity ``omega`` (rad/s, {C}); with
+        ``spring_feedforward="target"``, also the springs' measured ``extension`` ``q - q_s - l_s``
+        (m, ``(..., 4)``), see :meth:`_on_target_extension`. Also the entry point of scripted manoeuvres (the constant
+        moment of sec. 5.2.1).
         """
         target = offset + self.lag * offset_rate if self.tuning.lead else offset
         q = steering_law(target, self.params.mass_home)
+        if self.spring_bases == "home":
+            others = np.broadcast_to(self._other_setpoints, q.shape[:-1] + self._other_setpoints.shape)
+            return self._servo.action_of(np.concatenate([q, others], axis=-1)).astype(np.float32)
+        # Where the masses are (the lead is for their servo, 63 ms behind; the bases' lags 20 ms).
+        at = steering_law(offset, self.params.mass_home)
         if self.spring_bases == "share":
             others = load_sharing_bases(q, up, self.params)
-        elif self.spring_bases == "support":
-            # Where the masses are (the lead is for their servo, 63 ms behind; the bases' lags 20 ms),
-            # accelerating as their offset makes the centre (5.6-5.7).
-            at = steering_law(offset, self.params.mass_home)
+        else:  # "support": accelerating as their offset makes the centre (5.6-5.7)
             specific_force = acceleration_for_offset(offset, self.inertia, self.params) - self.params.gravity[2] * up
             others = supporting_bases(at, specific_force, omega, self.params, self._base_low, self._base_high,
                                       self.support_fraction)
-        else:
-            others = np.broadcast_to(self._other_setpoints, q.shape[:-1] + self._other_setpoints.shape)
+        if self.spring_feedforward == "target":
+            if extension is None:
+                raise ValueError("spring_feedforward='target' needs the springs' measured extension")
+            q, others = self._on_target_extension(q, others, at - others - self.params.spring_free_length, extension)
         return self._servo.action_of(np.concatenate([q, others], axis=-1)).astype(np.float32)
+
+    def _on_target_extension(self, q: np.ndarray, bases: np.ndarray, target: np.ndarray, measured: np.ndarray):
+        """Mass and base setpoints (m) shifted so that the servo's spring feed-forward acts on the
+        ``target`` extension instead of the ``measured`` one (both ``(..., 4)``, m).
+
+        The servo adds ``k x`` with its nominal ``k`` and the measured ``x`` to the mass's force and
+        takes it from the base's (eq. 5.1). When the true stiffness is ``k + dk``, the ``dk x`` left
+        over pushes the mass and the base apart and so stretches ``x`` further: the extension grows
+        by ``1 / (1 - dk (1/kp_mass + 1/kp_base))`` and the motors fight through the spring (loop
+        gain 0.96 at 1600 N/m and -20 %). Shifting the setpoints by ``k (x_t - x) / kp`` turns the
+        feed-forward into ``k x_t`` of the extension the schedule asks for: no loop through the
+        measured extension is left, and the servos settle at ``x = x_t (1 + k L) / (1 + (k + dk) L)``
+        with ``L = 1/kp_mass + 1/kp_base`` (within 4 % of the spring force asked for at 1600 N/m, 10 %
+        at 400 N/m, for a stiffness within +-20 %).
+        """
+        shift = self.params.spring_stiffness * (target - measured)
+        return q + shift / self._servo.kp[:4], bases - shift / self._servo.kp[4:]
 
     def _unpack(self, observation: np.ndarray) -> _Observation:
         block = {name: observation[..., sl] for name, sl in self.structure.items()}
         lead = observation.shape[:-1]
         up = -block["gravity"]
+        q = self._mass_home + self._mass_span * block["mass_position"]
         return _Observation(
             up=up,
             omega=block["angular_velocity"] * ANGULAR_VELOCITY_SCALE,
             velocity=horizontal(block["centre_velocity"] * VELOCITY_SCALE, up),
-            q=self._mass_home + self._mass_span * block["mass_position"],
+            q=q,
             qdot=block["mass_velocity"] * SPOKE_SPEED_SCALE,
             position_error=block["position_error"] * POSITION_SCALE,
             velocity_error=block["velocity_error"] * VELOCITY_SCALE,
@@ -441,15 +529,18 @@ class ComShiftController:
             if "reference_acceleration" in block else np.zeros(lead + (3,)),
             preview=(block["preview"] * POSITION_SCALE).reshape(lead + (-1, 3))
             if "preview" in block else np.zeros(lead + (0, 3)),
+            extension=q - (self._base_home + self._base_span * block["spring_base_position"])
+            - self.params.spring_free_length if "spring_base_position" in block else None,
         )
 
-    def _offset(self, obs: _Observation) -> tuple[np.ndarray, np.ndarray]:
-        """Desired offset of the masses' centre and its rate, {C}: eqs. 5.11 then 5.6-5.7."""
+    def _offset(self, obs: _Observation, state: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Desired offset of the masses' centre and its rate, {C}: eqs. 5.11 then 5.6-5.7, less the
+        bias estimate; and the memory after this step (:meth:`_estimated`)."""
         t, params = self.tuning, self.params
         if not (t.reaction or t.lead):
             a_d = outer_loop(obs.reference_acceleration, obs.velocity_error, obs.position_error, t.kp, t.kd)
             offset = self._limited(offset_for_acceleration(a_d, self.inertia, params))
-            return offset, np.zeros_like(offset)
+            return offset, np.zeros_like(offset), state
         if len(self.horizons):
             reference_velocity = obs.velocity_error + obs.velocity
             jerk, snap = reference_derivatives(
@@ -459,20 +550,57 @@ class ComShiftController:
         else:  # a fixed reference point
             jerk = snap = np.zeros_like(obs.position_error)
         actual, actual_rate = (horizontal(x, obs.up) for x in masses_centre(obs.q, obs.qdot, obs.omega))
+        state = self._estimated(state, obs, actual, actual_rate)
+        bias = horizontal(state[..., STATE["bias"]], obs.up)
         position_error, velocity_error, a_ref = obs.position_error, obs.velocity_error, obs.reference_acceleration
-        if t.reaction:
+        if t.reaction:  # about the masses' true centre, bias included (fixed in {C}, it turns with omega)
             position_error, velocity_error = reaction_free_errors(
-                position_error, velocity_error, a_ref, jerk, actual, actual_rate, self.inertia, params
+                position_error, velocity_error, a_ref, jerk, actual + bias,
+                actual_rate + horizontal(np.cross(obs.omega, bias), obs.up), self.inertia, params
             )
             a_ref = a_ref + params.shell_radius / -params.gravity[2] * snap
         a_d = outer_loop(a_ref, velocity_error, position_error, t.kp, t.kd)
         # Rate of a_d: the reference's jerk, and the errors' rates with the acceleration the masses give now.
-        a_now = acceleration_for_offset(actual, self.inertia, params)
+        a_now = acceleration_for_offset(actual + bias, self.inertia, params)
         a_d_rate = jerk + t.kd * (a_ref - a_now) + t.kp * velocity_error
-        offset = self._limited(offset_for_acceleration(a_d, self.inertia, params))
-        # d/dt of a world-fixed direction seen in {C} rotates with -omega.
-        offset_rate = offset_for_acceleration(a_d_rate, self.inertia, params) - np.cross(obs.omega, offset)
-        return offset, offset_rate
+        wanted = offset_for_acceleration(a_d, self.inertia, params)
+        offset = self._limited(wanted - bias)
+        # d/dt of a world-fixed direction seen in {C} rotates with -omega; the bias is fixed in {C}.
+        offset_rate = offset_for_acceleration(a_d_rate, self.inertia, params) - np.cross(obs.omega, offset + bias)
+        return offset, offset_rate, state
+
+    def _estimated(self, state: np.ndarray, obs: _Observation, offset: np.ndarray, offset_rate: np.ndarray) -> np.ndarray:
+        """The memory after this observation: the bias of the masses' centre, estimated from the
+        reaction-free point's acceleration over the last control step, and this step's numbers.
+
+        In the model of :func:`reaction_free_errors`, ``x~'' = (d + b) / k`` with ``b`` what the
+        masses' centre is off the one their nominal masses give (fixed in the shell, like the masses).
+        The velocity of ``x~`` at the last observation, turned into this one's frame, gives the
+        step's mean ``x~''``; less the mean offset ``d``, it measures ``b``, which a first-order
+        filter of ``bias_time`` follows in {C}. Its horizontal part is what the step measured.
+        """
+        t = self.tuning
+        if t.bias_time == 0.0:
+            return state
+        c = 4.0 * self.params.mass * self.params.shell_radius**2 / self.inertia
+        velocity = obs.velocity + c * offset_rate
+        seen = state[..., STATE["seen"], None] > 0.0
+        omega = (obs.omega + state[..., STATE["omega"]]) / 2.0
+        before = _turned(state[..., STATE["velocity"]], omega, self.dt)
+        mean_offset = (offset + _turned(state[..., STATE["offset"]], omega, self.dt)) / 2.0
+        measured = (offset_for_acceleration((velocity - before) / self.dt, self.inertia, self.params)
+                    - mean_offset)
+        bias = state[..., STATE["bias"]]
+        step = np.where(seen, self.dt / (t.bias_time + self.dt), 0.0)
+        bias = bias + step * horizontal(measured - bias, obs.up)
+        norm = np.linalg.norm(bias, axis=-1, keepdims=True)
+        new = np.empty_like(state)
+        new[..., STATE["bias"]] = bias * np.minimum(1.0, MAX_BIAS / np.maximum(norm, 1e-12))
+        new[..., STATE["velocity"]] = velocity
+        new[..., STATE["offset"]] = offset
+        new[..., STATE["omega"]] = obs.omega
+        new[..., STATE["seen"]] = 1.0
+        return new
 
     def _limited(self, offset: np.ndarray) -> np.ndarray:
         """``offset`` shortened, direction kept, to at most :attr:`max_offset`."""

@@ -123,7 +123,7 @@ def test_predict_single_and_batched(env_id, tuning):
     batch = [obs]
     for _ in range(10):
         action, state = controller.predict(obs)
-        assert state is None
+        assert state.shape == (controllers.STATE_SIZE,) if controller.has_memory else state is None
         assert action.shape == env.action_space.shape and action.dtype == np.float32
         assert env.action_space.contains(action)
         obs, *_ = env.step(action)
@@ -278,3 +278,91 @@ def test_timestep_must_resolve_the_contact():
         gym.make("rollbot_gym/RollbotNominal-v1", timestep=0.02, frame_skip=1)
     with pytest.raises(ValueError, match="timestep must be > 0"):
         gym.make("rollbot_gym/RollbotNominal-v1", timestep=-0.001)
+
+
+def _randomised_line(tuning: str, seed: int) -> tuple[float, float]:
+    """Success and max tracking error (fraction of the path) of one random line, randomize=True."""
+    from rollbot_gym.metrics import episode_metrics, path_length, run_episode
+
+    env = gym.make(NOMINAL, randomize=True, timestep=0.005, frame_skip=4)
+    episode = run_episode(env, ComShiftController(env, tuning), seed)
+    metrics = episode_metrics(episode)
+    return metrics["success"], metrics["tracking_max"] / path_length(episode.reference_path)
+
+
+@pytest.mark.parametrize("seed", [4, 13])
+def test_adaptive_tuning_holds_the_line_on_randomised_robots(seed):
+    """Randomised masses put the masses' centre off the shell centre: `improved` leaves it as a
+    standing error (about 1.9 % of these paths); `adaptive` estimates the bias and tracks within 1 %."""
+    _, improved = _randomised_line("improved", seed)
+    success, adaptive = _randomised_line("adaptive", seed)
+    assert success == 1.0
+    assert adaptive <= 0.01
+    assert adaptive <= 0.6 * improved
+
+
+def test_memory_goes_through_predict_state_and_episode_start():
+    env = gym.make(NOMINAL, randomize=True, timestep=0.005, frame_skip=4)
+    controller = ComShiftController(env, "adaptive")
+    assert controller.has_memory and not ComShiftController(env).has_memory
+    obs, _ = env.reset(seed=2)
+    single, batch = None, None
+    for step in range(30):
+        action, single = controller.predict(obs, single, np.array([step == 0]))
+        actions, batch = controller.predict(np.stack([obs, obs]), batch, np.array([step == 0, True]))
+        np.testing.assert_allclose(actions[0], action, atol=1e-6)  # a batch row is the single robot
+        np.testing.assert_allclose(actions[1], controller.act(obs), atol=1e-6)  # cleared every step
+        obs, *_ = env.step(action)
+    assert np.linalg.norm(single[controllers.STATE["bias"]]) > 1e-4  # it has estimated something
+    np.testing.assert_array_equal(controller.predict(obs, single, np.array([True]))[0], controller.act(obs))
+    with pytest.raises(ValueError, match="state must be"):
+        controller.predict(obs, np.zeros(2))
+    with pytest.raises(ValueError, match="episode_start"):
+        controller.predict(np.stack([obs, obs]), batch, np.array([True]))
+
+
+def test_residual_wrapper_keeps_the_adaptive_controllers_memory():
+    from rollbot_gym.wrappers import ResidualOnController, ResidualPolicy
+
+    env = gym.make(NOMINAL, randomize=True, timestep=0.005, frame_skip=4)
+    wrapper = ResidualOnController(env, tuning="adaptive")
+    controller = ComShiftController(env, "adaptive")
+    obs, _ = wrapper.reset(seed=5)
+    memory = None
+    for _ in range(20):
+        replayed, _ = ResidualPolicy(_ZeroResidual(), wrapper).predict(obs, None if memory is None else (None, memory))
+        expected, memory = controller.predict(obs, memory)
+        np.testing.assert_allclose(replayed, expected, atol=1e-6)
+        obs, *_ = wrapper.step(np.zeros(4))
+    assert np.isfinite(memory).all()
+    np.testing.assert_allclose(wrapper._memory, memory, atol=1e-12)  # zero residual: the controller alone
+
+
+class _ZeroResidual:
+    def predict(self, observation, state, episode_start, deterministic):
+        return np.zeros(4), state
+
+
+@pytest.mark.parametrize("feedforward", ["measured", "target"])
+def test_spring_feedforward_with_the_stiffness_20_percent_off(feedforward):
+    """1600 N/m springs that are really 1280 N/m under the support schedule: with the servo's
+    feed-forward on the measured extension the mass and base push apart (loop gain 0.96) and the
+    extension runs far past what the load needs; on the target extension it stays near G / k."""
+    env = gym.make(VSS, spring_stiffness=1600.0, base_drive="self_locking")
+    controller = ComShiftController(env, spring_bases="support", spring_feedforward=feedforward)
+    obs, _ = env.reset(seed=0, options={"goal": (0.2, 0.0), "duration": 3.0})
+    base = env.unwrapped
+    base.model.tendon_stiffness[:] = 0.8 * 1600.0
+    extension = []
+    for _ in range(200):
+        obs, _, terminated, _, info = env.step(controller.predict(obs)[0])
+        assert not terminated
+        qpos = base.data.qpos
+        extension.append(qpos[base.layout.mass_qpos] - qpos[base.layout.base_qpos] - base.params.spring_free_length)
+    extension = np.abs(np.array(extension))
+    most = 1.2 * 9.81 / 1600.0 / 0.8  # m: a whole weight on the weaker spring, with 20 % to spare
+    if feedforward == "target":
+        assert extension.max() <= most
+        assert extension[150:].max() <= extension[50:100].max() + 1e-3  # not growing
+    else:
+        assert extension.max() > 2 * most
