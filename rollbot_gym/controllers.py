@@ -36,9 +36,23 @@ Two tunings, :data:`TUNINGS`:
     1.96 mm (``report``) to 0.47 mm, most of it the first 0.2 s, when the masses leave their
     randomised initial positions.
 
-Not modelled: the robot's true parameters. With the env's domain randomisation (masses +-10 %)
-the masses' centre at home is off the shell centre by millimetres, a body-fixed bias that a
-proportional loop leaves as an error of about bias / K_p (8-12 mm here, 40-60 mm with ``report``).
+``adaptive``
+    ``improved`` plus an estimate of the robot's true parameters. With the env's domain
+    randomisation (masses +-10 %) the masses' centre at home is off the shell centre by
+    millimetres, a bias fixed in the shell that ``improved`` leaves as an error of about
+    bias / K_p (8-12 mm, 40-60 mm with ``report``). ``adaptive`` measures it each control step
+    from the reaction-free point's acceleration (``x~'' = (d + b) / k``, its velocity at the last
+    observation turned into this one's frame), filters it in {C} over ``bias_time`` (0.3 s; faster
+    filters ring) and takes it off the offset asked for. Its memory goes through ``predict``'s
+    ``state`` and ``episode_start`` (SB3's recurrent-policy convention; ``None`` starts an episode).
+    On the 20 benchmark lines, randomised, nominal robot (5 ms x 4 steps): success 100 % (95 %
+    with ``improved``), max error 0.79 % of the path (1.87 %), RMS 0.76 mm (6.44 mm); most of what is
+    left is the first second, before the estimate has settled. With nominal parameters its max error
+    is 0.087 % (0.079 % for ``improved``), so ``improved`` stays the default.
+
+``spring_feedforward="target"`` (``share`` and ``support`` schedules) moves the servo's spring
+term onto the extension the schedule asks for (:meth:`ComShiftController._on_target_extension`):
+with the true stiffness off by ``dk``, the mass and the base no longer push apart through it.
 
 Spring bases of the VSS robot, ``spring_bases``:
 
