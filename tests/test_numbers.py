@@ -217,7 +217,7 @@ def test_the_agents_table_is_the_benchmark_runs_and_the_sidecars():
         assert float(row["success"].rstrip("%")) / 100 == pytest.approx(float(mine["success"]), abs=0.005 + 1e-9)
         assert float(row["RMS tracking"].split()[0]) == pytest.approx(
             float(mine["tracking RMS (mm)"].split("±")[0]), abs=0.005 + 1e-9)
-        assert float(row["energy/m (controller's)"].split()[0]) == pytest.approx(
+        assert float(row["energy/m (reference)"].split()[0]) == pytest.approx(
             float(mine["energy/m (J/m)"].split("±")[0]), abs=0.005 + 1e-9)
         assert row["steps"] == f"{sidecar['timesteps'] / 1e6:.1f} M"
         assert row["wall time"] == f"{sidecar['wall_time_s'] / 60:.0f} min"

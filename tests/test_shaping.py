@@ -8,7 +8,7 @@ import rollbot_gym  # noqa: F401  (registers the ids)
 from rollbot_gym.controllers import ComShiftController
 from rollbot_gym.envs import RollbotEnv
 from rollbot_gym.envs.sb3 import RollbotSb3VecEnv
-from rollbot_gym.shaping import HoldingPotential, VecHoldingShaping
+from rollbot_gym.shaping import HoldingPotential, VecHoldingCost, VecHoldingShaping
 
 ATTRIBUTES = ("params", "servo", "observation_structure", "motor_constant", "base_drive", "energy_weight")
 CONFIGURATIONS = [
@@ -111,6 +111,26 @@ def test_the_shaped_reward_is_the_envs_plus_the_term():
     np.testing.assert_allclose(shaped_reward, reward + terms, rtol=1e-6)
 
 
+def test_the_holding_cost_charges_the_next_states_holding_power_over_the_control_step():
+    kwargs = {"robot": "vss", "spring_stiffness": 400.0, "base_drive": "self_locking", "max_episode_steps": 3}
+    plain, charged = RollbotSb3VecEnv(2, **kwargs), VecHoldingCost(RollbotSb3VecEnv(2, **kwargs), weight=10.0)
+    plain.seed(4)
+    charged.venv.seed(4)
+    plain.reset()
+    charged.reset()
+    env = RollbotEnv(robot="vss", spring_stiffness=400.0, base_drive="self_locking")
+    power = potential_of(env).holding_power  # N^2; over K_m^2 in W
+    for step in range(3):  # the last step ends the episodes: its cost is of the last observation
+        actions = np.full((2, 8), 0.1 * step, dtype=np.float32)
+        observation, reward, done, _ = plain.step(actions)
+        _, charged_reward, charged_done, infos = charged.step(actions)
+        after = np.stack([info["terminal_observation"] for info in infos]) if done.all() else observation
+        expected = -10.0 * power(after) / env.motor_constant**2 * env.dt
+        np.testing.assert_allclose([info["reward_holding"] for info in infos], expected, rtol=1e-9)
+        np.testing.assert_allclose(charged_reward, reward + expected, rtol=1e-5)
+    assert charged_done.all()
+
+
 def test_the_shaping_refuses_bad_arguments():
     venv = RollbotSb3VecEnv(1)
     with pytest.raises(ValueError, match="horizon"):
@@ -119,3 +139,5 @@ def test_the_shaping_refuses_bad_arguments():
         VecHoldingShaping(venv, horizon=float("nan"))
     with pytest.raises(ValueError, match="gamma"):
         VecHoldingShaping(venv, gamma=1.5)
+    with pytest.raises(ValueError, match="weight"):
+        VecHoldingCost(venv, weight=-1.0)

@@ -478,7 +478,8 @@ def test_benchmark_scores_an_agent_on_its_own_env_beside_the_controller(ppo_run,
     minutes = read_sidecar(sidecar_path(ppo_run / "ppo_nominal_line.zip"))["wall_time_s"] / 60
     assert agent_row == [f"| `ppo_nominal_line` | yes | 0.0 M | {minutes:.0f} min | {float(rows[1]['success_mean']):.0%} | "
                          f"{float(rows[1]['tracking_rms_mean']) * 1e3:.2f} mm | "
-                         f"{float(rows[1]['energy_per_m_mean']):.2f} J/m ({float(rows[0]['energy_per_m_mean']):.2f}) | "
+                         f"{float(rows[1]['energy_per_m_mean']):.2f} J/m ({float(rows[0]['energy_per_m_mean']):.2f}, controller; "
+                         f"target 1.1 x) | "
                          f"{targets} |"]
 
 
@@ -493,6 +494,23 @@ def test_the_targets_of_a_line_agent_and_of_the_other_tasks():
     assert benchmark.targets_met("line", summary(0.2, 0.03, 30.0), controller) == "all missed"
     assert benchmark.targets_met("velocity", summary(0.8, 0.5, 99.0), controller) == "met (success >= 80%)"
     assert benchmark.targets_met("goal", summary(0.75, 0.0, 1.0), controller) == "missed (success >= 80%)"
+    # An agent on load-carrying springs: the same success and RMS, its own energy ratio.
+    assert benchmark.targets_met("line", summary(0.9, 0.01, 5.0), controller, energy_ratio=0.25) == "all met"
+    assert benchmark.targets_met("line", summary(0.9, 0.01, 5.1), controller, energy_ratio=0.25) == "missed: energy"
+
+
+def test_agents_on_load_carrying_springs_get_the_spring_targets_and_schedules():
+    """Self-locking bases answer to 0.25 x the nominal robot's controller, direct-drive ones to 0.7 x
+    their own env's; the report's 7.5 N/m springs carry nothing, and keep the line targets."""
+    cases = [({"robot": "vss", "spring_stiffness": 400.0, "base_drive": "self_locking"}, "self_locking"),
+             ({"robot": "vss", "spring_stiffness": 200.0}, "direct"), ({"robot": "vss"}, None), ({"robot": "spring",
+              "spring_stiffness": 400.0}, None), ({}, None)]
+    for kwargs, drive in cases:
+        with gym.make("rollbot_gym/RollbotNominal-v1", **kwargs) as env:
+            assert benchmark.carrying_drive(env) == drive, kwargs
+    assert benchmark.SPRING_TARGETS == {"self_locking": ("nominal", 0.25), "direct": (None, 0.7)}
+    assert "controller:improved,support,0.9" in benchmark.SCHEDULES["self_locking"]
+    assert benchmark.SCHEDULES["direct"] == ("controller:improved,share",)
 
 
 def test_an_agent_refuses_a_robot_or_task_it_was_not_trained_on(ppo_run):

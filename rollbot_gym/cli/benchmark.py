@@ -74,6 +74,14 @@ AGENTS_SECTION = "agents"  # the agents beside the controller on their own envs 
 # success test on at least 90 % of the episodes, RMS tracking of at most 1 cm and energy per metre of
 # at most 1.1 x the controller's on the same env and episodes; on the other tasks, 80 % success.
 LINE_TARGETS = {"success": 0.9, "tracking_rms": 0.01, "energy_ratio": 1.1}
+# Agents on springs stiff enough to carry the spokes' loads have the energy-learning issue's targets
+# instead: per base drive, the robot whose controller (bases at home) is the reference (None: the
+# agent's own env) and the ratio of its energy per metre to reach; the same success and RMS. The
+# analytic schedules of that drive are scored beside them.
+CARRYING_STIFFNESS = 50.0  # N/m: the energy study's "stiff enough to share a load" (controllers.py)
+SPRING_TARGETS = {"self_locking": ("nominal", 0.25), "direct": (None, 0.7)}
+SCHEDULES = {"self_locking": ("controller:improved,support", "controller:improved,support,0.9"),
+             "direct": ("controller:improved,share",)}
 OTHER_SUCCESS_TARGET = 0.8
 
 # Table columns: header, metric, statistic ("mean±std", "mean" or "max"), factor, decimals.
@@ -250,7 +258,8 @@ def score_agents(agents: list[Path], baselines: list[str], seeds: list[int], env
     results, skipped = [], []
     for sidecar, members in groups.values():
         env = agent_env(sidecar, **env_kwargs)
-        policies = [(policy_label(spec), spec) for spec in baselines]
+        drive = carrying_drive(env)
+        policies = [(policy_label(spec), spec) for spec in (*baselines, *SCHEDULES.get(drive, ()))]
         policies += [(agent.stem, f"sb3:{agent}") for agent in members]
         _score_on(env, policies, seeds, setting_label(sidecar, env_kwargs), results, skipped, videos, video_dir)
         env.close()
@@ -304,13 +313,24 @@ def report(results: list[Result], skipped: list[Skipped], command: str, seeds: l
     return "\n".join(lines) + "\n"
 
 
-def targets_met(task: str, agent: dict[str, dict[str, float]], controller: dict[str, dict[str, float]]) -> str:
-    """Which of the targets (:data:`LINE_TARGETS`, :data:`OTHER_SUCCESS_TARGET`) an agent's summary meets."""
+def carrying_drive(env: gym.Env) -> str | None:
+    """The spring-base drive of a VSS robot whose springs can carry its loads (a key of
+    :data:`SPRING_TARGETS`), or None for the other robots."""
+    core = env.unwrapped
+    if core.params.moving_spring_bases and core.params.spring_stiffness >= CARRYING_STIFFNESS:
+        return core.base_drive
+    return None
+
+
+def targets_met(task: str, agent: dict[str, dict[str, float]], controller: dict[str, dict[str, float]],
+                energy_ratio: float = LINE_TARGETS["energy_ratio"]) -> str:
+    """Which of the targets (:data:`LINE_TARGETS`, :data:`OTHER_SUCCESS_TARGET`) an agent's summary
+    meets; ``energy_ratio`` of the reference controller's energy per metre (:data:`SPRING_TARGETS`)."""
     success = agent["success"]["mean"]
     if task != "line":
         return f"{'met' if success >= OTHER_SUCCESS_TARGET else 'missed'} (success >= {OTHER_SUCCESS_TARGET:.0%})"
     met = [success >= LINE_TARGETS["success"], agent["tracking_rms"]["mean"] <= LINE_TARGETS["tracking_rms"],
-           agent["energy_per_m"]["mean"] <= LINE_TARGETS["energy_ratio"] * controller["energy_per_m"]["mean"]]
+           agent["energy_per_m"]["mean"] <= energy_ratio * controller["energy_per_m"]["mean"]]
     if all(met):
         return "all met"
     if not any(met):
@@ -322,7 +342,7 @@ def targets_met(task: str, agent: dict[str, dict[str, float]], controller: dict[
 def agents_table(results: list[Result], agents: list[Path], controller: str = "controller") -> str:
     """One row per shipped agent: its sidecar's training (steps, wall time, from scratch or not) and
     its scores beside the controller's on the same env and episodes (:func:`score_agents`)."""
-    lines = ["| agent | from scratch | steps | wall time | success | RMS tracking | energy/m (controller's) | targets |",
+    lines = ["| agent | from scratch | steps | wall time | success | RMS tracking | energy/m (reference) | targets |",
              "|---|---|---|---|---|---|---|---|"]
     for agent in agents:
         sidecar = read_sidecar(sidecar_path(agent))
@@ -330,12 +350,17 @@ def agents_table(results: list[Result], agents: list[Path], controller: str = "c
         if not mine:
             continue
         r = mine[0]
-        base = next((c for c in results if c.policy == controller and (c.robot, c.task, c.env) == (r.robot, r.task, r.env)),
-                    None)
+        with agent_env(sidecar) as env:
+            drive = carrying_drive(env)
+        robot, ratio = SPRING_TARGETS.get(drive, (None, LINE_TARGETS["energy_ratio"]))
+        base = next((c for c in results if c.policy == controller
+                     and (c.robot, c.task, c.env) == (robot or r.robot, r.task, r.env)), None)
         energy = f"{r.summary['energy_per_m']['mean']:.2f} J/m"
-        energy += f" ({base.summary['energy_per_m']['mean']:.2f})" if base else ""
+        if base:
+            whose = f"{robot} robot's controller" if robot else "controller"
+            energy += f" ({base.summary['energy_per_m']['mean']:.2f}, {whose}; target {ratio:g} x)"
         scratch = bool(sidecar["from_scratch"])
-        targets = targets_met(r.task, r.summary, base.summary) if scratch and base else "n/a"
+        targets = targets_met(r.task, r.summary, base.summary, ratio) if scratch and base else "n/a"
         lines.append(f"| `{agent.stem}` | {'yes' if scratch else 'no'} | {sidecar['timesteps'] / 1e6:.1f} M | "
                      f"{sidecar['wall_time_s'] / 60:.0f} min | {r.summary['success']['mean']:.0%} | "
                      f"{r.summary['tracking_rms']['mean'] * 1e3:.2f} mm | {energy} | {targets} |")
