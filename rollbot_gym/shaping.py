@@ -25,17 +25,32 @@ env's own reward unchanged, so the agent is still judged, and evaluated, on the 
 :class:`VecHoldingShaping` adds it to a Stable-Baselines3 ``VecEnv`` of rollbot envs (under
 ``VecNormalize``), as rl-zoo3's ``vec_env_wrapper`` entry of a hyperparameter file. It reads the
 nominal parameters; on a randomised robot the potential is an estimate, which shaping allows.
+
+Measured (``baselines/README.md``, "Learning to use the springs"): shaping does not help here. The
+springs' saving is a property of the current action, which the next action can undo, so the
+potential's reward for it is taken back one step later and PPO's advantages see no more of it than
+of the energy itself. What does help is charging the holding power once more,
+:class:`VecHoldingCost` (and :class:`HoldingCost` for one env): ``-weight * P_hold(s') * dt`` per
+step, not potential-based, a dense and smooth signal in the state where the charged energy of an
+exploring policy is dominated by the cost of its own noise.
+
+Requires stable-baselines3 (the ``train`` extra) for the ``VecEnv`` wrappers.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from rollbot_gym.analytic import spoke_loads
 from rollbot_gym.observation import ANGULAR_VELOCITY_SCALE
+
+
+# What the potential reads of an env (a RollbotEnv's attributes, or its vector env's, by name).
+ATTRIBUTES = ("params", "servo", "observation_structure", "motor_constant", "base_drive", "energy_weight")
 
 
 class HoldingPotential:
@@ -94,8 +109,7 @@ class VecHoldingShaping(VecEnvWrapper):
         super().__init__(venv)
         if not 0.0 <= gamma <= 1.0:
             raise ValueError(f"gamma must lie in [0, 1], got {gamma!r}")
-        names = ("params", "servo", "observation_structure", "motor_constant", "base_drive", "energy_weight")
-        self.potential = HoldingPotential({name: venv.get_attr(name, [0])[0] for name in names}, horizon)
+        self.potential = HoldingPotential({name: venv.get_attr(name, [0])[0] for name in ATTRIBUTES}, horizon)
         self.gamma = gamma
         self._last = np.zeros(venv.num_envs)
 
@@ -119,6 +133,28 @@ class VecHoldingShaping(VecEnvWrapper):
         return observation, (reward + shaping).astype(reward.dtype), done, infos
 
 
+def holding_cost_potential(attributes: dict[str, Any], weight: float, dt: float) -> HoldingPotential:
+    """The potential whose value is the holding cost of one control step, ``-weight * P_hold * dt``."""
+    if not np.isfinite(weight) or weight < 0:
+        raise ValueError(f"weight must be a finite number >= 0 (1/J), got {weight!r}")
+    return HoldingPotential({**attributes, "energy_weight": weight}, horizon=dt)
+
+
+class HoldingCost(gym.Wrapper):
+    """:class:`VecHoldingCost` for one env (``gymnasium`` API): ``-weight * P_hold(s') * dt`` added
+    to each step's reward, the term in ``info["reward_holding"]``."""
+
+    def __init__(self, env: gym.Env, weight: float = 10.0):
+        super().__init__(env)
+        core = env.unwrapped
+        self.potential = holding_cost_potential({name: getattr(core, name) for name in ATTRIBUTES}, weight, core.dt)
+
+    def step(self, action):
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        cost = float(self.potential(np.asarray(observation)[None])[0])
+        return observation, float(reward) + cost, terminated, truncated, {**info, "reward_holding": cost}
+
+
 class VecHoldingCost(VecEnvWrapper):
     """Charges the holding power once more, ``-weight * P_hold(s') * dt``, on top of the env's reward.
 
@@ -131,13 +167,8 @@ class VecHoldingCost(VecEnvWrapper):
 
     def __init__(self, venv: VecEnv, weight: float = 10.0):
         super().__init__(venv)
-        if not np.isfinite(weight) or weight < 0:
-            raise ValueError(f"weight must be a finite number >= 0 (1/J), got {weight!r}")
-        names = ("params", "servo", "observation_structure", "motor_constant", "base_drive", "energy_weight")
-        attributes = {name: venv.get_attr(name, [0])[0] for name in names}
-        attributes["energy_weight"] = weight
-        # Phi of a one-second horizon is -weight * P_hold; a control step charges dt of it.
-        self.potential = HoldingPotential(attributes, horizon=venv.get_attr("dt", [0])[0])
+        attributes = {name: venv.get_attr(name, [0])[0] for name in ATTRIBUTES}
+        self.potential = holding_cost_potential(attributes, weight, venv.get_attr("dt", [0])[0])
 
     def reset(self):
         return self.venv.reset()

@@ -8,7 +8,7 @@ import rollbot_gym  # noqa: F401  (registers the ids)
 from rollbot_gym.controllers import ComShiftController
 from rollbot_gym.envs import RollbotEnv
 from rollbot_gym.envs.sb3 import RollbotSb3VecEnv
-from rollbot_gym.shaping import HoldingPotential, VecHoldingCost, VecHoldingShaping
+from rollbot_gym.shaping import HoldingCost, HoldingPotential, VecHoldingCost, VecHoldingShaping
 
 ATTRIBUTES = ("params", "servo", "observation_structure", "motor_constant", "base_drive", "energy_weight")
 CONFIGURATIONS = [
@@ -141,3 +141,19 @@ def test_the_shaping_refuses_bad_arguments():
         VecHoldingShaping(venv, gamma=1.5)
     with pytest.raises(ValueError, match="weight"):
         VecHoldingCost(venv, weight=-1.0)
+
+
+def test_the_single_env_holding_cost_is_the_vector_ones():
+    kwargs = {"robot": "vss", "spring_stiffness": 400.0, "base_drive": "self_locking"}
+    env = HoldingCost(RollbotEnv(**kwargs), weight=10.0)
+    venv = VecHoldingCost(RollbotSb3VecEnv(1, **kwargs), weight=10.0)
+    venv.venv.seed(6)
+    venv.reset()
+    env.reset(seed=6)
+    for step in range(4):
+        action = np.full(8, 0.05 * step, dtype=np.float32)
+        _, reward, _, _, info = env.step(action)
+        _, vec_reward, _, vec_infos = venv.step(action[None])
+        assert info["reward_holding"] == pytest.approx(vec_infos[0]["reward_holding"], rel=1e-12)
+        assert reward == pytest.approx(float(vec_reward[0]), rel=1e-6)
+        assert info["reward_holding"] < 0
