@@ -18,6 +18,7 @@ from stable_baselines3 import PPO  # noqa: E402
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize  # noqa: E402
 
 import rollbot_gym  # noqa: E402
+from rollbot_gym.shaping import VecHoldingCost  # noqa: E402
 from rollbot_gym.cli import benchmark, train  # noqa: E402
 from rollbot_gym.metrics import ENERGY_MEASURES, Episode, aggregate, episode_metrics, run_episode  # noqa: E402
 from rollbot_gym.policies import (  # noqa: E402
@@ -50,6 +51,8 @@ TINY_SAC = {
     }
 }
 QUIET = ["--vec-env", "dummy", "--no-progress-bar", "--eval-episodes", "1"]
+BATCHED_QUIET = ["--vec-env", "batched", "--no-progress-bar", "--eval-episodes", "1"]
+VSS = "rollbot_gym/RollbotVSS-v1"
 
 
 
@@ -178,6 +181,34 @@ def test_hyperparams_override_the_file_and_change_a_resumed_model(ppo_run, tmp_p
                 "--hyperparams", "n_epochs=3", *QUIET])
     assert PPO.load(fresh / "ppo_nominal_line.zip").n_epochs == 3
     assert yaml.safe_load((fresh / "run.yml").read_text())["hyperparameters"]["n_epochs"] == 3
+
+
+def test_a_training_only_vec_env_wrapper_wraps_training_and_is_recorded(tmp_path):
+    """rl-zoo3's vec_env_wrapper (here the holding cost): the training envs get it under VecNormalize,
+    the evaluation env a layer that changes nothing, the sidecar records it, a resume takes it again,
+    and --name renames the agent's files."""
+    entry = "vec_env_wrapper=[{rollbot_gym.shaping.VecHoldingCost: {weight: 10.0}}]"
+    conf = str(write_conf(tmp_path, {VSS: TINY_PPO[NOMINAL]}))
+    out = tmp_path / "held"
+    train.main(["--algo", "ppo", "--env-id", VSS, "--env-kwargs", "spring_stiffness=200.0", "--conf", conf,
+                "--out", str(out), "--eval-freq", "1024", "--timesteps", "1024",
+                "--name", "ppo_vss200_line", "--hyperparams", entry, *BATCHED_QUIET])
+    sidecar = read_sidecar(out / "ppo_vss200_line.yml")
+    assert sidecar["vec_env_wrapper"] == {"class": "rollbot_gym.shaping.VecHoldingCost", "kwargs": {"weight": 10.0}}
+    assert sidecar["vecnormalize"] == "ppo_vss200_line_vecnormalize.pkl" and sidecar["from_scratch"]
+    assert (out / "eval" / "metrics.csv").is_file()
+    train.main(["--algo", "ppo", "--env-id", VSS, "--env-kwargs", "spring_stiffness=200.0", "--conf", conf,
+                "--out", str(out), "--timesteps", "256", "--name", "ppo_vss200_line",
+                "--resume", str(out / "ppo_vss200_line.zip"), "--hyperparams", entry, *BATCHED_QUIET])
+    assert read_sidecar(out / "ppo_vss200_line.yml")["timesteps"] > sidecar["timesteps"]
+    env = train.normalized(train.apply_wrappers(
+        train.make_envs(VSS, 2, 0, {"spring_stiffness": 200.0}, "batched"),
+        train.env_wrappers([{"rollbot_gym.shaping.VecHoldingCost": {"weight": 10.0}}])), {}, None)
+    evaluation = train.eval_envs(VSS, 0, {"spring_stiffness": 200.0}, True, None, "batched",
+                                 [{"rollbot_gym.shaping.VecHoldingCost": {"weight": 10.0}}])
+    assert isinstance(env.venv, VecHoldingCost) and isinstance(evaluation.venv, train.PassThrough)
+    env.close()
+    evaluation.close()
 
 
 def test_subprocess_envs_step():

@@ -302,7 +302,7 @@ def build_model(args: argparse.Namespace, hyper: Hyperparameters, venv: VecEnv, 
         frozen = sorted(set(named) & FIXED_ON_RESUME)
         if frozen:
             raise ValueError(f"--hyperparams {', '.join(frozen)}: fixed by the model being resumed")
-        overrides = {key: hyper.algo_kwargs[key] for key in named}
+        overrides = {key: hyper.algo_kwargs[key] for key in named if key != "vec_env_wrapper"}  # that one wraps the envs
         model = algo.load(args.resume, env=venv, device="cpu", tensorboard_log=str(out / "tb"), **overrides)
         model.set_random_seed(args.seed)
         return model
@@ -427,7 +427,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     hyper = parse_section(section)
     n_envs = args.n_envs or hyper.n_envs
     env_kwargs = env_arguments(args, hyper)
-    name = run_name(args.algo, args.env_id, env_kwargs["task"], residual=bool(hyper.env_wrapper))
+    name = args.name or run_name(args.algo, args.env_id, env_kwargs["task"], residual=bool(hyper.env_wrapper))
     out = Path(args.out) if args.out else Path("outputs/train") / name
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(args.torch_threads)
@@ -494,7 +494,9 @@ def parser() -> argparse.ArgumentParser:
                         "env_wrapper). Default %(default)s: on 2 cores with 2 envs the pipes cost more than the "
                         "parallel stepping gains (measured: PPO 1315 vs 941 steps/s)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", help="run folder (default outputs/train/<algo>_<robot>_<task>)")
+    p.add_argument("--out", help="run folder (default outputs/train/<name>)")
+    p.add_argument("--name", help="stem of the saved agent's files (default <algo>_<robot>_<task>, e.g. for a "
+                   "second agent of one robot and task on other env kwargs)")
     p.add_argument("--conf", "--conf-file", "-conf", help="hyperparameter file (default baselines/<algo>.yml here, else the package's copy)")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
                    help="environment arguments, e.g. energy_weight=5 energy_model=positive_work")
