@@ -37,3 +37,29 @@ residual-runs:
     - label: "on `share` (VSS, 200 N/m, direct drive), energy weighted 10 /J, lr 1e-4, `log_std_init` −3 (item 5)"
       curve: baselines/runs/ppo_residual_vss_share200/ppo_residual_vss_line_curve.csv
       zero_action: {sidecar: baselines/runs/ppo_residual_vss_share200/ppo_residual_vss_line.yml, eval_seed: 11000}
+
+spring-learning:
+  metrics: [success, tracking_rms, energy_per_m]
+  steps: [1000000, 2000000, 3000000, 5000000]
+  rows:
+    - label: "`baselines/ppo.yml` as it is (energy 1 /J)"
+      curve: baselines/runs/ppo_vsslocking_line_plain/ppo_vsslocking_line_curve.csv
+    - label: "gSDE (`--hyperparams use_sde=True sde_sample_freq=-1`, `log_std_init` −3), stopped"
+      curve: baselines/runs/ppo_vsslocking_line_sde/ppo_vsslocking_line_curve.csv
+    - label: "potential-based shaping of the holding power, horizon 1 s (`VecHoldingShaping`)"
+      curve: baselines/runs/ppo_vsslocking_line_shaping/ppo_vsslocking_line_curve.csv
+    - label: "holding power charged again at 10 /J (`VecHoldingCost`): the recipe, shipped as `ppo_vsslocking_line`"
+      curve: baselines/agents/ppo_vsslocking_line_curve.csv
+    - label: "the recipe, training seed 2000"
+      curve: baselines/runs/ppo_vsslocking_line_seed2000/ppo_vsslocking_line_curve.csv
+    - label: "the recipe on `RollbotVSS-v1`, 200 N/m, direct drive: shipped as `ppo_vss200_line`"
+      curve: baselines/agents/ppo_vss200_line_curve.csv
+
+bases-only:
+  metrics: [energy_per_m]
+  steps: [50000, 100000, 150000]
+  rows:
+    - label: "potential-based shaping of the holding power, horizon 1 s, stopped"
+      curve: baselines/runs/bases_only_shaping/ppo_residual_vsslocking_line_curve.csv
+    - label: "holding power charged again at 10 /J, stopped"
+      curve: baselines/runs/bases_only_holding/ppo_residual_vsslocking_line_curve.csv

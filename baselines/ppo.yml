@@ -35,8 +35,16 @@ rollbot_gym/RollbotSpring-v1:
 rollbot_gym/RollbotVSS-v1:
   <<: *ppo
 
+# The self-locking VSS robot exists to save energy: its section charges the holding power once more
+# (rollbot_gym.shaping.VecHoldingCost, 10 /J, training only), with which PPO learns from scratch to
+# have the springs carry the loads (baselines/README.md, "Learning to use the springs"). The same
+# entry on RollbotVSS-v1 with --env-kwargs spring_stiffness=200.0 trains the direct-drive agent.
 rollbot_gym/RollbotVSSLocking-v1:
   <<: *ppo
+  n_timesteps: 5000000
+  vec_env_wrapper:
+    - rollbot_gym.shaping.VecHoldingCost:
+        weight: 10.0
 
 # The first release's reward; kept so that its agents can be retrained as they were.
 rollbot_gym/RollbotNominal-v0: &ppo_v0
