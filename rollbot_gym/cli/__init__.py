@@ -46,6 +46,10 @@ COMMANDS = {
     "view": Command("rollbot_gym.viewer", None, "MuJoCo's live viewer with a policy driving; writes nothing"),
     "bench-speed": Command("rollbot_gym.cli.bench_speed", "train",
                            "steps per second of the envs and vector envs, and the ratios; tables on stdout"),
+    "bench-learning": Command("rollbot_gym.cli.bench_learning", "train",
+                              "time to a trained agent: train from scratch until the evaluations reach "
+                              "--threshold success, timed, per seed; table on stdout, results in "
+                              "outputs/bench_learning/<algo>_<robot>_<task>/"),
     "spring-bases": Command("rollbot_gym.cli.spring_bases", "plots",
                             "where policies put the VSS spring bases against the load-carrying position, one "
                             "seeded episode each; numbers on stdout, the figure --out names"),

@@ -1,0 +1,140 @@
+"""``rollbot-gym bench-learning``: it stops at the first evaluation that reaches the threshold, or at
+the budget, and writes what it measured. Tiny runs with a scripted success rate: no timing is tested."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+from types import SimpleNamespace
+
+import pytest
+import yaml
+
+pytest.importorskip("stable_baselines3")
+
+from rollbot_gym.callbacks import MetricsEvalCallback, StopOnSuccess, read_curve  # noqa: E402
+from rollbot_gym.cli import bench_learning  # noqa: E402
+from rollbot_gym.policies import read_sidecar  # noqa: E402
+from rollbot_gym.readme import markers, read_section  # noqa: E402
+
+NOMINAL = "rollbot_gym/RollbotNominal-v1"
+TINY = {NOMINAL: {"n_timesteps": 2048, "policy": "MlpPolicy", "n_envs": 4, "normalize": True, "n_steps": 128,
+                  "batch_size": 256, "n_epochs": 1, "policy_kwargs": "dict(net_arch=[16, 16])"}}
+# Success of the k-th evaluation of each seed's run: seed 0 reaches 90 % at its third.
+SCRIPT = {0: [0.0, 0.5, 0.9, 1.0], 1: [0.0, 0.1, 0.2, 0.3]}
+
+
+@pytest.fixture
+def conf(tmp_path) -> Path:
+    path = tmp_path / "conf.yml"
+    path.write_text(yaml.safe_dump(TINY))
+    return path
+
+
+def test_a_run_stops_at_the_first_evaluation_that_reaches_the_threshold_or_at_the_budget(
+        conf, tmp_path, monkeypatch):
+    real_record = MetricsEvalCallback._record
+
+    def scripted(self):  # the real evaluation's row, with the success this test decides
+        real_record(self)
+        seed = self.eval_seed - bench_learning.train.EVAL_SEED_OFFSET
+        self.last_metrics["success"] = SCRIPT[seed][len(self.evaluations_timesteps) - 1]
+
+    monkeypatch.setattr(MetricsEvalCallback, "_record", scripted)
+    readme = tmp_path / "README.md"
+    start, end = markers("learning-time")
+    readme.write_text(f"# x\n\n{start}\nold\n{end}\n\nafter\n")
+    out = tmp_path / "out"
+    argv = ["--conf", str(conf), "--seeds", "0..1", "--eval-freq", "512", "--eval-episodes", "1",
+            "--env-seconds", "0.2", "--out", str(out), "--readme", str(readme), "--section", "learning-time"]
+    assert bench_learning.main(argv) == 0
+
+    with open(out / "results.csv", newline="") as file:
+        rows = {int(row["seed"]): row for row in csv.DictReader(file)}
+    assert rows[0]["reached"] == "True" and int(rows[0]["steps"]) == 1536 and int(rows[0]["evaluations"]) == 3
+    assert rows[1]["reached"] == "False" and int(rows[1]["steps"]) == 2048 and int(rows[1]["evaluations"]) == 4
+    for row in rows.values():
+        assert float(row["steps_per_s"]) > 0 and float(row["env_steps_per_s"]) > 0 and float(row["cpu_s"]) > 0
+        assert 0 <= float(row["eval_s"]) < float(row["wall_s"])
+    # The curve of seed 0 ends at its stop; the agent at the stop is saved with its sidecar.
+    assert list(read_curve(out / "seed0" / "eval" / "metrics.csv")["timesteps"]) == [512, 1024, 1536]
+    assert read_sidecar(out / "seed0" / "ppo_nominal_line.yml")["timesteps"] == 1536
+    results = json.loads((out / "results.json").read_text())
+    assert results["threshold"] == 0.9 and [run["seed"] for run in results["runs"]] == [0, 1]
+
+    text = read_section(readme, "learning-time")
+    assert f"Made by `rollbot-gym bench-learning {' '.join(argv)}`" in text
+    assert "| 0 | yes | 1.54 k |" in text and "| 1 | no | 2.05 k |" in text
+    assert "1 of 2 seeds reached 90% success" in text and "old" not in text
+    assert readme.read_text().endswith(f"{end}\n\nafter\n")
+
+
+def fake_model(num_timesteps: int) -> SimpleNamespace:
+    return SimpleNamespace(num_timesteps=num_timesteps, get_env=lambda: None, logger=None)
+
+
+def test_stop_on_success_judges_its_parents_latest_evaluation():
+    parent = MetricsEvalCallback.__new__(MetricsEvalCallback)  # only last_metrics is read
+    stop = StopOnSuccess(0.9)
+    stop.parent = parent
+    for steps, success, keep_going in [(100, None, True), (200, 0.8, True), (300, float("nan"), True),
+                                       (400, 0.9, False)]:
+        parent.last_metrics = None if success is None else {"success": success}
+        stop.init_callback(fake_model(steps))
+        assert stop.on_step() is keep_going
+    assert stop.reached_at == 400
+
+
+def test_stop_on_success_refuses_a_bad_threshold_or_parent():
+    with pytest.raises(ValueError, match="between 0 and 1"):
+        StopOnSuccess(90)
+    stop = StopOnSuccess(0.9)
+    stop.init_callback(fake_model(0))
+    with pytest.raises(TypeError, match="callback_after_eval"):
+        stop.on_step()
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--threshold", "1.5"], "--threshold 1.5"),
+    (["--budget", "0"], "--budget 0"),
+    (["--eval-freq", "0"], "--eval-freq 0"),
+    (["--eval-freq", "4096"], "at most the budget (2048 steps)"),
+    (["--eval-episodes", "0"], "--eval-episodes 0"),
+    (["--env-seconds", "0"], "--env-seconds 0"),
+    (["--seeds", "a"], "--seeds a"),
+    (["--section", "x"], "give --readme too"),
+    (["--readme", "MISSING.md"], "--readme MISSING.md"),
+])
+def test_bad_arguments_are_refused_before_any_training(conf, tmp_path, capsys, extra, message):
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) as exit_:
+        bench_learning.main(["--conf", str(conf), "--out", str(out), "--eval-freq", "512", *extra])
+    assert exit_.value.code == 2 and message in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_a_readme_without_the_section_is_refused_naming_the_markers(conf, tmp_path, capsys):
+    readme = tmp_path / "README.md"
+    readme.write_text("# no markers\n")
+    with pytest.raises(SystemExit):
+        bench_learning.main(["--conf", str(conf), "--eval-freq", "512", "--readme", str(readme), "--out",
+                             str(tmp_path / "out")])
+    assert "<!-- learning-ppo-nominal-line:start -->" in capsys.readouterr().err
+
+
+def test_the_table_counts_the_seeds_that_reached_and_marks_missing_scores():
+    info = {"command": "rollbot-gym bench-learning --seeds 1 2", "date": "2026-01-01", "cpus": 2,
+            "load_average": 0.1, "algo": "PPO", "env_id": NOMINAL, "env_kwargs": {"task": "line"},
+            "conf": "baselines/ppo.yml", "hyperparams": ["n_epochs=5"], "n_envs": 32, "vec_env": "batched",
+            "nthread": 1, "torch_threads": 2, "eval_freq": 50_000, "eval_episodes": 10, "threshold": 0.9,
+            "budget": 3_000_000, "env_seconds": 5.0}
+    row = {"seed": 1, "reached": True, "steps": 1_250_000, "wall_s": 150.0, "eval_s": 12.0, "steps_per_s": 8333.3,
+           "cpu_s": 290.0, "cpu_cores": 1.93, "env_steps_per_s": 35_000.0, "success": 0.9, "tracking_rms": 0.0081}
+    missed = {**row, "seed": 2, "reached": False, "steps": 3_000_000, "success": math.nan, "tracking_rms": math.nan}
+    text = bench_learning.table([row, missed], info)
+    assert "`baselines/ppo.yml` with `n_epochs=5`" in text and "--torch-threads 2" in text
+    assert "| 1 | yes | 1.25 M | 2.5 min | 0.2 min | 8,333 | 1.93 | 35,000 | 90% / 8.1 mm |" in text
+    assert "| 2 | no | 3.00 M |" in text and text.splitlines()[-3].endswith("| — |")
+    assert text.endswith("1 of 2 seeds reached 90% success; median wall time of those: 2.5 min.")
