@@ -4,8 +4,10 @@ the budget, and writes what it measured. Tiny runs with a scripted success rate:
 from __future__ import annotations
 
 import csv
+import importlib.util
 import json
 import math
+import shlex
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -19,6 +21,7 @@ from rollbot_gym.cli import bench_learning  # noqa: E402
 from rollbot_gym.policies import read_sidecar  # noqa: E402
 from rollbot_gym.readme import markers, read_section  # noqa: E402
 
+ROOT = Path(__file__).resolve().parents[1]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
 TINY = {NOMINAL: {"n_timesteps": 2048, "policy": "MlpPolicy", "n_envs": 4, "normalize": True, "n_steps": 128,
                   "batch_size": 256, "n_epochs": 1, "policy_kwargs": "dict(net_arch=[16, 16])"}}
@@ -138,3 +141,45 @@ def test_the_table_counts_the_seeds_that_reached_and_marks_missing_scores():
     assert "| 1 | yes | 1.25 M | 2.5 min | 0.2 min | 8,333 | 1.93 | 35,000 | 90% / 8.1 mm |" in text
     assert "| 2 | no | 3.00 M |" in text and text.splitlines()[-3].endswith("| — |")
     assert text.endswith("1 of 2 seeds reached 90% success; median wall time of those: 2.5 min.")
+
+
+def test_the_readme_commands_fill_the_readme_sections():
+    text = (ROOT / "README.md").read_text()
+    commands = [line.strip("`") for line in text.splitlines() if line.startswith("`rollbot-gym bench-learning ")]
+    assert len(commands) == 3  # one per shipped recipe timed: PPO nominal and VSS lines, SAC VSS line
+    for command in commands:
+        args = bench_learning.parser().parse_args(shlex.split(command)[2:])
+        args.conf = str(ROOT / "baselines" / f"{args.algo}.yml")
+        section = args.section or bench_learning.default_section(bench_learning.recipe(args).name)
+        start, end = markers(section)
+        assert args.readme == Path("README.md") and start in text and end in text, command
+
+
+@pytest.mark.skipif(importlib.util.find_spec("sbx") is not None, reason="sbx-rl is installed here")
+def test_an_sbx_learner_without_the_extra_names_it(conf, tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        bench_learning.main(["--algo", "sbx-ppo", "--conf", str(conf), "--out", str(tmp_path / "out")])
+    assert "pip install 'rollbot-gym[sbx]'" in capsys.readouterr().err
+
+
+def test_a_missing_section_or_file_is_refused_naming_it(conf, tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        bench_learning.main(["--conf", str(conf), "--env-id", "rollbot_gym/RollbotVSS-v1"])
+    assert "has no section 'rollbot_gym/RollbotVSS-v1'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        bench_learning.main(["--conf", str(tmp_path / "none.yml")])
+    assert "none.yml" in capsys.readouterr().err
+
+
+def test_an_sbx_learner_trains_on_the_batched_env_and_stops_at_the_threshold(conf, tmp_path):
+    pytest.importorskip("sbx")
+    from rollbot_gym.sbx_algos import jax_policy_kwargs
+    import flax.linen
+    import torch
+
+    assert jax_policy_kwargs({"activation_fn": torch.nn.Tanh})["activation_fn"] is flax.linen.tanh
+    out = tmp_path / "out"
+    assert bench_learning.main(["--algo", "sbx-ppo", "--conf", str(conf), "--threshold", "0", "--eval-freq", "512",
+                                "--eval-episodes", "1", "--env-seconds", "0.2", "--out", str(out)]) == 0
+    results = json.loads((out / "results.json").read_text())
+    assert results["runs"][0]["reached"] and results["runs"][0]["steps"] == 512 and "jax" in results["versions"]

@@ -16,6 +16,9 @@ reaches ``--threshold``, or the run ends at ``--budget`` steps. Per run it measu
 - the env alone: random actions through the same vector env (a fresh copy, normalised alike) for
   ``--env-seconds`` before the run, the most steps per second any learner could reach on it.
 
+``--algo sbx-ppo``, ``sbx-sac`` or ``sbx-crossq`` trains SBX's jit-compiled learner (JAX; the ``sbx``
+extra, :mod:`rollbot_gym.sbx_algos`) on the same envs and files instead of SB3's.
+
 It is a timing: run it alone on the machine, never in the test suite. ``--out`` (default
 ``outputs/bench_learning/<algo>_<robot>_<task>``) receives ``results.csv`` and ``results.json``
 (every number, the hyperparameters, the command) and a folder ``seed<seed>/`` per run holding its
@@ -51,6 +54,7 @@ from rollbot_gym.cli.benchmark import parse_seeds, seed_text
 from rollbot_gym.cli.paths import hyperparameter_file
 from rollbot_gym.policies import apply_wrappers, env_wrappers, parse_env_kwargs
 from rollbot_gym.readme import read_section, write_section
+from rollbot_gym.sbx_algos import SBX_ALGOS, hyperparameter_stem, jax_policy_kwargs, sbx_algorithm
 from rollbot_gym.tasks import TASKS
 
 WARM_UP_STEPS = 10
@@ -88,11 +92,29 @@ class TimedEvaluation(MetricsEvalCallback):
         return keep_going
 
 
+def algorithm(name: str) -> type:
+    """SB3's class of ``--algo``, or SBX's for ``sbx-...``."""
+    return sbx_algorithm(name) if name in SBX_ALGOS else train.ALGOS[name]
+
+
+def versions(name: str) -> dict[str, str]:
+    """``train.versions()``, and SBX's and JAX's for an SBX learner."""
+    found = train.versions()
+    if name in SBX_ALGOS:
+        import jax
+        import sbx
+
+        found |= {"sbx": sbx.__version__, "jax": jax.__version__}
+    return found
+
+
 def recipe(args: argparse.Namespace) -> Recipe:
     """The hyperparameters and env arguments, read as ``rollbot-gym train`` reads them."""
-    conf = Path(args.conf) if args.conf else hyperparameter_file(args.algo)
+    conf = Path(args.conf) if args.conf else hyperparameter_file(hyperparameter_stem(args.algo))
     section = {**train.read_section(conf, args.env_id), **parse_env_kwargs(args.hyperparams)}
     hyper = train.parse_section(section)
+    if args.algo in SBX_ALGOS and "policy_kwargs" in hyper.algo_kwargs:
+        hyper.algo_kwargs["policy_kwargs"] = jax_policy_kwargs(hyper.algo_kwargs["policy_kwargs"])
     env_kwargs = train.env_arguments(args, hyper)
     name = train.run_name(args.algo, args.env_id, env_kwargs["task"], residual=bool(hyper.env_wrapper))
     return Recipe(conf, section, hyper, args.n_envs or hyper.n_envs, env_kwargs, name)
@@ -138,8 +160,8 @@ def run_seed(args: argparse.Namespace, rec: Recipe, seed: int, folder: Path) -> 
     eval_env = train.eval_envs(args.env_id, seed, rec.env_kwargs, rec.hyper.normalize is not None,
                                rec.hyper.env_wrapper, args.vec_env, rec.hyper.vec_env_wrapper)
     try:
-        model = train.ALGOS[args.algo](env=venv, seed=seed, device="cpu", verbose=args.verbose,
-                                       **rec.hyper.algo_kwargs)
+        model = algorithm(args.algo)(env=venv, seed=seed, device="cpu", verbose=args.verbose,
+                                     **rec.hyper.algo_kwargs)
         stop = StopOnSuccess(args.threshold, verbose=args.verbose)
         evaluation = TimedEvaluation(eval_env, seed + train.EVAL_SEED_OFFSET, n_eval_episodes=args.eval_episodes,
                                      eval_freq=max(args.eval_freq // rec.n_envs, 1), log_path=str(folder / "eval"),
@@ -153,7 +175,7 @@ def run_seed(args: argparse.Namespace, rec: Recipe, seed: int, folder: Path) -> 
             "vecnormalize": None, "wrapper": train.sidecar_wrapper(rec.hyper.env_wrapper),
             "from_scratch": not rec.hyper.env_wrapper, "timesteps": int(model.num_timesteps), "seed": seed,
             "wall_time_s": round(wall, 1), "n_envs": rec.n_envs, "vec_env": args.vec_env,
-            "hyperparameters": rec.section, "versions": train.versions(),
+            "hyperparameters": rec.section, "versions": versions(args.algo),
         }
         train.save_final(model, folder, rec.name, None, sidecar)  # after the timing: not part of it
     finally:
@@ -228,7 +250,9 @@ def write_results(out: Path, rows: list[dict[str, Any]], info: dict[str, Any]) -
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="rollbot-gym bench-learning", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--algo", choices=sorted(train.ALGOS), default="ppo")
+    p.add_argument("--algo", choices=[*sorted(train.ALGOS), *SBX_ALGOS], default="ppo",
+                   help="SB3's PPO or SAC, or SBX's (JAX; the 'sbx' extra) PPO, SAC or CrossQ; sbx-ppo reads "
+                        "ppo.yml, sbx-sac sac.yml, sbx-crossq crossq.yml (default %(default)s)")
     p.add_argument("--env-id", "--env", default="rollbot_gym/RollbotNominal-v1",
                    help=f"a registered id, e.g. {', '.join(rollbot_gym.ENV_IDS)} (default %(default)s)")
     p.add_argument("--task", choices=TASKS, help="the env's task (default: the file's env_kwargs, else line)")
@@ -256,6 +280,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--section", help="the README section's name (default learning-<algo>-<robot>-<task>)")
     p.add_argument("--verbose", type=int, default=0)
     return p
+
+
+def default_section(name: str) -> str:
+    """``ppo_nominal_line`` -> ``learning-ppo-nominal-line``: the README section of a recipe."""
+    return f"learning-{name.replace('_', '-')}"
 
 
 def check(p: argparse.ArgumentParser, args: argparse.Namespace, budget: int, section: str | None) -> None:
@@ -288,10 +317,14 @@ def main(argv: list[str] | None = None) -> int:
         seeds = parse_seeds(args.seeds)
     except ValueError as exc:
         p.error(f"--seeds {' '.join(args.seeds)}: {exc}")
-    rec = recipe(args)
+    try:
+        algorithm(args.algo)
+        rec = recipe(args)
+    except (ImportError, FileNotFoundError, KeyError) as exc:
+        p.error(str(exc.args[0] if isinstance(exc, KeyError) else exc))
     budget = args.budget if args.budget is not None else rec.hyper.n_timesteps
     args.budget = budget
-    section = args.section or f"learning-{rec.name.replace('_', '-')}"
+    section = args.section or default_section(rec.name)
     check(p, args, budget, section)
     out = args.out or Path("outputs/bench_learning") / rec.name
     out.mkdir(parents=True, exist_ok=True)
@@ -305,7 +338,7 @@ def main(argv: list[str] | None = None) -> int:
         "eval_freq": args.eval_freq, "eval_episodes": args.eval_episodes, "threshold": args.threshold,
         "budget": budget, "env_seconds": args.env_seconds, "seeds": seed_text(seeds),
         "date": datetime.date.today().isoformat(), "cpus": os.cpu_count(), "load_average": os.getloadavg()[0],
-        "versions": train.versions(),
+        "versions": versions(args.algo),
     }
     rows = []
     for seed in seeds:
