@@ -83,7 +83,8 @@ def plot(records: dict[str, dict[str, np.ndarray]], out: Path, title: str) -> Pa
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(prog="rollbot-gym spring-bases", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--policies", nargs="+", required=True, help="policy specs, as the benchmark's")
     p.add_argument("--env-id", default="rollbot_gym/RollbotVSSLocking-v1")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE")
