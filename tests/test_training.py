@@ -18,6 +18,7 @@ from stable_baselines3 import PPO  # noqa: E402
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize  # noqa: E402
 
 import rollbot_gym  # noqa: E402
+from rollbot_gym.controllers import ComShiftController  # noqa: E402
 from rollbot_gym.shaping import VecHoldingCost  # noqa: E402
 from rollbot_gym.cli import benchmark, train  # noqa: E402
 from rollbot_gym.metrics import ENERGY_MEASURES, Episode, aggregate, episode_metrics, run_episode  # noqa: E402
@@ -469,7 +470,13 @@ SHIPPED = benchmark.shipped_agents(AGENTS)
 # The agents that baselines/README.md reports as solving their task (success on at least 90 % of the
 # benchmark's lines, 80 % of its velocity episodes): every shipped one.
 SOLVING = {"ppo_nominal_line", "ppo_spring_line", "ppo_vss_line", "sac_vss_line", "ppo_nominal_velocity",
-           "ppo_residual_vss_line"}
+           "ppo_residual_vss_line", "ppo_vsslocking_line", "ppo_vss200_line"}
+# The agents that learned to use the springs, and the most energy per metre each may spend on the
+# benchmark's first line, as a fraction of the controller's with its bases at home on the same env
+# and episode. On that line they spend 0.30 x and 0.53 x; over the benchmark's 20 lines 0.18 x and
+# 0.55 x (baselines/README.md, "Learning to use the springs"). An agent that ignores its springs
+# spends about 1 x.
+SPRING_AGENTS = {"ppo_vsslocking_line": 0.35, "ppo_vss200_line": 0.7}
 
 
 @pytest.mark.parametrize("agent", SHIPPED, ids=[str(a.relative_to(AGENTS)) for a in SHIPPED])
@@ -486,6 +493,18 @@ def test_every_shipped_agent_replays_from_its_sidecar_alone(agent):
 
 def test_the_solving_agents_are_shipped():
     assert SOLVING <= {agent.stem for agent in SHIPPED}
+
+
+@pytest.mark.parametrize("stem", sorted(SPRING_AGENTS))
+def test_the_spring_agents_spend_a_fraction_of_the_controllers_energy(stem):
+    """Replayed from its sidecar on the benchmark's first line, beside the controller with its bases
+    at home on the same env: the agent passes the 1 cm test and spends the fraction it should."""
+    env, policy = load_agent(AGENTS / f"{stem}.yml")
+    agent = episode_metrics(run_episode(env, policy, seed=0))
+    controller = episode_metrics(run_episode(env, ComShiftController(env), seed=0))
+    assert agent["success"] == 1.0
+    assert agent["energy_per_m"] < SPRING_AGENTS[stem] * controller["energy_per_m"], (agent, controller)
+    env.close()
 
 
 def test_benchmark_scores_an_agent_on_its_own_env_beside_the_controller(ppo_run, tmp_path):

@@ -8,7 +8,11 @@ Each CSV is an evaluation log of ``scripts/train.py`` (``<run>/eval/metrics.csv`
 exported agent as ``<stem>_curve.csv``): the means over the same seeded evaluation episodes at
 every evaluation (:class:`rollbot_gym.callbacks.MetricsEvalCallback`). Several CSVs go into one
 figure, one line each, e.g. the training seeds of one agent. ``--reference NAME=VALUE`` draws a
-horizontal line on the energy panel (e.g. the controller's energy per metre on the same robot).
+horizontal line on the energy panel (e.g. the controller's energy per metre on the same robot);
+``--reference-policy NAME=SPEC`` draws one for a policy (a benchmark spec, e.g. an analytic
+schedule) simulated on the curves' own evaluation episodes: ``--env-id`` with ``--env-kwargs``, the
+first reset seeded ``--eval-seed`` (the run's seed + 10000) and the next ``--episodes - 1`` not, as
+:class:`rollbot_gym.callbacks.MetricsEvalCallback` runs them.
 Writes the one image ``--out`` names (``python scripts/plot_curves.py`` in a checkout is the same
 command; matplotlib is the ``plots`` extra).
 """
@@ -21,11 +25,20 @@ from pathlib import Path
 
 import matplotlib
 
+import gymnasium as gym
+import numpy as np
+
+import rollbot_gym  # noqa: F401  (registers the ids)
 from rollbot_gym.callbacks import read_curve
+from rollbot_gym.metrics import episode_metrics, run_episode
+from rollbot_gym.policies import load_policy, parse_env_kwargs
 
 matplotlib.use("Agg")  # files only: no display needed
 import matplotlib.pyplot as plt  # noqa: E402
 
+# The energy panel's horizontal lines, one style each, in order.
+REFERENCE_STYLES = [{"color": "k", "ls": "--"}, {"color": "tab:red", "ls": "-."}, {"color": "tab:purple", "ls": ":"},
+                    {"color": "tab:brown", "ls": "--"}]
 # Panel: column, axis label, factor, log scale.
 PANELS = (
     ("return", "evaluation return", 1.0, False),
@@ -44,8 +57,8 @@ def plot(curves: list[Path], labels: list[str], out: Path, title: str = "",
         steps = curve["timesteps"] / 1e6
         for ax, (column, _, factor, _) in zip(axes, PANELS, strict=True):
             ax.plot(steps, curve[column] * factor, lw=1.4, label=label)
-    for name, value in (references or {}).items():
-        axes[3].axhline(value, color="k", ls="--", lw=1.0, label=name)
+    for (name, value), style in zip((references or {}).items(), REFERENCE_STYLES * 4):
+        axes[3].axhline(value, lw=1.0, label=name, **style)
     axes[2].axhline(10.0, color="grey", ls=":", lw=1.0, label="1 cm")
     for ax, (_, ylabel, _, log) in zip(axes, PANELS, strict=True):
         ax.set(xlabel="environment steps (millions)", ylabel=ylabel)
@@ -70,6 +83,16 @@ def plot(curves: list[Path], labels: list[str], out: Path, title: str = "",
     return out
 
 
+def evaluation_energy(spec: str, env_id: str, env_kwargs: dict, eval_seed: int, episodes: int) -> float:
+    """Mean energy per metre (J/m) of policy ``spec`` on a run's evaluation episodes (module docstring)."""
+    env = gym.make(env_id, **env_kwargs)
+    policy = load_policy(spec, env)
+    energy = [episode_metrics(run_episode(env, policy, eval_seed if i == 0 else None))["energy_per_m"]
+              for i in range(episodes)]
+    env.close()
+    return float(np.mean(energy))
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="rollbot-gym curves plot", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -78,6 +101,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--title", default="")
     p.add_argument("--reference", nargs="*", default=[], metavar="NAME=J_PER_M",
                    help="horizontal lines on the energy panel")
+    p.add_argument("--reference-policy", nargs="*", default=[], metavar="NAME=SPEC",
+                   help="horizontal lines on the energy panel: policies simulated on the evaluation episodes")
+    p.add_argument("--env-id", help="the runs' env id, for --reference-policy")
+    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="the runs' env kwargs")
+    p.add_argument("--eval-seed", type=int, default=11000, help="the runs' evaluation seed (default %(default)s)")
+    p.add_argument("--episodes", type=int, default=10, help="evaluation episodes (default %(default)s)")
     p.add_argument("--out", type=Path, required=True, help="image file to write")
     return p
 
@@ -93,6 +122,15 @@ def main(argv: list[str] | None = None) -> int:
         if not sep:
             raise SystemExit(f"--reference takes NAME=VALUE, got {item!r}")
         references[name] = float(value)
+    if args.reference_policy and not args.env_id:
+        raise SystemExit("--reference-policy needs --env-id (and the runs' --env-kwargs)")
+    for item in args.reference_policy:
+        name, sep, spec = item.partition("=")
+        if not sep:
+            raise SystemExit(f"--reference-policy takes NAME=SPEC, got {item!r}")
+        references[name] = evaluation_energy(spec, args.env_id, parse_env_kwargs(args.env_kwargs), args.eval_seed,
+                                             args.episodes)
+        print(f"{name}: {references[name]:.2f} J/m on the evaluation episodes")
     print(plot(args.curves, labels, args.out, args.title, references))
     return 0
 
