@@ -52,6 +52,8 @@ spring-learning:
       curve: baselines/agents/ppo_vsslocking_line_curve.csv
     - label: "the recipe, training seed 2000"
       curve: baselines/runs/ppo_vsslocking_line_seed2000/ppo_vsslocking_line_curve.csv
+    - label: "holding power charged again at 30 /J"
+      curve: baselines/runs/ppo_vsslocking_line_hold30/ppo_vsslocking_line_curve.csv
     - label: "the recipe on `RollbotVSS-v1`, 200 N/m, direct drive: shipped as `ppo_vss200_line`"
       curve: baselines/agents/ppo_vss200_line_curve.csv
 
