@@ -111,13 +111,16 @@ class Tuning:
     reaction: bool  # outer loop on the reaction-free point x + c d, jerk and snap from the preview
     lead: bool  # lead the setpoints by the servo's lag
     bias_time: float = 0.0  # s, time constant of the estimate of the masses' centre bias; 0: none
+    bias_settle: float = 0.0  # s, measurements ignored at an episode's start (the shell settling on the floor)
+    bias_hold: float = 0.0  # s, the masses held where they start while the estimate is the mean of all measurements
 
 
 # The controller's memory per robot, in {C}: the bias estimate (m), and from the last observation
 # the reaction-free point's velocity (m/s), the masses' centre (m), the angular velocity (rad/s) and
 # whether there was one (1) or the episode starts (0).
-STATE = {"bias": slice(0, 3), "velocity": slice(3, 6), "offset": slice(6, 9), "omega": slice(9, 12), "seen": 12}
-STATE_SIZE = 13
+STATE = {"bias": slice(0, 3), "velocity": slice(3, 6), "offset": slice(6, 9), "omega": slice(9, 12), "seen": 12,
+         "start": slice(13, 17)}
+STATE_SIZE = 17
 MAX_BIAS = 0.015  # m: the bias estimate is held to this (the masses' +-10 % give up to about 8 mm)
 SPRING_BASE_SCHEDULES = ("home", "share", "support")  # VSS bases: at home (the report), share or carry loads
 SPRING_FEEDFORWARDS = ("measured", "target")  # the servo's spring term as it is, or moved onto the target extension
@@ -125,7 +128,7 @@ SPRING_FEEDFORWARDS = ("measured", "target")  # the servo's spring term as it is
 TUNINGS = {
     "report": Tuning(kp=1.0, kd=2.0, reaction=False, lead=False),
     "improved": Tuning(kp=9.0, kd=6.0, reaction=True, lead=True),
-    "adaptive": Tuning(kp=9.0, kd=6.0, reaction=True, lead=True, bias_time=0.3),
+    "adaptive": Tuning(kp=9.0, kd=6.0, reaction=True, lead=True, bias_time=0.3, bias_settle=0.02, bias_hold=0.04),
 }
 
 
@@ -473,8 +476,16 @@ class ComShiftController:
         """Actions for observations ``(..., n)`` and the memory ``state`` ``(..., STATE_SIZE)`` (from
         :meth:`initial_state` or the last call), and the memory after this control step."""
         obs = self._unpack(observation)
+        seen = state[..., STATE["seen"], None]
         offset, offset_rate, state = self._offset(obs, state)
-        return self.action_for_offset(offset, offset_rate, obs.up, obs.omega, obs.extension), state
+        action = self.action_for_offset(offset, offset_rate, obs.up, obs.omega, obs.extension)
+        if self.tuning.bias_hold == 0.0:
+            return action, state
+        start = np.where(seen > 0.0, state[..., STATE["start"]], obs.q)
+        state[..., STATE["start"]] = start
+        others = np.broadcast_to(self._other_setpoints, start.shape[:-1] + self._other_setpoints.shape)
+        held = self._servo.action_of(np.concatenate([start, others], axis=-1)).astype(np.float32)
+        return np.where(seen * self.dt < self.tuning.bias_hold - 1e-9, held, action), state
 
     def action_for_offset(
         self, offset: np.ndarray, offset_rate: np.ndarray, up: np.ndarray | None = None, omega: np.ndarray | None = None,
@@ -605,7 +616,9 @@ class ComShiftController:
         measured = (offset_for_acceleration((velocity - before) / self.dt, self.inertia, self.params)
                     - mean_offset)
         bias = state[..., STATE["bias"]]
-        step = np.where(seen, self.dt / (t.bias_time + self.dt), 0.0)
+        count = state[..., STATE["seen"], None] - round(t.bias_settle / self.dt)  # this measurement's number
+        mean = np.where(count * self.dt <= t.bias_hold - t.bias_settle + 1e-9, 1.0 / np.maximum(count, 1.0), 0.0)
+        step = np.where(count >= 1.0, np.maximum(self.dt / (t.bias_time + self.dt), mean), 0.0)
         bias = bias + step * horizontal(measured - bias, obs.up)
         norm = np.linalg.norm(bias, axis=-1, keepdims=True)
         new = np.empty_like(state)
@@ -613,7 +626,8 @@ class ComShiftController:
         new[..., STATE["velocity"]] = velocity
         new[..., STATE["offset"]] = offset
         new[..., STATE["omega"]] = obs.omega
-        new[..., STATE["seen"]] = 1.0
+        new[..., STATE["seen"]] = state[..., STATE["seen"]] + 1.0
+        new[..., STATE["start"]] = state[..., STATE["start"]]
         return new
 
     def _limited(self, offset: np.ndarray) -> np.ndarray:

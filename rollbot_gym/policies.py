@@ -298,19 +298,23 @@ def _normalizer(path: Path, sidecar: dict[str, Any] | None) -> Any | None:
 
 # -- policies from modules that may be absent ------------------------------------------------------
 def load_controller(argument: str, env: gym.Env) -> Policy:
-    """``controller[:TUNING[,BASES[,FRACTION]]]``: the centre-of-mass-shift controller of
+    """``controller[:TUNING[,BASES[,FRACTION[,FEEDFORWARD]]]]``: the centre-of-mass-shift controller of
     :mod:`rollbot_gym.controllers`.
 
-    ``TUNING`` is ``improved`` (default) or ``report``; ``BASES`` the VSS spring-base schedule,
-    ``home`` (default), ``share`` or ``support`` (the last two unavailable on robots without
-    moving, stiff spring bases); ``FRACTION`` the ``support_fraction`` of ``support`` (default 1).
+    ``TUNING`` is ``improved`` (default), ``report`` or ``adaptive``; ``BASES`` the VSS spring-base
+    schedule, ``home`` (default), ``share`` or ``support`` (the last two unavailable on robots
+    without moving, stiff spring bases); ``FRACTION`` the ``support_fraction`` of ``support``
+    (default 1); ``FEEDFORWARD`` the ``spring_feedforward``, ``measured`` (default) or ``target``.
+    An empty field takes its default: ``controller:adaptive,share,,target``.
     """
     try:
         from rollbot_gym.controllers import ComShiftController
     except ImportError as exc:
         raise PolicyUnavailable(f"rollbot_gym.controllers.ComShiftController does not import: {exc}") from exc
-    tuning, _, bases = argument.partition(",")
-    bases, _, fraction = bases.partition(",")
+    fields = argument.split(",")
+    if len(fields) > 4:
+        raise ValueError(f"the controller spec takes at most TUNING,BASES,FRACTION,FEEDFORWARD, got {argument!r}")
+    tuning, bases, fraction, feedforward = fields + [""] * (4 - len(fields))
     params = env.unwrapped.params
     if bases in ("share", "support") and not (params.moving_spring_bases and params.spring_stiffness > 0):
         raise PolicyUnavailable(f"the {bases!r} spring-base schedule needs the VSS robot with stiff springs")
@@ -319,7 +323,7 @@ def load_controller(argument: str, env: gym.Env) -> Policy:
     except ValueError:
         raise ValueError(f"the controller's support fraction must be a number, got {fraction!r}") from None
     return ComShiftController(env, tuning=tuning or "improved", spring_bases=bases or "home",
-                              support_fraction=support_fraction)
+                              support_fraction=support_fraction, spring_feedforward=feedforward or "measured")
 
 
 def load_rllib(argument: str, env: gym.Env) -> Policy:

@@ -366,3 +366,20 @@ def test_spring_feedforward_with_the_stiffness_20_percent_off(feedforward):
         assert extension[150:].max() <= extension[50:100].max() + 1e-3  # not growing
     else:
         assert extension.max() > 2 * most
+
+
+def test_policy_specs_name_the_tuning_schedule_fraction_and_feedforward():
+    from rollbot_gym.policies import load_policy
+
+    vss = gym.make(VSS, spring_stiffness=400.0)
+    policy = load_policy("controller:adaptive,support,0.9,target", vss)
+    assert (policy.tuning, policy.spring_bases, policy.support_fraction, policy.spring_feedforward) == (
+        controllers.TUNINGS["adaptive"], "support", 0.9, "target")
+    policy = load_policy("controller:improved,share,,target", vss)  # an empty field takes its default
+    assert (policy.spring_bases, policy.support_fraction, policy.spring_feedforward) == ("share", 1.0, "target")
+    old = load_policy("controller:report,support,0.8", vss)  # the three-field specs as before
+    assert (old.tuning.kp, old.support_fraction, old.spring_feedforward) == (1.0, 0.8, "measured")
+    with pytest.raises(ValueError, match="at most"):
+        load_policy("controller:improved,support,0.9,target,x", vss)
+    with pytest.raises(ValueError, match="spring_feedforward"):
+        load_policy("controller:improved,support,0.9,guess", vss)
