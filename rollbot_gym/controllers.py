@@ -42,17 +42,28 @@ Two tunings, :data:`TUNINGS`:
     millimetres, a bias fixed in the shell that ``improved`` leaves as an error of about
     bias / K_p (8-12 mm, 40-60 mm with ``report``). ``adaptive`` measures it each control step
     from the reaction-free point's acceleration (``x~'' = (d + b) / k``, its velocity at the last
-    observation turned into this one's frame), filters it in {C} over ``bias_time`` (0.3 s; faster
-    filters ring) and takes it off the offset asked for. Its memory goes through ``predict``'s
-    ``state`` and ``episode_start`` (SB3's recurrent-policy convention; ``None`` starts an episode).
-    On the 20 benchmark lines, randomised, nominal robot (5 ms x 4 steps): success 100 % (95 %
-    with ``improved``), max error 0.79 % of the path (1.87 %), RMS 0.76 mm (6.44 mm); most of what is
-    left is the first second, before the estimate has settled. With nominal parameters its max error
-    is 0.087 % (0.079 % for ``improved``), so ``improved`` stays the default.
+    observation turned into this one's frame) and takes it off the offset asked for. The first
+    step is skipped (``bias_settle``: the shell settles 0.4 mm onto the floor, which reads as
+    millimetres of bias), the masses are held where they start until ``bias_hold`` so that the
+    next step measures the bias alone (moving masses of unknown weight corrupt it by
+    ``(R/g) (dm/m) d''``, millimetres while the servos pull them off their reset noise), and that
+    measurement is the estimate, filtered in {C} over ``bias_time`` (0.3 s; faster filters ring)
+    from then on. Its memory goes through ``predict``'s ``state`` and ``episode_start`` (SB3's
+    recurrent-policy convention; ``None`` starts an episode). On the 20 benchmark lines (the env's
+    default 2 ms x 10 steps), randomised: success 100 %, max error 0.55 % of the path on each robot
+    (nominal robot: 0.80 % with the filter alone; ``improved``: 95 % success, 1.87 % at 5 ms x 4).
+    What is left is the shell's reaction to taking the bias out: moving the masses' true centre by
+    ``b`` moves the shell by ``c b`` (``c = 4 m R^2 / I_c`` = 0.31), 1-2.5 mm, which the loop at
+    3 rad/s does not hide. With nominal parameters its max error is 0.096 % (0.079 % for
+    ``improved``), so ``improved`` stays the default.
 
 ``spring_feedforward="target"`` (``share`` and ``support`` schedules) moves the servo's spring
 term onto the extension the schedule asks for (:meth:`ComShiftController._on_target_extension`):
 with the true stiffness off by ``dk``, the mass and the base no longer push apart through it.
+On 400 N/m self-locking bases (energy study's lines 500-509, ``support``) what is left of the
+randomised robot's energy is mostly the bases' screw work, 3.56 J/m against the nominal robot's
+22.7 J/m (0.157 x, 0.141 x with nominal parameters): ``support_fraction`` 0.9 trades it for copper
+loss (0.157 x), 0.8 (0.163 x); no change of the mass motors' share reaches 0.15 x there.
 
 Spring bases of the VSS robot, ``spring_bases``:
 
@@ -112,12 +123,12 @@ class Tuning:
     lead: bool  # lead the setpoints by the servo's lag
     bias_time: float = 0.0  # s, time constant of the estimate of the masses' centre bias; 0: none
     bias_settle: float = 0.0  # s, measurements ignored at an episode's start (the shell settling on the floor)
-    bias_hold: float = 0.0  # s, the masses held where they start while the estimate is the mean of all measurements
+    bias_hold: float = 0.0  # s, the masses held where they start; the estimate is the mean of what it measured till then
 
 
 # The controller's memory per robot, in {C}: the bias estimate (m), and from the last observation
-# the reaction-free point's velocity (m/s), the masses' centre (m), the angular velocity (rad/s) and
-# whether there was one (1) or the episode starts (0).
+# the reaction-free point's velocity (m/s), the masses' centre (m), the angular velocity (rad/s), the
+# number of observations before this one in the episode (0: it starts) and the masses' first positions (m).
 STATE = {"bias": slice(0, 3), "velocity": slice(3, 6), "offset": slice(6, 9), "omega": slice(9, 12), "seen": 12,
          "start": slice(13, 17)}
 STATE_SIZE = 17
@@ -483,8 +494,8 @@ class ComShiftController:
             return action, state
         start = np.where(seen > 0.0, state[..., STATE["start"]], obs.q)
         state[..., STATE["start"]] = start
-        others = np.broadcast_to(self._other_setpoints, start.shape[:-1] + self._other_setpoints.shape)
-        held = self._servo.action_of(np.concatenate([start, others], axis=-1)).astype(np.float32)
+        held = action.copy()  # the masses where they started, the spring bases as scheduled
+        held[..., :4] = np.clip((start - self._mass_home) / self._mass_span, -1.0, 1.0)  # the servo's action_of
         return np.where(seen * self.dt < self.tuning.bias_hold - 1e-9, held, action), state
 
     def action_for_offset(
@@ -601,22 +612,22 @@ class ComShiftController:
         In the model of :func:`reaction_free_errors`, ``x~'' = (d + b) / k`` with ``b`` what the
         masses' centre is off the one their nominal masses give (fixed in the shell, like the masses).
         The velocity of ``x~`` at the last observation, turned into this one's frame, gives the
-        step's mean ``x~''``; less the mean offset ``d``, it measures ``b``, which a first-order
-        filter of ``bias_time`` follows in {C}. Its horizontal part is what the step measured.
+        step's mean ``x~''``; less the mean offset ``d``, it measures ``b``. The steps of the first
+        ``bias_settle`` are left out, those up to ``bias_hold`` averaged, and a first-order filter of
+        ``bias_time`` follows the later ones in {C}. Its horizontal part is what the step measured.
         """
         t = self.tuning
         if t.bias_time == 0.0:
             return state
         c = 4.0 * self.params.mass * self.params.shell_radius**2 / self.inertia
         velocity = obs.velocity + c * offset_rate
-        seen = state[..., STATE["seen"], None] > 0.0
         omega = (obs.omega + state[..., STATE["omega"]]) / 2.0
         before = _turned(state[..., STATE["velocity"]], omega, self.dt)
         mean_offset = (offset + _turned(state[..., STATE["offset"]], omega, self.dt)) / 2.0
         measured = (offset_for_acceleration((velocity - before) / self.dt, self.inertia, self.params)
                     - mean_offset)
         bias = state[..., STATE["bias"]]
-        count = state[..., STATE["seen"], None] - round(t.bias_settle / self.dt)  # this measurement's number
+        count = state[..., STATE["seen"], None] - round(t.bias_settle / self.dt)  # this measurement's number, from 1
         mean = np.where(count * self.dt <= t.bias_hold - t.bias_settle + 1e-9, 1.0 / np.maximum(count, 1.0), 0.0)
         step = np.where(count >= 1.0, np.maximum(self.dt / (t.bias_time + self.dt), mean), 0.0)
         bias = bias + step * horizontal(measured - bias, obs.up)

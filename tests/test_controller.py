@@ -383,3 +383,28 @@ def test_policy_specs_name_the_tuning_schedule_fraction_and_feedforward():
         load_policy("controller:improved,support,0.9,target,x", vss)
     with pytest.raises(ValueError, match="spring_feedforward"):
         load_policy("controller:improved,support,0.9,guess", vss)
+
+
+def test_adaptive_tuning_measures_the_bias_with_the_masses_held_at_their_start():
+    """The first steps of a randomised robot: the masses stay where the reset put them until
+    bias_hold, and the one measurement made then is already most of what the filter holds three
+    seconds later (the estimate before it is zero)."""
+    env = gym.make(NOMINAL, randomize=True, timestep=0.005, frame_skip=4)
+    controller = ComShiftController(env, "adaptive")
+    tuning, servo = controller.tuning, env.unwrapped.servo
+    obs, _ = env.reset(seed=4)
+    start = env.unwrapped.data.qpos[env.unwrapped.layout.mass_qpos].copy()
+    state, estimates = None, []
+    for step in range(150):
+        action, state = controller.predict(obs, state, np.array([step == 0]))
+        if step * controller.dt < tuning.bias_hold - 1e-9:
+            np.testing.assert_allclose(servo.setpoints(np.clip(action, -1, 1))[:4], start, atol=1e-6)
+        else:
+            assert np.abs(servo.setpoints(np.clip(action, -1, 1))[:4] - start).max() > 1e-4  # released
+        estimates.append(state[controllers.STATE["bias"]].copy())
+        obs, _, terminated, _, _ = env.step(action)
+        assert not terminated
+    first = round(tuning.bias_hold / controller.dt)  # the step whose estimate is the held measurement
+    assert np.linalg.norm(estimates[first - 1]) == 0.0 and np.linalg.norm(estimates[-1]) > 2e-3
+    along = np.dot(estimates[first], estimates[-1]) / np.dot(estimates[-1], estimates[-1])
+    assert 0.5 < along < 1.5
