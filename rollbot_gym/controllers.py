@@ -52,18 +52,20 @@ Two tunings, :data:`TUNINGS`:
     recurrent-policy convention; ``None`` starts an episode). On the 20 benchmark lines (the env's
     default 2 ms x 10 steps), randomised: success 100 %, max error 0.55 % of the path on each robot
     (nominal robot: 0.80 % with the filter alone; ``improved``: 95 % success, 1.87 % at 5 ms x 4).
-    What is left is the shell's reaction to taking the bias out: moving the masses' true centre by
-    ``b`` moves the shell by ``c b`` (``c = 4 m R^2 / I_c`` = 0.31), 1-2.5 mm, which the loop at
-    3 rad/s does not hide. With nominal parameters its max error is 0.096 % (0.079 % for
+    What is left: the held measurement is still 1-3 mm off what the filter settles to (lines 2, 4,
+    5, 12), and taking a bias ``b`` out moves the shell by about ``c b`` (``c = 4 m R^2 / I_c`` =
+    0.31; up to 2.5 mm), which the loop at 3 rad/s does not hide. Averaging the first 0.3 s
+    instead (0.74 %) or filtering over 0.15 s (1.8 %, rings) or 0.6 s (0.56 %) measured worse. With nominal parameters its max error is 0.096-0.100 % (0.079 % for
     ``improved``), so ``improved`` stays the default.
 
 ``spring_feedforward="target"`` (``share`` and ``support`` schedules) moves the servo's spring
 term onto the extension the schedule asks for (:meth:`ComShiftController._on_target_extension`):
 with the true stiffness off by ``dk``, the mass and the base no longer push apart through it.
-On 400 N/m self-locking bases (energy study's lines 500-509, ``support``) what is left of the
-randomised robot's energy is mostly the bases' screw work, 3.56 J/m against the nominal robot's
-22.7 J/m (0.157 x, 0.141 x with nominal parameters): ``support_fraction`` 0.9 trades it for copper
-loss (0.157 x), 0.8 (0.163 x); no change of the mass motors' share reaches 0.15 x there.
+On 400 N/m self-locking bases (the energy study's lines 500-509, ``support``, ``improved``) the
+randomised robot spends 0.172 x the nominal robot's controller (0.141 x with nominal parameters),
+and the bases' screw work alone is 0.157 x of it (3.56 J/m against 22.7 J/m; randomisation also
+lowers the nominal robot's 25.1 J/m): ``support_fraction`` 0.9 trades screw work for copper loss
+(0.157 x), 0.8 (0.163 x), so no change of the mass motors' share reaches 0.15 x at 400 N/m.
 
 Spring bases of the VSS robot, ``spring_bases``:
 
