@@ -42,17 +42,30 @@ Two tunings, :data:`TUNINGS`:
     millimetres, a bias fixed in the shell that ``improved`` leaves as an error of about
     bias / K_p (8-12 mm, 40-60 mm with ``report``). ``adaptive`` measures it each control step
     from the reaction-free point's acceleration (``x~'' = (d + b) / k``, its velocity at the last
-    observation turned into this one's frame), filters it in {C} over ``bias_time`` (0.3 s; faster
-    filters ring) and takes it off the offset asked for. Its memory goes through ``predict``'s
-    ``state`` and ``episode_start`` (SB3's recurrent-policy convention; ``None`` starts an episode).
-    On the 20 benchmark lines, randomised, nominal robot (5 ms x 4 steps): success 100 % (95 %
-    with ``improved``), max error 0.79 % of the path (1.87 %), RMS 0.76 mm (6.44 mm); most of what is
-    left is the first second, before the estimate has settled. With nominal parameters its max error
-    is 0.087 % (0.079 % for ``improved``), so ``improved`` stays the default.
+    observation turned into this one's frame) and takes it off the offset asked for. The first
+    step is skipped (``bias_settle``: the shell settles 0.4 mm onto the floor, which reads as
+    millimetres of bias), the masses are held where they start until ``bias_hold`` so that the
+    next step measures the bias alone (moving masses of unknown weight corrupt it by
+    ``(R/g) (dm/m) d''``, millimetres while the servos pull them off their reset noise), and that
+    measurement is the estimate, filtered in {C} over ``bias_time`` (0.3 s; faster filters ring)
+    from then on. Its memory goes through ``predict``'s ``state`` and ``episode_start`` (SB3's
+    recurrent-policy convention; ``None`` starts an episode). On the 20 benchmark lines (the env's
+    default 2 ms x 10 steps), randomised: success 100 %, max error 0.55 % of the path on each robot
+    (nominal robot: 0.80 % with the filter alone; ``improved``: 95 % success, 1.87 % at 5 ms x 4).
+    What is left: the held measurement is still 1-3 mm off what the filter settles to (lines 2, 4,
+    5, 12), and taking a bias ``b`` out moves the shell by about ``c b`` (``c = 4 m R^2 / I_c`` =
+    0.31; up to 2.5 mm), which the loop at 3 rad/s does not hide. Averaging the first 0.3 s
+    instead (0.74 %) or filtering over 0.15 s (1.8 %, rings) or 0.6 s (0.56 %) measured worse. With nominal parameters its max error is 0.096-0.100 % (0.079 % for
+    ``improved``), so ``improved`` stays the default.
 
 ``spring_feedforward="target"`` (``share`` and ``support`` schedules) moves the servo's spring
 term onto the extension the schedule asks for (:meth:`ComShiftController._on_target_extension`):
 with the true stiffness off by ``dk``, the mass and the base no longer push apart through it.
+On 400 N/m self-locking bases (the energy study's lines 500-509, ``support``, ``improved``) the
+randomised robot spends 0.172 x the nominal robot's controller (0.141 x with nominal parameters),
+and the bases' screw work alone is 0.157 x of it (3.56 J/m against 22.7 J/m; randomisation also
+lowers the nominal robot's 25.1 J/m): ``support_fraction`` 0.9 trades screw work for copper loss
+(0.157 x), 0.8 (0.163 x), so no change of the mass motors' share reaches 0.15 x at 400 N/m.
 
 Spring bases of the VSS robot, ``spring_bases``:
 
@@ -111,13 +124,16 @@ class Tuning:
     reaction: bool  # outer loop on the reaction-free point x + c d, jerk and snap from the preview
     lead: bool  # lead the setpoints by the servo's lag
     bias_time: float = 0.0  # s, time constant of the estimate of the masses' centre bias; 0: none
+    bias_settle: float = 0.0  # s, measurements ignored at an episode's start (the shell settling on the floor)
+    bias_hold: float = 0.0  # s, the masses held where they start; the estimate is the mean of what it measured till then
 
 
 # The controller's memory per robot, in {C}: the bias estimate (m), and from the last observation
-# the reaction-free point's velocity (m/s), the masses' centre (m), the angular velocity (rad/s) and
-# whether there was one (1) or the episode starts (0).
-STATE = {"bias": slice(0, 3), "velocity": slice(3, 6), "offset": slice(6, 9), "omega": slice(9, 12), "seen": 12}
-STATE_SIZE = 13
+# the reaction-free point's velocity (m/s), the masses' centre (m), the angular velocity (rad/s), the
+# number of observations before this one in the episode (0: it starts) and the masses' first positions (m).
+STATE = {"bias": slice(0, 3), "velocity": slice(3, 6), "offset": slice(6, 9), "omega": slice(9, 12), "seen": 12,
+         "start": slice(13, 17)}
+STATE_SIZE = 17
 MAX_BIAS = 0.015  # m: the bias estimate is held to this (the masses' +-10 % give up to about 8 mm)
 SPRING_BASE_SCHEDULES = ("home", "share", "support")  # VSS bases: at home (the report), share or carry loads
 SPRING_FEEDFORWARDS = ("measured", "target")  # the servo's spring term as it is, or moved onto the target extension
@@ -125,7 +141,7 @@ SPRING_FEEDFORWARDS = ("measured", "target")  # the servo's spring term as it is
 TUNINGS = {
     "report": Tuning(kp=1.0, kd=2.0, reaction=False, lead=False),
     "improved": Tuning(kp=9.0, kd=6.0, reaction=True, lead=True),
-    "adaptive": Tuning(kp=9.0, kd=6.0, reaction=True, lead=True, bias_time=0.3),
+    "adaptive": Tuning(kp=9.0, kd=6.0, reaction=True, lead=True, bias_time=0.3, bias_settle=0.02, bias_hold=0.04),
 }
 
 
@@ -473,8 +489,16 @@ class ComShiftController:
         """Actions for observations ``(..., n)`` and the memory ``state`` ``(..., STATE_SIZE)`` (from
         :meth:`initial_state` or the last call), and the memory after this control step."""
         obs = self._unpack(observation)
+        seen = state[..., STATE["seen"], None]
         offset, offset_rate, state = self._offset(obs, state)
-        return self.action_for_offset(offset, offset_rate, obs.up, obs.omega, obs.extension), state
+        action = self.action_for_offset(offset, offset_rate, obs.up, obs.omega, obs.extension)
+        if self.tuning.bias_hold == 0.0:
+            return action, state
+        start = np.where(seen > 0.0, state[..., STATE["start"]], obs.q)
+        state[..., STATE["start"]] = start
+        held = action.copy()  # the masses where they started, the spring bases as scheduled
+        held[..., :4] = np.clip((start - self._mass_home) / self._mass_span, -1.0, 1.0)  # the servo's action_of
+        return np.where(seen * self.dt < self.tuning.bias_hold - 1e-9, held, action), state
 
     def action_for_offset(
         self, offset: np.ndarray, offset_rate: np.ndarray, up: np.ndarray | None = None, omega: np.ndarray | None = None,
@@ -590,22 +614,24 @@ class ComShiftController:
         In the model of :func:`reaction_free_errors`, ``x~'' = (d + b) / k`` with ``b`` what the
         masses' centre is off the one their nominal masses give (fixed in the shell, like the masses).
         The velocity of ``x~`` at the last observation, turned into this one's frame, gives the
-        step's mean ``x~''``; less the mean offset ``d``, it measures ``b``, which a first-order
-        filter of ``bias_time`` follows in {C}. Its horizontal part is what the step measured.
+        step's mean ``x~''``; less the mean offset ``d``, it measures ``b``. The steps of the first
+        ``bias_settle`` are left out, those up to ``bias_hold`` averaged, and a first-order filter of
+        ``bias_time`` follows the later ones in {C}. Its horizontal part is what the step measured.
         """
         t = self.tuning
         if t.bias_time == 0.0:
             return state
         c = 4.0 * self.params.mass * self.params.shell_radius**2 / self.inertia
         velocity = obs.velocity + c * offset_rate
-        seen = state[..., STATE["seen"], None] > 0.0
         omega = (obs.omega + state[..., STATE["omega"]]) / 2.0
         before = _turned(state[..., STATE["velocity"]], omega, self.dt)
         mean_offset = (offset + _turned(state[..., STATE["offset"]], omega, self.dt)) / 2.0
         measured = (offset_for_acceleration((velocity - before) / self.dt, self.inertia, self.params)
                     - mean_offset)
         bias = state[..., STATE["bias"]]
-        step = np.where(seen, self.dt / (t.bias_time + self.dt), 0.0)
+        count = state[..., STATE["seen"], None] - round(t.bias_settle / self.dt)  # this measurement's number, from 1
+        mean = np.where(count * self.dt <= t.bias_hold - t.bias_settle + 1e-9, 1.0 / np.maximum(count, 1.0), 0.0)
+        step = np.where(count >= 1.0, np.maximum(self.dt / (t.bias_time + self.dt), mean), 0.0)
         bias = bias + step * horizontal(measured - bias, obs.up)
         norm = np.linalg.norm(bias, axis=-1, keepdims=True)
         new = np.empty_like(state)
@@ -613,7 +639,8 @@ class ComShiftController:
         new[..., STATE["velocity"]] = velocity
         new[..., STATE["offset"]] = offset
         new[..., STATE["omega"]] = obs.omega
-        new[..., STATE["seen"]] = 1.0
+        new[..., STATE["seen"]] = state[..., STATE["seen"]] + 1.0
+        new[..., STATE["start"]] = state[..., STATE["start"]]
         return new
 
     def _limited(self, offset: np.ndarray) -> np.ndarray:
