@@ -60,11 +60,11 @@ class EnvConfig:
     physical: tuple[tuple[str, float], ...]  # (name, value) overrides of the MJCF's parameters
 
     @classmethod
-    def from_kwargs(cls, **kwargs: Any) -> EnvConfig:
+    def from_kwargs(cls, caller: str = "RollbotEnv", own: tuple[str, ...] = (), /, **kwargs: Any) -> EnvConfig:
         """The checked configuration of ``RollbotEnv(**kwargs)``: :data:`DEFAULTS` for what is not
-        given, the rest physical parameters."""
+        given, the rest physical parameters (``caller`` and ``own``: as :meth:`from_arguments`)."""
         arguments = {name: kwargs.pop(name, default) for name, default in DEFAULTS.items()}
-        return cls.from_arguments(**arguments, physical=kwargs)
+        return cls.from_arguments(**arguments, physical=kwargs, caller=caller, own=own)
 
     @classmethod
     def from_arguments(
@@ -90,12 +90,21 @@ class EnvConfig:
         camera_name: Any,
         render_reference: Any,
         physical: Mapping[str, Any],
+        caller: str = "RollbotEnv",
+        own: tuple[str, ...] = (),
     ) -> EnvConfig:
         """The checked configuration; raises ``TypeError``/``ValueError`` naming the first bad argument
-        (``RuntimeError`` for ``render_mode="human"`` where no display can be opened)."""
-        unknown = set(physical) - set(OVERRIDES)
+        (``RuntimeError`` for ``render_mode="human"`` where no display can be opened).
+
+        A name that is neither an argument nor a physical parameter is refused in Python's own words
+        for ``caller``'s constructor (libraries such as TorchRL read them to drop an argument the env
+        does not take), followed by the valid names: :data:`DEFAULTS`, ``own`` (the caller's own
+        arguments) and the physical parameters.
+        """
+        unknown = [name for name in physical if name not in OVERRIDES]
         if unknown:
-            raise TypeError(f"unexpected arguments {sorted(unknown)}; physical parameters are {sorted(OVERRIDES)}")
+            raise TypeError(f"{caller}.__init__() got an unexpected keyword argument {unknown[0]!r}; its arguments are "
+                            f"{sorted((*DEFAULTS, *own))} and the physical parameters {sorted(OVERRIDES)}")
         if render_mode is not None:
             choice("render_mode", render_mode, RENDER_MODES)
         if camera_name is not None and not isinstance(camera_name, str):

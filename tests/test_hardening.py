@@ -263,6 +263,19 @@ def test_vector_arguments_are_refused_by_name():
             RollbotVectorEnv(2, **kwargs)
 
 
+def test_an_unknown_argument_is_refused_in_pythons_words():
+    """Python's own phrase (TorchRL drops ``frameskip`` on reading it), then the valid names."""
+    for make, owner in ((RollbotEnv, "RollbotEnv"), (lambda **kw: RollbotVectorEnv(2, **kw), "RollbotVectorEnv")):
+        with pytest.raises(TypeError) as refused:
+            make(frameskip=4, spring_stiffness=10.0, colour="red")
+        message = str(refused.value)
+        assert message.startswith(f"{owner}.__init__() got an unexpected keyword argument 'frameskip'; ")
+        assert "'frame_skip'" in message and "'spring_stiffness'" in message  # an argument, a physical parameter
+        assert ("'nthread'" in message) == (owner == "RollbotVectorEnv")
+    with pytest.raises(TypeError, match=r"RollbotEnv.__init__\(\) got an unexpected keyword argument 'frameskip'"):
+        gym.make("rollbot_gym/RollbotNominal-v1", frameskip=4)
+
+
 def test_human_render_without_a_display_raises_instead_of_aborting():
     glfw = pytest.importorskip("glfw")
     with warnings.catch_warnings():

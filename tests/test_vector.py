@@ -53,6 +53,81 @@ def test_vector_env_equals_n_single_envs_across_autoresets(robot, kwargs):
     assert episodes_ended >= n  # the run crossed episode boundaries
 
 
+def assert_infos_equal(batched: dict, sync: dict, n: int, where: str) -> None:
+    """Gymnasium's info equality: the same keys present for the same robots (a key absent is a mask
+    of all False), and bit-equal values where present; ``final_info`` compared the same way."""
+    for key in sorted({k for k in (*batched, *sync) if not k.startswith("_")}):
+        absent = np.zeros(n, dtype=bool)
+        mask = sync.get(f"_{key}", absent)
+        np.testing.assert_array_equal(batched.get(f"_{key}", absent), mask, err_msg=f"{where}: _{key}")
+        if not mask.any():
+            continue
+        if key == "final_info":
+            assert_infos_equal(batched[key], sync[key], n, f"{where}: final_info")
+        elif key == "final_obs":
+            for i in np.flatnonzero(mask):
+                np.testing.assert_array_equal(batched[key][i], sync[key][i], err_msg=f"{where}: final_obs[{i}]")
+        else:
+            assert batched[key].dtype == sync[key].dtype, f"{where}: {key}"
+            np.testing.assert_array_equal(batched[key][mask], sync[key][mask], err_msg=f"{where}: {key}")
+
+
+@pytest.mark.parametrize("mode", list(AutoresetMode))
+@pytest.mark.parametrize("robot, kwargs", [
+    ("nominal", {}), ("spring", {"spring_stiffness": 60.0}), ("vss", {"randomize": True}),
+    ("vss", {"spring_stiffness": 400.0, "base_drive": "self_locking", "base_efficiency": 0.25}),
+])
+def test_vector_env_equals_sync_vector_env_in_every_autoreset_mode(mode, robot, kwargs):
+    """Observations, rewards, flags and infos (keys, masks, values) bit-equal to Gymnasium's
+    SyncVectorEnv in the same mode on every step, across episode ends (a time limit and, for robot
+    1, a diverging simulation); in DISABLED mode the ended robots are reset by reset_mask."""
+    n, steps, limit = 3, 90, 40
+    batched = gym.make_vec(IDS[robot], num_envs=n, vectorization_mode="vector_entry_point", autoreset_mode=mode,
+                           max_episode_steps=limit, **kwargs)
+    sync = gym.make_vec(IDS[robot], num_envs=n, vectorization_mode="sync", vector_kwargs={"autoreset_mode": mode},
+                        max_episode_steps=limit, **kwargs)
+    assert batched.metadata["autoreset_mode"] == sync.metadata["autoreset_mode"] == mode
+    (b_obs, b_info), (s_obs, s_info) = batched.reset(seed=7), sync.reset(seed=7)
+    np.testing.assert_array_equal(b_obs, s_obs)
+    assert_infos_equal(b_info, s_info, n, "reset")
+    rng = np.random.default_rng(0)
+    ends = 0
+    for step in range(steps):
+        if step == 25:  # robot 1's simulation diverges in this step
+            batched.qvel[1, batched.layout.mass_qvel] = 1e6
+            sync.envs[1].unwrapped.data.qvel[batched.layout.mass_qvel] = 1e6
+        actions = rng.uniform(-1, 1, batched.action_space.shape)
+        b_step, s_step = batched.step(actions), sync.step(actions)
+        for name, b, s in zip(("obs", "rewards", "terminated", "truncated"), b_step[:4], s_step[:4]):
+            np.testing.assert_array_equal(b, s, err_msg=f"step {step}: {name}")
+        assert_infos_equal(b_step[4], s_step[4], n, f"step {step}")
+        done = s_step[2] | s_step[3]
+        ends += int(done.sum())
+        if mode == AutoresetMode.DISABLED and done.any():
+            (b_obs, b_info), (s_obs, s_info) = (batched.reset(options={"reset_mask": done.copy()}),
+                                                sync.reset(options={"reset_mask": done.copy()}))
+            np.testing.assert_array_equal(b_obs, s_obs)
+            assert_infos_equal(b_info, s_info, n, f"reset after step {step}")
+    assert ends >= n + 1  # the run crossed episode boundaries, the diverged one among them
+
+
+def test_disabled_autoreset_steps_only_after_the_ended_robots_are_reset():
+    venv = RollbotVectorEnv(2, robot="nominal", autoreset_mode="Disabled", max_episode_steps=3)
+    assert venv.metadata["autoreset_mode"] == AutoresetMode.DISABLED
+    venv.reset(seed=0)
+    for _ in range(3):
+        obs, _, _, truncated, info = venv.step(np.zeros((2, 4)))
+    assert truncated.all() and "final_obs" not in info
+    with pytest.raises(RuntimeError, match=r"robots \[0, 1\] ended .*reset_mask"):
+        venv.step(np.zeros((2, 4)))
+    reset_obs, _ = venv.reset(options={"reset_mask": np.array([True, False])})
+    np.testing.assert_array_equal(reset_obs[1], obs[1])  # robot 1 not reset: its last observation
+    with pytest.raises(RuntimeError, match=r"robots \[1\] ended"):
+        venv.step(np.zeros((2, 4)))
+    venv.reset(options={"reset_mask": np.array([False, True])})
+    assert not venv.step(np.zeros((2, 4)))[3].any()
+
+
 def test_same_step_autoreset_returns_the_final_observation():
     venv = RollbotVectorEnv(2, robot="nominal", autoreset_mode=AutoresetMode.SAME_STEP, max_episode_steps=5)
     venv.reset(seed=0)
@@ -150,6 +225,8 @@ def test_sb3_adapter_trains_and_follows_sb3_semantics():
     for info in infos:  # every step key, as Python scalars (arrays for per-actuator values)
         assert type(info["energy"]) is float and type(info["is_success"]) is bool
         assert type(info["physics_error"]) is str and info["actuator_force"].shape == (4,)
+    for reset_info in env.reset_infos:  # the autoreset's info, aside, as DummyVecEnv keeps it
+        assert reset_info["episode_energy"] == 0.0 and "energy" not in reset_info
 
     model = sb3.PPO("MlpPolicy", VecMonitor(RollbotSb3VecEnv(4, robot="vss")), n_steps=32, batch_size=64, n_epochs=1)
     model.learn(256)

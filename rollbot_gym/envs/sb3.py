@@ -1,8 +1,9 @@
 """Stable-Baselines3 ``VecEnv`` over the batched :class:`~rollbot_gym.envs.vector.RollbotVectorEnv`.
 
-SB3 resets a finished environment inside the same step and hands back its last observation as
-``info["terminal_observation"]``; the adapter runs the vector env with
-``AutoresetMode.SAME_STEP`` and translates. Wrap it in ``VecMonitor`` for SB3's episode logging
+SB3 resets a finished environment inside the same step, hands back its last observation as
+``info["terminal_observation"]`` beside that step's ``info``, and keeps the reset's ``info`` in
+``reset_infos``; the adapter runs the vector env with ``AutoresetMode.SAME_STEP`` (which returns the
+reset's ``info`` and the step's in ``info["final_info"]``, as Gymnasium's) and translates. Wrap it in ``VecMonitor`` for SB3's episode logging
 (and ``VecNormalize`` as usual)::
 
     from stable_baselines3 import PPO
@@ -64,10 +65,13 @@ class RollbotSb3VecEnv(VecEnv):
         obs, rewards, terminated, truncated, info = self.venv.step(self._actions)
         infos = _split(info, self.num_envs)
         dones = terminated | truncated
+        if dones.any():  # SB3's order: the step's info for the robot that ended, its reset's aside
+            finals = _split(info["final_info"], self.num_envs)
+            for i in np.flatnonzero(dones):
+                self.reset_infos[i], infos[i] = infos[i], finals[i]
+                infos[i]["terminal_observation"] = info["final_obs"][i]
         for i, item in enumerate(infos):
             item["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
-            if dones[i]:
-                item["terminal_observation"] = info["final_obs"][i]
         return obs, rewards.astype(np.float32), dones, infos
 
     def close(self) -> None:
@@ -118,7 +122,7 @@ def _split(info: dict[str, Any], n: int) -> list[dict[str, Any]]:
     """
     out: list[dict[str, Any]] = [{} for _ in range(n)]
     for key, values in info.items():
-        if key.startswith("_") or key == "final_obs":
+        if key.startswith("_") or key in ("final_obs", "final_info"):
             continue
         column = values.tolist() if values.ndim == 1 and values.dtype != object else list(values)
         mask = info.get(f"_{key}")

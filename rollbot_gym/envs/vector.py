@@ -10,10 +10,20 @@ the batch. The per-physics-step actuator forces and speeds that the energy accou
 are recorded by the rollout itself. A robot whose simulation MuJoCo stops (its instability
 warnings rose, or it raised) ends its episode with ``info["physics_error"]``, as the single env's.
 
-Autoreset follows Gymnasium's default, ``AutoresetMode.NEXT_STEP``: the step after an episode
-ends resets that robot and returns its first observation (reward 0, not done). ``SAME_STEP``
-(used by :class:`rollbot_gym.envs.sb3.RollbotSb3VecEnv`) resets in the same step and returns the
-last observation in ``info["final_obs"]``. Rendering is not supported here; use the single env.
+Every autoreset mode of Gymnasium's vector API, with ``SyncVectorEnv``'s observations, rewards, flags
+and ``info`` (keys, ``_key`` masks and the values they mark) in each (the tests check them step by step):
+
+- ``NEXT_STEP`` (the default): the step after an episode ends resets that robot and returns its
+  first observation, reward 0, not done, and its reset's ``info`` keys;
+- ``SAME_STEP`` (used by :class:`rollbot_gym.envs.sb3.RollbotSb3VecEnv`): the robot is reset in
+  the step that ends its episode; the step returns the new episode's observation and reset
+  ``info``, the last observation in ``info["final_obs"]`` and the step's ``info`` in
+  ``info["final_info"]``;
+- ``DISABLED``: nothing resets by itself; ``reset(options={"reset_mask": mask})`` resets the robots
+  of ``mask`` and leaves the others as they are, and ``step`` refuses to run while a robot whose
+  episode ended has not been reset.
+
+Rendering is not supported here; use the single env.
 """
 
 from __future__ import annotations
@@ -36,20 +46,28 @@ from rollbot_gym.observation import reference_rows
 from rollbot_gym.rewards import REWARD_TERMS
 
 _ALL_WARNINGS = tuple(w for w in mujoco.mjtWarning.__members__.values() if w != mujoco.mjtWarning.mjNWARNING)
+# The constructor's arguments beside RollbotEnv's (named in the refusal of an unknown one).
+_OWN_ARGUMENTS = ("num_envs", "nthread", "autoreset_mode", "max_episode_steps")
 
 
 class RollbotVectorEnv(VectorEnv):
     """``num_envs`` robots stepped in one MuJoCo batch; arguments as :class:`RollbotEnv`.
 
     Extra arguments: ``nthread`` (MuJoCo threads, 0: all CPUs), ``autoreset_mode``
-    (``AutoresetMode.NEXT_STEP`` or ``SAME_STEP``), ``max_episode_steps`` (``None``, the registered
-    IDs' default: each episode ends with its task, as the single env's; a number cuts episodes
-    there too, as ``gym.make(..., max_episode_steps=N)`` does to a single env).
+    (``AutoresetMode.NEXT_STEP``, the default, ``SAME_STEP`` or ``DISABLED``, or their values;
+    see the module docstring; ``metadata["autoreset_mode"]`` says which), ``max_episode_steps``
+    (``None``, the registered IDs' default: each episode ends with its task, as the single env's;
+    a number cuts episodes there too, as ``gym.make(..., max_episode_steps=N)`` does to a single
+    env). ``gym.make_vec(id, num_envs, autoreset_mode=...)`` passes them on (Gymnasium refuses
+    ``vector_kwargs`` for a custom vector env). An unknown argument raises ``TypeError`` in
+    Python's words, as :class:`RollbotEnv` does.
 
     Reset options: the task's (:meth:`RollbotEnv.reset`), for every robot reset, and
 
     - ``reset_mask``: bool array ``(num_envs,)``, the robots to reset (all if absent; the first
-      reset must reset all, since the others have no state to go on from);
+      reset must reset all, since the others have no state to go on from). The others keep their
+      state, and their entries of the returned observation are their last ones; the ``info`` masks
+      mark only the robots reset. In every mode; in ``DISABLED`` it is how ended episodes restart;
     - ``robot_options``: a sequence of ``num_envs`` dicts (or None), each robot's own task
       options, over the shared ones.
 
@@ -79,9 +97,7 @@ class RollbotVectorEnv(VectorEnv):
         except ValueError:
             modes = [mode.value for mode in AutoresetMode]
             raise ValueError(f"unknown autoreset_mode {autoreset_mode!r}; expected one of {modes}") from None
-        if autoreset_mode == AutoresetMode.DISABLED:
-            raise ValueError("autoreset_mode DISABLED is not supported; use NEXT_STEP or SAME_STEP")
-        self.core = core = RobotCore(EnvConfig.from_kwargs(**env_kwargs))
+        self.core = core = RobotCore(EnvConfig.from_kwargs("RollbotVectorEnv", _OWN_ARGUMENTS, **env_kwargs))
         self.num_envs = int(num_envs)
         self.metadata = {**self.metadata, "autoreset_mode": autoreset_mode}
         self.autoreset_mode = autoreset_mode
@@ -230,29 +246,42 @@ class RollbotVectorEnv(VectorEnv):
             raise RuntimeError(self._step_refusal)
         actions = self.core.checked_actions(actions, self.action_space.shape, "actions")
 
+        mode = self.autoreset_mode
+        if mode == AutoresetMode.DISABLED and self._ended.any():
+            raise RuntimeError(f"the episodes of robots {np.flatnonzero(self._ended).tolist()} ended and autoreset_mode "
+                               f"is DISABLED: reset them with reset(options={{'reset_mask': mask}}) before step()")
+
         n = self.num_envs
         rewards, terminated, truncated = np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
         info = _empty_step_info(n, len(self.servo.actuators))
-        restart = self._ended & (self.autoreset_mode == AutoresetMode.NEXT_STEP)
-        if restart.any():  # robots reset this step do not step
-            self._reset_envs(np.flatnonzero(restart), None)
+        restart = self._ended & (mode == AutoresetMode.NEXT_STEP)
+        if restart.any():  # robots reset this step do not step; their info is the reset's
+            ids = np.flatnonzero(restart)
+            self._reset_envs(ids, None)
             active = np.flatnonzero(~restart)
             if len(active):
                 self._step_active(active, actions, rewards, terminated, truncated, info)
             info.update({f"_{k}": ~restart for k in _STEP_KEYS})
+            self._put_reset_info(info, ids)
         else:
             self._step_active(slice(None), actions, rewards, terminated, truncated, info)
         obs = self._last_obs.copy()
         done = terminated | truncated
-        self._ended = done
-        if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
+        self._ended = done.copy()  # (resets clear their robots' entries)
+        if mode == AutoresetMode.SAME_STEP and done.any():
             ended = np.flatnonzero(done)
-            info["final_obs"] = np.full(n, None, dtype=object)
-            info["_final_obs"] = done.copy()
+            final_obs = np.full(n, None, dtype=object)
             for i in ended:
-                info["final_obs"][i] = obs[i].copy()
+                final_obs[i] = obs[i].copy()
+            # As SyncVectorEnv: the step's info moves to final_info, the reset's takes its place.
+            final_info = {key: info[key].copy() for key in _STEP_KEYS}
+            final_info.update({f"_{key}": done.copy() for key in _STEP_KEYS})
             self._reset_envs(ended, None)
             obs[ended] = self._last_obs[ended]
+            for key in _STEP_KEYS:
+                info[f"_{key}"] &= ~done
+            self._put_reset_info(info, ended)
+            info.update(final_obs=final_obs, _final_obs=done.copy(), final_info=final_info, _final_info=done.copy())
             self._ended[:] = False
         return obs, rewards, terminated, truncated, info
 
@@ -340,9 +369,8 @@ class RollbotVectorEnv(VectorEnv):
         return float(self.model.tendon_stiffness[0])
 
     def _reset_info(self, ids: np.ndarray) -> dict[str, Any]:
+        """The ``info`` of a reset of robots ``ids``, as ``reset`` returns it."""
         n = self.num_envs
-        mask = np.zeros(n, dtype=bool)
-        mask[ids] = True
         info = {
             "tracking_error": np.zeros(n),
             "actuator_force": np.zeros((n, self.core.n_actuators)),
@@ -351,11 +379,24 @@ class RollbotVectorEnv(VectorEnv):
             "is_success": np.zeros(n, dtype=bool),
             "physics_error": np.full(n, "", dtype=object),
         }
-        info["tracking_error"][ids] = self.core.tracking_error(self.qpos[ids], self._reference_rows(ids))
-        info["actuator_force"][ids] = self.batch.bind("actuator_force")[ids, self._actuators]
-        info["spring_energy"][ids] = self.core.spring_energy(self.qpos[ids], self._stiffness(ids))
-        info.update({f"_{k}": mask.copy() for k in list(info)})
+        info.update({f"_{k}": np.zeros(n, dtype=bool) for k in list(info)})
+        self._put_reset_info(info, ids)
         return info
+
+    def _put_reset_info(self, info: dict[str, Any], ids: np.ndarray) -> None:
+        """Write the reset ``info`` of the robots ``ids``, just reset, into ``info`` and mark it
+        present (a reset's keys are step keys too: RollbotEnv.reset's are a subset of its step's)."""
+        values = {
+            "tracking_error": self.core.tracking_error(self.qpos[ids], self._reference_rows(ids)),
+            "actuator_force": self.batch.bind("actuator_force")[ids, self._actuators],
+            "spring_energy": self.core.spring_energy(self.qpos[ids], self._stiffness(ids)),
+            "episode_energy": 0.0,
+            "is_success": False,
+            "physics_error": "",
+        }
+        for key, value in values.items():
+            info[key][ids] = value
+            info[f"_{key}"][ids] = True
 
 _STEP_KEYS = (*STEP_FIELDS, "actuator_force", "episode_energy", "is_success", "physics_error")
 
