@@ -297,7 +297,7 @@ class EpisodeStats:
     def callback(self, local: dict, _globals: dict) -> None:
         info, observation = local["info"], local["observations"][local["i"]]
         self.distance += float(np.linalg.norm(observation[self.velocity_block])) * VELOCITY_SCALE * self.dt
-        if info["physics_error"]:
+        if info.get("physics_error"):  # present only on a failed step
             self.physics_errors += 1
         else:
             self.errors.append(float(info["tracking_error"]))

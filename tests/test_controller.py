@@ -186,7 +186,7 @@ def test_straight_line_bar():
     errors = []
     while True:
         obs, _, terminated, truncated, info = env.step(controller.predict(obs)[0])
-        assert not terminated, info["physics_error"]
+        assert not terminated, info.get("physics_error")
         errors.append(info["tracking_error"])
         if truncated:
             break

@@ -38,10 +38,10 @@ N_ACTIONS = {"nominal": 4, "spring": 4, "vss": 8}
 N_OBS = {"nominal": 33, "spring": 33, "vss": 41}
 STEP_KEYS = {
     "tracking_error", "actuator_force", "work_net", "work_positive", "joule_loss", "energy", "energy_masses",
-    "energy_bases", "spring_energy", "episode_energy", "is_success", "physics_error", "reward_tracking",
+    "energy_bases", "spring_energy", "episode_energy", "is_success", "reward_tracking",
     "reward_distance", "reward_velocity", "reward_energy",
-}
-RESET_KEYS = {"tracking_error", "actuator_force", "spring_energy", "episode_energy", "is_success", "physics_error"}
+}  # and physics_error, only on a step whose simulation failed
+RESET_KEYS = {"tracking_error", "actuator_force", "spring_energy", "episode_energy", "is_success"}
 FLOAT_KEYS = {
     "tracking_error", "work_net", "work_positive", "joule_loss", "energy", "energy_masses", "energy_bases",
     "spring_energy", "episode_energy", "reward_tracking", "reward_distance", "reward_velocity", "reward_energy",
@@ -390,6 +390,7 @@ def test_observation_after_a_physics_error_is_a_fresh_array(env_id):
         mujoco.mj_forward(inner.model, inner.data)
         terminal, reward, terminated, truncated, info = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
         assert terminated and not truncated and info["physics_error"]
+        assert type(info["physics_error"]) is str and set(info) == STEP_KEYS | {"physics_error"}
         np.testing.assert_array_equal(terminal, kept)
         assert not np.shares_memory(terminal, obs), "the diverged step returned the previous step's array again"
         with pytest.raises(RuntimeError, match="reset"):
@@ -437,7 +438,7 @@ def _check_info_types(info: dict, n_act: int) -> None:
     for key in FLOAT_KEYS & info.keys():
         assert type(info[key]) is float, f"{key} is {type(info[key]).__name__}"
     assert type(info["is_success"]) is bool
-    assert type(info["physics_error"]) is str
+    assert type(info.get("physics_error", "")) is str
     force = info["actuator_force"]
     assert isinstance(force, np.ndarray) and force.shape == (n_act,) and force.dtype == np.float64
 
@@ -450,7 +451,7 @@ def test_info_keys_and_types(env_id, task):
         obs, info = env.reset(seed=0)
         assert set(info) == RESET_KEYS
         _check_info_types(info, n_act)
-        assert info["episode_energy"] == 0.0 and info["physics_error"] == ""
+        assert info["episode_energy"] == 0.0
         assert info["is_success"] is False  # success needs the travel done; no task's ends at reset
         total = 0.0
         for action in _actions(env_id, 25):
@@ -461,7 +462,7 @@ def test_info_keys_and_types(env_id, task):
             assert type(terminated) is bool and type(truncated) is bool
             assert reward == info["reward_tracking"] + info["reward_distance"] + info["reward_velocity"] \
                 + info["reward_energy"]
-            assert info["physics_error"] == "" and not terminated
+            assert not terminated
             total += info["energy"]
             assert info["episode_energy"] == pytest.approx(total, rel=1e-12, abs=1e-15)
 

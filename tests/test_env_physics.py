@@ -231,7 +231,7 @@ def test_a_diverging_simulation_ends_the_episode_with_a_physics_error():
         env.step(np.zeros(4))
     env.reset(seed=1)  # reset recovers
     _, _, terminated, _, info = env.step(np.zeros(4))
-    assert not terminated and info["physics_error"] == ""
+    assert not terminated and "physics_error" not in info
 
 
 def test_domain_randomisation_is_off_by_default_and_seeded_when_on():

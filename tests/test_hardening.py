@@ -161,7 +161,7 @@ def test_a_failed_first_reset_under_make_leaves_the_env_usable():
         env.reset(seed=0)
         for _ in range(3):
             *_, info = env.step(ZERO4)
-        assert info["physics_error"] == ""
+        assert "physics_error" not in info
 
 
 def test_the_first_batch_reset_must_reset_every_robot():

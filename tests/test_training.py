@@ -294,7 +294,7 @@ def test_episode_metrics_on_a_made_up_episode():
     episode.references = [np.zeros(2)] * 3
     episode.rewards = [1.0, 2.0]
     step = {"work_positive": 2.0, "joule_loss": 3.0, "work_net": -1.0, "energy": 5.0, "is_success": False,
-            "physics_error": "", "actuator_force": np.array([1.0, -7.0])}
+            "actuator_force": np.array([1.0, -7.0])}
     episode.infos = [{**step, "tracking_error": 0.3}, {**step, "tracking_error": 0.4, "is_success": True}]
     m = episode_metrics(episode)
     assert m["success"] == 1.0 and m["length"] == 2 and m["return"] == 3.0 and m["distance"] == 5.0
@@ -438,7 +438,7 @@ def test_every_shipped_agent_replays_from_its_sidecar_alone(agent):
     env, policy = load_agent(sidecar_path(agent))
     episode = run_episode(env, policy, seed=0)  # the benchmark's first seed, never a training seed
     metrics = episode_metrics(episode)
-    assert not episode.infos[-1]["physics_error"] and metrics["length"] == env.unwrapped.task.horizon_steps
+    assert "physics_error" not in episode.infos[-1] and metrics["length"] == env.unwrapped.task.horizon_steps
     assert np.isfinite(metrics["tracking_rms"]) and metrics["energy_per_m"] > 0
     if agent.stem in SOLVING:
         assert metrics["success"] == 1.0, metrics

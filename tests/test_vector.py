@@ -47,7 +47,7 @@ def test_vector_env_equals_n_single_envs_across_autoresets(robot, kwargs):
                 assert v_info[key][i] == pytest.approx(info[key], abs=1e-9), key
             np.testing.assert_allclose(v_info["actuator_force"][i], info["actuator_force"], atol=1e-9)
             assert v_info["is_success"][i] == info["is_success"]
-            assert v_info["physics_error"][i] == info["physics_error"]
+            assert ("physics_error" in v_info and v_info["_physics_error"][i]) == ("physics_error" in info)
         ended = v_term | v_trunc
         episodes_ended += int(ended.sum())
     assert episodes_ended >= n  # the run crossed episode boundaries
@@ -148,7 +148,7 @@ def test_a_diverging_robot_ends_alone():
     venv.qvel[1, venv.layout.mass_qvel] = 1e6
     obs, rewards, terminated, truncated, info = venv.step(np.zeros((3, 4)))
     assert terminated.tolist() == [False, True, False]
-    assert info["physics_error"][1] and not info["physics_error"][0]
+    assert info["_physics_error"].tolist() == [False, True, False] and info["physics_error"][1]
     assert np.isfinite(obs).all() and np.isfinite(rewards).all()
 
 
@@ -169,7 +169,7 @@ def test_a_robot_mujoco_stops_as_unstable_ends_as_the_single_env_does(tmp_path, 
     _, reward, term, _, single = env.step(np.zeros(4))
     assert terminated.tolist() == [False, True, False] and term
     assert "mjWARN_BADQVEL" in info["physics_error"][1] and "mjWARN_BADQVEL" in single["physics_error"]
-    assert info["physics_error"][0] == info["physics_error"][2] == ""
+    assert info["_physics_error"].tolist() == [False, True, False]
     assert rewards[1] == reward == 0.0 and info["energy"][1] == 0.0
     assert np.isfinite(obs).all()
 
@@ -224,7 +224,7 @@ def test_sb3_adapter_trains_and_follows_sb3_semantics():
     assert all(info["TimeLimit.truncated"] and info["terminal_observation"].shape == (33,) for info in infos)
     for info in infos:  # every step key, as Python scalars (arrays for per-actuator values)
         assert type(info["energy"]) is float and type(info["is_success"]) is bool
-        assert type(info["physics_error"]) is str and info["actuator_force"].shape == (4,)
+        assert "physics_error" not in info and info["actuator_force"].shape == (4,)
     for reset_info in env.reset_infos:  # the autoreset's info, aside, as DummyVecEnv keeps it
         assert reset_info["episode_energy"] == 0.0 and "energy" not in reset_info
 
@@ -302,8 +302,9 @@ def test_a_partial_reset_reports_the_robots_it_reset():
     for _ in range(5):
         venv.step(np.full((3, 4), 0.5))
     _, info = venv.reset(options={"reset_mask": np.array([False, True, False])})
-    for key in ("tracking_error", "actuator_force", "spring_energy", "episode_energy", "is_success", "physics_error"):
+    for key in ("tracking_error", "actuator_force", "spring_energy", "episode_energy", "is_success"):
         assert info[f"_{key}"].tolist() == [False, True, False], key
+    assert "physics_error" not in info  # a reset never fails that way
     assert info["actuator_force"][0].tolist() == [0.0] * 4 and np.abs(info["actuator_force"][1]).max() > 0
 
 

@@ -132,13 +132,16 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     | spring_energy       | energy stored in the springs at the end of the step                     |
     | episode_energy      | running total of ``energy`` this episode                                |
     | is_success          | bool: the task's success test (line: after the travel time, within 1 cm) |
-    | physics_error       | str: empty, or what went wrong in the simulation                        |
+    | physics_error       | str, only on the step whose simulation failed: what went wrong          |
     | reward_tracking     | kernel term of the reward (see Rewards)                                 |
     | reward_distance     | distance term of the reward (negative)                                  |
     | reward_velocity     | velocity-error term of the reward (negative)                            |
     | reward_energy       | energy term of the reward (negative)                                    |
 
-    ``reset`` returns the same keys except the per-step ones (work, energy, reward terms).
+    ``reset`` returns the same keys except the per-step ones (work, energy, reward terms) and
+    ``physics_error``. Every key but ``physics_error`` holds a number (or numbers): a string in every
+    ``info`` breaks consumers that turn infos into tensors (TorchRL's batched envs), and a vector
+    env's ``info["_physics_error"]`` marks the robots that failed.
 
     ## Arguments
     | Argument            | Default          | Meaning                                                   |
@@ -307,7 +310,6 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             "spring_energy": float(core.spring_energy(self._qpos, self._stiffness())[0]),
             "episode_energy": 0.0,
             "is_success": False,
-            "physics_error": "",
         }
         if self.render_mode == "human":
             self.render()
@@ -338,7 +340,9 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._episode_energy += info["energy"]
         reward = info["reward_tracking"] + info["reward_distance"] + info["reward_velocity"] + info["reward_energy"]
         info.update(actuator_force=self.substep_force[0, -1].copy(), episode_energy=self._episode_energy,
-                    is_success=success, physics_error=error)
+                    is_success=success)
+        if error:
+            info["physics_error"] = error
         terminated = bool(error)
         truncated = not terminated and self._step >= self._horizon
         if self.render_mode == "human":

@@ -8,7 +8,8 @@ match), but steps the physics of all robots in one call to ``mujoco.batch.Batch.
 MuJoCo's own threads, and computes servo commands, energy, observations and rewards with numpy over
 the batch. The per-physics-step actuator forces and speeds that the energy accounting integrates
 are recorded by the rollout itself. A robot whose simulation MuJoCo stops (its instability
-warnings rose, or it raised) ends its episode with ``info["physics_error"]``, as the single env's.
+warnings rose, or it raised) ends its episode with ``info["physics_error"]``, as the single env's
+(the key is there only in a step where a robot failed; ``info["_physics_error"]`` marks which).
 
 Every autoreset mode of Gymnasium's vector API, with ``SyncVectorEnv``'s observations, rewards, flags
 and ``info`` (keys, ``_key`` masks and the values they mark) in each (the tests check them step by step):
@@ -261,7 +262,7 @@ class RollbotVectorEnv(VectorEnv):
             active = np.flatnonzero(~restart)
             if len(active):
                 self._step_active(active, actions, rewards, terminated, truncated, info)
-            info.update({f"_{k}": ~restart for k in _STEP_KEYS})
+            info.update({f"_{k}": ~restart for k in _STEP_KEYS})  # (no physics_error yet: only steps fail)
             self._put_reset_info(info, ids)
         else:
             self._step_active(slice(None), actions, rewards, terminated, truncated, info)
@@ -274,12 +275,16 @@ class RollbotVectorEnv(VectorEnv):
             for i in ended:
                 final_obs[i] = obs[i].copy()
             # As SyncVectorEnv: the step's info moves to final_info, the reset's takes its place.
-            final_info = {key: info[key].copy() for key in _STEP_KEYS}
-            final_info.update({f"_{key}": done.copy() for key in _STEP_KEYS})
+            keys = [key for key in info if not key.startswith("_")]
+            final_info = {key: info[key].copy() for key in keys}
+            final_info.update({f"_{key}": info[f"_{key}"] & done for key in keys})
             self._reset_envs(ended, None)
             obs[ended] = self._last_obs[ended]
-            for key in _STEP_KEYS:
+            for key in keys:
                 info[f"_{key}"] &= ~done
+            # Every robot that failed has ended: its error lives on in final_info only.
+            info.pop("physics_error", None)
+            info.pop("_physics_error", None)
             self._put_reset_info(info, ended)
             info.update(final_obs=final_obs, _final_obs=done.copy(), final_info=final_info, _final_info=done.copy())
             self._ended[:] = False
@@ -309,8 +314,12 @@ class RollbotVectorEnv(VectorEnv):
         stopped = ran_short(self.time[ids] - start, self.frame_skip, timestep)
         failed = stopped | core.diverged(self.qpos[ids], self.qvel[ids])
         any_failed = failed.any()
-        for j in np.flatnonzero(failed):
-            info["physics_error"][robots[j]] = self._failure(robots[j], stopped[j])
+        if any_failed:  # the key only where a robot failed, as SyncVectorEnv gathers RollbotEnv's
+            errors = info.setdefault("physics_error", np.full(self.num_envs, None, dtype=object))
+            error_mask = info.setdefault("_physics_error", np.zeros(self.num_envs, dtype=bool))
+            for j in np.flatnonzero(failed):
+                errors[robots[j]] = self._failure(robots[j], stopped[j])
+                error_mask[robots[j]] = True
         good = robots[~failed] if any_failed else ids
         info["actuator_force"][ids] = force[:, -1]
         if any_failed:
@@ -377,7 +386,6 @@ class RollbotVectorEnv(VectorEnv):
             "spring_energy": np.zeros(n),
             "episode_energy": np.zeros(n),
             "is_success": np.zeros(n, dtype=bool),
-            "physics_error": np.full(n, "", dtype=object),
         }
         info.update({f"_{k}": np.zeros(n, dtype=bool) for k in list(info)})
         self._put_reset_info(info, ids)
@@ -392,13 +400,12 @@ class RollbotVectorEnv(VectorEnv):
             "spring_energy": self.core.spring_energy(self.qpos[ids], self._stiffness(ids)),
             "episode_energy": 0.0,
             "is_success": False,
-            "physics_error": "",
         }
         for key, value in values.items():
             info[key][ids] = value
             info[f"_{key}"][ids] = True
 
-_STEP_KEYS = (*STEP_FIELDS, "actuator_force", "episode_energy", "is_success", "physics_error")
+_STEP_KEYS = (*STEP_FIELDS, "actuator_force", "episode_energy", "is_success")  # and physics_error where one failed
 
 
 def ran_short(elapsed: np.ndarray, substeps: int, timestep: float) -> np.ndarray:
@@ -417,6 +424,5 @@ def _empty_step_info(n: int, nu: int) -> dict[str, np.ndarray]:
     info: dict[str, np.ndarray] = dict(zip(_STEP_KEYS, floats))
     info["actuator_force"] = np.zeros((n, nu))
     info["is_success"] = np.zeros(n, dtype=bool)
-    info["physics_error"] = np.full(n, "", dtype=object)
     info.update(zip([f"_{key}" for key in _STEP_KEYS], np.ones((len(_STEP_KEYS), n), dtype=bool)))
     return info
