@@ -112,10 +112,9 @@ def _episode_metrics(episode: Any) -> dict[str, float]:
     if data.get(_COUNT):
         metrics["tracking_error"] = data[_SUM] / data[_COUNT]
         metrics["tracking_error_final"] = data[_LAST]
-    if "is_success" in info:
+    if "is_success" in info:  # the env's info (physics_error is there only on a failed step)
         metrics["is_success"] = float(bool(info["is_success"]))
-    if "physics_error" in info:
-        metrics["physics_error"] = float(bool(info["physics_error"]))
+        metrics["physics_error"] = float(bool(info.get("physics_error")))
     return metrics
 
 

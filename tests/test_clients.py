@@ -1,9 +1,10 @@
-"""rollbot_gym as other RL libraries take it, out of the box: TorchRL, skrl and Tianshou.
+"""rollbot_gym as other RL libraries take it, out of the box: TorchRL, skrl, Tianshou and rl-zoo3,
+and the README's "Use with other RL libraries" snippets (RLlib's runs in ``tests/test_rllib.py``).
 
 The client matrix: ``bash scripts/test_clients.sh`` builds an environment with the versions it was
-run with and runs this file; each test skips, naming the library, where that library is absent (the
-main ``.venv`` has none of them). SB3, rl-zoo3 and CleanRL's way (``gym.make_vec``) are tested by
-the main suite, RLlib by ``scripts/test_rllib.sh``.
+run with (the ``clients`` extra) and runs this file; each test skips, naming the library, where that
+library is absent (the main ``.venv`` has none of the clients; its SB3 runs the SB3 and CleanRL
+snippets).
 
 Environments that work in subprocesses are made from ``rollbot_gym:`` IDs, which import the package
 in the worker: TorchRL sets multiprocessing's start method to ``spawn``.
@@ -11,14 +12,21 @@ in the worker: TorchRL sets multiprocessing's start method to ``spawn``.
 
 from __future__ import annotations
 
+import shutil
+import subprocess
+import sys
 from functools import partial
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import rollbot_gym
+from readme_snippets import run_python, snippet
 from rollbot_gym.envs.vector import RollbotVectorEnv
+
+ROOT = Path(__file__).resolve().parents[1]
 
 REGISTERED = [*rollbot_gym.ALL_ENV_IDS, rollbot_gym.RECOMMENDED_ID]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
@@ -27,6 +35,20 @@ BATCHED_MODES = ("SameStep", "Disabled")  # the modes TorchRL takes
 
 def _needs(name: str):
     return pytest.importorskip(name, reason=f"{name} is not installed (bash scripts/test_clients.sh installs it)")
+
+
+@pytest.fixture(autouse=True)
+def _one_torch_thread():
+    """Torch on one thread: on a few shared cores its thread pool makes small networks 20x slower."""
+    try:
+        import torch
+    except ImportError:
+        yield
+        return
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
 
 
 # -- TorchRL ---------------------------------------------------------------------------------------
@@ -181,3 +203,49 @@ def test_tianshou_collects_from_its_vector_envs(vector):
         assert len(collector.buffer) >= 300 and np.isfinite(collector.buffer.rew[: len(collector.buffer)]).all()
     finally:
         envs.close()
+
+
+# -- rl-zoo3 -------------------------------------------------------------------------------------------
+def test_rl_zoo3_trains_from_the_baselines_file(tmp_path):
+    """The README's command, run where its relative paths hold, logging into a folder of the test's."""
+    _needs("rl_zoo3")
+    (tmp_path / "baselines").mkdir()
+    shutil.copy(ROOT / "baselines" / "ppo.yml", tmp_path / "baselines" / "ppo.yml")
+    command = snippet("rl-zoo3").replace("\\\n", " ").split("\n", 1)[1].split()
+    assert command[:3] == ["python", "-m", "rl_zoo3.train"]
+    run = subprocess.run([sys.executable, *command[1:], "--log-folder", str(tmp_path / "logs"), "--seed", "0"],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
+    assert list((tmp_path / "logs" / "ppo").glob("*/*.zip")), "rl-zoo3 saved no model"
+
+
+# -- the README's snippets -------------------------------------------------------------------------------
+def test_readme_sb3_snippet():
+    _needs("stable_baselines3")
+    assert run_python("SB3")["model"].num_timesteps >= 1_024
+
+
+def test_readme_cleanrl_snippet():
+    namespace = run_python("CleanRL")
+    envs = namespace["envs"]
+    assert isinstance(envs.unwrapped, RollbotVectorEnv) and namespace["obs"].shape == (8, 33)
+    envs.close()
+
+
+def test_readme_torchrl_snippet():
+    _needs("torchrl")
+    namespace = run_python("TorchRL")
+    assert namespace["rollout"].batch_size == (16, 100)
+    namespace["env"].close()
+
+
+def test_readme_skrl_snippet():
+    _needs("skrl")
+    namespace = run_python("skrl")
+    assert namespace["observations"].shape == (16, 41) and namespace["rewards"].shape == (16, 1)
+
+
+def test_readme_tianshou_snippet():
+    _needs("tianshou")
+    namespace = run_python("Tianshou")
+    assert namespace["obs"].shape == (4, 41) and np.isfinite(namespace["rew"]).all()
