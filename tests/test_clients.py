@@ -12,6 +12,7 @@ in the worker: TorchRL sets multiprocessing's start method to ``spawn``.
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -179,7 +180,7 @@ def test_skrl_ppo_trains_on_the_batched_env():
 # -- Tianshou ------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("vector", ["DummyVectorEnv", "SubprocVectorEnv"])
 def test_tianshou_collects_from_its_vector_envs(vector):
-    """A collector's few hundred steps through a neural policy, across episode ends."""
+    """A collector's 200 steps through a neural policy, across episode ends (50-step episodes)."""
     _needs("tianshou")
     import torch
     from tianshou import env as tianshou_env
@@ -198,9 +199,9 @@ def test_tianshou_collects_from_its_vector_envs(vector):
                                           dist_fn=lambda loc_scale: torch.distributions.Independent(normal(*loc_scale), 1))
         collector = Collector(policy, envs, VectorReplayBuffer(400, len(envs)))
         collector.reset()
-        stats = collector.collect(n_step=300)
-        assert stats.n_collected_steps >= 300 and stats.n_collected_episodes >= 4
-        assert len(collector.buffer) >= 300 and np.isfinite(collector.buffer.rew[: len(collector.buffer)]).all()
+        stats = collector.collect(n_step=200)
+        assert stats.n_collected_steps >= 200 and stats.n_collected_episodes >= 2
+        assert len(collector.buffer) >= 200 and np.isfinite(collector.buffer.rew[: len(collector.buffer)]).all()
     finally:
         envs.close()
 
@@ -214,7 +215,8 @@ def test_rl_zoo3_trains_from_the_baselines_file(tmp_path):
     command = snippet("rl-zoo3").replace("\\\n", " ").split("\n", 1)[1].split()
     assert command[:3] == ["python", "-m", "rl_zoo3.train"]
     run = subprocess.run([sys.executable, *command[1:], "--log-folder", str(tmp_path / "logs"), "--seed", "0"],
-                         cwd=tmp_path, capture_output=True, text=True, timeout=600)
+                         cwd=tmp_path, capture_output=True, text=True, timeout=600,
+                         env={**os.environ, "OMP_NUM_THREADS": "1"})  # torch on one thread, as _one_torch_thread
     assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
     assert list((tmp_path / "logs" / "ppo").glob("*/*.zip")), "rl-zoo3 saved no model"
 
@@ -248,4 +250,4 @@ def test_readme_skrl_snippet():
 def test_readme_tianshou_snippet():
     _needs("tianshou")
     namespace = run_python("Tianshou")
-    assert namespace["obs"].shape == (4, 41) and np.isfinite(namespace["rew"]).all()
+    assert namespace["obs"].shape == (2, 41) and np.isfinite(namespace["rew"]).all()

@@ -191,3 +191,17 @@ def test_train_script_runs_resumes_and_saves(trained, tmp_path):
         assert (out_dir / f"iter_{row['iteration']:06d}" / "learner_group").is_dir()
     assert list((out_dir / "tensorboard").glob("events.out.tfevents.*"))
     RllibPolicy.from_checkpoint(out_dir / "iter_000003")  # loadable
+
+
+def test_readme_rllib_snippet():
+    """The README's "Use with other RL libraries" RLlib snippet trains one iteration with the metrics."""
+    from readme_snippets import run_python
+
+    torch.set_num_threads(1)
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
+    try:
+        result = run_python("RLlib")["result"]
+    finally:
+        ray.shutdown()
+    assert result["env_runners"]["num_env_steps_sampled"] >= 400
+    assert np.isfinite(result["learners"]["default_policy"]["total_loss"])  # the batch went through an update
