@@ -109,7 +109,8 @@ def test_torchrl_wraps_the_batched_env(env_id, mode):
     ends = rollout["next", "observation"][..., remaining].numpy()
     starts = rollout["observation"][..., remaining].numpy()
     np.testing.assert_array_equal(starts[:, [0, 4, 8]], 1.0)  # each episode starts afresh
-    assert (ends[done] < 1.0).all()  # the last observation of the episode, not the next one's first
+    # The last observation of the episode: neither the next one's first nor a fill of zeros.
+    assert ((ends[done] > 0.5) & (ends[done] < 1.0)).all()
     np.testing.assert_array_equal(starts[:, 1:][~done[:, :-1]], ends[:, :-1][~done[:, :-1]])
 
 

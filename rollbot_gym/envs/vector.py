@@ -287,7 +287,6 @@ class RollbotVectorEnv(VectorEnv):
             info.pop("_physics_error", None)
             self._put_reset_info(info, ended)
             info.update(final_obs=final_obs, _final_obs=done.copy(), final_info=final_info, _final_info=done.copy())
-            self._ended[:] = False
         return obs, rewards, terminated, truncated, info
 
     def _step_active(self, ids, actions, rewards, terminated, truncated, info) -> None:
