@@ -133,7 +133,7 @@ def test_skrl_wraps_the_single_and_the_vector_env():
     assert obs.shape == (4, 33) and reward.shape == (4, 1)
 
 
-def test_skrl_ppo_trains_on_the_batched_env():
+def test_skrl_ppo_trains_on_the_batched_env(tmp_path):
     """A few hundred steps of skrl's PPO (4 robots x 100 steps, 3 updates): the policy changes."""
     _needs("skrl")
     import torch
@@ -171,7 +171,8 @@ def test_skrl_ppo_trains_on_the_batched_env():
     before = [p.detach().clone() for p in models["policy"].parameters()]
     agent = PPO(models=models, memory=RandomMemory(memory_size=32, num_envs=env.num_envs),
                 observation_space=env.observation_space, action_space=env.action_space,
-                cfg={"rollouts": 32, "learning_epochs": 2, "mini_batches": 2})
+                cfg={"rollouts": 32, "learning_epochs": 2, "mini_batches": 2,
+                     "experiment": {"directory": str(tmp_path)}})  # its logs and checkpoints, not into ./runs
     trainer_cfg = {"timesteps": 100, "headless": True, "disable_progressbar": True, "close_environment_at_exit": False}
     SequentialTrainer(env=env, agents=agent, cfg=trainer_cfg).train()
     env.close()
