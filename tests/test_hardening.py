@@ -161,7 +161,7 @@ def test_a_failed_first_reset_under_make_leaves_the_env_usable():
         env.reset(seed=0)
         for _ in range(3):
             *_, info = env.step(ZERO4)
-        assert info["physics_error"] == ""
+        assert "physics_error" not in info
 
 
 def test_the_first_batch_reset_must_reset_every_robot():
@@ -261,6 +261,19 @@ def test_vector_arguments_are_refused_by_name():
                           ({"autoreset_mode": "whenever"}, "autoreset_mode"), ({"randomize": "yes"}, "randomize")):
         with pytest.raises((TypeError, ValueError), match=match):
             RollbotVectorEnv(2, **kwargs)
+
+
+def test_an_unknown_argument_is_refused_in_pythons_words():
+    """Python's own phrase (TorchRL drops ``frameskip`` on reading it), then the valid names."""
+    for make, owner in ((RollbotEnv, "RollbotEnv"), (lambda **kw: RollbotVectorEnv(2, **kw), "RollbotVectorEnv")):
+        with pytest.raises(TypeError) as refused:
+            make(frameskip=4, spring_stiffness=10.0, colour="red")
+        message = str(refused.value)
+        assert message.startswith(f"{owner}.__init__() got an unexpected keyword argument 'frameskip'; ")
+        assert "'frame_skip'" in message and "'spring_stiffness'" in message  # an argument, a physical parameter
+        assert ("'nthread'" in message) == (owner == "RollbotVectorEnv")
+    with pytest.raises(TypeError, match=r"RollbotEnv.__init__\(\) got an unexpected keyword argument 'frameskip'"):
+        gym.make("rollbot_gym/RollbotNominal-v1", frameskip=4)
 
 
 def test_human_render_without_a_display_raises_instead_of_aborting():

@@ -8,12 +8,23 @@ match), but steps the physics of all robots in one call to ``mujoco.batch.Batch.
 MuJoCo's own threads, and computes servo commands, energy, observations and rewards with numpy over
 the batch. The per-physics-step actuator forces and speeds that the energy accounting integrates
 are recorded by the rollout itself. A robot whose simulation MuJoCo stops (its instability
-warnings rose, or it raised) ends its episode with ``info["physics_error"]``, as the single env's.
+warnings rose, or it raised) ends its episode with ``info["physics_error"]``, as the single env's
+(the key is there only in a step where a robot failed; ``info["_physics_error"]`` marks which).
 
-Autoreset follows Gymnasium's default, ``AutoresetMode.NEXT_STEP``: the step after an episode
-ends resets that robot and returns its first observation (reward 0, not done). ``SAME_STEP``
-(used by :class:`rollbot_gym.envs.sb3.RollbotSb3VecEnv`) resets in the same step and returns the
-last observation in ``info["final_obs"]``. Rendering is not supported here; use the single env.
+Every autoreset mode of Gymnasium's vector API, with ``SyncVectorEnv``'s observations, rewards, flags
+and ``info`` (keys, ``_key`` masks and the values they mark) in each (the tests check them step by step):
+
+- ``NEXT_STEP`` (the default): the step after an episode ends resets that robot and returns its
+  first observation, reward 0, not done, and its reset's ``info`` keys;
+- ``SAME_STEP`` (used by :class:`rollbot_gym.envs.sb3.RollbotSb3VecEnv`): the robot is reset in
+  the step that ends its episode; the step returns the new episode's observation and reset
+  ``info``, the last observation in ``info["final_obs"]`` and the step's ``info`` in
+  ``info["final_info"]``;
+- ``DISABLED``: nothing resets by itself; ``reset(options={"reset_mask": mask})`` resets the robots
+  of ``mask`` and leaves the others as they are, and ``step`` refuses to run while a robot whose
+  episode ended has not been reset.
+
+Rendering is not supported here; use the single env.
 """
 
 from __future__ import annotations
@@ -36,20 +47,28 @@ from rollbot_gym.observation import reference_rows
 from rollbot_gym.rewards import REWARD_TERMS
 
 _ALL_WARNINGS = tuple(w for w in mujoco.mjtWarning.__members__.values() if w != mujoco.mjtWarning.mjNWARNING)
+# The constructor's arguments beside RollbotEnv's (named in the refusal of an unknown one).
+_OWN_ARGUMENTS = ("num_envs", "nthread", "autoreset_mode", "max_episode_steps")
 
 
 class RollbotVectorEnv(VectorEnv):
     """``num_envs`` robots stepped in one MuJoCo batch; arguments as :class:`RollbotEnv`.
 
     Extra arguments: ``nthread`` (MuJoCo threads, 0: all CPUs), ``autoreset_mode``
-    (``AutoresetMode.NEXT_STEP`` or ``SAME_STEP``), ``max_episode_steps`` (``None``, the registered
-    IDs' default: each episode ends with its task, as the single env's; a number cuts episodes
-    there too, as ``gym.make(..., max_episode_steps=N)`` does to a single env).
+    (``AutoresetMode.NEXT_STEP``, the default, ``SAME_STEP`` or ``DISABLED``, or their values;
+    see the module docstring; ``metadata["autoreset_mode"]`` says which), ``max_episode_steps``
+    (``None``, the registered IDs' default: each episode ends with its task, as the single env's;
+    a number cuts episodes there too, as ``gym.make(..., max_episode_steps=N)`` does to a single
+    env). ``gym.make_vec(id, num_envs, autoreset_mode=...)`` passes them on (Gymnasium refuses
+    ``vector_kwargs`` for a custom vector env). An unknown argument raises ``TypeError`` in
+    Python's words, as :class:`RollbotEnv` does.
 
     Reset options: the task's (:meth:`RollbotEnv.reset`), for every robot reset, and
 
     - ``reset_mask``: bool array ``(num_envs,)``, the robots to reset (all if absent; the first
-      reset must reset all, since the others have no state to go on from);
+      reset must reset all, since the others have no state to go on from). The others keep their
+      state, and their entries of the returned observation are their last ones; the ``info`` masks
+      mark only the robots reset. In every mode; in ``DISABLED`` it is how ended episodes restart;
     - ``robot_options``: a sequence of ``num_envs`` dicts (or None), each robot's own task
       options, over the shared ones.
 
@@ -79,9 +98,7 @@ class RollbotVectorEnv(VectorEnv):
         except ValueError:
             modes = [mode.value for mode in AutoresetMode]
             raise ValueError(f"unknown autoreset_mode {autoreset_mode!r}; expected one of {modes}") from None
-        if autoreset_mode == AutoresetMode.DISABLED:
-            raise ValueError("autoreset_mode DISABLED is not supported; use NEXT_STEP or SAME_STEP")
-        self.core = core = RobotCore(EnvConfig.from_kwargs(**env_kwargs))
+        self.core = core = RobotCore(EnvConfig.from_kwargs("RollbotVectorEnv", _OWN_ARGUMENTS, **env_kwargs))
         self.num_envs = int(num_envs)
         self.metadata = {**self.metadata, "autoreset_mode": autoreset_mode}
         self.autoreset_mode = autoreset_mode
@@ -230,30 +247,46 @@ class RollbotVectorEnv(VectorEnv):
             raise RuntimeError(self._step_refusal)
         actions = self.core.checked_actions(actions, self.action_space.shape, "actions")
 
+        mode = self.autoreset_mode
+        if mode == AutoresetMode.DISABLED and self._ended.any():
+            raise RuntimeError(f"the episodes of robots {np.flatnonzero(self._ended).tolist()} ended and autoreset_mode "
+                               f"is DISABLED: reset them with reset(options={{'reset_mask': mask}}) before step()")
+
         n = self.num_envs
         rewards, terminated, truncated = np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
         info = _empty_step_info(n, len(self.servo.actuators))
-        restart = self._ended & (self.autoreset_mode == AutoresetMode.NEXT_STEP)
-        if restart.any():  # robots reset this step do not step
-            self._reset_envs(np.flatnonzero(restart), None)
+        restart = self._ended & (mode == AutoresetMode.NEXT_STEP)
+        if restart.any():  # robots reset this step do not step; their info is the reset's
+            ids = np.flatnonzero(restart)
+            self._reset_envs(ids, None)
             active = np.flatnonzero(~restart)
             if len(active):
                 self._step_active(active, actions, rewards, terminated, truncated, info)
-            info.update({f"_{k}": ~restart for k in _STEP_KEYS})
+            info.update({f"_{k}": ~restart for k in _STEP_KEYS})  # (no physics_error yet: only steps fail)
+            self._put_reset_info(info, ids)
         else:
             self._step_active(slice(None), actions, rewards, terminated, truncated, info)
         obs = self._last_obs.copy()
         done = terminated | truncated
-        self._ended = done
-        if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
+        self._ended = done.copy()  # (resets clear their robots' entries)
+        if mode == AutoresetMode.SAME_STEP and done.any():
             ended = np.flatnonzero(done)
-            info["final_obs"] = np.full(n, None, dtype=object)
-            info["_final_obs"] = done.copy()
+            final_obs = np.full(n, None, dtype=object)
             for i in ended:
-                info["final_obs"][i] = obs[i].copy()
+                final_obs[i] = obs[i].copy()
+            # As SyncVectorEnv: the step's info moves to final_info, the reset's takes its place.
+            keys = [key for key in info if not key.startswith("_")]
+            final_info = {key: info[key].copy() for key in keys}
+            final_info.update({f"_{key}": info[f"_{key}"] & done for key in keys})
             self._reset_envs(ended, None)
             obs[ended] = self._last_obs[ended]
-            self._ended[:] = False
+            for key in keys:
+                info[f"_{key}"] &= ~done
+            # Every robot that failed has ended: its error lives on in final_info only.
+            info.pop("physics_error", None)
+            info.pop("_physics_error", None)
+            self._put_reset_info(info, ended)
+            info.update(final_obs=final_obs, _final_obs=done.copy(), final_info=final_info, _final_info=done.copy())
         return obs, rewards, terminated, truncated, info
 
     def _step_active(self, ids, actions, rewards, terminated, truncated, info) -> None:
@@ -280,8 +313,12 @@ class RollbotVectorEnv(VectorEnv):
         stopped = ran_short(self.time[ids] - start, self.frame_skip, timestep)
         failed = stopped | core.diverged(self.qpos[ids], self.qvel[ids])
         any_failed = failed.any()
-        for j in np.flatnonzero(failed):
-            info["physics_error"][robots[j]] = self._failure(robots[j], stopped[j])
+        if any_failed:  # the key only where a robot failed, as SyncVectorEnv gathers RollbotEnv's
+            errors = info.setdefault("physics_error", np.full(self.num_envs, None, dtype=object))
+            error_mask = info.setdefault("_physics_error", np.zeros(self.num_envs, dtype=bool))
+            for j in np.flatnonzero(failed):
+                errors[robots[j]] = self._failure(robots[j], stopped[j])
+                error_mask[robots[j]] = True
         good = robots[~failed] if any_failed else ids
         info["actuator_force"][ids] = force[:, -1]
         if any_failed:
@@ -340,24 +377,34 @@ class RollbotVectorEnv(VectorEnv):
         return float(self.model.tendon_stiffness[0])
 
     def _reset_info(self, ids: np.ndarray) -> dict[str, Any]:
+        """The ``info`` of a reset of robots ``ids``, as ``reset`` returns it."""
         n = self.num_envs
-        mask = np.zeros(n, dtype=bool)
-        mask[ids] = True
         info = {
             "tracking_error": np.zeros(n),
             "actuator_force": np.zeros((n, self.core.n_actuators)),
             "spring_energy": np.zeros(n),
             "episode_energy": np.zeros(n),
             "is_success": np.zeros(n, dtype=bool),
-            "physics_error": np.full(n, "", dtype=object),
         }
-        info["tracking_error"][ids] = self.core.tracking_error(self.qpos[ids], self._reference_rows(ids))
-        info["actuator_force"][ids] = self.batch.bind("actuator_force")[ids, self._actuators]
-        info["spring_energy"][ids] = self.core.spring_energy(self.qpos[ids], self._stiffness(ids))
-        info.update({f"_{k}": mask.copy() for k in list(info)})
+        info.update({f"_{k}": np.zeros(n, dtype=bool) for k in list(info)})
+        self._put_reset_info(info, ids)
         return info
 
-_STEP_KEYS = (*STEP_FIELDS, "actuator_force", "episode_energy", "is_success", "physics_error")
+    def _put_reset_info(self, info: dict[str, Any], ids: np.ndarray) -> None:
+        """Write the reset ``info`` of the robots ``ids``, just reset, into ``info`` and mark it
+        present (a reset's keys are step keys too: RollbotEnv.reset's are a subset of its step's)."""
+        values = {
+            "tracking_error": self.core.tracking_error(self.qpos[ids], self._reference_rows(ids)),
+            "actuator_force": self.batch.bind("actuator_force")[ids, self._actuators],
+            "spring_energy": self.core.spring_energy(self.qpos[ids], self._stiffness(ids)),
+            "episode_energy": 0.0,
+            "is_success": False,
+        }
+        for key, value in values.items():
+            info[key][ids] = value
+            info[f"_{key}"][ids] = True
+
+_STEP_KEYS = (*STEP_FIELDS, "actuator_force", "episode_energy", "is_success")  # and physics_error where one failed
 
 
 def ran_short(elapsed: np.ndarray, substeps: int, timestep: float) -> np.ndarray:
@@ -376,6 +423,5 @@ def _empty_step_info(n: int, nu: int) -> dict[str, np.ndarray]:
     info: dict[str, np.ndarray] = dict(zip(_STEP_KEYS, floats))
     info["actuator_force"] = np.zeros((n, nu))
     info["is_success"] = np.zeros(n, dtype=bool)
-    info["physics_error"] = np.full(n, "", dtype=object)
     info.update(zip([f"_{key}" for key in _STEP_KEYS], np.ones((len(_STEP_KEYS), n), dtype=bool)))
     return info
