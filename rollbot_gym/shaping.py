@@ -96,6 +96,15 @@ class HoldingPotential:
         return self.scale * self.holding_power(np.asarray(observation, dtype=np.float64))
 
 
+def next_observations(observation: np.ndarray, done: np.ndarray, infos: list[dict]) -> np.ndarray:
+    """Each robot's state after its step: the observation, or where the episode ended (and SB3 has
+    already reset it) its last one, ``info["terminal_observation"]``."""
+    following = observation.copy()
+    for i in np.flatnonzero(done):
+        following[i] = infos[i]["terminal_observation"]
+    return following
+
+
 class VecHoldingShaping(VecEnvWrapper):
     """Adds ``gamma Phi(s') - Phi(s)`` (:class:`HoldingPotential`) to every robot's reward.
 
@@ -120,10 +129,7 @@ class VecHoldingShaping(VecEnvWrapper):
 
     def step_wait(self):
         observation, reward, done, infos = self.venv.step_wait()
-        following = observation.copy()
-        for i in np.flatnonzero(done):
-            following[i] = infos[i]["terminal_observation"]
-        after = self.potential(following)
+        after = self.potential(next_observations(observation, done, infos))
         terminated = done & ~np.array([info.get("TimeLimit.truncated", False) for info in infos])
         after[terminated] = 0.0
         shaping = self.gamma * after - self._last
@@ -175,10 +181,7 @@ class VecHoldingCost(VecEnvWrapper):
 
     def step_wait(self):
         observation, reward, done, infos = self.venv.step_wait()
-        following = observation.copy()
-        for i in np.flatnonzero(done):
-            following[i] = infos[i]["terminal_observation"]
-        cost = self.potential(following)
+        cost = self.potential(next_observations(observation, done, infos))
         for info, value in zip(infos, cost):
             info["reward_holding"] = float(value)
         return observation, (reward + cost).astype(reward.dtype), done, infos

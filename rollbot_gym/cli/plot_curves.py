@@ -74,9 +74,14 @@ def plot(curves: list[Path], labels: list[str], out: Path, title: str = "",
                 handles[name] = handle
                 names.append(name)
     fig.legend([handles[n] for n in names], names, loc="lower center", ncol=min(len(names), 5), fontsize=8)
+    return save_figure(fig, out, title, legend_height=0.1)
+
+
+def save_figure(fig, out: Path, title: str, legend_height: float) -> Path:
+    """Title, lay out above a figure legend ``legend_height`` (of the height) tall, write ``out``, close."""
     if title:
         fig.suptitle(title)
-    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    fig.tight_layout(rect=(0, legend_height, 1, 1))
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=100)
     plt.close(fig)

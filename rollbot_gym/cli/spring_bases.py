@@ -23,6 +23,7 @@ import numpy as np
 
 import rollbot_gym  # noqa: F401  (registers the ids)
 from rollbot_gym.analytic import spoke_loads
+from rollbot_gym.cli.plot_curves import save_figure
 from rollbot_gym.observation import ANGULAR_VELOCITY_SCALE
 from rollbot_gym.policies import load_policy, parse_env_kwargs, policy_label
 
@@ -73,13 +74,7 @@ def plot(records: dict[str, dict[str, np.ndarray]], out: Path, title: str) -> Pa
     axes[0].set_ylabel("position on the spoke (mm)")
     handles, names = axes[0].get_legend_handles_labels()
     fig.legend(handles, names, loc="lower center", ncol=min(len(names), 4), fontsize=8)
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout(rect=(0, 0.12, 1, 1))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out, title, legend_height=0.12)
 
 
 def parser() -> argparse.ArgumentParser:
