@@ -181,3 +181,10 @@ class EpisodeMetrics(gym.Wrapper):
 def evaluate(env: gym.Env, policy: Policy, seeds: Iterable[int], deterministic: bool = True) -> list[Episode]:
     """One episode per seed, in order, each from ``reset(seed=seed)``."""
     return [run_episode(env, policy, seed, deterministic) for seed in seeds]
+
+
+def evaluation_episodes(env: gym.Env, policy: Policy, first_seed: int, count: int) -> list[Episode]:
+    """The ``count`` episodes a training run's evaluation plays (``rollbot_gym.callbacks.MetricsEvalCallback``):
+    the first from ``reset(seed=first_seed)``, the others from unseeded resets that go on drawing
+    from that seed."""
+    return [run_episode(env, policy, first_seed if i == 0 else None) for i in range(count)]

@@ -130,12 +130,15 @@ class VecHoldingShaping(VecEnvWrapper):
     def step_wait(self):
         observation, reward, done, infos = self.venv.step_wait()
         after = self.potential(next_observations(observation, done, infos))
+        following = after.copy()  # Phi of the next step's start: a new episode's first observation where one ended
+        if done.any():
+            following[done] = self.potential(observation[done])
         terminated = done & ~np.array([info.get("TimeLimit.truncated", False) for info in infos])
         after[terminated] = 0.0
         shaping = self.gamma * after - self._last
         for info, value in zip(infos, shaping):
             info["reward_shaping"] = float(value)
-        self._last = self.potential(observation)  # the first observation of a new episode where one ended
+        self._last = following
         return observation, (reward + shaping).astype(reward.dtype), done, infos
 
 

@@ -31,7 +31,7 @@ import numpy as np
 import yaml
 
 from rollbot_gym.callbacks import read_curve
-from rollbot_gym.metrics import EpisodeMetrics
+from rollbot_gym.metrics import episode_metrics, evaluation_episodes
 from rollbot_gym.policies import agent_env, apply_wrappers, read_sidecar, sidecar_wrappers
 from rollbot_gym.readme import write_section
 
@@ -76,18 +76,20 @@ def zero_action_energy(spec: dict, episodes: int, root: Path = ROOT) -> float:
     sidecar = read_sidecar(root / spec["sidecar"])
     overrides = spec.get("wrapper_kwargs") or {}
     entries = [(cls, {**kwargs, **overrides}) for cls, kwargs in sidecar_wrappers(sidecar["wrapper"])]
-    env = EpisodeMetrics(apply_wrappers(agent_env(sidecar), entries))
-    zero = np.zeros(env.action_space.shape, dtype=env.action_space.dtype)
-    energy = []
-    for episode in range(episodes):
-        env.reset(seed=int(spec["eval_seed"]) if episode == 0 else None)
-        done = False
-        while not done:
-            _, _, terminated, truncated, info = env.step(zero)
-            done = terminated or truncated
-        energy.append(info["episode_metrics"]["energy_per_m"])
+    env = apply_wrappers(agent_env(sidecar), entries)
+    played = evaluation_episodes(env, ZeroAction(env.action_space), int(spec["eval_seed"]), episodes)
     env.close()
-    return float(np.mean(energy))
+    return float(np.mean([episode_metrics(episode)["energy_per_m"] for episode in played]))
+
+
+class ZeroAction:
+    """The policy that always answers the zero action (through a residual wrapper: the controller alone)."""
+
+    def __init__(self, space):
+        self.action = np.zeros(space.shape, dtype=space.dtype)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return self.action, state
 
 
 def render(table: dict, root: Path = ROOT) -> str:

@@ -30,7 +30,7 @@ import numpy as np
 
 import rollbot_gym  # noqa: F401  (registers the ids)
 from rollbot_gym.callbacks import read_curve
-from rollbot_gym.metrics import episode_metrics, run_episode
+from rollbot_gym.metrics import episode_metrics, evaluation_episodes
 from rollbot_gym.policies import load_policy, parse_env_kwargs
 
 matplotlib.use("Agg")  # files only: no display needed
@@ -91,11 +91,9 @@ def save_figure(fig, out: Path, title: str, legend_height: float) -> Path:
 def evaluation_energy(spec: str, env_id: str, env_kwargs: dict, eval_seed: int, episodes: int) -> float:
     """Mean energy per metre (J/m) of policy ``spec`` on a run's evaluation episodes (module docstring)."""
     env = gym.make(env_id, **env_kwargs)
-    policy = load_policy(spec, env)
-    energy = [episode_metrics(run_episode(env, policy, eval_seed if i == 0 else None))["energy_per_m"]
-              for i in range(episodes)]
+    played = evaluation_episodes(env, load_policy(spec, env), eval_seed, episodes)
     env.close()
-    return float(np.mean(energy))
+    return float(np.mean([episode_metrics(episode)["energy_per_m"] for episode in played]))
 
 
 def parser() -> argparse.ArgumentParser:
