@@ -1,10 +1,20 @@
 #!/usr/bin/env bash
-# Create .venv (if missing) and install rollbot_gym with its test and training extras into it.
-# Sourced by run.sh and test.sh; usable alone: bash scripts/install.sh
+# Create a venv (if missing) and install rollbot_gym with extras into it, torch pinned.
+# Sourced by run.sh and test.sh (.venv, the test and training extras); test_rllib.sh and
+# test_clients.sh name their own. Usable alone: bash scripts/install.sh
+#   VENV=.venv-rllib EXTRAS=rllib,dev bash scripts/install.sh
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 PYTHON=${PYTHON:-python3}
-[ -x .venv/bin/python ] || "$PYTHON" -m venv .venv
+VENV=${VENV:-.venv}
+EXTRAS=${EXTRAS:-dev,train}
+if [ ! -x "$VENV/bin/python" ]; then
+  "$PYTHON" -m venv "$VENV"
+  # keep git from listing the environment when it lies inside the repo
+  echo '*' > "$VENV/.gitignore"
+fi
+PIP=("$VENV/bin/python" -m pip install -q --disable-pip-version-check)
 # torch first, pinned: the CPU wheel of this machine; an unpinned torch pulls a multi-GB CUDA build.
-.venv/bin/python -m pip install -q --disable-pip-version-check torch==2.13.0
-.venv/bin/python -m pip install -q --disable-pip-version-check -e ".[dev,train]"
+# The pin goes with the extras too, so that none of them moves it.
+"${PIP[@]}" torch==2.13.0
+"${PIP[@]}" -e ".[$EXTRAS]" torch==2.13.0

@@ -10,16 +10,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 PYTHON=${PYTHON:-python3}
 VENV=${VENV:-.venv-clients}
-if [ ! -x "$VENV/bin/python" ]; then
-  "$PYTHON" -m venv "$VENV"
-  # keep git from listing the environment when it lies inside the repo
-  echo '*' > "$VENV/.gitignore"
-fi
-PIP=("$VENV/bin/python" -m pip install -q --disable-pip-version-check)
-# torch first, pinned: the CPU wheel of this machine; an unpinned torch pulls a multi-GB CUDA build.
-"${PIP[@]}" torch==2.13.0
-# The clients at the versions the matrix was run with: the clients extra pins them (pyproject.toml).
-"${PIP[@]}" -e ".[clients,dev]" torch==2.13.0
+# The extras at the versions this job was run with, torch pinned (pyproject.toml).
+VENV="$VENV" PYTHON="$PYTHON" EXTRAS=clients,dev bash scripts/install.sh
 "$VENV/bin/python" - <<'PY'
 import gymnasium, mujoco, rl_zoo3, skrl, tianshou, torch, torchrl
 print(f"clients env: torchrl {torchrl.__version__}, skrl {skrl.__version__}, tianshou {tianshou.__version__}, "

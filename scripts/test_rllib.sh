@@ -10,15 +10,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 PYTHON=${PYTHON:-python3}
 VENV=${VENV:-.venv-rllib}
-if [ ! -x "$VENV/bin/python" ]; then
-  "$PYTHON" -m venv "$VENV"
-  # keep git from listing the environment when it lies inside the repo
-  echo '*' > "$VENV/.gitignore"
-fi
-PIP=("$VENV/bin/python" -m pip install -q --disable-pip-version-check)
-# torch first, pinned: the CPU wheel of this machine; an unpinned torch pulls a multi-GB CUDA build.
-"${PIP[@]}" torch==2.13.0
-"${PIP[@]}" -e ".[rllib,dev]"
+# The extras at the versions this job was run with, torch pinned (pyproject.toml).
+VENV="$VENV" PYTHON="$PYTHON" EXTRAS=rllib,dev bash scripts/install.sh
 "$VENV/bin/python" - <<'EOF'
 import gymnasium, mujoco, ray, torch
 print(f"rllib env: ray {ray.__version__}, gymnasium {gymnasium.__version__}, mujoco {mujoco.__version__}, torch {torch.__version__}")
