@@ -10,6 +10,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -188,3 +189,27 @@ def test_no_env_module_imports_the_commands():
         names = [node.module or "" for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)]
         names += [alias.name for node in ast.walk(tree) if isinstance(node, ast.Import) for alias in node.names]
         assert not [n for n in names if n == "rollbot_gym.cli" or n.startswith("rollbot_gym.cli.")], path
+
+
+def test_spring_bases_records_where_the_bases_are_against_where_the_springs_carry_the_load():
+    """The support schedule keeps its bases on q - l_s + G/k within millimetres, bases at home
+    do not; its energy goes to the screws, the home schedule's to the mass motors; a robot
+    without moving bases is refused."""
+    import gymnasium as gym
+
+    from rollbot_gym.cli.spring_bases import base_record
+    from rollbot_gym.policies import load_policy
+
+    miss, energy = {}, {}
+    for spec in ("controller:improved,support", "controller"):
+        env = gym.make("rollbot_gym/RollbotVSSLocking-v1", timestep=0.005, frame_skip=4)
+        record = base_record(env, load_policy(spec, env), seed=0)
+        assert record["bases"].shape == record["targets"].shape == (len(record["time"]), 4)
+        miss[spec] = np.sqrt(np.mean((record["bases"] - record["targets"]) ** 2))
+        energy[spec] = (record["energy_masses"], record["energy_bases"])
+        env.close()
+    assert miss["controller:improved,support"] < 0.003 < 0.01 < miss["controller"]
+    assert energy["controller:improved,support"][0] < 0.1 * energy["controller"][0]
+    assert energy["controller:improved,support"][1] > energy["controller"][1]
+    with gym.make("rollbot_gym/RollbotNominal-v1") as env, pytest.raises(ValueError, match="no moving spring bases"):
+        base_record(env, load_policy("controller", env), seed=0)
