@@ -375,6 +375,8 @@ class _Observation:
     reference_acceleration: np.ndarray
     preview: np.ndarray  # (..., n, 3); n = 0 for a fixed reference point
     extension: np.ndarray | None  # (..., 4) the springs' q - q_s - l_s, VSS robot only
+    bases: np.ndarray | None = None  # (..., 4) spring-base positions q_s (m), VSS robot only
+    bases_rate: np.ndarray | None = None  # (..., 4) their speeds (m/s)
 
 
 class ComShiftController:
@@ -569,6 +571,9 @@ class ComShiftController:
             if "preview" in block else np.zeros(lead + (0, 3)),
             extension=q - (self._base_home + self._base_span * block["spring_base_position"])
             - self.params.spring_free_length if "spring_base_position" in block else None,
+            bases=self._base_home + self._base_span * block["spring_base_position"]
+            if "spring_base_position" in block else None,
+            bases_rate=block["spring_base_velocity"] * SPOKE_SPEED_SCALE if "spring_base_position" in block else None,
         )
 
     def _offset(self, obs: _Observation, state: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -587,7 +592,12 @@ class ComShiftController:
             )
         else:  # a fixed reference point
             jerk = snap = np.zeros_like(obs.position_error)
-        actual, actual_rate = (horizontal(x, obs.up) for x in masses_centre(obs.q, obs.qdot, obs.omega))
+        actual, actual_rate = masses_centre(obs.q, obs.qdot, obs.omega)
+        if obs.bases is not None and params.spring_base_mass > 0:
+            ratio = params.spring_base_mass / params.mass
+            base_centre, base_rate = masses_centre(obs.bases, obs.bases_rate, obs.omega)
+            actual, actual_rate = actual + ratio * base_centre, actual_rate + ratio * base_rate
+        actual, actual_rate = horizontal(actual, obs.up), horizontal(actual_rate, obs.up)
         state = self._estimated(state, obs, actual, actual_rate)
         bias = horizontal(state[..., STATE["bias"]], obs.up)
         position_error, velocity_error, a_ref = obs.position_error, obs.velocity_error, obs.reference_acceleration

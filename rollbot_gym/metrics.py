@@ -11,6 +11,8 @@ centre's position. :func:`episode_metrics` turns the record into numbers:
 ``return``              sum of rewards
 ``tracking_rms/max``    RMS and maximum of ``tracking_error`` over the steps (m)
 ``final_error``         ``tracking_error`` at the last step (m)
+``tracking_max_path``   ``tracking_max`` over the length of the reference's path (a fraction; NaN
+                        for a path shorter than :data:`MIN_DISTANCE`, e.g. a fixed goal)
 ``distance``            path length of the shell centre, from ``qpos[0:2]`` at reset and every step (m)
 ``<measure>``           episode total of a per-step energy in ``info`` (J), for each of
                         :data:`ENERGY_MEASURES`
@@ -132,6 +134,8 @@ def episode_metrics(episode: Episode) -> dict[str, float]:
         "tracking_rms": float(np.sqrt(np.mean(error**2))) if error.size else float("nan"),
         "tracking_max": float(error.max()) if error.size else float("nan"),
         "final_error": float(error[-1]) if error.size else float("nan"),
+        "tracking_max_path": _per_distance(float(error.max()) if error.size else float("nan"),
+                                           path_length(episode.reference_path)),
         "distance": distance,
         "peak_force": float(np.abs(episode.series("actuator_force")).max()),
     }

@@ -330,7 +330,7 @@ def test_policy_specs():
 def test_episode_metrics_on_a_made_up_episode():
     episode = Episode(seed=0, total_mass=10.0, gravity=10.0, energy_model="electrical")
     episode.positions = [np.array([0.0, 0.0]), np.array([3.0, 4.0]), np.array([3.0, 4.0])]  # 5 m, then still
-    episode.references = [np.zeros(2)] * 3
+    episode.references = [np.zeros(2), np.array([2.0, 0.0]), np.array([2.0, 0.0])]  # a 2 m path
     episode.rewards = [1.0, 2.0]
     step = {"work_positive": 2.0, "joule_loss": 3.0, "work_net": -1.0, "energy": 5.0, "is_success": False,
             "actuator_force": np.array([1.0, -7.0])}
@@ -338,6 +338,7 @@ def test_episode_metrics_on_a_made_up_episode():
     m = episode_metrics(episode)
     assert m["success"] == 1.0 and m["length"] == 2 and m["return"] == 3.0 and m["distance"] == 5.0
     assert m["tracking_rms"] == pytest.approx(np.sqrt((0.09 + 0.16) / 2)) and m["tracking_max"] == 0.4
+    assert m["tracking_max_path"] == pytest.approx(0.2)
     assert m["energy"] == 10.0 and m["energy_per_m"] == 2.0 and m["work_net_per_m"] == -0.4
     assert m["peak_force"] == 7.0 and m["cost_of_transport"] == pytest.approx(10.0 / (10 * 10 * 5))
     stats = aggregate([m, {**m, "distance": 7.0}])

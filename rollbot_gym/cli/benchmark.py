@@ -89,6 +89,7 @@ COLUMNS = (
     ("success", "success", "mean", 1.0, 2),
     ("tracking RMS (mm)", "tracking_rms", "mean±std", 1e3, 2),
     ("tracking max (mm)", "tracking_max", "max", 1e3, 2),
+    ("tracking max (% of path)", "tracking_max_path", "max", 100.0, 3),
     ("distance (m)", "distance", "mean", 1.0, 2),
     ("energy/m (J/m)", "energy_per_m", "mean±std", 1.0, 2),
     ("positive work/m (J/m)", "work_positive_per_m", "mean", 1.0, 2),

@@ -48,7 +48,7 @@ import numpy as np
 
 import rollbot_gym  # noqa: F401  (registers the environments)
 from rollbot_gym import analytic
-from rollbot_gym.controllers import ComShiftController
+from rollbot_gym.controllers import SPRING_FEEDFORWARDS, TUNINGS, ComShiftController
 from rollbot_gym.energy import BASE_DRIVES, BASE_EFFICIENCY, ENERGY_MODELS, EnergyMeter
 from rollbot_gym.metrics import episode_metrics, path_length, run_episode
 from rollbot_gym.readme import write_section
@@ -153,8 +153,21 @@ class Ledger(gym.Wrapper):
         return analytic.spring_energy(qpos[layout.mass_qpos], base, params.spring_stiffness, params.spring_free_length)
 
 
+@dataclass(frozen=True)
+class Control:
+    """The controller every variant runs: its tuning, and the spring feed-forward of the moving
+    schedules (``share``, ``support``; bases at home keep the servo's own)."""
+
+    tuning: str = "improved"
+    spring_feedforward: str = "measured"
+
+    def of(self, env: gym.Env, spring_bases: str) -> ComShiftController:
+        feedforward = self.spring_feedforward if spring_bases != "home" else "measured"
+        return ComShiftController(env, self.tuning, spring_bases=spring_bases, spring_feedforward=feedforward)
+
+
 def make(variant: Variant, base_efficiency: float, base_drive: str = "direct",
-         randomize: bool = False) -> tuple[Ledger, ComShiftController]:
+         randomize: bool = False, control: Control = Control()) -> tuple[Ledger, ComShiftController]:
     """The variant's env, in a :class:`Ledger`, and its controller; ``base_drive`` on the VSS robot only."""
     kwargs: dict = {"randomize": randomize}
     if variant.robot != "nominal":
@@ -162,7 +175,7 @@ def make(variant: Variant, base_efficiency: float, base_drive: str = "direct",
     if variant.robot == "vss":
         kwargs.update(base_drive=base_drive, base_efficiency=base_efficiency)
     env = Ledger(gym.make(IDS[variant.robot], task="line", **kwargs), base_efficiency)
-    return env, ComShiftController(env, spring_bases=variant.spring_bases)
+    return env, control.of(env, variant.spring_bases)
 
 
 def per_metre(totals: dict[str, float], distance: float) -> dict[str, float]:
@@ -180,9 +193,10 @@ def per_metre(totals: dict[str, float], distance: float) -> dict[str, float]:
     return out
 
 
-def measure(variant: Variant, duration: float, seed: int, base_efficiency: float) -> dict[str, float]:
+def measure(variant: Variant, duration: float, seed: int, base_efficiency: float,
+            control: Control = Control()) -> dict[str, float]:
     """Mean energies per metre and worst tracking errors of the variant over :data:`DIRECTIONS`."""
-    env, controller = make(variant, base_efficiency)
+    env, controller = make(variant, base_efficiency, control=control)
     energies, metrics = [], []
     for heading in np.radians(DIRECTIONS):
         goal = (LENGTH * np.cos(heading), LENGTH * np.sin(heading))
@@ -215,7 +229,7 @@ def best_scheme(rows: list[dict], durations: list[float]) -> tuple[str, str, flo
 
 
 def target_check(variant: str, drive: str, stiffnesses: list[float], seeds: list[int],
-                 base_efficiency: float) -> list[dict]:
+                 base_efficiency: float, control: Control = Control()) -> list[dict]:
     """The scheme at each stiffness against the controller on the nominal robot, on the random lines of
     ``seeds``, without and with domain randomisation (each seed draws the same line and physics on
     every robot of one setting). Energy per metre is the mean over episodes."""
@@ -225,7 +239,7 @@ def target_check(variant: str, drive: str, stiffnesses: list[float], seeds: list
         robots += [Variant(variant, "vss", k, SCHEDULES[variant]) for k in stiffnesses]
         energies = []
         for robot in robots:
-            env, controller = make(robot, base_efficiency, drive, randomize=randomize)
+            env, controller = make(robot, base_efficiency, drive, randomize=randomize, control=control)
             energy, error = [], []
             for seed in seeds:
                 episode = run_episode(env, controller, seed)
@@ -411,6 +425,10 @@ def main(argv: list[str] | None = None) -> None:
                         help="stiffnesses of the target check, N/m")
     parser.add_argument("--quick", action="store_true",
                         help="10 s lines, 200 and 800 N/m, 3 target seeds: a smoke run of a few minutes")
+    parser.add_argument("--tuning", choices=TUNINGS, default="improved",
+                        help="the controller's tuning on every robot (default %(default)s)")
+    parser.add_argument("--spring-feedforward", choices=SPRING_FEEDFORWARDS, default="measured",
+                        help="the servo's spring term under the share and support schedules (default %(default)s)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("outputs/energy_study"),
                         help="folder of the CSVs and figures (default %(default)s)")
@@ -420,11 +438,12 @@ def main(argv: list[str] | None = None) -> None:
         args.durations, args.stiffness, args.bars = [10.0], [200.0, 800.0], [200.0, 800.0]
         args.target_seeds, args.target_stiffness = args.target_seeds[:3], [200.0, 800.0]
     args.out.mkdir(parents=True, exist_ok=True)
+    control = Control(args.tuning, args.spring_feedforward)
 
     rows = []
     for duration in args.durations:
         for variant in variants(args.stiffness):
-            result = measure(variant, duration, args.seed, args.base_efficiency)
+            result = measure(variant, duration, args.seed, args.base_efficiency, control)
             rows.append({"duration_s": duration, "variant": variant.label, "stiffness": variant.stiffness, **result})
             print(f"T={duration:g} s {variant.label:11s} k={variant.stiffness:6.1f}: "
                   f"{result['electrical_direct_per_m']:.2f} J/m direct, {result['electrical_self_locking_per_m']:.2f} "
@@ -456,7 +475,7 @@ def main(argv: list[str] | None = None) -> None:
 
     variant, drive, stiffness = best_scheme(rows, args.durations)
     print(f"\nleast energy within {100 * MAX_ERROR:g} % tracking: {variant}, {drive}, k = {stiffness:g} N/m")
-    target = target_check(variant, drive, args.target_stiffness, args.target_seeds, args.base_efficiency)
+    target = target_check(variant, drive, args.target_stiffness, args.target_seeds, args.base_efficiency, control)
     seeds = f"{args.target_seeds[0]}..{args.target_seeds[-1]}"
     print(f"\nTarget check: {variant}, {drive}, on the random lines of seeds {seeds} (mean over episodes)\n")
     print("| randomised | robot | k (N/m) | energy/m (J/m) | vs nominal | worst episode vs nominal "
