@@ -156,10 +156,13 @@ class Ledger(gym.Wrapper):
 @dataclass(frozen=True)
 class Control:
     """The controller every variant runs: its tuning, and the spring feed-forward of the moving
-    schedules (``share``, ``support``; bases at home keep the servo's own)."""
+    schedules (``share``, ``support``; bases at home keep the servo's own). The defaults hold on
+    the randomised robot (:mod:`rollbot_gym.controllers`): ``adaptive`` takes out the bias of
+    randomised masses, ``target`` keeps the servos from fighting through a spring whose stiffness is
+    off. The first study ran ``improved`` and ``measured`` (``--tuning``, ``--spring-feedforward``)."""
 
-    tuning: str = "improved"
-    spring_feedforward: str = "measured"
+    tuning: str = "adaptive"
+    spring_feedforward: str = "target"
 
     def of(self, env: gym.Env, spring_bases: str) -> ComShiftController:
         feedforward = self.spring_feedforward if spring_bases != "home" else "measured"
@@ -425,10 +428,11 @@ def main(argv: list[str] | None = None) -> None:
                         help="stiffnesses of the target check, N/m")
     parser.add_argument("--quick", action="store_true",
                         help="10 s lines, 200 and 800 N/m, 3 target seeds: a smoke run of a few minutes")
-    parser.add_argument("--tuning", choices=TUNINGS, default="improved",
-                        help="the controller's tuning on every robot (default %(default)s)")
-    parser.add_argument("--spring-feedforward", choices=SPRING_FEEDFORWARDS, default="measured",
-                        help="the servo's spring term under the share and support schedules (default %(default)s)")
+    parser.add_argument("--tuning", choices=TUNINGS, default="adaptive",
+                        help="the controller's tuning on every robot (default %(default)s; the first study's: improved)")
+    parser.add_argument("--spring-feedforward", choices=SPRING_FEEDFORWARDS, default="target",
+                        help="the servo's spring term under the share and support schedules (default %(default)s; "
+                             "the first study's: measured)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("outputs/energy_study"),
                         help="folder of the CSVs and figures (default %(default)s)")
