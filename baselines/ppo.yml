@@ -39,12 +39,16 @@ rollbot_gym/RollbotVSS-v1:
 # (rollbot_gym.shaping.VecHoldingCost, 10 /J, training only), with which PPO learns from scratch to
 # have the springs carry the loads (baselines/README.md, "Learning to use the springs"). The same
 # entry on RollbotVSS-v1 with --env-kwargs spring_stiffness=200.0 trains the direct-drive agent.
-rollbot_gym/RollbotVSSLocking-v1:
+rollbot_gym/RollbotVSSLocking-v1: &locking
   <<: *ppo
   n_timesteps: 5000000
   vec_env_wrapper:
     - rollbot_gym.shaping.VecHoldingCost:
         weight: 10.0
+
+# The stiffer recommended robot (1600 N/m) takes the same recipe; no agent has been trained on it yet.
+rollbot_gym/RollbotVSSLocking-v2:
+  <<: *locking
 
 # The first release's reward; kept so that its agents can be retrained as they were.
 rollbot_gym/RollbotNominal-v0: &ppo_v0

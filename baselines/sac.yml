@@ -35,3 +35,6 @@ rollbot_gym/RollbotVSS-v1:
 
 rollbot_gym/RollbotVSSLocking-v1:
   <<: *sac
+
+rollbot_gym/RollbotVSSLocking-v2:
+  <<: *sac

@@ -10,7 +10,9 @@ entry points):
 and one configuration, :data:`RECOMMENDED_ID`: the VSS robot that the energy study
 (``baselines/README.md``) recommends for spending the least, springs of :data:`RECOMMENDED_KWARGS`
 on self-locking spring-base drives, made to carry the spokes' loads (the controller's
-``spring_bases="support"``, :mod:`rollbot_gym.controllers`).
+``spring_bases="support"``, :mod:`rollbot_gym.controllers`). Its versions (:data:`LOCKING_VERSIONS`,
+all on the current reward) are the study's picks: ``RollbotVSSLocking-v2`` (1600 N/m) since the
+controller holds on the randomised robot, ``-v1`` (400 N/m) the first study's, kept for its agents.
 
 ``-v1`` is the current reward (:data:`rollbot_gym.rewards.REWARD_V1`); ``-v0`` keeps the first
 release's (:data:`~rollbot_gym.rewards.REWARD_V0`) for reproducing its results. The version history
@@ -41,11 +43,16 @@ ALL_ENV_IDS = {
     f"rollbot_gym/Rollbot{name}-{version}": robot for version in VERSIONS for name, robot in ROBOTS_BY_NAME.items()
 }
 
-# The energy study's pick (baselines/README.md); not one of the three robots of ENV_IDS.
-RECOMMENDED_ID = f"rollbot_gym/RollbotVSSLocking-{LATEST}"
-RECOMMENDED_KWARGS = {"robot": "vss", "spring_stiffness": 400.0, "base_drive": "self_locking", "base_efficiency": 0.3}
+# The energy study's picks (baselines/README.md), on the current reward; not robots of ENV_IDS. v1: the
+# first study's, when the servo's spring feed-forward made stiffer springs fight under randomisation;
+# v2: the study run again with the controller that holds on the randomised robot.
+_LOCKING = {"robot": "vss", "base_drive": "self_locking", "base_efficiency": 0.3}
+LOCKING_VERSIONS = {"v1": {**_LOCKING, "spring_stiffness": 400.0}, "v2": {**_LOCKING, "spring_stiffness": 1600.0}}
+LOCKING_IDS = {f"rollbot_gym/RollbotVSSLocking-{version}": version for version in LOCKING_VERSIONS}
+RECOMMENDED_ID = "rollbot_gym/RollbotVSSLocking-v2"
+RECOMMENDED_KWARGS = LOCKING_VERSIONS["v2"]
 _KWARGS = {env_id: {"robot": robot, **VERSIONS[env_id.rpartition("-")[2]]} for env_id, robot in ALL_ENV_IDS.items()}
-_KWARGS[RECOMMENDED_ID] = {**VERSIONS[LATEST], **RECOMMENDED_KWARGS}
+_KWARGS |= {env_id: {**VERSIONS[LATEST], **LOCKING_VERSIONS[version]} for env_id, version in LOCKING_IDS.items()}
 
 for _env_id, _kwargs in _KWARGS.items():
     if _env_id not in registry:

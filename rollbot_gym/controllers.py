@@ -55,17 +55,26 @@ Two tunings, :data:`TUNINGS`:
     What is left: the held measurement is still 1-3 mm off what the filter settles to (lines 2, 4,
     5, 12), and taking a bias ``b`` out moves the shell by about ``c b`` (``c = 4 m R^2 / I_c`` =
     0.31; up to 2.5 mm), which the loop at 3 rad/s does not hide. Averaging the first 0.3 s
-    instead (0.74 %) or filtering over 0.15 s (1.8 %, rings) or 0.6 s (0.56 %) measured worse. With nominal parameters its max error is 0.096-0.100 % (0.079 % for
-    ``improved``), so ``improved`` stays the default.
+    instead (0.74 %) or filtering over 0.15 s (1.8 %, rings) or 0.6 s (0.56 %) measured worse.
+    The worst error of each of the 20 lines comes 0.12-0.46 s after the start, as the masses take
+    the bias out; after the first second it is at most 0.25 % of the path. With nominal
+    parameters its max error is 0.096-0.100 % (0.079 % for ``improved``), so ``improved`` stays
+    the default. On the VSS robot the spring bases' masses count in the masses' centre
+    (:meth:`ComShiftController._centre`): left out, the estimate read the bases' motion under the
+    ``support`` schedule as bias, and the masses and bases rang (line 508 at 800 N/m, randomised,
+    with ``spring_feedforward="target"``: 20.6 J/m, 4.1 J/m with them counted).
 
 ``spring_feedforward="target"`` (``share`` and ``support`` schedules) moves the servo's spring
 term onto the extension the schedule asks for (:meth:`ComShiftController._on_target_extension`):
 with the true stiffness off by ``dk``, the mass and the base no longer push apart through it.
-On 400 N/m self-locking bases (the energy study's lines 500-509, ``support``, ``improved``) the
-randomised robot spends 0.172 x the nominal robot's controller (0.141 x with nominal parameters),
-and the bases' screw work alone is 0.157 x of it (3.56 J/m against 22.7 J/m; randomisation also
-lowers the nominal robot's 25.1 J/m): ``support_fraction`` 0.9 trades screw work for copper loss
-(0.157 x), 0.8 (0.163 x), so no change of the mass motors' share reaches 0.15 x at 400 N/m.
+With ``adaptive`` on the self-locking ``support`` schedule (the energy study's target check, lines
+500-509, randomised; ``baselines/README.md``) the robot spends 0.175 / 0.127 / 0.108 x the nominal
+robot's controller at 400 / 800 / 1600 N/m, against 0.181 / 0.306 / 5.7 x with ``improved`` and the
+servo's own feed-forward. At 400 N/m the bases' screw work alone is about 0.157 x (3.56 J/m
+against 22.7 J/m, measured with ``improved``; randomisation also lowers the nominal robot's
+25.1 J/m), and ``support_fraction`` 0.9 or 0.8 trades it for copper loss at 0.157 x and 0.163 x:
+no share of the load between the motors reaches 0.15 x at 400 N/m. Stiffer springs move their
+bases less (``dG / k``), which is why the study now picks 1600 N/m.
 
 Spring bases of the VSS robot, ``spring_bases``:
 
@@ -90,7 +99,7 @@ Spring bases of the VSS robot, ``spring_bases``:
     against the bases' +-50 mm. ``support_fraction`` ``f`` (default 1) has the springs carry
     ``f G`` and leaves ``(1 - f) G`` to the mass motors: the screws' work falls as ``f``, the
     copper loss rises as ``(1 - f)^2``, so a little less than the whole load costs less. On the
-    recommended robot (400 N/m, self-locking, ``rollbot_gym/RollbotVSSLocking-v1``) the sweep of
+    first recommended robot (400 N/m, self-locking, ``rollbot_gym/RollbotVSSLocking-v1``) the sweep of
     ``baselines/README.md`` puts the optimum near ``f = 0.9``.
 """
 
@@ -592,12 +601,7 @@ class ComShiftController:
             )
         else:  # a fixed reference point
             jerk = snap = np.zeros_like(obs.position_error)
-        actual, actual_rate = masses_centre(obs.q, obs.qdot, obs.omega)
-        if obs.bases is not None and params.spring_base_mass > 0:
-            ratio = params.spring_base_mass / params.mass
-            base_centre, base_rate = masses_centre(obs.bases, obs.bases_rate, obs.omega)
-            actual, actual_rate = actual + ratio * base_centre, actual_rate + ratio * base_rate
-        actual, actual_rate = horizontal(actual, obs.up), horizontal(actual_rate, obs.up)
+        actual, actual_rate = (horizontal(x, obs.up) for x in self._centre(obs))
         state = self._estimated(state, obs, actual, actual_rate)
         bias = horizontal(state[..., STATE["bias"]], obs.up)
         position_error, velocity_error, a_ref = obs.position_error, obs.velocity_error, obs.reference_acceleration
@@ -616,6 +620,17 @@ class ComShiftController:
         # d/dt of a world-fixed direction seen in {C} rotates with -omega; the bias is fixed in {C}.
         offset_rate = offset_for_acceleration(a_d_rate, self.inertia, params) - np.cross(obs.omega, offset + bias)
         return offset, offset_rate, state
+
+    def _centre(self, obs: _Observation) -> tuple[np.ndarray, np.ndarray]:
+        """The masses' centre and its rate (:func:`masses_centre`), with the VSS robot's spring bases
+        counted at their weight against a mass's (``m_s / m``): they move with the ``share`` and
+        ``support`` schedules, and their momentum moves the shell as the masses' does."""
+        offset, rate = masses_centre(obs.q, obs.qdot, obs.omega)
+        if obs.bases is None or self.params.spring_base_mass == 0.0:
+            return offset, rate
+        ratio = self.params.spring_base_mass / self.params.mass
+        base_offset, base_rate = masses_centre(obs.bases, obs.bases_rate, obs.omega)
+        return offset + ratio * base_offset, rate + ratio * base_rate
 
     def _estimated(self, state: np.ndarray, obs: _Observation, offset: np.ndarray, offset_rate: np.ndarray) -> np.ndarray:
         """The memory after this observation: the bias of the masses' centre, estimated from the

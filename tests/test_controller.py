@@ -408,3 +408,18 @@ def test_adaptive_tuning_measures_the_bias_with_the_masses_held_at_their_start()
     assert np.linalg.norm(estimates[first - 1]) == 0.0 and np.linalg.norm(estimates[-1]) > 2e-3
     along = np.dot(estimates[first], estimates[-1]) / np.dot(estimates[-1], estimates[-1])
     assert 0.5 < along < 1.5
+
+
+def test_the_adaptive_support_schedule_counts_the_spring_bases_in_the_masses_centre():
+    """Randomised VSS robot, 800 N/m on self-locking bases, the support schedule with the target
+    feed-forward: with the bases' 50 g each left out of the masses' centre, the bias estimate read
+    their motion as bias and the masses and bases rang (20.6 J/m on this line); counted, 4.1 J/m,
+    against 4.0 J/m for the `improved` tuning, which estimates nothing."""
+    from rollbot_gym.metrics import episode_metrics, run_episode
+
+    env = gym.make(VSS, spring_stiffness=800.0, base_drive="self_locking", base_efficiency=0.3, randomize=True)
+    spend = {}
+    for tuning in ("improved", "adaptive"):
+        controller = ComShiftController(env, tuning, spring_bases="support", spring_feedforward="target")
+        spend[tuning] = episode_metrics(run_episode(env, controller, 508))["energy_per_m"]
+    assert spend["adaptive"] <= 1.2 * spend["improved"]

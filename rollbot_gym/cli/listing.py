@@ -40,7 +40,7 @@ def env_line(env_id: str) -> str:
     version = f"v{spec.version}" if spec.version is not None else ""
     for key in rollbot_gym.VERSIONS.get(version, {}):
         kwargs.pop(key, None)
-    if version == rollbot_gym.LATEST:
+    if version == rollbot_gym.LATEST or env_id in rollbot_gym.LOCKING_IDS:
         reward = "the current reward"
     elif version in rollbot_gym.VERSIONS:
         reward = f"the {version} reward (kept to reproduce its results)"
@@ -49,6 +49,8 @@ def env_line(env_id: str) -> str:
     line = f"{robot} robot, {reward}"
     if env_id == rollbot_gym.RECOMMENDED_ID:
         line += ", the energy study's recommended configuration"
+    elif env_id in rollbot_gym.LOCKING_IDS:
+        line += ", the first energy study's recommendation (kept for its agents)"
     return line + "".join(f", {key}={value}" for key, value in kwargs.items())
 
 

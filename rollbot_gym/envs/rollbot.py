@@ -106,6 +106,10 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
       (:data:`rollbot_gym.rewards.REWARD_V0`). Plain PPO learned to hold still on it. Still
       registered; ``RollbotEnv(**REWARD_V0)`` gives the same reward.
 
+    ``RollbotVSSLocking`` is a configuration of the VSS robot, versioned apart, both on the v1
+    reward (:data:`rollbot_gym.LOCKING_VERSIONS`): v2 has 1600 N/m springs, the energy study's pick
+    once the controller held on the randomised robot; v1 has 400 N/m, the first study's pick.
+
     ## Episode end
     Truncated when the task's duration ends (``line``: travel time plus 3 s settling; ``goal``:
     15 s; ``velocity``: 20 s), after ``env.unwrapped.task.horizon_steps = round(duration / dt)``
