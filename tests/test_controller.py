@@ -280,24 +280,27 @@ def test_timestep_must_resolve_the_contact():
         gym.make("rollbot_gym/RollbotNominal-v1", timestep=-0.001)
 
 
-def _randomised_line(tuning: str, seed: int) -> tuple[float, float]:
-    """Success and max tracking error (fraction of the path) of one random line, randomize=True."""
+def _randomised_line(tuning: str, seed: int) -> tuple[float, float, float]:
+    """Success, max tracking error and max error after the first second (fractions of the path) of
+    one random line, randomize=True."""
     from rollbot_gym.metrics import episode_metrics, path_length, run_episode
 
     env = gym.make(NOMINAL, randomize=True, timestep=0.005, frame_skip=4)
     episode = run_episode(env, ComShiftController(env, tuning), seed)
-    metrics = episode_metrics(episode)
-    return metrics["success"], metrics["tracking_max"] / path_length(episode.reference_path)
+    metrics, length = episode_metrics(episode), path_length(episode.reference_path)
+    later = episode.series("tracking_error")[round(1.0 / env.unwrapped.dt):].max()
+    return metrics["success"], metrics["tracking_max"] / length, later / length
 
 
 @pytest.mark.parametrize("seed", [4, 13])
 def test_adaptive_tuning_holds_the_line_on_randomised_robots(seed):
     """Randomised masses put the masses' centre off the shell centre: `improved` leaves it as a
-    standing error (about 1.9 % of these paths); `adaptive` estimates the bias and tracks within 1 %."""
-    _, improved = _randomised_line("improved", seed)
-    success, adaptive = _randomised_line("adaptive", seed)
+    standing error (about 1.9 % of these paths); `adaptive` estimates the bias and tracks within 1 %,
+    and within the issue's 0.3 % once the first second, when it takes the bias out, is past."""
+    _, improved, _ = _randomised_line("improved", seed)
+    success, adaptive, later = _randomised_line("adaptive", seed)
     assert success == 1.0
-    assert adaptive <= 0.01
+    assert adaptive <= 0.01 and later <= 0.003
     assert adaptive <= 0.6 * improved
 
 
