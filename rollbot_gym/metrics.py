@@ -183,8 +183,12 @@ def evaluate(env: gym.Env, policy: Policy, seeds: Iterable[int], deterministic: 
     return [run_episode(env, policy, seed, deterministic) for seed in seeds]
 
 
-def evaluation_episodes(env: gym.Env, policy: Policy, first_seed: int, count: int) -> list[Episode]:
-    """The ``count`` episodes a training run's evaluation plays (``rollbot_gym.callbacks.MetricsEvalCallback``):
-    the first from ``reset(seed=first_seed)``, the others from unseeded resets that go on drawing
-    from that seed."""
-    return [run_episode(env, policy, first_seed if i == 0 else None) for i in range(count)]
+def evaluation_episodes(env: gym.Env, policy: Policy, first_seed: int, count: int, envs: int = 1) -> list[Episode]:
+    """The ``count`` episodes a training run's evaluation plays (``rollbot_gym.callbacks.MetricsEvalCallback``)
+    in ``envs`` envs (``rollbot-gym train --eval-envs``): env ``i`` plays ``(count + i) // envs`` of
+    them (SB3's ``evaluate_policy``), the first from ``reset(seed=first_seed + i)``, the others from
+    unseeded resets that go on drawing from that seed. ``env`` plays them all, one after the other."""
+    played = []
+    for i in range(envs):
+        played += [run_episode(env, policy, first_seed + i if j == 0 else None) for j in range((count + i) // envs)]
+    return played

@@ -566,3 +566,31 @@ def test_agents_on_load_carrying_springs_get_the_spring_targets_and_schedules():
 def test_an_agent_refuses_a_robot_or_task_it_was_not_trained_on(ppo_run):
     with pytest.raises(PolicyUnavailable, match="trained on robot/task nominal/line, not nominal/goal"):
         load_policy(f"sb3:{ppo_run}/ppo_nominal_line.zip", gym.make(NOMINAL, task="goal"))
+
+
+@pytest.mark.parametrize("vec_env", ["dummy", "batched"])
+def test_evaluation_episodes_replays_an_evaluation_played_in_several_envs(vec_env):
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    from rollbot_gym.metrics import evaluation_episodes
+
+    class ZeroAction:  # the zero action for one observation or a batch of them
+        def predict(self, observation, state=None, episode_start=None, deterministic=True):
+            return np.zeros(np.shape(observation)[:-1] + (4,), dtype=np.float32), state
+
+    kwargs = {"task": "goal", "max_episode_steps": 20}  # short episodes: gym.make's time limit
+    venv = train.eval_envs(NOMINAL, 3, kwargs, normalize=False, vec_env=vec_env, n_envs=3)
+    recorded = []
+    policy = ZeroAction()
+    venv.seed(3 + train.EVAL_SEED_OFFSET)  # as MetricsEvalCallback seeds each evaluation
+    evaluate_policy(policy, venv, n_eval_episodes=5, deterministic=True,
+                    callback=lambda local, _: recorded.append(local["info"]["episode_metrics"])
+                    if local["done"] else None)
+    venv.close()
+    env = gym.make(NOMINAL, **kwargs)
+    replayed = [episode_metrics(e) for e in evaluation_episodes(env, policy, 3 + train.EVAL_SEED_OFFSET, 5, envs=3)]
+    assert len(recorded) == len(replayed) == 5
+    key = lambda m: m["energy"]  # noqa: E731
+    np.testing.assert_allclose(sorted(map(key, recorded)), sorted(map(key, replayed)), rtol=1e-9)
+    one_env = [episode_metrics(e) for e in evaluation_episodes(env, policy, 3 + train.EVAL_SEED_OFFSET, 5)]
+    assert sorted(map(key, one_env)) != sorted(map(key, replayed))  # other episodes: the seeds differ

@@ -158,7 +158,7 @@ def run_seed(args: argparse.Namespace, rec: Recipe, seed: int, folder: Path) -> 
 
     venv = training_env(args, rec, seed)
     eval_env = train.eval_envs(args.env_id, seed, rec.env_kwargs, rec.hyper.normalize is not None,
-                               rec.hyper.env_wrapper, args.vec_env, rec.hyper.vec_env_wrapper)
+                               rec.hyper.env_wrapper, args.vec_env, rec.hyper.vec_env_wrapper, args.eval_envs)
     try:
         model = algorithm(args.algo)(env=venv, seed=seed, device="cpu", verbose=args.verbose,
                                      **rec.hyper.algo_kwargs)
@@ -174,7 +174,7 @@ def run_seed(args: argparse.Namespace, rec: Recipe, seed: int, folder: Path) -> 
             "algo": args.algo, "env_id": train.bare_env_id(args.env_id), "env_kwargs": rec.env_kwargs,
             "vecnormalize": None, "wrapper": train.sidecar_wrapper(rec.hyper.env_wrapper),
             "from_scratch": not rec.hyper.env_wrapper, "timesteps": int(model.num_timesteps), "seed": seed,
-            "wall_time_s": round(wall, 1), "n_envs": rec.n_envs, "vec_env": args.vec_env,
+            "wall_time_s": round(wall, 1), "n_envs": rec.n_envs, "vec_env": args.vec_env, "eval_envs": args.eval_envs,
             "hyperparameters": rec.section, "versions": versions(args.algo),
         }
         train.save_final(model, folder, rec.name, None, sidecar)  # after the timing: not part of it
@@ -203,6 +203,13 @@ def _length(metres: float) -> str:
     return f"{metres * 1e3:.1f} mm" if metres < 1.0 else f"{metres:.2f} m"
 
 
+def _evaluation_seeds(info: dict[str, Any]) -> str:
+    if info.get("eval_envs", 1) == 1:
+        return f"one after the other, the first seeded seed + {train.EVAL_SEED_OFFSET}"
+    return (f"{info['eval_envs']} side by side, env i seeded seed + {train.EVAL_SEED_OFFSET} + i: "
+            f"`--eval-envs {info['eval_envs']}`")
+
+
 def _score(row: dict[str, Any]) -> str:
     success = row["success"]
     return "—" if not np.isfinite(success) else f"{success:.0%} / {_length(row['tracking_rms'])}"
@@ -217,7 +224,7 @@ def table(rows: list[dict[str, Any]], info: dict[str, Any]) -> str:
         f"{info['load_average']:.2f} at the start): {info['algo']} on `{info['env_id']}`, task "
         f"{info['env_kwargs']['task']}, `{info['conf']}`{overrides}; {info['n_envs']} envs "
         f"(`--vec-env {info['vec_env']} --nthread {info['nthread']} --torch-threads {info['torch_threads']}`). It evaluates every {_steps(info['eval_freq'])} steps on {info['eval_episodes']} fixed "
-        f"episodes (seeded seed + {train.EVAL_SEED_OFFSET}) and stops at the first with success >= {threshold}, "
+        f"episodes ({_evaluation_seeds(info)}) and stops at the first with success >= {threshold}, "
         f"or at {_steps(info['budget'])} steps. Wall time includes the evaluations (their share: "
         "\"evaluating\"); CPU is user + system time over wall time (cores kept busy); env alone is random "
         f"actions through the same vector env for {info['env_seconds']:g} s, the learner's ceiling.",
@@ -262,6 +269,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--budget", type=int, help="most env steps of a run (default: the file's n_timesteps)")
     p.add_argument("--eval-freq", type=int, default=50_000, help="env steps between evaluations (default %(default)s)")
     p.add_argument("--eval-episodes", type=int, default=10, help="fixed evaluation episodes (default %(default)s)")
+    p.add_argument("--eval-envs", type=int, default=1,
+                   help="envs that play the evaluation episodes side by side, as for rollbot-gym train (default "
+                        "%(default)s; env i is seeded seed + 10000 + i)")
     p.add_argument("--env-seconds", type=float, default=5.0,
                    help="seconds of random actions through the vector env alone, per run (default %(default)s)")
     p.add_argument("--conf", "--conf-file", help="hyperparameter file (default baselines/<algo>.yml here, else the "
@@ -298,6 +308,8 @@ def check(p: argparse.ArgumentParser, args: argparse.Namespace, budget: int, sec
                 "evaluation would run")
     if args.eval_episodes < 1:
         p.error(f"--eval-episodes {args.eval_episodes}: at least one episode")
+    if not 1 <= args.eval_envs <= args.eval_episodes:
+        p.error(f"--eval-envs {args.eval_envs}: between 1 and --eval-episodes ({args.eval_episodes})")
     if args.env_seconds <= 0:
         p.error(f"--env-seconds {args.env_seconds}: must be positive")
     if args.section and not args.readme:
@@ -335,7 +347,8 @@ def main(argv: list[str] | None = None) -> int:
         "env_id": train.bare_env_id(args.env_id), "env_kwargs": rec.env_kwargs, "conf": str(rec.conf),
         "hyperparams": args.hyperparams, "hyperparameters": rec.section, "n_envs": rec.n_envs,
         "vec_env": args.vec_env, "nthread": args.nthread, "torch_threads": args.torch_threads,
-        "eval_freq": args.eval_freq, "eval_episodes": args.eval_episodes, "threshold": args.threshold,
+        "eval_freq": args.eval_freq, "eval_episodes": args.eval_episodes, "eval_envs": args.eval_envs,
+        "threshold": args.threshold,
         "budget": budget, "env_seconds": args.env_seconds, "seeds": seed_text(seeds),
         "date": datetime.date.today().isoformat(), "cpus": os.cpu_count(), "load_average": os.getloadavg()[0],
         "versions": versions(args.algo),

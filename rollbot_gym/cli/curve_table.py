@@ -72,12 +72,14 @@ def cell(curve: dict[str, np.ndarray], step: int, metrics: list[str]) -> str:
 
 def zero_action_energy(spec: dict, episodes: int, root: Path = ROOT) -> float:
     """Mean energy per metre (J/m) of ``episodes`` zero-action episodes of the run's wrapped env:
-    ``spec`` names its ``sidecar``, ``wrapper_kwargs`` overriding the sidecar's, and ``eval_seed``."""
+    ``spec`` names its ``sidecar``, ``wrapper_kwargs`` overriding the sidecar's, and ``eval_seed``
+    (the episodes are those of the sidecar's ``eval_envs``, one env where it has none)."""
     sidecar = read_sidecar(root / spec["sidecar"])
     overrides = spec.get("wrapper_kwargs") or {}
     entries = [(cls, {**kwargs, **overrides}) for cls, kwargs in sidecar_wrappers(sidecar["wrapper"])]
     env = apply_wrappers(agent_env(sidecar), entries)
-    played = evaluation_episodes(env, ZeroAction(env.action_space), int(spec["eval_seed"]), episodes)
+    played = evaluation_episodes(env, ZeroAction(env.action_space), int(spec["eval_seed"]), episodes,
+                                 int(sidecar.get("eval_envs", 1)))
     env.close()
     return float(np.mean([episode_metrics(episode)["energy_per_m"] for episode in played]))
 

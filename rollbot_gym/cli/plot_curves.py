@@ -12,7 +12,8 @@ horizontal line on the energy panel (e.g. the controller's energy per metre on t
 ``--reference-policy NAME=SPEC`` draws one for a policy (a benchmark spec, e.g. an analytic
 schedule) simulated on the curves' own evaluation episodes: ``--env-id`` with ``--env-kwargs``, the
 first reset seeded ``--eval-seed`` (the run's seed + 10000) and the next ``--episodes - 1`` not, as
-:class:`rollbot_gym.callbacks.MetricsEvalCallback` runs them.
+:class:`rollbot_gym.callbacks.MetricsEvalCallback` runs them (``--eval-envs`` for a run trained with
+it: :func:`rollbot_gym.metrics.evaluation_episodes`).
 Writes the one image ``--out`` names (``python scripts/plot_curves.py`` in a checkout is the same
 command; matplotlib is the ``plots`` extra).
 """
@@ -88,10 +89,11 @@ def save_figure(fig, out: Path, title: str, legend_height: float) -> Path:
     return out
 
 
-def evaluation_energy(spec: str, env_id: str, env_kwargs: dict, eval_seed: int, episodes: int) -> float:
+def evaluation_energy(spec: str, env_id: str, env_kwargs: dict, eval_seed: int, episodes: int,
+                      eval_envs: int = 1) -> float:
     """Mean energy per metre (J/m) of policy ``spec`` on a run's evaluation episodes (module docstring)."""
     env = gym.make(env_id, **env_kwargs)
-    played = evaluation_episodes(env, load_policy(spec, env), eval_seed, episodes)
+    played = evaluation_episodes(env, load_policy(spec, env), eval_seed, episodes, eval_envs)
     env.close()
     return float(np.mean([episode_metrics(episode)["energy_per_m"] for episode in played]))
 
@@ -110,6 +112,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="the runs' env kwargs")
     p.add_argument("--eval-seed", type=int, default=11000, help="the runs' evaluation seed (default %(default)s)")
     p.add_argument("--episodes", type=int, default=10, help="evaluation episodes (default %(default)s)")
+    p.add_argument("--eval-envs", type=int, default=1, help="the runs' --eval-envs (default %(default)s)")
     p.add_argument("--out", type=Path, required=True, help="image file to write")
     return p
 
@@ -132,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
         if not sep:
             raise SystemExit(f"--reference-policy takes NAME=SPEC, got {item!r}")
         references[name] = evaluation_energy(spec, args.env_id, parse_env_kwargs(args.env_kwargs), args.eval_seed,
-                                             args.episodes)
+                                             args.episodes, args.eval_envs)
         print(f"{name}: {references[name]:.2f} J/m on the evaluation episodes")
     print(plot(args.curves, labels, args.out, args.title, references))
     return 0

@@ -246,18 +246,22 @@ class PassThrough(VecEnvWrapper):
 
 
 def eval_envs(env_id: str, seed: int, env_kwargs: dict[str, Any], normalize: bool, env_wrapper: Any = None,
-              vec_env: str = "dummy", vec_env_wrapper: Any = None) -> VecEnv:
-    """One env for evaluation, reporting each episode's metrics (``EpisodeMetrics``); its
-    ``VecNormalize`` is frozen and the callback copies the training stats in. Its wrappers mirror
-    the training env's (``VecMonitor`` under batched training), as SB3's stats sync requires; each
-    env is monitored once (``make_vec_env``'s ``Monitor``, or the ``VecMonitor`` alone)."""
+              vec_env: str = "dummy", vec_env_wrapper: Any = None, n_envs: int = 1) -> VecEnv:
+    """The envs of evaluation (``n_envs`` in one ``DummyVecEnv``, env ``i`` seeded ``seed + 10000 + i``;
+    SB3's ``evaluate_policy`` gives env ``i`` ``(episodes + i) // n_envs`` of the episodes), each
+    reporting its episodes' metrics (``EpisodeMetrics``); its ``VecNormalize`` is frozen and the
+    callback copies the training stats in. Its wrappers mirror the training env's (``VecMonitor``
+    under batched training), as SB3's stats sync requires; each env is monitored once
+    (``make_vec_env``'s ``Monitor``, or the ``VecMonitor`` alone)."""
     entries = env_wrappers(env_wrapper) if env_wrapper else []
     if vec_env == "batched":
-        venv = VecMonitor(DummyVecEnv([functools.partial(_eval_env, importable_env_id(env_id), env_kwargs, entries)]))
+        make = functools.partial(_eval_env, importable_env_id(env_id), env_kwargs, entries)
+        venv = VecMonitor(DummyVecEnv([make] * n_envs))
         venv.seed(seed + EVAL_SEED_OFFSET)
     else:
-        venv = make_vec_env(importable_env_id(env_id), n_envs=1, seed=seed + EVAL_SEED_OFFSET, env_kwargs=env_kwargs,
-                            vec_env_cls=DummyVecEnv, wrapper_class=functools.partial(_metered, entries=entries))
+        venv = make_vec_env(importable_env_id(env_id), n_envs=n_envs, seed=seed + EVAL_SEED_OFFSET,
+                            env_kwargs=env_kwargs, vec_env_cls=DummyVecEnv,
+                            wrapper_class=functools.partial(_metered, entries=entries))
     for _ in env_wrappers(vec_env_wrapper) if vec_env_wrapper else []:
         venv = PassThrough(venv)
     return VecNormalize(venv, training=False, norm_reward=False) if normalize else venv
@@ -439,7 +443,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     venv = normalized(apply_wrappers(venv, env_wrappers(hyper.vec_env_wrapper)) if hyper.vec_env_wrapper else venv,
                       hyper.normalize, resume_stats)
     eval_env = eval_envs(args.env_id, args.seed, env_kwargs, hyper.normalize is not None, hyper.env_wrapper,
-                         args.vec_env, hyper.vec_env_wrapper)
+                         args.vec_env, hyper.vec_env_wrapper, args.eval_envs)
     try:
         model = build_model(args, hyper, venv, out)
         steps = steps_to_run(args, hyper, model)
@@ -458,7 +462,8 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
             "vec_env_wrapper": sidecar_wrapper(hyper.vec_env_wrapper),
             "timesteps": int(model.num_timesteps), "seed": args.seed,
             "wall_time_s": round(wall + previous_wall_time(args), 1),
-            "n_envs": n_envs, "vec_env": args.vec_env, "hyperparameters": trained_hyperparameters(args, section),
+            "n_envs": n_envs, "vec_env": args.vec_env, "eval_envs": args.eval_envs,
+            "hyperparameters": trained_hyperparameters(args, section),
             "versions": versions(),
         }
         files = save_final(model, out, name, Path(args.export) if args.export else None, sidecar)
@@ -507,6 +512,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--export", help="also copy the final model and stats here, e.g. baselines/agents")
     p.add_argument("--eval-freq", type=int, default=25_000, help="env steps between evaluations")
     p.add_argument("--eval-episodes", type=int, default=5)
+    p.add_argument("--eval-envs", type=int, default=1,
+                   help="envs the evaluation plays its episodes in, side by side (default %(default)s: one after "
+                        "the other; env i is seeded seed + 10000 + i, so another number plays other episodes)")
     p.add_argument("--checkpoint-freq", "--save-freq", type=int, default=100_000, help="env steps between checkpoints")
     p.add_argument("--nthread", type=int, default=1,
                    help="MuJoCo threads of --vec-env batched (default %(default)s: two runs side by side on 2 cores "
@@ -518,7 +526,11 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    summary = train(parser().parse_args(argv))
+    p = parser()
+    args = p.parse_args(argv)
+    if not 1 <= args.eval_envs <= args.eval_episodes:
+        p.error(f"--eval-envs {args.eval_envs}: between 1 and --eval-episodes ({args.eval_episodes})")
+    summary = train(args)
     print(f"{summary['steps_this_run']} steps in {summary['wall_seconds']} s "
           f"({summary['steps_per_second']} steps/s, {summary['cpu_minutes']} CPU-min); "
           f"saved {', '.join(summary['files'])}")
