@@ -177,7 +177,10 @@ def test_an_sbx_learner_trains_on_the_batched_env_and_stops_at_the_threshold(con
     import flax.linen
     import torch
 
-    assert jax_policy_kwargs({"activation_fn": torch.nn.Tanh})["activation_fn"] is flax.linen.tanh
+    assert jax_policy_kwargs({"activation_fn": torch.nn.Tanh}, "sbx-sac") == {"activation_fn": flax.linen.tanh}
+    # SB3's PPO default, the action layer initialised small, unless the file says otherwise
+    assert jax_policy_kwargs({}, "sbx-ppo") == {"ortho_init": True}
+    assert jax_policy_kwargs({"ortho_init": False}, "sbx-ppo") == {"ortho_init": False}
     out = tmp_path / "out"
     assert bench_learning.main(["--algo", "sbx-ppo", "--conf", str(conf), "--threshold", "0", "--eval-freq", "512",
                                 "--eval-episodes", "1", "--env-seconds", "0.2", "--out", str(out)]) == 0

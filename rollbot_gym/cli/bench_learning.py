@@ -113,8 +113,8 @@ def recipe(args: argparse.Namespace) -> Recipe:
     conf = Path(args.conf) if args.conf else hyperparameter_file(hyperparameter_stem(args.algo))
     section = {**train.read_section(conf, args.env_id), **parse_env_kwargs(args.hyperparams)}
     hyper = train.parse_section(section)
-    if args.algo in SBX_ALGOS and "policy_kwargs" in hyper.algo_kwargs:
-        hyper.algo_kwargs["policy_kwargs"] = jax_policy_kwargs(hyper.algo_kwargs["policy_kwargs"])
+    if args.algo in SBX_ALGOS:
+        hyper.algo_kwargs["policy_kwargs"] = jax_policy_kwargs(hyper.algo_kwargs.get("policy_kwargs", {}), args.algo)
     env_kwargs = train.env_arguments(args, hyper)
     name = train.run_name(args.algo, args.env_id, env_kwargs["task"], residual=bool(hyper.env_wrapper))
     return Recipe(conf, section, hyper, args.n_envs or hyper.n_envs, env_kwargs, name)
