@@ -1,23 +1,26 @@
 # PPO hyperparameters for rollbot_gym, in rl-zoo3's format (one section per env id).
 # Read by scripts/train.py and by `python -m rl_zoo3.train --gym-packages rollbot_gym --algo ppo
 # --env <id> --conf-file baselines/ppo.yml`. Sized for the batched env on a 2-core CPU:
-#   python scripts/train.py --algo ppo --env-id rollbot_gym/RollbotNominal-v1 --vec-env batched
-# 32 robots in one MuJoCo batch; many small minibatch steps per sample (the env, not the network,
-# is the cost here). The task is an env argument (train.py --task, rl_zoo3 --env-kwargs
-# task:"'goal'"); default line. The 5 ms physics step with 4 substeps keeps the 20 ms control
-# step at 40 % of the physics cost; it is validated against the analytic model as the 2 ms one is
-# (README, "Validation").
+#   rollbot-gym train --algo ppo --env-id rollbot_gym/RollbotNominal-v1 --vec-env batched --nthread 2
+# 512 robots in one MuJoCo batch, 8 steps each per update: the same 4096 samples an update as 32
+# robots x 128 steps, but drawn from 512 episodes, so each update sees more of the task. On the
+# nominal line that took PPO to 90 % success in 0.8-1.2 M steps (tuning seeds 7000 and 8000),
+# against 1.6-1.8 M with 128 robots x 32 steps and 1.6-2.0 M with 32 x 128; and a policy call per
+# 512 robots costs little, so training runs at most of the env's pace (README, "Time to a trained
+# agent"). The task is an env argument (train.py --task, rl_zoo3 --env-kwargs task:"'goal'");
+# default line. The 5 ms physics step with 4 substeps keeps the 20 ms control step at 40 % of the
+# physics cost; it is validated against the analytic model as the 2 ms one is (README, "Validation").
 
 rollbot_gym/RollbotNominal-v1: &ppo
   n_timesteps: 2000000
   policy: MlpPolicy
-  n_envs: 32
+  n_envs: 512
   normalize: true            # observations and rewards; the stats are saved beside the model
   env_kwargs:
     timestep: 0.005
     frame_skip: 4
-  n_steps: 128               # per env: 4096 steps per update
-  batch_size: 256
+  n_steps: 8                 # per env: 4096 steps per update
+  batch_size: 1024           # 4 minibatches an epoch
   n_epochs: 10
   gamma: 0.99                # 50 Hz control: a 2 s horizon
   gae_lambda: 0.95
@@ -39,8 +42,12 @@ rollbot_gym/RollbotVSS-v1:
 # (rollbot_gym.shaping.VecHoldingCost, 10 /J, training only), with which PPO learns from scratch to
 # have the springs carry the loads (baselines/README.md, "Learning to use the springs"). The same
 # entry on RollbotVSS-v1 with --env-kwargs spring_stiffness=200.0 trains the direct-drive agent.
+# That study ran 32 robots x 128 steps (minibatch 256), which this section keeps.
 rollbot_gym/RollbotVSSLocking-v1:
   <<: *ppo
+  n_envs: 32
+  n_steps: 128
+  batch_size: 256
   n_timesteps: 5000000
   vec_env_wrapper:
     - rollbot_gym.shaping.VecHoldingCost:
