@@ -65,3 +65,32 @@ bases-only:
       curve: baselines/runs/bases_only_shaping/ppo_residual_vsslocking_line_curve.csv
     - label: "holding power charged again at 10 /J, stopped"
       curve: baselines/runs/bases_only_holding/ppo_residual_vsslocking_line_curve.csv
+
+# SBX's PPO on the nominal line from scratch, baselines/ppo.yml's settings but for the robots x steps
+# per update and the minibatch (--n-envs N --hyperparams n_steps=S batch_size=B; 4096 samples an
+# update), --eval-envs 10, tuning seeds 7000 and 8000; two runs side by side on the 2 cores, so the
+# steps count, not the time. Runs stopped at their first evaluation at 90 % success, or by hand.
+learning-recipes:
+  metrics: [success, tracking_rms]
+  steps: [400000, 800000, 1200000, 1600000, 2000000]
+  rows:
+    - label: "32 robots x 128 steps, minibatch 256 (the file before), seed 7000: under 90 % at 1.4 M, stopped"
+      curve: baselines/runs/learning_recipes/r032x128_mb256_seed7000_curve.csv
+    - label: "128 x 32, minibatch 1024, seed 7000: 90 % at 1.6 M"
+      curve: baselines/runs/learning_recipes/r128x32_mb1024_seed7000_curve.csv
+    - label: "128 x 32, minibatch 1024, seed 8000: 90 % at 1.8 M"
+      curve: baselines/runs/learning_recipes/r128x32_mb1024_seed8000_curve.csv
+    - label: "128 x 32, minibatch 1024, learning rate 6e-4, seed 7000: under 90 % at 2.1 M, stopped"
+      curve: baselines/runs/learning_recipes/r128x32_mb1024_lr6e-4_seed7000_curve.csv
+    - label: "128 x 32, minibatch 1024, 5 epochs, seed 7000: under 90 % at 1.3 M, stopped"
+      curve: baselines/runs/learning_recipes/r128x32_mb1024_5epochs_seed7000_curve.csv
+    - label: "256 x 16, minibatch 1024, seed 7000: 90 % at 1.1 M"
+      curve: baselines/runs/learning_recipes/r256x16_mb1024_seed7000_curve.csv
+    - label: "256 x 16, minibatch 1024, seed 8000: under 90 % at 0.9 M, stopped"
+      curve: baselines/runs/learning_recipes/r256x16_mb1024_seed8000_curve.csv
+    - label: "512 x 8, minibatch 1024 (the file now), seed 7000: 90 % at 0.8 M"
+      curve: baselines/runs/learning_recipes/r512x8_mb1024_seed7000_curve.csv
+    - label: "512 x 8, minibatch 1024 (the file now), seed 8000: 90 % at 1.2 M"
+      curve: baselines/runs/learning_recipes/r512x8_mb1024_seed8000_curve.csv
+    - label: "1024 x 4, minibatch 1024, seed 7000: 90 % at 0.79 M"
+      curve: baselines/runs/learning_recipes/r1024x4_mb1024_seed7000_curve.csv

@@ -211,18 +211,24 @@ def vecnormalize_path(model_path: str | Path) -> Path:
 
 
 def sb3_algorithm(model_path: str | Path) -> type:
-    """The SB3 algorithm class that saved ``model_path``, read from the zip's ``data``.
+    """The SB3 (or SBX) algorithm class that saved ``model_path``, read from the zip's ``data``.
 
     Off-policy algorithms have policies of their own module (``stable_baselines3.sac.policies``);
     PPO and A2C share ``stable_baselines3.common.policies`` and differ by PPO's ``clip_range``.
+    SBX's have theirs (``sbx.ppo.policies``), loaded with the ``sbx`` extra
+    (``rollbot-gym bench-learning --algo sbx-ppo`` saves such agents).
     """
     import stable_baselines3
 
     with zipfile.ZipFile(model_path) as archive:
         data = json.loads(archive.read("data"))
     module = data["policy_class"]["__module__"].split(".")
+    if module[0] == "sbx" and len(module) >= 3:
+        from rollbot_gym.sbx_algos import sbx_algorithm
+
+        return sbx_algorithm(f"sbx-{module[1]}")
     if module[0] != "stable_baselines3" or len(module) < 3:
-        raise ValueError(f"{model_path}: its policy is not from stable_baselines3 ({'.'.join(module)})")
+        raise ValueError(f"{model_path}: its policy is not from stable_baselines3 or sbx ({'.'.join(module)})")
     if module[1] == "common":
         return stable_baselines3.PPO if "clip_range" in data else stable_baselines3.A2C
     return getattr(stable_baselines3, module[1].upper())

@@ -20,6 +20,7 @@ from rollbot_gym.callbacks import MetricsEvalCallback, StopOnSuccess, read_curve
 from rollbot_gym.cli import bench_learning  # noqa: E402
 from rollbot_gym.policies import read_sidecar  # noqa: E402
 from rollbot_gym.readme import markers, read_section  # noqa: E402
+from rollbot_gym.sbx_algos import hyperparameter_stem  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
@@ -146,10 +147,10 @@ def test_the_table_counts_the_seeds_that_reached_and_marks_missing_scores():
 def test_the_readme_commands_fill_the_readme_sections():
     text = (ROOT / "README.md").read_text()
     commands = [line.strip("`") for line in text.splitlines() if line.startswith("`rollbot-gym bench-learning ")]
-    assert len(commands) == 3  # one per shipped recipe timed: PPO nominal and VSS lines, SAC VSS line
+    assert len(commands) == 3  # the recipe timed: SB3's and SBX's PPO on the nominal line, SBX's on VSS
     for command in commands:
         args = bench_learning.parser().parse_args(shlex.split(command)[2:])
-        args.conf = str(ROOT / "baselines" / f"{args.algo}.yml")
+        args.conf = str(ROOT / "baselines" / f"{hyperparameter_stem(args.algo)}.yml")
         section = args.section or bench_learning.default_section(bench_learning.recipe(args).name)
         start, end = markers(section)
         assert args.readme == Path("README.md") and start in text and end in text, command
@@ -186,3 +187,15 @@ def test_an_sbx_learner_trains_on_the_batched_env_and_stops_at_the_threshold(con
                                 "--eval-episodes", "1", "--env-seconds", "0.2", "--out", str(out)]) == 0
     results = json.loads((out / "results.json").read_text())
     assert results["runs"][0]["reached"] and results["runs"][0]["steps"] == 512 and "jax" in results["versions"]
+    # the agent at the stop replays through the loader, as the benchmark replays it
+    import gymnasium as gym
+    import numpy as np
+
+    from rollbot_gym.policies import load_policy
+
+    env = gym.make(NOMINAL)
+    agent = next((out / "seed0").glob("*.zip"))
+    policy = load_policy(f"sb3:{agent}", env)
+    assert type(policy.model).__module__.startswith("sbx")
+    action, _ = policy.predict(env.reset(seed=1)[0])
+    assert env.action_space.contains(np.asarray(action, dtype=np.float32))

@@ -594,3 +594,19 @@ def test_evaluation_episodes_replays_an_evaluation_played_in_several_envs(vec_en
     np.testing.assert_allclose(sorted(map(key, recorded)), sorted(map(key, replayed)), rtol=1e-9)
     one_env = [episode_metrics(e) for e in evaluation_episodes(env, policy, 3 + train.EVAL_SEED_OFFSET, 5)]
     assert sorted(map(key, one_env)) != sorted(map(key, replayed))  # other episodes: the seeds differ
+
+
+def test_train_takes_an_sbx_learner_and_its_agent_replays(tmp_path):
+    pytest.importorskip("sbx")
+    conf = write_conf(tmp_path, {NOMINAL: {"n_timesteps": 256, "policy": "MlpPolicy", "n_envs": 2, "normalize": True,
+                                           "n_steps": 64, "batch_size": 64, "n_epochs": 1,
+                                           "policy_kwargs": "dict(net_arch=[16, 16], activation_fn=nn.Tanh)"}})
+    train.main(["--algo", "sbx-ppo", "--env-id", NOMINAL, "--conf", str(conf), "--out", str(tmp_path),
+                "--eval-freq", "128", *BATCHED_QUIET])
+    sidecar = read_sidecar(tmp_path / "sbx-ppo_nominal_line.yml")
+    assert sidecar["algo"] == "sbx-ppo" and "jax" in sidecar["versions"]
+    env = gym.make(NOMINAL)
+    policy = load_policy(f"sb3:{tmp_path}/sbx-ppo_nominal_line.zip", env)
+    assert type(policy.model).__module__.startswith("sbx")
+    action, _ = policy.predict(env.reset(seed=1)[0])
+    assert env.action_space.contains(np.asarray(action, dtype=np.float32))

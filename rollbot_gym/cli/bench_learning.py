@@ -54,7 +54,7 @@ from rollbot_gym.cli.benchmark import parse_seeds, seed_text
 from rollbot_gym.cli.paths import hyperparameter_file
 from rollbot_gym.policies import apply_wrappers, env_wrappers, parse_env_kwargs
 from rollbot_gym.readme import read_section, write_section
-from rollbot_gym.sbx_algos import SBX_ALGOS, hyperparameter_stem, jax_policy_kwargs, sbx_algorithm
+from rollbot_gym.sbx_algos import SBX_ALGOS, hyperparameter_stem
 from rollbot_gym.tasks import TASKS
 
 WARM_UP_STEPS = 10
@@ -92,29 +92,11 @@ class TimedEvaluation(MetricsEvalCallback):
         return keep_going
 
 
-def algorithm(name: str) -> type:
-    """SB3's class of ``--algo``, or SBX's for ``sbx-...``."""
-    return sbx_algorithm(name) if name in SBX_ALGOS else train.ALGOS[name]
-
-
-def versions(name: str) -> dict[str, str]:
-    """``train.versions()``, and SBX's and JAX's for an SBX learner."""
-    found = train.versions()
-    if name in SBX_ALGOS:
-        import jax
-        import sbx
-
-        found |= {"sbx": sbx.__version__, "jax": jax.__version__}
-    return found
-
-
 def recipe(args: argparse.Namespace) -> Recipe:
     """The hyperparameters and env arguments, read as ``rollbot-gym train`` reads them."""
     conf = Path(args.conf) if args.conf else hyperparameter_file(hyperparameter_stem(args.algo))
     section = {**train.read_section(conf, args.env_id), **parse_env_kwargs(args.hyperparams)}
-    hyper = train.parse_section(section)
-    if args.algo in SBX_ALGOS:
-        hyper.algo_kwargs["policy_kwargs"] = jax_policy_kwargs(hyper.algo_kwargs.get("policy_kwargs", {}), args.algo)
+    hyper = train.learner_hyperparameters(args.algo, train.parse_section(section))
     env_kwargs = train.env_arguments(args, hyper)
     name = train.run_name(args.algo, args.env_id, env_kwargs["task"], residual=bool(hyper.env_wrapper))
     return Recipe(conf, section, hyper, args.n_envs or hyper.n_envs, env_kwargs, name)
@@ -160,7 +142,7 @@ def run_seed(args: argparse.Namespace, rec: Recipe, seed: int, folder: Path) -> 
     eval_env = train.eval_envs(args.env_id, seed, rec.env_kwargs, rec.hyper.normalize is not None,
                                rec.hyper.env_wrapper, args.vec_env, rec.hyper.vec_env_wrapper, args.eval_envs)
     try:
-        model = algorithm(args.algo)(env=venv, seed=seed, device="cpu", verbose=args.verbose,
+        model = train.algorithm(args.algo)(env=venv, seed=seed, device="cpu", verbose=args.verbose,
                                      **rec.hyper.algo_kwargs)
         stop = StopOnSuccess(args.threshold, verbose=args.verbose)
         evaluation = TimedEvaluation(eval_env, seed + train.EVAL_SEED_OFFSET, n_eval_episodes=args.eval_episodes,
@@ -175,7 +157,7 @@ def run_seed(args: argparse.Namespace, rec: Recipe, seed: int, folder: Path) -> 
             "vecnormalize": None, "wrapper": train.sidecar_wrapper(rec.hyper.env_wrapper),
             "from_scratch": not rec.hyper.env_wrapper, "timesteps": int(model.num_timesteps), "seed": seed,
             "wall_time_s": round(wall, 1), "n_envs": rec.n_envs, "vec_env": args.vec_env, "eval_envs": args.eval_envs,
-            "hyperparameters": rec.section, "versions": versions(args.algo),
+            "hyperparameters": rec.section, "versions": train.versions(args.algo),
         }
         train.save_final(model, folder, rec.name, None, sidecar)  # after the timing: not part of it
     finally:
@@ -330,7 +312,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         p.error(f"--seeds {' '.join(args.seeds)}: {exc}")
     try:
-        algorithm(args.algo)
+        train.algorithm(args.algo)
         rec = recipe(args)
     except (ImportError, FileNotFoundError, KeyError) as exc:
         p.error(str(exc.args[0] if isinstance(exc, KeyError) else exc))
@@ -351,7 +333,7 @@ def main(argv: list[str] | None = None) -> int:
         "threshold": args.threshold,
         "budget": budget, "env_seconds": args.env_seconds, "seeds": seed_text(seeds),
         "date": datetime.date.today().isoformat(), "cpus": os.cpu_count(), "load_average": os.getloadavg()[0],
-        "versions": versions(args.algo),
+        "versions": train.versions(args.algo),
     }
     rows = []
     for seed in seeds:

@@ -69,6 +69,7 @@ import rollbot_gym
 from rollbot_gym.callbacks import MetricsEvalCallback
 from rollbot_gym.cli.paths import hyperparameter_file
 from rollbot_gym.metrics import EpisodeMetrics
+from rollbot_gym.sbx_algos import SBX_ALGOS, hyperparameter_stem, jax_policy_kwargs, sbx_algorithm
 from rollbot_gym.policies import (
     apply_wrappers,
     env_wrappers,
@@ -297,9 +298,14 @@ def callbacks(out: Path, name: str, eval_env: VecEnv, eval_seed: int, n_envs: in
 
 
 # -- the run -----------------------------------------------------------------------------------------
+def algorithm(name: str) -> type:
+    """The class of ``--algo``: SB3's, or SBX's for ``sbx-...`` (the ``sbx`` extra)."""
+    return sbx_algorithm(name) if name in SBX_ALGOS else ALGOS[name]
+
+
 def build_model(args: argparse.Namespace, hyper: Hyperparameters, venv: VecEnv, out: Path) -> BaseAlgorithm:
     """A new model from the hyperparameters, or the one being resumed on the new envs."""
-    algo = ALGOS[args.algo]
+    algo = algorithm(args.algo)
     if args.resume:
         # Only what --hyperparams names changes on a resume; the rest is the saved model's.
         named = parse_env_kwargs(args.hyperparams)
@@ -341,14 +347,27 @@ def worker_cpu_seconds(venv: VecEnv) -> float:
     return total
 
 
-def versions() -> dict[str, str]:
-    """Versions of the packages that shape a run."""
+def versions(name: str = "ppo") -> dict[str, str]:
+    """Versions of the packages that shape a run of ``--algo name`` (SBX's and JAX's for ``sbx-...``)."""
     import mujoco
     import stable_baselines3
 
     modules = {"rollbot_gym": rollbot_gym, "gymnasium": gym, "mujoco": mujoco, "stable_baselines3": stable_baselines3,
                "torch": torch}
+    if name in SBX_ALGOS:
+        import jax
+        import sbx
+
+        modules |= {"sbx": sbx, "jax": jax}
     return {"python": sys.version.split()[0], **{name: str(module.__version__) for name, module in modules.items()}}
+
+
+def learner_hyperparameters(name: str, hyper: Hyperparameters) -> Hyperparameters:
+    """``hyper`` as ``--algo name`` takes it: SBX's policies get flax activations and SB3's PPO
+    initialisation (:func:`rollbot_gym.sbx_algos.jax_policy_kwargs`)."""
+    if name in SBX_ALGOS:
+        hyper.algo_kwargs["policy_kwargs"] = jax_policy_kwargs(hyper.algo_kwargs.get("policy_kwargs", {}), name)
+    return hyper
 
 
 def sidecar_wrapper(env_wrapper: Any) -> Any:
@@ -418,7 +437,7 @@ def check_resume(args: argparse.Namespace) -> None:
     if not Path(args.resume).is_file():
         raise FileNotFoundError(f"--resume {args.resume}: no such model")
     saved_by = sb3_algorithm(args.resume)
-    if saved_by is not ALGOS[args.algo]:
+    if saved_by is not algorithm(args.algo):
         raise ValueError(f"--resume {args.resume} was saved by {saved_by.__name__}, not {args.algo}")
 
 
@@ -426,9 +445,9 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     """Run one training; returns the summary also written to ``<out>/run.yml``."""
     if args.resume:
         check_resume(args)
-    conf = Path(args.conf) if args.conf else hyperparameter_file(args.algo)
+    conf = Path(args.conf) if args.conf else hyperparameter_file(hyperparameter_stem(args.algo))
     section = {**read_section(conf, args.env_id), **parse_env_kwargs(args.hyperparams)}
-    hyper = parse_section(section)
+    hyper = learner_hyperparameters(args.algo, parse_section(section))
     n_envs = args.n_envs or hyper.n_envs
     env_kwargs = env_arguments(args, hyper)
     name = args.name or run_name(args.algo, args.env_id, env_kwargs["task"], residual=bool(hyper.env_wrapper))
@@ -464,7 +483,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
             "wall_time_s": round(wall + previous_wall_time(args), 1),
             "n_envs": n_envs, "vec_env": args.vec_env, "eval_envs": args.eval_envs,
             "hyperparameters": trained_hyperparameters(args, section),
-            "versions": versions(),
+            "versions": versions(args.algo),
         }
         files = save_final(model, out, name, Path(args.export) if args.export else None, sidecar)
     finally:
@@ -476,7 +495,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         "resumed_from": str(args.resume) if args.resume else None, "total_timesteps": int(model.num_timesteps),
         "steps_this_run": int(trained), "wall_seconds": round(wall, 2),
         "steps_per_second": round(trained / wall, 1) if wall > 0 else None,
-        "cpu_minutes": round(cpu / 60, 2), "files": [str(f) for f in files], "versions": versions(),
+        "cpu_minutes": round(cpu / 60, 2), "files": [str(f) for f in files], "versions": versions(args.algo),
     }
     with open(out / "run.yml", "w") as file:
         yaml.safe_dump(summary, file, sort_keys=False)
@@ -486,7 +505,9 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="rollbot-gym train", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--algo", choices=sorted(ALGOS), default="ppo")
+    p.add_argument("--algo", choices=[*sorted(ALGOS), *SBX_ALGOS], default="ppo",
+                   help="SB3's PPO or SAC (default %(default)s), or SBX's jit-compiled PPO, SAC or CrossQ (the 'sbx' "
+                        "extra; sbx-ppo reads ppo.yml, sbx-sac sac.yml, sbx-crossq crossq.yml)")
     p.add_argument("--env-id", "--env", default="rollbot_gym/RollbotNominal-v1",
                    help=f"a registered id, e.g. {', '.join(rollbot_gym.ENV_IDS)} (default %(default)s)")
     p.add_argument("--task", choices=TASKS, help="the env's task (default: the file's env_kwargs, else line)")
