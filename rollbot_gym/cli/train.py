@@ -69,6 +69,7 @@ import rollbot_gym
 from rollbot_gym.callbacks import MetricsEvalCallback
 from rollbot_gym.cli.paths import hyperparameter_file
 from rollbot_gym.metrics import EpisodeMetrics
+from rollbot_gym.sbx_algos import SBX_ALGOS, hyperparameter_stem, jax_policy_kwargs, sbx_algorithm
 from rollbot_gym.policies import (
     apply_wrappers,
     env_wrappers,
@@ -246,18 +247,22 @@ class PassThrough(VecEnvWrapper):
 
 
 def eval_envs(env_id: str, seed: int, env_kwargs: dict[str, Any], normalize: bool, env_wrapper: Any = None,
-              vec_env: str = "dummy", vec_env_wrapper: Any = None) -> VecEnv:
-    """One env for evaluation, reporting each episode's metrics (``EpisodeMetrics``); its
-    ``VecNormalize`` is frozen and the callback copies the training stats in. Its wrappers mirror
-    the training env's (``VecMonitor`` under batched training), as SB3's stats sync requires; each
-    env is monitored once (``make_vec_env``'s ``Monitor``, or the ``VecMonitor`` alone)."""
+              vec_env: str = "dummy", vec_env_wrapper: Any = None, n_envs: int = 1) -> VecEnv:
+    """The envs of evaluation (``n_envs`` in one ``DummyVecEnv``, env ``i`` seeded ``seed + 10000 + i``;
+    SB3's ``evaluate_policy`` gives env ``i`` ``(episodes + i) // n_envs`` of the episodes), each
+    reporting its episodes' metrics (``EpisodeMetrics``); its ``VecNormalize`` is frozen and the
+    callback copies the training stats in. Its wrappers mirror the training env's (``VecMonitor``
+    under batched training), as SB3's stats sync requires; each env is monitored once
+    (``make_vec_env``'s ``Monitor``, or the ``VecMonitor`` alone)."""
     entries = env_wrappers(env_wrapper) if env_wrapper else []
     if vec_env == "batched":
-        venv = VecMonitor(DummyVecEnv([functools.partial(_eval_env, importable_env_id(env_id), env_kwargs, entries)]))
+        make = functools.partial(_eval_env, importable_env_id(env_id), env_kwargs, entries)
+        venv = VecMonitor(DummyVecEnv([make] * n_envs))
         venv.seed(seed + EVAL_SEED_OFFSET)
     else:
-        venv = make_vec_env(importable_env_id(env_id), n_envs=1, seed=seed + EVAL_SEED_OFFSET, env_kwargs=env_kwargs,
-                            vec_env_cls=DummyVecEnv, wrapper_class=functools.partial(_metered, entries=entries))
+        venv = make_vec_env(importable_env_id(env_id), n_envs=n_envs, seed=seed + EVAL_SEED_OFFSET,
+                            env_kwargs=env_kwargs, vec_env_cls=DummyVecEnv,
+                            wrapper_class=functools.partial(_metered, entries=entries))
     for _ in env_wrappers(vec_env_wrapper) if vec_env_wrapper else []:
         venv = PassThrough(venv)
     return VecNormalize(venv, training=False, norm_reward=False) if normalize else venv
@@ -293,9 +298,14 @@ def callbacks(out: Path, name: str, eval_env: VecEnv, eval_seed: int, n_envs: in
 
 
 # -- the run -----------------------------------------------------------------------------------------
+def algorithm(name: str) -> type:
+    """The class of ``--algo``: SB3's, or SBX's for ``sbx-...`` (the ``sbx`` extra)."""
+    return sbx_algorithm(name) if name in SBX_ALGOS else ALGOS[name]
+
+
 def build_model(args: argparse.Namespace, hyper: Hyperparameters, venv: VecEnv, out: Path) -> BaseAlgorithm:
     """A new model from the hyperparameters, or the one being resumed on the new envs."""
-    algo = ALGOS[args.algo]
+    algo = algorithm(args.algo)
     if args.resume:
         # Only what --hyperparams names changes on a resume; the rest is the saved model's.
         named = parse_env_kwargs(args.hyperparams)
@@ -337,14 +347,27 @@ def worker_cpu_seconds(venv: VecEnv) -> float:
     return total
 
 
-def versions() -> dict[str, str]:
-    """Versions of the packages that shape a run."""
+def versions(name: str = "ppo") -> dict[str, str]:
+    """Versions of the packages that shape a run of ``--algo name`` (SBX's and JAX's for ``sbx-...``)."""
     import mujoco
     import stable_baselines3
 
     modules = {"rollbot_gym": rollbot_gym, "gymnasium": gym, "mujoco": mujoco, "stable_baselines3": stable_baselines3,
                "torch": torch}
+    if name in SBX_ALGOS:
+        import jax
+        import sbx
+
+        modules |= {"sbx": sbx, "jax": jax}
     return {"python": sys.version.split()[0], **{name: str(module.__version__) for name, module in modules.items()}}
+
+
+def learner_hyperparameters(name: str, hyper: Hyperparameters) -> Hyperparameters:
+    """``hyper`` as ``--algo name`` takes it: SBX's policies get flax activations and SB3's PPO
+    initialisation (:func:`rollbot_gym.sbx_algos.jax_policy_kwargs`)."""
+    if name in SBX_ALGOS:
+        hyper.algo_kwargs["policy_kwargs"] = jax_policy_kwargs(hyper.algo_kwargs.get("policy_kwargs", {}), name)
+    return hyper
 
 
 def sidecar_wrapper(env_wrapper: Any) -> Any:
@@ -414,7 +437,7 @@ def check_resume(args: argparse.Namespace) -> None:
     if not Path(args.resume).is_file():
         raise FileNotFoundError(f"--resume {args.resume}: no such model")
     saved_by = sb3_algorithm(args.resume)
-    if saved_by is not ALGOS[args.algo]:
+    if saved_by is not algorithm(args.algo):
         raise ValueError(f"--resume {args.resume} was saved by {saved_by.__name__}, not {args.algo}")
 
 
@@ -422,9 +445,9 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     """Run one training; returns the summary also written to ``<out>/run.yml``."""
     if args.resume:
         check_resume(args)
-    conf = Path(args.conf) if args.conf else hyperparameter_file(args.algo)
+    conf = Path(args.conf) if args.conf else hyperparameter_file(hyperparameter_stem(args.algo))
     section = {**read_section(conf, args.env_id), **parse_env_kwargs(args.hyperparams)}
-    hyper = parse_section(section)
+    hyper = learner_hyperparameters(args.algo, parse_section(section))
     n_envs = args.n_envs or hyper.n_envs
     env_kwargs = env_arguments(args, hyper)
     name = args.name or run_name(args.algo, args.env_id, env_kwargs["task"], residual=bool(hyper.env_wrapper))
@@ -439,7 +462,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     venv = normalized(apply_wrappers(venv, env_wrappers(hyper.vec_env_wrapper)) if hyper.vec_env_wrapper else venv,
                       hyper.normalize, resume_stats)
     eval_env = eval_envs(args.env_id, args.seed, env_kwargs, hyper.normalize is not None, hyper.env_wrapper,
-                         args.vec_env, hyper.vec_env_wrapper)
+                         args.vec_env, hyper.vec_env_wrapper, args.eval_envs)
     try:
         model = build_model(args, hyper, venv, out)
         steps = steps_to_run(args, hyper, model)
@@ -458,8 +481,9 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
             "vec_env_wrapper": sidecar_wrapper(hyper.vec_env_wrapper),
             "timesteps": int(model.num_timesteps), "seed": args.seed,
             "wall_time_s": round(wall + previous_wall_time(args), 1),
-            "n_envs": n_envs, "vec_env": args.vec_env, "hyperparameters": trained_hyperparameters(args, section),
-            "versions": versions(),
+            "n_envs": n_envs, "vec_env": args.vec_env, "eval_envs": args.eval_envs,
+            "hyperparameters": trained_hyperparameters(args, section),
+            "versions": versions(args.algo),
         }
         files = save_final(model, out, name, Path(args.export) if args.export else None, sidecar)
     finally:
@@ -471,7 +495,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         "resumed_from": str(args.resume) if args.resume else None, "total_timesteps": int(model.num_timesteps),
         "steps_this_run": int(trained), "wall_seconds": round(wall, 2),
         "steps_per_second": round(trained / wall, 1) if wall > 0 else None,
-        "cpu_minutes": round(cpu / 60, 2), "files": [str(f) for f in files], "versions": versions(),
+        "cpu_minutes": round(cpu / 60, 2), "files": [str(f) for f in files], "versions": versions(args.algo),
     }
     with open(out / "run.yml", "w") as file:
         yaml.safe_dump(summary, file, sort_keys=False)
@@ -481,7 +505,9 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="rollbot-gym train", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--algo", choices=sorted(ALGOS), default="ppo")
+    p.add_argument("--algo", choices=[*sorted(ALGOS), *SBX_ALGOS], default="ppo",
+                   help="SB3's PPO or SAC (default %(default)s), or SBX's jit-compiled PPO, SAC or CrossQ (the 'sbx' "
+                        "extra; sbx-ppo reads ppo.yml, sbx-sac sac.yml, sbx-crossq crossq.yml)")
     p.add_argument("--env-id", "--env", default="rollbot_gym/RollbotNominal-v1",
                    help=f"a registered id, e.g. {', '.join(rollbot_gym.ENV_IDS)} (default %(default)s)")
     p.add_argument("--task", choices=TASKS, help="the env's task (default: the file's env_kwargs, else line)")
@@ -507,6 +533,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--export", help="also copy the final model and stats here, e.g. baselines/agents")
     p.add_argument("--eval-freq", type=int, default=25_000, help="env steps between evaluations")
     p.add_argument("--eval-episodes", type=int, default=5)
+    p.add_argument("--eval-envs", type=int, default=1,
+                   help="envs the evaluation plays its episodes in, side by side (default %(default)s: one after "
+                        "the other; env i is seeded seed + 10000 + i, so another number plays other episodes)")
     p.add_argument("--checkpoint-freq", "--save-freq", type=int, default=100_000, help="env steps between checkpoints")
     p.add_argument("--nthread", type=int, default=1,
                    help="MuJoCo threads of --vec-env batched (default %(default)s: two runs side by side on 2 cores "
@@ -518,7 +547,11 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    summary = train(parser().parse_args(argv))
+    p = parser()
+    args = p.parse_args(argv)
+    if not 1 <= args.eval_envs <= args.eval_episodes:
+        p.error(f"--eval-envs {args.eval_envs}: between 1 and --eval-episodes ({args.eval_episodes})")
+    summary = train(args)
     print(f"{summary['steps_this_run']} steps in {summary['wall_seconds']} s "
           f"({summary['steps_per_second']} steps/s, {summary['cpu_minutes']} CPU-min); "
           f"saved {', '.join(summary['files'])}")
