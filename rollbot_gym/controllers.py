@@ -56,8 +56,8 @@ Two tunings, :data:`TUNINGS`:
     5, 12), and taking a bias ``b`` out moves the shell by about ``c b`` (``c = 4 m R^2 / I_c`` =
     0.31; up to 2.5 mm), which the loop at 3 rad/s does not hide. Averaging the first 0.3 s
     instead (0.74 %) or filtering over 0.15 s (1.8 %, rings) or 0.6 s (0.56 %) measured worse.
-    The worst error of each of the 20 lines comes 0.12-0.46 s after the start, as the masses take
-    the bias out; after the first second it is at most 0.25 % of the path. With nominal
+    On 18 of the 20 lines the worst error comes 0.12-0.46 s after the start, as the masses take
+    the bias out; after the first second every line stays within 0.25 % of its path. With nominal
     parameters its max error is 0.096-0.100 % (0.079 % for ``improved``), so ``improved`` stays
     the default. On the VSS robot the spring bases' masses count in the masses' centre
     (:meth:`ComShiftController._centre`): left out, the estimate read the bases' motion under the

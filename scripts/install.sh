@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Create a venv (if missing) and install rollbot_gym with extras into it, torch pinned.
-# Sourced by run.sh and test.sh (.venv, the test and training extras); test_rllib.sh and
+# Sourced by run.sh (.venv, the test and training extras) and test.sh (SBX's too); test_rllib.sh and
 # test_clients.sh name their own. Usable alone: bash scripts/install.sh
 #   VENV=.venv-rllib EXTRAS=rllib,dev bash scripts/install.sh
 set -euo pipefail

@@ -3,7 +3,8 @@
 # Usage: bash scripts/test.sh [pytest arguments]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/install.sh
+# the test and training extras, and SBX's (its learners are tested too)
+EXTRAS=${EXTRAS:-dev,train,sbx} bash scripts/install.sh
 # Headless rendering through EGL (the tests that render skip themselves where no GL is available).
 export MUJOCO_GL=${MUJOCO_GL:-egl}
 exec .venv/bin/python -m pytest -q "$@"

@@ -147,7 +147,7 @@ def test_the_table_counts_the_seeds_that_reached_and_marks_missing_scores():
 def test_the_readme_commands_fill_the_readme_sections():
     text = (ROOT / "README.md").read_text()
     commands = [line.strip("`") for line in text.splitlines() if line.startswith("`rollbot-gym bench-learning ")]
-    assert len(commands) == 3  # the recipe timed: SB3's and SBX's PPO on the nominal line, SBX's on VSS
+    assert len(commands) == 4  # timed: SB3's and SBX's PPO on the nominal line, SBX's PPO and SAC on VSS
     for command in commands:
         args = bench_learning.parser().parse_args(shlex.split(command)[2:])
         args.conf = str(ROOT / "baselines" / f"{hyperparameter_stem(args.algo)}.yml")
