@@ -13,3 +13,25 @@ from pathlib import Path
 
 os.environ.setdefault("NUMBA_BOUNDSCHECK", "1")
 os.environ.setdefault("NUMBA_CACHE_DIR", str(Path(tempfile.gettempdir()) / "rollbot_gym-numba-boundscheck"))
+
+
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import textwrap  # noqa: E402
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture
+def in_own_process():
+    """Runs a test's body, given as Python source, in a fresh interpreter (raising on a failed
+    assertion there). For the SBX tests: JAX starts threads on import, and the suite's later
+    forks (gymnasium's AsyncVectorEnv, subprocesses) must not inherit them."""
+
+    def run(source: str, timeout: float = 600.0) -> str:
+        done = subprocess.run([sys.executable, "-c", textwrap.dedent(source)], capture_output=True, text=True,
+                              timeout=timeout)
+        assert done.returncode == 0, done.stderr[-4000:]
+        return done.stdout
+
+    return run

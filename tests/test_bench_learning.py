@@ -172,30 +172,35 @@ def test_a_missing_section_or_file_is_refused_naming_it(conf, tmp_path, capsys):
     assert "none.yml" in capsys.readouterr().err
 
 
-def test_an_sbx_learner_trains_on_the_batched_env_and_stops_at_the_threshold(conf, tmp_path):
+def test_an_sbx_learner_trains_on_the_batched_env_and_stops_at_the_threshold(conf, tmp_path, in_own_process):
     pytest.importorskip("sbx")
-    from rollbot_gym.sbx_algos import jax_policy_kwargs
-    import flax.linen
-    import torch
-
-    assert jax_policy_kwargs({"activation_fn": torch.nn.Tanh}, "sbx-sac") == {"activation_fn": flax.linen.tanh}
-    # SB3's PPO default, the action layer initialised small, unless the file says otherwise
-    assert jax_policy_kwargs({}, "sbx-ppo") == {"ortho_init": True}
-    assert jax_policy_kwargs({"ortho_init": False}, "sbx-ppo") == {"ortho_init": False}
     out = tmp_path / "out"
-    assert bench_learning.main(["--algo", "sbx-ppo", "--conf", str(conf), "--threshold", "0", "--eval-freq", "512",
-                                "--eval-episodes", "1", "--env-seconds", "0.2", "--out", str(out)]) == 0
-    results = json.loads((out / "results.json").read_text())
-    assert results["runs"][0]["reached"] and results["runs"][0]["steps"] == 512 and "jax" in results["versions"]
-    # the agent at the stop replays through the loader, as the benchmark replays it
-    import gymnasium as gym
-    import numpy as np
+    in_own_process(f"""
+        import json
+        from pathlib import Path
 
-    from rollbot_gym.policies import load_policy
+        import flax.linen
+        import gymnasium as gym
+        import numpy as np
+        import torch
 
-    env = gym.make(NOMINAL)
-    agent = next((out / "seed0").glob("*.zip"))
-    policy = load_policy(f"sb3:{agent}", env)
-    assert type(policy.model).__module__.startswith("sbx")
-    action, _ = policy.predict(env.reset(seed=1)[0])
-    assert env.action_space.contains(np.asarray(action, dtype=np.float32))
+        from rollbot_gym.cli import bench_learning
+        from rollbot_gym.policies import load_policy
+        from rollbot_gym.sbx_algos import jax_policy_kwargs
+
+        assert jax_policy_kwargs({{"activation_fn": torch.nn.Tanh}}, "sbx-sac") == {{"activation_fn": flax.linen.tanh}}
+        # SB3's PPO default, the action layer initialised small, unless the file says otherwise
+        assert jax_policy_kwargs({{}}, "sbx-ppo") == {{"ortho_init": True}}
+        assert jax_policy_kwargs({{"ortho_init": False}}, "sbx-ppo") == {{"ortho_init": False}}
+        out = Path({str(out)!r})
+        assert bench_learning.main(["--algo", "sbx-ppo", "--conf", {str(conf)!r}, "--threshold", "0", "--eval-freq",
+                                    "512", "--eval-episodes", "1", "--env-seconds", "0.2", "--out", str(out)]) == 0
+        results = json.loads((out / "results.json").read_text())
+        assert results["runs"][0]["reached"] and results["runs"][0]["steps"] == 512 and "jax" in results["versions"]
+        # the agent at the stop replays through the loader, as the benchmark replays it
+        env = gym.make({NOMINAL!r})
+        policy = load_policy(f"sb3:{{next((out / 'seed0').glob('*.zip'))}}", env)
+        assert type(policy.model).__module__.startswith("sbx")
+        action, _ = policy.predict(env.reset(seed=1)[0])
+        assert env.action_space.contains(np.asarray(action, dtype=np.float32))
+    """)

@@ -597,17 +597,25 @@ def test_evaluation_episodes_replays_an_evaluation_played_in_several_envs(vec_en
     assert sorted(map(key, one_env)) != sorted(map(key, replayed))  # other episodes: the seeds differ
 
 
-def test_train_takes_an_sbx_learner_and_its_agent_replays(tmp_path):
+def test_train_takes_an_sbx_learner_and_its_agent_replays(tmp_path, in_own_process):
     pytest.importorskip("sbx")
     conf = write_conf(tmp_path, {NOMINAL: {"n_timesteps": 256, "policy": "MlpPolicy", "n_envs": 2, "normalize": True,
                                            "n_steps": 64, "batch_size": 64, "n_epochs": 1,
                                            "policy_kwargs": "dict(net_arch=[16, 16], activation_fn=nn.Tanh)"}})
-    train.main(["--algo", "sbx-ppo", "--env-id", NOMINAL, "--conf", str(conf), "--out", str(tmp_path),
-                "--eval-freq", "128", *BATCHED_QUIET])
+    in_own_process(f"""
+        import gymnasium as gym
+        import numpy as np
+
+        from rollbot_gym.cli import train
+        from rollbot_gym.policies import load_policy
+
+        train.main(["--algo", "sbx-ppo", "--env-id", {NOMINAL!r}, "--conf", {str(conf)!r}, "--out", {str(tmp_path)!r},
+                    "--eval-freq", "128", *{BATCHED_QUIET!r}])
+        env = gym.make({NOMINAL!r})
+        policy = load_policy("sb3:" + {str(tmp_path / "sbx-ppo_nominal_line.zip")!r}, env)
+        assert type(policy.model).__module__.startswith("sbx")
+        action, _ = policy.predict(env.reset(seed=1)[0])
+        assert env.action_space.contains(np.asarray(action, dtype=np.float32))
+    """)
     sidecar = read_sidecar(tmp_path / "sbx-ppo_nominal_line.yml")
     assert sidecar["algo"] == "sbx-ppo" and "jax" in sidecar["versions"]
-    env = gym.make(NOMINAL)
-    policy = load_policy(f"sb3:{tmp_path}/sbx-ppo_nominal_line.zip", env)
-    assert type(policy.model).__module__.startswith("sbx")
-    action, _ = policy.predict(env.reset(seed=1)[0])
-    assert env.action_space.contains(np.asarray(action, dtype=np.float32))
