@@ -49,8 +49,9 @@ ALL_ENV_IDS = {
 _LOCKING = {"robot": "vss", "base_drive": "self_locking", "base_efficiency": 0.3}
 LOCKING_VERSIONS = {"v1": {**_LOCKING, "spring_stiffness": 400.0}, "v2": {**_LOCKING, "spring_stiffness": 1600.0}}
 LOCKING_IDS = {f"rollbot_gym/RollbotVSSLocking-{version}": version for version in LOCKING_VERSIONS}
-RECOMMENDED_ID = "rollbot_gym/RollbotVSSLocking-v2"
-RECOMMENDED_KWARGS = LOCKING_VERSIONS["v2"]
+RECOMMENDED_VERSION = "v2"
+RECOMMENDED_ID = f"rollbot_gym/RollbotVSSLocking-{RECOMMENDED_VERSION}"
+RECOMMENDED_KWARGS = LOCKING_VERSIONS[RECOMMENDED_VERSION]
 _KWARGS = {env_id: {"robot": robot, **VERSIONS[env_id.rpartition("-")[2]]} for env_id, robot in ALL_ENV_IDS.items()}
 _KWARGS |= {env_id: {**VERSIONS[LATEST], **LOCKING_VERSIONS[version]} for env_id, version in LOCKING_IDS.items()}
 

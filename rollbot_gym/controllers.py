@@ -566,6 +566,8 @@ class ComShiftController:
         lead = observation.shape[:-1]
         up = -block["gravity"]
         q = self._mass_home + self._mass_span * block["mass_position"]
+        moving = "spring_base_position" in block
+        bases = self._base_home + self._base_span * block["spring_base_position"] if moving else None
         return _Observation(
             up=up,
             omega=block["angular_velocity"] * ANGULAR_VELOCITY_SCALE,
@@ -578,11 +580,9 @@ class ComShiftController:
             if "reference_acceleration" in block else np.zeros(lead + (3,)),
             preview=(block["preview"] * POSITION_SCALE).reshape(lead + (-1, 3))
             if "preview" in block else np.zeros(lead + (0, 3)),
-            extension=q - (self._base_home + self._base_span * block["spring_base_position"])
-            - self.params.spring_free_length if "spring_base_position" in block else None,
-            bases=self._base_home + self._base_span * block["spring_base_position"]
-            if "spring_base_position" in block else None,
-            bases_rate=block["spring_base_velocity"] * SPOKE_SPEED_SCALE if "spring_base_position" in block else None,
+            extension=q - bases - self.params.spring_free_length if moving else None,
+            bases=bases,
+            bases_rate=block["spring_base_velocity"] * SPOKE_SPEED_SCALE if moving else None,
         )
 
     def _offset(self, obs: _Observation, state: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

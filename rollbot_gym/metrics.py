@@ -134,11 +134,10 @@ def episode_metrics(episode: Episode) -> dict[str, float]:
         "tracking_rms": float(np.sqrt(np.mean(error**2))) if error.size else float("nan"),
         "tracking_max": float(error.max()) if error.size else float("nan"),
         "final_error": float(error[-1]) if error.size else float("nan"),
-        "tracking_max_path": _per_distance(float(error.max()) if error.size else float("nan"),
-                                           path_length(episode.reference_path)),
         "distance": distance,
         "peak_force": float(np.abs(episode.series("actuator_force")).max()),
     }
+    metrics["tracking_max_path"] = _per_distance(metrics["tracking_max"], path_length(episode.reference_path))
     for measure in ENERGY_MEASURES:
         total = float(episode.series(measure).sum())
         metrics[measure] = total

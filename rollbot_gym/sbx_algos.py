@@ -8,8 +8,7 @@ into flax's functions (``flax.linen.tanh``); and SB3's PPO initialises its layer
 default (``ortho_init=True``, the action layer scaled by 0.01, so the first actions are near zero)
 while SBX's does not, so it turns SBX's ``ortho_init`` (the action layer's 0.01) on where a file
 leaves it unsaid: without it the first policy's mean actions are O(1), and PPO learns to track
-far more slowly. JAX compiles each update on
-its first call (seconds, counted in a timing). CrossQ
+far more slowly. JAX compiles each update on its first call (seconds, counted in a timing). CrossQ
 takes no ``tau`` (it has no target network): it needs a file of its own (``crossq.yml``, or --conf).
 
 Requires the ``sbx`` extra (``pip install 'rollbot-gym[sbx]'``).

@@ -8,18 +8,16 @@ Both must be set before numba is imported; subprocesses of the tests inherit the
 """
 
 import os
+import subprocess
+import sys
 import tempfile
+import textwrap
 from pathlib import Path
+
+import pytest
 
 os.environ.setdefault("NUMBA_BOUNDSCHECK", "1")
 os.environ.setdefault("NUMBA_CACHE_DIR", str(Path(tempfile.gettempdir()) / "rollbot_gym-numba-boundscheck"))
-
-
-import subprocess  # noqa: E402
-import sys  # noqa: E402
-import textwrap  # noqa: E402
-
-import pytest  # noqa: E402
 
 
 @pytest.fixture

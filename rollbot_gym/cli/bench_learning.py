@@ -143,7 +143,7 @@ def run_seed(args: argparse.Namespace, rec: Recipe, seed: int, folder: Path) -> 
                                rec.hyper.env_wrapper, args.vec_env, rec.hyper.vec_env_wrapper, args.eval_envs)
     try:
         model = train.algorithm(args.algo)(env=venv, seed=seed, device="cpu", verbose=args.verbose,
-                                     **rec.hyper.algo_kwargs)
+                                           **rec.hyper.algo_kwargs)
         stop = StopOnSuccess(args.threshold, verbose=args.verbose)
         evaluation = TimedEvaluation(eval_env, seed + train.EVAL_SEED_OFFSET, n_eval_episodes=args.eval_episodes,
                                      eval_freq=max(args.eval_freq // rec.n_envs, 1), log_path=str(folder / "eval"),
@@ -290,8 +290,7 @@ def check(p: argparse.ArgumentParser, args: argparse.Namespace, budget: int, sec
                 "evaluation would run")
     if args.eval_episodes < 1:
         p.error(f"--eval-episodes {args.eval_episodes}: at least one episode")
-    if not 1 <= args.eval_envs <= args.eval_episodes:
-        p.error(f"--eval-envs {args.eval_envs}: between 1 and --eval-episodes ({args.eval_episodes})")
+    train.check_eval_envs(p, args)
     if args.env_seconds <= 0:
         p.error(f"--env-seconds {args.env_seconds}: must be positive")
     if args.section and not args.readme:

@@ -69,7 +69,6 @@ import rollbot_gym
 from rollbot_gym.callbacks import MetricsEvalCallback
 from rollbot_gym.cli.paths import hyperparameter_file
 from rollbot_gym.metrics import EpisodeMetrics
-from rollbot_gym.sbx_algos import SBX_ALGOS, hyperparameter_stem, jax_policy_kwargs, sbx_algorithm
 from rollbot_gym.policies import (
     apply_wrappers,
     env_wrappers,
@@ -79,6 +78,7 @@ from rollbot_gym.policies import (
     sidecar_path,
     vecnormalize_path,
 )
+from rollbot_gym.sbx_algos import SBX_ALGOS, hyperparameter_stem, jax_policy_kwargs, sbx_algorithm
 from rollbot_gym.tasks import TASKS
 
 ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC}
@@ -347,14 +347,14 @@ def worker_cpu_seconds(venv: VecEnv) -> float:
     return total
 
 
-def versions(name: str = "ppo") -> dict[str, str]:
-    """Versions of the packages that shape a run of ``--algo name`` (SBX's and JAX's for ``sbx-...``)."""
+def versions(algo: str = "ppo") -> dict[str, str]:
+    """Versions of the packages that shape a run of ``--algo algo`` (SBX's and JAX's for ``sbx-...``)."""
     import mujoco
     import stable_baselines3
 
     modules = {"rollbot_gym": rollbot_gym, "gymnasium": gym, "mujoco": mujoco, "stable_baselines3": stable_baselines3,
                "torch": torch}
-    if name in SBX_ALGOS:
+    if algo in SBX_ALGOS:
         import jax
         import sbx
 
@@ -546,11 +546,16 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+def check_eval_envs(p: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """``--eval-envs`` between one and ``--eval-episodes`` (an env without an episode would only step)."""
+    if not 1 <= args.eval_envs <= args.eval_episodes:
+        p.error(f"--eval-envs {args.eval_envs}: between 1 and --eval-episodes ({args.eval_episodes})")
+
+
 def main(argv: list[str] | None = None) -> int:
     p = parser()
     args = p.parse_args(argv)
-    if not 1 <= args.eval_envs <= args.eval_episodes:
-        p.error(f"--eval-envs {args.eval_envs}: between 1 and --eval-episodes ({args.eval_episodes})")
+    check_eval_envs(p, args)
     summary = train(args)
     print(f"{summary['steps_this_run']} steps in {summary['wall_seconds']} s "
           f"({summary['steps_per_second']} steps/s, {summary['cpu_minutes']} CPU-min); "
