@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 from rollbot_gym import validation
-from rollbot_gym.cli import bench_speed, benchmark, ch5, curve_table, energy_study
+from rollbot_gym.cli import bench_speed, benchmark, ch5, curve_table, energy_study, tracking_floor
 from rollbot_gym.cli import validate as validate_model
 from rollbot_gym.energy import BASE_EFFICIENCY
 from rollbot_gym.readme import markers, read_section, write_section
@@ -161,7 +161,7 @@ def test_every_section_is_in_the_readmes():
     for path, section in [(README, ch5.README_SECTION), (README, validate_model.README_SECTION),
                           (BASELINES, energy_study.PER_METRE_SECTION), (BASELINES, energy_study.BREAKDOWN_SECTION),
                           (BASELINES, energy_study.TARGET_SECTION), (BASELINES, "benchmark"), (BASELINES, "agents"),
-                          (BASELINES, "support-fraction"), (README, "speed-table"),
+                          (BASELINES, "support-fraction"), (README, "speed-table"), (BASELINES, "tracking-floor"),
                           *((BASELINES, section) for section in curve_table.load_spec(CURVE_TABLES))]:
         assert table(path, section), f"{path.name}: section {section!r} holds no table"
 
@@ -260,3 +260,15 @@ def test_the_best_support_fractions_row_holds():
     assert not skipped and len(results) == 1
     assert_benchmark_rows_hold(results, "support-fraction",
                                "the benchmark command above the support-fraction table of baselines/README.md")
+
+
+def test_the_tracking_floor_row_of_line_4_holds():
+    """The line whose floor is the highest, on the nominal robot: its floor and the adaptive
+    controller's maximum error, as `rollbot-gym tracking-floor` measures them."""
+    command = ("rollbot-gym tracking-floor --policies controller:adaptive --seeds 0..19 --env-kwargs randomize=True "
+               "--readme baselines/README.md")
+    row = next(row for row in table(BASELINES, "tracking-floor") if row["line (seed)"] == "4")
+    path, floor, adaptive = tracking_floor.measure("nominal", ["controller:adaptive"], [4], {"randomize": True})[0]
+    cells = {"path": ("{path}", row["path (m)"]), "floor": ("{floor} %", row["nominal: floor"]),
+             "adaptive": ("{adaptive} %", row["nominal: controller:adaptive"])}
+    assert_table_holds(cells, {"path": path, "floor": 100 * floor, "adaptive": 100 * adaptive}, command)

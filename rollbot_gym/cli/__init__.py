@@ -53,6 +53,9 @@ COMMANDS = {
     "spring-bases": Command("rollbot_gym.cli.spring_bases", "plots",
                             "where policies put the VSS spring bases against the load-carrying position, one "
                             "seeded episode each; numbers on stdout, the figure --out names"),
+    "tracking-floor": Command("rollbot_gym.cli.tracking_floor", None,
+                              "policies' maximum tracking error on the line task beside the least any "
+                              "controller can reach there, line by line; table on stdout"),
     "curves": Command("rollbot_gym.cli.curves", "train",
                       "'curves table': the tables of training runs from their curves (stdout); 'curves plot': "
                       "learning-curve figures, the file --out names"),
