@@ -9,8 +9,8 @@ reward-comparison:
   metrics: [success, tracking_rms]
   steps: [500000, 1000000]
   rows:
-    - label: "`-v1` (kernel + distance + velocity + energy), the settings above"
-      curve: baselines/agents/ppo_nominal_line_curve.csv
+    - label: "`-v1` (kernel + distance + velocity + energy), 32 robots × 128 steps (the first shipped agent)"
+      curve: baselines/runs/ppo_nominal_line_32x128/ppo_nominal_line_curve.csv
     - label: "`-v1` without the velocity term (`velocity_weight=0`)"
       curve: baselines/runs/ppo_nominal_line_novel/ppo_nominal_line_curve.csv
     - label: "`-v1`, minibatches of 1024 for 5 epochs"

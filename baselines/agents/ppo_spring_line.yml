@@ -7,21 +7,23 @@ env_kwargs:
 vecnormalize: ppo_spring_line_vecnormalize.pkl
 wrapper: null
 from_scratch: true
-timesteps: 3006464
+timesteps: 3002368
 seed: 1000
-wall_time_s: 3593.3
-n_envs: 32
+wall_time_s: 610.2
+vec_env_wrapper: null
+n_envs: 512
 vec_env: batched
+eval_envs: 10
 hyperparameters:
   n_timesteps: 2000000
   policy: MlpPolicy
-  n_envs: 32
+  n_envs: 512
   normalize: true
   env_kwargs:
     timestep: 0.005
     frame_skip: 4
-  n_steps: 128
-  batch_size: 256
+  n_steps: 8
+  batch_size: 1024
   n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.95
