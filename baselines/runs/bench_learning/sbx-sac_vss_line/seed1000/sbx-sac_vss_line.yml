@@ -7,9 +7,9 @@ env_kwargs:
 vecnormalize: sbx-sac_vss_line_vecnormalize.pkl
 wrapper: null
 from_scratch: true
-timesteps: 1200000
+timesteps: 1100000
 seed: 1000
-wall_time_s: 668.4
+wall_time_s: 397.8
 n_envs: 32
 vec_env: batched
 eval_envs: 10
@@ -35,7 +35,7 @@ versions:
   python: 3.11.7
   rollbot_gym: 0.2.0
   gymnasium: 1.4.0
-  mujoco: 4.1.0
+  mujoco: 4.2.0
   stable_baselines3: 2.9.2
   torch: 2.13.0+cpu
   sbx: 0.28.0
