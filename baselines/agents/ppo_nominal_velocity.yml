@@ -9,19 +9,21 @@ wrapper: null
 from_scratch: true
 timesteps: 2002944
 seed: 1000
-wall_time_s: 3055.1
-n_envs: 32
+wall_time_s: 255.3
+vec_env_wrapper: null
+n_envs: 512
 vec_env: batched
+eval_envs: 10
 hyperparameters:
   n_timesteps: 2000000
   policy: MlpPolicy
-  n_envs: 32
+  n_envs: 512
   normalize: true
   env_kwargs:
     timestep: 0.005
     frame_skip: 4
-  n_steps: 128
-  batch_size: 256
+  n_steps: 8
+  batch_size: 1024
   n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.95
@@ -37,7 +39,7 @@ versions:
   python: 3.11.7
   rollbot_gym: 0.2.0
   gymnasium: 1.4.0
-  mujoco: 4.1.0
+  mujoco: 4.2.0
   stable_baselines3: 2.9.2
   torch: 2.13.0+cpu
 curve: ppo_nominal_velocity_curve.csv
