@@ -39,17 +39,18 @@ start and stays there; the masses' servos (63 ms lag) cannot shift their moment 
 from __future__ import annotations
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 
 
-def internal_moment(model, data, shell_body: int) -> np.ndarray:
+def internal_moment(model: mujoco.MjModel, data: mujoco.MjData, shell_body: int) -> np.ndarray:
     """``sum m_b (r_b - r_shell)`` (kg m, world axes, ``(3,)``) over every body but the world and the
     shell: the first moment of the masses (and spring bases) about the shell's centre of mass."""
     inside = np.array([b for b in range(1, model.nbody) if b != shell_body])
     return model.body_mass[inside] @ (data.xipos[inside] - data.xipos[shell_body])
 
 
-def contact_inertia_about(model, data, point: np.ndarray, axis: np.ndarray) -> float:
+def contact_inertia_about(model: mujoco.MjModel, data: mujoco.MjData, point: np.ndarray, axis: np.ndarray) -> float:
     """The whole robot's moment of inertia (kg m^2) about the line through ``point`` along the unit
     vector ``axis`` (world axes), from each body's inertia and centre of mass as MuJoCo holds them."""
     total = 0.0
