@@ -56,6 +56,8 @@ spring-learning:
       curve: baselines/runs/ppo_vsslocking_line_hold30/ppo_vsslocking_line_curve.csv
     - label: "the recipe on `RollbotVSS-v1`, 200 N/m, direct drive: shipped as `ppo_vss200_line`"
       curve: baselines/agents/ppo_vss200_line_curve.csv
+    - label: "the recipe on `RollbotVSSLocking-v2`, 1600 N/m, self-locking (the recommended robot), not shipped"
+      curve: baselines/runs/ppo_vsslocking_v2_line/ppo_vsslocking_v2_line_curve.csv
 
 bases-only:
   metrics: [energy_per_m]

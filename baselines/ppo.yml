@@ -53,7 +53,8 @@ rollbot_gym/RollbotVSSLocking-v1: &locking
     - rollbot_gym.shaping.VecHoldingCost:
         weight: 10.0
 
-# The stiffer recommended robot (1600 N/m) takes the same recipe; no agent has been trained on it yet.
+# The stiffer recommended robot (1600 N/m) takes the same recipe. One run of it (seed 1000, 5 M steps,
+# baselines/runs/ppo_vsslocking_v2_line/) had not learned the task: 40 % success on the benchmark lines.
 rollbot_gym/RollbotVSSLocking-v2:
   <<: *locking
 
