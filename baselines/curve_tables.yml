@@ -40,7 +40,7 @@ residual-runs:
 
 spring-learning:
   metrics: [success, tracking_rms, energy_per_m]
-  steps: [1000000, 2000000, 3000000, 5000000]
+  steps: [1000000, 2000000, 3000000, 5000000, 10000000]
   rows:
     - label: "`baselines/ppo.yml` as it is (energy 1 /J)"
       curve: baselines/runs/ppo_vsslocking_line_plain/ppo_vsslocking_line_curve.csv
@@ -56,8 +56,8 @@ spring-learning:
       curve: baselines/runs/ppo_vsslocking_line_hold30/ppo_vsslocking_line_curve.csv
     - label: "the recipe on `RollbotVSS-v1`, 200 N/m, direct drive: shipped as `ppo_vss200_line`"
       curve: baselines/agents/ppo_vss200_line_curve.csv
-    - label: "the recipe on `RollbotVSSLocking-v2`, 1600 N/m, self-locking (the recommended robot), not shipped"
-      curve: baselines/runs/ppo_vsslocking_v2_line/ppo_vsslocking_v2_line_curve.csv
+    - label: "the recipe on `RollbotVSSLocking-v2`, 1600 N/m, self-locking (the recommended robot), alone: shipped as `ppo_vsslocking_v2_line`"
+      curve: baselines/agents/ppo_vsslocking_v2_line_curve.csv
 
 bases-only:
   metrics: [energy_per_m]

@@ -53,10 +53,11 @@ rollbot_gym/RollbotVSSLocking-v1: &locking
     - rollbot_gym.shaping.VecHoldingCost:
         weight: 10.0
 
-# The stiffer recommended robot (1600 N/m) takes the same recipe. One run of it (seed 1000, 5 M steps,
-# baselines/runs/ppo_vsslocking_v2_line/) had not learned the task: 40 % success on the benchmark lines.
+# The stiffer recommended robot (1600 N/m) takes the same recipe, for 10 M steps: at 5 M its agent
+# had 40 % success on the benchmark lines, at 10 M 100 % (baselines/agents/ppo_vsslocking_v2_line).
 rollbot_gym/RollbotVSSLocking-v2:
   <<: *locking
+  n_timesteps: 10000000
 
 # The first release's reward; kept so that its agents can be retrained as they were.
 rollbot_gym/RollbotNominal-v0: &ppo_v0

@@ -222,6 +222,8 @@ def test_the_agents_table_is_the_benchmark_runs_and_the_sidecars():
         assert row["steps"] == f"{sidecar['timesteps'] / 1e6:.1f} M"
         assert row["wall time"] == f"{sidecar['wall_time_s'] / 60:.0f} min"
         assert row["from scratch"] == ("yes" if sidecar["from_scratch"] else "no")
+        if sidecar["from_scratch"]:  # judged against its reference controller, which was found and scored
+            assert "controller" in row["energy/m (reference)"] and row["targets"] != "n/a", row
 
 
 # -- the benchmark (baselines/README.md) ----------------------------------------------------------------------

@@ -340,6 +340,11 @@ def targets_met(task: str, agent: dict[str, dict[str, float]], controller: dict[
     return "missed: " + ", ".join(name for name, ok in zip(names, met) if not ok)
 
 
+def _kwargs(env_label: str) -> str:
+    """The kwargs of a :func:`setting_label`, without its leading id version ("" for a grid row)."""
+    return env_label.partition(", ")[2] if env_label else ""
+
+
 def agents_table(results: list[Result], agents: list[Path], controller: str = "controller") -> str:
     """One row per shipped agent: its sidecar's training (steps, wall time, from scratch or not) and
     its scores beside the controller's on the same env and episodes (:func:`score_agents`)."""
@@ -354,8 +359,11 @@ def agents_table(results: list[Result], agents: list[Path], controller: str = "c
         with agent_env(sidecar) as env:
             drive = carrying_drive(env)
         robot, ratio = SPRING_TARGETS.get(drive, (None, LINE_TARGETS["energy_ratio"]))
+        # Another robot's controller is matched on the env's kwargs alone: a reward version does not
+        # change what the controller spends, and that robot has no id of the agent's version.
+        same_env = (lambda c: _kwargs(c.env) == _kwargs(r.env)) if robot else (lambda c: c.env == r.env)
         base = next((c for c in results if c.policy == controller
-                     and (c.robot, c.task, c.env) == (robot or r.robot, r.task, r.env)), None)
+                     and (c.robot, c.task) == (robot or r.robot, r.task) and same_env(c)), None)
         energy = f"{r.summary['energy_per_m']['mean']:.2f} J/m"
         if base:
             whose = f"{robot} robot's controller" if robot else "controller"
