@@ -247,6 +247,11 @@ def setting_label(sidecar: dict[str, Any], overrides: dict[str, Any] | None = No
     return ", ".join([version] + [f"{k}={v}" for k, v in sorted(extra.items())])
 
 
+def setting_kwargs(label: str) -> str:
+    """A :func:`setting_label` without its leading id version: the kwargs alone ("" for a grid row)."""
+    return label.partition(", ")[2] if label else ""
+
+
 def score_agents(agents: list[Path], baselines: list[str], seeds: list[int], env_kwargs: dict[str, Any],
                  videos: int = 0, video_dir: Path = Path("videos")) -> tuple[list[Result], list[Skipped]]:
     """Each agent on the env of its sidecar, with the ``baselines`` policies on the same env and
@@ -340,11 +345,6 @@ def targets_met(task: str, agent: dict[str, dict[str, float]], controller: dict[
     return "missed: " + ", ".join(name for name, ok in zip(names, met) if not ok)
 
 
-def _kwargs(env_label: str) -> str:
-    """The kwargs of a :func:`setting_label`, without its leading id version ("" for a grid row)."""
-    return env_label.partition(", ")[2] if env_label else ""
-
-
 def agents_table(results: list[Result], agents: list[Path], controller: str = "controller") -> str:
     """One row per shipped agent: its sidecar's training (steps, wall time, from scratch or not) and
     its scores beside the controller's on the same env and episodes (:func:`score_agents`)."""
@@ -361,9 +361,9 @@ def agents_table(results: list[Result], agents: list[Path], controller: str = "c
         robot, ratio = SPRING_TARGETS.get(drive, (None, LINE_TARGETS["energy_ratio"]))
         # Another robot's controller is matched on the env's kwargs alone: a reward version does not
         # change what the controller spends, and that robot has no id of the agent's version.
-        same_env = (lambda c: _kwargs(c.env) == _kwargs(r.env)) if robot else (lambda c: c.env == r.env)
-        base = next((c for c in results if c.policy == controller
-                     and (c.robot, c.task) == (robot or r.robot, r.task) and same_env(c)), None)
+        setting = setting_kwargs if robot else str
+        base = next((c for c in results if c.policy == controller and (c.robot, c.task) == (robot or r.robot, r.task)
+                     and setting(c.env) == setting(r.env)), None)
         energy = f"{r.summary['energy_per_m']['mean']:.2f} J/m"
         if base:
             whose = f"{robot} robot's controller" if robot else "controller"
