@@ -24,6 +24,7 @@ from rollbot_gym.checks import choice, flag, integer, number
 from rollbot_gym.energy import BASE_DRIVES, BASE_EFFICIENCY, ENERGY_MODELS, MOTOR_CONSTANT
 from rollbot_gym.rewards import REWARD_V1, RewardWeights
 from rollbot_gym.robots import OVERRIDES, ROBOTS
+from rollbot_gym.servo import BASE_ACTIONS
 from rollbot_gym.tasks import TASKS
 
 RENDER_MODES = ("human", "rgb_array", "depth_array")
@@ -31,7 +32,7 @@ RENDER_MODES = ("human", "rgb_array", "depth_array")
 DEFAULTS: dict[str, Any] = {
     "robot": "nominal", "task": "line", "frame_skip": 10, "timestep": None, "energy_model": "electrical",
     **REWARD_V1, "motor_constant": MOTOR_CONSTANT, "base_drive": "direct", "base_efficiency": BASE_EFFICIENCY,
-    "randomize": False, "reset_noise_scale": 0.002, "render_mode": None, "width": 640, "height": 480,
+    "base_action": "position", "randomize": False, "reset_noise_scale": 0.002, "render_mode": None, "width": 640, "height": 480,
     "camera_name": "track", "render_reference": True,
 }
 MIN_TIMESTEP = 1e-4  # s: a finer physics step resolves nothing of this robot and costs 20x the default's
@@ -50,6 +51,7 @@ class EnvConfig:
     motor_constant: float  # N/sqrt(W)
     base_drive: str
     base_efficiency: float  # range checked by EnergyMeter, for the drive that reads it
+    base_action: str  # what a spring-base action sets: its position, or the spring's extension
     randomize: bool
     reset_noise_scale: float  # m
     render_mode: str | None
@@ -83,6 +85,7 @@ class EnvConfig:
         base_drive: Any,
         base_efficiency: Any,
         randomize: Any,
+        base_action: Any = "position",
         reset_noise_scale: Any,
         render_mode: Any,
         width: Any,
@@ -124,6 +127,7 @@ class EnvConfig:
             motor_constant=number("motor_constant", motor_constant, 0.0, open_low=True),
             base_drive=choice("base_drive", base_drive, BASE_DRIVES),
             base_efficiency=number("base_efficiency", base_efficiency),
+            base_action=choice("base_action", base_action, BASE_ACTIONS),
             randomize=flag("randomize", randomize),
             reset_noise_scale=number("reset_noise_scale", reset_noise_scale, 0.0),
             render_mode=render_mode,
@@ -135,6 +139,8 @@ class EnvConfig:
         )
         if config.base_drive == "self_locking" and config.robot != "vss":
             raise ValueError("base_drive='self_locking' needs the VSS robot, the one with driven spring bases")
+        if config.base_action == "extension" and config.robot != "vss":
+            raise ValueError("base_action='extension' needs the VSS robot, the one with driven spring bases")
         if render_mode == "human":
             check_display()
         return config

@@ -108,7 +108,7 @@ class RobotCore:
         self.model = model = build_model(config.robot, config.timestep, **dict(config.physical))
         self.params = robot_params(model, config.robot)
         self.layout = layout = RobotLayout.from_model(model)
-        self.servo = SetpointServo(model, self.params, layout)
+        self.servo = SetpointServo(model, self.params, layout, config.base_action)
         config.check_model(model, self.servo.span)
         self.energy_meter = EnergyMeter(config.energy_model, config.base_drive, config.base_efficiency,
                                         config.motor_constant)

@@ -15,7 +15,11 @@ from the state at its start.
 Actions map affinely onto setpoints: ``q_set = home + span * a`` for ``a`` in ``[-1, 1]``, with
 ``span`` leaving a margin to the joint range (see :class:`SetpointServo`). On the VSS robot a
 spring-base setpoint is also kept at least ``min_spring_length`` below its mass's setpoint, since
-the base and the mass share the spoke.
+the base and the mass share the spoke. With ``base_action="extension"`` a spring-base action sets
+the spring's extension instead, ``q_s = q_set,mass - l_s - span_x * a``, with
+``span_x = EXTENSION_LOAD * m / k`` (at most the base's span): the spring force a base action asks
+for, relative to its mass's setpoint, so that carrying a spoke's load is a function of the tilt
+alone and not of the mass's own setpoint.
 """
 
 from __future__ import annotations
@@ -32,12 +36,18 @@ from rollbot_gym.robots import RobotLayout
 MASS_MARGIN = 0.02  # m kept between the setpoint range and the mass joint's limits
 BASE_MARGIN = 0.01  # m, the same for spring bases
 MIN_SPRING_LENGTH = 0.02  # m
+# base_action="extension": the spring-base action sets the spring's extension x = q_set - q_s - l_s,
+# a = +-1 at +-EXTENSION_LOAD / k: the force of two masses' weight, so the optimum x = G / k of a
+# spoke's load G lies near a = (p . up) / 2 whatever the stiffness.
+BASE_ACTIONS = ("position", "extension")
+EXTENSION_LOAD = 2.0 * 9.81  # N per kg of moving mass
 
 
 class SetpointServo:
     """Action -> setpoint -> ``ctrl`` for one robot model (see the module docstring)."""
 
-    def __init__(self, model: mujoco.MjModel, params: RobotParams, layout: RobotLayout):
+    def __init__(self, model: mujoco.MjModel, params: RobotParams, layout: RobotLayout,
+                 base_action: str = "position"):
         self.params = params
         self.layout = layout
         self.moving_bases = layout.base_qpos.size > 0
@@ -55,6 +65,14 @@ class SetpointServo:
             raise ValueError(
                 f"home positions {self.home} leave no setpoint range inside the joint ranges {model.jnt_range[joints]}"
             )
+        self.base_action = base_action
+        # m of spring extension per unit of base action; 0: base actions are positions
+        self.extension_span = 0.0
+        if base_action == "extension":
+            if not (self.moving_bases and params.spring_stiffness > 0):
+                raise ValueError("base_action='extension' needs driven spring bases and springs (the VSS robot)")
+            self.extension_span = float(min(EXTENSION_LOAD * params.mass / params.spring_stiffness,
+                                            np.min(self.span[4:])))
         # What the compiled step reads, packed into few arrays (each argument of a compiled call costs).
         # The points the actuators hold: the masses, then (VSS) the spring bases on the same spokes.
         n_bases = layout.base_qpos.size
@@ -66,7 +84,7 @@ class SetpointServo:
         self._table = np.column_stack([axes, point_mass, self.home, self.span, 1.0 / self.kp])
         self._constants = np.array([*params.gravity, float(params.has_springs), params.spring_stiffness,
                                     params.spring_base_home, params.spring_free_length, MIN_SPRING_LENGTH,
-                                    float(self.moving_bases)])
+                                    float(self.moving_bases), self.extension_span])
 
     @property
     def setpoint_low(self) -> np.ndarray:
@@ -80,12 +98,20 @@ class SetpointServo:
         """Setpoints (m) of actions already checked and clipped to ``[-1, 1]``, shape ``(..., nu)``."""
         setpoint = self.home + self.span * action
         if self.moving_bases:
+            if self.extension_span:
+                bases = setpoint[..., :4] - self.params.spring_free_length - self.extension_span * action[..., 4:]
+                setpoint[..., 4:] = np.clip(bases, self.setpoint_low[4:], self.setpoint_high[4:])
             setpoint[..., 4:] = np.minimum(setpoint[..., 4:], setpoint[..., :4] - MIN_SPRING_LENGTH)
         return setpoint
 
     def action_of(self, setpoint: np.ndarray) -> np.ndarray:
         """The action whose setpoints are ``setpoint`` (m), clipped to ``[-1, 1]``."""
-        return np.clip((np.asarray(setpoint) - self.home) / self.span, -1.0, 1.0)
+        setpoint = np.asarray(setpoint, dtype=float)
+        action = (setpoint - self.home) / self.span
+        if self.extension_span:
+            extension = setpoint[..., :4] - setpoint[..., 4:] - self.params.spring_free_length
+            action[..., 4:] = extension / self.extension_span
+        return np.clip(action, -1.0, 1.0)
 
     def feedforward(self, qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray) -> np.ndarray:
         """``F_model`` of every actuator, eqs. 3.19/3.21/3.22 (N), shape ``(..., nu)``.
@@ -116,11 +142,12 @@ def _commands(actions, qpos, qvel, qacc, points, shell, table, constants):
     and :meth:`SetpointServo.feedforward` in one compiled pass (a robot's step has a few dozen
     numbers, so numpy's per-call cost would dominate). ``table`` columns: spoke axis (3), point
     mass, home, span, 1/kp; ``constants``: gravity (3), has springs, stiffness, base home, spring
-    free length, minimum spring length, moving bases."""
+    free length, minimum spring length, moving bases, extension span (0: base actions are positions)."""
     n, nu = actions.shape
     quat, linear, angular = shell[0], shell[1], shell[2]
     has_springs, stiffness, base_home = constants[3] > 0.0, constants[4], constants[5]
     free_length, min_length, moving_bases = constants[6], constants[7], constants[8] > 0.0
+    extension_span = constants[9]
     setpoint, ctrl, force = np.empty((n, nu)), np.empty((n, nu)), np.empty((n, nu))
     rotation = np.empty((3, 3))
     shell_force = np.empty(3)
@@ -147,6 +174,10 @@ def _commands(actions, qpos, qvel, qacc, points, shell, table, constants):
                     force[robot, 4 + i] -= spring
         if moving_bases:  # a base stays min_length below its mass
             for i in range(4):
+                if extension_span > 0.0:  # the action is the spring's extension, within the base's range
+                    base = setpoint[robot, i] - free_length - extension_span * actions[robot, 4 + i]
+                    low, high = table[4 + i, 4] - table[4 + i, 5], table[4 + i, 4] + table[4 + i, 5]
+                    setpoint[robot, 4 + i] = min(max(base, low), high)
                 setpoint[robot, 4 + i] = min(setpoint[robot, 4 + i], setpoint[robot, i] - min_length)
         for p in range(nu):
             ctrl[robot, p] = setpoint[robot, p] + force[robot, p] * table[p, 6]

@@ -188,3 +188,34 @@ class VecHoldingCost(VecEnvWrapper):
         for info, value in zip(infos, cost):
             info["reward_holding"] = float(value)
         return observation, (reward + cost).astype(reward.dtype), done, infos
+
+
+class VecTrackingKernel(VecEnvWrapper):
+    """A second, narrow tracking kernel for training: ``weight * exp(-(e / scale)^2)`` per step on top
+    of the env's reward, ``e`` the step's ``info["tracking_error"]`` (m).
+
+    The env's own kernel (0.05 m wide on ``line``) is flat within a centimetre: at 7 mm it still
+    pays 98 % of its peak, so a policy that passes the 1 cm success test gains almost nothing by
+    tracking closer. A 5 mm kernel pays 14 % at 7 mm and 85 % at 2 mm. Like :class:`VecHoldingCost`
+    it changes the training reward only: the agent is evaluated, and scored, on the env's. Each
+    step's term is in ``info["reward_precision"]``.
+    """
+
+    def __init__(self, venv: VecEnv, weight: float = 1.0, scale: float = 0.005):
+        super().__init__(venv)
+        if not np.isfinite(weight) or weight < 0:
+            raise ValueError(f"weight must be a finite number >= 0 (per step), got {weight!r}")
+        if not np.isfinite(scale) or scale <= 0:
+            raise ValueError(f"scale must be a finite width > 0 (m), got {scale!r}")
+        self.weight, self.scale = float(weight), float(scale)
+
+    def reset(self):
+        return self.venv.reset()
+
+    def step_wait(self):
+        observation, reward, done, infos = self.venv.step_wait()
+        error = np.array([info["tracking_error"] for info in infos])
+        bonus = self.weight * np.exp(-((error / self.scale) ** 2))
+        for info, value in zip(infos, bonus):
+            info["reward_precision"] = float(value)
+        return observation, (reward + bonus).astype(reward.dtype), done, infos

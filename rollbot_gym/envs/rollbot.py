@@ -159,6 +159,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     | motor_constant      | 10.0             | K_m, N/sqrt(W), for the copper loss                       |
     | base_drive          | ``"direct"``     | the VSS spring bases' drive (:mod:`rollbot_gym.energy`): ``"direct"``, motors charged as the mass motors; ``"self_locking"``, a lead screw that holds for free and costs P/eta moving against the load (P = F qdot > 0), -P (1/eta - 2) moving with it; VSS only |
     | base_efficiency     | 0.3              | eta of the ``"self_locking"`` drive, in (0, 0.5)          |
+    | base_action         | ``"position"``   | what a spring-base action sets (VSS only): ``"position"``, ``q_s = home + span * a``; ``"extension"``, the spring's extension from its mass's setpoint, ``q_s = q_set - l_s - span_x * a`` with ``span_x = 2 m g / k`` (:mod:`rollbot_gym.servo`) |
     | spring_stiffness, spring_free_length, spring_base_home, spring_base_mass, shell_radius, shell_mass, mass, mass_home, friction | file values | physical parameters (SI), see :data:`rollbot_gym.robots.OVERRIDES` |
     | randomize           | False            | domain randomisation at every reset, multiplicative around the values above (:data:`rollbot_gym.core.RANDOMIZATION`) |
     | reset_noise_scale   | 0.002            | m, uniform noise on the masses' (and bases') initial positions; at most the smallest setpoint half-range (0.1 m, 0.05 m on VSS by default) |
@@ -201,6 +202,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         motor_constant: float = _D["motor_constant"],
         base_drive: str = _D["base_drive"],
         base_efficiency: float = _D["base_efficiency"],
+        base_action: str = _D["base_action"],
         randomize: bool = _D["randomize"],
         reset_noise_scale: float = _D["reset_noise_scale"],
         render_mode: str | None = _D["render_mode"],
@@ -214,13 +216,13 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             self, robot, task, frame_skip, timestep, energy_model, energy_weight, tracking_weight, distance_weight,
             velocity_weight, motor_constant, base_drive, base_efficiency, randomize, reset_noise_scale, render_mode,
             width, height, camera_name,
-            render_reference=render_reference, **physical,
+            render_reference=render_reference, base_action=base_action, **physical,
         )
         config = EnvConfig.from_arguments(
             robot=robot, task=task, frame_skip=frame_skip, timestep=timestep, energy_model=energy_model,
             energy_weight=energy_weight, tracking_weight=tracking_weight, distance_weight=distance_weight,
             velocity_weight=velocity_weight, motor_constant=motor_constant, base_drive=base_drive,
-            base_efficiency=base_efficiency, randomize=randomize, reset_noise_scale=reset_noise_scale,
+            base_efficiency=base_efficiency, base_action=base_action, randomize=randomize, reset_noise_scale=reset_noise_scale,
             render_mode=render_mode, width=width, height=height, camera_name=camera_name,
             render_reference=render_reference, physical=physical,
         )
