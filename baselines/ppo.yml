@@ -39,7 +39,7 @@ rollbot_gym/RollbotVSS-v1:
   <<: *ppo
 
 # The self-locking VSS robot exists to save energy: its section charges the holding power once more
-# (rollbot_gym.shaping.VecHoldingCost, 10 /J, training only), with which PPO learns from scratch to
+# (rollbot_gym.training.shaping.VecHoldingCost, 10 /J, training only), with which PPO learns from scratch to
 # have the springs carry the loads (baselines/README.md, "Learning to use the springs"). The same
 # entry on RollbotVSS-v1 with --env-kwargs spring_stiffness=200.0 trains the direct-drive agent.
 # That study ran 32 robots x 128 steps (minibatch 256), which this section keeps.
@@ -50,7 +50,7 @@ rollbot_gym/RollbotVSSLocking-v1: &locking
   batch_size: 256
   n_timesteps: 5000000
   vec_env_wrapper:
-    - rollbot_gym.shaping.VecHoldingCost:
+    - rollbot_gym.training.shaping.VecHoldingCost:
         weight: 10.0
 
 # The stiffer recommended robot (1600 N/m) takes the same recipe, for 10 M steps: at 5 M its agent

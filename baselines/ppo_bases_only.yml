@@ -1,5 +1,5 @@
 # A diagnostic, not a recipe: PPO sets only the four spring-base setpoints, while the COM-shift
-# controller drives the masses (rollbot_gym.wrappers.ResidualOnController with mass_scale 0 and the
+# controller drives the masses (rollbot_gym.training.wrappers.ResidualOnController with mass_scale 0 and the
 # bases' whole span on top of the controller's bases at home). Tracking is then solved, so the
 # runs show whether a learner finds the springs' saving at all (baselines/README.md, "Learning to
 # use the springs"). With and without the holding-power shaping:
@@ -16,7 +16,7 @@ rollbot_gym/RollbotVSSLocking-v1: &bases_only
     timestep: 0.005
     frame_skip: 4
   env_wrapper:
-    - rollbot_gym.wrappers.ResidualOnController:
+    - rollbot_gym.training.wrappers.ResidualOnController:
         mass_scale: 0.0
         base_scale: 1.0
         spring_bases: home

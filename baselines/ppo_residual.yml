@@ -1,4 +1,4 @@
-# PPO as a residual on the COM-shift controller (rollbot_gym.wrappers.ResidualOnController): the
+# PPO as a residual on the COM-shift controller (rollbot_gym.training.wrappers.ResidualOnController): the
 # robot gets controller(obs) + scale * action, so a zero policy already tracks. Same layout as
 # ppo.yml; the wrapper is rl-zoo3's env_wrapper entry, recorded beside the saved agent
 # (<name>_wrapper.yml) so that the benchmark replays it.
@@ -11,7 +11,7 @@ rollbot_gym/RollbotVSS-v1: &residual
   n_envs: 2
   normalize: true
   env_wrapper:
-    - rollbot_gym.wrappers.ResidualOnController:
+    - rollbot_gym.training.wrappers.ResidualOnController:
         mass_scale: 0.1    # 1 cm of mass setpoint per unit action: corrections, not a new steering law
         base_scale: 1.0    # the spring bases' whole span: the controller leaves them at home
   n_steps: 1024
@@ -51,7 +51,7 @@ rollbot_gym/RollbotVSSLocking-v1:
     frame_skip: 4
     energy_weight: 30.0
   env_wrapper:
-    - rollbot_gym.wrappers.ResidualOnController:
+    - rollbot_gym.training.wrappers.ResidualOnController:
         mass_scale: 0.1
         base_scale: 0.2
         spring_bases: support

@@ -10,12 +10,12 @@ entry points):
 and one configuration, :data:`RECOMMENDED_ID`: the VSS robot that the energy study
 (``baselines/README.md``) recommends for spending the least, springs of :data:`RECOMMENDED_KWARGS`
 on self-locking spring-base drives, made to carry the spokes' loads (the controller's
-``spring_bases="support"``, :mod:`rollbot_gym.controllers`). Its versions (:data:`LOCKING_VERSIONS`,
+``spring_bases="support"``, :mod:`rollbot_gym.control.controllers`). Its versions (:data:`LOCKING_VERSIONS`,
 all on the current reward) are the study's picks: ``RollbotVSSLocking-v2`` (1600 N/m) since the
 controller holds on the randomised robot, ``-v1`` (400 N/m) the first study's, kept for its agents.
 
-``-v1`` is the current reward (:data:`rollbot_gym.rewards.REWARD_V1`); ``-v0`` keeps the first
-release's (:data:`~rollbot_gym.rewards.REWARD_V0`) for reproducing its results. The version history
+``-v1`` is the current reward (:data:`rollbot_gym.sim.rewards.REWARD_V1`); ``-v0`` keeps the first
+release's (:data:`~rollbot_gym.sim.rewards.REWARD_V0`) for reproducing its results. The version history
 is in the docstring of :class:`rollbot_gym.envs.RollbotEnv`.
 
 ``gymnasium.make("rollbot_gym:rollbot_gym/RollbotVSS-v1")`` imports the package itself, so it works
@@ -26,7 +26,10 @@ idiom after ``import rollbot_gym``. Other projects can register variants of
 
 from gymnasium.envs.registration import register, registry
 
-from rollbot_gym.rewards import REWARD_V0
+from rollbot_gym import _moved
+from rollbot_gym.sim.rewards import REWARD_V0
+
+_moved.install()  # the flat module paths of 0.2 (rollbot_gym.shaping, ...) stay importable
 
 __version__ = "0.2.0"
 
@@ -39,6 +42,7 @@ ROBOTS_BY_NAME = {"Nominal": "nominal", "Spring": "spring", "VSS": "vss"}
 VERSIONS = {"v0": REWARD_V0, "v1": {}}  # kwargs of each version on top of the constructor's defaults
 LATEST = "v1"
 ENV_IDS = {f"rollbot_gym/Rollbot{name}-{LATEST}": robot for name, robot in ROBOTS_BY_NAME.items()}
+ROBOT_IDS = {robot: env_id for env_id, robot in ENV_IDS.items()}  # the latest version's ID of each robot
 ALL_ENV_IDS = {
     f"rollbot_gym/Rollbot{name}-{version}": robot for version in VERSIONS for name, robot in ROBOTS_BY_NAME.items()
 }

@@ -4,9 +4,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from rollbot_gym import analytic
-from rollbot_gym.robots import ROBOTS, RobotLayout, build_model, robot_params
-from rollbot_gym.validation import _shell_state
+from rollbot_gym.model import analytic
+from rollbot_gym.model.robots import ROBOTS, RobotLayout, build_model, robot_params
+from rollbot_gym.studies.validation import _shell_state
 
 
 def test_spoke_axes_match_the_physics_notes():

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 import rollbot_gym
-from rollbot_gym import analytic
-from rollbot_gym.controllers import ComShiftController, supporting_bases
-from rollbot_gym.energy import MASS_ACTUATORS, EnergyMeter
+from rollbot_gym.model import analytic
+from rollbot_gym.control.controllers import ComShiftController, supporting_bases
+from rollbot_gym.sim.energy import MASS_ACTUATORS, EnergyMeter
 from rollbot_gym.envs import RollbotEnv
 from rollbot_gym.envs.vector import RollbotVectorEnv
-from rollbot_gym.servo import MIN_SPRING_LENGTH
+from rollbot_gym.sim.servo import MIN_SPRING_LENGTH
 
 VSS = "rollbot_gym/RollbotVSS-v1"
 STIFF = 400.0  # N/m: the springs can carry a whole weight within the bases' travel

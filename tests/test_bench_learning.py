@@ -16,11 +16,11 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
-from rollbot_gym.callbacks import MetricsEvalCallback, StopOnSuccess, read_curve  # noqa: E402
+from rollbot_gym.training.callbacks import MetricsEvalCallback, StopOnSuccess, read_curve  # noqa: E402
 from rollbot_gym.cli import bench_learning  # noqa: E402
-from rollbot_gym.policies import read_sidecar  # noqa: E402
-from rollbot_gym.readme import markers, read_section  # noqa: E402
-from rollbot_gym.sbx_algos import hyperparameter_stem  # noqa: E402
+from rollbot_gym.training.policies import read_sidecar  # noqa: E402
+from rollbot_gym.tools.readme import markers, read_section  # noqa: E402
+from rollbot_gym.training.sbx_algos import hyperparameter_stem  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
@@ -185,8 +185,8 @@ def test_an_sbx_learner_trains_on_the_batched_env_and_stops_at_the_threshold(con
         import torch
 
         from rollbot_gym.cli import bench_learning
-        from rollbot_gym.policies import load_policy
-        from rollbot_gym.sbx_algos import jax_policy_kwargs
+        from rollbot_gym.training.policies import load_policy
+        from rollbot_gym.training.sbx_algos import jax_policy_kwargs
 
         assert jax_policy_kwargs({{"activation_fn": torch.nn.Tanh}}, "sbx-sac") == {{"activation_fn": flax.linen.tanh}}
         # SB3's PPO default, the action layer initialised small, unless the file says otherwise

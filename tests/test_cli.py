@@ -17,9 +17,9 @@ import yaml
 import rollbot_gym
 from rollbot_gym import cli
 from rollbot_gym.cli import benchmark, listing, paths, validate
-from rollbot_gym.policies import parse_env_kwargs, read_sidecar
-from rollbot_gym.robots import ROBOTS
-from rollbot_gym.tasks import TASKS
+from rollbot_gym.training.policies import parse_env_kwargs, read_sidecar
+from rollbot_gym.model.robots import ROBOTS
+from rollbot_gym.sim.tasks import TASKS
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "rollbot_gym"
@@ -198,7 +198,7 @@ def test_spring_bases_records_where_the_bases_are_against_where_the_springs_carr
     import gymnasium as gym
 
     from rollbot_gym.cli.spring_bases import base_record
-    from rollbot_gym.policies import load_policy
+    from rollbot_gym.training.policies import load_policy
 
     miss, energy = {}, {}
     for spec in ("controller:improved,support", "controller"):

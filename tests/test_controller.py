@@ -10,8 +10,9 @@ from stable_baselines3.common.monitor import Monitor  # noqa: E402
 from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: E402
 
 import rollbot_gym  # noqa: E402,F401  (registers the environments)
-from rollbot_gym import analytic, controllers  # noqa: E402
-from rollbot_gym.controllers import (  # noqa: E402
+from rollbot_gym.control import controllers  # noqa: E402
+from rollbot_gym.model import analytic  # noqa: E402
+from rollbot_gym.control.controllers import (  # noqa: E402
     ComShiftController,
     acceleration_for_offset,
     contact_inertia,
@@ -283,7 +284,7 @@ def test_timestep_must_resolve_the_contact():
 def _randomised_line(tuning: str, seed: int) -> tuple[float, float, float]:
     """Success, max tracking error and max error after the first second (fractions of the path) of
     one random line, randomize=True."""
-    from rollbot_gym.metrics import episode_metrics, path_length, run_episode
+    from rollbot_gym.training.metrics import episode_metrics, path_length, run_episode
 
     env = gym.make(NOMINAL, randomize=True, timestep=0.005, frame_skip=4)
     episode = run_episode(env, ComShiftController(env, tuning), seed)
@@ -325,7 +326,7 @@ def test_memory_goes_through_predict_state_and_episode_start():
 
 
 def test_residual_wrapper_keeps_the_adaptive_controllers_memory():
-    from rollbot_gym.wrappers import ResidualOnController, ResidualPolicy
+    from rollbot_gym.training.wrappers import ResidualOnController, ResidualPolicy
 
     env = gym.make(NOMINAL, randomize=True, timestep=0.005, frame_skip=4)
     wrapper = ResidualOnController(env, tuning="adaptive")
@@ -372,7 +373,7 @@ def test_spring_feedforward_with_the_stiffness_20_percent_off(feedforward):
 
 
 def test_policy_specs_name_the_tuning_schedule_fraction_and_feedforward():
-    from rollbot_gym.policies import load_policy
+    from rollbot_gym.training.policies import load_policy
 
     vss = gym.make(VSS, spring_stiffness=400.0)
     policy = load_policy("controller:adaptive,support,0.9,target", vss)
@@ -418,7 +419,7 @@ def test_the_adaptive_support_schedule_counts_the_spring_bases_in_the_masses_cen
     feed-forward: with the bases' 50 g each left out of the masses' centre, the bias estimate read
     their motion as bias and the masses and bases rang (20.6 J/m on this line); counted, 4.1 J/m,
     against 4.0 J/m for the `improved` tuning, which estimates nothing."""
-    from rollbot_gym.metrics import episode_metrics, run_episode
+    from rollbot_gym.training.metrics import episode_metrics, run_episode
 
     env = gym.make(VSS, spring_stiffness=800.0, base_drive="self_locking", base_efficiency=0.3, randomize=True)
     spend = {}

@@ -8,13 +8,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from rollbot_gym import core as core_module
-from rollbot_gym.config import DEFAULTS, EnvConfig
-from rollbot_gym.core import STEP_FIELDS, RobotCore, instability
+from rollbot_gym.sim import core as core_module
+from rollbot_gym.sim.config import DEFAULTS, EnvConfig
+from rollbot_gym.sim.core import STEP_FIELDS, RobotCore, instability
 from rollbot_gym.envs import RollbotEnv
 from rollbot_gym.envs.vector import RollbotVectorEnv
 
-ENVS = Path(core_module.__file__).parent / "envs"
+ENVS = Path(core_module.__file__).parents[1] / "envs"
 
 
 def _imports(path: Path) -> set[str]:
@@ -30,8 +30,8 @@ def _imports(path: Path) -> set[str]:
 
 def test_neither_env_imports_the_other():
     single, batched = _imports(ENVS / "rollbot.py"), _imports(ENVS / "vector.py")
-    assert "rollbot_gym.core" in single and "rollbot_gym.core" in batched
-    assert not any(name.startswith("rollbot_gym.envs") for name in single)
+    assert "rollbot_gym.sim.core" in single and "rollbot_gym.sim.core" in batched
+    assert not any(name.startswith("rollbot_gym.envs") and name != "rollbot_gym.envs.markers" for name in single)
     assert not any(name.startswith("rollbot_gym.envs") for name in batched)
 
 
@@ -240,8 +240,7 @@ def test_randomised_inertia_scales_with_its_bodys_mass():
 def test_the_observation_is_the_documented_one(robot, task):
     """The compiled observation against its definition (RollbotEnv's table, with the scales it documents),
     on a batch of random states and reference rows."""
-    from rollbot_gym import analytic
-
+    from rollbot_gym.model import analytic
     core = RobotCore(EnvConfig.from_kwargs(robot=robot, task=task))
     layout, servo, rng, n = core.layout, core.servo, np.random.default_rng(5), 4
     qpos = np.tile(core.model.qpos0, (n, 1)) + rng.normal(scale=0.01, size=(n, core.model.nq))
@@ -297,8 +296,8 @@ def test_the_observation_is_the_documented_one(robot, task):
 def test_the_preview_rows_look_ahead_and_hold_at_the_end():
     """reference_rows: p_ref(k), v_ref(k), a_ref(k) (moving references only), then p_ref(k + o) for
     each preview offset o, held at the table's last step."""
-    from rollbot_gym.observation import reference_rows
-    from rollbot_gym.tasks import Reference
+    from rollbot_gym.sim.observation import reference_rows
+    from rollbot_gym.sim.tasks import Reference
 
     k = np.arange(5.0)
     position, velocity, acceleration = (np.stack([k + c, 10 * k + c], axis=1) for c in (0.0, 100.0, 200.0))

@@ -4,10 +4,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from rollbot_gym.energy import EnergyMeter
+from rollbot_gym.sim.energy import EnergyMeter
 from rollbot_gym.envs import RollbotEnv
-from rollbot_gym.robots import ROBOTS
-from rollbot_gym.tasks import LineTask
+from rollbot_gym.model.robots import ROBOTS
+from rollbot_gym.sim.tasks import LineTask
 
 
 def _gravity_energy(env):
@@ -95,7 +95,7 @@ def test_the_energy_models_integrate_every_physics_step():
 def test_step_power_is_force_times_mean_speed_and_sums_to_the_meters_work():
     """The ch. 4 validation's rule, F_k (qdot_k + qdot_k+1) / 2, on the numbers above; summed over
     steps and actuators it is the meter's signed work, also for a batch of control steps."""
-    from rollbot_gym.energy import step_power
+    from rollbot_gym.sim.energy import step_power
 
     force = np.array([[2.0, -1.0], [4.0, 3.0]])
     velocity = np.array([[0.0, 1.0], [1.0, 1.0], [3.0, -1.0]])

@@ -18,8 +18,8 @@ import pytest
 import rollbot_gym
 from rollbot_gym.envs import RollbotEnv
 from rollbot_gym.envs.vector import RollbotVectorEnv
-from rollbot_gym.policies import parse_env_kwargs
-from rollbot_gym.tasks import make_task
+from rollbot_gym.training.policies import parse_env_kwargs
+from rollbot_gym.sim.tasks import make_task
 
 NOMINAL, VSS = "rollbot_gym/RollbotNominal-v1", "rollbot_gym/RollbotVSS-v1"
 ZERO4 = np.zeros(4, dtype=np.float32)
@@ -339,7 +339,7 @@ def test_cli_env_kwargs_read_numbers_as_numbers():
 
 
 def test_controller_refuses_unknown_tunings_and_bad_observations():
-    from rollbot_gym.controllers import ComShiftController
+    from rollbot_gym.control.controllers import ComShiftController
 
     env = gym.make(NOMINAL)
     with pytest.raises(ValueError, match="tuning 'bogus'"):
@@ -559,7 +559,7 @@ def test_servo_feedforward_cancels_the_springs(robot):
 
 
 def test_residual_wrapper_scales_masses_and_bases_apart():
-    from rollbot_gym.wrappers import ResidualOnController
+    from rollbot_gym.training.wrappers import ResidualOnController
 
     wrapper = ResidualOnController(gym.make(VSS), mass_scale=0.1, base_scale=0.5)
     obs, _ = wrapper.reset(seed=0)

@@ -1,6 +1,6 @@
 """The numbers the READMEs quote still hold.
 
-Each table that a script rewrites with ``--readme`` lies between markers (:mod:`rollbot_gym.readme`).
+Each table that a script rewrites with ``--readme`` lies between markers (:mod:`rollbot_gym.tools.readme`).
 These tests read the committed table back and recompute a cheap part of it with the script's own
 functions, each number tied to its row and column. The runs are deterministic given their seeds,
 so a number agrees when it is the measured value as the table rounds it: within half a unit of its
@@ -22,11 +22,11 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from rollbot_gym import validation
+from rollbot_gym.studies import validation
 from rollbot_gym.cli import bench_speed, benchmark, ch5, curve_table, energy_study, tracking_floor
 from rollbot_gym.cli import validate as validate_model
-from rollbot_gym.energy import BASE_EFFICIENCY
-from rollbot_gym.readme import markers, read_section, write_section
+from rollbot_gym.sim.energy import BASE_EFFICIENCY
+from rollbot_gym.tools.readme import markers, read_section, write_section
 
 ROOT = Path(__file__).resolve().parents[1]
 README, BASELINES = ROOT / "README.md", ROOT / "baselines" / "README.md"
@@ -204,7 +204,7 @@ def test_the_agents_table_is_the_benchmark_runs_and_the_sidecars():
     """baselines/README.md's agents section and its benchmark section come from one benchmark run
     (``scripts/benchmark.py --seeds 0..19 --readme baselines/README.md``): each agent's success, RMS
     tracking and energy per metre are its benchmark row's, and its steps and wall time its sidecar's."""
-    from rollbot_gym.policies import read_sidecar
+    from rollbot_gym.training.policies import read_sidecar
 
     scored = {row["policy"]: row for row in table(BASELINES, "benchmark")}
     sidecars = {path.stem: read_sidecar(path) for path in (ROOT / "baselines" / "agents").rglob("*.yml")

@@ -47,7 +47,7 @@ def test_installed_wheel_loads_robots_from_another_directory(wheel, tmp_path):
         [sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(target), str(wheel)], check=True
     )
     script = (
-        "import rollbot_gym, rollbot_gym.robots as r\n"
+        "import rollbot_gym, rollbot_gym.model.robots as r\n"
         "print(rollbot_gym.__file__); print(r.assets_dir())\n"
         "for name in r.ROBOTS: r.build_model(name)\n"
     )
@@ -97,7 +97,7 @@ def _run(installed: dict, *args: str, env: dict | None = None) -> subprocess.Com
 
 def test_the_venv_has_the_wheel_and_no_torch(installed):
     script = ("import importlib.util, rollbot_gym\n"
-              "from rollbot_gym.cli.paths import hyperparameter_file\n"
+              "from rollbot_gym.cli.common import hyperparameter_file\n"
               "print(rollbot_gym.__file__)\n"
               "print(hyperparameter_file('ppo'))\n"
               "print([m for m in ('torch', 'stable_baselines3', 'matplotlib') if importlib.util.find_spec(m)])\n")

@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 import rollbot_gym  # noqa: F401
-from rollbot_gym.markers import (
+from rollbot_gym.envs.markers import (
     MARKER_RGBA,
     MAX_PATH_SEGMENTS,
     TRAIL_DURATION,
@@ -30,7 +30,7 @@ from rollbot_gym.markers import (
     add_to_scene,
     path_markers,
 )
-from rollbot_gym.policies import load_policy
+from rollbot_gym.training.policies import load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
@@ -166,9 +166,9 @@ RENDER_SCRIPT = """
 import contextlib, sys
 import gymnasium as gym, mujoco, numpy as np
 import rollbot_gym
-from rollbot_gym.policies import load_policy
-from rollbot_gym.video import episode_frames
-from rollbot_gym.viewer import run
+from rollbot_gym.training.policies import load_policy
+from rollbot_gym.tools.video import episode_frames
+from rollbot_gym.tools.viewer import run
 
 OPTIONS = %(options)r
 W, H, STEPS = 160, 120, 60
@@ -383,6 +383,6 @@ def test_record_video_wrapper_works_on_the_env(gl):
 @pytest.mark.skipif(sys.platform != "linux", reason="elsewhere GLFW needs no DISPLAY to open a window")
 def test_viewer_without_a_display_says_so_and_exits_non_zero(tmp_path):
     headless = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    result = _run(["-m", "rollbot_gym.viewer", "--policy", "random", "--env-id", NOMINAL], ROOT, headless)
+    result = _run(["-m", "rollbot_gym.tools.viewer", "--policy", "random", "--env-id", NOMINAL], ROOT, headless)
     assert result.returncode == 1
     assert "needs a display" in result.stderr and "scripts/record.py" in result.stderr

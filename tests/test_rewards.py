@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import rollbot_gym  # noqa: F401  (registers the IDs)
-from rollbot_gym.rewards import REWARD_TERMS, REWARD_V0, REWARD_V1, RewardWeights, reward_terms
+from rollbot_gym.sim.rewards import REWARD_TERMS, REWARD_V0, REWARD_V1, RewardWeights, reward_terms
 
 
 def _roll(env_id: str, steps: int, seed: int = 3, **kwargs):

@@ -23,7 +23,7 @@ torch = pytest.importorskip("torch", reason="RLlib's PPO here runs on torch")
 import gymnasium as gym  # noqa: E402
 
 import rollbot_gym  # noqa: E402
-from rollbot_gym.rllib import EPISODE_METRICS, RllibPolicy, env_creator, rllib_env_id  # noqa: E402
+from rollbot_gym.training.rllib import EPISODE_METRICS, RllibPolicy, env_creator, rllib_env_id  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV_ID = "rollbot_gym/RollbotNominal-v1"
@@ -35,7 +35,7 @@ HIDDEN = [16, 16]
 def _ppo_config(env: str, env_config: dict, num_env_runners: int = 1):
     from ray.rllib.algorithms.ppo import PPOConfig
     from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
-    from rollbot_gym.rllib import RollbotMetricsCallback
+    from rollbot_gym.training.rllib import RollbotMetricsCallback
 
     return (
         PPOConfig()
@@ -60,9 +60,9 @@ def test_rllib_env_id_rejects_unknown_envs():
 
 
 def test_helpers_import_without_ray():
-    """``rollbot_gym.rllib`` imports where Ray is absent; only its RLlib parts need it."""
+    """``rollbot_gym.training.rllib`` imports where Ray is absent; only its RLlib parts need it."""
     code = ("import sys; sys.modules['ray'] = None\n"
-            "import rollbot_gym.rllib as r\n"
+            "import rollbot_gym.training.rllib as r\n"
             "assert r.rllib_env_id('RollbotSpring-v1').endswith('RollbotSpring-v1')\n"
             "try:\n    r.RollbotMetricsCallback\nexcept ImportError:\n    print('lazy')\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
@@ -100,7 +100,7 @@ def trained(tmp_path_factory):
     Gives the training result, the checkpoint's path, and an observation with the mean action
     the trained module computed for it before the checkpoint was saved.
     """
-    from rollbot_gym.rllib import register_rllib_env
+    from rollbot_gym.training.rllib import register_rllib_env
 
     torch.set_num_threads(1)  # the learner runs in this process; one thread is steadiest on 2 shared cores
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)

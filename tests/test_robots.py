@@ -4,7 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from rollbot_gym.robots import ROBOTS, RobotLayout, asset_path, build_model, robot_params
+from rollbot_gym.model.robots import ROBOTS, RobotLayout, asset_path, build_model, robot_params
 
 
 @pytest.mark.parametrize("robot", ROBOTS)

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from rollbot_gym.envs import RollbotEnv
-from rollbot_gym.servo import MIN_SPRING_LENGTH
-from rollbot_gym.wrappers import ResidualOnController
+from rollbot_gym.sim.servo import MIN_SPRING_LENGTH
+from rollbot_gym.training.wrappers import ResidualOnController
 
 
 def test_the_action_map_is_the_documented_one():
@@ -65,7 +65,7 @@ def test_the_residual_adds_its_scaled_action_to_the_controllers():
 def test_the_residual_policy_acts_deterministically_unless_told_otherwise():
     """A trained residual replays on the bare env as controller + scale * residual; by default it
     asks its policy for the deterministic action (evaluation), and passes the recurrent state on."""
-    from rollbot_gym.wrappers import ResidualPolicy
+    from rollbot_gym.training.wrappers import ResidualPolicy
 
     class Recorder:  # stands in for an SB3 model: a fixed residual, and the arguments it was given
         def __init__(self):
@@ -124,9 +124,9 @@ def test_the_feed_forward_is_the_analytic_spoke_load_and_the_springs(robot, over
     """The compiled servo step against the analytic model it implements (eqs. 3.19/3.21/3.22), on a
     batch of random states: spoke loads of analytic.spoke_loads plus the springs' pull, setpoints as
     ``setpoints`` gives them, and ``ctrl = q_set + F_model / kp``."""
-    from rollbot_gym import analytic
-    from rollbot_gym.robots import RobotLayout, build_model, robot_params
-    from rollbot_gym.servo import SetpointServo
+    from rollbot_gym.model import analytic
+    from rollbot_gym.model.robots import RobotLayout, build_model, robot_params
+    from rollbot_gym.sim.servo import SetpointServo
 
     model = build_model(robot, **overrides)
     if gravity is not None:
@@ -179,7 +179,7 @@ def test_the_feed_forward_keeps_the_states_leading_shape():
 
 def test_the_residual_passes_the_support_fraction_to_its_controller():
     """A zero residual on the support schedule at f = 0.9 is that schedule's action; f = 1 is another."""
-    from rollbot_gym.controllers import ComShiftController
+    from rollbot_gym.control.controllers import ComShiftController
 
     env = RollbotEnv(robot="vss", spring_stiffness=400.0, base_drive="self_locking")
     obs, _ = env.reset(seed=2)
@@ -197,8 +197,8 @@ def test_the_residual_passes_the_support_fraction_to_its_controller():
 def test_one_actuator_without_a_setpoint_range_is_refused(actuator: int):
     """Every actuator needs room around its home, not just some: narrowing one joint's range to end
     at its home (the others untouched) must be refused, not give that actuator a span <= 0."""
-    from rollbot_gym.robots import RobotLayout, build_model, robot_params
-    from rollbot_gym.servo import SetpointServo
+    from rollbot_gym.model.robots import RobotLayout, build_model, robot_params
+    from rollbot_gym.sim.servo import SetpointServo
 
     model = build_model("vss")
     params, layout = robot_params(model, "vss"), RobotLayout.from_model(model)

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 import rollbot_gym  # noqa: F401  (registers the ids)
-from rollbot_gym.controllers import ComShiftController
+from rollbot_gym.control.controllers import ComShiftController
 from rollbot_gym.envs import RollbotEnv
 from rollbot_gym.envs.sb3 import RollbotSb3VecEnv
-from rollbot_gym.shaping import HoldingCost, HoldingPotential, VecHoldingCost, VecHoldingShaping
+from rollbot_gym.training.shaping import HoldingCost, HoldingPotential, VecHoldingCost, VecHoldingShaping
 
 ATTRIBUTES = ("params", "servo", "observation_structure", "motor_constant", "base_drive", "energy_weight")
 CONFIGURATIONS = [

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rollbot_gym.tasks import Reference, make_task, quintic_profile, succeeded
+from rollbot_gym.sim.tasks import Reference, make_task, quintic_profile, succeeded
 
 DT = 0.02
 

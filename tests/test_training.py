@@ -18,11 +18,11 @@ from stable_baselines3 import PPO  # noqa: E402
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize  # noqa: E402
 
 import rollbot_gym  # noqa: E402
-from rollbot_gym.controllers import ComShiftController  # noqa: E402
-from rollbot_gym.shaping import VecHoldingCost  # noqa: E402
+from rollbot_gym.control.controllers import ComShiftController  # noqa: E402
+from rollbot_gym.training.shaping import VecHoldingCost  # noqa: E402
 from rollbot_gym.cli import benchmark, train  # noqa: E402
-from rollbot_gym.metrics import ENERGY_MEASURES, Episode, aggregate, episode_metrics, run_episode  # noqa: E402
-from rollbot_gym.policies import (  # noqa: E402
+from rollbot_gym.training.metrics import ENERGY_MEASURES, Episode, aggregate, episode_metrics, run_episode  # noqa: E402
+from rollbot_gym.training.policies import (  # noqa: E402
     load_agent,
     AGENTS_DIR,
     PolicyUnavailable,
@@ -100,7 +100,7 @@ def test_sidecar_says_how_to_replay_the_agent(ppo_run):
 
 
 def test_evaluations_log_a_learning_curve_of_physical_metrics(ppo_run):
-    from rollbot_gym.callbacks import CURVE_METRICS, read_curve
+    from rollbot_gym.training.callbacks import CURVE_METRICS, read_curve
 
     curve = read_curve(ppo_run / "eval" / "metrics.csv")
     assert list(curve["timesteps"]) == [1024, 2048] and set(CURVE_METRICS) <= set(curve)
@@ -188,14 +188,14 @@ def test_a_training_only_vec_env_wrapper_wraps_training_and_is_recorded(tmp_path
     """rl-zoo3's vec_env_wrapper (here the holding cost): the training envs get it under VecNormalize,
     the evaluation env a layer that changes nothing, the sidecar records it, a resume takes it again,
     and --name renames the agent's files."""
-    entry = "vec_env_wrapper=[{rollbot_gym.shaping.VecHoldingCost: {weight: 10.0}}]"
+    entry = "vec_env_wrapper=[{rollbot_gym.training.shaping.VecHoldingCost: {weight: 10.0}}]"
     conf = str(write_conf(tmp_path, {VSS: TINY_PPO[NOMINAL]}))
     out = tmp_path / "held"
     train.main(["--algo", "ppo", "--env-id", VSS, "--env-kwargs", "spring_stiffness=200.0", "--conf", conf,
                 "--out", str(out), "--eval-freq", "1024", "--timesteps", "1024",
                 "--name", "ppo_vss200_line", "--hyperparams", entry, *BATCHED_QUIET])
     sidecar = read_sidecar(out / "ppo_vss200_line.yml")
-    assert sidecar["vec_env_wrapper"] == {"class": "rollbot_gym.shaping.VecHoldingCost", "kwargs": {"weight": 10.0}}
+    assert sidecar["vec_env_wrapper"] == {"class": "rollbot_gym.training.shaping.VecHoldingCost", "kwargs": {"weight": 10.0}}
     assert sidecar["vecnormalize"] == "ppo_vss200_line_vecnormalize.pkl" and sidecar["from_scratch"]
     assert (out / "eval" / "metrics.csv").is_file()
     train.main(["--algo", "ppo", "--env-id", VSS, "--env-kwargs", "spring_stiffness=200.0", "--conf", conf,
@@ -204,9 +204,9 @@ def test_a_training_only_vec_env_wrapper_wraps_training_and_is_recorded(tmp_path
     assert read_sidecar(out / "ppo_vss200_line.yml")["timesteps"] > sidecar["timesteps"]
     env = train.normalized(train.apply_wrappers(
         train.make_envs(VSS, 2, 0, {"spring_stiffness": 200.0}, "batched"),
-        train.env_wrappers([{"rollbot_gym.shaping.VecHoldingCost": {"weight": 10.0}}])), {}, None)
+        train.env_wrappers([{"rollbot_gym.training.shaping.VecHoldingCost": {"weight": 10.0}}])), {}, None)
     evaluation = train.eval_envs(VSS, 0, {"spring_stiffness": 200.0}, True, None, "batched",
-                                 [{"rollbot_gym.shaping.VecHoldingCost": {"weight": 10.0}}])
+                                 [{"rollbot_gym.training.shaping.VecHoldingCost": {"weight": 10.0}}])
     assert isinstance(env.venv, VecHoldingCost) and isinstance(evaluation.venv, train.PassThrough)
     env.close()
     evaluation.close()
@@ -239,7 +239,7 @@ def test_batched_envs_match_dummy_copies_and_train(tmp_path):
         np.testing.assert_allclose(reward, expected_reward, rtol=1e-6)  # SB3 hands rewards as float32
         assert info[1]["energy"] == pytest.approx(expected_info[1]["energy"], abs=1e-12)
     with pytest.raises(ValueError, match="env_wrapper"):
-        train.make_envs(NOMINAL, 2, 0, kwargs, vec_env="batched", env_wrapper="rollbot_gym.wrappers.ResidualOnController")
+        train.make_envs(NOMINAL, 2, 0, kwargs, vec_env="batched", env_wrapper="rollbot_gym.training.wrappers.ResidualOnController")
     out = tmp_path / "run"
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -397,9 +397,9 @@ def test_benchmark_writes_table_csv_json_plots_and_readme(ppo_run, tmp_path):
 
 def test_benchmark_scores_the_controller():
     try:
-        from rollbot_gym.controllers import ComShiftController  # noqa: F401
+        from rollbot_gym.control.controllers import ComShiftController  # noqa: F401
     except ImportError as exc:
-        pytest.skip(f"rollbot_gym.controllers does not import: {exc}")
+        pytest.skip(f"rollbot_gym.control.controllers does not import: {exc}")
     results, skipped = benchmark.score(["controller"], ["nominal"], ["line"], [0], {})
     assert not skipped and len(results) == 1
     metrics = results[0].metrics[0]
@@ -409,7 +409,7 @@ def test_benchmark_scores_the_controller():
 
 
 def test_controller_specs_choose_tuning_and_spring_bases():
-    from rollbot_gym.policies import PolicyUnavailable, load_policy
+    from rollbot_gym.training.policies import PolicyUnavailable, load_policy
 
     vss = gym.make("rollbot_gym/RollbotVSS-v1", spring_stiffness=200.0)
     policy = load_policy("controller:report,share", vss)
@@ -421,8 +421,8 @@ def test_controller_specs_choose_tuning_and_spring_bases():
 
 # -- learning as a residual on the controller ------------------------------------------------------------
 def test_a_zero_residual_is_the_controller():
-    from rollbot_gym.controllers import ComShiftController
-    from rollbot_gym.wrappers import ResidualOnController
+    from rollbot_gym.control.controllers import ComShiftController
+    from rollbot_gym.training.wrappers import ResidualOnController
 
     plain, wrapped = gym.make("rollbot_gym/RollbotVSS-v1"), ResidualOnController(gym.make("rollbot_gym/RollbotVSS-v1"))
     controller = ComShiftController(plain)
@@ -438,24 +438,24 @@ def test_a_zero_residual_is_the_controller():
 
 
 def test_env_wrapper_entries_in_rl_zoo3_forms():
-    from rollbot_gym.policies import env_wrappers
-    from rollbot_gym.wrappers import ResidualOnController
+    from rollbot_gym.training.policies import env_wrappers
+    from rollbot_gym.training.wrappers import ResidualOnController
 
-    name = "rollbot_gym.wrappers.ResidualOnController"
+    name = "rollbot_gym.training.wrappers.ResidualOnController"
     assert env_wrappers(name) == [(ResidualOnController, {})]
     assert env_wrappers([{name: {"mass_scale": 0.2}}]) == [(ResidualOnController, {"mass_scale": 0.2})]
 
 
 def test_residual_agent_trains_saves_its_wrapper_and_replays_on_the_bare_env(tmp_path):
-    from rollbot_gym.wrappers import ResidualPolicy
+    from rollbot_gym.training.wrappers import ResidualPolicy
 
-    sections = {NOMINAL: {**TINY_PPO[NOMINAL], "env_wrapper": [{"rollbot_gym.wrappers.ResidualOnController": {"mass_scale": 0.05}}]}}
+    sections = {NOMINAL: {**TINY_PPO[NOMINAL], "env_wrapper": [{"rollbot_gym.training.wrappers.ResidualOnController": {"mass_scale": 0.05}}]}}
     conf = write_conf(tmp_path, sections)
     train.main(["--algo", "ppo", "--env-id", NOMINAL, "--task", "line", "--conf", str(conf), "--out", str(tmp_path),
                 "--eval-freq", "100000", *QUIET])
     model = tmp_path / "ppo_residual_nominal_line.zip"
     sidecar = read_sidecar(sidecar_path(model))
-    assert sidecar["wrapper"] == {"class": "rollbot_gym.wrappers.ResidualOnController", "kwargs": {"mass_scale": 0.05}}
+    assert sidecar["wrapper"] == {"class": "rollbot_gym.training.wrappers.ResidualOnController", "kwargs": {"mass_scale": 0.05}}
     assert sidecar["from_scratch"] is False
     env = gym.make(NOMINAL)
     policy = load_policy(f"sb3:{model}", env)
@@ -574,7 +574,7 @@ def test_an_agent_refuses_a_robot_or_task_it_was_not_trained_on(ppo_run):
 def test_evaluation_episodes_replays_an_evaluation_played_in_several_envs(vec_env):
     from stable_baselines3.common.evaluation import evaluate_policy
 
-    from rollbot_gym.metrics import evaluation_episodes
+    from rollbot_gym.training.metrics import evaluation_episodes
 
     class ZeroAction:  # the zero action for one observation or a batch of them
         def predict(self, observation, state=None, episode_start=None, deterministic=True):
@@ -608,7 +608,7 @@ def test_train_takes_an_sbx_learner_and_its_agent_replays(tmp_path, in_own_proce
         import numpy as np
 
         from rollbot_gym.cli import train
-        from rollbot_gym.policies import load_policy
+        from rollbot_gym.training.policies import load_policy
 
         train.main(["--algo", "sbx-ppo", "--env-id", {NOMINAL!r}, "--conf", {str(conf)!r}, "--out", {str(tmp_path)!r},
                     "--eval-freq", "128", *{BATCHED_QUIET!r}])

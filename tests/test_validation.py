@@ -3,8 +3,7 @@
 import numpy as np
 import pytest
 
-from rollbot_gym import validation
-
+from rollbot_gym.studies import validation
 RUNS = [(robot, name) for name, exp in validation.EXPERIMENTS.items() for robot in exp.robots]
 
 
@@ -57,7 +56,7 @@ def test_failures_reports_a_missed_tolerance(comparison):
 @pytest.mark.parametrize("robot, experiment", [("nominal", "exp2"), ("vss", "vss2")])
 def test_the_coarser_5_ms_physics_step_meets_every_tolerance(robot, experiment):
     """The env's ``timestep=0.005`` option (README, Speed) is validated like the default step."""
-    from rollbot_gym.robots import build_model
+    from rollbot_gym.model.robots import build_model
 
     model = build_model(robot, timestep=0.005)
     comparison = validation.compare(validation.run_experiment(robot, experiment, duration=5.0, model=model))

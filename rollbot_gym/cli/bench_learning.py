@@ -5,9 +5,9 @@
 
 Each seed is one run, one after the other, built as ``rollbot-gym train`` builds it (the same
 hyperparameter file and ``--hyperparams`` overrides, ``make_envs``/``eval_envs``, ``VecNormalize``,
-:class:`~rollbot_gym.callbacks.MetricsEvalCallback` on the fixed evaluation episodes seeded
+:class:`~rollbot_gym.training.callbacks.MetricsEvalCallback` on the fixed evaluation episodes seeded
 ``seed + 10000``), without checkpoints or TensorBoard. Every ``--eval-freq`` steps it evaluates;
-:class:`~rollbot_gym.callbacks.StopOnSuccess` ends the run at the first evaluation whose success
+:class:`~rollbot_gym.training.callbacks.StopOnSuccess` ends the run at the first evaluation whose success
 reaches ``--threshold``, or the run ends at ``--budget`` steps. Per run it measures:
 
 - the wall time and steps to that evaluation (evaluations included; their share is its own column);
@@ -17,7 +17,7 @@ reaches ``--threshold``, or the run ends at ``--budget`` steps. Per run it measu
   ``--env-seconds`` before the run, the most steps per second any learner could reach on it.
 
 ``--algo sbx-ppo``, ``sbx-sac`` or ``sbx-crossq`` trains SBX's jit-compiled learner (JAX; the ``sbx``
-extra, :mod:`rollbot_gym.sbx_algos`) on the same envs and files instead of SB3's.
+extra, :mod:`rollbot_gym.training.sbx_algos`) on the same envs and files instead of SB3's.
 
 It is a timing: run it alone on the machine, never in the test suite. ``--out`` (default
 ``outputs/bench_learning/<algo>_<robot>_<task>``) receives ``results.csv`` and ``results.json``
@@ -48,14 +48,14 @@ import torch
 from stable_baselines3.common.vec_env import VecEnv
 
 import rollbot_gym
-from rollbot_gym.callbacks import MetricsEvalCallback, StopOnSuccess
+from rollbot_gym.training.callbacks import MetricsEvalCallback, StopOnSuccess
 from rollbot_gym.cli import train
 from rollbot_gym.cli.benchmark import parse_seeds, seed_text
-from rollbot_gym.cli.paths import hyperparameter_file
-from rollbot_gym.policies import apply_wrappers, env_wrappers, parse_env_kwargs
-from rollbot_gym.readme import read_section, write_section
-from rollbot_gym.sbx_algos import SBX_ALGOS, hyperparameter_stem
-from rollbot_gym.tasks import TASKS
+from rollbot_gym.cli.common import hyperparameter_file
+from rollbot_gym.training.policies import apply_wrappers, env_wrappers, parse_env_kwargs
+from rollbot_gym.tools.readme import read_section, write_section
+from rollbot_gym.training.sbx_algos import SBX_ALGOS, hyperparameter_stem
+from rollbot_gym.sim.tasks import TASKS
 
 WARM_UP_STEPS = 10
 RESULT_COLUMNS = ("seed", "reached", "steps", "wall_s", "eval_s", "steps_per_s", "cpu_s", "cpu_cores",

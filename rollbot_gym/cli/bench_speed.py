@@ -44,8 +44,8 @@ import mujoco
 import numpy as np
 
 import rollbot_gym
-from rollbot_gym.readme import read_section, write_section
-from rollbot_gym.robots import ROBOTS, build_model
+from rollbot_gym.tools.readme import read_section, write_section
+from rollbot_gym.model.robots import ROBOTS, build_model
 
 README_SECTION = "speed-table"
 MAX_PROCESSES = 8  # N up to which the process-based vector envs are measured
@@ -77,8 +77,8 @@ class FloorEnv(gym.Env):
     observation or reward arithmetic: its speed bounds what any Python step can reach."""
 
     def __init__(self, robot: str, frame_skip: int, timestep: float | None = None):
-        from rollbot_gym.core import consecutive
-        from rollbot_gym.robots import RobotLayout
+        from rollbot_gym.sim.core import consecutive
+        from rollbot_gym.model.robots import RobotLayout
 
         self.model = build_model(robot, timestep)
         self.data = mujoco.MjData(self.model)

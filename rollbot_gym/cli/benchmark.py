@@ -5,7 +5,7 @@
 
 (``python scripts/benchmark.py`` in a checkout is the same command.)
 
-Each policy (a spec of :mod:`rollbot_gym.policies`: ``controller``, ``random``, ``ppo``, ``sac``,
+Each policy (a spec of :mod:`rollbot_gym.training.policies`: ``controller``, ``random``, ``ppo``, ``sac``,
 ``sb3:path/to/agent.zip`` with optional ``{robot}``/``{task}`` placeholders, ``rllib:checkpoint``)
 runs one episode per seed on each robot and task, every episode from ``reset(seed=s)``: all
 policies face the same goals and start orientations. SB3 agents see observations normalised by
@@ -13,10 +13,10 @@ their saved ``VecNormalize`` statistics and act deterministically. A policy that
 robot and task (no agent file for it, an optional module absent) is listed as not scored.
 ``--agents`` names agent ``.zip`` files and folders of them (each agent found by its sidecar);
 by default the folder ``baselines/agents`` of the working directory, where it exists. Agents are
-pickles: score only agents you trust (:mod:`rollbot_gym.policies`).
+pickles: score only agents you trust (:mod:`rollbot_gym.training.policies`).
 
 Written to ``--out`` (default ``outputs/benchmark``): ``table.md``; ``results.csv`` (mean, std
-and max of every metric of :mod:`rollbot_gym.metrics` per policy, robot and task);
+and max of every metric of :mod:`rollbot_gym.training.metrics` per policy, robot and task);
 ``episodes.csv`` (one row per episode); ``results.json`` (all of it, with the settings);
 ``trajectory_<task>.png`` (the centre's path over the reference, first seed, each policy and
 robot) and ``energy_per_metre.png`` (where matplotlib is installed: the ``plots`` extra).
@@ -26,7 +26,7 @@ robot) and ``energy_per_metre.png`` (where matplotlib is installed: the ``plots`
 the controller's, against the learning targets (:data:`LINE_TARGETS`). ``--section NAME`` sends
 the table to another section instead (a comparison of controller settings, say). ``--video N`` also
 writes ``videos/<policy>_<robot>_<task>[_<setting>]_seed<s>.mp4``, the first N episodes of each
-row as they were scored, with the task drawn and the numbers on every frame (:mod:`rollbot_gym.video`;
+row as they were scored, with the task drawn and the numbers on every frame (:mod:`rollbot_gym.tools.video`;
 rendering needs an OpenGL backend, ``MUJOCO_GL=egl`` on a headless machine).
 """
 
@@ -50,9 +50,9 @@ import gymnasium as gym
 import numpy as np
 
 import rollbot_gym
-from rollbot_gym.cli.paths import agents_folder
-from rollbot_gym.metrics import Episode, aggregate, episode_metrics, evaluate
-from rollbot_gym.policies import (
+from rollbot_gym.cli.common import agents_folder
+from rollbot_gym.training.metrics import Episode, aggregate, episode_metrics, evaluate
+from rollbot_gym.training.policies import (
     PolicyUnavailable,
     agent_env,
     load_policy,
@@ -62,9 +62,9 @@ from rollbot_gym.policies import (
     sidecar_path,
     trained_on,
 )
-from rollbot_gym.readme import markers, write_section
-from rollbot_gym.tasks import TASKS
-from rollbot_gym.video import episode_frames, write_video
+from rollbot_gym.tools.readme import markers, write_section
+from rollbot_gym.sim.tasks import TASKS
+from rollbot_gym.tools.video import episode_frames, write_video
 
 ENV_IDS = {robot: env_id for env_id, robot in rollbot_gym.ENV_IDS.items()}
 README_SECTION = "benchmark"

@@ -35,9 +35,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import rollbot_gym  # noqa: E402,F401  (registers the environments)
-from rollbot_gym.controllers import ComShiftController, acceleration_for_offset, contact_inertia  # noqa: E402
-from rollbot_gym.observation import VELOCITY_SCALE  # noqa: E402
-from rollbot_gym.readme import write_section  # noqa: E402
+from rollbot_gym.control.controllers import ComShiftController, acceleration_for_offset, contact_inertia  # noqa: E402
+from rollbot_gym.sim.observation import VELOCITY_SCALE  # noqa: E402
+from rollbot_gym.tools.readme import write_section  # noqa: E402
 
 ROBOTS = {
     "nominal": "rollbot_gym/RollbotNominal-v1",

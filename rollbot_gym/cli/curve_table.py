@@ -30,10 +30,10 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from rollbot_gym.callbacks import read_curve
-from rollbot_gym.metrics import episode_metrics, evaluation_episodes
-from rollbot_gym.policies import agent_env, apply_wrappers, read_sidecar, sidecar_wrappers
-from rollbot_gym.readme import write_section
+from rollbot_gym.training.callbacks import read_curve
+from rollbot_gym.training.metrics import episode_metrics, evaluation_episodes
+from rollbot_gym.training.policies import agent_env, apply_wrappers, read_sidecar, sidecar_wrappers
+from rollbot_gym.tools.readme import write_section
 
 ROOT = Path()  # the working directory: the spec's paths are relative to it
 SPEC = Path("baselines/curve_tables.yml")

@@ -1,7 +1,7 @@
 """The energy study with the COM-shift controller: springs, stiffness, base drives and speed (report ch. 1, 6).
 
 On the ``line`` task (1 m, rest to rest), at several travel times, each robot follows the same
-lines with :class:`~rollbot_gym.controllers.ComShiftController`:
+lines with :class:`~rollbot_gym.control.controllers.ComShiftController`:
 
 - ``nominal``: no springs;
 - ``spring``: fixed springs in parallel over a stiffness sweep (rest length at home, Table 4.2);
@@ -11,8 +11,8 @@ lines with :class:`~rollbot_gym.controllers.ComShiftController`:
 
 Neither the energy model nor the base drive changes the physics, so each variant runs once and
 the forces and speeds of every physics step are charged afterwards under every energy model
-(:data:`~rollbot_gym.energy.ENERGY_MODELS`) and, on the VSS robot, both base drives
-(:data:`~rollbot_gym.energy.BASE_DRIVES`; without driven bases the two are the same). Measured per
+(:data:`~rollbot_gym.sim.energy.ENERGY_MODELS`) and, on the VSS robot, both base drives
+(:data:`~rollbot_gym.sim.energy.BASE_DRIVES`; without driven bases the two are the same). Measured per
 metre of the centre's path: those energies; where the electrical joules go (copper loss of the
 direct-drive motors, the rest of the mass motors' draw, the rest of the base drives'); what the
 springs store and give back (each spring's energy, summed over control steps where it rises and
@@ -47,11 +47,11 @@ import gymnasium as gym
 import numpy as np
 
 import rollbot_gym  # noqa: F401  (registers the environments)
-from rollbot_gym import analytic
-from rollbot_gym.controllers import SPRING_FEEDFORWARDS, TUNINGS, ComShiftController
-from rollbot_gym.energy import BASE_DRIVES, BASE_EFFICIENCY, ENERGY_MODELS, EnergyMeter
-from rollbot_gym.metrics import episode_metrics, path_length, run_episode
-from rollbot_gym.readme import write_section
+from rollbot_gym.model import analytic
+from rollbot_gym.control.controllers import SPRING_FEEDFORWARDS, TUNINGS, ComShiftController
+from rollbot_gym.sim.energy import BASE_DRIVES, BASE_EFFICIENCY, ENERGY_MODELS, EnergyMeter
+from rollbot_gym.training.metrics import episode_metrics, path_length, run_episode
+from rollbot_gym.tools.readme import write_section
 
 IDS = {"nominal": "rollbot_gym/RollbotNominal-v1", "spring": "rollbot_gym/RollbotSpring-v1", "vss": "rollbot_gym/RollbotVSS-v1"}
 DIRECTIONS = (90.0, 210.0, 330.0)  # degrees: three headings 120 degrees apart, the same for every variant
@@ -157,7 +157,7 @@ class Ledger(gym.Wrapper):
 class Control:
     """The controller every variant runs: its tuning, and the spring feed-forward of the moving
     schedules (``share``, ``support``; bases at home keep the servo's own). The defaults hold on
-    the randomised robot (:mod:`rollbot_gym.controllers`): ``adaptive`` takes out the bias of
+    the randomised robot (:mod:`rollbot_gym.control.controllers`): ``adaptive`` takes out the bias of
     randomised masses, ``target`` keeps the servos from fighting through a spring whose stiffness is
     off. The first study ran ``improved`` and ``measured`` (``--tuning``, ``--spring-feedforward``)."""
 

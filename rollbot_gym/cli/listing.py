@@ -5,7 +5,7 @@
 - the robots and the tasks;
 - the agents of ``--agents DIR`` (default ``baselines/agents`` of the working directory, where it
   exists), found by their sidecars. Agents are not in the wheel; they are pickles, to be loaded
-  only when trusted (:mod:`rollbot_gym.policies`).
+  only when trusted (:mod:`rollbot_gym.training.policies`).
 """
 
 from __future__ import annotations
@@ -19,10 +19,10 @@ import gymnasium as gym
 
 import rollbot_gym
 from rollbot_gym.cli.benchmark import shipped_agents
-from rollbot_gym.cli.paths import agents_folder
-from rollbot_gym.policies import read_sidecar, sidecar_path
-from rollbot_gym.robots import ROBOTS
-from rollbot_gym.tasks import TASK_CLASSES
+from rollbot_gym.cli.common import agents_folder
+from rollbot_gym.training.policies import read_sidecar, sidecar_path
+from rollbot_gym.model.robots import ROBOTS
+from rollbot_gym.sim.tasks import TASK_CLASSES
 
 NAMESPACE = "rollbot_gym"
 ROBOT_LINES = {

@@ -6,14 +6,14 @@
 
 Each CSV is an evaluation log of ``scripts/train.py`` (``<run>/eval/metrics.csv``, copied beside an
 exported agent as ``<stem>_curve.csv``): the means over the same seeded evaluation episodes at
-every evaluation (:class:`rollbot_gym.callbacks.MetricsEvalCallback`). Several CSVs go into one
+every evaluation (:class:`rollbot_gym.training.callbacks.MetricsEvalCallback`). Several CSVs go into one
 figure, one line each, e.g. the training seeds of one agent. ``--reference NAME=VALUE`` draws a
 horizontal line on the energy panel (e.g. the controller's energy per metre on the same robot);
 ``--reference-policy NAME=SPEC`` draws one for a policy (a benchmark spec, e.g. an analytic
 schedule) simulated on the curves' own evaluation episodes: ``--env-id`` with ``--env-kwargs``, the
 first reset seeded ``--eval-seed`` (the run's seed + 10000) and the next ``--episodes - 1`` not, as
-:class:`rollbot_gym.callbacks.MetricsEvalCallback` runs them (``--eval-envs`` for a run trained with
-it: :func:`rollbot_gym.metrics.evaluation_episodes`).
+:class:`rollbot_gym.training.callbacks.MetricsEvalCallback` runs them (``--eval-envs`` for a run trained with
+it: :func:`rollbot_gym.training.metrics.evaluation_episodes`).
 Writes the one image ``--out`` names (``python scripts/plot_curves.py`` in a checkout is the same
 command; matplotlib is the ``plots`` extra).
 """
@@ -30,9 +30,9 @@ import gymnasium as gym
 import numpy as np
 
 import rollbot_gym  # noqa: F401  (registers the ids)
-from rollbot_gym.callbacks import read_curve
-from rollbot_gym.metrics import episode_metrics, evaluation_episodes
-from rollbot_gym.policies import load_policy, parse_env_kwargs
+from rollbot_gym.training.callbacks import read_curve
+from rollbot_gym.training.metrics import episode_metrics, evaluation_episodes
+from rollbot_gym.training.policies import load_policy, parse_env_kwargs
 
 matplotlib.use("Agg")  # files only: no display needed
 import matplotlib.pyplot as plt  # noqa: E402

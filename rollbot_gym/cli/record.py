@@ -6,16 +6,16 @@
 (``python scripts/record.py`` in a checkout is the same command.) It writes the one file ``--out``
 names, relative to the working directory.
 
-SPEC is a policy spec of :mod:`rollbot_gym.policies` (``controller``, ``controller:report``,
+SPEC is a policy spec of :mod:`rollbot_gym.training.policies` (``controller``, ``controller:report``,
 ``sb3:PATH.zip`` with its ``VecNormalize`` sidecar, ``rllib:PATH``, ``random``, ``ppo``, ``sac``).
 The video plays in real time at the env's ``render_fps`` (``--every K`` keeps every K-th frame at
 ``render_fps / K``); ``.gif`` gives a GIF, any other extension an ffmpeg video. Each frame shows the
-reference, goal or commanded direction and the shell's trail (:mod:`rollbot_gym.markers`), the
+reference, goal or commanded direction and the shell's trail (:mod:`rollbot_gym.envs.markers`), the
 sim time, the step's tracking error (mm) and the energy charged so far (J). ``--compare SPEC2``
 puts a second policy beside the first on the same seeded episode. Env arguments, the picture's
 size among them, go through ``--env-kwargs``: ``--env-kwargs task=goal width=320 height=240``.
 Offscreen rendering needs an OpenGL backend: ``MUJOCO_GL=egl`` on a headless machine. An ``sb3:``
-agent is a pickle: record only agents you trust (:mod:`rollbot_gym.policies`).
+agent is a pickle: record only agents you trust (:mod:`rollbot_gym.training.policies`).
 """
 
 from __future__ import annotations
@@ -28,8 +28,8 @@ from itertools import islice
 import gymnasium as gym
 
 import rollbot_gym  # noqa: F401  (registers the environments)
-from rollbot_gym.policies import PolicyUnavailable, load_policy, parse_env_kwargs, policy_label
-from rollbot_gym.video import episode_frames, side_by_side, write_video
+from rollbot_gym.training.policies import PolicyUnavailable, load_policy, parse_env_kwargs, policy_label
+from rollbot_gym.tools.video import episode_frames, side_by_side, write_video
 
 
 def parser() -> argparse.ArgumentParser:

@@ -6,7 +6,7 @@
 
 Runs one seeded episode per policy and plots, per spoke, the base's position ``q_s`` and the
 position at which its spring would carry the spoke's whole load in the policy's own state,
-``q - l_s + G / k`` (the support schedule's target, :func:`rollbot_gym.controllers.supporting_bases`
+``q - l_s + G / k`` (the support schedule's target, :func:`rollbot_gym.control.controllers.supporting_bases`
 with the static and centripetal load and no clipping). It prints each policy's energy charged to
 the mass motors and to the base drives, and how far its bases were from that target (RMS, mm).
 """
@@ -22,10 +22,10 @@ import matplotlib
 import numpy as np
 
 import rollbot_gym  # noqa: F401  (registers the ids)
-from rollbot_gym.analytic import spoke_loads
+from rollbot_gym.model.analytic import spoke_loads
 from rollbot_gym.cli.plot_curves import save_figure
-from rollbot_gym.observation import ANGULAR_VELOCITY_SCALE
-from rollbot_gym.policies import load_policy, parse_env_kwargs, policy_label
+from rollbot_gym.sim.observation import ANGULAR_VELOCITY_SCALE
+from rollbot_gym.training.policies import load_policy, parse_env_kwargs, policy_label
 
 matplotlib.use("Agg")  # files only: no display needed
 import matplotlib.pyplot as plt  # noqa: E402

@@ -4,7 +4,7 @@
         --env-kwargs randomize=True --readme baselines/README.md
 
 For every seed and robot it resets the line task, takes the floor of that episode
-(:func:`rollbot_gym.tracking_floor.tracking_floor`: what the masses' moment at the start and the
+(:func:`rollbot_gym.control.tracking_floor.tracking_floor`: what the masses' moment at the start and the
 line's start at rest cost any controller), then runs each policy on the same episode and prints
 its maximum tracking error beside the floor, both in % of the reference's path.
 ``--readme FILE`` rewrites FILE's section ``--section`` with the table.
@@ -21,10 +21,10 @@ import gymnasium as gym
 import numpy as np
 
 from rollbot_gym.cli.benchmark import ENV_IDS, parse_seeds, seed_text
-from rollbot_gym.metrics import episode_metrics, path_length, run_episode
-from rollbot_gym.policies import load_policy, parse_env_kwargs, policy_label
-from rollbot_gym.readme import write_section
-from rollbot_gym.tracking_floor import tracking_floor
+from rollbot_gym.training.metrics import episode_metrics, path_length, run_episode
+from rollbot_gym.training.policies import load_policy, parse_env_kwargs, policy_label
+from rollbot_gym.tools.readme import write_section
+from rollbot_gym.control.tracking_floor import tracking_floor
 
 
 def measure(robot: str, policies: list[str], seeds: list[int], env_kwargs: dict) -> np.ndarray:

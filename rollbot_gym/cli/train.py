@@ -66,10 +66,10 @@ from stable_baselines3.common.vec_env import (DummyVecEnv, SubprocVecEnv, VecEnv
                                               VecNormalize)
 
 import rollbot_gym
-from rollbot_gym.callbacks import MetricsEvalCallback
-from rollbot_gym.cli.paths import hyperparameter_file
-from rollbot_gym.metrics import EpisodeMetrics
-from rollbot_gym.policies import (
+from rollbot_gym.training.callbacks import MetricsEvalCallback
+from rollbot_gym.cli.common import hyperparameter_file
+from rollbot_gym.training.metrics import EpisodeMetrics
+from rollbot_gym.training.policies import (
     apply_wrappers,
     env_wrappers,
     parse_env_kwargs,
@@ -78,8 +78,8 @@ from rollbot_gym.policies import (
     sidecar_path,
     vecnormalize_path,
 )
-from rollbot_gym.sbx_algos import SBX_ALGOS, hyperparameter_stem, jax_policy_kwargs, sbx_algorithm
-from rollbot_gym.tasks import TASKS
+from rollbot_gym.training.sbx_algos import SBX_ALGOS, hyperparameter_stem, jax_policy_kwargs, sbx_algorithm
+from rollbot_gym.sim.tasks import TASKS
 
 ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC}
 SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")
@@ -364,7 +364,7 @@ def versions(algo: str = "ppo") -> dict[str, str]:
 
 def learner_hyperparameters(name: str, hyper: Hyperparameters) -> Hyperparameters:
     """``hyper`` as ``--algo name`` takes it: SBX's policies get flax activations and SB3's PPO
-    initialisation (:func:`rollbot_gym.sbx_algos.jax_policy_kwargs`)."""
+    initialisation (:func:`rollbot_gym.training.sbx_algos.jax_policy_kwargs`)."""
     if name in SBX_ALGOS:
         hyper.algo_kwargs["policy_kwargs"] = jax_policy_kwargs(hyper.algo_kwargs.get("policy_kwargs", {}), name)
     return hyper

@@ -17,13 +17,13 @@ same Ray and Python versions; the env itself is unchanged: RLlib's env runners c
 makes each worker import (and so register) the package.
 
 Every iteration prints one line: the mean return, the env's episode metrics (energy, tracking
-error, success; :data:`rollbot_gym.rllib.EPISODE_METRICS`), the env steps sampled and the time.
+error, success; :data:`rollbot_gym.training.rllib.EPISODE_METRICS`), the env steps sampled and the time.
 The full results go to TensorBoard (``--logdir``, default ``<checkpoint-dir>/tensorboard``; the
 episode metrics sit beside ``env_runners/episode_return_mean``) and, as one JSON object a line, to
 ``<checkpoint-dir>/progress.jsonl`` (default ``outputs/rllib/<robot>-<task>-seed<seed>`` of the
 working directory). Checkpoints (``Algorithm.save_to_path``) are written every
 ``--checkpoint-every`` iterations and at the end to ``<checkpoint-dir>/iter_NNNNNN``; load one
-for scoring with ``rollbot_gym.rllib.RllibPolicy.from_checkpoint(path)``, or resume training with
+for scoring with ``rollbot_gym.training.rllib.RllibPolicy.from_checkpoint(path)``, or resume training with
 ``--restore path``.
 """
 
@@ -40,8 +40,8 @@ from pathlib import Path
 from typing import Any
 
 from rollbot_gym import ENV_IDS
-from rollbot_gym.rllib import EPISODE_METRICS, rllib_env_id
-from rollbot_gym.tasks import TASKS
+from rollbot_gym.training.rllib import EPISODE_METRICS, rllib_env_id
+from rollbot_gym.sim.tasks import TASKS
 
 RLLIB_MISSING = ("rollbot-gym train-rllib needs the rllib extra, in an environment of its own (Ray pins its "
                  "Gymnasium): pip install 'rollbot-gym[rllib]', or bash scripts/test_rllib.sh in a checkout")
@@ -99,7 +99,7 @@ def build_config(args: argparse.Namespace) -> Any:
     """The PPO config of the new API stack (RLModule/Learner, EnvRunner/ConnectorV2) for ``args``."""
     from ray.rllib.algorithms.ppo import PPOConfig
     from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
-    from rollbot_gym.rllib import RollbotMetricsCallback
+    from rollbot_gym.training.rllib import RollbotMetricsCallback
 
     env_config = {"task": args.task, **args.env_kwargs}
     if args.max_episode_steps is not None:
@@ -230,7 +230,7 @@ def main(argv: list[str] | None = None) -> int:
         algo.stop()
         ray.shutdown()
     if checkpoint is not None:
-        print(f"score it with: rollbot_gym.rllib.RllibPolicy.from_checkpoint({str(checkpoint)!r}).predict(obs)")
+        print(f"score it with: rollbot_gym.training.rllib.RllibPolicy.from_checkpoint({str(checkpoint)!r}).predict(obs)")
     return 0
 
 

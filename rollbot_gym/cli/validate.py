@@ -9,7 +9,7 @@ Usage::
 
 (``python scripts/validate_model.py`` in a checkout is the same command.)
 
-Each (robot, experiment) pair of :data:`rollbot_gym.validation.EXPERIMENTS` is run in MuJoCo with
+Each (robot, experiment) pair of :data:`rollbot_gym.studies.validation.EXPERIMENTS` is run in MuJoCo with
 the experiment's mass (and spring-base) accelerations imposed; the analytic model is then evaluated
 on the recorded state and compared with the simulator:
 
@@ -22,10 +22,10 @@ on the recorded state and compared with the simulator:
 
 The results go to stdout as a Markdown table of the abridged columns (:data:`README_COLUMNS`, all
 of them with ``--full``), followed by the asserted tolerances
-(:data:`rollbot_gym.validation.TOLERANCES`) and any failures; progress goes to stderr. The full
+(:data:`rollbot_gym.studies.validation.TOLERANCES`) and any failures; progress goes to stderr. The full
 table, every column of :data:`COLUMNS`, is written to ``<out>/validation.csv`` (``--out``,
 default ``outputs/validation`` of the working directory). Unless ``--no-plots`` is given, five
-PNGs per run are written there too (see :mod:`rollbot_gym.validation_plots`; where matplotlib,
+PNGs per run are written there too (see :mod:`rollbot_gym.studies.validation_plots`; where matplotlib,
 the ``plots`` extra, is installed). ``--readme FILE`` rewrites FILE's abridged table (between the
 ``validation-table`` markers, :data:`README_COLUMNS`), which ``tests/test_numbers.py`` checks. The
 exit status is 1 if any run misses a tolerance, else 0.
@@ -44,9 +44,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from string import Formatter
 
-from rollbot_gym.readme import write_section
-from rollbot_gym.robots import ROBOTS, build_model
-from rollbot_gym.validation import (
+from rollbot_gym.tools.readme import write_section
+from rollbot_gym.model.robots import ROBOTS, build_model
+from rollbot_gym.studies.validation import (
     EXPERIMENTS, TOLERANCES, Comparison, Series, compare, failures, run_experiment, series,
 )
 
@@ -149,7 +149,7 @@ def figure_writer(out: Path) -> SaveFigures:
     import matplotlib
 
     matplotlib.use("Agg")
-    from rollbot_gym.validation_plots import save_figures
+    from rollbot_gym.studies.validation_plots import save_figures
 
     return lambda s, robot, experiment: save_figures(s, robot, experiment, out)
 

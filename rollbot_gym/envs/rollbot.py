@@ -1,4 +1,4 @@
-"""The Gymnasium environment of one rolling robot: a loop over :class:`~rollbot_gym.core.RobotCore`.
+"""The Gymnasium environment of one rolling robot: a loop over :class:`~rollbot_gym.sim.core.RobotCore`.
 
 The core holds the model and every piece of the control step (servo, divergence, energy,
 reward, observation) on batch-shaped arrays; this env owns one ``MjData``, the episode's task and
@@ -14,12 +14,12 @@ import numpy as np
 from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
-from rollbot_gym.config import DEFAULTS, RENDER_MODES, EnvConfig
-from rollbot_gym.core import (FAILED_STEP_FIELDS, INSTABILITY_WARNINGS, SHARED_ATTRIBUTES, STEP_FIELDS, RobotCore,
+from rollbot_gym.sim.config import DEFAULTS, RENDER_MODES, EnvConfig
+from rollbot_gym.sim.core import (FAILED_STEP_FIELDS, INSTABILITY_WARNINGS, SHARED_ATTRIBUTES, STEP_FIELDS, RobotCore,
                               consecutive, instability)
-from rollbot_gym.markers import SceneMarkers
-from rollbot_gym.observation import reference_rows
-from rollbot_gym.robots import asset_path
+from rollbot_gym.envs.markers import SceneMarkers
+from rollbot_gym.sim.observation import reference_rows
+from rollbot_gym.model.robots import asset_path
 
 _D = DEFAULTS
 
@@ -33,8 +33,8 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     in parallel with each mass actuator (eq. 3.19); on ``"vss"`` the spring bases are actuated
     too (eqs. 3.20-3.22). Moving the masses shifts the centre of mass and the shell rolls toward
     it. The agent commands setpoints of the masses (and spring bases); an inner PD loop with
-    model feed-forward tracks them (:mod:`rollbot_gym.servo`). The reward trades tracking of the
-    task's reference against the energy the actuators draw (:mod:`rollbot_gym.energy`).
+    model feed-forward tracks them (:mod:`rollbot_gym.sim.servo`). The reward trades tracking of the
+    task's reference against the energy the actuators draw (:mod:`rollbot_gym.sim.energy`).
 
     ## Action space
     ``Box(-1, 1, (4,), float32)`` on ``"nominal"`` and ``"spring"``, ``(8,)`` on ``"vss"``. Each
@@ -78,7 +78,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
 
     ## Rewards
     ``reward = reward_tracking + reward_distance + reward_velocity + reward_energy``, each term in
-    ``info`` (:mod:`rollbot_gym.rewards`); ``e`` is the centre's distance from the reference
+    ``info`` (:mod:`rollbot_gym.sim.rewards`); ``e`` is the centre's distance from the reference
     (``info["tracking_error"]``, m), ``v_ref - v`` the centre's planar velocity error (m/s):
 
     | Term            | Formula                                  | Weight (default, v1) | Unit of the weight |
@@ -103,7 +103,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     - v1: the reward above: a linear distance term and a velocity-error term beside the kernel,
       energy weight 1/J. Observation, action, dynamics and episode end as in v0.
     - v0: first release: ``reward_tracking + reward_energy`` only, ``energy_weight = 10``
-      (:data:`rollbot_gym.rewards.REWARD_V0`). Plain PPO learned to hold still on it. Still
+      (:data:`rollbot_gym.sim.rewards.REWARD_V0`). Plain PPO learned to hold still on it. Still
       registered; ``RollbotEnv(**REWARD_V0)`` gives the same reward.
 
     ``RollbotVSSLocking`` is a configuration of the VSS robot, versioned apart, both on the v1
@@ -151,38 +151,38 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     | Argument            | Default          | Meaning                                                   |
     |---------------------|------------------|-----------------------------------------------------------|
     | robot               | ``"nominal"``    | ``"nominal"``, ``"spring"`` or ``"vss"``                  |
-    | task                | ``"line"``       | ``"line"``, ``"goal"`` or ``"velocity"`` (:mod:`rollbot_gym.tasks`) |
+    | task                | ``"line"``       | ``"line"``, ``"goal"`` or ``"velocity"`` (:mod:`rollbot_gym.sim.tasks`) |
     | frame_skip          | 10               | physics steps per control step                            |
     | timestep            | None             | physics step, s; None: the file's 2 ms. From 0.0001 to 0.01 (half the contact time constant); ``timestep=0.005, frame_skip=4`` keeps the 20 ms control step at less than half the physics cost (see the README) |
     | energy_model        | ``"electrical"`` | see Rewards                                               |
-    | energy_weight, tracking_weight, distance_weight, velocity_weight | :data:`~rollbot_gym.rewards.REWARD_V1` | see Rewards; each ``>= 0`` |
+    | energy_weight, tracking_weight, distance_weight, velocity_weight | :data:`~rollbot_gym.sim.rewards.REWARD_V1` | see Rewards; each ``>= 0`` |
     | motor_constant      | 10.0             | K_m, N/sqrt(W), for the copper loss                       |
-    | base_drive          | ``"direct"``     | the VSS spring bases' drive (:mod:`rollbot_gym.energy`): ``"direct"``, motors charged as the mass motors; ``"self_locking"``, a lead screw that holds for free and costs P/eta moving against the load (P = F qdot > 0), -P (1/eta - 2) moving with it; VSS only |
+    | base_drive          | ``"direct"``     | the VSS spring bases' drive (:mod:`rollbot_gym.sim.energy`): ``"direct"``, motors charged as the mass motors; ``"self_locking"``, a lead screw that holds for free and costs P/eta moving against the load (P = F qdot > 0), -P (1/eta - 2) moving with it; VSS only |
     | base_efficiency     | 0.3              | eta of the ``"self_locking"`` drive, in (0, 0.5)          |
-    | base_action         | ``"position"``   | what a spring-base action sets (VSS only): ``"position"``, ``q_s = home + span * a``; ``"extension"``, the spring's extension from its mass's setpoint, ``q_s = q_set - l_s - span_x * a`` with ``span_x = 2 m g / k`` (:mod:`rollbot_gym.servo`) |
-    | spring_stiffness, spring_free_length, spring_base_home, spring_base_mass, shell_radius, shell_mass, mass, mass_home, friction | file values | physical parameters (SI), see :data:`rollbot_gym.robots.OVERRIDES` |
-    | randomize           | False            | domain randomisation at every reset, multiplicative around the values above (:data:`rollbot_gym.core.RANDOMIZATION`) |
+    | base_action         | ``"position"``   | what a spring-base action sets (VSS only): ``"position"``, ``q_s = home + span * a``; ``"extension"``, the spring's extension from its mass's setpoint, ``q_s = q_set - l_s - span_x * a`` with ``span_x = 2 m g / k`` (:mod:`rollbot_gym.sim.servo`) |
+    | spring_stiffness, spring_free_length, spring_base_home, spring_base_mass, shell_radius, shell_mass, mass, mass_home, friction | file values | physical parameters (SI), see :data:`rollbot_gym.model.robots.OVERRIDES` |
+    | randomize           | False            | domain randomisation at every reset, multiplicative around the values above (:data:`rollbot_gym.sim.core.RANDOMIZATION`) |
     | reset_noise_scale   | 0.002            | m, uniform noise on the masses' (and bases') initial positions; at most the smallest setpoint half-range (0.1 m, 0.05 m on VSS by default) |
     | render_mode         | None             | ``"rgb_array"``, ``"depth_array"`` or ``"human"`` (``RuntimeError`` where GLFW cannot open a display) |
     | width, height       | 640, 480         | rendered image size, pixels, ``>= 1``                     |
     | camera_name         | ``"track"``      | the camera following the shell; None: the free camera; any other name must be a camera of the model |
-    | render_reference    | True             | draw the task (reference path and point, goal, commanded direction) and the shell's trail in ``rgb_array`` and ``human`` renders (:mod:`rollbot_gym.markers`); never in ``depth_array`` |
+    | render_reference    | True             | draw the task (reference path and point, goal, commanded direction) and the shell's trail in ``rgb_array`` and ``human`` renders (:mod:`rollbot_gym.envs.markers`); never in ``depth_array`` |
 
-    Every argument is checked once, at construction (:class:`rollbot_gym.config.EnvConfig`): a
+    Every argument is checked once, at construction (:class:`rollbot_gym.sim.config.EnvConfig`): a
     value of the wrong type raises ``TypeError`` (numbers are never read from strings, ``randomize``
     and ``render_reference`` must be bools), one out of range ``ValueError``, both naming the argument.
 
     ``shell_radius`` scales, by ``R / 0.29 m``, the shell, its height above the floor, the slide
     joints' ranges, the spokes and the camera's distance. It does **not** scale ``mass_home``,
     ``spring_free_length`` or ``spring_base_home`` (give them too), nor the servo's margins
-    (:mod:`rollbot_gym.servo`: 0.02 m to the mass joints' limits, 0.01 m to the bases', 0.02 m
+    (:mod:`rollbot_gym.sim.servo`: 0.02 m to the mass joints' limits, 0.01 m to the bases', 0.02 m
     minimum spring length): below about ``R = 0.18 m`` the default homes leave no setpoint range
     and the constructor raises ``ValueError``.
 
     Reset options: ``{"goal": (x, y), "duration": T}`` on ``line``, ``{"goal": (x, y)}`` on
     ``goal``, ``{"commands": [(vx, vy), ...]}`` on ``velocity``; goals in metres from the start,
     within 100 m; ``T`` from one control step to 60 s; 1 to 6 commands of at most 1 m/s
-    (:mod:`rollbot_gym.tasks`). A key the task does not read raises ``ValueError``. A reset that
+    (:mod:`rollbot_gym.sim.tasks`). A key the task does not read raises ``ValueError``. A reset that
     raises changes nothing, and ``step`` then raises ``RuntimeError`` until a reset succeeds.
     """
 
@@ -213,10 +213,12 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         **physical: float,
     ):
         utils.EzPickle.__init__(
-            self, robot, task, frame_skip, timestep, energy_model, energy_weight, tracking_weight, distance_weight,
-            velocity_weight, motor_constant, base_drive, base_efficiency, randomize, reset_noise_scale, render_mode,
-            width, height, camera_name,
-            render_reference=render_reference, base_action=base_action, **physical,
+            self, robot=robot, task=task, frame_skip=frame_skip, timestep=timestep, energy_model=energy_model,
+            energy_weight=energy_weight, tracking_weight=tracking_weight, distance_weight=distance_weight,
+            velocity_weight=velocity_weight, motor_constant=motor_constant, base_drive=base_drive,
+            base_efficiency=base_efficiency, base_action=base_action, randomize=randomize,
+            reset_noise_scale=reset_noise_scale, render_mode=render_mode, width=width, height=height,
+            camera_name=camera_name, render_reference=render_reference, **physical,
         )
         config = EnvConfig.from_arguments(
             robot=robot, task=task, frame_skip=frame_skip, timestep=timestep, energy_model=energy_model,
@@ -375,7 +377,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         return ""
 
     def _rows(self) -> np.ndarray:
-        """The reference rows (:func:`~rollbot_gym.observation.reference_rows`) at this step, ``(1, n_rows, 2)``."""
+        """The reference rows (:func:`~rollbot_gym.sim.observation.reference_rows`) at this step, ``(1, n_rows, 2)``."""
         return self._reference_rows[None, min(self._step, len(self._reference_rows) - 1)]
 
     def _get_obs(self, rows: np.ndarray | None = None) -> np.ndarray:

@@ -15,7 +15,7 @@ Episodes end with their task, as the single env's (``max_episode_steps`` may cut
 ``set_options`` gives each robot its own task options at the next ``reset``. ``get_attr`` and
 ``env_method`` answer per robot, as a ``DummyVecEnv`` of :class:`~rollbot_gym.envs.RollbotEnv` would:
 each robot's ``task`` and ``setpoint``, ``env_method("reference")``, and the configuration all
-robots share (:data:`SHARED_ATTRIBUTES`: one :class:`~rollbot_gym.core.RobotCore`); they refuse
+robots share (:data:`SHARED_ATTRIBUTES`: one :class:`~rollbot_gym.sim.core.RobotCore`); they refuse
 what the batch does not hold per robot (``data``, ...).
 
 Requires stable-baselines3 (the ``train`` extra).
@@ -30,7 +30,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvObs, VecEnvStepReturn
 
-from rollbot_gym import core
+from rollbot_gym.sim import core
 from rollbot_gym.envs.vector import RollbotVectorEnv
 
 # Attributes of RollbotEnv that every robot of the batch shares: the core's, and the spaces and

@@ -1,5 +1,5 @@
 """A native vector environment: N robots stepped together by MuJoCo's batch API, a loop over
-:class:`~rollbot_gym.core.RobotCore` with a batch of N.
+:class:`~rollbot_gym.sim.core.RobotCore` with a batch of N.
 
 ``gym.make_vec("rollbot_gym/RollbotVSS-v1", num_envs=64, vectorization_mode="vector_entry_point")``
 builds :class:`RollbotVectorEnv`. It gives the observations, rewards and ``info`` of N
@@ -40,11 +40,11 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from mujoco import batch as mjbatch
 
-from rollbot_gym.checks import integer
-from rollbot_gym.config import EnvConfig
-from rollbot_gym.core import FAILED_STEP_FIELDS, RANDOMIZED_FIELDS, STEP_FIELDS, RobotCore, instability
-from rollbot_gym.observation import reference_rows
-from rollbot_gym.rewards import REWARD_TERMS
+from rollbot_gym.sim.checks import integer
+from rollbot_gym.sim.config import EnvConfig
+from rollbot_gym.sim.core import FAILED_STEP_FIELDS, RANDOMIZED_FIELDS, STEP_FIELDS, RobotCore, instability
+from rollbot_gym.sim.observation import reference_rows
+from rollbot_gym.sim.rewards import REWARD_TERMS
 
 _ALL_WARNINGS = tuple(w for w in mujoco.mjtWarning.__members__.values() if w != mujoco.mjtWarning.mjNWARNING)
 # The constructor's arguments beside RollbotEnv's (named in the refusal of an unknown one).
@@ -360,7 +360,7 @@ class RollbotVectorEnv(VectorEnv):
 
     # -- the parts ----------------------------------------------------------------------------------------
     def _reference_rows(self, ids) -> np.ndarray:
-        """Each robot's reference rows (:func:`~rollbot_gym.observation.reference_rows`) at its step."""
+        """Each robot's reference rows (:func:`~rollbot_gym.sim.observation.reference_rows`) at its step."""
         robots = self._robots[ids]
         return self._references[robots, np.minimum(self._steps[robots], self._lengths[robots] - 1)]
 

@@ -1,10 +1,10 @@
 """A live view for a desktop: MuJoCo's passive viewer, with a policy driving the env in real time.
 
-    python -m rollbot_gym.viewer --policy controller --env-id rollbot_gym/RollbotNominal-v1
+    python -m rollbot_gym.tools.viewer --policy controller --env-id rollbot_gym/RollbotNominal-v1
 
-The window follows the shell and shows the task's markers and the trail (:mod:`rollbot_gym.markers`);
+The window follows the shell and shows the task's markers and the trail (:mod:`rollbot_gym.envs.markers`);
 an episode that ends is followed by a new one from ``reset()``; closing the window stops the run.
-SPEC is any policy spec of :mod:`rollbot_gym.policies`. MuJoCo's viewer needs a display: without
+SPEC is any policy spec of :mod:`rollbot_gym.training.policies`. MuJoCo's viewer needs a display: without
 one the command says so and exits with status 1 (``scripts/record.py`` makes a video instead).
 On macOS, run it with ``mjpython`` (MuJoCo's passive viewer requires it there).
 
@@ -25,8 +25,8 @@ import mujoco
 import mujoco.viewer
 import numpy as np
 
-from rollbot_gym.markers import SceneMarkers, add_to_scene
-from rollbot_gym.policies import Policy, PolicyUnavailable, load_policy, parse_env_kwargs
+from rollbot_gym.envs.markers import SceneMarkers, add_to_scene
+from rollbot_gym.training.policies import Policy, PolicyUnavailable, load_policy, parse_env_kwargs
 
 NO_DISPLAY = (
     "the live viewer needs a display, and this machine has none ({why}). Record a video instead:\n"
@@ -87,7 +87,7 @@ def display_problem() -> str:
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m rollbot_gym.viewer", description=__doc__,
+    p = argparse.ArgumentParser(prog="python -m rollbot_gym.tools.viewer", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--policy", default="controller", metavar="SPEC", help="policy spec (default %(default)s)")
     p.add_argument("--env-id", default="rollbot_gym/RollbotNominal-v1", help="(default %(default)s)")

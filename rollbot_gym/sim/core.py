@@ -2,7 +2,7 @@
 
 dm_control's suite splits an environment into a Physics (the model and what derives from it), a
 Task (observation, reward, termination) and the Environment (the loop). :class:`RobotCore` holds
-the first two for one configuration (:class:`~rollbot_gym.config.EnvConfig`), built once. The two
+the first two for one configuration (:class:`~rollbot_gym.sim.config.EnvConfig`), built once. The two
 environments are loops over it: :class:`~rollbot_gym.envs.RollbotEnv` steps one ``MjData`` and
 calls it with a batch of one (views of its arrays), :class:`~rollbot_gym.envs.vector.RollbotVectorEnv`
 steps N worlds in one MuJoCo batch and calls it with N. Neither knows the other.
@@ -11,19 +11,19 @@ steps N worlds in one MuJoCo batch and calls it with N. Neither knows the other.
 piece of a control step               where
 ====================================  =================================================================
 actions -> setpoints -> servo ctrl    :meth:`RobotCore.checked_actions`, :meth:`RobotCore.commands`
-                                      (:mod:`rollbot_gym.servo`, eq. 5.1)
+                                      (:mod:`rollbot_gym.sim.servo`, eq. 5.1)
 divergence                            :meth:`RobotCore.diverged`, :meth:`RobotCore.divergence`,
                                       :func:`instability` (MuJoCo's own warnings)
 initial state, randomisation          :meth:`RobotCore.draw_initial_state`, :meth:`RobotCore.randomized_fields`
-energy, spring energy, tracking,      :meth:`RobotCore.evaluate` (:mod:`rollbot_gym.energy`,
-reward terms                          :mod:`rollbot_gym.rewards`), one ``(len(STEP_FIELDS), n)`` array
-success                               :meth:`RobotCore.succeeded` (:mod:`rollbot_gym.tasks`)
-observation                           :meth:`RobotCore.observe` (:mod:`rollbot_gym.observation`)
+energy, spring energy, tracking,      :meth:`RobotCore.evaluate` (:mod:`rollbot_gym.sim.energy`,
+reward terms                          :mod:`rollbot_gym.sim.rewards`), one ``(len(STEP_FIELDS), n)`` array
+success                               :meth:`RobotCore.succeeded` (:mod:`rollbot_gym.sim.tasks`)
+observation                           :meth:`RobotCore.observe` (:mod:`rollbot_gym.sim.observation`)
 ====================================  =================================================================
 
 The arithmetic of a step runs compiled (numba, ``cache=True``: compiled once per machine, then
-loaded): the servo's (:func:`rollbot_gym.servo._commands`), the energy's
-(:func:`rollbot_gym.energy._charge`), the observation's (:func:`rollbot_gym.observation._observe`)
+loaded): the servo's (:func:`rollbot_gym.sim.servo._commands`), the energy's
+(:func:`rollbot_gym.sim.energy._charge`), the observation's (:func:`rollbot_gym.sim.observation._observe`)
 and the divergence, tracking, spring-energy and reward numbers here. A robot's step has a few dozen
 numbers, where numpy's cost per call, not the arithmetic, would set the speed (README, "Speed").
 Each compiled piece loops over the batch, so N robots in one batch and N batches of one compute
@@ -41,13 +41,13 @@ import mujoco
 import numba
 import numpy as np
 
-from rollbot_gym.config import EnvConfig
-from rollbot_gym.energy import EnergyMeter
-from rollbot_gym.observation import Observer
-from rollbot_gym.rewards import REWARD_TERMS, term_values
-from rollbot_gym.robots import RobotLayout, build_model, robot_params
-from rollbot_gym.servo import SetpointServo
-from rollbot_gym.tasks import Task, make_task, succeeded
+from rollbot_gym.sim.config import EnvConfig
+from rollbot_gym.sim.energy import EnergyMeter
+from rollbot_gym.sim.observation import Observer
+from rollbot_gym.sim.rewards import REWARD_TERMS, term_values
+from rollbot_gym.model.robots import RobotLayout, build_model, robot_params
+from rollbot_gym.sim.servo import SetpointServo
+from rollbot_gym.sim.tasks import Task, make_task, succeeded
 
 # Domain randomisation: multiplicative ranges around the env's own values (the files' or the ones
 # given to the constructor). Friction's gives 0.25-0.6 around the files' 0.3.
@@ -96,9 +96,9 @@ def instability(warning_counts: np.ndarray, time: float, warnings=INSTABILITY_WA
 class RobotCore:
     """The model, its derived quantities and the batch-shaped pieces of a control step (module docstring).
 
-    Built once from a checked :class:`~rollbot_gym.config.EnvConfig`; holds no per-robot state, so
+    Built once from a checked :class:`~rollbot_gym.sim.config.EnvConfig`; holds no per-robot state, so
     one core serves any number of robots. State arrays are ``(n, nq)``/``(n, nv)``, per-robot
-    reference rows ``(n, n_rows, 2)`` (:func:`~rollbot_gym.observation.reference_rows`), the
+    reference rows ``(n, n_rows, 2)`` (:func:`~rollbot_gym.sim.observation.reference_rows`), the
     control step's physics-step record ``(n, frame_skip, nu)`` forces and ``(n, frame_skip + 1, nu)``
     speeds.
     """
@@ -245,7 +245,7 @@ class RobotCore:
 
         ``fields`` is ``(len(STEP_FIELDS), n)``, a row per :data:`STEP_FIELDS` name: tracking error
         (m, from row 0 of ``rows``), the energy of ``force``/``velocity`` (:class:`EnergyMeter`),
-        the springs' energy, and the reward terms (:func:`~rollbot_gym.rewards.reward_terms`);
+        the springs' energy, and the reward terms (:func:`~rollbot_gym.sim.rewards.reward_terms`);
         ``speed`` is the centre's planar speed (m/s), for :meth:`succeeded`.
         """
         # The kernels read n robots from each argument, and one more speed than forces per robot.
@@ -259,7 +259,7 @@ class RobotCore:
                              self._spring_constants, self._reward)
 
     def succeeded(self, steps: np.ndarray, error: np.ndarray, speed: np.ndarray, success_time: np.ndarray) -> np.ndarray:
-        """The task's success test per robot at control steps ``steps`` (:func:`~rollbot_gym.tasks.succeeded`)."""
+        """The task's success test per robot at control steps ``steps`` (:func:`~rollbot_gym.sim.tasks.succeeded`)."""
         task = self.task_type
         return succeeded(steps * self.dt, error, speed, success_time, task.success_radius, task.success_speed)
 

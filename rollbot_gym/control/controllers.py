@@ -90,9 +90,9 @@ Spring bases of the VSS robot, ``spring_bases``:
 ``support``
     placed so that each spring carries its spoke's whole load and the mass motor nothing
     (:func:`supporting_bases`): the schedule for bases on self-locking drives
-    (``base_drive="self_locking"``, :mod:`rollbot_gym.energy`), which hold that load without
+    (``base_drive="self_locking"``, :mod:`rollbot_gym.sim.energy`), which hold that load without
     power and pay only to move. The load is the feed-forward's (gravity, the centre's
-    acceleration and the shell's rotation; :func:`rollbot_gym.analytic.spoke_loads`), evaluated
+    acceleration and the shell's rotation; :func:`rollbot_gym.model.analytic.spoke_loads`), evaluated
     for the masses where the steering law puts them, with the acceleration their offset gives
     (5.6-5.7) and the observed angular velocity. The bases move by ``dG / k`` as the loads turn,
     so stiffer springs need less travel and less base work: 9.81 N takes 49 mm at 200 N/m,
@@ -111,17 +111,17 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from rollbot_gym.analytic import SPOKE_AXES, spoke_loads
-from rollbot_gym.checks import choice, number
-from rollbot_gym.observation import (
+from rollbot_gym.model.analytic import SPOKE_AXES, spoke_loads
+from rollbot_gym.sim.checks import choice, number
+from rollbot_gym.sim.observation import (
     ACCELERATION_SCALE,
     ANGULAR_VELOCITY_SCALE,
     POSITION_SCALE,
     SPOKE_SPEED_SCALE,
     VELOCITY_SCALE,
 )
-from rollbot_gym.params import RobotParams
-from rollbot_gym.servo import MIN_SPRING_LENGTH
+from rollbot_gym.model.params import RobotParams
+from rollbot_gym.sim.servo import MIN_SPRING_LENGTH
 
 
 @dataclass(frozen=True)
@@ -340,7 +340,7 @@ def supporting_bases(
     or the ``fraction`` of it given.
 
     The mass motor carries ``F_i = G_i + k (q_i - q_s,i - l_s)`` (eq. 3.21), with the spoke's load
-    on a mass held on it (eqs. 3.9, 3.12 with ``qddot = 0``, :func:`~rollbot_gym.analytic.spoke_loads`)
+    on a mass held on it (eqs. 3.9, 3.12 with ``qddot = 0``, :func:`~rollbot_gym.model.analytic.spoke_loads`)
 
         G_i = m (p_i . (a_c - g) - q_i (|omega|^2 - (p_i . omega)^2)).
 

@@ -11,9 +11,9 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from rollbot_gym.analytic import rotation_into
-from rollbot_gym.robots import RobotLayout
-from rollbot_gym.tasks import Reference
+from rollbot_gym.model.analytic import rotation_into
+from rollbot_gym.model.robots import RobotLayout
+from rollbot_gym.sim.tasks import Reference
 
 POSITION_SCALE = 0.5  # m
 VELOCITY_SCALE = 0.2  # m/s

@@ -2,13 +2,13 @@
 
 :class:`MetricsEvalCallback` is SB3's ``EvalCallback`` (best model, ``evaluations.npz``, the
 ``eval/`` TensorBoard scalars) that also logs, per evaluation, the means over its episodes of
-:func:`rollbot_gym.metrics.episode_metrics`: success, return, RMS tracking error and energy per
+:func:`rollbot_gym.training.metrics.episode_metrics`: success, return, RMS tracking error and energy per
 metre. It re-seeds the evaluation env before every evaluation, so each one runs the same episodes
 and the curve shows the policy changing, not the draw. The curve goes to ``<log_path>/metrics.csv``
 (:func:`read_curve` reads it back), and the latest row is ``last_metrics``, in time for SB3's
 ``callback_after_eval``: :class:`StopOnSuccess` there ends training at the first evaluation whose
 success reaches a threshold (``rollbot-gym bench-learning``). The evaluation env must wrap each
-robot in :class:`rollbot_gym.metrics.EpisodeMetrics` (``train.py`` does).
+robot in :class:`rollbot_gym.training.metrics.EpisodeMetrics` (``train.py`` does).
 
 Requires stable-baselines3 (the ``train`` extra).
 """

@@ -1,7 +1,7 @@
 """Physical parameters of a rolling robot, in SI units.
 
 The values live in the MJCF files under ``envs_assets/`` (converted there from the report's mm);
-:func:`rollbot_gym.robots.robot_params` reads them back from a compiled model, so the files stay
+:func:`rollbot_gym.model.robots.robot_params` reads them back from a compiled model, so the files stay
 the one source of the defaults.
 """
 

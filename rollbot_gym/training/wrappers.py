@@ -14,11 +14,11 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from rollbot_gym.controllers import ComShiftController
+from rollbot_gym.control.controllers import ComShiftController
 
 
 class ResidualOnController(gym.Wrapper):
-    """Actions as residuals on :class:`~rollbot_gym.controllers.ComShiftController`.
+    """Actions as residuals on :class:`~rollbot_gym.control.controllers.ComShiftController`.
 
     ``mass_scale`` and ``base_scale`` are the residual's reach in action units (the spoke's setpoint
     span) for the masses and the VSS spring bases; ``tuning``, ``spring_bases`` (its base schedule:

@@ -24,7 +24,7 @@ import mujoco
 import numba
 import numpy as np
 
-from rollbot_gym.params import RobotParams
+from rollbot_gym.model.params import RobotParams
 
 TETRAHEDRAL_ANGLE = float(np.arccos(-1.0 / 3.0))
 """Angle between two spokes of the tetrahedral frame, phi in eq. 3.3 (about 109.47 degrees)."""

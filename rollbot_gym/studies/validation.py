@@ -2,7 +2,7 @@
 
 :func:`run_experiment` imposes the experiment's mass (and spring-base) accelerations on a robot in
 MuJoCo and records every physics step; :func:`compare` evaluates the analytic model of
-:mod:`rollbot_gym.analytic` on the recorded state and measures how far it is from the simulator.
+:mod:`rollbot_gym.model.analytic` on the recorded state and measures how far it is from the simulator.
 
 Imposing the trajectories: each actuator is MuJoCo's position servo (``kp``, ``kv`` in the MJCF)
 whose setpoint is shifted so that its force is the report's computed-torque inner loop (eq. 5.1
@@ -18,10 +18,10 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from rollbot_gym import analytic
-from rollbot_gym.energy import step_power
-from rollbot_gym.params import RobotParams
-from rollbot_gym.robots import RobotLayout, build_model, robot_params
+from rollbot_gym.model import analytic
+from rollbot_gym.sim.energy import step_power
+from rollbot_gym.model.params import RobotParams
+from rollbot_gym.model.robots import RobotLayout, build_model, robot_params
 
 
 @dataclass(frozen=True)

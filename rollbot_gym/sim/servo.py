@@ -28,10 +28,10 @@ import mujoco
 import numba
 import numpy as np
 
-from rollbot_gym import analytic
-from rollbot_gym.analytic import rotation_into
-from rollbot_gym.params import RobotParams
-from rollbot_gym.robots import RobotLayout
+from rollbot_gym.model import analytic
+from rollbot_gym.model.analytic import rotation_into
+from rollbot_gym.model.params import RobotParams
+from rollbot_gym.model.robots import RobotLayout
 
 MASS_MARGIN = 0.02  # m kept between the setpoint range and the mass joint's limits
 BASE_MARGIN = 0.01  # m, the same for spring bases

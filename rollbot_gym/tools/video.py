@@ -1,12 +1,12 @@
 """Episode videos of any policy: rendered frames with the step's numbers on them, side by side, to a file.
 
-:func:`episode_frames` runs one episode from ``reset(seed=seed)``, as :func:`rollbot_gym.metrics.run_episode`
+:func:`episode_frames` runs one episode from ``reset(seed=seed)``, as :func:`rollbot_gym.training.metrics.run_episode`
 does, and yields a frame at reset and after every step, each captioned with the policy's name, the
 sim time, the step's tracking error (mm) and the energy charged so far (J). :func:`side_by_side`
 joins two episodes into one picture; :func:`write_video` writes MP4 (imageio's ffmpeg plugin, the
 ``imageio-ffmpeg`` wheel) or GIF (Pillow), by the file's extension. Frames stream from the env to
 an ffmpeg file, so a long episode at full size never sits in memory whole. The env must be made
-with ``render_mode="rgb_array"``; its markers (:mod:`rollbot_gym.markers`) show the task.
+with ``render_mode="rgb_array"``; its markers (:mod:`rollbot_gym.envs.markers`) show the task.
 Recording reads the env and changes nothing in it: the episode is the one the benchmark scores.
 """
 
@@ -19,7 +19,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from rollbot_gym.policies import Policy
+from rollbot_gym.training.policies import Policy
 
 
 def caption(frame: np.ndarray, lines: list[str]) -> np.ndarray:

@@ -1,6 +1,6 @@
 """Figures of one validation run: the analytic model of ch. 3 against MuJoCo, after Figs 4.3-4.7.
 
-:func:`save_figures` writes five PNGs for a :class:`~rollbot_gym.validation.Series`:
+:func:`save_figures` writes five PNGs for a :class:`~rollbot_gym.studies.validation.Series`:
 
 - ``<robot>_<experiment>_position.png``: world position of mass 2, both models, and their difference;
 - ``..._kinematics.png``: velocity and acceleration of mass 2, both models, and their differences;
@@ -20,7 +20,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from rollbot_gym.validation import Series
+from rollbot_gym.studies.validation import Series
 
 MASS = 1  # 0-based index of mass 2, the one every experiment moves
 AXES = ("x", "y", "z")

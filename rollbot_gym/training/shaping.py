@@ -16,7 +16,7 @@ copper loss of the motors that hold their points still on the spokes in state ``
 
     F_i = m (g (p_i . up) - q_i (|omega|^2 - (p_i . omega)^2)) + k (q_i - q_s,i - l_s),
 
-(:func:`~rollbot_gym.analytic.spoke_loads` without the centre's acceleration), plus the spring-base
+(:func:`~rollbot_gym.model.analytic.spoke_loads` without the centre's acceleration), plus the spring-base
 motors' ``F_s,i = m_s (...) - k (q_i - q_s,i - l_s)`` (eq. 3.22) where they are direct drives; a
 self-locking base holds for free. The shaping term ``gamma Phi(s') - Phi(s)`` is potential-based
 (Ng, Harada and Russell 1999): with the learner's ``gamma`` it leaves the optimal policies of the
@@ -45,8 +45,8 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
-from rollbot_gym.analytic import spoke_loads
-from rollbot_gym.observation import ANGULAR_VELOCITY_SCALE
+from rollbot_gym.model.analytic import spoke_loads
+from rollbot_gym.sim.observation import ANGULAR_VELOCITY_SCALE
 
 
 # What the potential reads of an env (a RollbotEnv's attributes, or its vector env's, by name).

@@ -1,13 +1,13 @@
 """The configuration of a robot environment: its constructor's arguments, checked once.
 
 :class:`~rollbot_gym.envs.RollbotEnv` and :class:`~rollbot_gym.envs.vector.RollbotVectorEnv` take the
-same arguments; each builds one :class:`EnvConfig`, and from it a :class:`~rollbot_gym.core.RobotCore`.
+same arguments; each builds one :class:`EnvConfig`, and from it a :class:`~rollbot_gym.sim.core.RobotCore`.
 
-:meth:`EnvConfig.from_arguments` coerces or refuses every argument (:mod:`rollbot_gym.checks`)
+:meth:`EnvConfig.from_arguments` coerces or refuses every argument (:mod:`rollbot_gym.sim.checks`)
 before anything is built, so a bad value fails with its name and never as a numpy or MuJoCo error
 later; :meth:`EnvConfig.check_model` adds the checks that need the compiled model. The physical
 parameters' ranges (and which robot takes which) are checked where they are applied,
-:func:`rollbot_gym.robots.load_spec`. Reset options are the task's: :meth:`rollbot_gym.tasks.Task.check_options`.
+:func:`rollbot_gym.model.robots.load_spec`. Reset options are the task's: :meth:`rollbot_gym.sim.tasks.Task.check_options`.
 """
 
 from __future__ import annotations
@@ -20,12 +20,12 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from rollbot_gym.checks import choice, flag, integer, number
-from rollbot_gym.energy import BASE_DRIVES, BASE_EFFICIENCY, ENERGY_MODELS, MOTOR_CONSTANT
-from rollbot_gym.rewards import REWARD_V1, RewardWeights
-from rollbot_gym.robots import OVERRIDES, ROBOTS
-from rollbot_gym.servo import BASE_ACTIONS
-from rollbot_gym.tasks import TASKS
+from rollbot_gym.sim.checks import choice, flag, integer, number
+from rollbot_gym.sim.energy import BASE_DRIVES, BASE_EFFICIENCY, ENERGY_MODELS, MOTOR_CONSTANT
+from rollbot_gym.sim.rewards import REWARD_V1, RewardWeights
+from rollbot_gym.model.robots import OVERRIDES, ROBOTS
+from rollbot_gym.sim.servo import BASE_ACTIONS
+from rollbot_gym.sim.tasks import TASKS
 
 RENDER_MODES = ("human", "rgb_array", "depth_array")
 # Every constructor argument's default (RollbotEnv's signature shows the same; a test keeps them equal).

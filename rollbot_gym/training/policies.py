@@ -13,10 +13,10 @@ after a colon, its argument:
                                           ``{robot}`` and ``{task}`` in PATH are filled in from the
                                           environment, so one spec covers every robot and task
 ``ppo``, ``sac``                          ``sb3:baselines/agents/<algo>_{robot}_{task}.zip``
-``controller``                            ``rollbot_gym.controllers.ComShiftController`` (imported
+``controller``                            ``rollbot_gym.control.controllers.ComShiftController`` (imported
                                           when asked for)
 ``random``, ``random:SEED``               uniform random actions from a seeded generator
-``rllib:CHECKPOINT``                      ``rollbot_gym.rllib.RllibPolicy.from_checkpoint`` (imported
+``rllib:CHECKPOINT``                      ``rollbot_gym.training.rllib.RllibPolicy.from_checkpoint`` (imported
                                           when asked for; placeholders as for ``sb3``)
 ========================================  ==========================================================
 
@@ -43,6 +43,8 @@ from typing import Any, Protocol
 
 import gymnasium as gym
 import numpy as np
+
+from rollbot_gym._moved import current_path
 
 AGENTS_DIR = Path("baselines/agents")
 VECNORMALIZE_SUFFIX = "_vecnormalize.pkl"
@@ -183,7 +185,7 @@ def env_wrappers(entry: Any) -> list[tuple[type, dict[str, Any]]]:
     pairs = []
     for item in items:
         name, kwargs = (item, {}) if isinstance(item, str) else next(iter(item.items()))
-        module, _, cls = name.rpartition(".")
+        module, _, cls = current_path(name).rpartition(".")  # files of 0.2 name the flat paths
         pairs.append((getattr(importlib.import_module(module), cls), dict(kwargs or {})))
     return pairs
 
@@ -224,7 +226,7 @@ def sb3_algorithm(model_path: str | Path) -> type:
         data = json.loads(archive.read("data"))
     module = data["policy_class"]["__module__"].split(".")
     if module[0] == "sbx" and len(module) >= 3:
-        from rollbot_gym.sbx_algos import sbx_algorithm
+        from rollbot_gym.training.sbx_algos import sbx_algorithm
 
         return sbx_algorithm(f"sbx-{module[1]}")
     if module[0] != "stable_baselines3" or len(module) < 3:
@@ -269,7 +271,7 @@ def load_sb3(argument: str, env: gym.Env) -> SB3Policy:
     if not wrappers:
         return policy
     # Trained through a residual wrapper: act on the bare env through the same wrapper's combine().
-    from rollbot_gym.wrappers import ResidualOnController, ResidualPolicy
+    from rollbot_gym.training.wrappers import ResidualOnController, ResidualPolicy
 
     if [cls for cls, _ in wrappers] != [ResidualOnController]:
         raise PolicyUnavailable(f"{path}: the benchmark replays only ResidualOnController, not {wrappers}")
@@ -305,7 +307,7 @@ def _normalizer(path: Path, sidecar: dict[str, Any] | None) -> Any | None:
 # -- policies from modules that may be absent ------------------------------------------------------
 def load_controller(argument: str, env: gym.Env) -> Policy:
     """``controller[:TUNING[,BASES[,FRACTION[,FEEDFORWARD]]]]``: the centre-of-mass-shift controller of
-    :mod:`rollbot_gym.controllers`.
+    :mod:`rollbot_gym.control.controllers`.
 
     ``TUNING`` is ``improved`` (default), ``report`` or ``adaptive``; ``BASES`` the VSS spring-base
     schedule, ``home`` (default), ``share`` or ``support`` (the last two unavailable on robots
@@ -314,9 +316,9 @@ def load_controller(argument: str, env: gym.Env) -> Policy:
     An empty field takes its default: ``controller:adaptive,share,,target``.
     """
     try:
-        from rollbot_gym.controllers import ComShiftController
+        from rollbot_gym.control.controllers import ComShiftController
     except ImportError as exc:
-        raise PolicyUnavailable(f"rollbot_gym.controllers.ComShiftController does not import: {exc}") from exc
+        raise PolicyUnavailable(f"rollbot_gym.control.controllers.ComShiftController does not import: {exc}") from exc
     fields = argument.split(",")
     if len(fields) > 4:
         raise ValueError(f"the controller spec takes at most TUNING,BASES,FRACTION,FEEDFORWARD, got {argument!r}")
@@ -333,18 +335,18 @@ def load_controller(argument: str, env: gym.Env) -> Policy:
 
 
 def load_rllib(argument: str, env: gym.Env) -> Policy:
-    """``rllib:CHECKPOINT``: an RLlib policy behind the adapter of :mod:`rollbot_gym.rllib`."""
+    """``rllib:CHECKPOINT``: an RLlib policy behind the adapter of :mod:`rollbot_gym.training.rllib`."""
     if not argument:
         raise ValueError("the rllib spec needs a checkpoint: rllib:path/to/checkpoint")
     path = fill_placeholders(argument, env)
     if not path.exists():
         raise PolicyUnavailable(f"no checkpoint {path}")
     try:
-        from rollbot_gym.rllib import RllibPolicy
+        from rollbot_gym.training.rllib import RllibPolicy
 
         return RllibPolicy.from_checkpoint(path)  # imports ray
     except ImportError as exc:
-        raise PolicyUnavailable(f"RLlib policies need rollbot_gym.rllib and ray: {exc}") from exc
+        raise PolicyUnavailable(f"RLlib policies need rollbot_gym.training.rllib and ray: {exc}") from exc
 
 
 # -- the registry ----------------------------------------------------------------------------------

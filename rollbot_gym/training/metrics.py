@@ -1,7 +1,7 @@
 """Episode metrics shared by every policy: run an episode, score it, aggregate the scores.
 
 :func:`run_episode` steps one (non-vector) environment with any object that has SB3's
-``predict`` (:mod:`rollbot_gym.policies`) and records each step's ``info`` and the shell
+``predict`` (:mod:`rollbot_gym.training.policies`) and records each step's ``info`` and the shell
 centre's position. :func:`episode_metrics` turns the record into numbers:
 
 ======================  ==========================================================================
@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 import gymnasium as gym
 import numpy as np
 
-from rollbot_gym.policies import Policy
+from rollbot_gym.training.policies import Policy
 
 ENERGY_MEASURES = ("work_positive", "joule_loss", "work_net", "energy")
 MIN_DISTANCE = 1e-3  # m: below this, energy per metre and cost of transport are NaN
@@ -187,7 +187,7 @@ def evaluate(env: gym.Env, policy: Policy, seeds: Iterable[int], deterministic: 
 
 
 def evaluation_episodes(env: gym.Env, policy: Policy, first_seed: int, count: int, envs: int = 1) -> list[Episode]:
-    """The ``count`` episodes a training run's evaluation plays (``rollbot_gym.callbacks.MetricsEvalCallback``)
+    """The ``count`` episodes a training run's evaluation plays (``rollbot_gym.training.callbacks.MetricsEvalCallback``)
     in ``envs`` envs (``rollbot-gym train --eval-envs``): env ``i`` plays ``(count + i) // envs`` of
     them (SB3's ``evaluate_policy``), the first from ``reset(seed=first_seed + i)``, the others from
     unseeded resets that go on drawing from that seed. ``env`` plays them all, one after the other."""

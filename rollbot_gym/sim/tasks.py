@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rollbot_gym.checks import keys, number, planar
+from rollbot_gym.sim.checks import keys, number, planar
 
 TASKS = ("line", "goal", "velocity")
 MAX_DISTANCE = 100.0  # m, the farthest goal an option may set

@@ -16,8 +16,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from rollbot_gym.analytic import quat_to_rotation
-from rollbot_gym.params import RobotParams
+from rollbot_gym.model.analytic import quat_to_rotation
+from rollbot_gym.model.params import RobotParams
 
 ROBOTS = ("nominal", "spring", "vss")
 SPOKES = range(1, 5)
@@ -38,11 +38,11 @@ OVERRIDES = {
 
 def assets_dir() -> Path:
     """Folder of the MJCF files: inside the installed package, or ``envs_assets/`` of a checkout."""
-    here = Path(__file__).resolve().parent
-    for candidate in (here / "envs_assets", here.parent / "envs_assets"):
+    package = Path(__file__).resolve().parents[1]
+    for candidate in (package / "envs_assets", package.parent / "envs_assets"):
         if (candidate / "nominal.xml").is_file():
             return candidate
-    raise FileNotFoundError(f"robot MJCF files not found next to {here}")
+    raise FileNotFoundError(f"robot MJCF files not found in or beside {package}")
 
 
 def _check_robot(robot: str) -> None:

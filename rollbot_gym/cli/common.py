@@ -1,0 +1,64 @@
+"""What every command shares: how its parser is built, the env-ID and seed arguments, and where
+defaults resolve (the working directory, then the package; never a repository checkout).
+
+This is the only module of :mod:`rollbot_gym.cli` that the others import.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import rollbot_gym
+from rollbot_gym.training.policies import AGENTS_DIR
+
+DEFAULT_ENV_ID = rollbot_gym.ROBOT_IDS["nominal"]
+BASELINES = Path("baselines")  # relative: the working directory's
+AGENTS = AGENTS_DIR  # baselines/agents, relative: the working directory's
+SHIPPED_HYPERPARAMS = Path(rollbot_gym.__file__).resolve().parent / "hyperparams"
+
+
+def command_parser(name: str, description: str | None) -> argparse.ArgumentParser:
+    """The parser of ``rollbot-gym NAME``, its help text as written (plain text, no reflow)."""
+    return argparse.ArgumentParser(prog=f"rollbot-gym {name}", description=description,
+                                   formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
+def env_ids_text() -> str:
+    """The registered IDs for help texts, the recommended one first and marked."""
+    others = [env_id for env_id in (*rollbot_gym.ENV_IDS, *rollbot_gym.LOCKING_IDS) if env_id != rollbot_gym.RECOMMENDED_ID]
+    return f"{rollbot_gym.RECOMMENDED_ID} (recommended: least energy), " + ", ".join(others)
+
+
+def add_env_id(p: argparse.ArgumentParser, default: str = DEFAULT_ENV_ID, *aliases: str) -> None:
+    """``--env-id`` (and ``aliases``, e.g. rl-zoo3's ``--env``): a registered ID."""
+    p.add_argument("--env-id", *aliases, default=default, metavar="ID",
+                   help=f"a registered env ID: {env_ids_text()} (default {default})")
+
+
+def parse_seeds(items: list[str]) -> list[int]:
+    """Seeds from integers and inclusive ranges: ``["0..4", "10"]`` -> ``[0, 1, 2, 3, 4, 10]``."""
+    seeds: list[int] = []
+    for item in items:
+        first, sep, last = item.partition("..")
+        seeds += list(range(int(first), int(last) + 1)) if sep else [int(item)]
+    if not seeds:
+        raise ValueError("no seeds")
+    return seeds
+
+
+def hyperparameter_file(algo: str) -> Path:
+    """``baselines/<algo>.yml`` of the working directory where it exists, else the package's copy."""
+    local = BASELINES / f"{algo}.yml"
+    if local.is_file():
+        return local
+    shipped = SHIPPED_HYPERPARAMS / f"{algo}.yml"
+    if shipped.is_file():
+        return shipped
+    raise FileNotFoundError(f"no hyperparameter file {local} in {Path.cwd()}, nor {shipped} in the package; "
+                            "name one with --conf FILE")
+
+
+def agents_folder() -> Path | None:
+    """``baselines/agents`` of the working directory, where it exists (agents are not in the wheel)."""
+    return AGENTS if AGENTS.is_dir() else None
