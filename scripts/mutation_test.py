@@ -9,7 +9,7 @@ Survivors are listed with their source line, to be judged equivalent (no test co
 in the tests. Not part of the test suite or CI: it takes minutes.
 
     .venv/bin/python scripts/mutation_test.py rollbot_gym/tasks.py \\
-        --tests tests/test_hardening.py tests/test_env_physics.py -k "task or success or option"
+        --tests tests/envs/test_hardening.py tests/envs/test_env_physics.py -k "task or success or option"
 
 Runs at ``nice 10``, one test run at a time; ``--max`` samples mutants evenly for a quicker look.
 """
@@ -148,7 +148,7 @@ def run_tests(workdir: Path, tests: list[str], keyword: str | None, timeout: flo
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("modules", nargs="*", default=list(DEFAULT_MODULES), help="module paths, relative to the checkout")
-    p.add_argument("--tests", nargs="+", default=["tests/test_hardening.py"], help="test files to run per mutant")
+    p.add_argument("--tests", nargs="+", default=["tests/envs/test_hardening.py"], help="test files to run per mutant")
     p.add_argument("-k", dest="keyword", help="pytest -k expression choosing a fast subset")
     p.add_argument("--timeout", type=float, default=120.0, help="seconds per test run; past it the mutant is killed")
     p.add_argument("--max", type=int, help="at most this many mutants per module, sampled evenly")

@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# Test rollbot_gym as the other RL libraries use it (TorchRL, skrl, Tianshou, rl-zoo3: tests/test_clients.py),
+# Test rollbot_gym as the other RL libraries use it (TorchRL, skrl, Tianshou, rl-zoo3: tests/training/test_clients.py),
 # in an environment of its own, with the versions the client matrix was run with.
 #
 # Usage: bash scripts/test_clients.sh [pytest arguments]
 #   VENV=/path/to/venv   where the environment goes (default: .venv-clients in the repo)
 #   PYTHON=python3.11    the interpreter it is made from
-# With no arguments it runs tests/test_clients.py (the main suite tests the rest under the same Gymnasium).
+# With no arguments it runs tests/training/test_clients.py (the main suite tests the rest under the same Gymnasium).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PYTHON=${PYTHON:-python3}
@@ -19,6 +19,6 @@ print(f"clients env: torchrl {torchrl.__version__}, skrl {skrl.__version__}, tia
       f"gymnasium {gymnasium.__version__}, mujoco {mujoco.__version__}, torch {torch.__version__}")
 PY
 if [ "$#" -eq 0 ]; then
-  set -- tests/test_clients.py
+  set -- tests/training/test_clients.py
 fi
 exec "$VENV/bin/python" -m pytest -q "$@"

@@ -5,7 +5,7 @@
 # Usage: bash scripts/test_rllib.sh [pytest arguments]
 #   VENV=/path/to/venv   where the environment goes (default: .venv-rllib in the repo)
 #   PYTHON=python3.11    the interpreter it is made from
-# With no arguments it runs tests/test_rllib.py and the env tests that matter for compatibility.
+# With no arguments it runs tests/training/test_rllib.py and the env tests that matter for compatibility.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PYTHON=${PYTHON:-python3}
@@ -21,6 +21,6 @@ export MUJOCO_GL=${MUJOCO_GL:-egl}
 # Ray sends no usage statistics from here (nothing outside this machine is reachable anyway).
 export RAY_USAGE_STATS_ENABLED=0
 if [ "$#" -eq 0 ]; then
-  set -- tests/test_rllib.py tests/test_env_api.py tests/test_env_physics.py tests/test_robots.py tests/test_analytic.py
+  set -- tests/training/test_rllib.py tests/envs/test_env_api.py tests/envs/test_env_physics.py tests/model/test_robots.py tests/model/test_analytic.py
 fi
 exec "$VENV/bin/python" -m pytest -q "$@"

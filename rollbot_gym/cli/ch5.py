@@ -12,7 +12,7 @@ Prints a table, writes figures to ``outputs/ch5/`` of the working directory (``-
 bars apply to the default, ``improved`` tuning; the ``report`` tuning is shown for comparison).
 ``--evaluate`` adds ``evaluate_policy`` on each robot's default task (random lines) over fixed seeds.
 ``--readme FILE`` rewrites FILE's ch. 5 table (between the ``ch5-table`` markers; it quotes the
-evaluation, so the evaluation runs too); ``tests/test_numbers.py`` checks that table.
+evaluation, so the evaluation runs too); ``tests/studies/test_numbers.py`` checks that table.
 
     rollbot-gym ch5 [--evaluate] [--episodes 10] [--seed 0] [--out outputs/ch5] [--readme README.md]
 

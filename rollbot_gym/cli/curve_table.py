@@ -11,7 +11,7 @@ A training result is a learning curve: ``scripts/train.py`` writes the means ove
 evaluation episodes at every evaluation (``<run>/eval/metrics.csv``, committed beside a run as
 ``<stem>_curve.csv``). Which runs go into which table, and at which steps, is
 ``baselines/curve_tables.yml``; this script only reads the curves, so a table can be rewritten
-(and ``tests/test_numbers.py`` can check it) without training anything. Each cell is the evaluation
+(and ``tests/studies/test_numbers.py`` can check it) without training anything. Each cell is the evaluation
 nearest the column's step, within 5 % of it, or "—" where the run had no evaluation there.
 
 A residual run is judged against its zero action, the controller alone through the same wrapper:

@@ -27,7 +27,7 @@ table, every column of :data:`COLUMNS`, is written to ``<out>/validation.csv`` (
 default ``outputs/validation`` of the working directory). Unless ``--no-plots`` is given, five
 PNGs per run are written there too (see :mod:`rollbot_gym.studies.validation_plots`; where matplotlib,
 the ``plots`` extra, is installed). ``--readme FILE`` rewrites FILE's abridged table (between the
-``validation-table`` markers, :data:`README_COLUMNS`), which ``tests/test_numbers.py`` checks. The
+``validation-table`` markers, :data:`README_COLUMNS`), which ``tests/studies/test_numbers.py`` checks. The
 exit status is 1 if any run misses a tolerance, else 0.
 """
 

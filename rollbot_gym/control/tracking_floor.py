@@ -32,7 +32,7 @@ What it holds against (``rollbot-gym tracking-floor``, the 20 benchmark lines, s
 (line 4), so issue 23's 0.3 % leaves 7 % above the floor there. The ``adaptive`` controller reaches
 1.8-3.6 x its line's floor (up to 0.552 %); told the true bias from the first step instead of
 estimating it, 1.45-1.93 x (up to 0.432 %, above 0.3 % on lines 1, 2, 4, 12 and 13;
-``tests/test_tracking_floor.py``). The bound is reached only by an error that jumps to it at the
+``tests/control/test_tracking_floor.py``). The bound is reached only by an error that jumps to it at the
 start and stays there; the masses' servos (63 ms lag) cannot shift their moment that fast.
 """
 

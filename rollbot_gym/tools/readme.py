@@ -3,7 +3,7 @@
 
 The scripts that measure (``validate_model.py``, ``reproduce_ch5.py``, ``energy_study.py``,
 ``benchmark.py``, ``bench_speed.py``) or read committed learning curves (``curve_table.py``)
-rewrite their sections with ``--readme FILE``; ``tests/test_numbers.py`` reads them back to check
+rewrite their sections with ``--readme FILE``; ``tests/studies/test_numbers.py`` reads them back to check
 that the committed numbers still hold.
 """
 

@@ -28,7 +28,7 @@ from rollbot_gym.cli import validate as validate_model
 from rollbot_gym.sim.energy import BASE_EFFICIENCY
 from rollbot_gym.tools.readme import markers, read_section, write_section
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 README, BASELINES = ROOT / "README.md", ROOT / "baselines" / "README.md"
 NUMBER = re.compile(r"[-+−]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 
@@ -109,7 +109,7 @@ def test_ch5_line_rows_hold_on_the_nominal_robot():
 # -- ch. 4: the validation table (README.md) ---------------------------------------------------------------
 def test_validation_row_holds_for_the_nominal_robot_exp1(monkeypatch):
     """Every column but the two forward models, which integrate the model step by step in Python
-    (most of a minute for the row): they are stubbed out here; tests/test_validation.py asserts
+    (most of a minute for the row): they are stubbed out here; tests/studies/test_validation.py asserts
     their tolerance."""
     def no_forward_model(params, acceleration, motion_at, time, *initial_state):
         return SimpleNamespace(centre=np.full((len(time), 3), np.nan))

@@ -25,7 +25,7 @@ import gymnasium as gym  # noqa: E402
 import rollbot_gym  # noqa: E402
 from rollbot_gym.training.rllib import EPISODE_METRICS, RllibPolicy, env_creator, rllib_env_id  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ENV_ID = "rollbot_gym/RollbotNominal-v1"
 # Tiny on purpose: 50-step episodes so that a 200-step batch finishes some (and logs their metrics).
 ENV_CONFIG = {"task": "line", "max_episode_steps": 50}

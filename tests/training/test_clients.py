@@ -1,5 +1,5 @@
 """rollbot_gym as other RL libraries take it, out of the box: TorchRL, skrl, Tianshou and rl-zoo3,
-and the README's "Use with other RL libraries" snippets (RLlib's runs in ``tests/test_rllib.py``).
+and the README's "Use with other RL libraries" snippets (RLlib's runs in ``tests/training/test_rllib.py``).
 
 The client matrix: ``bash scripts/test_clients.sh`` builds an environment with the versions it was
 run with (the ``clients`` extra) and runs this file; each test skips, naming the library, where that
@@ -27,7 +27,7 @@ import rollbot_gym
 from readme_snippets import run_python, snippet
 from rollbot_gym.envs.vector import RollbotVectorEnv
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 REGISTERED = [*rollbot_gym.ALL_ENV_IDS, rollbot_gym.RECOMMENDED_ID]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"

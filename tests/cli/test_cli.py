@@ -16,12 +16,13 @@ import yaml
 
 import rollbot_gym
 from rollbot_gym import cli
-from rollbot_gym.cli import benchmark, listing, paths, validate
+from rollbot_gym.cli import benchmark, listing, validate
+from rollbot_gym.cli import common as paths
 from rollbot_gym.training.policies import parse_env_kwargs, read_sidecar
 from rollbot_gym.model.robots import ROBOTS
 from rollbot_gym.sim.tasks import TASKS
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PACKAGE = ROOT / "rollbot_gym"
 SIDECAR = {"algo": "ppo", "env_id": "rollbot_gym/RollbotNominal-v1", "env_kwargs": {"task": "goal"},
            "vecnormalize": "a_vecnormalize.pkl", "wrapper": None, "from_scratch": True, "timesteps": 2_500_000,

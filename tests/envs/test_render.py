@@ -32,7 +32,7 @@ from rollbot_gym.envs.markers import (
 )
 from rollbot_gym.training.policies import load_policy
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
 RENDER_ENV = {**{k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"}, "MUJOCO_GL": "egl"}
 # Goals and commands to the camera's right, so that the markers are in view beside the shell.

@@ -37,7 +37,7 @@ from rollbot_gym.training.policies import (  # noqa: E402
     vecnormalize_path,
 )
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
 TINY_PPO = {
     NOMINAL: {

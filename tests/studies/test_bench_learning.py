@@ -22,7 +22,7 @@ from rollbot_gym.training.policies import read_sidecar  # noqa: E402
 from rollbot_gym.tools.readme import markers, read_section  # noqa: E402
 from rollbot_gym.training.sbx_algos import hyperparameter_stem  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
 TINY = {NOMINAL: {"n_timesteps": 2048, "policy": "MlpPolicy", "n_envs": 4, "normalize": True, "n_steps": 128,
                   "batch_size": 256, "n_epochs": 1, "policy_kwargs": "dict(net_arch=[16, 16])"}}
