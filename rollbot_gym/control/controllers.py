@@ -9,12 +9,13 @@ it can be evaluated in {C} directly; its output is horizontal in the world becau
 and so is the offset of the masses' centre it asks for. The steering law in closed form then only
 needs the spokes' shell-frame axes: no Euler angles and no world frame at run time.
 
-Two tunings, :data:`TUNINGS`:
+Three tunings, :data:`TUNINGS`; ``adaptive`` is the default since 0.3 (it holds on the randomised
+robot, where ``improved`` does not):
 
 ``report``
     the report's scheme: eq. 5.11 on the shell centre, the inertia about the contact point with
     the masses frozen at home, ``K_p = 1 s^-2``, ``K_d = 2 s^-1``.
-``improved`` (default)
+``improved``
     two additions, each measured by ``scripts/reproduce_ch5.py``:
 
     - *reaction compensation*: pushing the masses forward pushes the shell back. To first order in
@@ -58,8 +59,7 @@ Two tunings, :data:`TUNINGS`:
     instead (0.74 %) or filtering over 0.15 s (1.8 %, rings) or 0.6 s (0.56 %) measured worse.
     On 18 of the 20 lines the worst error comes 0.12-0.46 s after the start, as the masses take
     the bias out; after the first second every line stays within 0.25 % of its path. With nominal
-    parameters its max error is 0.096-0.100 % (0.079 % for ``improved``), so ``improved`` stays
-    the default. On the VSS robot the spring bases' masses count in the masses' centre
+    parameters its max error is 0.096-0.100 % (0.079 % for ``improved``). On the VSS robot the spring bases' masses count in the masses' centre
     (:meth:`ComShiftController._centre`): left out, the estimate read the bases' motion under the
     ``support`` schedule as bias, and the masses and bases rang (line 508 at 800 N/m, randomised,
     with ``spring_feedforward="target"``: 20.6 J/m, 4.1 J/m with them counted).
@@ -76,9 +76,12 @@ against 22.7 J/m, measured with ``improved``; randomisation also lowers the nomi
 no share of the load between the motors reaches 0.15 x at 400 N/m. Stiffer springs move their
 bases less (``dG / k``), which is why the study now picks 1600 N/m.
 
-Spring bases of the VSS robot, ``spring_bases``:
+Spring bases of the VSS robot, ``spring_bases``; by default the schedule that suits the robot
+(:func:`default_spring_bases`): ``support`` on self-locking drives, ``share`` on direct drives with
+springs of 50 N/m or more, ``home`` otherwise, and ``spring_feedforward="target"`` with either of
+the first two:
 
-``home`` (default)
+``home``
     held at home (action 0), as in the report. With the report's 7.5 N/m springs against a
     ~10 N weight, no base schedule changes the masses' loads by more than about 0.4 N.
 ``share``
@@ -145,7 +148,10 @@ STATE = {"bias": slice(0, 3), "velocity": slice(3, 6), "offset": slice(6, 9), "o
 STATE_SIZE = 17
 MAX_BIAS = 0.015  # m: the bias estimate is held to this (the masses' +-10 % give up to about 8 mm)
 SPRING_BASE_SCHEDULES = ("home", "share", "support")  # VSS bases: at home (the report), share or carry loads
-SPRING_FEEDFORWARDS = ("measured", "target")  # the servo's spring term as it is, or moved onto the target extension
+SPRING_FEEDFORWARDS = ("measured", "target")
+# N/m: from here on a direct-drive spring carries half a spoke's weight within the bases' travel
+# (the energy study's k >= 50 N/m), so the default schedule of such bases is "share".
+SHARING_STIFFNESS = 50.0  # the servo's spring term as it is, or moved onto the target extension
 
 TUNINGS = {
     "report": Tuning(kp=1.0, kd=2.0, reaction=False, lead=False),
@@ -356,6 +362,20 @@ def supporting_bases(
     return np.clip(base, low, np.minimum(high, q - MIN_SPRING_LENGTH))
 
 
+def default_spring_bases(env: Any) -> str:
+    """The spring-base schedule that suits the robot of ``env`` (a rollbot env, unwrapped or not):
+    ``support`` on self-locking base drives, which hold a load for free; ``share`` on direct-drive
+    bases whose springs can carry a load (:data:`SHARING_STIFFNESS` or stiffer); ``home`` where the
+    bases do not move or the springs carry next to nothing (the report's 7.5 N/m)."""
+    base = env.unwrapped
+    params = base.params
+    if not (params.moving_spring_bases and params.spring_stiffness > 0):
+        return "home"
+    if base.base_drive == "self_locking":
+        return "support"
+    return "share" if params.spring_stiffness >= SHARING_STIFFNESS else "home"
+
+
 def _turned(vector: np.ndarray, omega: np.ndarray, dt: float) -> np.ndarray:
     """A world-fixed ``vector`` in {C}, ``dt`` later, the shell turning at ``omega`` (rad/s, {C}) meanwhile:
     rotated by ``-omega dt`` (Rodrigues), shapes ``(..., 3)``."""
@@ -391,16 +411,29 @@ class _Observation:
 class ComShiftController:
     """Centre-of-mass-shift steering (report ch. 5) with Stable-Baselines3's ``predict``.
 
-    ``ComShiftController(env, tuning="improved")`` reads from ``env.unwrapped`` the robot's
+    ``ComShiftController(env)`` reads from ``env.unwrapped`` the robot's
     parameters, the control period, the action map of its servo and the observation layout, and
     from then on acts on observations alone. ``tuning``: a name in :data:`TUNINGS` or a
     :class:`Tuning`. On a task with a fixed reference point (``goal``: no reference acceleration
     and no preview in the observation) the reference's acceleration and derivatives are zero.
+
+    Defaults fit the robot: ``tuning="adaptive"``, the spring-base schedule of
+    :func:`default_spring_bases`, and ``spring_feedforward="target"`` where the bases are scheduled
+    (``"measured"`` at home). ``adaptive`` keeps memory over an episode: pass ``predict``'s
+    ``state`` and ``episode_start`` as SB3 does, or call ``predict(obs)`` alone in a loop over one
+    env or one batch, and the controller keeps the memory itself, cleared at each reset (it reads
+    the observation's ``time_remaining``, full at a reset and falling every step). Concurrent
+    episodes in separate loops need their own controller or their own ``state``. The options as
+    0.2 defaulted them: ``tuning="improved", spring_bases="home", spring_feedforward="measured"``.
     """
 
-    def __init__(self, env: gym.Env, tuning: str | Tuning = "improved", spring_bases: str = "home",
-                 support_fraction: float = 1.0, spring_feedforward: str = "measured"):
+    def __init__(self, env: gym.Env, tuning: str | Tuning = "adaptive", spring_bases: str | None = None,
+                 support_fraction: float = 1.0, spring_feedforward: str | None = None):
         base = env.unwrapped
+        if spring_bases is None:
+            spring_bases = default_spring_bases(base)
+        if spring_feedforward is None:
+            spring_feedforward = "measured" if spring_bases == "home" else "target"
         self.spring_feedforward = choice("spring_feedforward", spring_feedforward, SPRING_FEEDFORWARDS)
         if self.spring_feedforward == "target" and spring_bases == "home":
             raise ValueError("spring_feedforward='target' applies to the 'share' and 'support' schedules")
@@ -414,8 +447,10 @@ class ComShiftController:
         self.spring_bases = spring_bases
         if isinstance(tuning, str):
             self.tuning = TUNINGS[choice("tuning", tuning, TUNINGS)]
+            self.tuning_name = tuning
         elif isinstance(tuning, Tuning):
             self.tuning = tuning
+            self.tuning_name = next((name for name, known in TUNINGS.items() if known == tuning), "custom")
         else:
             raise TypeError(f"tuning must be a name in {tuple(TUNINGS)} or a Tuning, got {tuning!r}")
         self.params: RobotParams = base.params
@@ -435,6 +470,18 @@ class ComShiftController:
         self._base_low, self._base_high = base.servo.setpoint_low[4:], base.servo.setpoint_high[4:]
         self.lag = float(np.mean(base.servo.kv[:4] / base.servo.kp[:4])) + base.dt / 2.0  # s
         self.max_offset = float(np.min(self._mass_span)) / 3.0  # m: keeps every |q_i - q_init| in span
+        self._time_left = self.structure["time_remaining"]
+        # The memory of calls without a state (a plain predict(obs) loop), and their time left.
+        self._memory: tuple[np.ndarray, np.ndarray] | None = None
+
+    @property
+    def description(self) -> str:
+        """What this controller runs, for tables: ``"adaptive, support (target feed-forward)"``."""
+        bases = self.spring_bases
+        if bases == "support" and self.support_fraction != 1.0:
+            bases = f"support at {self.support_fraction:g}"
+        return f"{self.tuning_name}, bases {bases}" + (
+            f" ({self.spring_feedforward} feed-forward)" if self.spring_bases != "home" else "")
 
     # -- SB3 interface ------------------------------------------------------------------------------
     def predict(
@@ -462,7 +509,24 @@ class ComShiftController:
             raise ValueError(f"observation must be finite, got NaN or inf in {observation}")
         if not self.has_memory:  # the state is the caller's, returned as given
             return self.act(observation), state
+        if state is None:  # a loop that passes no state: the controller keeps it (:meth:`_remembered`)
+            action, state = self.respond(observation, self._remembered(observation, episode_start))
+            self._memory = (state.copy(), observation[..., self._time_left].copy())
+            return action, state
         return self.respond(observation, self._started(observation.shape[:-1], state, episode_start))
+
+    def _remembered(self, observation: np.ndarray, episode_start: Any) -> np.ndarray:
+        """The memory for a call without ``state``: the last such call's, cleared for every robot
+        whose episode started since. An episode's observed time left falls every step and is full
+        at its reset, so a time left that did not fall marks a new episode; ``episode_start``
+        clears the memory too, and a batch of another shape starts afresh."""
+        batch = observation.shape[:-1]
+        if self._memory is None or self._memory[0].shape != batch + (STATE_SIZE,):
+            return self._started(batch, None, None)
+        state, time_left = self._memory
+        state = self._started(batch, state, episode_start)
+        state[np.all(observation[..., self._time_left] >= time_left - 1e-9, axis=-1)] = 0.0
+        return state
 
     @property
     def has_memory(self) -> bool:

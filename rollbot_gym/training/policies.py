@@ -309,11 +309,14 @@ def load_controller(argument: str, env: gym.Env) -> Policy:
     """``controller[:TUNING[,BASES[,FRACTION[,FEEDFORWARD]]]]``: the centre-of-mass-shift controller of
     :mod:`rollbot_gym.control.controllers`.
 
-    ``TUNING`` is ``improved`` (default), ``report`` or ``adaptive``; ``BASES`` the VSS spring-base
-    schedule, ``home`` (default), ``share`` or ``support`` (the last two unavailable on robots
-    without moving, stiff spring bases); ``FRACTION`` the ``support_fraction`` of ``support``
-    (default 1); ``FEEDFORWARD`` the ``spring_feedforward``, ``measured`` (default) or ``target``.
-    An empty field takes its default: ``controller:adaptive,share,,target``.
+    ``TUNING`` is ``adaptive`` (default), ``improved`` or ``report``; ``BASES`` the VSS spring-base
+    schedule, ``home``, ``share`` or ``support`` (the last two unavailable on robots without
+    moving, stiff spring bases; default: the one that suits the robot,
+    :func:`~rollbot_gym.control.controllers.default_spring_bases`); ``FRACTION`` the
+    ``support_fraction`` of ``support`` (default 1); ``FEEDFORWARD`` the ``spring_feedforward``,
+    ``measured`` or ``target`` (default: ``target`` where the bases are scheduled). An empty field
+    takes its default: ``controller:adaptive,share,,target``; plain ``controller`` is the
+    controller with every default for the env it runs on.
     """
     try:
         from rollbot_gym.control.controllers import ComShiftController
@@ -330,8 +333,8 @@ def load_controller(argument: str, env: gym.Env) -> Policy:
         support_fraction = float(fraction) if fraction else 1.0
     except ValueError:
         raise ValueError(f"the controller's support fraction must be a number, got {fraction!r}") from None
-    return ComShiftController(env, tuning=tuning or "improved", spring_bases=bases or "home",
-                              support_fraction=support_fraction, spring_feedforward=feedforward or "measured")
+    return ComShiftController(env, tuning=tuning or "adaptive", spring_bases=bases or None,
+                              support_fraction=support_fraction, spring_feedforward=feedforward or None)
 
 
 def load_rllib(argument: str, env: gym.Env) -> Policy:

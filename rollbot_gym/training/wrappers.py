@@ -23,7 +23,9 @@ class ResidualOnController(gym.Wrapper):
     ``mass_scale`` and ``base_scale`` are the residual's reach in action units (the spoke's setpoint
     span) for the masses and the VSS spring bases; ``tuning``, ``spring_bases`` (its base schedule:
     ``"home"``, ``"share"`` or ``"support"``) and ``support_fraction`` (the share of each spoke's load
-    the ``"support"`` schedule puts on the spring) are the controller's. The action and observation
+    the ``"support"`` schedule puts on the spring) and ``spring_feedforward`` are the controller's; the
+    defaults are the controller's of 0.2 (``improved``, bases at home, measured feed-forward), which
+    the shipped residual agents were trained on. The action and observation
     spaces are the env's.
     """
 
@@ -35,13 +37,14 @@ class ResidualOnController(gym.Wrapper):
         tuning: str = "improved",
         spring_bases: str = "home",
         support_fraction: float = 1.0,
+        spring_feedforward: str = "measured",
     ):
         super().__init__(env)
         for name, value in (("mass_scale", mass_scale), ("base_scale", base_scale)):
             if not np.isfinite(value) or value < 0:
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
         self.controller = ComShiftController(env, tuning=tuning, spring_bases=spring_bases,
-                                             support_fraction=support_fraction)
+                                             support_fraction=support_fraction, spring_feedforward=spring_feedforward)
         n = env.action_space.shape[0]
         self.scale = np.where(np.arange(n) < 4, mass_scale, base_scale)
         self._observation: np.ndarray | None = None

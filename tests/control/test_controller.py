@@ -308,7 +308,7 @@ def test_adaptive_tuning_holds_the_line_on_randomised_robots(seed):
 def test_memory_goes_through_predict_state_and_episode_start():
     env = gym.make(NOMINAL, randomize=True, timestep=0.005, frame_skip=4)
     controller = ComShiftController(env, "adaptive")
-    assert controller.has_memory and not ComShiftController(env).has_memory
+    assert controller.has_memory and not ComShiftController(env, "improved").has_memory
     obs, _ = env.reset(seed=2)
     single, batch = None, None
     for step in range(30):
@@ -381,8 +381,9 @@ def test_policy_specs_name_the_tuning_schedule_fraction_and_feedforward():
         controllers.TUNINGS["adaptive"], "support", 0.9, "target")
     policy = load_policy("controller:improved,share,,target", vss)  # an empty field takes its default
     assert (policy.spring_bases, policy.support_fraction, policy.spring_feedforward) == ("share", 1.0, "target")
-    old = load_policy("controller:report,support,0.8", vss)  # the three-field specs as before
-    assert (old.tuning.kp, old.support_fraction, old.spring_feedforward) == (1.0, 0.8, "measured")
+    old = load_policy("controller:report,support,0.8", vss)  # three fields: the feed-forward defaults
+    assert (old.tuning.kp, old.support_fraction, old.spring_feedforward) == (1.0, 0.8, "target")
+    assert load_policy("controller:report,support,0.8,measured", vss).spring_feedforward == "measured"
     with pytest.raises(ValueError, match="at most"):
         load_policy("controller:improved,support,0.9,target,x", vss)
     with pytest.raises(ValueError, match="spring_feedforward"):
@@ -427,3 +428,48 @@ def test_the_adaptive_support_schedule_counts_the_spring_bases_in_the_masses_cen
         controller = ComShiftController(env, tuning, spring_bases="support", spring_feedforward="target")
         spend[tuning] = episode_metrics(run_episode(env, controller, 508))["energy_per_m"]
     assert spend["adaptive"] <= 1.2 * spend["improved"]
+
+
+@pytest.mark.parametrize("env_id, kwargs, bases, feedforward", [
+    (NOMINAL, {}, "home", "measured"),
+    ("rollbot_gym/RollbotVSS-v1", {}, "home", "measured"),  # the report's 7.5 N/m carry nothing
+    ("rollbot_gym/RollbotVSS-v1", {"spring_stiffness": 200.0}, "share", "target"),
+    ("rollbot_gym/RollbotVSSLocking-v2", {}, "support", "target"),
+    ("rollbot_gym/RollbotVSSLocking-v1", {}, "support", "target"),
+])
+def test_the_defaults_fit_the_robot(env_id, kwargs, bases, feedforward):
+    """Adaptive tuning everywhere; the base schedule from the robot's drive and stiffness; and an
+    explicit option as it was."""
+    env = gym.make(env_id, **kwargs)
+    controller = ComShiftController(env)
+    assert (controller.tuning_name, controller.spring_bases, controller.spring_feedforward) == (
+        "adaptive", bases, feedforward)
+    assert controller.tuning == controllers.TUNINGS["adaptive"] and controller.has_memory
+    assert bases in controller.description and "adaptive" in controller.description
+    explicit = ComShiftController(env, "improved", spring_bases="home")
+    assert (explicit.tuning, explicit.spring_bases, explicit.spring_feedforward) == (
+        controllers.TUNINGS["improved"], "home", "measured")
+
+
+def test_a_loop_without_state_runs_as_one_that_passes_it():
+    """``predict(obs)`` alone over two episodes in a row gives the actions of the SB3-style loop,
+    the memory cleared at the reset; a controller that forgot the reset (state carried over)
+    acts otherwise on the second episode."""
+    env = gym.make("rollbot_gym/RollbotVSSLocking-v2", randomize=True, timestep=0.005, frame_skip=4)
+    plain, passing = ComShiftController(env), ComShiftController(env)
+    carried = None
+    for seed in (3, 4):
+        obs, _ = env.reset(seed=seed)
+        state, start, differs = None, np.array([True]), False
+        for _ in range(60):
+            action = plain.predict(obs)[0]
+            expected, state = passing.predict(obs, state, start)
+            np.testing.assert_array_equal(action, expected)
+            if carried is not None:
+                stale, carried = passing.predict(obs, carried, np.array([False]))
+                differs |= not np.allclose(stale, expected, atol=1e-6)
+            start = np.array([False])
+            obs, *_ = env.step(action)
+        if seed == 4:
+            assert differs
+        carried = state

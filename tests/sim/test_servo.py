@@ -185,9 +185,10 @@ def test_the_residual_passes_the_support_fraction_to_its_controller():
     obs, _ = env.reset(seed=2)
     wrapper = ResidualOnController(env, base_scale=0.2, spring_bases="support", support_fraction=0.9)
     assert wrapper.controller.support_fraction == 0.9
-    expected = ComShiftController(env, spring_bases="support", support_fraction=0.9).act(obs)
+    expected = ComShiftController(env, "improved", spring_bases="support", support_fraction=0.9,
+                                  spring_feedforward="measured").act(obs)
     np.testing.assert_array_equal(wrapper.combine(obs, np.zeros(8)), expected.astype(np.float32))
-    whole = ComShiftController(env, spring_bases="support").act(obs)
+    whole = ComShiftController(env, "improved", spring_bases="support", spring_feedforward="measured").act(obs)
     assert not np.allclose(expected[4:], whole[4:])
     with pytest.raises(ValueError, match="support_fraction"):
         ResidualOnController(env, support_fraction=0.9)  # the home schedule has no fraction

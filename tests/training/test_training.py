@@ -414,7 +414,8 @@ def test_controller_specs_choose_tuning_and_spring_bases():
     vss = gym.make("rollbot_gym/RollbotVSS-v1", spring_stiffness=200.0)
     policy = load_policy("controller:report,share", vss)
     assert policy.tuning.kp == 1.0 and policy.spring_bases == "share"
-    assert load_policy("controller", vss).spring_bases == "home"
+    assert load_policy("controller", vss).spring_bases == "share"  # the default for 200 N/m direct drives
+    assert load_policy("controller", vss).tuning_name == "adaptive"
     with pytest.raises(PolicyUnavailable, match="share"):
         load_policy("controller:improved,share", gym.make("rollbot_gym/RollbotNominal-v1"))
 
@@ -425,7 +426,7 @@ def test_a_zero_residual_is_the_controller():
     from rollbot_gym.training.wrappers import ResidualOnController
 
     plain, wrapped = gym.make("rollbot_gym/RollbotVSS-v1"), ResidualOnController(gym.make("rollbot_gym/RollbotVSS-v1"))
-    controller = ComShiftController(plain)
+    controller = ComShiftController(plain, "improved")  # the residual wrapper's tuning
     obs, _ = plain.reset(seed=4)
     wrapped_obs, _ = wrapped.reset(seed=4)
     for _ in range(30):
@@ -503,7 +504,7 @@ def test_the_spring_agents_spend_a_fraction_of_the_controllers_energy(stem):
     at home on the same env: the agent passes the 1 cm test and spends the fraction it should."""
     env, policy = load_agent(AGENTS / f"{stem}.yml")
     agent = episode_metrics(run_episode(env, policy, seed=0))
-    controller = episode_metrics(run_episode(env, ComShiftController(env), seed=0))
+    controller = episode_metrics(run_episode(env, ComShiftController(env, "improved", spring_bases="home"), seed=0))
     assert agent["success"] == 1.0
     assert agent["energy_per_m"] < SPRING_AGENTS[stem] * controller["energy_per_m"], (agent, controller)
     env.close()
