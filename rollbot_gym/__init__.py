@@ -31,7 +31,7 @@ from rollbot_gym.sim.rewards import REWARD_V0
 
 _moved.install()  # the flat module paths of 0.2 (rollbot_gym.shaping, ...) stay importable
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 ENTRY_POINT = "rollbot_gym.envs:RollbotEnv"
 VECTOR_ENTRY_POINT = "rollbot_gym.envs.vector:RollbotVectorEnv"

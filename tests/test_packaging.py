@@ -69,6 +69,22 @@ def test_wheel_ships_the_command_and_the_hyperparameter_files(wheel):
     assert not [n for n in archive.namelist() if n.endswith((".zip", ".pkl"))]  # agents stay out of the wheel
 
 
+def test_the_wheel_has_one_version_the_type_marker_and_the_licence(wheel):
+    """The version is written once (``rollbot_gym.__version__``): the wheel's metadata and the
+    installed distribution's say the same; ``py.typed`` marks the package as typed (PEP 561)."""
+    import importlib.metadata
+
+    archive = zipfile.ZipFile(wheel)
+    names = archive.namelist()
+    assert "rollbot_gym/py.typed" in names
+    (metadata,) = [n for n in names if n.endswith(".dist-info/METADATA")]
+    fields = archive.read(metadata).decode()
+    assert f"\nVersion: {rollbot_gym.__version__}\n" in fields
+    assert wheel.name.startswith(f"rollbot_gym-{rollbot_gym.__version__}-")
+    assert [n for n in names if n.endswith(".dist-info/licenses/LICENSE")]
+    assert importlib.metadata.version("rollbot-gym") == rollbot_gym.__version__
+
+
 @pytest.fixture(scope="module")
 def installed(wheel, tmp_path_factory) -> dict:
     """A fresh venv holding the wheel and its core dependencies; an empty folder to run in."""
