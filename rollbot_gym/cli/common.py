@@ -10,12 +10,11 @@ import argparse
 from pathlib import Path
 
 import rollbot_gym
+from rollbot_gym.training.hyperparams import hyperparameter_file  # noqa: F401  (the commands' --conf default)
 from rollbot_gym.training.policies import AGENTS_DIR
 
 DEFAULT_ENV_ID = rollbot_gym.ROBOT_IDS["nominal"]
-BASELINES = Path("baselines")  # relative: the working directory's
 AGENTS = AGENTS_DIR  # baselines/agents, relative: the working directory's
-SHIPPED_HYPERPARAMS = Path(rollbot_gym.__file__).resolve().parent / "hyperparams"
 
 
 def command_parser(name: str, description: str | None) -> argparse.ArgumentParser:
@@ -45,18 +44,6 @@ def parse_seeds(items: list[str]) -> list[int]:
     if not seeds:
         raise ValueError("no seeds")
     return seeds
-
-
-def hyperparameter_file(algo: str) -> Path:
-    """``baselines/<algo>.yml`` of the working directory where it exists, else the package's copy."""
-    local = BASELINES / f"{algo}.yml"
-    if local.is_file():
-        return local
-    shipped = SHIPPED_HYPERPARAMS / f"{algo}.yml"
-    if shipped.is_file():
-        return shipped
-    raise FileNotFoundError(f"no hyperparameter file {local} in {Path.cwd()}, nor {shipped} in the package; "
-                            "name one with --conf FILE")
 
 
 def agents_folder() -> Path | None:

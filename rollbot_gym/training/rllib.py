@@ -13,11 +13,20 @@ package (and its test suite) stays importable where Ray is absent.
   ``episode_energy``, ``tracking_error`` and ``is_success`` as episode metrics beside the return.
 - :class:`RllibPolicy` wraps a trained RLModule behind the ``predict`` of stable-baselines3, so
   a benchmark written for SB3 models can score an RLlib checkpoint unchanged.
+- :func:`train_rllib` is the training run of ``rollbot-gym train-rllib``: PPO of the new API stack
+  (:func:`build_config`) on a local Ray instance or a cluster, one line of progress per iteration
+  (:func:`summarize`, :func:`format_row`), TensorBoard and ``progress.jsonl`` logs, checkpoints;
+  it returns an :class:`RllibRun`.
 """
 
 from __future__ import annotations
 
+import json
 import math
+import numbers
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -246,3 +255,200 @@ class RllibPolicy:
         dtype = getattr(self.action_space, "dtype", None)
         action = np.asarray(action, dtype=dtype)
         return (action[0] if single else action), None
+
+
+# -- training ----------------------------------------------------------------------------------------
+
+DEFAULT_ENV_ID = "rollbot_gym/RollbotNominal-v1"
+RLLIB_FOLDER = Path("outputs") / "rllib"  # relative: the working directory's
+
+
+@dataclass
+class RllibRun:
+    """What :func:`train_rllib` made: its folders, the last checkpoint, one summary row per iteration."""
+
+    checkpoint_dir: Path
+    logdir: Path
+    checkpoint: Path | None  # the last checkpoint written (None if none was)
+    rows: list[dict[str, float]] = field(default_factory=list)  # :func:`summarize` of each iteration
+
+
+def default_checkpoint_dir(env_id: str, task: str, seed: int) -> Path:
+    """``outputs/rllib/<robot>-<task>-seed<seed>`` of the working directory."""
+    import rollbot_gym
+
+    robot = rollbot_gym.ENV_IDS[rllib_env_id(env_id).split(":", 1)[1]]
+    return RLLIB_FOLDER / f"{robot}-{task}-seed{seed}"
+
+
+def build_config(env_id: str = DEFAULT_ENV_ID, *, task: str = "line", env_kwargs: dict[str, Any] | None = None,
+                 max_episode_steps: int | None = None, num_env_runners: int = 2, num_envs_per_env_runner: int = 2,
+                 num_learners: int = 0, num_gpus_per_learner: float = 0.0, train_batch_size: int = 2048,
+                 minibatch_size: int = 128, num_epochs: int = 10, lr: float = 3e-4, gamma: float = 0.99,
+                 lambda_: float = 0.95, clip_param: float = 0.2, entropy_coeff: float = 0.0,
+                 hidden: Sequence[int] = (128, 128), seed: int = 0) -> Any:
+    """The PPO config of the new API stack (RLModule/Learner, EnvRunner/ConnectorV2); defaults are
+    sized for a 2-core machine (see baselines/ppo.yml)."""
+    from ray.rllib.algorithms.ppo import PPOConfig
+    from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
+
+    from rollbot_gym.training.rllib import RollbotMetricsCallback
+
+    env_config = {"task": task, **(env_kwargs or {})}
+    if max_episode_steps is not None:
+        env_config["max_episode_steps"] = max_episode_steps
+    return (
+        PPOConfig()
+        .api_stack(enable_rl_module_and_learner=True, enable_env_runner_and_connector_v2=True)
+        .environment(rllib_env_id(env_id), env_config=env_config)
+        .env_runners(
+            num_env_runners=num_env_runners,
+            num_envs_per_env_runner=num_envs_per_env_runner,
+            rollout_fragment_length="auto",
+        )
+        .learners(num_learners=num_learners, num_gpus_per_learner=num_gpus_per_learner)
+        .training(
+            train_batch_size_per_learner=train_batch_size,
+            minibatch_size=minibatch_size,
+            num_epochs=num_epochs,
+            lr=lr,
+            gamma=gamma,
+            lambda_=lambda_,
+            clip_param=clip_param,
+            entropy_coeff=entropy_coeff,
+            vf_loss_coeff=0.5,
+            vf_clip_param=1e6,  # returns reach hundreds (energy term): RLlib's default clip of 10 would bite
+            grad_clip=0.5,
+            grad_clip_by="global_norm",
+        )
+        .rl_module(model_config=DefaultModelConfig(fcnet_hiddens=list(hidden), fcnet_activation="tanh"))
+        .callbacks(RollbotMetricsCallback)
+        .debugging(seed=seed)
+    )
+
+
+def scalars(tree: dict[str, Any], prefix: str = "") -> dict[str, float]:
+    """The finite numbers of a nested result dict, keyed by their '/'-joined path."""
+    out = {}
+    for key, value in tree.items():
+        name = f"{prefix}{key}"
+        if key == "config":
+            continue
+        if isinstance(value, dict):
+            out.update(scalars(value, name + "/"))
+        elif isinstance(value, numbers.Real) and not isinstance(value, bool):  # numpy scalars included
+            number = float(value)
+            if math.isfinite(number):
+                out[name] = number
+    return out
+
+
+def summarize(result: dict[str, Any]) -> dict[str, float]:
+    """The figures of one iteration that the per-iteration line and progress.jsonl report."""
+    runners = result.get("env_runners", {})
+    row = {
+        "iteration": int(result["training_iteration"]),
+        "episode_return_mean": float(runners.get("episode_return_mean", math.nan)),
+        "episode_len_mean": float(runners.get("episode_len_mean", math.nan)),
+        "num_episodes": int(runners.get("num_episodes", 0)),
+        **{key: float(runners.get(key, math.nan)) for key in EPISODE_METRICS},
+        "env_steps": int(runners.get("num_env_steps_sampled", 0)),
+        "env_steps_total": int(result.get("num_env_steps_sampled_lifetime", 0)),
+        "time_s": float(result["time_this_iter_s"]),
+        "time_total_s": float(result["time_total_s"]),
+    }
+    row["env_steps_per_s"] = row["env_steps"] / row["time_s"] if row["time_s"] > 0 else math.nan
+    return row
+
+
+def format_row(row: dict[str, float]) -> str:
+    """One line of progress: return, energy, tracking error, success, steps, time."""
+    return (f"iter {row['iteration']:4d} | return {row['episode_return_mean']:9.2f} | "
+            f"energy {row['episode_energy']:8.3f} J | tracking {row['tracking_error']:.4f} m | "
+            f"success {row['is_success']:.2f} | episodes {row['num_episodes']:3d} | "
+            f"steps {row['env_steps']:6d} ({row['env_steps_total']:8d}) | "
+            f"{row['time_s']:6.1f} s ({row['env_steps_per_s']:6.0f} steps/s)")
+
+
+def train_rllib(env_id: str = DEFAULT_ENV_ID, *, task: str = "line", env_kwargs: dict[str, Any] | None = None,
+                max_episode_steps: int | None = None, num_env_runners: int = 2, num_envs_per_env_runner: int = 2,
+                num_learners: int = 0, num_gpus_per_learner: float = 0.0, torch_threads: int = 1,
+                iterations: int = 10, train_batch_size: int = 2048, minibatch_size: int = 128, num_epochs: int = 10,
+                lr: float = 3e-4, gamma: float = 0.99, lambda_: float = 0.95, clip_param: float = 0.2,
+                entropy_coeff: float = 0.0, hidden: Sequence[int] = (128, 128),
+                checkpoint_dir: str | Path | None = None, checkpoint_every: int = 10, logdir: str | Path | None = None,
+                restore: str | Path | None = None, address: str | None = None, num_cpus: int = 2, seed: int = 0,
+                log: Callable[[str], None] | None = None) -> RllibRun:
+    """Train PPO with RLlib for ``iterations`` iterations; returns the folders, the last checkpoint and
+    the iterations' rows.
+
+    Without ``address`` a local Ray instance is started with ``num_cpus`` CPUs; with it the run joins
+    that cluster (``"auto"``: the one ``ray start`` set up on this node). ``checkpoint_dir`` (default
+    :func:`default_checkpoint_dir`) receives ``progress.jsonl`` (one row a line) and a checkpoint
+    ``iter_NNNNNN`` every ``checkpoint_every`` iterations and at the end; ``logdir`` (default
+    ``<checkpoint_dir>/tensorboard``) the TensorBoard logs; ``restore``: an algorithm checkpoint to
+    go on from. ``torch_threads``: of this process, where the learner runs with ``num_learners=0``
+    (0: torch's default). ``log`` is given each line of progress (None: nothing is printed).
+    Needs the ``rllib`` extra; Ray is shut down again when it returns.
+    """
+    # A local instance sends no usage statistics (on a cluster, `ray start` on the head decides).
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    import ray
+    from tensorboardX import SummaryWriter
+
+    from rollbot_gym.training import set_torch_threads
+
+    log = log or (lambda line: None)
+    checkpoint_dir = Path(checkpoint_dir) if checkpoint_dir is not None else default_checkpoint_dir(env_id, task, seed)
+    logdir = Path(logdir) if logdir is not None else checkpoint_dir / "tensorboard"
+    if torch_threads > 0:
+        # On a busy 2-core machine two spinning torch threads made each update 6x slower than one.
+        set_torch_threads(torch_threads)
+    if address is None:
+        ray.init(num_cpus=num_cpus, include_dashboard=False)
+    else:
+        ray.init(address=address)
+    log(f"Ray {ray.__version__}: cluster resources {ray.cluster_resources()}")
+
+    run = RllibRun(checkpoint_dir, logdir, None)
+    checkpoint_dir.mkdir(parents=True, exist_ok=True)
+    algo = None
+    writer = progress = None
+    try:
+        algo = build_config(env_id, task=task, env_kwargs=env_kwargs, max_episode_steps=max_episode_steps,
+                            num_env_runners=num_env_runners, num_envs_per_env_runner=num_envs_per_env_runner,
+                            num_learners=num_learners, num_gpus_per_learner=num_gpus_per_learner,
+                            train_batch_size=train_batch_size, minibatch_size=minibatch_size, num_epochs=num_epochs,
+                            lr=lr, gamma=gamma, lambda_=lambda_, clip_param=clip_param, entropy_coeff=entropy_coeff,
+                            hidden=hidden, seed=seed).build_algo()
+        if restore is not None:
+            algo.restore_from_path(Path(restore).expanduser().resolve())
+            log(f"resumed from {restore}")
+        writer = SummaryWriter(str(logdir))
+        progress = (checkpoint_dir / "progress.jsonl").open("a")
+        log(f"PPO on {rllib_env_id(env_id)} (task {task}): {num_env_runners} env runners x "
+            f"{num_envs_per_env_runner} envs, {train_batch_size} steps per iteration; "
+            f"checkpoints in {checkpoint_dir}, TensorBoard in {logdir}")
+        for i in range(1, iterations + 1):
+            result = algo.train()
+            step = int(result.get("num_env_steps_sampled_lifetime", i))
+            for name, value in scalars(result).items():
+                writer.add_scalar(name, value, step)
+            writer.flush()
+            row = summarize(result)
+            run.rows.append(row)
+            progress.write(json.dumps(row) + "\n")
+            progress.flush()
+            log(format_row(row))
+            if i % checkpoint_every == 0 or i == iterations:
+                run.checkpoint = Path(algo.save_to_path((checkpoint_dir / f"iter_{row['iteration']:06d}").resolve()))
+                log(f"checkpoint: {run.checkpoint}")
+    finally:
+        if writer is not None:
+            writer.close()
+        if progress is not None:
+            progress.close()
+        if algo is not None:
+            algo.stop()
+        ray.shutdown()
+    return run

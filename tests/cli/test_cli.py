@@ -51,7 +51,7 @@ def test_every_command_module_has_a_main_and_its_own_prog():
         source = (ROOT / (command.module.replace(".", "/") + ".py")).read_text()
         assert "def main(argv: list[str] | None = None)" in source, name
         if command.module.startswith("rollbot_gym.cli."):
-            assert f'prog="rollbot-gym {name}' in source, name
+            assert f'prog="rollbot-gym {name}' in source or f'command_parser("{name}"' in source, name
 
 
 def test_an_unknown_command_is_refused_naming_the_choices(capsys):
@@ -103,7 +103,9 @@ def test_every_robot_has_a_line_in_list():
 def test_defaults_resolve_from_the_working_directory_then_the_package(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert paths.agents_folder() is None and benchmark.agent_files(None) == []
-    monkeypatch.setattr(paths, "SHIPPED_HYPERPARAMS", tmp_path / "package")
+    from rollbot_gym.training import hyperparams  # where hyperparameter_file (re-exported by cli.common) lives
+
+    monkeypatch.setattr(hyperparams, "SHIPPED_HYPERPARAMS", tmp_path / "package")
     with pytest.raises(FileNotFoundError, match="--conf"):
         paths.hyperparameter_file("ppo")
     (tmp_path / "package").mkdir()

@@ -16,8 +16,11 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
-from rollbot_gym.training.callbacks import MetricsEvalCallback, StopOnSuccess, read_curve  # noqa: E402
+from rollbot_gym.training.callbacks import (LineTargets, MetricsEvalCallback, StopOnSuccess, StopOnTargets,  # noqa: E402
+                                            read_curve)
 from rollbot_gym.cli import bench_learning  # noqa: E402
+from rollbot_gym.studies import bench_learning as study  # noqa: E402
+from rollbot_gym.training.envs import EVAL_SEED_OFFSET  # noqa: E402
 from rollbot_gym.training.policies import read_sidecar  # noqa: E402
 from rollbot_gym.tools.readme import markers, read_section  # noqa: E402
 from rollbot_gym.training.sbx_algos import hyperparameter_stem  # noqa: E402
@@ -43,7 +46,7 @@ def test_a_run_stops_at_the_first_evaluation_that_reaches_the_threshold_or_at_th
 
     def scripted(self):  # the real evaluation's row, with the success this test decides
         real_record(self)
-        seed = self.eval_seed - bench_learning.train.EVAL_SEED_OFFSET
+        seed = self.eval_seed - EVAL_SEED_OFFSET
         self.last_metrics["success"] = SCRIPT[seed][len(self.evaluations_timesteps) - 1]
 
     monkeypatch.setattr(MetricsEvalCallback, "_record", scripted)
@@ -67,6 +70,7 @@ def test_a_run_stops_at_the_first_evaluation_that_reaches_the_threshold_or_at_th
     assert read_sidecar(out / "seed0" / "ppo_nominal_line.yml")["timesteps"] == 1536
     results = json.loads((out / "results.json").read_text())
     assert results["threshold"] == 0.9 and [run["seed"] for run in results["runs"]] == [0, 1]
+    assert results["stop"] == {"rule": "success", "threshold": 0.9}
 
     text = read_section(readme, "learning-time")
     assert f"Made by `rollbot-gym bench-learning {' '.join(argv)}`" in text
@@ -110,6 +114,11 @@ def test_stop_on_success_refuses_a_bad_threshold_or_parent():
     (["--seeds", "a"], "--seeds a"),
     (["--section", "x"], "give --readme too"),
     (["--readme", "MISSING.md"], "--readme MISSING.md"),
+    (["--max-rms", "0.01"], "--max-rms: options of --stop targets, not of --stop success"),
+    (["--stop", "targets", "--threshold", "0.5"], "--threshold: the success rate of --stop success"),
+    (["--stop", "targets", "--max-rms", "0"], "--max-rms 0: must be positive"),
+    (["--stop", "targets", "--energy-ratio", "-1"], "--energy-ratio -1: must be positive"),
+    (["--stop", "targets", "--reference", "controller:improved,support"], "needs the VSS robot with stiff springs"),
 ])
 def test_bad_arguments_are_refused_before_any_training(conf, tmp_path, capsys, extra, message):
     out = tmp_path / "out"
@@ -137,7 +146,7 @@ def test_the_table_counts_the_seeds_that_reached_and_marks_missing_scores():
     row = {"seed": 1, "reached": True, "steps": 1_250_000, "wall_s": 150.0, "eval_s": 12.0, "steps_per_s": 8333.3,
            "cpu_s": 290.0, "cpu_cores": 1.93, "env_steps_per_s": 35_000.0, "success": 0.9, "tracking_rms": 0.0081}
     missed = {**row, "seed": 2, "reached": False, "steps": 3_000_000, "success": math.nan, "tracking_rms": math.nan}
-    text = bench_learning.table([row, missed], info)
+    text = study.table([row, missed], info)
     assert "`baselines/ppo.yml` with `n_epochs=5`" in text and "--torch-threads 2" in text
     assert "| 1 | yes | 1.25 M | 2.5 min | 0.2 min | 8,333 | 1.93 | 35,000 | 90% / 8.1 mm |" in text
     assert "| 2 | no | 3.00 M |" in text and text.splitlines()[-3].endswith("| — |")
@@ -151,7 +160,8 @@ def test_the_readme_commands_fill_the_readme_sections():
     for command in commands:
         args = bench_learning.parser().parse_args(shlex.split(command)[2:])
         args.conf = str(ROOT / "baselines" / f"{hyperparameter_stem(args.algo)}.yml")
-        section = args.section or bench_learning.default_section(bench_learning.recipe(args).name)
+        rec = study.recipe(args.env_id, args.algo, args.conf, args.hyperparams, task=args.task)
+        section = args.section or study.default_section(rec.name)
         start, end = markers(section)
         assert args.readme == Path("README.md") and start in text and end in text, command
 
@@ -204,3 +214,87 @@ def test_an_sbx_learner_trains_on_the_batched_env_and_stops_at_the_threshold(con
         action, _ = policy.predict(env.reset(seed=1)[0])
         assert env.action_space.contains(np.asarray(action, dtype=np.float32))
     """)
+
+
+# -- the benchmark's line targets as the stop rule -------------------------------------------------------
+def episode(**values):
+    return {"success": 1.0, "tracking_rms": 0.002, "tracking_max_path": 0.005, "energy_per_m": 10.0, **values}
+
+
+def test_the_line_targets_judge_every_episode_of_an_evaluation():
+    targets = LineTargets()
+    assert targets.as_dict() == {"success": 1.0, "max_rms": 0.003, "max_path": 0.01, "energy_ratio": 1.25}
+    judged = targets.judge([episode(), episode(tracking_rms=0.0038)], reference_energy_per_m=8.0)
+    assert judged["tracking_rms"] == pytest.approx(0.0029) and judged["energy_per_m"] == 10.0
+    assert all(judged["met"].values())  # the mean RMS; 10 J/m is 1.25 x 8
+    cases = {"success": [episode(), episode(success=0.0)], "tracking_rms": [episode(tracking_rms=0.0031)],
+             "tracking_max_path": [episode(), episode(tracking_max_path=0.0101)],  # the largest of any episode
+             "energy_per_m": [episode(energy_per_m=10.1)]}
+    for missed, episodes in cases.items():
+        met = targets.judge(episodes, 8.0)["met"]
+        assert [key for key, ok in met.items() if not ok] == [missed], missed
+    diverged = targets.judge([episode(), episode(tracking_max_path=math.nan)], 8.0)["met"]
+    assert not diverged["tracking_max_path"]
+    with pytest.raises(ValueError, match="max_rms"):
+        LineTargets(max_rms=0.0)
+
+
+def test_stop_on_targets_judges_its_parents_latest_episodes():
+    parent = MetricsEvalCallback.__new__(MetricsEvalCallback)  # only last_episodes is read
+    stop = StopOnTargets(LineTargets(), reference_energy_per_m=8.0)
+    stop.parent = parent
+    for steps, episodes, keep_going in [(100, [], True), (200, [episode(success=0.0)], True),
+                                        (300, [episode(energy_per_m=11.0)], True), (400, [episode()], False)]:
+        parent.last_episodes = episodes
+        stop.init_callback(fake_model(steps))
+        assert stop.on_step() is keep_going
+    assert stop.reached_at == 400 and all(stop.last["met"].values())
+    with pytest.raises(ValueError, match="positive"):
+        StopOnTargets(LineTargets(), reference_energy_per_m=math.nan)
+
+
+def test_the_reference_is_the_controller_with_the_robots_own_spring_schedule():
+    import gymnasium as gym
+
+    for env_id, kwargs, spec in [(NOMINAL, {}, "controller"), ("rollbot_gym/RollbotVSS-v1", {}, "controller"),
+                                 ("rollbot_gym/RollbotVSS-v1", {"spring_stiffness": 200.0}, "controller:improved,share"),
+                                 ("rollbot_gym/RollbotVSSLocking-v2", {}, "controller:improved,support")]:
+        with gym.make(env_id, **kwargs) as env:
+            assert study.default_reference(env) == spec, (env_id, kwargs)
+
+
+def test_targets_not_met_within_the_budget_are_reported_not_reached(conf, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert bench_learning.main(["--conf", str(conf), "--stop", "targets", "--budget", "1024", "--eval-freq", "512",
+                                "--eval-episodes", "1", "--env-seconds", "0.2", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "seed 0: the targets not reached (missed: success" in printed
+    results = json.loads((out / "results.json").read_text())
+    assert results["stop"] == {"rule": "targets", "success": 1.0, "max_rms": 0.003, "max_path": 0.01,
+                               "energy_ratio": 1.25, "reference": "controller"}
+    run = results["runs"][0]
+    assert not run["reached"] and run["steps"] == 1024 and run["evaluations"] == 2 and "success" in run["missed"]
+    assert run["reference_energy_per_m"] > 0 and results["threshold"] is None
+    text = study.table(results["runs"], results)
+    assert "| 0 | no (success" in text and text.endswith("0 of 1 seeds reached the targets.")
+    assert "energy/m <= 1.25 x `controller`'s on the same episodes" in text
+
+
+def test_a_run_stops_at_the_first_evaluation_whose_episodes_meet_the_targets(conf, tmp_path, monkeypatch):
+    real_record = MetricsEvalCallback._record
+
+    def scripted(self):  # the second evaluation's episodes meet every target
+        real_record(self)
+        if len(self.evaluations_timesteps) >= 2:
+            self.last_episodes = [episode(energy_per_m=0.0) for _ in self.last_episodes]
+
+    monkeypatch.setattr(MetricsEvalCallback, "_record", scripted)
+    result = study.bench_learning(NOMINAL, hyperparams=conf, seeds=[0], budget=2048, eval_freq=512,
+                                  eval_episodes=1, env_seconds=0.2, out=tmp_path / "out",
+                                  stop=study.StopRule("targets", targets=LineTargets(max_rms=0.004), reference="controller"))
+    row = result.rows[0]
+    assert row["reached"] and row["steps"] == 1024 and row["evaluations"] == 2 and row["missed"] == ""
+    assert result.info["stop"]["max_rms"] == 0.004 and result.info["stop"]["reference"] == "controller"
+    assert read_sidecar(tmp_path / "out" / "seed0" / "ppo_nominal_line.yml")["timesteps"] == 1024
+    assert result.table.endswith("1 of 1 seeds reached the targets; median wall time of those: "
+                                 f"{row['wall_s'] / 60:.1f} min.")

@@ -15,12 +15,13 @@ import yaml
 pytest.importorskip("stable_baselines3")
 
 from stable_baselines3 import PPO  # noqa: E402
-from stable_baselines3.common.vec_env import VecMonitor, VecNormalize  # noqa: E402
+from stable_baselines3.common.vec_env import SubprocVecEnv, VecMonitor, VecNormalize  # noqa: E402
 
 import rollbot_gym  # noqa: E402
 from rollbot_gym.control.controllers import ComShiftController  # noqa: E402
 from rollbot_gym.training.shaping import VecHoldingCost  # noqa: E402
 from rollbot_gym.cli import benchmark, train  # noqa: E402
+from rollbot_gym.training import envs, hyperparams, run  # noqa: E402
 from rollbot_gym.training.metrics import ENERGY_MEASURES, Episode, aggregate, episode_metrics, run_episode  # noqa: E402
 from rollbot_gym.training.policies import (  # noqa: E402
     load_agent,
@@ -138,9 +139,8 @@ def test_exported_agent_is_what_the_ppo_alias_loads(ppo_run, monkeypatch):
 
 
 def test_resume_refuses_another_algorithm(ppo_run):
-    args = train.parser().parse_args(["--algo", "sac", "--resume", str(ppo_run / "ppo_nominal_line.zip")])
     with pytest.raises(ValueError, match="saved by PPO, not sac"):
-        train.check_resume(args)
+        run.check_resume(ppo_run / "ppo_nominal_line.zip", "sac")
 
 
 def test_resume_continues_model_and_stats(ppo_run, tmp_path):
@@ -202,20 +202,19 @@ def test_a_training_only_vec_env_wrapper_wraps_training_and_is_recorded(tmp_path
                 "--out", str(out), "--timesteps", "256", "--name", "ppo_vss200_line",
                 "--resume", str(out / "ppo_vss200_line.zip"), "--hyperparams", entry, *BATCHED_QUIET])
     assert read_sidecar(out / "ppo_vss200_line.yml")["timesteps"] > sidecar["timesteps"]
-    env = train.normalized(train.apply_wrappers(
-        train.make_envs(VSS, 2, 0, {"spring_stiffness": 200.0}, "batched"),
-        train.env_wrappers([{"rollbot_gym.training.shaping.VecHoldingCost": {"weight": 10.0}}])), {}, None)
-    evaluation = train.eval_envs(VSS, 0, {"spring_stiffness": 200.0}, True, None, "batched",
+    env = envs.training_envs(VSS, 2, 0, {"spring_stiffness": 200.0}, "batched", normalize={},
+                             vec_env_wrapper=[{"rollbot_gym.training.shaping.VecHoldingCost": {"weight": 10.0}}])
+    evaluation = envs.eval_envs(VSS, 0, {"spring_stiffness": 200.0}, True, None, "batched",
                                  [{"rollbot_gym.training.shaping.VecHoldingCost": {"weight": 10.0}}])
-    assert isinstance(env.venv, VecHoldingCost) and isinstance(evaluation.venv, train.PassThrough)
+    assert isinstance(env.venv, VecHoldingCost) and isinstance(evaluation.venv, envs.PassThrough)
     env.close()
     evaluation.close()
 
 
 def test_subprocess_envs_step():
-    venv = train.make_envs(NOMINAL, 2, seed=0, env_kwargs={"task": "goal"}, vec_env="subproc")
+    venv = envs.make_envs(NOMINAL, 2, seed=0, env_kwargs={"task": "goal"}, vec_env="subproc")
     try:
-        assert isinstance(venv, train.SubprocVecEnv) and venv.num_envs == 2
+        assert isinstance(venv, SubprocVecEnv) and venv.num_envs == 2
         obs = venv.reset()
         for _ in range(3):
             obs, reward, done, info = venv.step(np.zeros((2,) + venv.action_space.shape))
@@ -228,8 +227,8 @@ def test_subprocess_envs_step():
 def test_batched_envs_match_dummy_copies_and_train(tmp_path):
     """``--vec-env batched`` gives what ``make_vec_env`` copies give (seeds, TimeLimit, numbers)."""
     kwargs = {"task": "goal"}
-    batched = train.make_envs(NOMINAL, 3, seed=5, env_kwargs=kwargs, vec_env="batched", monitor_dir=tmp_path / "m")
-    dummy = train.make_envs(NOMINAL, 3, seed=5, env_kwargs=kwargs, vec_env="dummy")
+    batched = envs.make_envs(NOMINAL, 3, seed=5, env_kwargs=kwargs, vec_env="batched", monitor_dir=tmp_path / "m")
+    dummy = envs.make_envs(NOMINAL, 3, seed=5, env_kwargs=kwargs, vec_env="dummy")
     np.testing.assert_allclose(batched.reset(), dummy.reset(), atol=1e-12)
     actions = np.random.default_rng(0).uniform(-1, 1, (5, 3) + batched.action_space.shape)
     for action in actions:
@@ -239,15 +238,13 @@ def test_batched_envs_match_dummy_copies_and_train(tmp_path):
         np.testing.assert_allclose(reward, expected_reward, rtol=1e-6)  # SB3 hands rewards as float32
         assert info[1]["energy"] == pytest.approx(expected_info[1]["energy"], abs=1e-12)
     with pytest.raises(ValueError, match="env_wrapper"):
-        train.make_envs(NOMINAL, 2, 0, kwargs, vec_env="batched", env_wrapper="rollbot_gym.training.wrappers.ResidualOnController")
+        envs.make_envs(NOMINAL, 2, 0, kwargs, vec_env="batched", env_wrapper="rollbot_gym.training.wrappers.ResidualOnController")
     out = tmp_path / "run"
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        summary = train.train(train.parser().parse_args([
-            "--algo", "ppo", "--env-id", NOMINAL, "--conf", str(write_conf(tmp_path, TINY_PPO)), "--out", str(out),
-            "--timesteps", "1024", "--eval-freq", "512", "--vec-env", "batched", "--n-envs", "4", "--no-progress-bar",
-            "--eval-episodes", "1",
-        ]))
+        done = run.train(NOMINAL, algo="ppo", hyperparams=write_conf(tmp_path, TINY_PPO), out=out, n_timesteps=1024,
+                         eval_freq=512, vec_env="batched", n_envs=4, eval_episodes=1)
+    summary = done.summary
     # Each env is monitored once: the eval env's VecMonitor stands alone, with no Monitor under it.
     assert not [w for w in caught if "already wrapped with a Monitor" in str(w.message)]
     assert summary["steps_this_run"] >= 1024 and (out / "ppo_nominal_line.zip").is_file()
@@ -257,13 +254,15 @@ def test_batched_envs_match_dummy_copies_and_train(tmp_path):
     assert len((out / "eval" / "metrics.csv").read_text().splitlines()) == 1 + evaluations
     sidecar = read_sidecar(out / "ppo_nominal_line.yml")
     assert sidecar["vec_env"] == "batched" and sidecar["n_envs"] == 4 and sidecar["curve"] == "ppo_nominal_line_curve.csv"
+    assert done.sidecar == sidecar and done.sidecar_path == out / "ppo_nominal_line.yml" and not done.interrupted
+    assert done.curve_path == out / "ppo_nominal_line_curve.csv" and len(done.curve["timesteps"]) == evaluations
 
 
 @pytest.mark.parametrize("vec_env", ["dummy", "batched"])
 def test_the_eval_env_is_monitored_once_and_mirrors_the_training_wrappers(vec_env):
     from stable_baselines3.common.monitor import Monitor
 
-    venv = train.eval_envs(NOMINAL, 0, {"task": "line"}, normalize=True, vec_env=vec_env)
+    venv = envs.eval_envs(NOMINAL, 0, {"task": "line"}, normalize=True, vec_env=vec_env)
     try:
         assert isinstance(venv, VecNormalize) and not venv.training
         assert isinstance(venv.venv, VecMonitor) is (vec_env == "batched")
@@ -282,19 +281,19 @@ def test_sac_smoke(tmp_path):
     assert env.action_space.contains(action.astype(np.float32))
 
 
-@pytest.mark.parametrize("algo", sorted(train.ALGOS))
+@pytest.mark.parametrize("algo", hyperparams.SB3_ALGOS)
 def test_hyperparameter_files_build_a_model_for_every_env(algo):
     for env_id in rollbot_gym.ENV_IDS:
-        hyper = train.parse_section(train.read_section(ROOT / "baselines" / f"{algo}.yml", env_id))
-        venv = train.make_envs(env_id, 1, seed=0, env_kwargs=hyper.env_kwargs, vec_env="dummy")
-        model = train.ALGOS[algo](env=venv, device="cpu", **hyper.algo_kwargs)
+        hyper = hyperparams.parse_section(hyperparams.read_section(ROOT / "baselines" / f"{algo}.yml", env_id))
+        venv = envs.make_envs(env_id, 1, seed=0, env_kwargs=hyper.env_kwargs, vec_env="dummy")
+        model = hyperparams.algorithm(algo)(env=venv, device="cpu", **hyper.algo_kwargs)
         assert model.observation_space.shape == venv.observation_space.shape
         assert hyper.n_timesteps > 0 and hyper.n_envs >= 1 and hyper.normalize is not None
         venv.close()
 
 
 def test_hyperparameter_parsing_follows_rl_zoo3():
-    hyper = train.parse_section({"n_timesteps": 1e3, "policy": "MlpPolicy", "normalize": "dict(norm_reward=False)",
+    hyper = hyperparams.parse_section({"n_timesteps": 1e3, "policy": "MlpPolicy", "normalize": "dict(norm_reward=False)",
                                  "gamma": 0.98, "learning_rate": "lin_0.001", "train_freq": [1, "episode"],
                                  "policy_kwargs": "dict(net_arch=[8], activation_fn=nn.ReLU)",
                                  "env_kwargs": {"task": "goal"}})
@@ -305,9 +304,9 @@ def test_hyperparameter_parsing_follows_rl_zoo3():
     assert hyper.algo_kwargs["policy_kwargs"]["activation_fn"].__name__ == "ReLU"
     assert parse_env_kwargs(["energy_weight=5", "energy_model=positive_work"]) == {
         "energy_weight": 5, "energy_model": "positive_work"}
-    assert train.importable_env_id(NOMINAL) == "rollbot_gym:" + NOMINAL
-    assert train.run_name("sac", "rollbot_gym:rollbot_gym/RollbotVSS-v1", "goal") == "sac_vss_goal"
-    assert train.run_name("ppo", "rollbot_gym/RollbotVSSLocking-v1", "line", residual=True) == (
+    assert envs.importable_env_id(NOMINAL) == "rollbot_gym:" + NOMINAL
+    assert envs.run_name("sac", "rollbot_gym:rollbot_gym/RollbotVSS-v1", "goal") == "sac_vss_goal"
+    assert envs.run_name("ppo", "rollbot_gym/RollbotVSSLocking-v1", "line", residual=True) == (
         "ppo_residual_vsslocking_line")
 
 
@@ -581,20 +580,20 @@ def test_evaluation_episodes_replays_an_evaluation_played_in_several_envs(vec_en
             return np.zeros(np.shape(observation)[:-1] + (4,), dtype=np.float32), state
 
     kwargs = {"task": "goal", "max_episode_steps": 20}  # short episodes: gym.make's time limit
-    venv = train.eval_envs(NOMINAL, 3, kwargs, normalize=False, vec_env=vec_env, n_envs=3)
+    venv = envs.eval_envs(NOMINAL, 3, kwargs, normalize=False, vec_env=vec_env, n_envs=3)
     recorded = []
     policy = ZeroAction()
-    venv.seed(3 + train.EVAL_SEED_OFFSET)  # as MetricsEvalCallback seeds each evaluation
+    venv.seed(3 + envs.EVAL_SEED_OFFSET)  # as MetricsEvalCallback seeds each evaluation
     evaluate_policy(policy, venv, n_eval_episodes=5, deterministic=True,
                     callback=lambda local, _: recorded.append(local["info"]["episode_metrics"])
                     if local["done"] else None)
     venv.close()
     env = gym.make(NOMINAL, **kwargs)
-    replayed = [episode_metrics(e) for e in evaluation_episodes(env, policy, 3 + train.EVAL_SEED_OFFSET, 5, envs=3)]
+    replayed = [episode_metrics(e) for e in evaluation_episodes(env, policy, 3 + envs.EVAL_SEED_OFFSET, 5, envs=3)]
     assert len(recorded) == len(replayed) == 5
     key = lambda m: m["energy"]  # noqa: E731
     np.testing.assert_allclose(sorted(map(key, recorded)), sorted(map(key, replayed)), rtol=1e-9)
-    one_env = [episode_metrics(e) for e in evaluation_episodes(env, policy, 3 + train.EVAL_SEED_OFFSET, 5)]
+    one_env = [episode_metrics(e) for e in evaluation_episodes(env, policy, 3 + envs.EVAL_SEED_OFFSET, 5)]
     assert sorted(map(key, one_env)) != sorted(map(key, replayed))  # other episodes: the seeds differ
 
 
