@@ -34,13 +34,13 @@ def write_conf(folder: Path) -> Path:
     return path
 
 
-def start_training(folder: Path, *extra: str) -> subprocess.Popen:
+def start_training(folder: Path, *extra: str, start_new_session: bool = False) -> subprocess.Popen:
     """``rollbot-gym train`` in its own process, on a budget it will not finish."""
     command = [sys.executable, "-m", "rollbot_gym", "train", "--conf", str(write_conf(folder)), "--out",
                str(folder / "run"), *LONG, *extra]
     environment = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONWARNINGS": "ignore"}
     return subprocess.Popen(command, cwd=folder, env=environment, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            text=True, start_new_session=start_new_session)
 
 
 def wait_for(process: subprocess.Popen, pattern: str, folder: Path, timeout: float = 300.0) -> Path:
@@ -136,10 +136,23 @@ def test_a_signal_stops_training_which_saves_an_agent_that_plays_and_resumes(tmp
     metrics = episode_metrics(run_episode(env, policy, seed=0))
     assert metrics["length"] == env.unwrapped.task.horizon_steps and np.isfinite(metrics["tracking_rms"])
     env.close()
-    resumed = train(NOMINAL, hyperparams=write_conf(tmp_path), out=tmp_path / "resumed", resume=run / "ppo_nominal_line.zip",
-                    n_timesteps=256, vec_env="batched", eval_freq=10_000, eval_episodes=1)
-    assert resumed.timesteps >= sidecar["timesteps"] + 256 and "interrupted" not in resumed.sidecar
-    assert resumed.sidecar["wall_time_s"] >= sidecar["wall_time_s"]
+    assert train_command.main(["--conf", str(write_conf(tmp_path)), "--out", str(tmp_path / "resumed"), "--resume",
+                               str(run / "ppo_nominal_line.zip"), "--timesteps", "256", "--vec-env", "batched",
+                               "--eval-freq", "10000", "--eval-episodes", "1", "--no-progress-bar"]) == 0
+    resumed = read_sidecar(tmp_path / "resumed" / "ppo_nominal_line.yml")
+    assert resumed["timesteps"] >= sidecar["timesteps"] + 256 and "interrupted" not in resumed
+    assert resumed["wall_time_s"] >= sidecar["wall_time_s"]
+
+
+def test_a_ctrl_c_to_the_process_group_stops_subprocess_envs_cleanly(tmp_path):
+    """A terminal's Ctrl-C reaches every process of the group: the SubprocVecEnv workers ignore it,
+    so the run itself stops at the next step and saves."""
+    process = start_training(tmp_path, "--vec-env", "subproc", start_new_session=True)
+    wait_for(process, "run/tb/*/events.out.tfevents.*", tmp_path)
+    os.killpg(process.pid, signal.SIGINT)  # the new session's group: the run, the forkserver and its workers
+    status, out, err = finish(process)
+    assert status == 130 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert read_sidecar(tmp_path / "run" / "ppo_nominal_line.yml")["interrupted"] is True
 
 
 def test_a_killed_run_resumes_from_its_newest_checkpoint_with_the_earlier_wall_time(tmp_path):
