@@ -110,7 +110,8 @@ def main(argv: list[str] | None = None) -> int:
         restore=args.restore, address=args.address, num_cpus=args.num_cpus, seed=args.seed,
         log=lambda line: print(line, flush=True))
     if run.checkpoint is not None:
-        print(f"score it with: rollbot_gym.training.rllib.RllibPolicy.from_checkpoint({str(run.checkpoint)!r}).predict(obs)")
+        print(f"score it with: rollbot_gym.training.rllib.RllibPolicy.from_checkpoint({str(run.checkpoint)!r})"
+              ".predict(obs)")
     return 0
 
 

@@ -68,6 +68,7 @@ STOP_RULES = ("success", "targets")
 # benchmark's agents table does (rollbot-gym benchmark: CARRYING_STIFFNESS, SCHEDULES).
 CARRYING_STIFFNESS = 50.0  # N/m
 REFERENCES = {"self_locking": "controller:improved,support", "direct": "controller:improved,share"}
+TARGETS_SCORE = "success / RMS / largest error of the path / energy/m (reference) at the stop"
 TARGET_NAMES = {"success": "success", "tracking_rms": "RMS", "tracking_max_path": "max error", "energy_per_m": "energy"}
 
 
@@ -182,9 +183,8 @@ def reference_energy(rec: Recipe, spec: str, seed: int, episodes: int, envs: int
     """The reference policy's mean energy per metre on a seed's evaluation episodes (those of
     :func:`rollbot_gym.training.metrics.evaluation_episodes`, as the evaluation plays them)."""
     with gym.make(importable_env_id(rec.env_id), **rec.env_kwargs) as env:
-        policy = load_policy(spec, env)
-        played = evaluation_episodes(env, policy, seed + EVAL_SEED_OFFSET, episodes, envs=envs)
-        return float(np.mean([episode_metrics(episode)["energy_per_m"] for episode in played]))
+        played = evaluation_episodes(env, load_policy(spec, env), seed + EVAL_SEED_OFFSET, episodes, envs=envs)
+    return float(np.mean([episode_metrics(episode)["energy_per_m"] for episode in played]))
 
 
 def training_env(rec: Recipe, seed: int, vec_env: str, nthread: int) -> VecEnv:
@@ -295,7 +295,10 @@ def bench_learning(env_id: str = DEFAULT_ENV_ID, *, algo: str = "ppo",
     out = Path(out) if out else BENCH_FOLDER / rec.name
     out.mkdir(parents=True, exist_ok=True)
     set_torch_threads(torch_threads)
-    shown = [f"{key}={value}" for key, value in overrides.items()] if isinstance(overrides, dict) else list(overrides or [])
+    if isinstance(overrides, dict):
+        shown = [f"{key}={value}" for key, value in overrides.items()]
+    else:
+        shown = list(overrides or [])  # as written
     info = {
         "command": command or "", "algo": algo.upper(), "env_id": bare_env_id(env_id), "env_kwargs": rec.env_kwargs,
         "conf": str(rec.conf) if rec.conf else None, "hyperparams": shown, "hyperparameters": rec.section,
@@ -385,22 +388,24 @@ def table(rows: list[dict[str, Any]], info: dict[str, Any]) -> str:
         f"Made by `{info['command']}` on {info['date']}, {info['cpus']} CPUs (load average "
         f"{info['load_average']:.2f} at the start): {info['algo']} on `{info['env_id']}`, task "
         f"{info['env_kwargs']['task']}, `{info['conf']}`{overrides}; {info['n_envs']} envs "
-        f"(`--vec-env {info['vec_env']} --nthread {info['nthread']} --torch-threads {info['torch_threads']}`). It evaluates every {_steps(info['eval_freq'])} steps on {info['eval_episodes']} fixed "
+        f"(`--vec-env {info['vec_env']} --nthread {info['nthread']} --torch-threads {info['torch_threads']}`). "
+        f"It evaluates every {_steps(info['eval_freq'])} steps on {info['eval_episodes']} fixed "
         f"episodes ({_evaluation_seeds(info)}) and stops at {clause}, "
         f"or at {_steps(info['budget'])} steps. Wall time includes the evaluations (their share: "
         "\"evaluating\"); CPU is user + system time over wall time (cores kept busy); env alone is random "
         f"actions through the same vector env for {info['env_seconds']:g} s, the learner's ceiling.",
         "",
         f"| seed | {column} | steps | wall time | evaluating | steps/s | CPU (cores) | "
-        f"env alone (steps/s) | {'success / RMS / largest error of the path / energy/m (reference) at the stop' if targets else 'success / RMS at the stop'} |",
+        f"env alone (steps/s) | {TARGETS_SCORE if targets else 'success / RMS at the stop'} |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for row in rows:
-        reached = "yes" if row["reached"] else (f"no ({row['missed']})" if row.get("missed") else "no")
+        mark = "yes" if row["reached"] else (f"no ({row['missed']})" if row.get("missed") else "no")
         lines.append(
-            f"| {row['seed']} | {reached} | {_steps(row['steps'])} | "
+            f"| {row['seed']} | {mark} | {_steps(row['steps'])} | "
             f"{row['wall_s'] / 60:.1f} min | {row['eval_s'] / 60:.1f} min | {row['steps_per_s']:,.0f} | "
-            f"{row['cpu_cores']:.2f} | {row['env_steps_per_s']:,.0f} | {_targets_score(row) if targets else _score(row)} |")
+            f"{row['cpu_cores']:.2f} | {row['env_steps_per_s']:,.0f} | "
+            f"{_targets_score(row) if targets else _score(row)} |")
     reached = [row["wall_s"] for row in rows if row["reached"]]
     median = f"; median wall time of those: {np.median(reached) / 60:.1f} min" if reached else ""
     lines += ["", f"{len(reached)} of {len(rows)} seeds {count}{median}."]

@@ -177,7 +177,8 @@ def sidecar_wrapper(env_wrapper: Any) -> Any:
     of them for several)."""
     if not env_wrapper:
         return None
-    items = [{"class": f"{cls.__module__}.{cls.__qualname__}", "kwargs": kwargs} for cls, kwargs in env_wrappers(env_wrapper)]
+    items = [{"class": f"{cls.__module__}.{cls.__qualname__}", "kwargs": kwargs}
+             for cls, kwargs in env_wrappers(env_wrapper)]
     return items[0] if len(items) == 1 else items
 
 
@@ -244,7 +245,8 @@ def build_model(algo: str, hyper: Hyperparameters, venv: VecEnv, out: Path, seed
         frozen = sorted(set(overrides) & FIXED_ON_RESUME)
         if frozen:
             raise ValueError(f"--hyperparams {', '.join(frozen)}: fixed by the model being resumed")
-        changed = {key: hyper.algo_kwargs[key] for key in overrides if key != "vec_env_wrapper"}  # that one wraps the envs
+        # vec_env_wrapper wraps the envs, not the model
+        changed = {key: hyper.algo_kwargs[key] for key in overrides if key != "vec_env_wrapper"}
         model = cls.load(resume, env=venv, device="cpu", tensorboard_log=str(out / "tb"), **changed)
         model.set_random_seed(seed)
         return model

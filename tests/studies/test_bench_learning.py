@@ -256,8 +256,9 @@ def test_stop_on_targets_judges_its_parents_latest_episodes():
 def test_the_reference_is_the_controller_with_the_robots_own_spring_schedule():
     import gymnasium as gym
 
-    for env_id, kwargs, spec in [(NOMINAL, {}, "controller"), ("rollbot_gym/RollbotVSS-v1", {}, "controller"),
-                                 ("rollbot_gym/RollbotVSS-v1", {"spring_stiffness": 200.0}, "controller:improved,share"),
+    vss = "rollbot_gym/RollbotVSS-v1"
+    for env_id, kwargs, spec in [(NOMINAL, {}, "controller"), (vss, {}, "controller"),
+                                 (vss, {"spring_stiffness": 200.0}, "controller:improved,share"),
                                  ("rollbot_gym/RollbotVSSLocking-v2", {}, "controller:improved,support")]:
         with gym.make(env_id, **kwargs) as env:
             assert study.default_reference(env) == spec, (env_id, kwargs)
@@ -289,9 +290,9 @@ def test_a_run_stops_at_the_first_evaluation_whose_episodes_meet_the_targets(con
             self.last_episodes = [episode(energy_per_m=0.0) for _ in self.last_episodes]
 
     monkeypatch.setattr(MetricsEvalCallback, "_record", scripted)
+    stop = study.StopRule("targets", targets=LineTargets(max_rms=0.004), reference="controller")
     result = study.bench_learning(NOMINAL, hyperparams=conf, seeds=[0], budget=2048, eval_freq=512,
-                                  eval_episodes=1, env_seconds=0.2, out=tmp_path / "out",
-                                  stop=study.StopRule("targets", targets=LineTargets(max_rms=0.004), reference="controller"))
+                                  eval_episodes=1, env_seconds=0.2, out=tmp_path / "out", stop=stop)
     row = result.rows[0]
     assert row["reached"] and row["steps"] == 1024 and row["evaluations"] == 2 and row["missed"] == ""
     assert result.info["stop"]["max_rms"] == 0.004 and result.info["stop"]["reference"] == "controller"

@@ -205,7 +205,7 @@ def test_a_training_only_vec_env_wrapper_wraps_training_and_is_recorded(tmp_path
     env = envs.training_envs(VSS, 2, 0, {"spring_stiffness": 200.0}, "batched", normalize={},
                              vec_env_wrapper=[{"rollbot_gym.training.shaping.VecHoldingCost": {"weight": 10.0}}])
     evaluation = envs.eval_envs(VSS, 0, {"spring_stiffness": 200.0}, True, None, "batched",
-                                 [{"rollbot_gym.training.shaping.VecHoldingCost": {"weight": 10.0}}])
+                                [{"rollbot_gym.training.shaping.VecHoldingCost": {"weight": 10.0}}])
     assert isinstance(env.venv, VecHoldingCost) and isinstance(evaluation.venv, envs.PassThrough)
     env.close()
     evaluation.close()
@@ -293,10 +293,10 @@ def test_hyperparameter_files_build_a_model_for_every_env(algo):
 
 
 def test_hyperparameter_parsing_follows_rl_zoo3():
-    hyper = hyperparams.parse_section({"n_timesteps": 1e3, "policy": "MlpPolicy", "normalize": "dict(norm_reward=False)",
-                                 "gamma": 0.98, "learning_rate": "lin_0.001", "train_freq": [1, "episode"],
-                                 "policy_kwargs": "dict(net_arch=[8], activation_fn=nn.ReLU)",
-                                 "env_kwargs": {"task": "goal"}})
+    hyper = hyperparams.parse_section({
+        "n_timesteps": 1e3, "policy": "MlpPolicy", "normalize": "dict(norm_reward=False)", "gamma": 0.98,
+        "learning_rate": "lin_0.001", "train_freq": [1, "episode"],
+        "policy_kwargs": "dict(net_arch=[8], activation_fn=nn.ReLU)", "env_kwargs": {"task": "goal"}})
     assert hyper.n_timesteps == 1000 and hyper.n_envs == 1 and hyper.env_kwargs == {"task": "goal"}
     assert hyper.normalize == {"norm_reward": False, "gamma": 0.98}
     assert hyper.algo_kwargs["learning_rate"](0.5) == pytest.approx(0.0005)
