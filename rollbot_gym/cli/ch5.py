@@ -3,417 +3,70 @@
 - Constant moment (sec. 5.2.1, Figs. 5.2-5.4): the masses' centre held 10 mm from the shell centre
   along world +x (the script reads the shell's rotation to hold it; the controller itself never
   does); the centre's measured acceleration against the moment/inertia prediction
-  ``4 m g d R / I_c``.
-- Straight line (sec. 5.2.2, Figs. 5.6-5.7): the ``line`` task, 1 m in ``LINE_DURATION`` s plus the
-  task's 3 s of settling, in several directions, with :class:`ComShiftController`; maximum and
-  final tracking error and the energy spent.
+  4 m g d R / I_c.
+- Straight line (sec. 5.2.2, Figs. 5.6-5.7): the line task, 1 m in 10 s plus the task's 3 s of
+  settling, in several directions, with the COM-shift controller; maximum and final tracking
+  error and the energy spent.
 
-Prints a table, writes figures to ``outputs/ch5/`` of the working directory (``--out``) and exits with status 1 if a bar is missed (the
-bars apply to the default, ``improved`` tuning; the ``report`` tuning is shown for comparison).
-``--evaluate`` adds ``evaluate_policy`` on each robot's default task (random lines) over fixed seeds.
-``--readme FILE`` rewrites FILE's ch. 5 table (between the ``ch5-table`` markers; it quotes the
-evaluation, so the evaluation runs too); ``tests/studies/test_numbers.py`` checks that table.
+Prints a table, writes figures to outputs/ch5/ of the working directory (--out) and exits with
+status 1 if a bar is missed (the bars apply to the default, improved tuning; the report tuning is
+shown for comparison). --evaluate adds SB3's evaluate_policy on each robot's default task (random
+lines) over fixed seeds. --readme FILE rewrites FILE's ch. 5 table (between the ch5-table markers;
+it quotes the evaluation, so the evaluation runs too); tests/studies/test_numbers.py checks that
+table.
 
     rollbot-gym ch5 [--evaluate] [--episodes 10] [--seed 0] [--out outputs/ch5] [--readme README.md]
 
-(``python scripts/reproduce_ch5.py`` in a checkout is the same command.) ``--evaluate`` needs
-Stable-Baselines3 (the ``train`` extra), the figures matplotlib (``plots``).
+(python scripts/reproduce_ch5.py in a checkout is the same command.) --evaluate needs
+Stable-Baselines3 (the train extra), the figures matplotlib (plots). The experiments themselves
+are rollbot_gym.studies.ch5.
 """
 
 from __future__ import annotations
 
-import argparse
-import sys
-from dataclasses import dataclass, field
 from pathlib import Path
 
-import gymnasium as gym
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-import rollbot_gym  # noqa: E402,F401  (registers the environments)
-from rollbot_gym.control.controllers import ComShiftController, acceleration_for_offset, contact_inertia  # noqa: E402
-from rollbot_gym.sim.observation import VELOCITY_SCALE  # noqa: E402
-from rollbot_gym.tools.readme import write_section  # noqa: E402
-
-ROBOTS = {
-    "nominal": "rollbot_gym/RollbotNominal-v1",
-    "spring": "rollbot_gym/RollbotSpring-v1",
-    "vss": "rollbot_gym/RollbotVSS-v1",
-}
-SEED = 0
-EPISODES = 10  # of the evaluation, by default
-
-MOMENT_OFFSET = 0.010  # m, along world +x (sec. 5.2.1)
-MOMENT_DURATION = 4.0  # s: 0.8 m of travel, 0.4 m/s at the end
-MOMENT_FIT_FROM = 0.5  # s: the masses have reached the offset by then
-MOMENT_TOLERANCE = 0.02  # relative
-
-LINE_LENGTH = 1.0  # m (eq. 5.12)
-LINE_DURATION = 10.0  # s of travel; the task adds 3 s of settling
-LINE_DIRECTIONS = {"+y": 90.0, "+x": 0.0, "-x-y": 225.0, "150deg": 150.0}  # degrees from world +x
-LINE_MAX_ERROR = 2e-3  # m: 0.2 % of the line (the report's figure)
-LINE_FINAL_ERROR = 1e-3  # m
-LINE_RUNS = [("improved", name) for name in LINE_DIRECTIONS] + [("report", "+y")]  # (tuning, direction)
-
-Summary = dict[str, float]
-"""One robot's figures in the README table, each in the unit its cell shows."""
-
-README_SECTION = "ch5-table"
-README_HEADERS = {"nominal": "nominal", "spring": "spring", "vss": "VSS"}  # robot -> column
-README_ROWS = {  # row label -> cell template over a robot's Summary; {episodes} in a label is --episodes
-    "constant moment, 10 mm offset: measured vs predicted acceleration (bar 2 %)": "{moment_pct:+.2f} %",
-    "1 m line in 10 s, 4 directions, `improved`: max / final error (bars 2 mm / 1 mm)":
-        "≤ {line_max_mm:.2f} / {line_final_mm:.3f} mm",
-    "same, `report` tuning, +y": "{report_max_mm:.2f} / {report_final_mm:.2f} mm",
-    "energy of the 1 m line (`improved`, +y): positive work / copper loss / electrical":
-        "{work_positive:.2f} / {joule_loss:.1f} / {energy:.1f} J",
-    "`evaluate_policy`, random lines, {episodes} episodes: success, mean / max error":
-        "{success_pct:.0f} %, {error_mean_mm:.2f} / {error_max_mm:.2f} mm",
-    "electrical energy per metre, same episodes": "{energy_per_m:.1f} J/m",
-}
-
-ENERGY_KEYS = ("work_positive", "joule_loss", "energy", "work_net")
-
-
-@dataclass
-class Record:
-    """Time series of one run, world frame, SI; one row per control step, the reset state first."""
-
-    time: list[float] = field(default_factory=list)
-    position: list[np.ndarray] = field(default_factory=list)
-    velocity: list[np.ndarray] = field(default_factory=list)
-    reference_position: list[np.ndarray] = field(default_factory=list)
-    reference_velocity: list[np.ndarray] = field(default_factory=list)
-    spokes: list[np.ndarray] = field(default_factory=list)  # q of the masses (and spring bases)
-    force: list[np.ndarray] = field(default_factory=list)
-    tracking_error: list[float] = field(default_factory=list)
-    energy: dict[str, list[float]] = field(default_factory=lambda: {key: [0.0] for key in ENERGY_KEYS})
-
-    def add(self, env: gym.Env, info: dict) -> None:
-        base = env.unwrapped
-        data, layout = base.data, base.layout
-        reference = base.reference()
-        self.time.append(float(data.time))
-        self.position.append(data.qpos[0:2].copy())
-        self.velocity.append(data.qvel[0:2].copy())
-        self.reference_position.append(reference["position"])
-        self.reference_velocity.append(reference["velocity"])
-        self.spokes.append(data.qpos[layout.spoke_qpos].copy())
-        self.force.append(np.asarray(info["actuator_force"], dtype=float).copy())
-        self.tracking_error.append(float(info["tracking_error"]))
-        if "work_net" in info:  # a step, not the reset
-            for key in ENERGY_KEYS:
-                self.energy[key].append(self.energy[key][-1] + float(info[key]))
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        names = ("time", "position", "velocity", "reference_position", "reference_velocity", "spokes", "force",
-                 "tracking_error")
-        out = {name: np.asarray(getattr(self, name)) for name in names}
-        out.update({f"energy_{key}": np.asarray(values) for key, values in self.energy.items()})
-        return out
-
-    def totals(self) -> dict[str, float]:
-        return {key: values[-1] for key, values in self.energy.items()}
-
-
-# -- the two manoeuvres ---------------------------------------------------------------------------------
-def constant_moment(env_id: str, tuning: str) -> tuple[Record, float, float]:
-    """Hold the masses' centre at ``MOMENT_OFFSET`` along world +x; returns (record, measured, predicted) m/s^2."""
-    env = gym.make(env_id)
-    base = env.unwrapped
-    controller = ComShiftController(env, tuning)
-    obs, info = env.reset(seed=SEED, options={"goal": (LINE_LENGTH, 0.0), "duration": LINE_DURATION})
-    record = Record()
-    record.add(env, info)
-    offset_world = np.array([MOMENT_OFFSET, 0.0, 0.0])
-    omega_block = base.observation_structure["angular_velocity"]
-    for _ in range(int(round(MOMENT_DURATION / base.dt))):
-        offset = base.layout.shell_rotation(base.data).T @ offset_world  # scripted: world +x seen in {C}
-        omega = obs[omega_block]  # rad/s, {C}
-        obs, _, terminated, truncated, info = env.step(controller.action_for_offset(offset, -np.cross(omega, offset)))
-        record.add(env, info)
-        if terminated or truncated:
-            raise RuntimeError(f"constant-moment run ended early: {info.get('physics_error') or 'truncated'}")
-    env.close()
-    data = record.arrays()
-    t, x = data["time"], data["position"][:, 0]
-    fit = t >= MOMENT_FIT_FROM
-    basis = np.stack([np.ones(fit.sum()), t[fit], 0.5 * t[fit] ** 2], axis=1)
-    measured = float(np.linalg.lstsq(basis, x[fit], rcond=None)[0][2])
-    predicted = float(acceleration_for_offset(MOMENT_OFFSET, contact_inertia(base.params), base.params))
-    return record, measured, predicted
-
-
-def straight_line(env_id: str, tuning: str, heading_deg: float) -> Record:
-    """The ``line`` task, ``LINE_LENGTH`` along ``heading_deg`` in ``LINE_DURATION`` s, driven by the controller."""
-    env = gym.make(env_id)
-    controller = ComShiftController(env, tuning)
-    heading = np.radians(heading_deg)
-    goal = (LINE_LENGTH * np.cos(heading), LINE_LENGTH * np.sin(heading))
-    obs, info = env.reset(seed=SEED, options={"goal": goal, "duration": LINE_DURATION})
-    record = Record()
-    record.add(env, info)
-    while True:
-        action, _ = controller.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        record.add(env, info)
-        if terminated:
-            raise RuntimeError(f"line run diverged: {info['physics_error']}")
-        if truncated:
-            break
-    env.close()
-    return record
-
-
-def line_records(env_id: str) -> dict[tuple[str, str], Record]:
-    """Every run of :data:`LINE_RUNS` on one robot, by (tuning, direction)."""
-    return {(tuning, name): straight_line(env_id, tuning, LINE_DIRECTIONS[name]) for tuning, name in LINE_RUNS}
-
-
-# -- the README table -----------------------------------------------------------------------------------------
-def moment_summary(measured: float, predicted: float) -> Summary:
-    """The constant moment's measured acceleration against the predicted one."""
-    return {"moment_pct": 100.0 * (measured / predicted - 1.0)}
-
-
-def line_summary(records: dict[tuple[str, str], Record]) -> Summary:
-    """The worst of the ``improved`` lines, the ``report`` line, the energy of the ``improved`` +y line."""
-    improved = [np.asarray(r.tracking_error) for (tuning, _), r in records.items() if tuning == "improved"]
-    report = np.asarray(records["report", "+y"].tracking_error)
-    energy = records["improved", "+y"].totals()
-    return {
-        "line_max_mm": 1e3 * max(e.max() for e in improved), "line_final_mm": 1e3 * max(e[-1] for e in improved),
-        "report_max_mm": 1e3 * report.max(), "report_final_mm": 1e3 * report[-1],
-        **{key: energy[key] for key in ("work_positive", "joule_loss", "energy")},
-    }
-
-
-def evaluation_summary(result: dict[str, float]) -> Summary:
-    """:func:`evaluate`'s result in the table's units."""
-    return {"success_pct": 100.0 * result["success"], "error_mean_mm": 1e3 * result["error_mean"],
-            "error_max_mm": 1e3 * result["error_max"], "energy_per_m": result["energy_per_m"]}
-
-
-def readme_table(summaries: dict[str, Summary], episodes: int) -> str:
-    """The Markdown table of :data:`README_ROWS`, one column per robot of ``summaries``."""
-    lines = ["| manoeuvre | " + " | ".join(README_HEADERS[robot] for robot in summaries) + " |",
-             "|---" * (len(summaries) + 1) + "|"]
-    for label, template in README_ROWS.items():
-        cells = [template.format(**summary) for summary in summaries.values()]
-        lines.append(f"| {label.format(episodes=episodes)} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
-
-
-# -- figures --------------------------------------------------------------------------------------------------
-def _spoke_labels(n: int) -> list[str]:
-    return [f"mass {i + 1}" for i in range(4)] + [f"spring base {i + 1}" for i in range(n - 4)]
-
-
-def _common_panels(axes, data: dict[str, np.ndarray]) -> None:
-    """Mass displacements, actuator forces and energies: panels (0, 0), (2, 0), (2, 1)."""
-    t = data["time"]
-    labels = _spoke_labels(data["spokes"].shape[1])
-    for k, label in enumerate(labels):
-        axes[0, 0].plot(t, data["spokes"][:, k] * 1e3, label=label, ls="-" if k < 4 else "--")
-    axes[0, 0].set(title="displacement along the spokes", ylabel="q (mm)")
-    axes[0, 0].legend(fontsize=7, ncol=2)
-    for k, label in enumerate(labels):
-        axes[2, 0].plot(t, data["force"][:, k], label=label, lw=0.8, ls="-" if k < 4 else "--")
-    axes[2, 0].set(title="actuator forces", ylabel="F (N)", xlabel="t (s)")
-    axes[2, 0].legend(fontsize=7, ncol=2)
-    names = {"work_positive": "positive work", "joule_loss": "Joule loss", "energy": "electrical",
-             "work_net": "net work"}
-    for key, name in names.items():
-        axes[2, 1].plot(t, data[f"energy_{key}"], label=name)
-    axes[2, 1].set_yscale("symlog", linthresh=0.01)
-    axes[2, 1].set(title="energy since the start (symlog)", ylabel="E (J)", xlabel="t (s)")
-    axes[2, 1].legend(fontsize=7)
-
-
-def plot_constant_moment(record: Record, predicted: float, title: str, path: Path) -> None:
-    data = record.arrays()
-    t = data["time"]
-    fig, axes = plt.subplots(3, 2, figsize=(11, 9), constrained_layout=True)
-    fig.suptitle(title)
-    _common_panels(axes, data)
-    axes[0, 1].plot(t, data["position"][:, 0], label="measured x")
-    axes[0, 1].plot(t, 0.5 * predicted * t**2, "--", label="predicted a t²/2")
-    axes[0, 1].plot(t, data["position"][:, 1], label="measured y")
-    axes[0, 1].set(title="centre position", ylabel="m")
-    axes[1, 0].plot(t, data["velocity"][:, 0], label="measured vx")
-    axes[1, 0].plot(t, predicted * t, "--", label="predicted a t")
-    axes[1, 0].plot(t, data["velocity"][:, 1], label="measured vy")
-    axes[1, 0].set(title="centre velocity", ylabel="m/s")
-    window = 10  # control steps: acceleration as the velocity change over 0.2 s
-    acceleration = (data["velocity"][window:, 0] - data["velocity"][:-window, 0]) / (t[window:] - t[:-window])
-    axes[1, 1].plot(0.5 * (t[window:] + t[:-window]), acceleration, label="measured (over 0.2 s)")
-    axes[1, 1].axhline(predicted, color="k", ls="--", label="predicted 4 m g d R / I_c")
-    axes[1, 1].set(title="centre acceleration along x", ylabel="m/s²", ylim=(0.0, 1.5 * predicted))
-    for ax in (axes[0, 1], axes[1, 0], axes[1, 1]):
-        ax.legend(fontsize=7)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def plot_line(record: Record, heading_deg: float, title: str, path: Path) -> None:
-    data = record.arrays()
-    t = data["time"]
-    along = np.array([np.cos(np.radians(heading_deg)), np.sin(np.radians(heading_deg))])
-    fig, axes = plt.subplots(3, 2, figsize=(11, 9), constrained_layout=True)
-    fig.suptitle(title)
-    _common_panels(axes, data)
-    axes[0, 1].plot(t, data["reference_position"] @ along, "--", label="reference")
-    axes[0, 1].plot(t, data["position"] @ along, label="actual", alpha=0.8)
-    axes[0, 1].set(title="position along the line", ylabel="m")
-    axes[1, 0].plot(t, data["reference_velocity"] @ along, "--", label="reference")
-    axes[1, 0].plot(t, data["velocity"] @ along, label="actual", alpha=0.8)
-    axes[1, 0].set(title="velocity along the line", ylabel="m/s")
-    axes[1, 1].plot(t, data["tracking_error"] * 1e3, label="|p_ref - p|")
-    axes[1, 1].axhline(LINE_MAX_ERROR * 1e3, color="r", ls=":", label="bar (2 mm)")
-    axes[1, 1].set(title="tracking error", ylabel="mm", xlabel="t (s)")
-    for ax in (axes[0, 1], axes[1, 0], axes[1, 1]):
-        ax.legend(fontsize=7)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-# -- evaluate_policy on the default task ----------------------------------------------------------------------
-@dataclass
-class EpisodeStats:
-    """Per-step statistics gathered by :meth:`callback` from ``evaluate_policy``'s locals."""
-
-    velocity_block: slice
-    dt: float
-    errors: list[float] = field(default_factory=list)
-    successes: list[bool] = field(default_factory=list)
-    physics_errors: int = 0
-    distance: float = 0.0  # m, path of the centre, from the observed speed
-    energy: dict[str, float] = field(default_factory=lambda: dict.fromkeys(ENERGY_KEYS, 0.0))
-
-    def callback(self, local: dict, _globals: dict) -> None:
-        info, observation = local["info"], local["observations"][local["i"]]
-        self.distance += float(np.linalg.norm(observation[self.velocity_block])) * VELOCITY_SCALE * self.dt
-        if info.get("physics_error"):  # present only on a failed step
-            self.physics_errors += 1
-        else:
-            self.errors.append(float(info["tracking_error"]))
-        for key in ENERGY_KEYS:
-            self.energy[key] += float(info[key])
-        if local["done"]:
-            self.successes.append(bool(info["is_success"]))
-
-
-def evaluate(env_id: str, tuning: str, episodes: int, seed: int) -> dict[str, float]:
-    """``evaluate_policy`` of the controller on the robot's default task over ``episodes`` seeded episodes."""
-    from stable_baselines3.common.evaluation import evaluate_policy  # SB3 for --evaluate only
-    from stable_baselines3.common.monitor import Monitor
-    from stable_baselines3.common.vec_env import DummyVecEnv
-
-    venv = DummyVecEnv([lambda: Monitor(gym.make(env_id))])
-    venv.seed(seed)
-    base = venv.envs[0].unwrapped
-    controller = ComShiftController(venv.envs[0], tuning)
-    stats = EpisodeStats(base.observation_structure["centre_velocity"], base.dt)
-    returns, _ = evaluate_policy(controller, venv, n_eval_episodes=episodes, return_episode_rewards=True,
-                                 callback=stats.callback)
-    venv.close()
-    errors = np.asarray(stats.errors)
-    return {
-        "return": float(np.mean(returns)),
-        "error_mean": float(errors.mean()),
-        "error_max": float(errors.max()),
-        "success": float(np.mean(stats.successes)),
-        "physics_errors": stats.physics_errors,
-        "distance": stats.distance,
-        **{f"{key}_per_m": value / stats.distance for key, value in stats.energy.items()},
-    }
-
-
-# -- main -----------------------------------------------------------------------------------------------------------
-def run_manoeuvres(out: Path) -> tuple[bool, dict[str, Summary]]:
-    """Both manoeuvres on every robot: table, figures; whether every bar is met, and each robot's figures."""
-    passed, summaries = True, {}
-    print(f"Constant moment: masses' centre {MOMENT_OFFSET * 1e3:.0f} mm along world +x for {MOMENT_DURATION:.0f} s "
-          f"(acceleration fitted from t = {MOMENT_FIT_FROM} s; bar {MOMENT_TOLERANCE:.0%})")
-    print(f"{'robot':8s} {'tuning':9s} {'measured':>10s} {'predicted':>10s} {'rel. err':>9s}  bar")
-    for robot, env_id in ROBOTS.items():
-        for tuning in ("improved", "report"):
-            record, measured, predicted = constant_moment(env_id, tuning)
-            ok = abs(measured / predicted - 1.0) <= MOMENT_TOLERANCE
-            if tuning == "improved":
-                passed &= ok
-                summaries[robot] = moment_summary(measured, predicted)
-                plot_constant_moment(record, predicted, f"Constant moment, {robot} robot ({tuning} tuning)",
-                                     out / f"constant_moment_{robot}.png")
-            print(f"{robot:8s} {tuning:9s} {measured:10.5f} {predicted:10.5f} {measured / predicted - 1:+9.2%}  "
-                  f"{'ok' if ok else 'MISSED'}")
-    print()
-    print(f"Straight line: {LINE_LENGTH:.0f} m in {LINE_DURATION:.0f} s + 3 s settling (bars: max error <= "
-          f"{LINE_MAX_ERROR * 1e3:.0f} mm, final <= {LINE_FINAL_ERROR * 1e3:.0f} mm); energies in J")
-    print(f"{'robot':8s} {'tuning':9s} {'dir':7s} {'max mm':>7s} {'final mm':>8s} {'work+':>7s} {'joule':>7s} "
-          f"{'electr.':>7s} {'net':>7s}  bar")
-    for robot, env_id in ROBOTS.items():
-        records = line_records(env_id)
-        summaries[robot].update(line_summary(records))
-        for (tuning, direction), record in records.items():
-            errors = np.asarray(record.tracking_error)
-            ok = errors.max() <= LINE_MAX_ERROR and errors[-1] <= LINE_FINAL_ERROR
-            if tuning == "improved":
-                passed &= ok
-            if direction == "+y":
-                plot_line(record, LINE_DIRECTIONS[direction], f"Straight line +y, {robot} robot ({tuning} tuning)",
-                          out / f"line_{robot}_{tuning}.png")
-            e = record.totals()
-            print(f"{robot:8s} {tuning:9s} {direction:7s} {errors.max() * 1e3:7.3f} {errors[-1] * 1e3:8.3f} "
-                  f"{e['work_positive']:7.3f} {e['joule_loss']:7.3f} {e['energy']:7.3f} {e['work_net']:7.3f}  "
-                  f"{'ok' if ok else 'MISSED'}")
-    return passed, summaries
-
-
-def run_evaluation(episodes: int, seed: int) -> dict[str, Summary]:
-    """``evaluate_policy`` on every robot and tuning: table; the ``improved`` tuning's figures per robot."""
-    summaries = {}
-    print()
-    print(f"evaluate_policy: default task (line, random goal and duration), {episodes} episodes, seed {seed}; "
-          "energies per metre of the centre's path (J/m)")
-    print(f"{'robot':8s} {'tuning':9s} {'return':>8s} {'err mean':>9s} {'err max':>8s} {'success':>8s} {'path m':>7s} "
-          f"{'work+/m':>8s} {'joule/m':>8s} {'electr/m':>8s} {'net/m':>8s} {'diverged':>8s}")
-    for robot, env_id in ROBOTS.items():
-        for tuning in ("improved", "report"):
-            r = evaluate(env_id, tuning, episodes, seed)
-            print(f"{robot:8s} {tuning:9s} {r['return']:8.2f} {r['error_mean'] * 1e3:7.3f}mm "
-                  f"{r['error_max'] * 1e3:6.3f}mm {r['success']:8.0%} {r['distance']:7.2f} "
-                  f"{r['work_positive_per_m']:8.4f} {r['joule_loss_per_m']:8.3f} {r['energy_per_m']:8.3f} "
-                  f"{r['work_net_per_m']:8.4f} {r['physics_errors']:8d}")
-            if tuning == "improved":
-                summaries[robot] = evaluation_summary(r)
-    return summaries
+from rollbot_gym.cli.common import command_parser
+from rollbot_gym.studies import ch5
+from rollbot_gym.tools.plots import pyplot
+from rollbot_gym.tools.readme import write_section
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="rollbot-gym ch5", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = command_parser("ch5", __doc__)
     parser.add_argument("--evaluate", action="store_true", help="also run evaluate_policy on the default task")
-    parser.add_argument("--episodes", type=int, default=EPISODES)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=Path("outputs/ch5"))
-    parser.add_argument("--readme", type=Path, help="Markdown file whose ch. 5 table to rewrite (runs --evaluate)")
+    parser.add_argument("--episodes", type=int, default=ch5.EPISODES,
+                        help="episodes of the evaluation on each robot and tuning (default %(default)s)")
+    parser.add_argument("--seed", type=int, default=ch5.SEED,
+                        help="seed of the evaluation's first episode (default %(default)s)")
+    parser.add_argument("--out", type=Path, default=Path("outputs/ch5"),
+                        help="folder of the figures (default %(default)s)")
+    parser.add_argument("--readme", type=Path, metavar="FILE", help="Markdown file whose ch. 5 table to rewrite (runs --evaluate)")
     args = parser.parse_args(argv)
+    pyplot()  # the figures need matplotlib (the plots extra): say so now, not after the runs
     args.out.mkdir(parents=True, exist_ok=True)
-    passed, summaries = run_manoeuvres(args.out)
-    evaluation = run_evaluation(args.episodes, args.seed) if args.evaluate or args.readme else {}
+
+    moments = ch5.constant_moments()
+    ch5.moment_figures(moments, args.out)
+    print(ch5.moment_text(moments))
+    print()
+    lines = ch5.line_runs()
+    ch5.line_figures(lines, args.out)
+    print(ch5.line_text(lines))
+    evaluation = {}
+    if args.evaluate or args.readme:
+        evaluation = ch5.evaluation(args.episodes, args.seed)
+        print()
+        print(ch5.evaluation_text(evaluation, args.episodes, args.seed))
     if args.readme:
-        write_section(args.readme, README_SECTION,
-                      readme_table({robot: summaries[robot] | evaluation[robot] for robot in ROBOTS}, args.episodes))
+        write_section(args.readme, ch5.README_SECTION,
+                      ch5.readme_table(ch5.summaries(moments, lines, evaluation), args.episodes))
         print(f"\nrewrote the ch. 5 table of {args.readme}")
+    passed = ch5.passed(moments, lines)
     print()
     print(f"figures in {args.out}/; bars {'met' if passed else 'MISSED'}")
     return 0 if passed else 1
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())
