@@ -41,7 +41,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="seed of the evaluation's first episode (default %(default)s)")
     parser.add_argument("--out", type=Path, default=Path("outputs/ch5"),
                         help="folder of the figures (default %(default)s)")
-    parser.add_argument("--readme", type=Path, metavar="FILE", help="Markdown file whose ch. 5 table to rewrite (runs --evaluate)")
+    parser.add_argument("--readme", type=Path, metavar="FILE",
+                        help="Markdown file whose ch. 5 table to rewrite (runs --evaluate)")
     args = parser.parse_args(argv)
     pyplot()  # the figures need matplotlib (the plots extra): say so now, not after the runs
     args.out.mkdir(parents=True, exist_ok=True)

@@ -66,7 +66,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true",
                         help="10 s lines, 200 and 800 N/m, 3 target seeds: a smoke run of a few minutes")
     parser.add_argument("--tuning", choices=TUNINGS, default=plan.control.tuning,
-                        help="the controller's tuning on every robot (default %(default)s; the first study's: improved)")
+                        help="the controller's tuning on every robot (default %(default)s; "
+                             "the first study's: improved)")
     parser.add_argument("--spring-feedforward", choices=SPRING_FEEDFORWARDS, default=plan.control.spring_feedforward,
                         help="the servo's spring term under the share and support schedules (default %(default)s; "
                              "the first study's: measured)")
@@ -74,7 +75,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="seed of the sweep's episodes (default %(default)s)")
     parser.add_argument("--out", type=Path, default=Path("outputs/energy_study"),
                         help="folder of the CSVs and figures (default %(default)s)")
-    parser.add_argument("--readme", type=Path, metavar="FILE", help="Markdown file whose energy-study tables to rewrite")
+    parser.add_argument("--readme", type=Path, metavar="FILE",
+                        help="Markdown file whose energy-study tables to rewrite")
     args = parser.parse_args(argv)
     try:
         target_seeds = parse_seeds(args.target_seeds)

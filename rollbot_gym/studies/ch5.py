@@ -175,7 +175,11 @@ def constant_moment(robot: str, tuning: str = "improved") -> MomentRun:
 
 
 def constant_moments(robots: Sequence[str] = ROBOTS) -> list[MomentRun]:
-    """:func:`constant_moment` of every robot under each of :data:`TUNINGS`."""
+    """:func:`constant_moment` of every robot under each of :data:`TUNINGS`.
+
+    >>> [(run.robot, run.tuning, run.ok) for run in constant_moments(["vss"])]  # doctest: +SKIP
+    [('vss', 'improved', True), ('vss', 'report', True)]
+    """
     return [constant_moment(robot, tuning) for robot in robots for tuning in TUNINGS]
 
 
@@ -218,7 +222,12 @@ def line_records(robot: str) -> dict[tuple[str, str], Record]:
 
 
 def line_runs(robots: Sequence[str] = ROBOTS) -> dict[str, dict[tuple[str, str], Record]]:
-    """:func:`line_records` of every robot, by robot."""
+    """:func:`line_records` of every robot, by robot.
+
+    >>> lines = line_runs(["nominal"])  # doctest: +SKIP
+    >>> line_summary(lines["nominal"])["line_max_mm"] < 1e3 * LINE_MAX_ERROR  # doctest: +SKIP
+    True
+    """
     return {robot: line_records(robot) for robot in robots}
 
 
@@ -479,5 +488,8 @@ def evaluate(robot: str, tuning: str = "improved", episodes: int = EPISODES, see
 
 def evaluation(episodes: int = EPISODES, seed: int = SEED,
                robots: Sequence[str] = ROBOTS) -> dict[tuple[str, str], dict[str, float]]:
-    """:func:`evaluate` of every robot under each of :data:`TUNINGS`, by (robot, tuning)."""
+    """:func:`evaluate` of every robot under each of :data:`TUNINGS`, by (robot, tuning).
+
+    >>> print(evaluation_text(evaluation(episodes=2), 2, SEED))  # doctest: +SKIP
+    """
     return {(robot, tuning): evaluate(robot, tuning, episodes, seed) for robot in robots for tuning in TUNINGS}

@@ -233,7 +233,12 @@ def target_check(variant: str, drive: str, stiffnesses: Sequence[float], seeds: 
     ``seeds``, without and with domain randomisation (each seed draws the same line and physics on
     every robot of one setting). Energy per metre is the mean over episodes. One row per setting and
     robot: ``randomize``, ``variant``, ``stiffness``, ``energy_per_m``, ``vs_nominal``,
-    ``worst_episode_vs_nominal``, ``max_error_pct``."""
+    ``worst_episode_vs_nominal``, ``max_error_pct``.
+
+    >>> rows = target_check("vss support", "self_locking", [1600.0], [500])  # doctest: +SKIP
+    >>> [round(r["vs_nominal"], 2) for r in rows]  # doctest: +SKIP
+    [1.0, 0.08, 1.0, 0.13]
+    """
     rows = []
     for randomize in (False, True):
         robots = [Variant("nominal", "nominal", 0.0)]

@@ -51,7 +51,7 @@ def test_every_command_module_has_a_main_and_its_own_prog():
         source = (ROOT / (command.module.replace(".", "/") + ".py")).read_text()
         assert "def main(argv: list[str] | None = None)" in source, name
         if command.module.startswith("rollbot_gym.cli."):
-            assert f'prog="rollbot-gym {name}' in source, name
+            assert f'prog="rollbot-gym {name}' in source or f'command_parser("{name}"' in source, name
 
 
 def test_an_unknown_command_is_refused_naming_the_choices(capsys):

@@ -22,9 +22,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from rollbot_gym.studies import validation
-from rollbot_gym.cli import bench_speed, benchmark, ch5, curve_table, energy_study, tracking_floor
-from rollbot_gym.cli import validate as validate_model
+from rollbot_gym.studies import ch5, energy_study, speed, validation
+from rollbot_gym.cli import benchmark, curve_table, tracking_floor
 from rollbot_gym.sim.energy import BASE_EFFICIENCY
 from rollbot_gym.tools.readme import markers, read_section, write_section
 
@@ -94,15 +93,15 @@ def ch5_cells(robot: str) -> Cells:
             for label, template in ch5.README_ROWS.items()}
 
 
-@pytest.mark.parametrize("robot", list(ch5.ROBOTS))
+@pytest.mark.parametrize("robot", ch5.ROBOTS)
 def test_ch5_constant_moment_row_holds(robot):
-    _, measured, predicted = ch5.constant_moment(ch5.ROBOTS[robot], "improved")
-    assert_table_holds(ch5_cells(robot), ch5.moment_summary(measured, predicted), CH5_COMMAND)
+    run = ch5.constant_moment(robot, "improved")
+    assert_table_holds(ch5_cells(robot), ch5.moment_summary(run.measured, run.predicted), CH5_COMMAND)
 
 
 def test_ch5_line_rows_hold_on_the_nominal_robot():
     """The line and energy rows (the spring and VSS columns differ from it in the second decimal at most)."""
-    summary = ch5.line_summary(ch5.line_records(ch5.ROBOTS["nominal"]))
+    summary = ch5.line_summary(ch5.line_records("nominal"))
     assert_table_holds(ch5_cells("nominal"), summary, CH5_COMMAND)
 
 
@@ -115,14 +114,14 @@ def test_validation_row_holds_for_the_nominal_robot_exp1(monkeypatch):
         return SimpleNamespace(centre=np.full((len(time), 3), np.nan))
 
     monkeypatch.setattr(validation.analytic, "integrate_rolling", no_forward_model)
-    comparison = validate_model.run_one("nominal", "exp1", 10.0, None)
-    values = {col.key: getattr(comparison, col.key) * col.scale for col in validate_model.COLUMNS}
-    rows = table(README, validate_model.README_SECTION)
+    comparison = validation.run_one("nominal", "exp1", 10.0)
+    values = {col.key: getattr(comparison, col.key) * col.scale for col in validation.COLUMNS}
+    rows = table(README, validation.README_SECTION)
     row = next(r for r in rows if (r["robot"], r["exp."]) == ("nominal", "exp1"))
     assert row["base force err"] == "—" and math.isnan(values["base_force"])  # no spring bases to move
     stubbed = {"forward_exact", "forward_simplified", "base_force"}
     cells = {f"validation table, nominal exp1, {header!r}": (template, row[header])
-             for header, template in validate_model.README_COLUMNS.items() if not stubbed & set(names(template))}
+             for header, template in validation.README_COLUMNS.items() if not stubbed & set(names(template))}
     measured = {name: values[name] for template, _ in cells.values() for name in names(template)}
     assert_table_holds(cells, measured, "python scripts/validate_model.py --no-plots --readme README.md")
 
@@ -158,7 +157,7 @@ def test_write_section_replaces_only_between_the_markers(tmp_path):
 
 
 def test_every_section_is_in_the_readmes():
-    for path, section in [(README, ch5.README_SECTION), (README, validate_model.README_SECTION),
+    for path, section in [(README, ch5.README_SECTION), (README, validation.README_SECTION),
                           (BASELINES, energy_study.PER_METRE_SECTION), (BASELINES, energy_study.BREAKDOWN_SECTION),
                           (BASELINES, energy_study.TARGET_SECTION), (BASELINES, "benchmark"), (BASELINES, "agents"),
                           (BASELINES, "support-fraction"), (README, "speed-table"), (BASELINES, "tracking-floor"),
@@ -186,18 +185,18 @@ def test_a_table_of_training_runs_is_their_committed_curves(section):
 
 def test_the_speed_check_reads_every_ratio_and_names_the_ones_that_moved():
     """``bench_speed.py --check`` (a timing: run by hand, never here) compares the ratio columns."""
-    committed = bench_speed.ratios(read_section(README, bench_speed.README_SECTION))
+    committed = speed.ratios(read_section(README, speed.README_SECTION))
     assert committed["Hopper-v5 env.step: ratio to Hopper-v5"] == 1.0
     assert committed["64 gym SyncVectorEnv: ratio to SyncVectorEnv"] == 1.0
     assert sum(key.endswith("ratio to Hopper-v5") for key in committed) >= 19
-    assert bench_speed.drifted(committed, dict(committed), 0.25) == []
+    assert speed.drifted(committed, dict(committed), 0.25) == []
     key = "gym.make env.step (vss): ratio to Hopper-v5"
     moved = {**committed, key: committed[key] * 1.3}
-    assert bench_speed.drifted(committed, moved, 0.25) == [
+    assert speed.drifted(committed, moved, 0.25) == [
         f"{key}: committed {committed[key]:.2f}, measured {moved[key]:.2f}"]
-    assert bench_speed.drifted(committed, {**committed, key: committed[key] * 1.2}, 0.25) == []
+    assert speed.drifted(committed, {**committed, key: committed[key] * 1.2}, 0.25) == []
     fewer = {k: v for k, v in committed.items() if k != key}
-    assert bench_speed.drifted(committed, fewer, 0.25) == [f"{key}: committed {committed[key]}, measured None"]
+    assert speed.drifted(committed, fewer, 0.25) == [f"{key}: committed {committed[key]}, measured None"]
 
 
 def test_the_agents_table_is_the_benchmark_runs_and_the_sidecars():

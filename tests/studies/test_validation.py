@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from rollbot_gym.studies import validation
+
 RUNS = [(robot, name) for name, exp in validation.EXPERIMENTS.items() for robot in exp.robots]
 
 
@@ -62,3 +63,42 @@ def test_the_coarser_5_ms_physics_step_meets_every_tolerance(robot, experiment):
     comparison = validation.compare(validation.run_experiment(robot, experiment, duration=5.0, model=model))
     assert validation.failures(comparison) == []
     assert comparison.forward_exact <= 0.001 and comparison.work_energy_max <= 0.002
+
+
+def test_runs_lists_each_experiment_on_the_robots_it_applies_to():
+    assert validation.runs() == [("nominal", "exp1"), ("nominal", "exp2"), ("spring", "exp1"), ("spring", "exp2"),
+                                 ("vss", "vss1"), ("vss", "vss2")]
+    assert validation.runs(["vss", "nominal"], ["exp1", "vss2"]) == [("nominal", "exp1"), ("vss", "vss2")]
+    assert validation.runs(["vss"], ["exp1"]) == []
+
+
+def test_run_one_writes_the_figures_and_the_tables_show_every_column(tmp_path):
+    """A short run from Python (no argparse): its figures, and the tables, CSV and legend of its comparison."""
+    validation_plots = pytest.importorskip("rollbot_gym.studies.validation_plots")  # matplotlib
+    comparison = validation.run_one("vss", "vss1", duration=0.5, figures=tmp_path)
+    assert sorted(path.name for path in tmp_path.glob("*.png")) == [
+        f"vss_vss1_{name}.png" for name in sorted(validation_plots.FIGURES)]
+    assert (comparison.robot, comparison.experiment) == ("vss", "vss1")
+
+    def cells(text: str) -> list[list[str]]:
+        return [[cell.strip() for cell in line.strip("|").split("|")] for line in text.splitlines()
+                if not line.startswith("|---")]
+
+    full, short, readme = (cells(f([comparison])) for f in (validation.table, validation.short_table,
+                                                              validation.readme_table))
+    assert full[0] == ["robot", "experiment", *(col.header for col in validation.COLUMNS), "result"]
+    assert short[0] == ["robot", "exp.", *validation.README_COLUMNS, "result"] and readme[0] == short[0][:-1]
+    assert full[1][-1] == short[1][-1] == ("FAIL" if validation.failures(comparison) else "pass")
+    assert readme[1][2] == f"{1e3 * comparison.tracking:.3f}" == full[1][2]
+    csv = validation.write_csv([comparison], tmp_path / "validation.csv").read_text().splitlines()
+    assert len(csv) == 2 and csv[0].startswith("robot,experiment,tracking max err (mm),")
+    legend = validation.legend()
+    assert legend.startswith("Asserted: ") and all(
+        col.label in legend for col in validation.COLUMNS if col.key in validation.TOLERANCES)
+
+
+def test_a_value_that_does_not_apply_reads_as_a_dash():
+    comparison = validation.compare(validation.run_experiment("nominal", "exp1", duration=0.2))
+    assert np.isnan(comparison.base_force)
+    assert validation.readme_cells(comparison)["base force err"] == "—"
+    assert next(col for col in validation.COLUMNS if col.key == "base_force").cell(comparison) == "—"
