@@ -38,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=ch5.EPISODES,
                         help="episodes of the evaluation on each robot and tuning (default %(default)s)")
     parser.add_argument("--seed", type=int, default=ch5.SEED,
-                        help="seed of the evaluation's first episode (default %(default)s)")
+                        help="seed of the evaluation's episodes (default %(default)s)")
     parser.add_argument("--out", type=Path, default=Path("outputs/ch5"),
                         help="folder of the figures (default %(default)s)")
     parser.add_argument("--readme", type=Path, metavar="FILE",
