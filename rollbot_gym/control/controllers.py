@@ -66,7 +66,13 @@ robot, where ``improved`` does not):
 
 ``spring_feedforward="target"`` (``share`` and ``support`` schedules) moves the servo's spring
 term onto the extension the schedule asks for (:meth:`ComShiftController._on_target_extension`):
-with the true stiffness off by ``dk``, the mass and the base no longer push apart through it.
+with the true stiffness off by ``dk``, the mass and the base no longer push apart through it. The
+extension it assumes stays within :data:`TARGET_BAND` (25 %) of the measured one, so that a spring
+not yet loaded (the bases travelling from home in an episode's first 0.1 s) gets no feed-forward it
+does not push with, nor one that overshot its target a pull back: without that band the masses were
+shifted by up to ``G / kp`` = 10 mm as the bases left home, and on the 20 benchmark lines, randomised, the recommended robot's
+worst error was 0.67 % of the path (lines 12 and 13, both at 0.12 s); with it, 0.54 %, at 3.51 J/m
+against 3.86 (the env's default 2 ms x 10 steps).
 With ``adaptive`` on the self-locking ``support`` schedule (the energy study's target check, lines
 500-509, randomised; ``baselines/README.md``) the robot spends 0.175 / 0.127 / 0.108 x the nominal
 robot's controller at 400 / 800 / 1600 N/m, against 0.181 / 0.306 / 5.7 x with ``improved`` and the
@@ -151,7 +157,10 @@ SPRING_BASE_SCHEDULES = ("home", "share", "support")  # VSS bases: at home (the 
 SPRING_FEEDFORWARDS = ("measured", "target")
 # N/m: from here on a direct-drive spring carries half a spoke's weight within the bases' travel
 # (the energy study's k >= 50 N/m), so the default schedule of such bases is "share".
-SHARING_STIFFNESS = 50.0  # the servo's spring term as it is, or moved onto the target extension
+SHARING_STIFFNESS = 50.0
+# How far from the measured extension the target feed-forward's may lie, relative: the servos settle
+# within 20 % of the target for a stiffness 20 % off, inside the band.
+TARGET_BAND = 0.25  # the servo's spring term as it is, or moved onto the target extension
 
 TUNINGS = {
     "report": Tuning(kp=1.0, kd=2.0, reaction=False, lead=False),
@@ -622,7 +631,11 @@ class ComShiftController:
         with ``L = 1/kp_mass + 1/kp_base`` (within 4 % of the spring force asked for at 1600 N/m, 10 %
         at 400 N/m, for a stiffness within +-20 %).
         """
-        shift = self.params.spring_stiffness * (target - measured)
+        # Within TARGET_BAND of the measured extension: a spring still unloaded (the bases travelling
+        # from home at an episode's start) gets no feed-forward it does not yet push with, and one that
+        # overshot its target no feed-forward that yanks its mass back.
+        band = TARGET_BAND * np.abs(measured)
+        shift = self.params.spring_stiffness * (np.clip(target, measured - band, measured + band) - measured)
         return q + shift / self._servo.kp[:4], bases - shift / self._servo.kp[4:]
 
     def _unpack(self, observation: np.ndarray) -> _Observation:

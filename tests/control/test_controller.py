@@ -351,7 +351,9 @@ class _ZeroResidual:
 def test_spring_feedforward_with_the_stiffness_20_percent_off(feedforward):
     """1600 N/m springs that are really 1280 N/m under the support schedule: with the servo's
     feed-forward on the measured extension the mass and base push apart (loop gain 0.96) and the
-    extension runs far past what the load needs; on the target extension it stays near G / k."""
+    extension runs far past what the load needs; on the target extension it settles near G / k
+    once the bases have left home (the first 0.1 s, when the target feed-forward follows the
+    measured extension within its band: up to 10 mm there, against 2 x 9.2 mm and growing)."""
     env = gym.make(VSS, spring_stiffness=1600.0, base_drive="self_locking")
     controller = ComShiftController(env, spring_bases="support", spring_feedforward=feedforward)
     obs, _ = env.reset(seed=0, options={"goal": (0.2, 0.0), "duration": 3.0})
@@ -366,7 +368,8 @@ def test_spring_feedforward_with_the_stiffness_20_percent_off(feedforward):
     extension = np.abs(np.array(extension))
     most = 1.2 * 9.81 / 1600.0 / 0.8  # m: a whole weight on the weaker spring, with 20 % to spare
     if feedforward == "target":
-        assert extension.max() <= most
+        assert extension[5:].max() <= most
+        assert extension.max() <= 1.2 * most
         assert extension[150:].max() <= extension[50:100].max() + 1e-3  # not growing
     else:
         assert extension.max() > 2 * most
