@@ -204,15 +204,16 @@ def test_spring_bases_records_where_the_bases_are_against_where_the_springs_carr
     from rollbot_gym.training.policies import load_policy
 
     miss, energy = {}, {}
-    for spec in ("controller:improved,support", "controller"):
+    home = "controller:improved,home"  # the controller of 0.2: bases at home
+    for spec in ("controller:improved,support", home):
         env = gym.make("rollbot_gym/RollbotVSSLocking-v1", timestep=0.005, frame_skip=4)
         record = base_record(env, load_policy(spec, env), seed=0)
         assert record["bases"].shape == record["targets"].shape == (len(record["time"]), 4)
         miss[spec] = np.sqrt(np.mean((record["bases"] - record["targets"]) ** 2))
         energy[spec] = (record["energy_masses"], record["energy_bases"])
         env.close()
-    assert miss["controller:improved,support"] < 0.003 < 0.01 < miss["controller"]
-    assert energy["controller:improved,support"][0] < 0.1 * energy["controller"][0]
-    assert energy["controller:improved,support"][1] > energy["controller"][1]
+    assert miss["controller:improved,support"] < 0.003 < 0.01 < miss[home]
+    assert energy["controller:improved,support"][0] < 0.1 * energy[home][0]
+    assert energy["controller:improved,support"][1] > energy[home][1]
     with gym.make("rollbot_gym/RollbotNominal-v1") as env, pytest.raises(ValueError, match="no moving spring bases"):
         base_record(env, load_policy("controller", env), seed=0)
