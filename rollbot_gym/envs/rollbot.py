@@ -75,6 +75,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     | reference_acceleration  | 3    | a_ref, in {C} (not on ``goal``)                            | 0.1 m/s^2  |
     | preview                 | 6    | p_ref(t + 0.5 s) - p and p_ref(t + 1 s) - p, in {C} (not on ``goal``) | 0.5 m |
     | time_remaining          | 1    | fraction of the task's duration left                       | 1          |
+    | setpoint                | 4/8  | (q_set - home) / span of the setpoints the servo tracks (only with ``observe_setpoints``) | span |
 
     ## Rewards
     ``reward = reward_tracking + reward_distance + reward_velocity + reward_energy``, each term in
@@ -161,6 +162,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     | base_efficiency     | 0.3              | eta of the ``"self_locking"`` drive, in (0, 0.5)          |
     | base_action         | ``"position"``   | what a spring-base action sets (VSS only): ``"position"``, ``q_s = home + span * a``; ``"extension"``, the spring's extension from its mass's setpoint, ``q_s = q_set - l_s - span_x * a`` with ``span_x = 2 m g / k`` (:mod:`rollbot_gym.sim.servo`) |
     | spring_stiffness, spring_free_length, spring_base_home, spring_base_mass, shell_radius, shell_mass, mass, mass_home, friction | file values | physical parameters (SI), see :data:`rollbot_gym.model.robots.OVERRIDES` |
+    | observe_setpoints   | False            | add the servo's setpoints as the last observation block: beside the positions they show the servo's lag under load, which tells a policy the robot's true masses and stiffness as a real robot's would |
     | randomize           | False            | domain randomisation at every reset, multiplicative around the values above (:data:`rollbot_gym.sim.core.RANDOMIZATION`) |
     | reset_noise_scale   | 0.002            | m, uniform noise on the masses' (and bases') initial positions; at most the smallest setpoint half-range (0.1 m, 0.05 m on VSS by default) |
     | render_mode         | None             | ``"rgb_array"``, ``"depth_array"`` or ``"human"`` (``RuntimeError`` where GLFW cannot open a display) |
@@ -203,6 +205,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         base_drive: str = _D["base_drive"],
         base_efficiency: float = _D["base_efficiency"],
         base_action: str = _D["base_action"],
+        observe_setpoints: bool = _D["observe_setpoints"],
         randomize: bool = _D["randomize"],
         reset_noise_scale: float = _D["reset_noise_scale"],
         render_mode: str | None = _D["render_mode"],
@@ -216,15 +219,16 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             self, robot=robot, task=task, frame_skip=frame_skip, timestep=timestep, energy_model=energy_model,
             energy_weight=energy_weight, tracking_weight=tracking_weight, distance_weight=distance_weight,
             velocity_weight=velocity_weight, motor_constant=motor_constant, base_drive=base_drive,
-            base_efficiency=base_efficiency, base_action=base_action, randomize=randomize,
-            reset_noise_scale=reset_noise_scale, render_mode=render_mode, width=width, height=height,
+            base_efficiency=base_efficiency, base_action=base_action, observe_setpoints=observe_setpoints,
+            randomize=randomize, reset_noise_scale=reset_noise_scale, render_mode=render_mode, width=width, height=height,
             camera_name=camera_name, render_reference=render_reference, **physical,
         )
         config = EnvConfig.from_arguments(
             robot=robot, task=task, frame_skip=frame_skip, timestep=timestep, energy_model=energy_model,
             energy_weight=energy_weight, tracking_weight=tracking_weight, distance_weight=distance_weight,
             velocity_weight=velocity_weight, motor_constant=motor_constant, base_drive=base_drive,
-            base_efficiency=base_efficiency, base_action=base_action, randomize=randomize, reset_noise_scale=reset_noise_scale,
+            base_efficiency=base_efficiency, base_action=base_action, observe_setpoints=observe_setpoints,
+            randomize=randomize, reset_noise_scale=reset_noise_scale,
             render_mode=render_mode, width=width, height=height, camera_name=camera_name,
             render_reference=render_reference, physical=physical,
         )
@@ -303,7 +307,9 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         core.draw_initial_state(rng, data.qpos)
         mujoco.mj_forward(model, data)
         self._horizon = self.task.horizon_steps
-        self._setpoint, self._ctrl[:] = core.commands(core.servo.home[None], self._qpos, self._qvel, self._qacc)
+        # Action 0: every setpoint at home until the first step commands another.
+        self._setpoint, self._ctrl[:] = core.commands(np.zeros((1, core.n_actuators)), self._qpos, self._qvel,
+                                                      self._qacc)
         mujoco.mj_forward(model, data)  # forces and accelerations under the first command
         self._step = 0
         self._episode_energy = 0.0
@@ -382,7 +388,8 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
 
     def _get_obs(self, rows: np.ndarray | None = None) -> np.ndarray:
         remaining = max(0.0, 1.0 - self._step / self._horizon)
-        return self.core.observe(self._qpos, self._qvel, self._rows() if rows is None else rows, np.array([remaining]))[0]
+        return self.core.observe(self._qpos, self._qvel, self._rows() if rows is None else rows, np.array([remaining]),
+                                 self._setpoint)[0]
 
     def _stiffness(self) -> np.ndarray:
         """The springs' stiffness, ``(1,)``: a view of the model's, which randomisation rewrites in place."""

@@ -221,7 +221,7 @@ class RollbotVectorEnv(VectorEnv):
         self._steps[ids] = 0
         self._episode_energy[ids] = 0.0
         self._ended[ids] = False
-        home = np.broadcast_to(self.servo.home, (len(ids), core.n_actuators))
+        home = np.zeros((len(ids), core.n_actuators))  # action 0: every setpoint at home
         self._setpoints[ids], self.ctrl[ids, self._actuators] = core.commands(
             home, self.qpos[ids], self.qvel[ids], self.qacc[ids])
         self.batch.forward(ids=ids)  # forces and accelerations under the first command
@@ -366,7 +366,7 @@ class RollbotVectorEnv(VectorEnv):
 
     def _observe(self, ids, rows: np.ndarray) -> np.ndarray:
         remaining = np.maximum(0.0, 1.0 - self._steps[ids] / self._horizons[ids])
-        return self.core.observe(self.qpos[ids], self.qvel[ids], rows, remaining)
+        return self.core.observe(self.qpos[ids], self.qvel[ids], rows, remaining, self._setpoints[ids])
 
     def _stiffness(self, ids) -> float | np.ndarray:
         """The springs' stiffness of robots ``ids`` (per robot when randomised)."""

@@ -32,7 +32,8 @@ RENDER_MODES = ("human", "rgb_array", "depth_array")
 DEFAULTS: dict[str, Any] = {
     "robot": "nominal", "task": "line", "frame_skip": 10, "timestep": None, "energy_model": "electrical",
     **REWARD_V1, "motor_constant": MOTOR_CONSTANT, "base_drive": "direct", "base_efficiency": BASE_EFFICIENCY,
-    "base_action": "position", "randomize": False, "reset_noise_scale": 0.002, "render_mode": None, "width": 640, "height": 480,
+    "base_action": "position", "observe_setpoints": False, "randomize": False, "reset_noise_scale": 0.002,
+    "render_mode": None, "width": 640, "height": 480,
     "camera_name": "track", "render_reference": True,
 }
 MIN_TIMESTEP = 1e-4  # s: a finer physics step resolves nothing of this robot and costs 20x the default's
@@ -52,6 +53,7 @@ class EnvConfig:
     base_drive: str
     base_efficiency: float  # range checked by EnergyMeter, for the drive that reads it
     base_action: str  # what a spring-base action sets: its position, or the spring's extension
+    observe_setpoints: bool  # the servo's setpoints as a last observation block
     randomize: bool
     reset_noise_scale: float  # m
     render_mode: str | None
@@ -86,6 +88,7 @@ class EnvConfig:
         base_efficiency: Any,
         randomize: Any,
         base_action: Any = "position",
+        observe_setpoints: Any = False,
         reset_noise_scale: Any,
         render_mode: Any,
         width: Any,
@@ -128,6 +131,7 @@ class EnvConfig:
             base_drive=choice("base_drive", base_drive, BASE_DRIVES),
             base_efficiency=number("base_efficiency", base_efficiency),
             base_action=choice("base_action", base_action, BASE_ACTIONS),
+            observe_setpoints=flag("observe_setpoints", observe_setpoints),
             randomize=flag("randomize", randomize),
             reset_noise_scale=number("reset_noise_scale", reset_noise_scale, 0.0),
             render_mode=render_mode,

@@ -119,7 +119,7 @@ class RobotCore:
         task = self.make_task()
         self.task_type = type(task)
         self.observer = Observer(layout, self.servo.home, self.servo.span, task.moving_reference,
-                                 len(task.preview_steps))
+                                 len(task.preview_steps), config.observe_setpoints)
         self.observation_structure = self.observer.blocks
         self.n_actuators = len(self.servo.actuators)
         self.actuators = consecutive(self.servo.actuators)  # ctrl and actuator_force columns
@@ -263,10 +263,11 @@ class RobotCore:
         task = self.task_type
         return succeeded(steps * self.dt, error, speed, success_time, task.success_radius, task.success_speed)
 
-    def observe(self, qpos: np.ndarray, qvel: np.ndarray, rows: np.ndarray, remaining: np.ndarray) -> np.ndarray:
+    def observe(self, qpos: np.ndarray, qvel: np.ndarray, rows: np.ndarray, remaining: np.ndarray,
+                setpoints: np.ndarray | None = None) -> np.ndarray:
         """Observations ``(n, size)`` (the env docstring's table); ``remaining`` the fraction of each
-        task's duration left, ``(n,)``."""
-        return self.observer(qpos, qvel, rows, remaining)
+        task's duration left, ``(n,)``; ``setpoints`` the servo's, ``(n, nu)`` (read with ``observe_setpoints``)."""
+        return self.observer(qpos, qvel, rows, remaining, setpoints)
 
 
 def _per_robot(stiffness: float | np.ndarray, n: int) -> np.ndarray:

@@ -22,11 +22,13 @@ ANGULAR_VELOCITY_SCALE = 1.0  # rad/s
 SPOKE_SPEED_SCALE = 0.5  # m/s
 
 
-def observation_blocks(moving_bases: bool, moving_reference: bool, n_preview: int) -> dict[str, slice]:
+def observation_blocks(moving_bases: bool, moving_reference: bool, n_preview: int,
+                       n_setpoints: int = 0) -> dict[str, slice]:
     """Name -> slice of each block of the observation vector, in order.
 
     A fixed reference point (the ``goal`` task) has no ``reference_acceleration`` block, and no
-    ``preview`` (``n_preview = 0``).
+    ``preview`` (``n_preview = 0``). ``n_setpoints > 0`` (the env's ``observe_setpoints``) adds the
+    servo's setpoints, ``setpoint``, last.
     """
     sizes = [("gravity", 3), ("angular_velocity", 3), ("centre_velocity", 3), ("mass_position", 4), ("mass_velocity", 4)]
     if moving_bases:
@@ -37,6 +39,8 @@ def observation_blocks(moving_bases: bool, moving_reference: bool, n_preview: in
     if n_preview:
         sizes += [("preview", 3 * n_preview)]
     sizes += [("time_remaining", 1)]
+    if n_setpoints:
+        sizes += [("setpoint", n_setpoints)]
     blocks, start = {}, 0
     for name, size in sizes:
         blocks[name] = slice(start, start + size)
@@ -63,12 +67,16 @@ class Observer:
 
     Call it with a batch: ``qpos`` ``(n, nq)``, ``qvel`` ``(n, nv)``, the step's
     :func:`reference_rows` ``(n, n_rows, 2)`` and the fraction of the task's duration left
-    ``(n,)``, floats; it returns ``(n, size)``, blocks as in :attr:`blocks`.
+    ``(n,)``, floats (and with ``observe_setpoints`` the servo's setpoints ``(n, nu)``, m); it
+    returns ``(n, size)``, blocks as in :attr:`blocks`.
     """
 
-    def __init__(self, layout: RobotLayout, home: np.ndarray, span: np.ndarray, moving_reference: bool, n_preview: int):
+    def __init__(self, layout: RobotLayout, home: np.ndarray, span: np.ndarray, moving_reference: bool, n_preview: int,
+                 observe_setpoints: bool = False):
         moving_bases = layout.base_qpos.size > 0
-        self.blocks = observation_blocks(moving_bases, moving_reference, n_preview)
+        self.blocks = observation_blocks(moving_bases, moving_reference, n_preview,
+                                         len(home) if observe_setpoints else 0)
+        self._setpoint_scale = (home, span) if observe_setpoints else None
         self.size = max(block.stop for block in self.blocks.values())
         self._shell = np.array([layout.shell_quat.start, layout.shell_linear_velocity.start], dtype=np.int64)
         # The blocks read straight from the state, x = state[index] * gain - offset over
@@ -89,13 +97,21 @@ class Observer:
         scale = {"position": POSITION_SCALE, "velocity": VELOCITY_SCALE, "acceleration": ACCELERATION_SCALE}
         self._rows = np.array([[1.0 / scale[kind], kind == "position", kind == "velocity"] for kind in kinds])
 
-    def __call__(self, qpos: np.ndarray, qvel: np.ndarray, rows: np.ndarray, time_remaining: np.ndarray) -> np.ndarray:
+    def __call__(self, qpos: np.ndarray, qvel: np.ndarray, rows: np.ndarray, time_remaining: np.ndarray,
+                 setpoints: np.ndarray | None = None) -> np.ndarray:
         if not qpos.ndim == qvel.ndim == 2 or rows.shape != (len(qpos), len(self._rows), 2) \
                 or np.shape(time_remaining) != (len(qpos),):
             raise ValueError(f"expected a batch: qpos (n, nq), qvel (n, nv), rows (n, {len(self._rows)}, 2), "
                              f"time_remaining (n,); got {qpos.shape}, {qvel.shape}, {rows.shape}, "
                              f"{np.shape(time_remaining)}")
-        return _observe(qpos, qvel, rows, time_remaining, self._shell, self._direct_index, self._direct, self._rows)
+        observation = _observe(qpos, qvel, rows, time_remaining, self._shell, self._direct_index, self._direct,
+                               self._rows)
+        if self._setpoint_scale is None:
+            return observation
+        if setpoints is None or np.shape(setpoints) != (len(qpos), len(self._setpoint_scale[0])):
+            raise ValueError(f"observe_setpoints needs the servo's setpoints, (n, {len(self._setpoint_scale[0])})")
+        home, span = self._setpoint_scale
+        return np.concatenate([observation, (setpoints - home) / span], axis=1)
 
 
 @numba.njit(cache=True)
