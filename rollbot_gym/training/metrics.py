@@ -22,6 +22,10 @@ centre's position. :func:`episode_metrics` turns the record into numbers:
 ``cost_of_transport``   ``energy / (M g distance)``, ``M`` the robot's total mass, dimensionless
 ======================  ==========================================================================
 
+A caller may measure numbers of its own on the state each episode starts from: ``at_reset`` of
+:func:`run_episode` and :func:`evaluate` (the benchmark's tracking floor, say) returns a dict that
+the episode keeps (``Episode.extra``) and :func:`episode_metrics` adds to its numbers.
+
 Energy measures: ``work_positive`` (mechanical work of a drive without regeneration),
 ``joule_loss`` (motor copper loss), ``work_net`` (signed mechanical work; springs and the
 floor can return energy, so it may be negative) and ``energy``: whatever the environment's
@@ -35,7 +39,7 @@ ignoring NaN.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
 import gymnasium as gym
@@ -60,6 +64,7 @@ class Episode:
     references: list[np.ndarray] = field(default_factory=list)  # reference point at the same times
     rewards: list[float] = field(default_factory=list)
     infos: list[dict] = field(default_factory=list)  # the step infos (not the reset one)
+    extra: dict[str, float] = field(default_factory=dict)  # what the caller's at_reset measured at the start
 
     def series(self, key: str) -> np.ndarray:
         """One info key over the steps, as an array (``(n,)`` or ``(n, nu)``)."""
@@ -91,11 +96,18 @@ def _start(env: gym.Env, seed: int | None) -> Episode:
     return episode
 
 
+AtReset = Callable[[gym.Env], dict[str, float]]
+"""Numbers measured on the env an episode was just reset to, before its first step."""
+
+
 def run_episode(env: gym.Env, policy: Policy, seed: int | None, deterministic: bool = True,
-                options: dict | None = None) -> Episode:
-    """One episode from ``env.reset(seed=seed, options=options)`` to termination or truncation."""
+                options: dict | None = None, at_reset: AtReset | None = None) -> Episode:
+    """One episode from ``env.reset(seed=seed, options=options)`` to termination or truncation;
+    ``at_reset(env)``, where given, measures the state it starts from into ``Episode.extra``."""
     observation, _ = env.reset(seed=seed, options=options)
     episode = _start(env, seed)
+    if at_reset is not None:
+        episode.extra.update(at_reset(env))
     state, start = None, np.array([True])
     done = False
     while not done:
@@ -144,6 +156,7 @@ def episode_metrics(episode: Episode) -> dict[str, float]:
         metrics[f"{measure}_per_m"] = _per_distance(total, distance)
     weight = episode.total_mass * episode.gravity
     metrics["cost_of_transport"] = _per_distance(metrics["energy"] / weight, distance)
+    metrics.update({key: float(value) for key, value in episode.extra.items()})
     return metrics
 
 
@@ -181,9 +194,10 @@ class EpisodeMetrics(gym.Wrapper):
         return observation, reward, terminated, truncated, info
 
 
-def evaluate(env: gym.Env, policy: Policy, seeds: Iterable[int], deterministic: bool = True) -> list[Episode]:
-    """One episode per seed, in order, each from ``reset(seed=seed)``."""
-    return [run_episode(env, policy, seed, deterministic) for seed in seeds]
+def evaluate(env: gym.Env, policy: Policy, seeds: Iterable[int], deterministic: bool = True,
+             at_reset: AtReset | None = None) -> list[Episode]:
+    """One episode per seed, in order, each from ``reset(seed=seed)`` (``at_reset`` as :func:`run_episode`)."""
+    return [run_episode(env, policy, seed, deterministic, at_reset=at_reset) for seed in seeds]
 
 
 def evaluation_episodes(env: gym.Env, policy: Policy, first_seed: int, count: int, envs: int = 1) -> list[Episode]:

@@ -26,8 +26,13 @@ sidecar names only files beside it: :func:`read_sidecar` refuses a ``vecnormaliz
 entry that resolves outside the sidecar's folder (an absolute path, ``..``, a link out of it).
 
 :func:`register_loader` adds kinds. A loader that cannot serve an environment (no agent file for
-that robot and task, an optional module missing, spaces that do not match) raises
-:class:`PolicyUnavailable`, which callers may treat as "skip" rather than as a failure.
+that robot and task, an optional module missing, a file without a sidecar whose spaces do not
+match) raises :class:`PolicyUnavailable`, which callers may treat as "skip" rather than as a
+failure. An agent file that cannot be used at all raises :class:`AgentFileError`, a ``ValueError``
+whose message is one line: the file's path and what is wrong with it (not a zip file, a sidecar of
+invalid YAML or an unknown env ID, its statistics file missing, a missing or unknown algorithm, an
+observation shape that its own env does not have). :func:`check_agent` finds all but the last
+without loading a pickle.
 """
 
 from __future__ import annotations
@@ -72,6 +77,18 @@ PolicyLoader = Callable[[str, gym.Env], Policy]
 
 class PolicyUnavailable(RuntimeError):
     """A policy cannot be built for this environment here (missing file, module or matching spaces)."""
+
+
+class AgentFileError(ValueError):
+    """An agent's files cannot be used: the message is one line, ``"PATH: what is wrong"``."""
+
+    def __init__(self, path: str | Path, problem: str):
+        self.path, self.problem = Path(path), " ".join(str(problem).split())  # one line
+        super().__init__(f"{self.path}: {self.problem}")
+
+
+# The algorithms a sidecar may name: Stable-Baselines3's and SBX's (rollbot_gym.training.sbx_algos).
+SB3_ALGOS = ("a2c", "ddpg", "dqn", "ppo", "sac", "td3")
 
 
 # -- the random policy -----------------------------------------------------------------------------
@@ -129,18 +146,77 @@ def read_sidecar(path: str | Path) -> dict[str, Any]:
     ==================  ==========================================================================
 
     The files it names (``vecnormalize``, ``curve``) must resolve inside the sidecar's folder: any
-    other is refused with a ``ValueError`` that names it, as the statistics are a pickle.
+    other is refused, as the statistics are a pickle. A sidecar that is missing, is not YAML, lacks a
+    key, names an algorithm that is not Stable-Baselines3's or SBX's or an env ID that is not
+    registered raises :class:`AgentFileError`.
     """
     import yaml  # in the "train" extra, as SB3 is
 
-    sidecar = yaml.safe_load(Path(path).read_text()) or {}
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise AgentFileError(path, "no such sidecar file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise AgentFileError(path, f"the sidecar does not read: {exc}") from None
+    try:
+        sidecar = yaml.safe_load(text) or {}
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise AgentFileError(path, f"invalid YAML{where}: {getattr(exc, 'problem', None) or exc}") from None
+    if not isinstance(sidecar, dict):
+        raise AgentFileError(path, f"the sidecar is a YAML {type(sidecar).__name__}, not a mapping")
     missing = [key for key in SIDECAR_KEYS if key not in sidecar]
     if missing:
-        raise ValueError(f"{path}: the sidecar lacks {missing}")
+        raise AgentFileError(path, f"the sidecar lacks {missing}")
+    if not isinstance(sidecar["env_kwargs"], dict):
+        raise AgentFileError(path, f"the sidecar's env_kwargs is not a mapping: {sidecar['env_kwargs']!r}")
+    check_algorithm(path, sidecar["algo"])
+    check_env_id(path, sidecar["env_id"])
     for key in SIDECAR_FILES:
         if sidecar.get(key):
             beside(path, key, sidecar[key])
     return sidecar
+
+
+def check_algorithm(path: str | Path, algo: Any) -> None:
+    """A sidecar's ``algo``: one of :data:`SB3_ALGOS` or SBX's; else :class:`AgentFileError`."""
+    from rollbot_gym.training.sbx_algos import SBX_ALGOS
+
+    known = (*SB3_ALGOS, *SBX_ALGOS)
+    if not algo:
+        raise AgentFileError(path, f"the sidecar names no algorithm (algo: {algo!r}); known: {', '.join(known)}")
+    if str(algo).lower() not in known:
+        raise AgentFileError(path, f"unknown algorithm {algo!r}; known: {', '.join(known)}")
+
+
+def registered_versions(env_id: str) -> tuple[str, list[str]]:
+    """The name part of ``env_id`` (``namespace/Name``) and the versions of it that Gymnasium's
+    registry holds (``["v0", "v1"]``; empty where there is none of that name)."""
+    from gymnasium.envs.registration import parse_env_id
+
+    namespace, name, _ = parse_env_id(env_id)
+    versions = sorted(spec.version for spec in gym.registry.values()
+                      if (spec.namespace, spec.name) == (namespace, name) and spec.version is not None)
+    return (f"{namespace}/{name}" if namespace else name), [f"v{version}" for version in versions]
+
+
+def check_env_id(path: str | Path, env_id: Any) -> None:
+    """A sidecar's ``env_id`` must be registered (``import rollbot_gym`` registers ours); else
+    :class:`AgentFileError` naming the versions of that name that are, or the names of its namespace."""
+    try:
+        gym.spec(str(env_id))
+        return
+    except gym.error.VersionNotFound:
+        name, versions = registered_versions(str(env_id))
+        raise AgentFileError(path, f"unknown env ID {env_id!r}: {name} is registered in versions "
+                                   f"{', '.join(versions) or 'none'}") from None
+    except gym.error.Error as exc:  # NameNotFound, NamespaceNotFound, an ID without a version, a bad format
+        namespace = str(env_id).partition("/")[0] if "/" in str(env_id) else None
+        names = sorted({spec.id for spec in gym.registry.values() if spec.namespace == namespace}) if namespace else []
+        known = f"; registered in {namespace}: {', '.join(names)}" if names else ""
+        raise AgentFileError(path, f"unknown env ID {env_id!r} ({exc}){known}") from None
 
 
 def beside(sidecar: str | Path, key: str, name: str) -> Path:
@@ -149,8 +225,8 @@ def beside(sidecar: str | Path, key: str, name: str) -> Path:
     folder = Path(sidecar).resolve().parent
     path = (folder / str(name)).resolve()
     if not path.is_relative_to(folder):
-        raise ValueError(f"{sidecar}: its {key} {name!r} resolves to {path}, outside the sidecar's folder {folder}; "
-                         "refused: an agent's files are loaded only from beside its sidecar")
+        raise AgentFileError(sidecar, f"its {key} {name!r} resolves to {path}, outside the sidecar's folder "
+                                      f"{folder}; refused: an agent's files are loaded only from beside its sidecar")
     return path
 
 
@@ -167,15 +243,49 @@ def agent_env(sidecar: dict[str, Any], **overrides: Any) -> gym.Env:
     return gym.make(sidecar["env_id"], **{**sidecar["env_kwargs"], **overrides})
 
 
+def find_agents(folder: str | Path) -> list[Path]:
+    """Every agent with a sidecar under ``folder``: its model files (``.zip``), in sorted order."""
+    return sorted(p.with_suffix(".zip") for p in Path(folder).rglob(f"*{SIDECAR_SUFFIX}")
+                  if p.with_suffix(".zip").is_file())
+
+
+def check_agent(path: str | Path) -> dict[str, Any]:
+    """An agent's sidecar, once its files are known to be usable without loading them: the model
+    ``.zip`` (``path``, or beside the sidecar ``path`` names) is a Stable-Baselines3 or SBX zip, the
+    sidecar reads (:func:`read_sidecar`) and the statistics file it names is there. Raises
+    :class:`AgentFileError` with what is wrong; nothing is unpickled."""
+    model = Path(path).with_suffix(".zip")
+    if not model.is_file():
+        there = "its sidecar is there" if sidecar_path(model).is_file() else f"nor its sidecar {sidecar_path(model).name}"
+        raise AgentFileError(model, f"no such model file ({there})")
+    sidecar = read_sidecar(sidecar_path(model))
+    sb3_algorithm(model)
+    stats = sidecar["vecnormalize"]
+    if stats and not beside(sidecar_path(model), "vecnormalize", stats).is_file():
+        raise AgentFileError(model, f"its statistics file {stats} (VecNormalize, named by its sidecar) is missing")
+    return sidecar
+
+
 def load_agent(path: str | Path, **overrides: Any) -> tuple[gym.Env, Policy]:
     """An agent and its env from a model ``.zip`` or its sidecar ``.yml`` alone.
 
     The model and its ``VecNormalize`` statistics are pickles, which can run any code as they load:
     load only agents you trust. The statistics must lie in the sidecar's folder (:func:`read_sidecar`).
+    Files that cannot be used raise :class:`AgentFileError` (:func:`check_agent`), as does an env
+    that does not take the sidecar's ``env_kwargs`` (with ``overrides``).
     """
     model = Path(path).with_suffix(".zip")
-    env = agent_env(read_sidecar(sidecar_path(model)), **overrides)
-    return env, load_sb3(str(model), env)
+    sidecar = check_agent(model)
+    try:
+        env = agent_env(sidecar, **overrides)
+    except (TypeError, ValueError) as exc:
+        raise AgentFileError(sidecar_path(model), f"its env {sidecar['env_id']} does not take its env_kwargs "
+                                                  f"{sidecar['env_kwargs']}: {exc}") from None
+    try:
+        return env, load_sb3(str(model), env)
+    except BaseException:
+        env.close()
+        raise
 
 
 def env_wrappers(entry: Any) -> list[tuple[type, dict[str, Any]]]:
@@ -219,28 +329,65 @@ def sb3_algorithm(model_path: str | Path) -> type:
     PPO and A2C share ``stable_baselines3.common.policies`` and differ by PPO's ``clip_range``.
     SBX's have theirs (``sbx.ppo.policies``), loaded with the ``sbx`` extra
     (``rollbot-gym bench-learning --algo sbx-ppo`` saves such agents).
+    A file that is no such zip, or names no algorithm or an unknown one, raises :class:`AgentFileError`.
     """
     import stable_baselines3
 
-    with zipfile.ZipFile(model_path) as archive:
-        data = json.loads(archive.read("data"))
-    module = data["policy_class"]["__module__"].split(".")
+    data = _model_data(model_path)
+    policy_class = data.get("policy_class")
+    module_name = policy_class.get("__module__") if isinstance(policy_class, dict) else None
+    if not isinstance(module_name, str):
+        raise AgentFileError(model_path, "its data names no policy class: the algorithm that saved it is missing")
+    module = module_name.split(".")
     if module[0] == "sbx" and len(module) >= 3:
-        from rollbot_gym.training.sbx_algos import sbx_algorithm
+        from rollbot_gym.training.sbx_algos import SBX_ALGOS, sbx_algorithm
 
+        if f"sbx-{module[1]}" not in SBX_ALGOS:
+            raise AgentFileError(model_path, f"unknown algorithm: its policy is from {module_name}")
         return sbx_algorithm(f"sbx-{module[1]}")
     if module[0] != "stable_baselines3" or len(module) < 3:
-        raise ValueError(f"{model_path}: its policy is not from stable_baselines3 or sbx ({'.'.join(module)})")
+        raise AgentFileError(model_path, f"unknown algorithm: its policy is not from stable_baselines3 or sbx "
+                                         f"({module_name})")
     if module[1] == "common":
         return stable_baselines3.PPO if "clip_range" in data else stable_baselines3.A2C
-    return getattr(stable_baselines3, module[1].upper())
+    algorithm = getattr(stable_baselines3, module[1].upper(), None)
+    if algorithm is None:
+        raise AgentFileError(model_path, f"unknown algorithm: stable_baselines3 has no {module[1].upper()} "
+                                         f"(its policy is from {module_name})")
+    return algorithm
+
+
+def _model_data(model_path: str | Path) -> dict[str, Any]:
+    """The ``data`` entry of a saved model's zip, as JSON; :class:`AgentFileError` where there is none."""
+    try:
+        with zipfile.ZipFile(model_path) as archive:
+            data = json.loads(archive.read("data"))
+    except FileNotFoundError:
+        raise AgentFileError(model_path, "no such model file") from None
+    except zipfile.BadZipFile as exc:
+        raise AgentFileError(model_path, f"not a zip file ({exc}: truncated, or not a saved model)") from None
+    except KeyError:
+        raise AgentFileError(model_path, "a zip without the 'data' entry Stable-Baselines3 saves") from None
+    except (ValueError, OSError, EOFError, zipfile.LargeZipFile) as exc:  # bad JSON, a damaged entry
+        raise AgentFileError(model_path, f"its 'data' entry does not read ({type(exc).__name__}: {exc})") from None
+    if not isinstance(data, dict):
+        raise AgentFileError(model_path, "its 'data' entry is not a JSON object")
+    return data
 
 
 def load_vecnormalize(path: str | Path) -> Any:
     """Frozen ``VecNormalize`` statistics (no venv attached): observations only, no updates.
-    A pickle: load only files you trust."""
-    with open(path, "rb") as file:
-        normalizer = pickle.load(file)
+    A pickle: load only files you trust. A missing or damaged file raises :class:`AgentFileError`."""
+    try:
+        with open(path, "rb") as file:
+            normalizer = pickle.load(file)
+    except FileNotFoundError:
+        raise AgentFileError(path, "no such statistics file (VecNormalize)") from None
+    except Exception as exc:  # a truncated or foreign pickle raises whatever its bytes lead to
+        raise AgentFileError(path, f"the statistics (VecNormalize) do not unpickle: {type(exc).__name__}: "
+                                   f"{_first_line(exc)}") from None
+    if not hasattr(normalizer, "normalize_obs"):
+        raise AgentFileError(path, f"not VecNormalize statistics: it holds a {type(normalizer).__name__}")
     normalizer.training = False
     normalizer.norm_reward = False
     return normalizer
@@ -258,14 +405,21 @@ def load_sb3(argument: str, env: gym.Env) -> SB3Policy:
     path = fill_placeholders(argument, env)
     if not path.is_file():
         raise PolicyUnavailable(f"no agent file {path}")
-    sidecar = read_sidecar(sidecar_path(path)) if sidecar_path(path).is_file() else None
+    sidecar = check_agent(path) if sidecar_path(path).is_file() else None
     if sidecar is not None:
         _check_trained_for(path, sidecar, env)
-    model = sb3_algorithm(path).load(path, device="cpu")
+    algorithm = sb3_algorithm(path)
+    try:
+        model = algorithm.load(path, device="cpu")
+    except Exception as exc:  # a zip whose entries are damaged or not a model's
+        raise AgentFileError(path, f"{algorithm.__name__}.load fails: {type(exc).__name__}: {_first_line(exc)}") from None
     for kind, ours, theirs in (("observation", env.observation_space, model.observation_space),
                                ("action", env.action_space, model.action_space)):
         if ours.shape != theirs.shape:
-            raise PolicyUnavailable(f"{path} was trained with {kind} shape {theirs.shape}; this env has {ours.shape}")
+            message = f"trained with {kind} shape {theirs.shape}; this env has {ours.shape}"
+            if sidecar is None:  # no sidecar names its env: another robot's agent, perhaps
+                raise PolicyUnavailable(f"{path} was {message}")
+            raise AgentFileError(path, f"{message} ({sidecar['env_id']}, the env its sidecar names)")
     policy = SB3Policy(model, _normalizer(path, sidecar))
     wrappers = sidecar_wrappers(sidecar["wrapper"]) if sidecar else []
     if not wrappers:
@@ -276,6 +430,11 @@ def load_sb3(argument: str, env: gym.Env) -> SB3Policy:
     if [cls for cls, _ in wrappers] != [ResidualOnController]:
         raise PolicyUnavailable(f"{path}: the benchmark replays only ResidualOnController, not {wrappers}")
     return ResidualPolicy(policy, ResidualOnController(env, **wrappers[0][1]))
+
+
+def _first_line(exc: BaseException) -> str:
+    lines = str(exc).strip().splitlines()
+    return lines[0] if lines else ""
 
 
 def trained_on(sidecar: dict[str, Any]) -> tuple[str, str]:
@@ -309,29 +468,48 @@ def load_controller(argument: str, env: gym.Env) -> Policy:
     """``controller[:TUNING[,BASES[,FRACTION[,FEEDFORWARD]]]]``: the centre-of-mass-shift controller of
     :mod:`rollbot_gym.control.controllers`.
 
-    ``TUNING`` is ``improved`` (default), ``report`` or ``adaptive``; ``BASES`` the VSS spring-base
-    schedule, ``home`` (default), ``share`` or ``support`` (the last two unavailable on robots
-    without moving, stiff spring bases); ``FRACTION`` the ``support_fraction`` of ``support``
-    (default 1); ``FEEDFORWARD`` the ``spring_feedforward``, ``measured`` (default) or ``target``.
-    An empty field takes its default: ``controller:adaptive,share,,target``.
+    ``TUNING`` is ``improved``, ``report`` or ``adaptive``; ``BASES`` the VSS spring-base schedule,
+    ``home``, ``share`` or ``support`` (the last two unavailable on robots without moving, stiff
+    spring bases); ``FRACTION`` the ``support_fraction`` of ``support``; ``FEEDFORWARD`` the
+    ``spring_feedforward``, ``measured`` or ``target``. A field left out or empty takes
+    ``ComShiftController``'s default (``controller`` alone is ``ComShiftController(env)``):
+    ``controller:adaptive,share,,target``. What a built controller runs is its ``tuning_name`` and
+    ``spring_bases`` (:func:`controller_settings`).
     """
     try:
         from rollbot_gym.control.controllers import ComShiftController
     except ImportError as exc:
         raise PolicyUnavailable(f"rollbot_gym.control.controllers.ComShiftController does not import: {exc}") from exc
-    fields = argument.split(",")
+    fields = argument.split(",") if argument else []
     if len(fields) > 4:
         raise ValueError(f"the controller spec takes at most TUNING,BASES,FRACTION,FEEDFORWARD, got {argument!r}")
     tuning, bases, fraction, feedforward = fields + [""] * (4 - len(fields))
     params = env.unwrapped.params
     if bases in ("share", "support") and not (params.moving_spring_bases and params.spring_stiffness > 0):
         raise PolicyUnavailable(f"the {bases!r} spring-base schedule needs the VSS robot with stiff springs")
-    try:
-        support_fraction = float(fraction) if fraction else 1.0
-    except ValueError:
-        raise ValueError(f"the controller's support fraction must be a number, got {fraction!r}") from None
-    return ComShiftController(env, tuning=tuning or "improved", spring_bases=bases or "home",
-                              support_fraction=support_fraction, spring_feedforward=feedforward or "measured")
+    kwargs: dict[str, Any] = {}
+    if tuning:
+        kwargs["tuning"] = tuning
+    if bases:
+        kwargs["spring_bases"] = bases
+    if fraction:
+        try:
+            kwargs["support_fraction"] = float(fraction)
+        except ValueError:
+            raise ValueError(f"the controller's support fraction must be a number, got {fraction!r}") from None
+    if feedforward:
+        kwargs["spring_feedforward"] = feedforward
+    return ComShiftController(env, **kwargs)
+
+
+def controller_settings(policy: Any) -> dict[str, Any] | None:
+    """What a controller policy runs, where it says: ``{"tuning": ..., "spring_bases": ...}`` (a
+    value None where the policy does not name it); None for a policy that is no controller."""
+    bases = getattr(policy, "spring_bases", None)
+    tuning = getattr(policy, "tuning_name", None)
+    if bases is None and tuning is None:
+        return None
+    return {"tuning": tuning, "spring_bases": bases}
 
 
 def load_rllib(argument: str, env: gym.Env) -> Policy:
