@@ -1,8 +1,8 @@
-"""Shim for the README's commands: ``rollbot-gym curves table`` (:mod:`rollbot_gym.cli.curve_table`) does the work."""
+"""Shim for the README's commands: ``rollbot-gym curves table`` (:mod:`rollbot_gym.cli.curves`) does the work."""
 
 import sys
 
-from rollbot_gym.cli.curve_table import main
+from rollbot_gym.cli.curves import main
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(["table", *sys.argv[1:]]))

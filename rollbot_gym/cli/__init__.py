@@ -43,7 +43,7 @@ COMMANDS = {
                          "CSVs, JSON and figures in outputs/benchmark/"),
     "record": Command("rollbot_gym.cli.record", "video",
                       "one seeded episode of a policy as a video with the task drawn: the file --out names"),
-    "view": Command("rollbot_gym.tools.viewer", None, "MuJoCo's live viewer with a policy driving; writes nothing"),
+    "view": Command("rollbot_gym.cli.view", None, "MuJoCo's live viewer with a policy driving; writes nothing"),
     "bench-speed": Command("rollbot_gym.cli.bench_speed", "train",
                            "steps per second of the envs and vector envs, and the ratios; tables on stdout"),
     "bench-learning": Command("rollbot_gym.cli.bench_learning", "train",

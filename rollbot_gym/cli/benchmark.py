@@ -1,6 +1,6 @@
 """Score policies on the same seeded episodes of every robot and task: table, CSV, JSON and figures.
 
-    rollbot-gym benchmark --policies controller random ppo sac --seeds 0..9 \
+    rollbot-gym benchmark --policies controller random ppo sac --seeds 0..9 \\
         --readme baselines/README.md
 
 (python scripts/benchmark.py in a checkout is the same command; in Python it is
@@ -57,7 +57,7 @@ from rollbot_gym.studies.benchmark import ENV_IDS, agent_files, agents_table, be
 from rollbot_gym.tools.readme import write_section
 from rollbot_gym.tools.tables import seed_text  # noqa: F401  (cli.bench_learning imports it from here)
 from rollbot_gym.training import set_torch_threads
-from rollbot_gym.training.policies import parse_env_kwargs
+from rollbot_gym.training.policies import parse_env_kwargs, split_spec
 
 README_SECTION = "benchmark"
 AGENTS_SECTION = "agents"
@@ -112,6 +112,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         seeds, env_kwargs = parse_seeds(args.seeds), parse_env_kwargs(args.env_kwargs)
+        for spec in [*args.policies, *args.baselines]:
+            split_spec(spec)
         folder = agents_folder()
         agents = agent_files(args.agents if args.agents is not None else [folder] if folder else [])
     except ValueError as exc:

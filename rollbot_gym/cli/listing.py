@@ -1,16 +1,15 @@
-"""``rollbot-gym list``: what there is to run, each with a line of what it is. Writes nothing.
+"""What there is to run, each with a line of what it is. Writes nothing.
 
-- the env IDs of the ``rollbot_gym`` namespace, read from Gymnasium's registry (so variants that
+- the env IDs of the rollbot_gym namespace, read from Gymnasium's registry (so variants that
   another module registered show too);
 - the robots and the tasks;
-- the agents of ``--agents DIR`` (default ``baselines/agents`` of the working directory, where it
-  exists), found by their sidecars. Agents are not in the wheel; they are pickles, to be loaded
-  only when trusted (:mod:`rollbot_gym.training.policies`).
+- the agents of --agents DIR (default baselines/agents of the working directory, where it exists),
+  found by their sidecars; an agent whose files cannot be used says why in its line. Agents are
+  not in the wheel; they are pickles, to be loaded only when trusted.
 """
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 from typing import Any
@@ -18,9 +17,8 @@ from typing import Any
 import gymnasium as gym
 
 import rollbot_gym
-from rollbot_gym.cli.benchmark import shipped_agents
-from rollbot_gym.cli.common import agents_folder
-from rollbot_gym.training.policies import read_sidecar, sidecar_path
+from rollbot_gym.cli.common import agents_folder, command_parser
+from rollbot_gym.training.policies import AgentFileError, check_agent, find_agents, read_sidecar, sidecar_path
 from rollbot_gym.model.robots import ROBOTS
 from rollbot_gym.sim.tasks import TASK_CLASSES
 
@@ -64,13 +62,16 @@ def agent_line(sidecar: dict[str, Any]) -> str:
 def agents_lines(folder: Path) -> list[tuple[str, str]]:
     """``(name, line)`` per agent with a sidecar under ``folder``; a sidecar that does not read says why."""
     rows = []
-    for agent in shipped_agents(folder):
+    for agent in find_agents(folder):
+        line = ""
         try:
             line = agent_line(read_sidecar(sidecar_path(agent)))
+            check_agent(agent)
         except ModuleNotFoundError as exc:  # pyyaml: the train extra
             line = f"(its sidecar needs {exc.name}: pip install 'rollbot-gym[train]')"
-        except (ValueError, KeyError) as exc:
-            line = f"(unreadable sidecar: {exc})"
+        except AgentFileError as exc:  # a sidecar that does not read, or a model or statistics file
+            which = "" if exc.path == agent else f"{exc.path.name}: "
+            line = (f"{line}; " if line else "") + f"not usable: {which}{exc.problem}"
         rows.append((str(agent.relative_to(folder)), line))
     return rows
 
@@ -80,14 +81,17 @@ def section(title: str, rows: list[tuple[str, str]]) -> str:
     return "\n".join([title, *(f"  {name:<{width}}  {line}" for name, line in rows)])
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="rollbot-gym list", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+def parser():
+    p = command_parser("list", __doc__)
     p.add_argument("--agents", type=Path, metavar="DIR",
                    help="folder of agents with sidecars (default baselines/agents here, where it exists)")
-    args = p.parse_args(argv)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
     if args.agents is not None and not args.agents.is_dir():
-        print(f"--agents {args.agents}: no such folder", file=sys.stderr)
+        print(f"rollbot-gym list: --agents {args.agents}: no such folder", file=sys.stderr)
         return 2
     folder = args.agents or agents_folder()
     ids = sorted(env_id for env_id in gym.registry if env_id.startswith(f"{NAMESPACE}/"))

@@ -82,3 +82,32 @@ def write_video(path: str | Path, frames: Iterable[np.ndarray], fps: float) -> i
         for count, frame in enumerate(frames, start=1):
             writer.append_data(frame)
     return count
+
+
+def record(policy: str, out: str | Path, env_id: str = "rollbot_gym/RollbotNominal-v1", *,
+           env_kwargs: dict | None = None, seed: int | None = 0, compare: str | None = None,
+           max_seconds: float | None = None, every: int = 1) -> tuple[int, float]:
+    """One seeded episode of the policy spec ``policy`` on ``env_id`` (with ``env_kwargs``, the
+    picture's ``width`` and ``height`` among them) as a video at ``out``: ``.gif`` a GIF, any other
+    extension an ffmpeg video, in real time at the env's ``render_fps`` (``every`` keeps every
+    K-th frame, at ``render_fps / K``). ``compare`` puts a second policy to the right, on the same
+    episode; ``max_seconds`` cuts the episode. Every policy is loaded before the first frame, so a
+    spec that cannot serve the env (``PolicyUnavailable``, ``AgentFileError`` of
+    :mod:`rollbot_gym.training.policies`) writes nothing. Returns the frames written and the fps."""
+    from contextlib import ExitStack
+    from itertools import islice
+
+    from rollbot_gym.training.policies import load_policy, policy_label
+
+    if every < 1:
+        raise ValueError("every must be at least 1")
+    with ExitStack() as envs:
+        episodes = []
+        for spec in filter(None, (policy, compare)):
+            env = envs.enter_context(gym.make(env_id, render_mode="rgb_array", **(env_kwargs or {})))
+            loaded = load_policy(spec, env)
+            episodes.append(episode_frames(env, loaded, seed, max_seconds, title=policy_label(spec)))
+        frames = side_by_side(list(episodes[0]), episodes[1]) if compare else episodes[0]
+        fps = env.metadata["render_fps"] / every
+        count = write_video(out, islice(frames, 0, None, every), fps)
+    return count, fps

@@ -1,12 +1,16 @@
 """A live view for a desktop: MuJoCo's passive viewer, with a policy driving the env in real time.
 
-    python -m rollbot_gym.tools.viewer --policy controller --env-id rollbot_gym/RollbotNominal-v1
+    rollbot-gym view --policy controller --env-id rollbot_gym/RollbotNominal-v1
+
+    >>> from rollbot_gym.tools.viewer import view
+    >>> view("controller", "rollbot_gym/RollbotNominal-v1", seed=0)  # doctest: +SKIP
 
 The window follows the shell and shows the task's markers and the trail (:mod:`rollbot_gym.envs.markers`);
 an episode that ends is followed by a new one from ``reset()``; closing the window stops the run.
-SPEC is any policy spec of :mod:`rollbot_gym.training.policies`. MuJoCo's viewer needs a display: without
-one the command says so and exits with status 1 (``scripts/record.py`` makes a video instead).
-On macOS, run it with ``mjpython`` (MuJoCo's passive viewer requires it there).
+:func:`view` takes any policy spec of :mod:`rollbot_gym.training.policies`. MuJoCo's viewer needs a
+display: without one :func:`view` raises :class:`NoDisplay`, whose message says why and how to
+record a video instead (``rollbot-gym record``). On macOS, run it with ``mjpython`` (MuJoCo's
+passive viewer requires it there).
 
 :func:`run` is the loop. It takes anything with the passive viewer's ``is_running()``, ``lock()``,
 ``sync()`` and ``user_scn``, so a test can run it offscreen.
@@ -14,8 +18,6 @@ On macOS, run it with ``mjpython`` (MuJoCo's passive viewer requires it there).
 
 from __future__ import annotations
 
-import argparse
-import sys
 import time
 from contextlib import AbstractContextManager
 from typing import Protocol
@@ -26,12 +28,16 @@ import mujoco.viewer
 import numpy as np
 
 from rollbot_gym.envs.markers import SceneMarkers, add_to_scene
-from rollbot_gym.training.policies import Policy, PolicyUnavailable, load_policy, parse_env_kwargs
+from rollbot_gym.training.policies import Policy, load_policy
 
 NO_DISPLAY = (
-    "the live viewer needs a display, and this machine has none ({why}). Record a video instead:\n"
-    "    MUJOCO_GL=egl python scripts/record.py --policy {policy} --env-id {env_id} --out episode.mp4"
+    "the live viewer needs a display, and this machine has none ({why}). Record a video instead: "
+    "MUJOCO_GL=egl rollbot-gym record --policy {policy} --env-id {env_id} --out episode.mp4"
 )
+
+
+class NoDisplay(RuntimeError):
+    """MuJoCo's viewer cannot open a window here: the message says why and what to run instead."""
 
 
 class ViewerHandle(Protocol):
@@ -86,38 +92,22 @@ def display_problem() -> str:
     return "; ".join(errors) or "GLFW could not be initialised"
 
 
-def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m rollbot_gym.tools.viewer", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--policy", default="controller", metavar="SPEC", help="policy spec (default %(default)s)")
-    p.add_argument("--env-id", default="rollbot_gym/RollbotNominal-v1", help="(default %(default)s)")
-    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
-                   help="environment arguments, e.g. task=goal")
-    p.add_argument("--seed", type=int, help="seed of the first episode's reset")
-    return p
-
-
-def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(argv)
+def view(policy: str = "controller", env_id: str = "rollbot_gym/RollbotNominal-v1", env_kwargs: dict | None = None,
+         seed: int | None = None) -> int:
+    """Open MuJoCo's passive viewer on ``env_id`` (with ``env_kwargs``) and let the policy spec
+    ``policy`` drive it (:func:`run`) until the window closes; the first episode from
+    ``reset(seed=seed)``. Raises :class:`NoDisplay` without a display, and what
+    :func:`rollbot_gym.training.policies.load_policy` raises for a spec that cannot serve the env
+    (before any window opens). Returns the episodes begun."""
     problem = display_problem()
     if problem:
-        print(NO_DISPLAY.format(why=problem, policy=args.policy, env_id=args.env_id), file=sys.stderr)
-        return 1
-    with gym.make(args.env_id, **parse_env_kwargs(args.env_kwargs)) as env:
-        try:
-            policy = load_policy(args.policy, env)
-        except PolicyUnavailable as exc:
-            print(f"cannot load {args.policy}: {exc}", file=sys.stderr)
-            return 1
+        raise NoDisplay(NO_DISPLAY.format(why=problem, policy=policy, env_id=env_id))
+    with gym.make(env_id, **(env_kwargs or {})) as env:
+        loaded = load_policy(policy, env)
         core = env.unwrapped
         with mujoco.viewer.launch_passive(core.model, core.data) as viewer:
             with viewer.lock():  # follow the shell, from behind and above as the env's "track" camera
                 viewer.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
                 viewer.cam.trackbodyid = core.model.body("shell").id
                 viewer.cam.distance, viewer.cam.azimuth, viewer.cam.elevation = 2.0, 90.0, -20.0
-            run(env, policy, viewer, seed=args.seed)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+            return run(env, loaded, viewer, seed=seed)

@@ -259,7 +259,7 @@ def check_agent(path: str | Path) -> dict[str, Any]:
         there = "its sidecar is there" if sidecar_path(model).is_file() else f"nor its sidecar {sidecar_path(model).name}"
         raise AgentFileError(model, f"no such model file ({there})")
     sidecar = read_sidecar(sidecar_path(model))
-    sb3_algorithm(model)
+    saved_algorithm(model)
     stats = sidecar["vecnormalize"]
     if stats and not beside(sidecar_path(model), "vecnormalize", stats).is_file():
         raise AgentFileError(model, f"its statistics file {stats} (VecNormalize, named by its sidecar) is missing")
@@ -322,16 +322,17 @@ def vecnormalize_path(model_path: str | Path) -> Path:
     return path.with_name(stem + VECNORMALIZE_SUFFIX)
 
 
-def sb3_algorithm(model_path: str | Path) -> type:
-    """The SB3 (or SBX) algorithm class that saved ``model_path``, read from the zip's ``data``.
+def saved_algorithm(model_path: str | Path) -> str:
+    """The name of the algorithm that saved ``model_path`` (``ppo``, ``sac``, ``sbx-ppo``, ...; one
+    of :data:`SB3_ALGOS` or SBX's), read from the zip's ``data`` without importing Stable-Baselines3.
 
     Off-policy algorithms have policies of their own module (``stable_baselines3.sac.policies``);
     PPO and A2C share ``stable_baselines3.common.policies`` and differ by PPO's ``clip_range``.
-    SBX's have theirs (``sbx.ppo.policies``), loaded with the ``sbx`` extra
-    (``rollbot-gym bench-learning --algo sbx-ppo`` saves such agents).
-    A file that is no such zip, or names no algorithm or an unknown one, raises :class:`AgentFileError`.
+    SBX's have theirs (``sbx.ppo.policies``; ``rollbot-gym bench-learning --algo sbx-ppo`` saves
+    such agents). A file that is no such zip, or names no algorithm or an unknown one, raises
+    :class:`AgentFileError`.
     """
-    import stable_baselines3
+    from rollbot_gym.training.sbx_algos import SBX_ALGOS
 
     data = _model_data(model_path)
     policy_class = data.get("policy_class")
@@ -340,21 +341,31 @@ def sb3_algorithm(model_path: str | Path) -> type:
         raise AgentFileError(model_path, "its data names no policy class: the algorithm that saved it is missing")
     module = module_name.split(".")
     if module[0] == "sbx" and len(module) >= 3:
-        from rollbot_gym.training.sbx_algos import SBX_ALGOS, sbx_algorithm
-
         if f"sbx-{module[1]}" not in SBX_ALGOS:
             raise AgentFileError(model_path, f"unknown algorithm: its policy is from {module_name}")
-        return sbx_algorithm(f"sbx-{module[1]}")
+        return f"sbx-{module[1]}"
     if module[0] != "stable_baselines3" or len(module) < 3:
         raise AgentFileError(model_path, f"unknown algorithm: its policy is not from stable_baselines3 or sbx "
                                          f"({module_name})")
     if module[1] == "common":
-        return stable_baselines3.PPO if "clip_range" in data else stable_baselines3.A2C
-    algorithm = getattr(stable_baselines3, module[1].upper(), None)
-    if algorithm is None:
-        raise AgentFileError(model_path, f"unknown algorithm: stable_baselines3 has no {module[1].upper()} "
-                                         f"(its policy is from {module_name})")
-    return algorithm
+        return "ppo" if "clip_range" in data else "a2c"
+    if module[1] not in SB3_ALGOS:
+        raise AgentFileError(model_path, f"unknown algorithm {module[1]!r} (its policy is from {module_name}); "
+                                         f"known: {', '.join(SB3_ALGOS)}")
+    return module[1]
+
+
+def sb3_algorithm(model_path: str | Path) -> type:
+    """The SB3 (or SBX, with the ``sbx`` extra) algorithm class that saved ``model_path``
+    (:func:`saved_algorithm`)."""
+    name = saved_algorithm(model_path)
+    if name.startswith("sbx-"):
+        from rollbot_gym.training.sbx_algos import sbx_algorithm
+
+        return sbx_algorithm(name)
+    import stable_baselines3
+
+    return getattr(stable_baselines3, name.upper())
 
 
 def _model_data(model_path: str | Path) -> dict[str, Any]:

@@ -16,8 +16,9 @@ import yaml
 
 import rollbot_gym
 from rollbot_gym import cli
-from rollbot_gym.cli import benchmark, listing, validate
+from rollbot_gym.cli import listing, validate
 from rollbot_gym.cli import common as paths
+from rollbot_gym.studies.benchmark import agent_files
 from rollbot_gym.training.policies import parse_env_kwargs, read_sidecar
 from rollbot_gym.model.robots import ROBOTS
 from rollbot_gym.sim.tasks import TASKS
@@ -51,7 +52,7 @@ def test_every_command_module_has_a_main_and_its_own_prog():
         source = (ROOT / (command.module.replace(".", "/") + ".py")).read_text()
         assert "def main(argv: list[str] | None = None)" in source, name
         if command.module.startswith("rollbot_gym.cli."):
-            assert f'prog="rollbot-gym {name}' in source, name
+            assert f'prog="rollbot-gym {name}' in source or "command_parser(" in source, name
 
 
 def test_an_unknown_command_is_refused_naming_the_choices(capsys):
@@ -102,7 +103,7 @@ def test_every_robot_has_a_line_in_list():
 
 def test_defaults_resolve_from_the_working_directory_then_the_package(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    assert paths.agents_folder() is None and benchmark.agent_files(None) == []
+    assert paths.agents_folder() is None and agent_files([]) == []
     monkeypatch.setattr(paths, "SHIPPED_HYPERPARAMS", tmp_path / "package")
     with pytest.raises(FileNotFoundError, match="--conf"):
         paths.hyperparameter_file("ppo")
@@ -114,10 +115,10 @@ def test_defaults_resolve_from_the_working_directory_then_the_package(tmp_path, 
     assert paths.hyperparameter_file("ppo") == Path("baselines/ppo.yml")  # the working directory's wins
     agent = write_agent(tmp_path / "baselines" / "agents")
     assert paths.agents_folder() == Path("baselines/agents")
-    assert benchmark.agent_files(None) == [Path("baselines/agents/a.zip")]
-    assert benchmark.agent_files([tmp_path / "baselines" / "agents", agent]) == [agent, agent]
+    assert agent_files([paths.agents_folder()]) == [Path("baselines/agents/a.zip")]
+    assert agent_files([tmp_path / "baselines" / "agents", agent]) == [agent, agent]
     with pytest.raises(ValueError, match="neither a folder nor an agent .zip"):
-        benchmark.agent_files([tmp_path / "baselines" / "ppo.yml"])
+        agent_files([tmp_path / "baselines" / "ppo.yml"])
 
 
 @pytest.mark.parametrize("name", ["../a_vecnormalize.pkl", "/tmp/a_vecnormalize.pkl", "link/a_vecnormalize.pkl"])
@@ -198,7 +199,7 @@ def test_spring_bases_records_where_the_bases_are_against_where_the_springs_carr
     without moving bases is refused."""
     import gymnasium as gym
 
-    from rollbot_gym.cli.spring_bases import base_record
+    from rollbot_gym.studies.spring_bases import base_record
     from rollbot_gym.training.policies import load_policy
 
     miss, energy = {}, {}
@@ -214,3 +215,73 @@ def test_spring_bases_records_where_the_bases_are_against_where_the_springs_carr
     assert energy["controller:improved,support"][1] > energy["controller"][1]
     with gym.make("rollbot_gym/RollbotNominal-v1") as env, pytest.raises(ValueError, match="no moving spring bases"):
         base_record(env, load_policy("controller", env), seed=0)
+
+
+# -- the commands of the benchmark's branch: parsers, help text, imports ------------------------------------
+MY_COMMANDS = {"list": "listing", "benchmark": "benchmark", "record": "record", "view": "view",
+               "spring-bases": "spring_bases", "tracking-floor": "tracking_floor", "curves": "curves"}
+RST = re.compile(r"``|:(?:mod|class|func|data|meth|attr|obj|ref):`")
+
+
+def _parsers():
+    import importlib
+
+    for name, module in MY_COMMANDS.items():
+        module = importlib.import_module(f"rollbot_gym.cli.{module}")
+        yield name, module.parser()
+        if name == "curves":
+            yield "curves table", module.table_parser()
+            yield "curves plot", module.plot_parser()
+
+
+@pytest.mark.parametrize("name, p", list(_parsers()), ids=lambda x: x if isinstance(x, str) else "")
+def test_help_is_plain_text_with_every_option_explained(name, p):
+    """Each parser comes from cli.common.command_parser; its description and every option's help
+    read cleanly in a terminal (no reStructuredText markup), and no option goes without help."""
+    assert p.prog == f"rollbot-gym {name}"
+    text = p.format_help()
+    assert not RST.search(text), f"{name}: reStructuredText in the help: {RST.search(text).group()!r}"
+    undocumented = [action.dest for action in p._actions if action.help is None]
+    assert not undocumented, f"{name}: options without help: {undocumented}"
+
+
+def test_these_commands_import_no_other_command_module():
+    for module in set(MY_COMMANDS.values()):
+        tree = ast.parse((PACKAGE / "cli" / f"{module}.py").read_text())
+        names = [node.module or "" for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)]
+        names += [alias.name for node in ast.walk(tree) if isinstance(node, ast.Import) for alias in node.names]
+        imported = [n for n in names if n.startswith("rollbot_gym.cli")]
+        assert set(imported) <= {"rollbot_gym.cli.common"}, (module, imported)
+    assert not (PACKAGE / "cli" / "curve_table.py").exists() and not (PACKAGE / "cli" / "plot_curves.py").exists()
+
+
+def test_view_is_a_command_module_and_the_viewer_takes_no_namespace():
+    import inspect
+
+    from rollbot_gym.tools import viewer
+
+    assert cli.COMMANDS["view"].module == "rollbot_gym.cli.view"
+    assert "argparse" not in (PACKAGE / "tools" / "viewer.py").read_text()
+    assert list(inspect.signature(viewer.view).parameters) == ["policy", "env_id", "env_kwargs", "seed"]
+
+
+def test_a_command_refuses_a_bad_argument_in_one_line(capsys):
+    from rollbot_gym.cli import benchmark, record, spring_bases, tracking_floor
+
+    cases = [(benchmark, ["--policies", "nonsense:x", "--agents"]), (record, ["--policy", "nonsense", "--out", "x.mp4"]),
+             (spring_bases, ["--policies", "nonsense"]), (tracking_floor, ["--seeds", "a..b"])]
+    for module, argv in cases:
+        assert module.main(argv) == 2, module.__name__
+        err = capsys.readouterr().err.strip()
+        assert err.startswith(f"rollbot-gym {module.NAME}: ") and "\n" not in err and "Traceback" not in err, err
+
+
+def test_list_says_which_agent_files_are_not_usable(tmp_path, capsys):
+    write_agent(tmp_path, "broken")  # an empty .zip beside a good sidecar
+    (tmp_path / "foreign.yml").write_text(yaml.safe_dump({**SIDECAR, "env_id": "rollbot_gym/RollbotVSS-v9"}))
+    (tmp_path / "foreign.zip").write_bytes(b"")
+    assert cli.main(["list", "--agents", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert re.search(r"broken\.zip +ppo on rollbot_gym/RollbotNominal-v1, task goal.*; not usable: not a zip file", text)
+    assert re.search(r"foreign\.zip +not usable: foreign\.yml: unknown env ID 'rollbot_gym/RollbotVSS-v9': "
+                     r"rollbot_gym/RollbotVSS is registered in versions v0, v1", text)
