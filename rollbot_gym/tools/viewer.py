@@ -96,14 +96,14 @@ def view(policy: str = "controller", env_id: str = "rollbot_gym/RollbotNominal-v
          seed: int | None = None) -> int:
     """Open MuJoCo's passive viewer on ``env_id`` (with ``env_kwargs``) and let the policy spec
     ``policy`` drive it (:func:`run`) until the window closes; the first episode from
-    ``reset(seed=seed)``. Raises :class:`NoDisplay` without a display, and what
-    :func:`rollbot_gym.training.policies.load_policy` raises for a spec that cannot serve the env
-    (before any window opens). Returns the episodes begun."""
-    problem = display_problem()
-    if problem:
-        raise NoDisplay(NO_DISPLAY.format(why=problem, policy=policy, env_id=env_id))
+    ``reset(seed=seed)``. Raises what :func:`rollbot_gym.training.policies.load_policy` raises for a
+    spec that cannot serve the env, then :class:`NoDisplay` without a display, before any window
+    opens. Returns the episodes begun."""
     with gym.make(env_id, **(env_kwargs or {})) as env:
-        loaded = load_policy(policy, env)
+        loaded = load_policy(policy, env)  # a policy that cannot serve the env says so first
+        problem = display_problem()
+        if problem:
+            raise NoDisplay(NO_DISPLAY.format(why=problem, policy=policy, env_id=env_id))
         core = env.unwrapped
         with mujoco.viewer.launch_passive(core.model, core.data) as viewer:
             with viewer.lock():  # follow the shell, from behind and above as the env's "track" camera

@@ -162,9 +162,11 @@ def read_sidecar(path: str | Path) -> dict[str, Any]:
     try:
         sidecar = yaml.safe_load(text) or {}
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
+        mark, context = getattr(exc, "problem_mark", None), getattr(exc, "context_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise AgentFileError(path, f"invalid YAML{where}: {getattr(exc, 'problem', None) or exc}") from None
+        since = (f" ({exc.context} from line {context.line + 1})"
+                 if context is not None and getattr(exc, "context", None) and context.line != mark.line else "")
+        raise AgentFileError(path, f"invalid YAML{where}: {getattr(exc, 'problem', None) or exc}{since}") from None
     if not isinstance(sidecar, dict):
         raise AgentFileError(path, f"the sidecar is a YAML {type(sidecar).__name__}, not a mapping")
     missing = [key for key in SIDECAR_KEYS if key not in sidecar]

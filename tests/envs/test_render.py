@@ -383,6 +383,7 @@ def test_record_video_wrapper_works_on_the_env(gl):
 @pytest.mark.skipif(sys.platform != "linux", reason="elsewhere GLFW needs no DISPLAY to open a window")
 def test_viewer_without_a_display_says_so_and_exits_non_zero(tmp_path):
     headless = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    result = _run(["-m", "rollbot_gym.tools.viewer", "--policy", "random", "--env-id", NOMINAL], ROOT, headless)
+    result = _run(["-m", "rollbot_gym", "view", "--policy", "random", "--env-id", NOMINAL], ROOT, headless)
     assert result.returncode == 1
-    assert "needs a display" in result.stderr and "scripts/record.py" in result.stderr
+    assert result.stderr.startswith("rollbot-gym view: the live viewer needs a display")
+    assert "rollbot-gym record" in result.stderr and len(result.stderr.strip().splitlines()) == 1
