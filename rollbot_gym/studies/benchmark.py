@@ -243,8 +243,8 @@ def benchmark(policies: Sequence[str] = ("controller", "random"), *, robots: Seq
     ``baselines``, one episode per seed; ``env_kwargs`` go to every env.
 
     ``agent_robots`` and ``agent_tasks`` keep only the agents trained on those (default: all).
-    ``schedules`` also scores the analytic schedules (:data:`SCHEDULES`) on every env, the
-    denominator of ``Row.energy_vs_best``. ``randomised`` scores every agent (and its references)
+    ``schedules`` also scores the analytic schedules (:data:`SCHEDULES`) on every env that is
+    scored (no ``policies``: no grid), the denominator of ``Row.energy_vs_best``. ``randomised`` scores every agent (and its references)
     once more with ``randomize=True``, for the agents table's randomised column (rows with
     ``randomised_pass``). ``videos`` records the first that many episodes of each row into
     ``video_dir`` (:mod:`rollbot_gym.tools.video`). ``progress`` receives a line per row scored.
@@ -256,7 +256,7 @@ def benchmark(policies: Sequence[str] = ("controller", "random"), *, robots: Seq
     settings: list[_Setting] = []
     ids = list(env_ids) if env_ids is not None else [ENV_IDS[robot] for robot in (robots or ENV_IDS)]
     labels = unique_labels(list(policies))
-    for env_id in ids:
+    for env_id in ids if policies else []:  # no policies: no grid (and no schedules on it)
         for task in tasks:
             settings.append(_Setting(env_id, {"task": task, **env_kwargs},
                                      [(labels[spec], spec, None) for spec in policies]))

@@ -20,7 +20,10 @@ from stable_baselines3.common.vec_env import VecMonitor, VecNormalize  # noqa: E
 import rollbot_gym  # noqa: E402
 from rollbot_gym.control.controllers import ComShiftController  # noqa: E402
 from rollbot_gym.training.shaping import VecHoldingCost  # noqa: E402
-from rollbot_gym.cli import benchmark, train  # noqa: E402
+from rollbot_gym.cli import benchmark as benchmark_cli, train  # noqa: E402
+from rollbot_gym.cli.common import parse_seeds  # noqa: E402
+from rollbot_gym.studies import benchmark  # noqa: E402
+from rollbot_gym.tools.readme import markers  # noqa: E402
 from rollbot_gym.training.metrics import ENERGY_MEASURES, Episode, aggregate, episode_metrics, run_episode  # noqa: E402
 from rollbot_gym.training.policies import (  # noqa: E402
     load_agent,
@@ -324,7 +327,7 @@ def test_policy_specs():
     assert vecnormalize_path("c/ppo_vss_line_2048_steps.zip") == Path("c/ppo_vss_line_vecnormalize_2048_steps.pkl")
     with pytest.raises(PolicyUnavailable, match="no agent file"):
         load_policy("sb3:/nonexistent/ppo_{robot}_{task}.zip", gym.make(NOMINAL))
-    assert benchmark.parse_seeds(["0..3", "7"]) == [0, 1, 2, 3, 7] and benchmark.seed_text([2, 3, 4]) == "2..4"
+    assert parse_seeds(["0..3", "7"]) == [0, 1, 2, 3, 7] and benchmark.seed_text([2, 3, 4]) == "2..4"
 
 
 def test_episode_metrics_on_a_made_up_episode():
@@ -360,25 +363,29 @@ def test_every_policy_faces_the_same_episode():
 def test_benchmark_writes_table_csv_json_plots_and_readme(ppo_run, tmp_path):
     agent = f"sb3:{ppo_run}/ppo_{{robot}}_{{task}}.zip"
     readme = tmp_path / "README.md"
-    readme.write_text(f"# Title\n\nbefore\n{benchmark.README_START}\nold table\n{benchmark.README_END}\nafter\n")
+    start, end = markers("benchmark")
+    readme.write_text(f"# Title\n\nbefore\n{start}\nold table\n{end}\nafter\n")
     out = tmp_path / "bench"
-    benchmark.main(["--policies", "random", agent, "sb3:/nowhere/x.zip", "--agents", "--robots", "nominal",
-                    "--tasks", "line", "--seeds", "0..1", "--out", str(out), "--readme", str(readme)])
+    assert benchmark_cli.main(["--policies", "random", agent, "sb3:/nowhere/x.zip", "--agents", "--robots", "nominal",
+                               "--tasks", "line", "--seeds", "0..1", "--out", str(out), "--readme", str(readme)]) == 0
 
     table = (out / "table.md").read_text()
-    assert "| policy | robot | task | env | success |" in table and "| random | nominal | line | default |" in table
-    assert "| ppo | nominal | line | default |" in table and "no agent file /nowhere/x.zip" in table
+    assert "| policy | robot | task | env | success |" in table and "| random | nominal | line | RollbotNominal-v1 |" in table
+    assert "| ppo | nominal | line | RollbotNominal-v1 |" in table and "no agent file /nowhere/x.zip" in table
     text = readme.read_text()
-    assert text.startswith("# Title\n\nbefore\n") and text.endswith(f"{benchmark.README_END}\nafter\n")
+    assert text.startswith("# Title\n\nbefore\n") and text.endswith(f"{end}\nafter\n")
     assert "old table" not in text and table in text
 
     with open(out / "results.csv") as file:
         rows = list(csv.DictReader(file))
-    assert [r["policy"] for r in rows] == ["random", "ppo"] and all(r["episodes"] == "2" for r in rows)
+    # The home schedule (the controller's bases at home, the only one the nominal robot has) beside them.
+    assert [r["policy"] for r in rows] == ["random", "ppo", "controller:improved,home"]
+    assert all(r["episodes"] == "2" for r in rows) and {r["best_schedule"] for r in rows} == {"controller:improved,home"}
     with open(out / "episodes.csv") as file:
         episodes = list(csv.DictReader(file))
     assert [(e["policy"], e["seed"]) for e in episodes] == [
-        ("random", "0"), ("random", "1"), ("ppo", "0"), ("ppo", "1")]
+        ("random", "0"), ("random", "1"), ("ppo", "0"), ("ppo", "1"), ("controller:improved,home", "0"),
+        ("controller:improved,home", "1")]
 
     document = json.loads((out / "results.json").read_text())
     assert document["settings"]["seeds"] == [0, 1] and len(document["skipped"]) == 1
@@ -391,7 +398,7 @@ def test_benchmark_writes_table_csv_json_plots_and_readme(ppo_run, tmp_path):
             assert m["energy"] >= m["work_positive"] - 1e-9  # electrical = positive work + copper loss, clipped
             assert m["cost_of_transport"] >= 0 and 0 < m["peak_force"] <= 50.0 + 1e-6
         assert set(row["summary"]) >= {f"{measure}_per_m" for measure in ENERGY_MEASURES}
-    for name in ("trajectory_line.png", "energy_per_metre.png"):
+    for name in ("trajectory_line.png", "energy_per_metre.png", "pareto_nominal.png"):
         assert (out / name).stat().st_size > 1000
 
 
@@ -400,8 +407,8 @@ def test_benchmark_scores_the_controller():
         from rollbot_gym.control.controllers import ComShiftController  # noqa: F401
     except ImportError as exc:
         pytest.skip(f"rollbot_gym.control.controllers does not import: {exc}")
-    results, skipped = benchmark.score(["controller"], ["nominal"], ["line"], [0], {})
-    assert not skipped and len(results) == 1
+    results = benchmark.benchmark(["controller"], robots=["nominal"], tasks=["line"], seeds=[0], schedules=False)
+    assert not results.skipped and len(results) == 1
     metrics = results[0].metrics[0]
     # The controller tracks the line (0.7 mm at most; a policy of zeros stays put, 0.95 m off the goal)
     assert metrics["success"] == 1.0 and metrics["tracking_max"] < 0.005 and metrics["final_error"] < 0.01
@@ -512,14 +519,15 @@ def test_the_spring_agents_spend_a_fraction_of_the_controllers_energy(stem):
 def test_benchmark_scores_an_agent_on_its_own_env_beside_the_controller(ppo_run, tmp_path):
     out = tmp_path / "bench"
     readme = tmp_path / "README.md"
-    start, end = benchmark.markers(benchmark.AGENTS_SECTION)
-    readme.write_text(f"{benchmark.README_START}\n{benchmark.README_END}\n{start}\nold\n{end}\n")
-    benchmark.main(["--policies", "--agents", str(ppo_run / "ppo_nominal_line.zip"), "--seeds", "3",
-                    "--out", str(out), "--readme", str(readme)])
+    start, end = markers(benchmark_cli.AGENTS_SECTION)
+    readme.write_text("\n".join([*markers(benchmark_cli.README_SECTION), start, "old", end]) + "\n")
+    assert benchmark_cli.main(["--policies", "--agents", str(ppo_run / "ppo_nominal_line.zip"), "--seeds", "3",
+                               "--out", str(out), "--readme", str(readme)]) == 0
     with open(out / "results.csv") as file:
         rows = list(csv.DictReader(file))
+    # The controller (its bases at home: the nominal robot's only schedule) and the agent, on the agent's env.
     assert [(r["policy"], r["robot"], r["task"], r["env"]) for r in rows] == [
-        ("controller", "nominal", "line", "v1"), ("ppo_nominal_line", "nominal", "line", "v1")]
+        ("controller", "nominal", "line", "RollbotNominal-v1"), ("ppo_nominal_line", "nominal", "line", "RollbotNominal-v1")]
     with open(out / "episodes.csv") as file:
         episodes = list(csv.DictReader(file))
     assert {e["distance"] for e in episodes} != {episodes[0]["distance"]}  # two policies, two paths
@@ -528,10 +536,13 @@ def test_benchmark_scores_an_agent_on_its_own_env_beside_the_controller(ppo_run,
     summaries = [{m: {"mean": float(r[f"{m}_mean"])} for m in ("success", "tracking_rms", "energy_per_m")} for r in rows]
     targets = benchmark.targets_met("line", summaries[1], summaries[0])  # checked on its own below
     minutes = read_sidecar(sidecar_path(ppo_run / "ppo_nominal_line.zip"))["wall_time_s"] / 60
+    ratio, floor = float(rows[1]["energy_vs_best_schedule"]), float(rows[1]["tracking_max_floor_mean"])
+    assert rows[1]["best_schedule"] == "controller:improved,home" and ratio == pytest.approx(
+        float(rows[1]["energy_per_m_mean"]) / float(rows[0]["energy_per_m_mean"]))
     assert agent_row == [f"| `ppo_nominal_line` | yes | 0.0 M | {minutes:.0f} min | {float(rows[1]['success_mean']):.0%} | "
                          f"{float(rows[1]['tracking_rms_mean']) * 1e3:.2f} mm | "
                          f"{float(rows[1]['energy_per_m_mean']):.2f} J/m ({float(rows[0]['energy_per_m_mean']):.2f}, controller; "
-                         f"target 1.1 x) | "
+                         f"target 1.1 x) | {ratio:.2f} (home) | {floor:.2f} / {float(rows[1]['tracking_max_floor_max']):.2f} | "
                          f"{targets} |"]
 
 
@@ -561,8 +572,8 @@ def test_agents_on_load_carrying_springs_get_the_spring_targets_and_schedules():
         with gym.make("rollbot_gym/RollbotNominal-v1", **kwargs) as env:
             assert benchmark.carrying_drive(env) == drive, kwargs
     assert benchmark.SPRING_TARGETS == {"self_locking": ("nominal", 0.25), "direct": (None, 0.7)}
-    assert "controller:improved,support,0.9" in benchmark.SCHEDULES["self_locking"]
-    assert benchmark.SCHEDULES["direct"] == ("controller:improved,share",)
+    assert benchmark.SCHEDULES == ("controller:improved,home", "controller:improved,share", "controller:improved,support",
+                                   "controller:improved,support,0.9")  # scored on every env that has them
 
 
 def test_an_agent_refuses_a_robot_or_task_it_was_not_trained_on(ppo_run):

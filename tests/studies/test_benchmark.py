@@ -1,0 +1,167 @@
+"""The benchmark as a library: rows as data from Python, the two distances from an optimum in every
+row, the env column, randomised episodes that every policy meets alike, and the files."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import rollbot_gym
+from rollbot_gym.control.tracking_floor import tracking_floor
+from rollbot_gym.studies import benchmark as bench
+from rollbot_gym.studies.benchmark import (
+    ENERGY_HEADER,
+    FLOOR_HEADER,
+    RANDOMISED_HEADER,
+    SCHEDULES,
+    Results,
+    Row,
+    agents_table,
+    benchmark,
+    env_label,
+    markdown_table,
+    write_outputs,
+)
+
+ROOT = Path(__file__).resolve().parents[2]
+NOMINAL = "rollbot_gym/RollbotNominal-v1"
+LOCKING = rollbot_gym.RECOMMENDED_ID
+FAST = {"timestep": 0.005, "frame_skip": 4}
+
+
+def test_the_docstring_example_runs_from_python_without_argparse():
+    rows = benchmark(policies=["controller"], env_ids=[NOMINAL], tasks=["line"], seeds=[0, 1])
+    assert isinstance(rows, Results) and len(rows) == 1 and not rows.skipped and not rows.unscored
+    (row,) = rows
+    assert (row.policy, row.robot, row.task, row.env_id, row.env) == ("controller", "nominal", "line", NOMINAL,
+                                                                     "RollbotNominal-v1")
+    assert row.seeds == [0, 1] and len(row.metrics) == 2 and row.summary["success"]["mean"] == 1.0
+    # The controller with its bases at home is the home schedule: it stands for it, and is the best there.
+    assert row.schedule == "controller:improved,home" and row.energy_vs_best == 1.0
+    table = markdown_table(rows)
+    header = table.splitlines()[0]
+    assert f"| {ENERGY_HEADER} |" in header and f"| {FLOOR_HEADER} |" in header
+    assert "| controller | nominal | line | RollbotNominal-v1 | 1.00 |" in table and "| 1.00 (home) |" in table
+    assert bench.__doc__.count(">>> rows = benchmark(policies=[\"controller\"], env_ids=[\"rollbot_gym/RollbotNominal-v1\"]")
+
+
+def test_each_line_episode_has_its_floor_and_the_ratio_to_it():
+    rows = benchmark(policies=["controller", "random"], env_ids=[NOMINAL], tasks=["line", "goal"], seeds=[0, 1],
+                     schedules=False)
+    with gym.make(NOMINAL, task="line") as env:
+        floors = []
+        for seed in (0, 1):
+            env.reset(seed=seed)
+            floors.append(tracking_floor(env))
+    for row in rows:
+        if row.task == "line":
+            assert [m["tracking_floor"] for m in row.metrics] == floors  # the same episodes for every policy
+            ratios = [m["tracking_max"] / m["tracking_floor"] for m in row.metrics]
+            assert [m["tracking_max_floor"] for m in row.metrics] == ratios
+            assert row.summary["tracking_max_floor"]["mean"] == pytest.approx(np.mean(ratios))
+            assert row.summary["tracking_max_floor"]["max"] == max(ratios) and min(ratios) >= 1.0  # a floor
+            assert bench.floor_cell(row) == f"{np.mean(ratios):.2f} / {max(ratios):.2f}"
+        else:  # only the line task has a floor
+            assert all(math.isnan(m["tracking_floor"]) for m in row.metrics) and bench.floor_cell(row) == "n/a"
+    controller = next(r for r in rows if (r.policy, r.task) == ("controller", "line"))
+    assert controller.summary["tracking_max_floor"]["max"] < 3.0  # near the bound (1.5 x on these lines)
+
+
+def test_energy_is_divided_by_the_best_schedule_that_succeeds_on_the_same_env():
+    rows = benchmark(policies=["controller"], env_ids=[LOCKING], tasks=["line"], seeds=[0], env_kwargs=FAST)
+    specs = [row.spec for row in rows]
+    # Every schedule the robot has is scored once: "controller" is the home schedule (not scored twice).
+    assert specs == ["controller", *SCHEDULES[1:]] and rows[0].schedule == SCHEDULES[0]
+    energy = {row.schedule: row.summary["energy_per_m"]["mean"] for row in rows}
+    best = min(energy, key=energy.get)
+    assert best.startswith("controller:improved,support")  # the springs carry the load
+    for row in rows:
+        assert row.best_schedule == best
+        assert row.energy_vs_best == pytest.approx(energy[row.schedule] / energy[best])
+    assert rows[0].energy_vs_best > 10  # bases at home fight the 1600 N/m springs
+    assert bench.energy_cell(rows[0]) == f"{rows[0].energy_vs_best:.2f} ({bench.schedule_name(best)})"
+
+
+def _row(spec: str, success: float, energy: float, env_kwargs: dict | None = None) -> Row:
+    summary = {"success": {"mean": success}, "energy_per_m": {"mean": energy}}
+    return Row(spec, spec, "vss", "line", LOCKING, {"task": "line", **(env_kwargs or {})}, [0], [], summary,
+               schedule=spec if spec in SCHEDULES else None)
+
+
+def test_a_schedule_that_fails_is_no_denominator_and_envs_do_not_mix():
+    rows = [_row("controller:improved,support", 0.5, 1.0), _row("controller:improved,share", 1.0, 4.0),
+            _row("agent", 1.0, 6.0), _row("controller:improved,support", 1.0, 2.0, {"randomize": True}),
+            _row("agent", 1.0, 3.0, {"randomize": True})]
+    bench._energy_ratios(rows)
+    assert [(r.energy_vs_best, r.best_schedule) for r in rows] == [
+        (0.25, "controller:improved,share"), (1.0, "controller:improved,share"), (1.5, "controller:improved,share"),
+        (1.0, "controller:improved,support"), (1.5, "controller:improved,support")]
+    alone = [_row("agent", 1.0, 6.0)]
+    bench._energy_ratios(alone)
+    assert math.isnan(alone[0].energy_vs_best) and bench.energy_cell(alone[0]) == "n/a"
+
+
+def test_the_env_column_is_the_registered_id_and_what_differs_from_it():
+    assert env_label(LOCKING, {"task": "line", **FAST}) == "RollbotVSSLocking-v2, frame_skip=4, timestep=0.005"
+    # The ID's own kwargs, the task and render arguments are not repeated.
+    assert env_label(LOCKING, {"task": "goal", "spring_stiffness": 1600.0, "width": 96}) == "RollbotVSSLocking-v2"
+    assert env_label(LOCKING, {"spring_stiffness": 400}) == "RollbotVSSLocking-v2, spring_stiffness=400"
+    # Two robots of the same kwargs no longer read alike (the v1 self-locking robot is not the VSS robot).
+    assert env_label("rollbot_gym/RollbotVSS-v1", FAST) != env_label("rollbot_gym/RollbotVSSLocking-v1", FAST)
+
+
+def test_randomised_episodes_draw_the_same_robots_for_every_agent_and_reference(tmp_path):
+    """``randomised=True`` scores the agent and its references once more with ``randomize=True``:
+    every row of that env meets the same drawn robots (the seeds fix the draw), which a fresh env
+    reset with the same seed draws too; the agents table gets the randomised column."""
+    agent = ROOT / "baselines" / "agents" / "ppo_nominal_line.zip"
+    pytest.importorskip("stable_baselines3")
+    rows = benchmark(policies=[], env_ids=[], agents=[agent], seeds=[3, 4], randomised=True, schedules=False)
+    assert [(r.policy, r.randomised_pass) for r in rows] == [
+        ("controller", False), ("ppo_nominal_line", False), ("controller", True), ("ppo_nominal_line", True)]
+    randomised = [r for r in rows if r.randomised_pass]
+    assert all(r.env_kwargs["randomize"] is True and "randomize=True" in r.env for r in randomised)
+    drawn = []
+    with gym.make(NOMINAL, **{**randomised[0].env_kwargs}) as env:
+        for seed in (3, 4):
+            env.reset(seed=seed)
+            drawn.append((tracking_floor(env), env.unwrapped.model.body_mass.copy()))
+    nominal_floors = [m["tracking_floor"] for m in rows[0].metrics]
+    for row in randomised:
+        assert [m["tracking_floor"] for m in row.metrics] == [floor for floor, _ in drawn]
+    assert nominal_floors != [floor for floor, _ in drawn]  # randomised robots, other floors
+    assert not np.array_equal(drawn[0][1], drawn[1][1])  # each seed its own robot
+    table = agents_table(rows)
+    header, _, line = table.splitlines()[:3]
+    assert header.endswith(f"| {RANDOMISED_HEADER} |")
+    mine = randomised[1]
+    assert line.endswith(f"| {mine.summary['success']['mean']:.0%} / {mine.summary['tracking_rms']['mean'] * 1e3:.2f} mm"
+                         f" / {mine.summary['tracking_max_path']['max'] * 100:.3f} % / "
+                         f"{mine.summary['energy_per_m']['mean']:.2f} J/m |")
+    assert line.count("|") == header.count("|")
+
+
+def test_the_files_hold_the_ratios_and_a_pareto_figure_per_robot(tmp_path):
+    pytest.importorskip("matplotlib")
+    rows = benchmark(policies=["controller", "random"], env_ids=[NOMINAL, "rollbot_gym/RollbotVSS-v1"],
+                     tasks=["line"], seeds=[0], env_kwargs={"max_episode_steps": 60})
+    paths = write_outputs(rows, tmp_path, command="python scripts/benchmark.py --seeds 0")
+    names = {path.name for path in paths}
+    assert {"table.md", "results.csv", "episodes.csv", "results.json", "trajectory_line.png", "energy_per_metre.png",
+            "pareto_nominal.png", "pareto_vss.png"} <= names
+    assert all((tmp_path / name).stat().st_size > 1000 for name in names if name.endswith(".png"))
+    document = json.loads((tmp_path / "results.json").read_text())
+    assert document["settings"]["command"] == "python scripts/benchmark.py --seeds 0"
+    for row in document["results"]:
+        assert set(row) >= {"env_id", "env_kwargs", "energy_per_m_vs_best_schedule", "tracking_max_vs_floor"}
+        assert row["env"].startswith(row["env_id"].rpartition("/")[2])
+    header = (tmp_path / "results.csv").read_text().splitlines()[0]
+    assert "energy_vs_best_schedule,best_schedule" in header and "tracking_max_floor_mean" in header
+    table = (tmp_path / "table.md").read_text()
+    assert re.search(r"\| controller:improved,share \| vss \| line \| RollbotVSS-v1, max_episode_steps=60 \|", table)
