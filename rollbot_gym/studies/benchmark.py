@@ -354,7 +354,7 @@ def _score_setting(setting: _Setting, schedules: Sequence[str], seeds: list[int]
                             sidecar=setting.sidecars.get(agent) if agent else None))
             say(f"scored {name} on {where}: {len(seeds)} episodes in {time.perf_counter() - start:.1f} s")
             if videos:
-                for path in record_videos(env, name, spec, seeds[:videos], video_dir):
+                for path in record_videos(env, name, spec, seeds[:videos], video_dir, label):
                     say(f"wrote {path}")
 
 
@@ -384,14 +384,14 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9.=-]+", "_", text).strip("_")
 
 
-def record_videos(env: gym.Env, label: str, spec: str, seeds: Sequence[int], folder: str | Path) -> list[Path]:
+def record_videos(env: gym.Env, label: str, spec: str, seeds: Sequence[int], folder: str | Path,
+                  setting: str = "") -> list[Path]:
     """Videos of ``spec``'s episodes on ``seeds`` as the benchmark scores them: a fresh policy, on
     ``env`` made anew to render, plays the seeds in the same order. Named
-    ``<label>_<robot>_<task>_<env>_seed<s>.mp4``, the env as the table's env column writes it."""
+    ``<label>_<robot>_<task>_<setting>_seed<s>.mp4``, ``setting`` the row's env column."""
     from rollbot_gym.tools.video import episode_frames, write_video
 
-    core, spec_of_env = env.unwrapped, env.spec
-    setting = env_label(spec_of_env.id, spec_of_env.kwargs) if spec_of_env else ""
+    core = env.unwrapped
     name = "_".join(_slug(part) for part in (label, core.robot, core.task.name, setting) if part)
     paths = []
     with gym.make(env.spec, render_mode="rgb_array") as render_env:

@@ -353,8 +353,8 @@ def test_benchmark_video_records_the_first_episodes_of_each_row(gl):
     assert result.returncode == 0, result.stderr[-3000:]
     videos = sorted(p.name for p in (out / "videos").iterdir())
     # The env's settings beyond its robot and task name the files, as they fill the table's env column.
-    assert videos == ["controller_nominal_goal_max_episode_steps=10_seed0.mp4",
-                      "random_nominal_goal_max_episode_steps=10_seed0.mp4"]
+    assert videos == ["controller_nominal_goal_RollbotNominal-v1_max_episode_steps=10_seed0.mp4",
+                      "random_nominal_goal_RollbotNominal-v1_max_episode_steps=10_seed0.mp4"]
     assert iio.imread(out / "videos" / videos[0], plugin="FFMPEG", index=None).shape == (11, 64, 96, 3)
 
 
