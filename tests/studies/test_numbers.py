@@ -23,7 +23,9 @@ import numpy as np
 import pytest
 
 from rollbot_gym.studies import validation
-from rollbot_gym.cli import bench_speed, benchmark, ch5, curve_table, energy_study, tracking_floor
+from rollbot_gym.cli import bench_speed, ch5, energy_study
+from rollbot_gym.studies import benchmark, tracking_floor
+from rollbot_gym.studies import curves as curve_table
 from rollbot_gym.cli import validate as validate_model
 from rollbot_gym.sim.energy import BASE_EFFICIENCY
 from rollbot_gym.tools.readme import markers, read_section, write_section
@@ -200,57 +202,91 @@ def test_the_speed_check_reads_every_ratio_and_names_the_ones_that_moved():
     assert bench_speed.drifted(committed, fewer, 0.25) == [f"{key}: committed {committed[key]}, measured None"]
 
 
+def _leading_number(cell: str) -> float:
+    return float(NUMBER.match(cell.strip()).group())
+
+
 def test_the_agents_table_is_the_benchmark_runs_and_the_sidecars():
     """baselines/README.md's agents section and its benchmark section come from one benchmark run
-    (``scripts/benchmark.py --seeds 0..19 --readme baselines/README.md``): each agent's success, RMS
-    tracking and energy per metre are its benchmark row's, and its steps and wall time its sidecar's."""
+    (``BENCHMARK_COMMAND``): each agent's success, RMS tracking and energy per metre are its
+    benchmark row's, and so are its energy over the best schedule's and its tracking max over the
+    floor; its randomised column is its benchmark row under randomize=True; its steps and wall time
+    are its sidecar's."""
     from rollbot_gym.training.policies import read_sidecar
 
-    scored = {row["policy"]: row for row in table(BASELINES, "benchmark")}
+    scored = {(row["policy"], "randomize=True" in row["env"]): row for row in table(BASELINES, "benchmark")}
     sidecars = {path.stem: read_sidecar(path) for path in (ROOT / "baselines" / "agents").rglob("*.yml")
                 if path.with_suffix(".zip").is_file()}
     rows = table(BASELINES, "agents")
     assert {row["agent"].strip("`") for row in rows} == set(sidecars), "an agent is missing from the table"
     for row in rows:
         stem = row["agent"].strip("`")
-        mine, sidecar = scored[stem], sidecars[stem]
+        mine, sidecar = scored[(stem, False)], sidecars[stem]
         assert float(row["success"].rstrip("%")) / 100 == pytest.approx(float(mine["success"]), abs=0.005 + 1e-9)
         assert float(row["RMS tracking"].split()[0]) == pytest.approx(
             float(mine["tracking RMS (mm)"].split("±")[0]), abs=0.005 + 1e-9)
         assert float(row["energy/m (reference)"].split()[0]) == pytest.approx(
             float(mine["energy/m (J/m)"].split("±")[0]), abs=0.005 + 1e-9)
+        assert row[benchmark.ENERGY_HEADER] == mine[benchmark.ENERGY_HEADER] != "n/a", row  # a schedule succeeded
+        assert row[benchmark.FLOOR_HEADER] == mine[benchmark.FLOOR_HEADER], row
+        if mine["task"] == "line":  # every line episode has its floor, and no policy goes below it
+            assert _leading_number(row[benchmark.FLOOR_HEADER]) >= 1.0, row
         assert row["steps"] == f"{sidecar['timesteps'] / 1e6:.1f} M"
         assert row["wall time"] == f"{sidecar['wall_time_s'] / 60:.0f} min"
         assert row["from scratch"] == ("yes" if sidecar["from_scratch"] else "no")
         if sidecar["from_scratch"]:  # judged against its reference controller, which was found and scored
             assert "controller" in row["energy/m (reference)"] and row["targets"] != "n/a", row
+        # The randomised column: the agent's row of the same run on randomised robots.
+        randomised = scored[(stem, True)]
+        success, rms, worst, energy = NUMBER.findall(row[benchmark.RANDOMISED_HEADER])
+        assert float(success) / 100 == pytest.approx(float(randomised["success"]), abs=0.005 + 1e-9)
+        assert rms == randomised["tracking RMS (mm)"].split("±")[0].strip()
+        assert worst == randomised["tracking max (% of path)"]
+        assert energy == randomised["energy/m (J/m)"].split("±")[0].strip()
 
 
 # -- the benchmark (baselines/README.md) ----------------------------------------------------------------------
-BENCHMARK_COMMAND = "python scripts/benchmark.py --seeds 0..19 --readme baselines/README.md"
+BENCHMARK_COMMAND = "python scripts/benchmark.py --seeds 0..19 --randomised-column --readme baselines/README.md"
 BENCHMARK_TEMPLATES = {"success": "{success}", "tracking RMS (mm)": "{tracking_rms} ± {tracking_rms_std}",
                        "tracking max (mm)": "{tracking_max}", "energy/m (J/m)": "{energy_per_m} ± {energy_per_m_std}"}
+RATIO_TEMPLATES = {benchmark.FLOOR_HEADER: "{floor_mean} / {floor_max}"}
 
 
-def assert_benchmark_rows_hold(results: list, section: str, command: str) -> None:
-    """Each result's row of a benchmark table (by policy, robot, task and env): success, tracking and energy."""
+def assert_benchmark_rows_hold(results: list, section: str, command: str, ratios: bool = True) -> None:
+    """Each result's row of a benchmark table (by policy, robot, task and env column): success,
+    tracking and energy; with ``ratios``, also energy over the best schedule's and tracking max over
+    the floor (the results must then hold the schedules of the table's env)."""
     rows = {(row["policy"], row["robot"], row["task"], row["env"]): row for row in table(BASELINES, section)}
     for result in results:
-        row, summary = rows[(result.policy, result.robot, result.task, result.env)], result.summary
+        key = (result.policy, result.robot, result.task, result.env)
+        assert key in rows, f"no row {key} in the {section} table: regenerate with `{command}`"
+        row, summary = rows[key], result.summary
         measured = {"success": summary["success"]["mean"], "tracking_rms": summary["tracking_rms"]["mean"] * 1e3,
                     "tracking_rms_std": summary["tracking_rms"]["std"] * 1e3,
                     "tracking_max": summary["tracking_max"]["max"] * 1e3,
                     "energy_per_m": summary["energy_per_m"]["mean"], "energy_per_m_std": summary["energy_per_m"]["std"]}
+        templates = dict(BENCHMARK_TEMPLATES)
+        if ratios:
+            templates |= RATIO_TEMPLATES
+            measured |= {"floor_mean": summary["tracking_max_floor"]["mean"],
+                         "floor_max": summary["tracking_max_floor"]["max"]}
+            ratio, _, schedule = row[benchmark.ENERGY_HEADER].partition(" ")
+            assert schedule == f"({benchmark.schedule_name(result.best_schedule)})" and agrees(
+                ratio, result.energy_vs_best), (f"{section} table, {result.policy}, {benchmark.ENERGY_HEADER!r}: the "
+                                               f"table says {row[benchmark.ENERGY_HEADER]}, measured "
+                                               f"{benchmark.energy_cell(result)}; regenerate with `{command}`")
         cells = {f"{section} table, {result.policy}, {header!r}": (template, row[header])
-                 for header, template in BENCHMARK_TEMPLATES.items()}
+                 for header, template in templates.items()}
         assert_table_holds(cells, measured, command)
 
 
 def test_benchmark_rows_hold_for_an_agent_and_the_controller_beside_it():
-    """``ppo_nominal_line`` and the controller on its env, over the table's 20 seeds."""
+    """``ppo_nominal_line`` and the controller on its env, over the table's 20 seeds (the controller,
+    its bases at home, is the nominal robot's one schedule: the energy ratio's denominator)."""
     agent = ROOT / "baselines" / "agents" / "ppo_nominal_line.zip"
-    results, skipped = benchmark.score_agents([agent], ["controller"], list(range(20)), {})
-    assert not skipped and len(results) == 2
+    results = benchmark.benchmark([], agents=[agent], seeds=range(20))
+    assert not results.skipped and not results.unscored and len(results) == 2
+    assert results[0].schedule == "controller:improved,home" and results[1].best_schedule == results[0].schedule
     assert_benchmark_rows_hold(results, "benchmark", BENCHMARK_COMMAND)
 
 
@@ -258,10 +294,12 @@ def test_the_best_support_fractions_row_holds():
     """The ``f`` = 0.9 row of the support-fraction table (its command is in baselines/README.md)."""
     kwargs = {"spring_stiffness": 400, "base_drive": "self_locking", "base_efficiency": 0.3, "timestep": 0.005,
               "frame_skip": 4}
-    results, skipped = benchmark.score(["controller:improved,support,0.9"], ["vss"], ["line"], list(range(20)), kwargs)
-    assert not skipped and len(results) == 1
+    results = benchmark.benchmark(["controller:improved,support,0.9"], robots=["vss"], tasks=["line"],
+                                  seeds=range(20), env_kwargs=kwargs, schedules=False)
+    assert not results.skipped and len(results) == 1
     assert_benchmark_rows_hold(results, "support-fraction",
-                               "the benchmark command above the support-fraction table of baselines/README.md")
+                               "the benchmark command above the support-fraction table of baselines/README.md",
+                               ratios=False)
 
 
 def test_the_tracking_floor_row_of_line_4_holds():
