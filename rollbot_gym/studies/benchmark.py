@@ -645,8 +645,10 @@ def write_json(results: Results, out: str | Path, settings: dict[str, Any] | Non
 def _colours(names: Iterable[str]) -> dict[str, Any]:
     from rollbot_gym.tools.plots import pyplot
 
-    cmap = pyplot().get_cmap("tab10")
-    return {name: cmap(i % 10) for i, name in enumerate(dict.fromkeys(names))}
+    names = list(dict.fromkeys(names))
+    size = 10 if len(names) <= 10 else 20
+    cmap = pyplot().get_cmap(f"tab{size}")
+    return {name: cmap(i % size) for i, name in enumerate(names)}
 
 
 def _robots_tasks(rows: Sequence[Row]) -> tuple[list[str], list[str]]:
@@ -738,7 +740,7 @@ def plot_pareto(results: Sequence[Row], out: str | Path) -> list[Path]:
                 marker, size = ("s", 70) if r.schedule else ("o", 45) if r.agent else ("^", 45)
                 ax.scatter(x, y, marker=marker, s=size, color=colours[r.env], edgecolor="k" if r.schedule else "none",
                            zorder=3)
-                ax.annotate(r.policy if not r.schedule else f"{r.policy} [{schedule_name(r.schedule)}]", (x, y),
+                ax.annotate(schedule_name(r.schedule) if r.schedule else r.policy, (x, y),
                             textcoords="offset points", xytext=(4, 3), fontsize=6)
             values = [(r.mean("tracking_rms"), r.mean("energy_per_m")) for r in here]
             if values and all(v > 0 for pair in values for v in pair if math.isfinite(v)):
