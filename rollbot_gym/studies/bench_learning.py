@@ -64,10 +64,6 @@ RESULT_COLUMNS = ("seed", "reached", "steps", "wall_s", "eval_s", "steps_per_s",
                   "reference_energy_per_m", "missed")
 BENCH_FOLDER = Path("outputs/bench_learning")  # relative: the working directory's
 STOP_RULES = ("success", "targets")
-# Springs stiff enough to carry the spokes' loads get their drive's schedule as the reference, as the
-# benchmark's agents table does (rollbot-gym benchmark: CARRYING_STIFFNESS, SCHEDULES).
-CARRYING_STIFFNESS = 50.0  # N/m
-REFERENCES = {"self_locking": "controller:improved,support", "direct": "controller:improved,share"}
 TARGETS_SCORE = "success / RMS / largest error of the path / energy/m (reference) at the stop"
 TARGET_NAMES = {"success": "success", "tracking_rms": "RMS", "tracking_max_path": "max error", "energy_per_m": "energy"}
 
@@ -159,12 +155,10 @@ def default_section(name: str) -> str:
 
 
 def default_reference(env: gym.Env) -> str:
-    """The reference policy of the targets' energy on ``env``: the controller, with the spring-base
-    schedule of its drive where the springs can carry the loads (self-locking bases: ``support``,
-    direct-drive ones: ``share``)."""
-    core = env.unwrapped
-    if core.params.moving_spring_bases and core.params.spring_stiffness >= CARRYING_STIFFNESS:
-        return REFERENCES.get(core.base_drive, "controller")
+    """The reference policy of the targets' energy on ``env``: the controller with its defaults, whose
+    spring-base schedule is the one of the robot's drive where the springs can carry the loads
+    (self-locking bases: ``support``, direct-drive ones: ``share``;
+    :func:`~rollbot_gym.control.controllers.default_spring_bases`)."""
     return "controller"
 
 

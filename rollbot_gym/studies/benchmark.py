@@ -52,6 +52,7 @@ import gymnasium as gym
 import numpy as np
 
 import rollbot_gym
+from rollbot_gym.control.controllers import default_spring_bases
 from rollbot_gym.control.tracking_floor import tracking_floor
 from rollbot_gym.sim.tasks import TASKS
 from rollbot_gym.tools.tables import seed_text
@@ -76,14 +77,15 @@ OTHER_SUCCESS_TARGET = 0.8
 # Agents on springs stiff enough to carry the spokes' loads have the energy-learning issue's targets
 # instead: per base drive, the robot whose controller is the reference (None: the agent's own env)
 # and the ratio of its energy per metre to reach; the same success and RMS.
-CARRYING_STIFFNESS = 50.0  # N/m: the energy study's "stiff enough to share a load" (controllers.py)
 SPRING_TARGETS = {"self_locking": ("nominal", 0.25), "direct": (None, 0.7)}
 # The controller's analytic spring-base schedules, scored on every env whose robot has them: the
 # denominator of each row's energy ratio is the best of them that succeeds there. A policy asked
 # for that builds the same controller (``controller`` is ``controller:improved,home`` today)
 # stands for the schedule, which is then not scored twice.
-SCHEDULES = ("controller:improved,home", "controller:improved,share", "controller:improved,support",
-             "controller:improved,support,0.9")
+# The controller's spring-base schedules, each with the default tuning (which holds on the
+# randomised robot); the plain "controller" is one of them, the one that suits its robot.
+SCHEDULES = ("controller:adaptive,home", "controller:adaptive,share", "controller:adaptive,support",
+             "controller:adaptive,support,0.9")
 # Arguments that change what a render looks like, never an episode: left out of the env column.
 RENDER_ARGUMENTS = frozenset({"render_mode", "width", "height", "camera_name", "render_reference"})
 ENERGY_HEADER = "energy/m ÷ best schedule's energy/m"
@@ -195,10 +197,7 @@ def unique_labels(specs: Sequence[str]) -> dict[str, str]:
 def carrying_drive(env: gym.Env) -> str | None:
     """The spring-base drive of a VSS robot whose springs can carry its loads (a key of
     :data:`SPRING_TARGETS`), or None for the other robots."""
-    core = env.unwrapped
-    if core.params.moving_spring_bases and core.params.spring_stiffness >= CARRYING_STIFFNESS:
-        return core.base_drive
-    return None
+    return env.unwrapped.base_drive if default_spring_bases(env) != "home" else None
 
 
 # -- agents ------------------------------------------------------------------------------------------------

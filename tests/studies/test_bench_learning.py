@@ -256,12 +256,14 @@ def test_stop_on_targets_judges_its_parents_latest_episodes():
 def test_the_reference_is_the_controller_with_the_robots_own_spring_schedule():
     import gymnasium as gym
 
+    from rollbot_gym.training.policies import load_policy
+
     vss = "rollbot_gym/RollbotVSS-v1"
-    for env_id, kwargs, spec in [(NOMINAL, {}, "controller"), (vss, {}, "controller"),
-                                 (vss, {"spring_stiffness": 200.0}, "controller:improved,share"),
-                                 ("rollbot_gym/RollbotVSSLocking-v2", {}, "controller:improved,support")]:
+    for env_id, kwargs, bases in [(NOMINAL, {}, "home"), (vss, {}, "home"), (vss, {"spring_stiffness": 200.0}, "share"),
+                                  ("rollbot_gym/RollbotVSSLocking-v2", {}, "support")]:
         with gym.make(env_id, **kwargs) as env:
-            assert study.default_reference(env) == spec, (env_id, kwargs)
+            spec = study.default_reference(env)
+            assert load_policy(spec, env).spring_bases == bases, (env_id, kwargs)
 
 
 def test_targets_not_met_within_the_budget_are_reported_not_reached(conf, tmp_path, capsys):

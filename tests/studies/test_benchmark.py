@@ -43,7 +43,7 @@ def test_the_docstring_example_runs_from_python_without_argparse():
                                                                      "RollbotNominal-v1")
     assert row.seeds == [0, 1] and len(row.metrics) == 2 and row.summary["success"]["mean"] == 1.0
     # The controller with its bases at home is the home schedule: it stands for it, and is the best there.
-    assert row.schedule == "controller:improved,home" and row.energy_vs_best == 1.0
+    assert row.schedule == "controller:adaptive,home" and row.energy_vs_best == 1.0
     table = markdown_table(rows)
     header = table.splitlines()[0]
     assert f"| {ENERGY_HEADER} |" in header and f"| {FLOOR_HEADER} |" in header
@@ -76,15 +76,16 @@ def test_each_line_episode_has_its_floor_and_the_ratio_to_it():
 def test_energy_is_divided_by_the_best_schedule_that_succeeds_on_the_same_env():
     rows = benchmark(policies=["controller"], env_ids=[LOCKING], tasks=["line"], seeds=[0], env_kwargs=FAST)
     specs = [row.spec for row in rows]
-    # Every schedule the robot has is scored once: "controller" is the home schedule (not scored twice).
-    assert specs == ["controller", *SCHEDULES[1:]] and rows[0].schedule == SCHEDULES[0]
+    # Every schedule the robot has is scored once: "controller" is the support schedule on the
+    # self-locking robot (not scored twice).
+    assert specs == ["controller", SCHEDULES[0], SCHEDULES[1], SCHEDULES[3]] and rows[0].schedule == SCHEDULES[2]
     energy = {row.schedule: row.summary["energy_per_m"]["mean"] for row in rows}
     best = min(energy, key=energy.get)
-    assert best.startswith("controller:improved,support")  # the springs carry the load
+    assert best.startswith("controller:adaptive,support")  # the springs carry the load
     for row in rows:
         assert row.best_schedule == best
         assert row.energy_vs_best == pytest.approx(energy[row.schedule] / energy[best])
-    assert rows[0].energy_vs_best > 10  # bases at home fight the 1600 N/m springs
+    assert rows[1].schedule == SCHEDULES[0] and rows[1].energy_vs_best > 10  # bases at home fight 1600 N/m springs
     assert bench.energy_cell(rows[0]) == f"{rows[0].energy_vs_best:.2f} ({bench.schedule_name(best)})"
 
 
@@ -95,13 +96,13 @@ def _row(spec: str, success: float, energy: float, env_kwargs: dict | None = Non
 
 
 def test_a_schedule_that_fails_is_no_denominator_and_envs_do_not_mix():
-    rows = [_row("controller:improved,support", 0.5, 1.0), _row("controller:improved,share", 1.0, 4.0),
-            _row("agent", 1.0, 6.0), _row("controller:improved,support", 1.0, 2.0, {"randomize": True}),
+    rows = [_row("controller:adaptive,support", 0.5, 1.0), _row("controller:adaptive,share", 1.0, 4.0),
+            _row("agent", 1.0, 6.0), _row("controller:adaptive,support", 1.0, 2.0, {"randomize": True}),
             _row("agent", 1.0, 3.0, {"randomize": True})]
     bench._energy_ratios(rows)
     assert [(r.energy_vs_best, r.best_schedule) for r in rows] == [
-        (0.25, "controller:improved,share"), (1.0, "controller:improved,share"), (1.5, "controller:improved,share"),
-        (1.0, "controller:improved,support"), (1.5, "controller:improved,support")]
+        (0.25, "controller:adaptive,share"), (1.0, "controller:adaptive,share"), (1.5, "controller:adaptive,share"),
+        (1.0, "controller:adaptive,support"), (1.5, "controller:adaptive,support")]
     alone = [_row("agent", 1.0, 6.0)]
     bench._energy_ratios(alone)
     assert math.isnan(alone[0].energy_vs_best) and bench.energy_cell(alone[0]) == "n/a"
@@ -164,4 +165,4 @@ def test_the_files_hold_the_ratios_and_a_pareto_figure_per_robot(tmp_path):
     header = (tmp_path / "results.csv").read_text().splitlines()[0]
     assert "energy_vs_best_schedule,best_schedule" in header and "tracking_max_floor_mean" in header
     table = (tmp_path / "table.md").read_text()
-    assert re.search(r"\| controller:improved,share \| vss \| line \| RollbotVSS-v1, max_episode_steps=60 \|", table)
+    assert re.search(r"\| controller:adaptive,share \| vss \| line \| RollbotVSS-v1, max_episode_steps=60 \|", table)
