@@ -99,6 +99,16 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     so at 1/J the energy term is 0.026 per step of holding: it prices wasted motion without
     drowning the tracking terms.
 
+    ## Starting state
+    Every reset puts the shell at rest on the floor at the origin, in a uniformly random
+    orientation (any orientation is an equilibrium with the masses at home, since the spokes sum to
+    zero), with the masses (and spring bases) at home plus uniform noise of ``reset_noise_scale``
+    on each. The task is drawn from the same seed (:mod:`rollbot_gym.sim.tasks`): on ``line`` a
+    goal 0.5-1.2 m away in a random direction, reached in 8-15 s; on ``goal`` a point 0.3-1.0 m
+    away; on ``velocity`` a planar velocity command of 0-0.2 m/s, changing every 4 s. With
+    ``randomize=True`` the physical parameters are drawn first. Reset options fix the task
+    (end of Arguments).
+
     ## Version history
     - v1: the reward above: a linear distance term and a velocity-error term beside the kernel,
       energy weight 1/J. Observation, action, dynamics and episode end as in v0.

@@ -1,0 +1,170 @@
+"""The CLI reference (``docs/guides/cli.md``), generated from the argparse parsers of ``rollbot-gym``.
+
+Every subcommand of :data:`rollbot_gym.cli.COMMANDS` and every option of its parser, with the help
+text ``--help`` prints. A command module that has a ``parser()`` gives it; for one that builds its
+parser inside ``main(argv)``, :func:`captured_parser` runs ``main`` with ``parse_args`` stopped at
+its first call and keeps the parser it was called on, so nothing else of ``main`` runs. ``curves``
+has two parts, ``curves table`` and ``curves plot``, each with its own parser.
+
+    python docs/_scripts/gen_cli.py [FILE]   # writes the page alone (default docs/guides/cli.md)
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from rollbot_gym.cli import COMMANDS, parser as top_parser
+
+DOCS = Path(__file__).resolve().parents[1]
+PARTS = {"curves": {"table": "rollbot_gym.cli.curve_table", "plot": "rollbot_gym.cli.plot_curves"}}
+
+
+class _Captured(Exception):
+    def __init__(self, parser: argparse.ArgumentParser):
+        super().__init__(parser.prog)
+        self.parser = parser
+
+
+def captured_parser(main) -> argparse.ArgumentParser:
+    """The parser ``main(argv)`` builds, stopped at its ``parse_args`` (nothing after it runs)."""
+    original = argparse.ArgumentParser.parse_args
+
+    def stop(self, args=None, namespace=None):
+        raise _Captured(self)
+
+    argparse.ArgumentParser.parse_args = stop
+    try:
+        main([])
+    except _Captured as captured:
+        return captured.parser
+    finally:
+        argparse.ArgumentParser.parse_args = original
+    raise RuntimeError(f"{main.__module__}.main returned without parsing its arguments")
+
+
+@dataclass
+class Command:
+    name: str  # as typed after rollbot-gym: "train", "curves table"
+    module: str
+    summary: str
+    extra: str | None
+    parser: argparse.ArgumentParser
+    has_parser_function: bool  # the module exposes parser(); else it was captured from main()
+
+
+def command_parser(module_name: str) -> tuple[argparse.ArgumentParser, bool]:
+    module = importlib.import_module(module_name)
+    if callable(getattr(module, "parser", None)):
+        return module.parser(), True
+    return captured_parser(module.main), False
+
+
+def commands() -> list[Command]:
+    """Every subcommand (and part) with its parser, ``prog`` set to what a user types."""
+    found = []
+    for name, spec in COMMANDS.items():
+        parser, own = command_parser(spec.module)
+        parser.prog = f"rollbot-gym {name}"
+        found.append(Command(name, spec.module, spec.summary, spec.extra, parser, own))
+        for part, module in PARTS.get(name, {}).items():
+            parser, own = command_parser(module)
+            parser.prog = f"rollbot-gym {name} {part}"
+            found.append(Command(f"{name} {part}", module, "", spec.extra, parser, own))
+    return found
+
+
+@dataclass
+class Option:
+    names: str  # "--env-id ID" or a positional's metavar
+    default: str
+    help: str  # as --help prints it, %(default)s filled in; "" where there is none
+
+
+def options(parser: argparse.ArgumentParser) -> list[Option]:
+    """The parser's arguments but ``-h``, as ``--help`` lists them."""
+    formatter = parser._get_formatter()
+    found = []
+    for action in parser._actions:
+        if isinstance(action, argparse._HelpAction):
+            continue
+        names = formatter._format_action_invocation(action)
+        text = formatter._expand_help(action) if action.help else ""
+        default = action.default
+        shown = "" if default in (None, argparse.SUPPRESS, False) or action.option_strings == [] else repr(default)
+        found.append(Option(names, shown, " ".join(text.split())))
+    return found
+
+
+MARKDOWN = set("\\`*_[]<>|{}~#$")  # what Markdown (and MyST's roles and math) would read in plain text
+
+
+def plain(text: str) -> str:
+    """Plain text (as ``--help`` prints it) for a Markdown table cell: every character Markdown
+    would read, backslash-escaped."""
+    return "".join(f"\\{c}" if c in MARKDOWN else c for c in text)
+
+
+def _code(text: str) -> str:
+    """``text`` as inline code in a table cell (``|`` escaped, which GFM tables allow inside code)."""
+    fence = "``" if "`" in text else "`"
+    pad = " " if "`" in text else ""
+    return f"{fence}{pad}{text.replace('|', chr(92) + '|')}{pad}{fence}"
+
+
+def section(command: Command) -> list[str]:
+    parser = command.parser
+    lines = [f"## rollbot-gym {command.name}", ""]
+    if command.summary:
+        lines += [command.summary[0].upper() + command.summary[1:] + "."]
+    needs = f"Needs the `{command.extra}` extra (`pip install 'rollbot-gym[{command.extra}]'`)." if command.extra else \
+        "Runs on the core install."
+    lines += [f"{needs} Module: `{command.module}`.", "", "```text", parser.format_usage().strip(), "```", ""]
+    if parser.description:
+        lines += ["What `--help` says:", "", "```text", parser.description.strip("\n"), "```", ""]
+    found = options(parser)
+    if found:
+        lines += ["| option | default | help |", "|---|---|---|"]
+        for option in found:
+            lines.append(f"| {_code(option.names)} | {_code(option.default) if option.default else ''} | "
+                         f"{plain(option.help) if option.help else '*(no help text)*'} |")
+        lines.append("")
+    if parser.epilog:
+        lines += ["```text", parser.epilog.strip("\n"), "```", ""]
+    return lines
+
+
+def page() -> str:
+    top = top_parser()
+    lines = ["# CLI reference", "",
+             "Every tool of the package is one command, `rollbot-gym`, with a subcommand per tool "
+             "(`python -m rollbot_gym` is the same command). This page is generated at every build from the "
+             "commands' argparse parsers (`docs/_scripts/gen_cli.py`), so it lists exactly what `--help` does: "
+             "each subcommand's usage, its description and every option with its default and help text.",
+             "", "```text", top.format_usage().strip(), "```", "",
+             "| subcommand | what it does, what it writes | needs |", "|---|---|---|"]
+    for name, spec in COMMANDS.items():
+        anchor = f"rollbot-gym-{name}".replace(" ", "-")
+        needs = f"`[{spec.extra}]`" if spec.extra else ""
+        lines.append(f"| [`{name}`](#{anchor}) | {plain(spec.summary)} | {needs} |")
+    lines.append("")
+    for command in commands():
+        lines += section(command)
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def write_page(path: str | Path) -> Path:
+    """Write the page unless it holds the same text already."""
+    path = Path(path)
+    text = page()
+    if not path.is_file() or path.read_text() != text:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+    return path
+
+
+if __name__ == "__main__":
+    print(write_page(sys.argv[1] if len(sys.argv) > 1 else DOCS / "guides" / "cli.md"))
