@@ -50,6 +50,7 @@ autosummary_imported_members = False
 autodoc_typehints = "description"
 autodoc_typehints_description_target = "documented_params"
 autodoc_member_order = "bysource"
+autodoc_inherit_docstrings = False  # an override without a docstring of its own gets none (not Gymnasium's)
 autodoc_default_options = {"members": True, "undoc-members": True, "show-inheritance": True}
 # Ray is imported only inside the functions of rollbot_gym.training.rllib; nothing else is mocked.
 autodoc_mock_imports = ["ray"]
@@ -59,6 +60,7 @@ html_theme = "furo"
 html_title = f"rollbot_gym {release}"
 html_static_path = ["_static"]
 html_css_files = ["rollbot.css"]
+html_favicon = "_static/favicon.png"  # a frame of controller_line.gif (browsers ask for one: no 404 in the console)
 html_show_sourcelink = False
 html_last_updated_fmt = None
 html_theme_options = {"navigation_with_keys": True}

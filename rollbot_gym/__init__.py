@@ -41,8 +41,11 @@ MAX_EPISODE_STEPS = None
 ROBOTS_BY_NAME = {"Nominal": "nominal", "Spring": "spring", "VSS": "vss"}
 VERSIONS = {"v0": REWARD_V0, "v1": {}}  # kwargs of each version on top of the constructor's defaults
 LATEST = "v1"
+#: The latest version's ID of each robot, mapped to its ``robot`` argument.
 ENV_IDS = {f"rollbot_gym/Rollbot{name}-{LATEST}": robot for name, robot in ROBOTS_BY_NAME.items()}
+#: ``robot`` argument -> the latest version's ID of that robot (:data:`ENV_IDS` turned round).
 ROBOT_IDS = {robot: env_id for env_id, robot in ENV_IDS.items()}  # the latest version's ID of each robot
+#: Every version's ID of each robot (``-v0`` and ``-v1``), mapped to its ``robot`` argument.
 ALL_ENV_IDS = {
     f"rollbot_gym/Rollbot{name}-{version}": robot for version in VERSIONS for name, robot in ROBOTS_BY_NAME.items()
 }
@@ -51,10 +54,14 @@ ALL_ENV_IDS = {
 # first study's, when the servo's spring feed-forward made stiffer springs fight under randomisation;
 # v2: the study run again with the controller that holds on the randomised robot.
 _LOCKING = {"robot": "vss", "base_drive": "self_locking", "base_efficiency": 0.3}
+#: The ``RollbotVSSLocking`` configurations by version: the kwargs each registers, on the v1 reward.
 LOCKING_VERSIONS = {"v1": {**_LOCKING, "spring_stiffness": 400.0}, "v2": {**_LOCKING, "spring_stiffness": 1600.0}}
+#: ``rollbot_gym/RollbotVSSLocking-<version>`` -> its version in :data:`LOCKING_VERSIONS`.
 LOCKING_IDS = {f"rollbot_gym/RollbotVSSLocking-{version}": version for version in LOCKING_VERSIONS}
 RECOMMENDED_VERSION = "v2"
+#: The recommended robot's ID, the energy study's pick: ``rollbot_gym/RollbotVSSLocking-v2``.
 RECOMMENDED_ID = f"rollbot_gym/RollbotVSSLocking-{RECOMMENDED_VERSION}"
+#: The kwargs the recommended ID registers: the VSS robot with 1600 N/m springs on self-locking bases.
 RECOMMENDED_KWARGS = LOCKING_VERSIONS[RECOMMENDED_VERSION]
 _KWARGS = {env_id: {"robot": robot, **VERSIONS[env_id.rpartition("-")[2]]} for env_id, robot in ALL_ENV_IDS.items()}
 _KWARGS |= {env_id: {**VERSIONS[LATEST], **LOCKING_VERSIONS[version]} for env_id, version in LOCKING_IDS.items()}

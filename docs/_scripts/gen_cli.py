@@ -84,6 +84,13 @@ class Option:
     help: str  # as --help prints it, %(default)s filled in; "" where there is none
 
 
+def _default_text(value) -> str:
+    """A default as a user would type it: paths and strings bare, lists space-separated."""
+    if isinstance(value, (list, tuple)):
+        return " ".join(_default_text(item) for item in value)
+    return str(value)
+
+
 def options(parser: argparse.ArgumentParser) -> list[Option]:
     """The parser's arguments but ``-h``, as ``--help`` lists them."""
     formatter = parser._get_formatter()
@@ -94,7 +101,8 @@ def options(parser: argparse.ArgumentParser) -> list[Option]:
         names = formatter._format_action_invocation(action)
         text = formatter._expand_help(action) if action.help else ""
         default = action.default
-        shown = "" if default in (None, argparse.SUPPRESS, False) or action.option_strings == [] else repr(default)
+        hidden = default is None or default is argparse.SUPPRESS or default is False or not action.option_strings
+        shown = "" if hidden else _default_text(default)
         found.append(Option(names, shown, " ".join(text.split())))
     return found
 

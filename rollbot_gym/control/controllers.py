@@ -355,7 +355,7 @@ def supporting_bases(
     or the ``fraction`` of it given.
 
     The mass motor carries ``F_i = G_i + k (q_i - q_s,i - l_s)`` (eq. 3.21), with the spoke's load
-    on a mass held on it (eqs. 3.9, 3.12 with ``qddot = 0``, :func:`~rollbot_gym.model.analytic.spoke_loads`)
+    on a mass held on it (eqs. 3.9, 3.12 with ``qddot = 0``, :func:`~rollbot_gym.model.analytic.spoke_loads`) ::
 
         G_i = m (p_i . (a_c - g) - q_i (|omega|^2 - (p_i . omega)^2)).
 

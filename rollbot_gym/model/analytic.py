@@ -422,7 +422,7 @@ def spoke_loads(
     Projected on its own spoke ``p_i``, a point's acceleration (eq. 3.9) loses the Euler term
     ``omega_dot x r_i`` and the Coriolis term ``2 omega x (qdot_i p_i)`` (both are perpendicular
     to ``p_i`` since ``r_i = q_i p_i``), and the centripetal term becomes
-    ``-q_i (|omega|^2 - (p_i . omega)^2)``. So eq. 3.12 with ``qddot = 0`` reads
+    ``-q_i (|omega|^2 - (p_i . omega)^2)``. So eq. 3.12 with ``qddot = 0`` reads::
 
         F_i = m (p_i . (a_c - g) - q_i (|omega|^2 - (p_i . omega)^2)),
 

@@ -253,7 +253,7 @@ class Comparison:
 
     @property
     def work_energy(self) -> float:
-        """|actuator work - energy change| / gross actuator work at the end of the run."""
+        """``|actuator work - energy change|`` / gross actuator work at the end of the run."""
         return abs(self.work_actuators - self.energy_change) / self.work_gross
 
     @property

@@ -12,7 +12,7 @@ energy term alone tells it to move less, not to load the springs. Shaping with t
 pays a policy at once for each watt of holding power that an action removes, as much as holding
 for ``horizon`` seconds would cost, and takes it back when the watt returns. ``P_hold`` is the
 copper loss of the motors that hold their points still on the spokes in state ``s``:
-``sum_i F_i^2 / K_m^2`` with the static load of eq. 3.21,
+``sum_i F_i^2 / K_m^2`` with the static load of eq. 3.21, ::
 
     F_i = m (g (p_i . up) - q_i (|omega|^2 - (p_i . omega)^2)) + k (q_i - q_s,i - l_s),
 
