@@ -18,6 +18,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+import warnings
+
 import gymnasium as gym
 
 import rollbot_gym
@@ -136,6 +138,12 @@ class Facts:
 
 def facts(env_id: str) -> Facts:
     """What the page says of ``env_id``, read off an instance (no rendering)."""
+    with warnings.catch_warnings():  # Gymnasium's note that -v0 is out of date: these pages document it
+        warnings.simplefilter("ignore", DeprecationWarning)
+        return _facts(env_id)
+
+
+def _facts(env_id: str) -> Facts:
     from rollbot_gym.control.controllers import ComShiftController
 
     with gym.make(env_id) as env:
