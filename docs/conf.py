@@ -47,8 +47,11 @@ myst_update_mathjax = False  # the MathJax 2 configuration below is ours
 # -- autodoc ---------------------------------------------------------------------------------------
 autosummary_generate = True
 autosummary_imported_members = False
-autodoc_typehints = "description"
-autodoc_typehints_description_target = "documented_params"
+# Type hints in the signatures (the docstrings are prose, not :param: lists); a long signature gets
+# one parameter a line.
+autodoc_typehints = "signature"
+maximum_signature_line_length = 100
+add_module_names = False  # "train(...)" under rollbot_gym.training.run, not the full dotted name again
 autodoc_member_order = "bysource"
 autodoc_inherit_docstrings = False  # an override without a docstring of its own gets none (not Gymnasium's)
 autodoc_default_options = {"members": True, "undoc-members": True, "show-inheritance": True}
