@@ -51,6 +51,7 @@ autosummary_imported_members = False
 # one parameter a line.
 autodoc_typehints = "signature"
 maximum_signature_line_length = 100
+smartquotes_action = "qe"  # curly quotes and ellipses, but "--env-id" stays two hyphens
 add_module_names = False  # "train(...)" under rollbot_gym.training.run, not the full dotted name again
 autodoc_member_order = "bysource"
 autodoc_inherit_docstrings = False  # an override without a docstring of its own gets none (not Gymnasium's)

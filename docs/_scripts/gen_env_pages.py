@@ -256,7 +256,7 @@ def index_page(ids: list[str]) -> str:
              "`RollbotVSS` it is the reward's version (`-v1` the current reward, `-v0` the first release's); "
              "on `RollbotVSSLocking` it numbers the configuration (`-v1` 400 N/m springs, `-v2` 1600 N/m), "
              "both on the current reward.", "",
-             "| ID | robot | actions | |", "|---|---|---|---|"]
+             "| ID | robot | actions | note |", "|---|---|---|---|"]
     for env_id in ids:
         name, version = family(env_id)
         note = "**recommended**: the least energy" if env_id == rollbot_gym.RECOMMENDED_ID else ""

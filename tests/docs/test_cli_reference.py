@@ -53,11 +53,21 @@ def test_every_option_is_listed_with_its_command(page, commands, gen_cli):
         assert len(gen_cli.options(command.parser)) == sum(1 for line in section.splitlines() if line.startswith("| `"))
 
 
-def test_the_parsers_are_found_without_running_the_commands(commands):
-    # parser() where a module has one; otherwise the parser main() builds, stopped at parse_args
-    assert all(command.parser.prog == f"rollbot-gym {command.name}" for command in commands)
-    captured = sorted(command.name for command in commands if not command.has_parser_function)
-    assert captured, "every module has parser(): captured_parser is no longer needed"
+def test_a_parser_built_inside_main_is_captured_without_running_the_command(gen_cli):
+    ran = []
+
+    def main(argv=None):
+        import argparse
+
+        p = argparse.ArgumentParser(prog="x")
+        p.add_argument("--flag", help="a flag")
+        p.parse_args(argv)
+        ran.append(True)  # what a command does after parsing
+        return 0
+
+    parser = gen_cli.captured_parser(main)
+    assert [a.option_strings for a in parser._actions] == [["-h", "--help"], ["--flag"]] and not ran
+    assert parser.parse_args(["--flag", "1"]).flag == "1"  # parse_args is itself again
 
 
 def _without_help(commands) -> list[str]:

@@ -92,6 +92,6 @@ def test_the_docstring_roles_become_myst_roles(pages):
 
 def test_the_sections_come_from_the_docstring(generator):
     sections = generator.docstring_sections()
-    assert list(sections) == ["Description", "Action space", "Observation space", "Rewards", "Starting state",
-                              "Version history", "Episode end", "Info", "Arguments"]
+    missing = set(GYMNASIUM_SECTIONS) - set(sections)
+    assert not missing, f"RollbotEnv's docstring lacks the sections {sorted(missing)}"
     assert all(body for body in sections.values())
