@@ -56,8 +56,7 @@ add_module_names = False  # "train(...)" under rollbot_gym.training.run, not the
 autodoc_member_order = "bysource"
 autodoc_inherit_docstrings = False  # an override without a docstring of its own gets none (not Gymnasium's)
 autodoc_default_options = {"members": True, "undoc-members": True, "show-inheritance": True}
-# Ray is imported only inside the functions of rollbot_gym.training.rllib; nothing else is mocked.
-autodoc_mock_imports = ["ray"]
+# Nothing is mocked: the modules import as they are (the train and plots extras; Ray only inside functions).
 
 # -- HTML ----------------------------------------------------------------------------------------
 html_theme = "furo"
