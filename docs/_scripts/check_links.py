@@ -27,7 +27,8 @@ class _Page(HTMLParser):
             if attrs.get(key):
                 self.ids.add(attrs[key])
         for key in ("href", "src"):
-            if attrs.get(key) is not None and not (tag == "link" and attrs.get("rel") in ("preconnect", "dns-prefetch")):
+            hint = tag == "link" and attrs.get("rel") in ("preconnect", "dns-prefetch")  # not a link to follow
+            if attrs.get(key) is not None and not hint:
                 self.links.append((key, attrs[key]))
 
 
@@ -43,7 +44,7 @@ def broken_links(site: str | Path) -> tuple[list[str], list[str]]:
     pages = {path: parse(path) for path in site.rglob("*.html")}
     broken, external = [], set()
     for path, page in pages.items():
-        for attribute, link in page.links:
+        for _attribute, link in page.links:
             parts = urlsplit(link)
             if parts.scheme in EXTERNAL or link.startswith("//"):
                 external.add(link)

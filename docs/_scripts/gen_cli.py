@@ -17,7 +17,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from rollbot_gym.cli import COMMANDS, parser as top_parser
+from rollbot_gym.cli import COMMANDS
+from rollbot_gym.cli import parser as top_parser
 
 DOCS = Path(__file__).resolve().parents[1]
 PARTS = {"curves": {"table": "rollbot_gym.cli.curve_table", "plot": "rollbot_gym.cli.plot_curves"}}

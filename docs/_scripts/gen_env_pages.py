@@ -15,10 +15,9 @@ from __future__ import annotations
 import inspect
 import re
 import sys
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
-
-import warnings
 
 import gymnasium as gym
 
@@ -200,7 +199,8 @@ def env_page(env_id: str, sections: dict[str, str], ids: list[str]) -> str:
     lines += [f"{FAMILIES.get(name, 'a configuration of RollbotEnv')[0].upper()}"
               f"{FAMILIES.get(name, 'a configuration of RollbotEnv')[1:]}.", "",
               f"![{page_name(env_id)}: {gif.shows}](../{gif.file})", "",
-              f"*{gif.shows[0].upper()}{gif.shows[1:]}.* Made by `{gif.command}`." + (f" {gif_note}" if gif_note else ""),
+              f"*{gif.shows[0].upper()}{gif.shows[1:]}.* Made by `{gif.command}`."
+              + (f" {gif_note}" if gif_note else ""),
               ""]
     lines += ["| | |", "|---|---|",
               f"| Make | `gym.make(\"{env_id}\")` |",

@@ -37,7 +37,8 @@ def test_the_rl_library_snippets_are_the_ones_the_tests_run(library):
     except (ValueError, LookupError) as exc:  # the README no longer holds them: this page is their home
         pytest.skip(f"the README's snippet is gone ({exc})")
     page = (DOCS / "guides" / "rl-libraries.md").read_text()
-    assert f"\n{tested}```" in page, f"docs/guides/rl-libraries.md's {LIBRARIES[library]} snippet differs from the tested one"
+    assert f"\n{tested}```" in page, \
+        f"docs/guides/rl-libraries.md's {LIBRARIES[library]} snippet differs from the tested one"
 
 
 def test_the_link_check_finds_broken_files_and_anchors(tmp_path):

@@ -25,9 +25,9 @@ from urllib.parse import urlsplit
 import pytest
 from doc_pages import DOCS, environment
 
-CHROMIUM = next((path for path in (os.environ.get("ROLLBOT_CHROMIUM"), shutil.which("chromium"),
-                                   shutil.which("chromium-browser"), "/usr/bin/chromium") if path and Path(path).is_file()),
-                None)
+CANDIDATES = (os.environ.get("ROLLBOT_CHROMIUM"), shutil.which("chromium"), shutil.which("chromium-browser"),
+              "/usr/bin/chromium")
+CHROMIUM = next((path for path in CANDIDATES if path and Path(path).is_file()), None)
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 SCREENS = Path(os.environ.get("ROLLBOT_DOCS_SCREENS", "/tmp/docs_screens"))
@@ -106,7 +106,8 @@ def page(browser, server):
 def visit(page, server: str, path: str, screenshot: str | None = None) -> None:
     page.goto(f"{server}/{path}", wait_until="load")
     page.wait_for_load_state("networkidle")
-    images = page.eval_on_selector_all("img", "imgs => imgs.map(i => [i.getAttribute('src'), i.complete, i.naturalWidth])")
+    images = page.eval_on_selector_all("img", "imgs => imgs.map(i => [i.getAttribute('src'), i.complete, "
+                                              "i.naturalWidth])")
     unloaded = [src for src, complete, width in images if not (complete and width > 0)]
     assert not unloaded, f"{path}: images that did not load: {unloaded}"
     if screenshot:
