@@ -86,6 +86,9 @@ SPRING_TARGETS = {"self_locking": ("nominal", 0.25), "direct": (None, 0.7)}
 # randomised robot); the plain "controller" is one of them, the one that suits its robot.
 SCHEDULES = ("controller:adaptive,home", "controller:adaptive,share", "controller:adaptive,support",
              "controller:adaptive,support,0.9")
+# The learning targets' reference (SPRING_TARGETS): the controller with its bases at home, which is the
+# default controller of every robot but the VSS ones with load-carrying springs.
+HOME_SCHEDULE = SCHEDULES[0]
 # Arguments that change what a render looks like, never an episode: left out of the env column.
 RENDER_ARGUMENTS = frozenset({"render_mode", "width", "height", "camera_name", "render_reference"})
 ENERGY_HEADER = "energy/m ÷ best schedule's energy/m"
@@ -420,18 +423,19 @@ def targets_met(task: str, agent: dict[str, dict[str, float]], controller: dict[
     return "missed: " + ", ".join(name for name, ok in zip(names, met) if not ok)
 
 
-def reference_row(results: Sequence[Row], row: Row, controller: str = "controller") -> tuple[Row | None, float, str]:
+def reference_row(results: Sequence[Row], row: Row, controller: str = HOME_SCHEDULE) -> tuple[Row | None, float, str]:
     """The controller row an agent's ``row`` is judged against, its energy target ratio and whose it is:
-    the same env's, or for load-carrying springs :data:`SPRING_TARGETS`' robot on the same kwargs
+    the schedule ``controller`` (default: bases at home, the controller of the learning targets) on
+    the same env, or for load-carrying springs on :data:`SPRING_TARGETS`' robot with the same kwargs
     (a reward version does not change what the controller spends, so the ID's version is not matched)."""
     with gym.make(row.env_id, **row.env_kwargs) as env:
         drive = carrying_drive(env)
     robot, ratio = SPRING_TARGETS.get(drive, (None, LINE_TARGETS["energy_ratio"]))
     for other in results:
-        if other.policy != controller or other.task != row.task or other.randomised_pass != row.randomised_pass:
+        if other.schedule != controller or other.task != row.task or other.randomised_pass != row.randomised_pass:
             continue
         if robot is None and _env_key(other.env_id, other.env_kwargs) == _env_key(row.env_id, row.env_kwargs):
-            return other, ratio, "controller"
+            return other, ratio, "its controller, bases at home"
         if robot is not None and other.robot == robot and (
                 _extra_kwargs(other.env_id, other.env_kwargs) == _extra_kwargs(row.env_id, row.env_kwargs)):
             return other, ratio, f"{robot} robot's controller"
@@ -490,12 +494,21 @@ def table_headers() -> list[str]:
     return headers
 
 
+def policy_cell(row: Row) -> str:
+    """The table's policy name, and for a controller named without its settings what it ran:
+    ``controller (adaptive, support)``."""
+    settings = row.controller
+    if not settings or row.policy != row.spec or "," in row.spec:
+        return row.policy
+    return f"{row.policy} ({settings['tuning']}, {settings['spring_bases']})"
+
+
 def markdown_table(rows: Sequence[Row]) -> str:
     """One line per row: policy, robot, task, env, the metrics of :data:`COLUMNS` and the two ratios."""
     headers = table_headers()
     lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
     for r in rows:
-        cells = [r.policy, r.robot, r.task, r.env]
+        cells = [policy_cell(r), r.robot, r.task, r.env]
         for column in COLUMNS:
             cells.append(_cell(r.summary, *column[1:]))
             if column[0] == RATIO_AFTER:
@@ -552,7 +565,7 @@ def _randomised_cell(results: Sequence[Row], row: Row) -> str:
             f"{mine.summary['tracking_max_path']['max'] * 100:.3f} % / {mine.mean('energy_per_m'):.2f} J/m")
 
 
-def agents_table(results: Results, controller: str = "controller") -> str:
+def agents_table(results: Results, controller: str = HOME_SCHEDULE) -> str:
     """One line per agent scored: its sidecar's training (steps, wall time, from scratch or not), its
     scores beside the reference controller's on the same env and episodes, the two ratios, the
     targets and, where the run scored it (``randomised``), its scores under ``randomize=True``."""

@@ -211,7 +211,7 @@ def test_the_agents_table_is_the_benchmark_runs_and_the_sidecars():
     are its sidecar's."""
     from rollbot_gym.training.policies import read_sidecar
 
-    scored = {(row["policy"], "randomize=True" in row["env"]): row for row in table(BASELINES, "benchmark")}
+    scored = {(row["policy"].split(" (")[0], "randomize=True" in row["env"]): row for row in table(BASELINES, "benchmark")}
     sidecars = {path.stem: read_sidecar(path) for path in (ROOT / "baselines" / "agents").rglob("*.yml")
                 if path.with_suffix(".zip").is_file()}
     rows = table(BASELINES, "agents")
@@ -253,7 +253,8 @@ def assert_benchmark_rows_hold(results: list, section: str, command: str, ratios
     """Each result's row of a benchmark table (by policy, robot, task and env column): success,
     tracking and energy; with ``ratios``, also energy over the best schedule's and tracking max over
     the floor (the results must then hold the schedules of the table's env)."""
-    rows = {(row["policy"], row["robot"], row["task"], row["env"]): row for row in table(BASELINES, section)}
+    rows = {(row["policy"].split(" (")[0], row["robot"], row["task"], row["env"]): row
+            for row in table(BASELINES, section)}
     for result in results:
         key = (result.policy, result.robot, result.task, result.env)
         assert key in rows, f"no row {key} in the {section} table: regenerate with `{command}`"

@@ -378,13 +378,13 @@ def test_benchmark_writes_table_csv_json_plots_and_readme(ppo_run, tmp_path):
     with open(out / "results.csv") as file:
         rows = list(csv.DictReader(file))
     # The home schedule (the controller's bases at home, the only one the nominal robot has) beside them.
-    assert [r["policy"] for r in rows] == ["random", "ppo", "controller:improved,home"]
-    assert all(r["episodes"] == "2" for r in rows) and {r["best_schedule"] for r in rows} == {"controller:improved,home"}
+    assert [r["policy"] for r in rows] == ["random", "ppo", "controller:adaptive,home"]
+    assert all(r["episodes"] == "2" for r in rows) and {r["best_schedule"] for r in rows} == {"controller:adaptive,home"}
     with open(out / "episodes.csv") as file:
         episodes = list(csv.DictReader(file))
     assert [(e["policy"], e["seed"]) for e in episodes] == [
-        ("random", "0"), ("random", "1"), ("ppo", "0"), ("ppo", "1"), ("controller:improved,home", "0"),
-        ("controller:improved,home", "1")]
+        ("random", "0"), ("random", "1"), ("ppo", "0"), ("ppo", "1"), ("controller:adaptive,home", "0"),
+        ("controller:adaptive,home", "1")]
 
     document = json.loads((out / "results.json").read_text())
     assert document["settings"]["seeds"] == [0, 1] and len(document["skipped"]) == 1
@@ -537,7 +537,7 @@ def test_benchmark_scores_an_agent_on_its_own_env_beside_the_controller(ppo_run,
     targets = benchmark.targets_met("line", summaries[1], summaries[0])  # checked on its own below
     minutes = read_sidecar(sidecar_path(ppo_run / "ppo_nominal_line.zip"))["wall_time_s"] / 60
     ratio, floor = float(rows[1]["energy_vs_best_schedule"]), float(rows[1]["tracking_max_floor_mean"])
-    assert rows[1]["best_schedule"] == "controller:improved,home" and ratio == pytest.approx(
+    assert rows[1]["best_schedule"] == "controller:adaptive,home" and ratio == pytest.approx(
         float(rows[1]["energy_per_m_mean"]) / float(rows[0]["energy_per_m_mean"]))
     assert agent_row == [f"| `ppo_nominal_line` | yes | 0.0 M | {minutes:.0f} min | {float(rows[1]['success_mean']):.0%} | "
                          f"{float(rows[1]['tracking_rms_mean']) * 1e3:.2f} mm | "
@@ -572,8 +572,8 @@ def test_agents_on_load_carrying_springs_get_the_spring_targets_and_schedules():
         with gym.make("rollbot_gym/RollbotNominal-v1", **kwargs) as env:
             assert benchmark.carrying_drive(env) == drive, kwargs
     assert benchmark.SPRING_TARGETS == {"self_locking": ("nominal", 0.25), "direct": (None, 0.7)}
-    assert benchmark.SCHEDULES == ("controller:improved,home", "controller:improved,share", "controller:improved,support",
-                                   "controller:improved,support,0.9")  # scored on every env that has them
+    assert benchmark.SCHEDULES == ("controller:adaptive,home", "controller:adaptive,share", "controller:adaptive,support",
+                                   "controller:adaptive,support,0.9")  # scored on every env that has them
 
 
 def test_an_agent_refuses_a_robot_or_task_it_was_not_trained_on(ppo_run):
