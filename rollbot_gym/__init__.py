@@ -66,6 +66,9 @@ RECOMMENDED_KWARGS = LOCKING_VERSIONS[RECOMMENDED_VERSION]
 _KWARGS = {env_id: {"robot": robot, **VERSIONS[env_id.rpartition("-")[2]]} for env_id, robot in ALL_ENV_IDS.items()}
 _KWARGS |= {env_id: {**VERSIONS[LATEST], **LOCKING_VERSIONS[version]} for env_id, version in LOCKING_IDS.items()}
 
+#: Every ID this package registers: the robots' versions and the self-locking configurations.
+REGISTERED_IDS = tuple(_KWARGS)
+
 for _env_id, _kwargs in _KWARGS.items():
     if _env_id not in registry:
         register(

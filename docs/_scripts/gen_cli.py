@@ -1,10 +1,8 @@
 """The CLI reference (``docs/guides/cli.md``), generated from the argparse parsers of ``rollbot-gym``.
 
 Every subcommand of :data:`rollbot_gym.cli.COMMANDS` and every option of its parser, with the help
-text ``--help`` prints. A command module that has a ``parser()`` gives it; for one that builds its
-parser inside ``main(argv)``, :func:`captured_parser` runs ``main`` with ``parse_args`` stopped at
-its first call and keeps the parser it was called on, so nothing else of ``main`` runs. ``curves``
-has two parts, ``curves table`` and ``curves plot``, each with its own parser.
+text ``--help`` prints: each command module builds its parser in ``parser()``. ``curves`` has two
+parts, ``curves table`` and ``curves plot``, each with its own parser.
 
     python docs/_scripts/gen_cli.py [FILE]   # writes the page alone (default docs/guides/cli.md)
 """
@@ -21,30 +19,7 @@ from rollbot_gym.cli import COMMANDS
 from rollbot_gym.cli import parser as top_parser
 
 DOCS = Path(__file__).resolve().parents[1]
-PARTS = {"curves": {"table": "rollbot_gym.cli.curve_table", "plot": "rollbot_gym.cli.plot_curves"}}
-
-
-class _Captured(Exception):
-    def __init__(self, parser: argparse.ArgumentParser):
-        super().__init__(parser.prog)
-        self.parser = parser
-
-
-def captured_parser(main) -> argparse.ArgumentParser:
-    """The parser ``main(argv)`` builds, stopped at its ``parse_args`` (nothing after it runs)."""
-    original = argparse.ArgumentParser.parse_args
-
-    def stop(self, args=None, namespace=None):
-        raise _Captured(self)
-
-    argparse.ArgumentParser.parse_args = stop
-    try:
-        main([])
-    except _Captured as captured:
-        return captured.parser
-    finally:
-        argparse.ArgumentParser.parse_args = original
-    raise RuntimeError(f"{main.__module__}.main returned without parsing its arguments")
+PARTS = {"curves": {"table": "table_parser", "plot": "plot_parser"}}  # functions of the curves module
 
 
 @dataclass
@@ -54,27 +29,24 @@ class Command:
     summary: str
     extra: str | None
     parser: argparse.ArgumentParser
-    has_parser_function: bool  # the module exposes parser(); else it was captured from main()
 
 
-def command_parser(module_name: str) -> tuple[argparse.ArgumentParser, bool]:
-    module = importlib.import_module(module_name)
-    if callable(getattr(module, "parser", None)):
-        return module.parser(), True
-    return captured_parser(module.main), False
+def command_parser(module_name: str, function: str = "parser") -> argparse.ArgumentParser:
+    """The parser a command module's ``parser()`` (or another named function) builds."""
+    return getattr(importlib.import_module(module_name), function)()
 
 
 def commands() -> list[Command]:
     """Every subcommand (and part) with its parser, ``prog`` set to what a user types."""
     found = []
     for name, spec in COMMANDS.items():
-        parser, own = command_parser(spec.module)
+        parser = command_parser(spec.module)
         parser.prog = f"rollbot-gym {name}"
-        found.append(Command(name, spec.module, spec.summary, spec.extra, parser, own))
-        for part, module in PARTS.get(name, {}).items():
-            parser, own = command_parser(module)
+        found.append(Command(name, spec.module, spec.summary, spec.extra, parser))
+        for part, function in PARTS.get(name, {}).items():
+            parser = command_parser(spec.module, function)
             parser.prog = f"rollbot-gym {name} {part}"
-            found.append(Command(f"{name} {part}", module, "", spec.extra, parser, own))
+            found.append(Command(f"{name} {part}", spec.module, "", spec.extra, parser))
     return found
 
 

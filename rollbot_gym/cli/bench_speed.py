@@ -20,7 +20,7 @@ Measured, each over --repeats interleaved rounds (medians reported):
     rollbot-gym bench-speed --profile vss  # the same on another robot (pyinstrument)
     rollbot-gym bench-speed --no-ppo --vector-sizes 64 --check README.md
 
-(python scripts/bench_speed.py in a checkout is the same command.) The tables go to stdout;
+The tables go to stdout;
 --readme FILE rewrites FILE's speed-table section, only when it is given. The vector-env and PPO
 rows need Stable-Baselines3 (the train extra).
 
@@ -33,6 +33,8 @@ slow round from tripping it). The benchmark itself is rollbot_gym.studies.speed.
 
 from __future__ import annotations
 
+import argparse
+
 from pathlib import Path
 
 from rollbot_gym.cli.common import command_parser
@@ -43,29 +45,34 @@ from rollbot_gym.tools.readme import read_section, write_section
 PROFILE_STEPS = 20_000
 
 
-def main(argv: list[str] | None = None) -> int:
+def parser() -> argparse.ArgumentParser:
     full, quick = speed.Settings(), speed.Settings.quick()
-    parser = command_parser("bench-speed", __doc__)
-    parser.add_argument("--quick", action="store_true", help="fewer repeats and sizes")
-    parser.add_argument("--repeats", type=int, default=None,
+    p = command_parser("bench-speed", __doc__)
+    p.add_argument("--quick", action="store_true", help="fewer repeats and sizes")
+    p.add_argument("--repeats", type=int, default=None,
                         help=f"interleaved rounds (default {full.repeats}, quick {quick.repeats})")
-    parser.add_argument("--vector-sizes", type=int, nargs="+", default=None, metavar="N",
+    p.add_argument("--vector-sizes", type=int, nargs="+", default=None, metavar="N",
                         help=f"N for the vector envs (default {' '.join(map(str, full.sizes))}, "
                              f"quick {' '.join(map(str, quick.sizes))})")
-    parser.add_argument("--no-ppo", action="store_true", help="skip the SB3 PPO throughput")
-    parser.add_argument("--ppo-envs", type=int, nargs="+", default=list(full.ppo_envs), metavar="N",
+    p.add_argument("--no-ppo", action="store_true", help="skip the SB3 PPO throughput")
+    p.add_argument("--ppo-envs", type=int, nargs="+", default=list(full.ppo_envs), metavar="N",
                         help="n_envs of the PPO runs (default %(default)s)")
-    parser.add_argument("--readme", type=Path, metavar="FILE",
+    p.add_argument("--readme", type=Path, metavar="FILE",
                         help=f"Markdown file whose {speed.README_SECTION!r} section to rewrite with the tables "
                              "(the PPO table stays on stdout)")
-    parser.add_argument("--check", type=Path, metavar="FILE",
+    p.add_argument("--check", type=Path, metavar="FILE",
                         help=f"compare the ratios with FILE's {speed.README_SECTION!r} section; exit 1 if any moved "
                              "by more than --tolerance")
-    parser.add_argument("--tolerance", type=float, default=0.25, help="relative change --check allows (0.25)")
-    parser.add_argument("--profile", nargs="?", const="nominal", choices=ROBOTS, metavar="ROBOT",
+    p.add_argument("--tolerance", type=float, default=0.25, help="relative change --check allows (0.25)")
+    p.add_argument("--profile", nargs="?", const="nominal", choices=ROBOTS, metavar="ROBOT",
                         help=f"only profile {PROFILE_STEPS} calls of env.step of ROBOT, one of {', '.join(ROBOTS)} "
                              "(nominal if none is named; needs pyinstrument)")
-    args = parser.parse_args(argv)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = parser()
+    args = p.parse_args(argv)
     if args.profile:
         print(speed.profile_step(args.profile, PROFILE_STEPS))
         return 0

@@ -3,8 +3,7 @@
     rollbot-gym benchmark --policies controller random ppo sac --seeds 0..9 \\
         --readme baselines/README.md
 
-(python scripts/benchmark.py in a checkout is the same command; in Python it is
-rollbot_gym.studies.benchmark.benchmark, which returns the rows as data.)
+(In Python it is rollbot_gym.studies.benchmark.benchmark, which returns the rows as data.)
 
 Each policy is a spec: controller, controller:TUNING,BASES[,FRACTION], random, ppo, sac,
 sb3:path/to/agent.zip (with optional {robot} and {task} placeholders) or rllib:checkpoint. Each runs
@@ -126,7 +125,7 @@ def main(argv: list[str] | None = None) -> int:
                         agent_tasks=args.tasks, baselines=args.baselines, schedules=not args.no_schedules,
                         randomised=args.randomised_column, videos=args.video, video_dir=out / "videos",
                         progress=lambda line: print(line, file=sys.stderr))
-    command = shlex.join(["python", "scripts/benchmark.py", *argv])
+    command = shlex.join(["rollbot-gym", "benchmark", *argv])
     figures = importlib.util.find_spec("matplotlib") is not None
     if results and not figures:
         print("no figures: matplotlib is not installed (pip install 'rollbot-gym[plots]')", file=sys.stderr)

@@ -17,12 +17,14 @@ table.
 
     rollbot-gym ch5 [--evaluate] [--episodes 10] [--seed 0] [--out outputs/ch5] [--readme README.md]
 
-(python scripts/reproduce_ch5.py in a checkout is the same command.) --evaluate needs
+--evaluate needs
 Stable-Baselines3 (the train extra), the figures matplotlib (plots). The experiments themselves
 are rollbot_gym.studies.ch5.
 """
 
 from __future__ import annotations
+
+import argparse
 
 from pathlib import Path
 
@@ -32,18 +34,23 @@ from rollbot_gym.tools.plots import pyplot
 from rollbot_gym.tools.readme import write_section
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = command_parser("ch5", __doc__)
-    parser.add_argument("--evaluate", action="store_true", help="also run evaluate_policy on the default task")
-    parser.add_argument("--episodes", type=int, default=ch5.EPISODES,
+def parser() -> argparse.ArgumentParser:
+    p = command_parser("ch5", __doc__)
+    p.add_argument("--evaluate", action="store_true", help="also run evaluate_policy on the default task")
+    p.add_argument("--episodes", type=int, default=ch5.EPISODES,
                         help="episodes of the evaluation on each robot and tuning (default %(default)s)")
-    parser.add_argument("--seed", type=int, default=ch5.SEED,
+    p.add_argument("--seed", type=int, default=ch5.SEED,
                         help="seed of the evaluation's episodes (default %(default)s)")
-    parser.add_argument("--out", type=Path, default=Path("outputs/ch5"),
+    p.add_argument("--out", type=Path, default=Path("outputs/ch5"),
                         help="folder of the figures (default %(default)s)")
-    parser.add_argument("--readme", type=Path, metavar="FILE",
+    p.add_argument("--readme", type=Path, metavar="FILE",
                         help="Markdown file whose ch. 5 table to rewrite (runs --evaluate)")
-    args = parser.parse_args(argv)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = parser()
+    args = p.parse_args(argv)
     pyplot()  # the figures need matplotlib (the plots extra): say so now, not after the runs
     args.out.mkdir(parents=True, exist_ok=True)
 

@@ -56,8 +56,7 @@ per metre on the same robot); --reference-policy NAME=SPEC draws one for a polic
 spec, e.g. an analytic schedule) simulated on the curves' own evaluation episodes: --env-id with
 --env-kwargs, the first reset seeded --eval-seed (the run's seed + 10000) and the next
 --episodes - 1 not, as the training run's evaluation plays them (--eval-envs for a run trained
-with several evaluation envs). Writes the one image --out names (python scripts/plot_curves.py in
-a checkout is the same command; matplotlib is the plots extra).
+with several evaluation envs). Writes the one image --out names (matplotlib is the plots extra).
 """
 
 

@@ -3,8 +3,7 @@
     MUJOCO_GL=egl rollbot-gym record --policy controller --env-id rollbot_gym/RollbotNominal-v1 \\
         --seed 0 --out outputs/videos/controller.mp4
 
-(python scripts/record.py in a checkout is the same command; in Python it is
-rollbot_gym.tools.video.record.) It writes the one file --out names, relative to the working
+(In Python it is rollbot_gym.tools.video.record.) It writes the one file --out names, relative to the working
 directory.
 
 SPEC is a policy spec, as the benchmark's: controller, controller:report, sb3:PATH.zip (with its

@@ -3,8 +3,7 @@
     rollbot-gym train --algo ppo --env-id rollbot_gym/RollbotVSS-v1 --task line \\
         --seed 0 --out outputs/train/ppo_vss_line --export baselines/agents
 
-(python scripts/train.py in a checkout is the same command; from Python, rollbot_gym.training.train
-is the same run.) The hyperparameter file (default baselines/<algo>.yml of the working directory
+(From Python, rollbot_gym.training.train is the same run.) The hyperparameter file (default baselines/<algo>.yml of the working directory
 where it exists, else the copy the package ships) has rl-zoo3's layout: a top-level key per env ID
 (or default) holding n_timesteps, policy, n_envs, normalize, policy_kwargs (a Python expression in
 a string; nn is torch.nn), optionally env_kwargs, and the algorithm's own arguments; lin_<x> for

@@ -4,8 +4,7 @@
     rollbot-gym train-rllib --env-id rollbot_gym/RollbotVSS-v1 --task goal --iterations 200
     rollbot-gym train-rllib --address auto --num-env-runners 32 --num-envs-per-env-runner 4
 
-(python scripts/train_rllib.py in a checkout is the same command; from Python,
-rollbot_gym.training.rllib.train_rllib is the same run.) It needs the rllib extra, in an environment
+(From Python, rollbot_gym.training.rllib.train_rllib is the same run.) It needs the rllib extra, in an environment
 of its own (Ray pins its Gymnasium): pip install 'rollbot-gym[rllib]'.
 
 Without --address a local Ray instance is started with --num-cpus CPUs (2); with it the command

@@ -5,8 +5,6 @@
     rollbot-gym validate --experiments exp1 --duration 5 --out /tmp/validation
     rollbot-gym validate --no-plots --readme README.md   # rewrite the README's table
 
-(python scripts/validate_model.py in a checkout is the same command.)
-
 Each (robot, experiment) pair is run in MuJoCo with the experiment's mass (and spring-base)
 accelerations imposed; the analytic model is then evaluated on the recorded state and compared
 with the simulator:
@@ -44,34 +42,39 @@ from rollbot_gym.studies.validation import (
 from rollbot_gym.tools.readme import write_section
 
 
-def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = command_parser("validate", __doc__)
-    parser.add_argument("--robots", nargs="+", choices=ROBOTS, default=list(ROBOTS), help="robots to run")
-    parser.add_argument(
+def parser() -> argparse.ArgumentParser:
+    p = command_parser("validate", __doc__)
+    p.add_argument("--robots", nargs="+", choices=ROBOTS, default=list(ROBOTS), help="robots to run")
+    p.add_argument(
         "--experiments", nargs="+", choices=list(EXPERIMENTS), default=list(EXPERIMENTS),
         help="experiments to run (each on the robots it applies to)",
     )
-    parser.add_argument("--duration", type=float, default=10.0, help="length of each run, s (default 10)")
-    parser.add_argument(
+    p.add_argument("--duration", type=float, default=10.0, help="length of each run, s (default 10)")
+    p.add_argument(
         "--out", type=Path, default=Path("outputs/validation"),
         help="folder for validation.csv (the full table) and the PNG figures (default %(default)s)",
     )
-    parser.add_argument("--no-plots", action="store_true", help="skip the figures")
-    parser.add_argument("--full", action="store_true",
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--full", action="store_true",
                         help=f"print every column ({len(COLUMNS)}), not the abridged table ({len(README_COLUMNS)})")
-    parser.add_argument(
+    p.add_argument(
         "--timestep", type=float, default=None,
         help="physics step, s (default: the MJCF's 2 ms); e.g. 0.005 for the env's coarser option",
     )
-    parser.add_argument("--readme", type=Path, metavar="FILE", help="Markdown file whose validation table to rewrite")
-    args = parser.parse_args(argv)
+    p.add_argument("--readme", type=Path, metavar="FILE", help="Markdown file whose validation table to rewrite")
+    return p
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = parser()
+    args = p.parse_args(argv)
     if not args.duration > 0.0:
-        parser.error("--duration must be positive")
+        p.error("--duration must be positive")
     if not runs(args.robots, args.experiments):
-        parser.error("none of the chosen experiments applies to the chosen robots")
+        p.error("none of the chosen experiments applies to the chosen robots")
     everything = runs(args.robots, args.experiments) == runs()
     if args.readme and not (everything and args.duration == 10.0 and args.timestep is None):
-        parser.error("--readme quotes the default runs: every robot and experiment, 10 s, the MJCF's time step")
+        p.error("--readme quotes the default runs: every robot and experiment, 10 s, the MJCF's time step")
     return args
 
 

@@ -422,7 +422,7 @@ def spoke_motion(exp: Experiment, params: RobotParams):
     return motion_at
 
 
-# Tolerances of the foundation issue; each is asserted by scripts/validate_model.py and the tests.
+# Tolerances of the foundation issue; each is asserted by rollbot-gym validate and the tests.
 TOLERANCES = {
     "tracking": 0.5e-3,
     "position": 1e-9,

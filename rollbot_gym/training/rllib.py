@@ -56,8 +56,8 @@ def rllib_env_id(env_id: str) -> str:
     name = env_id[len(_PREFIX):] if env_id.startswith(_PREFIX) else env_id
     if "/" not in name:
         name = f"rollbot_gym/{name}"
-    if name not in rollbot_gym.ENV_IDS:
-        raise ValueError(f"unknown env {env_id!r}; expected one of {sorted(rollbot_gym.ENV_IDS)}")
+    if name not in rollbot_gym.REGISTERED_IDS:
+        raise ValueError(f"unknown env {env_id!r}; expected one of {sorted(rollbot_gym.REGISTERED_IDS)}")
     return _PREFIX + name
 
 
@@ -259,7 +259,7 @@ class RllibPolicy:
 
 # -- training ----------------------------------------------------------------------------------------
 
-DEFAULT_ENV_ID = "rollbot_gym/RollbotNominal-v1"
+DEFAULT_ENV_ID = "rollbot_gym/RollbotNominal-v1"  # rollbot_gym.ROBOT_IDS["nominal"], without importing the package
 RLLIB_FOLDER = Path("outputs") / "rllib"  # relative: the working directory's
 
 
@@ -274,10 +274,11 @@ class RllibRun:
 
 
 def default_checkpoint_dir(env_id: str, task: str, seed: int) -> Path:
-    """``outputs/rllib/<robot>-<task>-seed<seed>`` of the working directory."""
-    import rollbot_gym
+    """``outputs/rllib/<robot>-<task>-seed<seed>`` of the working directory (``vsslocking`` for
+    ``RollbotVSSLocking-v2``)."""
+    import gymnasium as gym
 
-    robot = rollbot_gym.ENV_IDS[rllib_env_id(env_id).split(":", 1)[1]]
+    robot = gym.spec(rllib_env_id(env_id).split(":", 1)[1]).name.removeprefix("Rollbot").lower()
     return RLLIB_FOLDER / f"{robot}-{task}-seed{seed}"
 
 

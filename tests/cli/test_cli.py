@@ -160,22 +160,15 @@ def test_validate_prints_the_abridged_columns_and_keeps_every_column_in_the_csv(
     assert capsys.readouterr().out.splitlines()[0].count("|") - 1 == len(validate.COLUMNS) + 3
 
 
-def test_scripts_are_shims_of_the_modules():
-    shims = sorted(p for p in (ROOT / "scripts").glob("*.py") if p.name != "mutation_test.py")
-    assert shims
-    for shim in shims:
-        tree = ast.parse(shim.read_text())
-        imports = [node for node in tree.body if isinstance(node, ast.ImportFrom)]
-        assert len(imports) == 1 and imports[0].names[0].name == "main", shim.name
-        module = PACKAGE.parent / (imports[0].module.replace(".", "/") + ".py")
-        assert module.is_file() and "def main(" in module.read_text(), shim.name
-        assert not [node for node in tree.body if isinstance(node, (ast.FunctionDef, ast.ClassDef))], shim.name
-
-
-def test_a_shim_runs_its_command(tmp_path):
-    result = subprocess.run([sys.executable, str(ROOT / "scripts" / "validate_model.py"), "--help"], cwd=tmp_path,
-                            capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
-    assert result.returncode == 0 and "usage: rollbot-gym validate" in result.stdout
+def test_every_tool_has_one_name():
+    """The commands are ``rollbot-gym COMMAND`` and nothing else: no script shims, and no code, help
+    or documentation names a script or module entry point instead."""
+    assert sorted(p.name for p in (ROOT / "scripts").glob("*.py")) == ["mutation_test.py"]  # a developer's tool
+    stale = re.compile(r"python (?:scripts/\w+\.py|-m rollbot_gym\.\w)")
+    texts = [*PACKAGE.rglob("*.py"), *(ROOT / "docs").rglob("*.md"), ROOT / "README.md", ROOT / "baselines" / "README.md"]
+    named = [f"{path.relative_to(ROOT)}:{number}" for path in texts if "_build" not in path.parts
+             for number, line in enumerate(path.read_text().splitlines(), 1) if stale.search(line)]
+    assert not named, named
 
 
 def test_python_dash_m_runs_the_command(tmp_path):

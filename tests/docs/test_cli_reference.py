@@ -1,9 +1,8 @@
 """The CLI reference lists every subcommand and every option, from the argparse parsers.
 
 ``docs/_scripts/gen_cli.py`` writes ``docs/guides/cli.md`` at every build. The last three tests
-check the help texts themselves (an option without help, the old script names, reStructuredText
-markup that a terminal shows raw); the commands' help is being rewritten, so they are expected to
-fail until it is (``xfail``, not strict: they report what is left, and pass once it is done).
+check the help texts themselves: no option without help, no old script or module name, no
+reStructuredText markup that a terminal would show raw.
 """
 
 from __future__ import annotations
@@ -53,21 +52,13 @@ def test_every_option_is_listed_with_its_command(page, commands, gen_cli):
         assert len(gen_cli.options(command.parser)) == sum(1 for line in section.splitlines() if line.startswith("| `"))
 
 
-def test_a_parser_built_inside_main_is_captured_without_running_the_command(gen_cli):
-    ran = []
+def test_every_command_module_builds_its_parser_in_parser(commands):
+    """One way to build a parser: every command module's ``parser()``, ``prog`` its subcommand."""
+    import importlib
 
-    def main(argv=None):
-        import argparse
-
-        p = argparse.ArgumentParser(prog="x")
-        p.add_argument("--flag", help="a flag")
-        p.parse_args(argv)
-        ran.append(True)  # what a command does after parsing
-        return 0
-
-    parser = gen_cli.captured_parser(main)
-    assert [a.option_strings for a in parser._actions] == [["-h", "--help"], ["--flag"]] and not ran
-    assert parser.parse_args(["--flag", "1"]).flag == "1"  # parse_args is itself again
+    for command in commands:
+        module = importlib.import_module(command.module)
+        assert callable(getattr(module, "parser", None)), command.module
 
 
 def _without_help(commands) -> list[str]:
@@ -75,8 +66,6 @@ def _without_help(commands) -> list[str]:
             for c in commands for a in c.parser._actions if not a.help]
 
 
-@pytest.mark.xfail(reason="options without help text are being given some (issue 30, item 5); "
-                          "the lead makes this strict once they are", strict=False)
 def test_every_option_has_help_text(commands):
     missing = _without_help(commands)
     assert not missing, f"{len(missing)} options without help text: {', '.join(missing)}"
@@ -90,8 +79,6 @@ def _help_texts(commands):
         yield f"rollbot-gym {command.name}", command.parser.format_help()
 
 
-@pytest.mark.xfail(reason="the help texts are being rewritten to name every tool rollbot-gym COMMAND "
-                          "(issue 30, item 11)", strict=False)
 def test_help_names_every_tool_by_its_subcommand(commands):
     found = [f"{name}: {match}" for name, text in _help_texts(commands) for match in OLD_NAMES.findall(text)]
     assert not found, "help texts that name a script or module instead of rollbot-gym COMMAND:\n" + "\n".join(found)
@@ -100,7 +87,6 @@ def test_help_names_every_tool_by_its_subcommand(commands):
 RST = re.compile(r"``|:(?:mod|class|func|data|meth|attr):`")
 
 
-@pytest.mark.xfail(reason="the help texts are being rewritten as plain text (issue 30, item 11)", strict=False)
 def test_help_is_plain_text(commands):
     found = sorted({name for name, text in _help_texts(commands) if RST.search(text)})
     assert not found, f"help texts with reStructuredText markup, shown raw in a terminal: {', '.join(found)}"

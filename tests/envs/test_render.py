@@ -323,15 +323,15 @@ def _run(args: list[str], cwd: Path, env: dict | None = None, timeout: int = 600
 
 
 def test_record_writes_videos_of_the_expected_length_and_size(gl):
-    record = str(ROOT / "scripts" / "record.py")
+    record = ["-m", "rollbot_gym", "record"]
     common = ["--env-id", NOMINAL, "--env-kwargs", "width=96", "height=64", "--seed", "1"]
     mp4, gif = gl / "controller.mp4", gl / "compare.gif"
-    result = _run([record, "--policy", "controller", *common, "--max-seconds", "0.5", "--out", str(mp4)], gl)
+    result = _run([*record, "--policy", "controller", *common, "--max-seconds", "0.5", "--out", str(mp4)], gl)
     assert result.returncode == 0, result.stderr[-3000:]
     frames = iio.imread(mp4, plugin="FFMPEG", index=None)
     assert frames.shape == (26, 64, 96, 3)  # reset + 25 steps of 20 ms
     assert iio.immeta(mp4, plugin="FFMPEG")["fps"] == 50  # the env's render_fps
-    result = _run([record, "--policy", "controller", "--compare", "random", *common, "--max-seconds", "0.4",
+    result = _run([*record, "--policy", "controller", "--compare", "random", *common, "--max-seconds", "0.4",
                    "--every", "2", "--out", str(gif)], gl)
     assert result.returncode == 0, result.stderr[-3000:]
     frames = iio.imread(gif, index=None)
@@ -340,14 +340,14 @@ def test_record_writes_videos_of_the_expected_length_and_size(gl):
 
 
 def test_record_says_when_a_policy_is_unavailable(tmp_path):
-    result = _run([str(ROOT / "scripts" / "record.py"), "--policy", "sb3:/nowhere/agent.zip", "--out",
+    result = _run(["-m", "rollbot_gym", "record", "--policy", "sb3:/nowhere/agent.zip", "--out",
                    str(tmp_path / "x.mp4")], tmp_path)
     assert result.returncode == 1 and "no agent file" in result.stderr and not (tmp_path / "x.mp4").exists()
 
 
 def test_benchmark_video_records_the_first_episodes_of_each_row(gl):
     out = gl / "benchmark"
-    result = _run([str(ROOT / "scripts" / "benchmark.py"), "--policies", "controller", "random", "--agents",
+    result = _run(["-m", "rollbot_gym", "benchmark", "--policies", "controller", "random", "--agents",
                    "--robots", "nominal", "--tasks", "goal", "--seeds", "0", "1", "--video", "1", "--out", str(out),
                    "--env-kwargs", "max_episode_steps=10", "width=96", "height=64"], gl)
     assert result.returncode == 0, result.stderr[-3000:]

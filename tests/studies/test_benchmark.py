@@ -152,13 +152,13 @@ def test_the_files_hold_the_ratios_and_a_pareto_figure_per_robot(tmp_path):
     pytest.importorskip("matplotlib")
     rows = benchmark(policies=["controller", "random"], env_ids=[NOMINAL, "rollbot_gym/RollbotVSS-v1"],
                      tasks=["line"], seeds=[0], env_kwargs={"max_episode_steps": 60})
-    paths = write_outputs(rows, tmp_path, command="python scripts/benchmark.py --seeds 0")
+    paths = write_outputs(rows, tmp_path, command="rollbot-gym benchmark --seeds 0")
     names = {path.name for path in paths}
     assert {"table.md", "results.csv", "episodes.csv", "results.json", "trajectory_line.png", "energy_per_metre.png",
             "pareto_nominal.png", "pareto_vss.png"} <= names
     assert all((tmp_path / name).stat().st_size > 1000 for name in names if name.endswith(".png"))
     document = json.loads((tmp_path / "results.json").read_text())
-    assert document["settings"]["command"] == "python scripts/benchmark.py --seeds 0"
+    assert document["settings"]["command"] == "rollbot-gym benchmark --seeds 0"
     for row in document["results"]:
         assert set(row) >= {"env_id", "env_kwargs", "energy_per_m_vs_best_schedule", "tracking_max_vs_floor"}
         assert row["env"].startswith(row["env_id"].rpartition("/")[2])

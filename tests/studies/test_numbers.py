@@ -82,7 +82,7 @@ def assert_table_holds(cells: Cells, measured: dict[str, float], command: str) -
 
 
 # -- ch. 5: the controller's manoeuvres (README.md) ----------------------------------------------------------
-CH5_COMMAND = "python scripts/reproduce_ch5.py --readme README.md"
+CH5_COMMAND = "rollbot-gym ch5 --readme README.md"
 
 
 def ch5_cells(robot: str) -> Cells:
@@ -123,7 +123,7 @@ def test_validation_row_holds_for_the_nominal_robot_exp1(monkeypatch):
     cells = {f"validation table, nominal exp1, {header!r}": (template, row[header])
              for header, template in validation.README_COLUMNS.items() if not stubbed & set(names(template))}
     measured = {name: values[name] for template, _ in cells.values() for name in names(template)}
-    assert_table_holds(cells, measured, "python scripts/validate_model.py --no-plots --readme README.md")
+    assert_table_holds(cells, measured, "rollbot-gym validate --no-plots --readme README.md")
 
 
 # -- the energy study (baselines/README.md) ------------------------------------------------------------------
@@ -141,7 +141,7 @@ def test_energy_study_nominal_10_s_holds():
     }
     wanted = ("electrical_direct_per_m", "copper_direct_per_m", "mass_motion_direct_per_m")
     assert_table_holds(cells, {key: measured[key] for key in wanted},
-                       "python scripts/energy_study.py --readme baselines/README.md (about 45 min)")
+                       "rollbot-gym energy-study --readme baselines/README.md (about 45 min)")
 
 
 # -- the helpers themselves ------------------------------------------------------------------------------------
@@ -243,7 +243,7 @@ def test_the_agents_table_is_the_benchmark_runs_and_the_sidecars():
 
 
 # -- the benchmark (baselines/README.md) ----------------------------------------------------------------------
-BENCHMARK_COMMAND = "python scripts/benchmark.py --seeds 0..19 --randomised-column --readme baselines/README.md"
+BENCHMARK_COMMAND = "rollbot-gym benchmark --seeds 0..19 --randomised-column --readme baselines/README.md"
 BENCHMARK_TEMPLATES = {"success": "{success}", "tracking RMS (mm)": "{tracking_rms} ± {tracking_rms_std}",
                        "tracking max (mm)": "{tracking_max}", "energy/m (J/m)": "{energy_per_m} ± {energy_per_m_std}"}
 RATIO_TEMPLATES = {benchmark.FLOOR_HEADER: "{floor_mean} / {floor_max}"}

@@ -171,9 +171,9 @@ def test_policy_from_checkpoint_rejects_a_folder_without_a_module(tmp_path):
 
 
 def test_train_script_runs_resumes_and_saves(trained, tmp_path):
-    """scripts/train_rllib.py end to end, resuming from the fixture's checkpoint (same model)."""
+    """rollbot-gym train-rllib end to end, resuming from the fixture's checkpoint (same model)."""
     out_dir = tmp_path / "run"
-    cmd = [sys.executable, str(ROOT / "scripts" / "train_rllib.py"), "--env-id", ENV_ID, "--task", "line",
+    cmd = [sys.executable, "-m", "rollbot_gym", "train-rllib", "--env-id", ENV_ID, "--task", "line",
            "--max-episode-steps", "50", "--num-env-runners", "0", "--num-envs-per-env-runner", "2",
            "--iterations", "2", "--train-batch-size", "200", "--minibatch-size", "100", "--num-epochs", "1",
            "--hidden", ",".join(map(str, HIDDEN)), "--checkpoint-dir", str(out_dir), "--checkpoint-every", "1",
