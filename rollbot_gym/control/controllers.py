@@ -582,6 +582,10 @@ class ComShiftController:
         state[..., STATE["start"]] = start
         held = action.copy()  # the masses where they started, the spring bases as scheduled
         held[..., :4] = np.clip((start - self._mass_home) / self._mass_span, -1.0, 1.0)  # the servo's action_of
+        if self._servo.extension_span:  # base actions are relative to their masses' setpoints: keep the bases'
+            setpoints = self._servo.setpoints(action.astype(np.float64))
+            setpoints[..., :4] = start
+            held = self._servo.action_of(setpoints).astype(np.float32)
         return np.where(seen * self.dt < self.tuning.bias_hold - 1e-9, held, action), state
 
     def action_for_offset(
