@@ -70,9 +70,18 @@ html_theme_options = {"navigation_with_keys": True}
 
 # -- math, offline ---------------------------------------------------------------------------------
 MATHJAX_SOURCES = [os.environ.get("ROLLBOT_MATHJAX", ""), "/usr/share/javascript/mathjax", "/usr/share/mathjax"]
-MATHJAX_PARTS = ["MathJax.js", "config/TeX-AMS_CHTML.js", "extensions", "jax/input", "jax/element",
-                 "jax/output/CommonHTML", "jax/output/PreviewHTML", "jax/output/NativeMML",
-                 "fonts/HTML-CSS/TeX/woff", "localization/en"]
+MATHJAX_PARTS = [
+    "MathJax.js",
+    "config/TeX-AMS_CHTML.js",
+    "extensions",
+    "jax/input",
+    "jax/element",
+    "jax/output/CommonHTML",
+    "jax/output/PreviewHTML",
+    "jax/output/NativeMML",
+    "fonts/HTML-CSS/TeX/woff",
+    "localization/en",
+]
 MATHJAX = next((Path(p) for p in MATHJAX_SOURCES if p and (Path(p) / "MathJax.js").is_file()), None)
 if MATHJAX is not None:
     mathjax_path = "mathjax/MathJax.js?config=TeX-AMS_CHTML"  # relative to _static/
@@ -109,10 +118,14 @@ def describe_env_class(app, what, name, obj, options, lines) -> None:
     the same docstring); in the API reference it is its summary and a link to them."""
     if what == "class" and name.rsplit(".", 1)[-1] == "RollbotEnv" and lines:
         summary = lines[0]
-        lines[:] = [summary, "",
-                    "Its description in Gymnasium's sections (action and observation spaces, rewards, starting "
-                    "state, episode end, ``info``, arguments, version history) is rendered on each environment's "
-                    "page: :doc:`/environments/index`.", ""]
+        lines[:] = [
+            summary,
+            "",
+            "Its description in Gymnasium's sections (action and observation spaces, rewards, starting "
+            "state, episode end, ``info``, arguments, version history) is rendered on each environment's "
+            "page: :doc:`/environments/index`.",
+            "",
+        ]
 
 
 def setup(app):
@@ -121,8 +134,10 @@ def setup(app):
     if MATHJAX is None:
         from sphinx.util import logging  # info, not a warning: a warning fails the build
 
-        logging.getLogger(__name__).info("no MathJax 2 here (apt-get install libjs-mathjax, or set "
-                                         "ROLLBOT_MATHJAX): the pages load Sphinx's default MathJax from its CDN")
+        logging.getLogger(__name__).info(
+            "no MathJax 2 here (apt-get install libjs-mathjax, or set "
+            "ROLLBOT_MATHJAX): the pages load Sphinx's default MathJax from its CDN"
+        )
     else:
         app.connect("build-finished", copy_mathjax)
     return {"parallel_read_safe": True}

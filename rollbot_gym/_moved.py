@@ -18,15 +18,32 @@ from types import ModuleType
 
 # old module name (under rollbot_gym.) -> the layer it moved to
 LAYERS = {
-    "params": "model", "analytic": "model", "robots": "model",
-    "checks": "sim", "tasks": "sim", "rewards": "sim", "energy": "sim", "servo": "sim", "observation": "sim",
-    "config": "sim", "core": "sim",
+    "params": "model",
+    "analytic": "model",
+    "robots": "model",
+    "checks": "sim",
+    "tasks": "sim",
+    "rewards": "sim",
+    "energy": "sim",
+    "servo": "sim",
+    "observation": "sim",
+    "config": "sim",
+    "core": "sim",
     "markers": "envs",
-    "controllers": "control", "tracking_floor": "control",
-    "policies": "training", "metrics": "training", "callbacks": "training", "shaping": "training",
-    "wrappers": "training", "sbx_algos": "training", "rllib": "training",
-    "video": "tools", "viewer": "tools", "readme": "tools",
-    "validation": "studies", "validation_plots": "studies",
+    "controllers": "control",
+    "tracking_floor": "control",
+    "policies": "training",
+    "metrics": "training",
+    "callbacks": "training",
+    "shaping": "training",
+    "wrappers": "training",
+    "sbx_algos": "training",
+    "rllib": "training",
+    "video": "tools",
+    "viewer": "tools",
+    "readme": "tools",
+    "validation": "studies",
+    "validation_plots": "studies",
 }
 MOVED = {f"rollbot_gym.{name}": f"rollbot_gym.{layer}.{name}" for name, layer in LAYERS.items()}
 
@@ -45,14 +62,19 @@ def current_path(dotted: str) -> str:
 class _Aliases(importlib.abc.MetaPathFinder, importlib.abc.Loader):
     """Finds an old module name and loads it as the module at its new path."""
 
-    def find_spec(self, fullname: str, path: object = None, target: object = None) -> importlib.machinery.ModuleSpec | None:
+    def find_spec(
+        self, fullname: str, path: object = None, target: object = None
+    ) -> importlib.machinery.ModuleSpec | None:
         if fullname not in MOVED:
             return None
         return importlib.util.spec_from_loader(fullname, self)
 
     def create_module(self, spec: importlib.machinery.ModuleSpec) -> ModuleType:
-        warnings.warn(f"{spec.name} moved to {MOVED[spec.name]}; the old name is an alias that a later "
-                      f"release may drop", DeprecationWarning, stacklevel=2)
+        warnings.warn(
+            f"{spec.name} moved to {MOVED[spec.name]}; the old name is an alias that a later release may drop",
+            DeprecationWarning,
+            stacklevel=2,
+        )
         return importlib.import_module(MOVED[spec.name])
 
     def exec_module(self, module: ModuleType) -> None:

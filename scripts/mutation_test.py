@@ -30,14 +30,35 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 COPIED = ("rollbot_gym", "envs_assets", "tests", "scripts", "baselines", "pyproject.toml")
-DEFAULT_MODULES = ("rollbot_gym/energy.py", "rollbot_gym/tasks.py", "rollbot_gym/servo.py", "rollbot_gym/observation.py",
-                   "rollbot_gym/core.py", "rollbot_gym/envs/rollbot.py", "rollbot_gym/envs/vector.py",
-                   "rollbot_gym/wrappers.py")
+DEFAULT_MODULES = (
+    "rollbot_gym/energy.py",
+    "rollbot_gym/tasks.py",
+    "rollbot_gym/servo.py",
+    "rollbot_gym/observation.py",
+    "rollbot_gym/core.py",
+    "rollbot_gym/envs/rollbot.py",
+    "rollbot_gym/envs/vector.py",
+    "rollbot_gym/wrappers.py",
+)
 
 SWAPS = {
-    ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult, ast.Pow: ast.Mult,
-    ast.Lt: ast.LtE, ast.LtE: ast.Lt, ast.Gt: ast.GtE, ast.GtE: ast.Gt, ast.Eq: ast.NotEq, ast.NotEq: ast.Eq,
-    ast.Is: ast.IsNot, ast.IsNot: ast.Is, ast.In: ast.NotIn, ast.NotIn: ast.In, ast.And: ast.Or, ast.Or: ast.And,
+    ast.Add: ast.Sub,
+    ast.Sub: ast.Add,
+    ast.Mult: ast.Div,
+    ast.Div: ast.Mult,
+    ast.Pow: ast.Mult,
+    ast.Lt: ast.LtE,
+    ast.LtE: ast.Lt,
+    ast.Gt: ast.GtE,
+    ast.GtE: ast.Gt,
+    ast.Eq: ast.NotEq,
+    ast.NotEq: ast.Eq,
+    ast.Is: ast.IsNot,
+    ast.IsNot: ast.Is,
+    ast.In: ast.NotIn,
+    ast.NotIn: ast.In,
+    ast.And: ast.Or,
+    ast.Or: ast.And,
     ast.USub: ast.UAdd,
 }
 CALL_SWAPS = {"min": "max", "max": "min", "minimum": "maximum", "maximum": "minimum", "any": "all", "all": "any"}
@@ -135,11 +156,16 @@ def run_tests(workdir: Path, tests: list[str], keyword: str | None, timeout: flo
     if keyword:
         command += ["-k", keyword]
     # The suite's kernels run with bounds checks (tests/conftest.py); the copy keeps their cache.
-    env = {**os.environ, "PYTHONPATH": str(workdir), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
-           "NUMBA_CACHE_DIR": str(workdir / ".numba_cache")}
+    env = {
+        **os.environ,
+        "PYTHONPATH": str(workdir),
+        "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
+        "NUMBA_CACHE_DIR": str(workdir / ".numba_cache"),
+    }
     try:
-        result = subprocess.run(command, cwd=workdir, env=env, capture_output=True, timeout=timeout,
-                                preexec_fn=lambda: os.nice(10))
+        result = subprocess.run(
+            command, cwd=workdir, env=env, capture_output=True, timeout=timeout, preexec_fn=lambda: os.nice(10)
+        )
     except subprocess.TimeoutExpired:
         return "timeout"
     return "passed" if result.returncode == 0 else "failed"
@@ -152,8 +178,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("-k", dest="keyword", help="pytest -k expression choosing a fast subset")
     p.add_argument("--timeout", type=float, default=120.0, help="seconds per test run; past it the mutant is killed")
     p.add_argument("--max", type=int, help="at most this many mutants per module, sampled evenly")
-    p.add_argument("--lines", type=lambda text: {int(n) for n in text.split(",")},
-                   help="only the mutants on these source lines, e.g. 53,67 (to re-check survivors)")
+    p.add_argument(
+        "--lines",
+        type=lambda text: {int(n) for n in text.split(",")},
+        help="only the mutants on these source lines, e.g. 53,67 (to re-check survivors)",
+    )
     p.add_argument("--list", action="store_true", help="list the mutants and stop")
     args = p.parse_args(argv)
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(1))  # so that the private copy is removed
@@ -196,8 +225,10 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         total = sum(totals.values())
         killed = totals["failed"] + totals["timeout"]
-        print(f"\n{killed}/{total} killed ({100 * killed / max(total, 1):.0f} %), "
-              f"{totals['timeout']} of them by timeout; {totals['passed']} survived")
+        print(
+            f"\n{killed}/{total} killed ({100 * killed / max(total, 1):.0f} %), "
+            f"{totals['timeout']} of them by timeout; {totals['passed']} survived"
+        )
         for survivor in survivors:
             print(f"  survived: {survivor}")
     return 0

@@ -27,8 +27,9 @@ def in_own_process():
     forks (gymnasium's AsyncVectorEnv, subprocesses) must not inherit them."""
 
     def run(source: str, timeout: float = 600.0) -> str:
-        done = subprocess.run([sys.executable, "-c", textwrap.dedent(source)], capture_output=True, text=True,
-                              timeout=timeout)
+        done = subprocess.run(
+            [sys.executable, "-c", textwrap.dedent(source)], capture_output=True, text=True, timeout=timeout
+        )
         assert done.returncode == 0, done.stderr[-4000:]
         return done.stdout
 

@@ -56,8 +56,9 @@ def run_page(page: str | Path, folder: Path, timeout: float = 600.0) -> str:
         raise LookupError(f"docs/{page} has no ```python blocks")
     source = folder / f"{Path(page).stem}.py"
     source.write_text("\n\n".join(blocks))
-    done = subprocess.run([sys.executable, str(source)], cwd=folder, env=environment(), capture_output=True,
-                          text=True, timeout=timeout)
+    done = subprocess.run(
+        [sys.executable, str(source)], cwd=folder, env=environment(), capture_output=True, text=True, timeout=timeout
+    )
     if done.returncode != 0:
         raise AssertionError(f"docs/{page}'s code failed (exit {done.returncode}):\n{done.stderr[-6000:]}")
     return done.stdout
@@ -73,6 +74,5 @@ def offscreen_rendering() -> str:
         env.reset(seed=0)
         assert env.render().shape == (24, 32, 3)
     """)
-    done = subprocess.run([sys.executable, "-c", probe], env=environment(), capture_output=True, text=True,
-                          timeout=300)
+    done = subprocess.run([sys.executable, "-c", probe], env=environment(), capture_output=True, text=True, timeout=300)
     return "" if done.returncode == 0 else (done.stderr.strip().splitlines() or ["no output"])[-1]

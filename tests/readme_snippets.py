@@ -15,7 +15,7 @@ def snippet(library: str) -> str:
     text = README.read_text()
     start = text.index(SECTION)
     end = text.find("\n## ", start + len(SECTION))
-    blocks = re.findall(r"```(?:python|bash)\n(.*?)```", text[start:end if end > 0 else None], flags=re.S)
+    blocks = re.findall(r"```(?:python|bash)\n(.*?)```", text[start : end if end > 0 else None], flags=re.S)
     found = [block for block in blocks if block.startswith(f"# {library}\n")]
     if len(found) != 1:
         raise LookupError(f"README.md's {SECTION!r} has {len(found)} snippets headed '# {library}', expected one")

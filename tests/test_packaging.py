@@ -19,8 +19,15 @@ import rollbot_gym
 
 ROOT = Path(__file__).resolve().parents[1]
 # What pip prints when it cannot reach an index (offline), as against a package that does not resolve.
-OFFLINE = ("NewConnectionError", "Network is unreachable", "Temporary failure in name resolution",
-           "Could not fetch URL", "No matching distribution found", "ProxyError", "ConnectTimeout")
+OFFLINE = (
+    "NewConnectionError",
+    "Network is unreachable",
+    "Temporary failure in name resolution",
+    "Could not fetch URL",
+    "No matching distribution found",
+    "ProxyError",
+    "ConnectTimeout",
+)
 
 
 @pytest.fixture(scope="module")
@@ -92,8 +99,12 @@ def installed(wheel, tmp_path_factory) -> dict:
     venv.create(root / "venv", with_pip=True, system_site_packages=False)
     bindir = root / "venv" / ("Scripts" if os.name == "nt" else "bin")
     python = bindir / "python"
-    pip = subprocess.run([python, "-m", "pip", "install", "-q", "--disable-pip-version-check", "--timeout", "30",
-                          str(wheel)], capture_output=True, text=True, timeout=900)
+    pip = subprocess.run(
+        [python, "-m", "pip", "install", "-q", "--disable-pip-version-check", "--timeout", "30", str(wheel)],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     if pip.returncode != 0:
         if any(sign in pip.stderr for sign in OFFLINE):
             pytest.skip(f"pip cannot install the wheel's dependencies here (no index reachable): {pip.stderr[-500:]}")
@@ -107,18 +118,32 @@ def installed(wheel, tmp_path_factory) -> dict:
 
 
 def _run(installed: dict, *args: str, env: dict | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run([str(installed["command"]), *args], cwd=installed["cwd"], env=env or installed["env"],
-                          capture_output=True, text=True, timeout=600)
+    return subprocess.run(
+        [str(installed["command"]), *args],
+        cwd=installed["cwd"],
+        env=env or installed["env"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
 
 
 def test_the_venv_has_the_wheel_and_no_torch(installed):
-    script = ("import importlib.util, rollbot_gym\n"
-              "from rollbot_gym.cli.common import hyperparameter_file\n"
-              "print(rollbot_gym.__file__)\n"
-              "print(hyperparameter_file('ppo'))\n"
-              "print([m for m in ('torch', 'stable_baselines3', 'matplotlib') if importlib.util.find_spec(m)])\n")
-    result = subprocess.run([installed["python"], "-c", script], cwd=installed["cwd"], env=installed["env"],
-                            capture_output=True, text=True, check=True)
+    script = (
+        "import importlib.util, rollbot_gym\n"
+        "from rollbot_gym.cli.common import hyperparameter_file\n"
+        "print(rollbot_gym.__file__)\n"
+        "print(hyperparameter_file('ppo'))\n"
+        "print([m for m in ('torch', 'stable_baselines3', 'matplotlib') if importlib.util.find_spec(m)])\n"
+    )
+    result = subprocess.run(
+        [installed["python"], "-c", script],
+        cwd=installed["cwd"],
+        env=installed["env"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     module, conf, extras = result.stdout.splitlines()
     site = Path(installed["python"]).parents[1]
     assert Path(module).is_relative_to(site) and Path(conf).is_relative_to(site)  # the package's, no checkout's
@@ -137,8 +162,9 @@ def test_the_wheel_lists_validates_and_benchmarks_from_an_empty_folder(installed
     assert "| nominal | exp1 |" in validated.stdout and "no figures: matplotlib is not installed" in validated.stderr
     assert (installed["cwd"] / "outputs" / "validation" / "validation.csv").is_file()
 
-    scored = _run(installed, "benchmark", "--policies", "controller", "--robots", "nominal", "--tasks", "line",
-                  "--seeds", "0..1")
+    scored = _run(
+        installed, "benchmark", "--policies", "controller", "--robots", "nominal", "--tasks", "line", "--seeds", "0..1"
+    )
     assert scored.returncode == 0, scored.stderr[-3000:]
     with open(installed["cwd"] / "outputs" / "benchmark" / "results.csv") as file:
         (row,) = csv.DictReader(file)
@@ -151,12 +177,29 @@ def test_the_wheel_lists_validates_and_benchmarks_from_an_empty_folder(installed
 def test_the_wheel_records_a_gif_from_an_empty_folder(installed):
     env = {**installed["env"], "MUJOCO_GL": "egl"}
     env.pop("PYOPENGL_PLATFORM", None)
-    probe = subprocess.run([installed["python"], "-c", "import mujoco; mujoco.GLContext(16, 16).make_current()"],
-                           env=env, capture_output=True, text=True, timeout=120)
+    probe = subprocess.run(
+        [installed["python"], "-c", "import mujoco; mujoco.GLContext(16, 16).make_current()"],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     if probe.returncode != 0:
         pytest.skip(f"offscreen rendering with MUJOCO_GL=egl is unavailable here: {probe.stderr[-300:]}")
-    recorded = _run(installed, "record", "--policy", "controller", "--env-kwargs", "width=96", "height=64",
-                    "--max-seconds", "0.5", "--out", "x.gif", env=env)
+    recorded = _run(
+        installed,
+        "record",
+        "--policy",
+        "controller",
+        "--env-kwargs",
+        "width=96",
+        "height=64",
+        "--max-seconds",
+        "0.5",
+        "--out",
+        "x.gif",
+        env=env,
+    )
     assert recorded.returncode == 0, recorded.stderr[-3000:]
     from PIL import Image
 

@@ -101,8 +101,11 @@ def section(command: Command) -> list[str]:
     lines = [f"## rollbot-gym {command.name}", ""]
     if command.summary:
         lines += [command.summary[0].upper() + command.summary[1:] + "."]
-    needs = f"Needs the `{command.extra}` extra (`pip install 'rollbot-gym[{command.extra}]'`)." if command.extra else \
-        "Runs on the core install."
+    needs = (
+        f"Needs the `{command.extra}` extra (`pip install 'rollbot-gym[{command.extra}]'`)."
+        if command.extra
+        else "Runs on the core install."
+    )
     lines += [f"{needs} Module: `{command.module}`.", "", "```text", parser.format_usage().strip(), "```", ""]
     if parser.description:
         lines += ["What `--help` says:", "", "```text", parser.description.strip("\n"), "```", ""]
@@ -110,8 +113,10 @@ def section(command: Command) -> list[str]:
     if found:
         lines += ["| option | default | help |", "|---|---|---|"]
         for option in found:
-            lines.append(f"| {_code(option.names)} | {_code(option.default) if option.default else ''} | "
-                         f"{plain(option.help) if option.help else '*(no help text)*'} |")
+            lines.append(
+                f"| {_code(option.names)} | {_code(option.default) if option.default else ''} | "
+                f"{plain(option.help) if option.help else '*(no help text)*'} |"
+            )
         lines.append("")
     if parser.epilog:
         lines += ["```text", parser.epilog.strip("\n"), "```", ""]
@@ -120,13 +125,21 @@ def section(command: Command) -> list[str]:
 
 def page() -> str:
     top = top_parser()
-    lines = ["# CLI reference", "",
-             "Every tool of the package is one command, `rollbot-gym`, with a subcommand per tool "
-             "(`python -m rollbot_gym` is the same command). This page is generated at every build from the "
-             "commands' argparse parsers (`docs/_scripts/gen_cli.py`), so it lists exactly what `--help` does: "
-             "each subcommand's usage, its description and every option with its default and help text.",
-             "", "```text", top.format_usage().strip(), "```", "",
-             "| subcommand | what it does, what it writes | needs |", "|---|---|---|"]
+    lines = [
+        "# CLI reference",
+        "",
+        "Every tool of the package is one command, `rollbot-gym`, with a subcommand per tool "
+        "(`python -m rollbot_gym` is the same command). This page is generated at every build from the "
+        "commands' argparse parsers (`docs/_scripts/gen_cli.py`), so it lists exactly what `--help` does: "
+        "each subcommand's usage, its description and every option with its default and help text.",
+        "",
+        "```text",
+        top.format_usage().strip(),
+        "```",
+        "",
+        "| subcommand | what it does, what it writes | needs |",
+        "|---|---|---|",
+    ]
     for name, spec in COMMANDS.items():
         anchor = f"rollbot-gym-{name}".replace(" ", "-")
         needs = f"`[{spec.extra}]`" if spec.extra else ""

@@ -39,46 +39,56 @@ class Gif:
 
 
 def _record(env_id: str, gif: str, policy: str = "controller", extra: str = "", seed: int = 1) -> str:
-    return (f"MUJOCO_GL=egl rollbot-gym record --policy {policy} {extra}--env-id {env_id} "
-            f"--env-kwargs width=240 height=180 --seed {seed} --max-seconds 9 --every 5 --out docs/{gif}")
+    return (
+        f"MUJOCO_GL=egl rollbot-gym record --policy {policy} {extra}--env-id {env_id} "
+        f"--env-kwargs width=240 height=180 --seed {seed} --max-seconds 9 --every 5 --out docs/{gif}"
+    )
 
 
 GIFS = {
     "rollbot_gym/RollbotNominal-v1": Gif(
-        "controller_line.gif", "the COM-shift controller (`controller`) on this robot's line task, seed 1",
-        _record("rollbot_gym/RollbotNominal-v1", "controller_line.gif")),
+        "controller_line.gif",
+        "the COM-shift controller (`controller`) on this robot's line task, seed 1",
+        _record("rollbot_gym/RollbotNominal-v1", "controller_line.gif"),
+    ),
     "rollbot_gym/RollbotSpring-v1": Gif(
-        "controller_line_spring.gif", "the COM-shift controller (`controller`) on this robot's line task, seed 1",
-        _record("rollbot_gym/RollbotSpring-v1", "controller_line_spring.gif")),
+        "controller_line_spring.gif",
+        "the COM-shift controller (`controller`) on this robot's line task, seed 1",
+        _record("rollbot_gym/RollbotSpring-v1", "controller_line_spring.gif"),
+    ),
     "rollbot_gym/RollbotVSS-v1": Gif(
-        "controller_line_vss.gif", "the COM-shift controller (`controller`) on this robot's line task, seed 1",
-        _record("rollbot_gym/RollbotVSS-v1", "controller_line_vss.gif")),
+        "controller_line_vss.gif",
+        "the COM-shift controller (`controller`) on this robot's line task, seed 1",
+        _record("rollbot_gym/RollbotVSS-v1", "controller_line_vss.gif"),
+    ),
     "rollbot_gym/RollbotVSSLocking-v2": Gif(
         "controller_line_vsslocking_v2.gif",
         "the COM-shift controller (`controller`: here the `support` schedule, the springs carrying the loads) "
         "on this robot's line task, seed 1",
-        _record("rollbot_gym/RollbotVSSLocking-v2", "controller_line_vsslocking_v2.gif")),
+        _record("rollbot_gym/RollbotVSSLocking-v2", "controller_line_vsslocking_v2.gif"),
+    ),
     "rollbot_gym/RollbotVSSLocking-v1": Gif(
         "springs_agent_vs_support.gif",
         "the PPO agent `ppo_vsslocking_line` (left) and the controller's support schedule at 90 % (right) on the "
         "same line, seed 0",
         "MUJOCO_GL=egl rollbot-gym record --policy sb3:baselines/agents/ppo_vsslocking_line.zip "
-        "--compare \"controller:improved,support,0.9\" --env-id rollbot_gym/RollbotVSSLocking-v1 "
+        '--compare "controller:improved,support,0.9" --env-id rollbot_gym/RollbotVSSLocking-v1 '
         "--env-kwargs width=240 height=180 timestep=0.005 frame_skip=4 --seed 0 --max-seconds 9 --every 5 "
-        "--out docs/springs_agent_vs_support.gif"),
+        "--out docs/springs_agent_vs_support.gif",
+    ),
 }
 # What each family of IDs is (the name between "Rollbot" and the version).
 FAMILIES = {
     "Nominal": "the nominal robot: no springs (report sec. 3.1)",
     "Spring": "a fixed-stiffness spring in parallel with each mass actuator (report sec. 3.2)",
     "VSS": "variable-stiffness springs: springs whose bases are actuated too (report sec. 3.3), on direct-drive "
-           "base motors",
+    "base motors",
     "VSSLocking": "the VSS robot with stiff springs on self-locking spring-base drives, which hold a load without "
-                  "power: the energy study's configuration",
+    "power: the energy study's configuration",
 }
 VERSION_MEANING = {
     "VSSLocking": "the suffix numbers the configuration (the spring stiffness), every version on the current `-v1` "
-                  "reward",
+    "reward",
 }
 DEFAULT_VERSION_MEANING = "the suffix is the reward's version (`-v1` the current reward, `-v0` the first release's)"
 
@@ -152,8 +162,9 @@ def _facts(env_id: str) -> Facts:
         stiffness = float(base.params.spring_stiffness)
     with gym.make(env_id, task="goal") as env:
         goal = env.observation_space
-    return Facts(env_id, registered_kwargs(env_id), _space(action), _space(observation), _space(goal), stiffness,
-                 controller)
+    return Facts(
+        env_id, registered_kwargs(env_id), _space(action), _space(observation), _space(goal), stiffness, controller
+    )
 
 
 def _space(space: gym.spaces.Box) -> str:
@@ -169,15 +180,21 @@ def gif_for(env_id: str) -> tuple[Gif, str]:
     same_robot = [other for other in GIFS if family(other)[0] == name]
     if same_robot and name not in VERSION_MEANING:
         other = same_robot[0]
-        return GIFS[other], (f"The recording is of [`{other}`]({page_name(other)}.md): the same robot and dynamics, "
-                             f"only the reward differs, so an episode looks the same.")
+        return GIFS[other], (
+            f"The recording is of [`{other}`]({page_name(other)}.md): the same robot and dynamics, "
+            f"only the reward differs, so an episode looks the same."
+        )
     robot = registered_kwargs(env_id).get("robot", "nominal")
-    closest = {"nominal": "rollbot_gym/RollbotNominal-v1", "spring": "rollbot_gym/RollbotSpring-v1",
-               "vss": "rollbot_gym/RollbotVSS-v1"}.get(robot, "rollbot_gym/RollbotNominal-v1")
+    closest = {
+        "nominal": "rollbot_gym/RollbotNominal-v1",
+        "spring": "rollbot_gym/RollbotSpring-v1",
+        "vss": "rollbot_gym/RollbotVSS-v1",
+    }.get(robot, "rollbot_gym/RollbotNominal-v1")
     if registered_kwargs(env_id).get("base_drive") == "self_locking":
         closest = rollbot_gym.RECOMMENDED_ID
-    return GIFS[closest], (f"No recording of `{env_id}` yet; the closest robot recorded is "
-                           f"[`{closest}`]({page_name(closest)}.md).")
+    return GIFS[closest], (
+        f"No recording of `{env_id}` yet; the closest robot recorded is [`{closest}`]({page_name(closest)}.md)."
+    )
 
 
 def _value(value) -> str:
@@ -192,33 +209,57 @@ def env_page(env_id: str, sections: dict[str, str], ids: list[str]) -> str:
     recommended = env_id == rollbot_gym.RECOMMENDED_ID
     lines = [f"# {page_name(env_id)}", ""]
     if recommended:
-        lines += [":::{admonition} The recommended robot", ":class: tip",
-                  f"`{env_id}` is the robot to start with: the configuration that spends the least energy "
-                  "per metre of the energy study, with the nominal parameters and under domain randomisation. "
-                  "[Which robot should I use?](../getting-started.md#which-robot-should-i-use)", ":::", ""]
-    lines += [f"{FAMILIES.get(name, 'a configuration of RollbotEnv')[0].upper()}"
-              f"{FAMILIES.get(name, 'a configuration of RollbotEnv')[1:]}.", "",
-              f"![{page_name(env_id)}: {gif.shows}](../{gif.file})", "",
-              f"*{gif.shows[0].upper()}{gif.shows[1:]}.* Made by `{gif.command}`."
-              + (f" {gif_note}" if gif_note else ""),
-              ""]
-    lines += ["| | |", "|---|---|",
-              f"| Make | `gym.make(\"{env_id}\")` |",
-              f"| Many at once | `gym.make_vec(\"{env_id}\", num_envs=64)` (the batched env) |",
-              "| Import | `import rollbot_gym` (or the ID with the prefix `rollbot_gym:`) |",
-              f"| Action space | `{info.action_space}` |",
-              f"| Observation space | `{info.observation_space}` on `line` and `velocity`, "
-              f"`{info.goal_observation}` on `goal` |",
-              f"| Spring stiffness | {info.stiffness:g} N/m |",
-              f"| `ComShiftController(env)` | {info.controller} |",
-              f"| Entry point | `{gym.spec(env_id).entry_point}` (vector: `{gym.spec(env_id).vector_entry_point}`) |",
-              ""]
-    lines += ["```python", "import gymnasium as gym", "import rollbot_gym  # registers the IDs", "",
-              f"env = gym.make(\"{env_id}\")", "obs, info = env.reset(seed=0)", "```", ""]
-    lines += ["## Registered arguments", "",
-              "What `gym.make` passes to `RollbotEnv` for this ID; every other argument has its default "
-              "(see Arguments below). Keyword arguments of `gym.make` override them.", "",
-              "| argument | value |", "|---|---|"]
+        lines += [
+            ":::{admonition} The recommended robot",
+            ":class: tip",
+            f"`{env_id}` is the robot to start with: the configuration that spends the least energy "
+            "per metre of the energy study, with the nominal parameters and under domain randomisation. "
+            "[Which robot should I use?](../getting-started.md#which-robot-should-i-use)",
+            ":::",
+            "",
+        ]
+    lines += [
+        f"{FAMILIES.get(name, 'a configuration of RollbotEnv')[0].upper()}"
+        f"{FAMILIES.get(name, 'a configuration of RollbotEnv')[1:]}.",
+        "",
+        f"![{page_name(env_id)}: {gif.shows}](../{gif.file})",
+        "",
+        f"*{gif.shows[0].upper()}{gif.shows[1:]}.* Made by `{gif.command}`." + (f" {gif_note}" if gif_note else ""),
+        "",
+    ]
+    lines += [
+        "| | |",
+        "|---|---|",
+        f'| Make | `gym.make("{env_id}")` |',
+        f'| Many at once | `gym.make_vec("{env_id}", num_envs=64)` (the batched env) |',
+        "| Import | `import rollbot_gym` (or the ID with the prefix `rollbot_gym:`) |",
+        f"| Action space | `{info.action_space}` |",
+        f"| Observation space | `{info.observation_space}` on `line` and `velocity`, "
+        f"`{info.goal_observation}` on `goal` |",
+        f"| Spring stiffness | {info.stiffness:g} N/m |",
+        f"| `ComShiftController(env)` | {info.controller} |",
+        f"| Entry point | `{gym.spec(env_id).entry_point}` (vector: `{gym.spec(env_id).vector_entry_point}`) |",
+        "",
+    ]
+    lines += [
+        "```python",
+        "import gymnasium as gym",
+        "import rollbot_gym  # registers the IDs",
+        "",
+        f'env = gym.make("{env_id}")',
+        "obs, info = env.reset(seed=0)",
+        "```",
+        "",
+    ]
+    lines += [
+        "## Registered arguments",
+        "",
+        "What `gym.make` passes to `RollbotEnv` for this ID; every other argument has its default "
+        "(see Arguments below). Keyword arguments of `gym.make` override them.",
+        "",
+        "| argument | value |",
+        "|---|---|",
+    ]
     lines += [f"| `{key}` | {_value(value)} |" for key, value in info.kwargs.items()]
     lines += [""]
     for title, body in sections.items():
@@ -233,9 +274,14 @@ def version_history(env_id: str, body: str, ids: list[str]) -> list[str]:
     name, version = family(env_id)
     relatives = sorted((other for other in ids if family(other)[0] == name), key=lambda i: family(i)[1], reverse=True)
     own = registered_kwargs(env_id)
-    lines = ["## Version history", "",
-             f"This page is `-{version}`; for `Rollbot{name}` {VERSION_MEANING.get(name, DEFAULT_VERSION_MEANING)}.",
-             "", "| ID | registered arguments that differ from this one's |", "|---|---|"]
+    lines = [
+        "## Version history",
+        "",
+        f"This page is `-{version}`; for `Rollbot{name}` {VERSION_MEANING.get(name, DEFAULT_VERSION_MEANING)}.",
+        "",
+        "| ID | registered arguments that differ from this one's |",
+        "|---|---|",
+    ]
     for other in relatives:
         kwargs = registered_kwargs(other)
         changed = {k: v for k, v in kwargs.items() if own.get(k) != v}
@@ -248,15 +294,20 @@ def version_history(env_id: str, body: str, ids: list[str]) -> list[str]:
 
 
 def index_page(ids: list[str]) -> str:
-    lines = ["# Environments", "",
-             "One page per registered ID, generated at every build from the docstring of "
-             "{py:class}`rollbot_gym.envs.RollbotEnv` (as Gymnasium's pages are from its env classes). Every ID "
-             "is `RollbotEnv` with the registered arguments on its page; `gym.make(ID, key=value)` changes any "
-             "of them. The version suffix means two things: on `RollbotNominal`, `RollbotSpring` and "
-             "`RollbotVSS` it is the reward's version (`-v1` the current reward, `-v0` the first release's); "
-             "on `RollbotVSSLocking` it numbers the configuration (`-v1` 400 N/m springs, `-v2` 1600 N/m), "
-             "both on the current reward.", "",
-             "| ID | robot | actions | note |", "|---|---|---|---|"]
+    lines = [
+        "# Environments",
+        "",
+        "One page per registered ID, generated at every build from the docstring of "
+        "{py:class}`rollbot_gym.envs.RollbotEnv` (as Gymnasium's pages are from its env classes). Every ID "
+        "is `RollbotEnv` with the registered arguments on its page; `gym.make(ID, key=value)` changes any "
+        "of them. The version suffix means two things: on `RollbotNominal`, `RollbotSpring` and "
+        "`RollbotVSS` it is the reward's version (`-v1` the current reward, `-v0` the first release's); "
+        "on `RollbotVSSLocking` it numbers the configuration (`-v1` 400 N/m springs, `-v2` 1600 N/m), "
+        "both on the current reward.",
+        "",
+        "| ID | robot | actions | note |",
+        "|---|---|---|---|",
+    ]
     for env_id in ids:
         name, version = family(env_id)
         note = "**recommended**: the least energy" if env_id == rollbot_gym.RECOMMENDED_ID else ""

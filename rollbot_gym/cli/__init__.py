@@ -22,43 +22,82 @@ class Command(NamedTuple):
 
 
 COMMANDS = {
-    "list": Command("rollbot_gym.cli.listing", None,
-                    "the registered env IDs, robots, tasks and the agents of --agents DIR (default "
-                    "baselines/agents here); writes nothing"),
-    "validate": Command("rollbot_gym.cli.validate", "plots",
-                        "the report's ch. 4: the analytic model against MuJoCo; abridged table on stdout, the "
-                        "full one and figures in outputs/validation/"),
-    "ch5": Command("rollbot_gym.cli.ch5", "plots",
-                   "the report's ch. 5 controller experiments; table on stdout, figures in outputs/ch5/"),
-    "energy-study": Command("rollbot_gym.cli.energy_study", "plots",
-                            "springs, stiffness, base drives and speed; tables on stdout, CSVs and figures in "
-                            "outputs/energy_study/ (about 45 min; --quick for minutes)"),
-    "train": Command("rollbot_gym.cli.train", "train",
-                     "train an SB3 agent from rl-zoo3-style hyperparameters (rl-zoo3's flag names); run folder "
-                     "outputs/train/<algo>_<robot>_<task>/"),
-    "train-rllib": Command("rollbot_gym.cli.train_rllib", "rllib",
-                           "train PPO with RLlib; checkpoints and logs in outputs/rllib/<robot>-<task>-seed<seed>/"),
-    "benchmark": Command("rollbot_gym.cli.benchmark", None,
-                         "score policies on the same seeded episodes of every robot and task; table on stdout, "
-                         "CSVs, JSON and figures in outputs/benchmark/"),
-    "record": Command("rollbot_gym.cli.record", "video",
-                      "one seeded episode of a policy as a video with the task drawn: the file --out names"),
+    "list": Command(
+        "rollbot_gym.cli.listing",
+        None,
+        "the registered env IDs, robots, tasks and the agents of --agents DIR (default "
+        "baselines/agents here); writes nothing",
+    ),
+    "validate": Command(
+        "rollbot_gym.cli.validate",
+        "plots",
+        "the report's ch. 4: the analytic model against MuJoCo; abridged table on stdout, the "
+        "full one and figures in outputs/validation/",
+    ),
+    "ch5": Command(
+        "rollbot_gym.cli.ch5",
+        "plots",
+        "the report's ch. 5 controller experiments; table on stdout, figures in outputs/ch5/",
+    ),
+    "energy-study": Command(
+        "rollbot_gym.cli.energy_study",
+        "plots",
+        "springs, stiffness, base drives and speed; tables on stdout, CSVs and figures in "
+        "outputs/energy_study/ (about 45 min; --quick for minutes)",
+    ),
+    "train": Command(
+        "rollbot_gym.cli.train",
+        "train",
+        "train an SB3 agent from rl-zoo3-style hyperparameters (rl-zoo3's flag names); run folder "
+        "outputs/train/<algo>_<robot>_<task>/",
+    ),
+    "train-rllib": Command(
+        "rollbot_gym.cli.train_rllib",
+        "rllib",
+        "train PPO with RLlib; checkpoints and logs in outputs/rllib/<robot>-<task>-seed<seed>/",
+    ),
+    "benchmark": Command(
+        "rollbot_gym.cli.benchmark",
+        None,
+        "score policies on the same seeded episodes of every robot and task; table on stdout, "
+        "CSVs, JSON and figures in outputs/benchmark/",
+    ),
+    "record": Command(
+        "rollbot_gym.cli.record",
+        "video",
+        "one seeded episode of a policy as a video with the task drawn: the file --out names",
+    ),
     "view": Command("rollbot_gym.cli.view", None, "MuJoCo's live viewer with a policy driving; writes nothing"),
-    "bench-speed": Command("rollbot_gym.cli.bench_speed", "train",
-                           "steps per second of the envs and vector envs, and the ratios; tables on stdout"),
-    "bench-learning": Command("rollbot_gym.cli.bench_learning", "train",
-                              "time to a trained agent: train from scratch until the evaluations reach "
-                              "--threshold success, timed, per seed; table on stdout, results in "
-                              "outputs/bench_learning/<algo>_<robot>_<task>/"),
-    "spring-bases": Command("rollbot_gym.cli.spring_bases", "plots",
-                            "where policies put the VSS spring bases against the load-carrying position, one "
-                            "seeded episode each; numbers on stdout, the figure --out names"),
-    "tracking-floor": Command("rollbot_gym.cli.tracking_floor", None,
-                              "policies' maximum tracking error on the line task beside the least any "
-                              "controller can reach there, line by line; table on stdout"),
-    "curves": Command("rollbot_gym.cli.curves", "train",
-                      "'curves table': the tables of training runs from their curves (stdout); 'curves plot': "
-                      "learning-curve figures, the file --out names"),
+    "bench-speed": Command(
+        "rollbot_gym.cli.bench_speed",
+        "train",
+        "steps per second of the envs and vector envs, and the ratios; tables on stdout",
+    ),
+    "bench-learning": Command(
+        "rollbot_gym.cli.bench_learning",
+        "train",
+        "time to a trained agent: train from scratch until the evaluations reach "
+        "--threshold success, timed, per seed; table on stdout, results in "
+        "outputs/bench_learning/<algo>_<robot>_<task>/",
+    ),
+    "spring-bases": Command(
+        "rollbot_gym.cli.spring_bases",
+        "plots",
+        "where policies put the VSS spring bases against the load-carrying position, one "
+        "seeded episode each; numbers on stdout, the figure --out names",
+    ),
+    "tracking-floor": Command(
+        "rollbot_gym.cli.tracking_floor",
+        None,
+        "policies' maximum tracking error on the line task beside the least any "
+        "controller can reach there, line by line; table on stdout",
+    ),
+    "curves": Command(
+        "rollbot_gym.cli.curves",
+        "train",
+        "'curves table': the tables of training runs from their curves (stdout); 'curves plot': "
+        "learning-curve figures, the file --out names",
+    ),
 }
 
 
@@ -66,10 +105,12 @@ def parser() -> argparse.ArgumentParser:
     width = max(map(len, COMMANDS))
     listing = "\n".join(f"  {name:<{width}}  {command.summary}" for name, command in COMMANDS.items())
     p = argparse.ArgumentParser(
-        prog="rollbot-gym", formatter_class=argparse.RawDescriptionHelpFormatter,
+        prog="rollbot-gym",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Tools of the rollbot_gym environments. Outputs go under the working directory; "
-                    "--readme FILE rewrites a README's tables only when it is given.",
-        epilog=f"commands:\n{listing}\n\n'rollbot-gym COMMAND --help' says what each takes.")
+        "--readme FILE rewrites a README's tables only when it is given.",
+        epilog=f"commands:\n{listing}\n\n'rollbot-gym COMMAND --help' says what each takes.",
+    )
     p.add_argument("command", choices=COMMANDS, metavar="COMMAND", help="one of the commands below")
     p.add_argument("arguments", nargs=argparse.REMAINDER, help="the command's own arguments")
     return p
@@ -85,6 +126,9 @@ def main(argv: list[str] | None = None) -> int:
     except ModuleNotFoundError as exc:
         if command.extra is None or (exc.name or "").split(".")[0] == "rollbot_gym":
             raise
-        print(f"rollbot-gym {args.command} needs the {command.extra!r} extra ({exc}): "
-              f"pip install 'rollbot-gym[{command.extra}]'", file=sys.stderr)
+        print(
+            f"rollbot-gym {args.command} needs the {command.extra!r} extra ({exc}): "
+            f"pip install 'rollbot-gym[{command.extra}]'",
+            file=sys.stderr,
+        )
         return 2

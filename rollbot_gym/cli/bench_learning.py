@@ -47,8 +47,15 @@ from pathlib import Path
 
 from rollbot_gym.cli.common import DEFAULT_ENV_ID, add_env_id, command_parser, parse_seeds
 from rollbot_gym.sim.tasks import TASKS
-from rollbot_gym.studies.bench_learning import (STOP_RULES, StopRule, bench_learning, check, default_section, recipe,
-                                               reference_spec)
+from rollbot_gym.studies.bench_learning import (
+    STOP_RULES,
+    StopRule,
+    bench_learning,
+    check,
+    default_section,
+    recipe,
+    reference_spec,
+)
 from rollbot_gym.tools.readme import read_section, write_section
 from rollbot_gym.training.callbacks import LineTargets
 from rollbot_gym.training.envs import VEC_ENVS
@@ -61,46 +68,93 @@ TARGET_OPTIONS = ("max_rms", "max_path_pct", "energy_ratio", "reference")
 
 def parser() -> argparse.ArgumentParser:
     p = command_parser("bench-learning", __doc__)
-    p.add_argument("--algo", choices=[*SB3_ALGOS, *SBX_ALGOS], default="ppo",
-                   help="SB3's PPO or SAC, or SBX's (JAX; the 'sbx' extra) PPO, SAC or CrossQ; sbx-ppo reads "
-                        "ppo.yml, sbx-sac sac.yml, sbx-crossq crossq.yml (default %(default)s)")
+    p.add_argument(
+        "--algo",
+        choices=[*SB3_ALGOS, *SBX_ALGOS],
+        default="ppo",
+        help="SB3's PPO or SAC, or SBX's (JAX; the 'sbx' extra) PPO, SAC or CrossQ; sbx-ppo reads "
+        "ppo.yml, sbx-sac sac.yml, sbx-crossq crossq.yml (default %(default)s)",
+    )
     add_env_id(p, DEFAULT_ENV_ID, "--env")
     p.add_argument("--task", choices=TASKS, help="the env's task (default: the file's env_kwargs, else line)")
-    p.add_argument("--seeds", nargs="+", default=["0"], help="training seeds, one run each, in turn: integers and "
-                   "ranges such as 1000 2000 3000 or 0..2 (default 0)")
-    p.add_argument("--stop", choices=STOP_RULES, default="success",
-                   help="what ends a run before its budget: success (the evaluation's success reaches --threshold) "
-                        "or targets (its episodes meet the line targets below); default %(default)s")
-    p.add_argument("--threshold", type=float, help="with --stop success: the success rate that ends a run "
-                   "(default 0.9)")
-    p.add_argument("--max-rms", type=float, help="with --stop targets: the largest mean RMS tracking error, in "
-                   f"metres (default {LineTargets.max_rms:g}, i.e. 3 mm)")
-    p.add_argument("--max-path-pct", type=float, help="with --stop targets: the largest error any episode may "
-                   f"reach, in percent of its path's length (default {LineTargets.max_path * 100:g})")
-    p.add_argument("--energy-ratio", type=float, help="with --stop targets: the most energy per metre, as a "
-                   f"multiple of the reference policy's on the same episodes (default {LineTargets.energy_ratio:g})")
-    p.add_argument("--reference", metavar="POLICY_SPEC",
-                   help="with --stop targets: the policy whose energy per metre the targets compare against, "
-                        "e.g. controller:improved,support (default: the controller, with the support schedule on "
-                        "self-locking spring bases, share on direct-drive ones)")
+    p.add_argument(
+        "--seeds",
+        nargs="+",
+        default=["0"],
+        help="training seeds, one run each, in turn: integers and ranges such as 1000 2000 3000 or 0..2 (default 0)",
+    )
+    p.add_argument(
+        "--stop",
+        choices=STOP_RULES,
+        default="success",
+        help="what ends a run before its budget: success (the evaluation's success reaches --threshold) "
+        "or targets (its episodes meet the line targets below); default %(default)s",
+    )
+    p.add_argument(
+        "--threshold", type=float, help="with --stop success: the success rate that ends a run (default 0.9)"
+    )
+    p.add_argument(
+        "--max-rms",
+        type=float,
+        help="with --stop targets: the largest mean RMS tracking error, in "
+        f"metres (default {LineTargets.max_rms:g}, i.e. 3 mm)",
+    )
+    p.add_argument(
+        "--max-path-pct",
+        type=float,
+        help="with --stop targets: the largest error any episode may "
+        f"reach, in percent of its path's length (default {LineTargets.max_path * 100:g})",
+    )
+    p.add_argument(
+        "--energy-ratio",
+        type=float,
+        help="with --stop targets: the most energy per metre, as a "
+        f"multiple of the reference policy's on the same episodes (default {LineTargets.energy_ratio:g})",
+    )
+    p.add_argument(
+        "--reference",
+        metavar="POLICY_SPEC",
+        help="with --stop targets: the policy whose energy per metre the targets compare against, "
+        "e.g. controller:improved,support (default: the controller, with the support schedule on "
+        "self-locking spring bases, share on direct-drive ones)",
+    )
     p.add_argument("--budget", type=int, help="most env steps of a run (default: the file's n_timesteps)")
     p.add_argument("--eval-freq", type=int, default=50_000, help="env steps between evaluations (default %(default)s)")
     p.add_argument("--eval-episodes", type=int, default=10, help="fixed evaluation episodes (default %(default)s)")
-    p.add_argument("--eval-envs", type=int, default=1,
-                   help="envs that play the evaluation episodes side by side, as for rollbot-gym train (default "
-                        "%(default)s; env i is seeded seed + 10000 + i)")
-    p.add_argument("--env-seconds", type=float, default=5.0,
-                   help="seconds of random actions through the vector env alone, per run (default %(default)s)")
-    p.add_argument("--conf", "--conf-file", help="hyperparameter file (default baselines/<algo>.yml here, else the "
-                   "package's copy)")
-    p.add_argument("--hyperparams", nargs="*", default=[], metavar="KEY=VALUE",
-                   help="override the file's entries, as for rollbot-gym train, e.g. n_epochs=5 batch_size=512")
+    p.add_argument(
+        "--eval-envs",
+        type=int,
+        default=1,
+        help="envs that play the evaluation episodes side by side, as for rollbot-gym train (default "
+        "%(default)s; env i is seeded seed + 10000 + i)",
+    )
+    p.add_argument(
+        "--env-seconds",
+        type=float,
+        default=5.0,
+        help="seconds of random actions through the vector env alone, per run (default %(default)s)",
+    )
+    p.add_argument(
+        "--conf", "--conf-file", help="hyperparameter file (default baselines/<algo>.yml here, else the package's copy)"
+    )
+    p.add_argument(
+        "--hyperparams",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override the file's entries, as for rollbot-gym train, e.g. n_epochs=5 batch_size=512",
+    )
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="environment arguments")
     p.add_argument("--n-envs", type=int, help="parallel envs (default: the file's n_envs)")
-    p.add_argument("--vec-env", choices=VEC_ENVS, default="batched",
-                   help="as for rollbot-gym train (default %(default)s)")
-    p.add_argument("--nthread", type=int, default=1, help="MuJoCo threads of --vec-env batched (default "
-                   "%(default)s; 0 takes every core)")
+    p.add_argument(
+        "--vec-env", choices=VEC_ENVS, default="batched", help="as for rollbot-gym train (default %(default)s)"
+    )
+    p.add_argument(
+        "--nthread",
+        type=int,
+        default=1,
+        help="MuJoCo threads of --vec-env batched (default %(default)s; 0 takes every core)",
+    )
     p.add_argument("--torch-threads", type=int, default=1, help="torch threads (default %(default)s)")
     p.add_argument("--out", type=Path, help="results folder (default outputs/bench_learning/<algo>_<robot>_<task>)")
     p.add_argument("--readme", type=Path, help="Markdown file whose section --section to rewrite with the table")
@@ -124,7 +178,8 @@ def stop_rule(p: argparse.ArgumentParser, args: argparse.Namespace) -> StopRule:
     targets = LineTargets(
         max_rms=args.max_rms if args.max_rms is not None else defaults.max_rms,
         max_path=args.max_path_pct / 100 if args.max_path_pct is not None else defaults.max_path,
-        energy_ratio=args.energy_ratio if args.energy_ratio is not None else defaults.energy_ratio)
+        energy_ratio=args.energy_ratio if args.energy_ratio is not None else defaults.energy_ratio,
+    )
     try:
         return StopRule(args.stop, args.threshold if args.threshold is not None else 0.9, targets, args.reference)
     except ValueError as exc:
@@ -165,16 +220,36 @@ def main(argv: list[str] | None = None) -> int:
     def report(row: dict) -> None:
         outcome = f"reached {goal}" if row["reached"] else f"{goal} not reached"
         missed = f" (missed: {row['missed']})" if row.get("missed") else ""
-        print(f"seed {row['seed']}: {outcome}{missed} after {row['steps']} steps, {row['wall_s']:.1f} s "
-              f"({row['steps_per_s']:.0f} steps/s, {row['cpu_cores']:.2f} cores; env alone "
-              f"{row['env_steps_per_s']:.0f} steps/s)", flush=True)
+        print(
+            f"seed {row['seed']}: {outcome}{missed} after {row['steps']} steps, {row['wall_s']:.1f} s "
+            f"({row['steps_per_s']:.0f} steps/s, {row['cpu_cores']:.2f} cores; env alone "
+            f"{row['env_steps_per_s']:.0f} steps/s)",
+            flush=True,
+        )
 
     result = bench_learning(
-        args.env_id, algo=args.algo, hyperparams=args.conf, overrides=args.hyperparams, seeds=seeds, budget=budget,
-        stop=stop, eval_freq=args.eval_freq, eval_episodes=args.eval_episodes, eval_envs=args.eval_envs,
-        env_seconds=args.env_seconds, env_kwargs=env_kwargs, task=args.task, n_envs=args.n_envs,
-        vec_env=args.vec_env, nthread=args.nthread, torch_threads=args.torch_threads, out=args.out,
-        command=f"rollbot-gym bench-learning {shlex.join(argv)}".strip(), verbose=args.verbose, on_seed=report)
+        args.env_id,
+        algo=args.algo,
+        hyperparams=args.conf,
+        overrides=args.hyperparams,
+        seeds=seeds,
+        budget=budget,
+        stop=stop,
+        eval_freq=args.eval_freq,
+        eval_episodes=args.eval_episodes,
+        eval_envs=args.eval_envs,
+        env_seconds=args.env_seconds,
+        env_kwargs=env_kwargs,
+        task=args.task,
+        n_envs=args.n_envs,
+        vec_env=args.vec_env,
+        nthread=args.nthread,
+        torch_threads=args.torch_threads,
+        out=args.out,
+        command=f"rollbot-gym bench-learning {shlex.join(argv)}".strip(),
+        verbose=args.verbose,
+        on_seed=report,
+    )
     text = result.table
     print(f"\n{text}")
     if args.readme:

@@ -49,24 +49,51 @@ def parser() -> argparse.ArgumentParser:
     full, quick = speed.Settings(), speed.Settings.quick()
     p = command_parser("bench-speed", __doc__)
     p.add_argument("--quick", action="store_true", help="fewer repeats and sizes")
-    p.add_argument("--repeats", type=int, default=None,
-                        help=f"interleaved rounds (default {full.repeats}, quick {quick.repeats})")
-    p.add_argument("--vector-sizes", type=int, nargs="+", default=None, metavar="N",
-                        help=f"N for the vector envs (default {' '.join(map(str, full.sizes))}, "
-                             f"quick {' '.join(map(str, quick.sizes))})")
+    p.add_argument(
+        "--repeats", type=int, default=None, help=f"interleaved rounds (default {full.repeats}, quick {quick.repeats})"
+    )
+    p.add_argument(
+        "--vector-sizes",
+        type=int,
+        nargs="+",
+        default=None,
+        metavar="N",
+        help=f"N for the vector envs (default {' '.join(map(str, full.sizes))}, "
+        f"quick {' '.join(map(str, quick.sizes))})",
+    )
     p.add_argument("--no-ppo", action="store_true", help="skip the SB3 PPO throughput")
-    p.add_argument("--ppo-envs", type=int, nargs="+", default=list(full.ppo_envs), metavar="N",
-                        help="n_envs of the PPO runs (default %(default)s)")
-    p.add_argument("--readme", type=Path, metavar="FILE",
-                        help=f"Markdown file whose {speed.README_SECTION!r} section to rewrite with the tables "
-                             "(the PPO table stays on stdout)")
-    p.add_argument("--check", type=Path, metavar="FILE",
-                        help=f"compare the ratios with FILE's {speed.README_SECTION!r} section; exit 1 if any moved "
-                             "by more than --tolerance")
+    p.add_argument(
+        "--ppo-envs",
+        type=int,
+        nargs="+",
+        default=list(full.ppo_envs),
+        metavar="N",
+        help="n_envs of the PPO runs (default %(default)s)",
+    )
+    p.add_argument(
+        "--readme",
+        type=Path,
+        metavar="FILE",
+        help=f"Markdown file whose {speed.README_SECTION!r} section to rewrite with the tables "
+        "(the PPO table stays on stdout)",
+    )
+    p.add_argument(
+        "--check",
+        type=Path,
+        metavar="FILE",
+        help=f"compare the ratios with FILE's {speed.README_SECTION!r} section; exit 1 if any moved "
+        "by more than --tolerance",
+    )
     p.add_argument("--tolerance", type=float, default=0.25, help="relative change --check allows (0.25)")
-    p.add_argument("--profile", nargs="?", const="nominal", choices=ROBOTS, metavar="ROBOT",
-                        help=f"only profile {PROFILE_STEPS} calls of env.step of ROBOT, one of {', '.join(ROBOTS)} "
-                             "(nominal if none is named; needs pyinstrument)")
+    p.add_argument(
+        "--profile",
+        nargs="?",
+        const="nominal",
+        choices=ROBOTS,
+        metavar="ROBOT",
+        help=f"only profile {PROFILE_STEPS} calls of env.step of ROBOT, one of {', '.join(ROBOTS)} "
+        "(nominal if none is named; needs pyinstrument)",
+    )
     return p
 
 
@@ -91,10 +118,13 @@ def main(argv: list[str] | None = None) -> int:
         fps = speed.ppo_throughput(settings.ppo_envs, settings.ppo_steps, settings.ppo_repeats)
         print("\n" + speed.ppo_text(fps, settings.ppo_steps, settings.ppo_repeats))
     if args.check:
-        moved = speed.drifted(speed.ratios(read_section(args.check, speed.README_SECTION)), speed.ratios(text),
-                              args.tolerance)
-        print(f"\n{len(moved)} ratios moved by more than {args.tolerance:.0%} from {args.check}'s table"
-              + "".join(f"\n  {line}" for line in moved))
+        moved = speed.drifted(
+            speed.ratios(read_section(args.check, speed.README_SECTION)), speed.ratios(text), args.tolerance
+        )
+        print(
+            f"\n{len(moved)} ratios moved by more than {args.tolerance:.0%} from {args.check}'s table"
+            + "".join(f"\n  {line}" for line in moved)
+        )
         return 1 if moved else 0
     return 0
 

@@ -65,40 +65,97 @@ NAME = "benchmark"
 
 def parser():
     p = command_parser(NAME, __doc__)
-    p.add_argument("--policies", nargs="*", default=["controller", "random"], metavar="SPEC",
-                   help="policy specs scored on every robot and task of the grid (default: %(default)s)")
-    p.add_argument("--agents", nargs="*", type=Path, metavar="PATH",
-                   help="agent .zip files with sidecars and folders of them, each agent scored on its own env "
-                        "(default: every agent under baselines/agents of the working directory, where it exists; "
-                        "give the flag alone for none)")
-    p.add_argument("--baselines", nargs="*", default=["controller"], metavar="SPEC",
-                   help="policies scored beside the agents on each agent's env (default: %(default)s)")
-    p.add_argument("--robots", nargs="+", default=list(ENV_IDS), choices=list(ENV_IDS),
-                   help="robots of the grid, each by its latest env ID (default: all)")
-    p.add_argument("--env-ids", nargs="+", metavar="ID",
-                   help="registered env IDs of the grid instead of --robots' (e.g. rollbot_gym/RollbotVSSLocking-v2)")
-    p.add_argument("--tasks", nargs="+", default=list(TASKS), choices=list(TASKS),
-                   help="tasks of the grid; agents of other tasks are not scored (default: all)")
-    p.add_argument("--seeds", nargs="+", default=["0..9"], metavar="SEED",
-                   help="integers and inclusive ranges A..B, one episode each (default 0..9)")
-    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
-                   help="environment arguments for every env, e.g. energy_model=positive_work or randomize=True")
-    p.add_argument("--no-schedules", action="store_true",
-                   help="do not score the analytic spring-base schedules beside the policies (the energy ratio "
-                        "is then over the schedules among --policies alone)")
-    p.add_argument("--randomised-column", action="store_true",
-                   help="also score every agent and its references with randomize=True, for the agents "
-                        "table's randomised column")
+    p.add_argument(
+        "--policies",
+        nargs="*",
+        default=["controller", "random"],
+        metavar="SPEC",
+        help="policy specs scored on every robot and task of the grid (default: %(default)s)",
+    )
+    p.add_argument(
+        "--agents",
+        nargs="*",
+        type=Path,
+        metavar="PATH",
+        help="agent .zip files with sidecars and folders of them, each agent scored on its own env "
+        "(default: every agent under baselines/agents of the working directory, where it exists; "
+        "give the flag alone for none)",
+    )
+    p.add_argument(
+        "--baselines",
+        nargs="*",
+        default=["controller"],
+        metavar="SPEC",
+        help="policies scored beside the agents on each agent's env (default: %(default)s)",
+    )
+    p.add_argument(
+        "--robots",
+        nargs="+",
+        default=list(ENV_IDS),
+        choices=list(ENV_IDS),
+        help="robots of the grid, each by its latest env ID (default: all)",
+    )
+    p.add_argument(
+        "--env-ids",
+        nargs="+",
+        metavar="ID",
+        help="registered env IDs of the grid instead of --robots' (e.g. rollbot_gym/RollbotVSSLocking-v2)",
+    )
+    p.add_argument(
+        "--tasks",
+        nargs="+",
+        default=list(TASKS),
+        choices=list(TASKS),
+        help="tasks of the grid; agents of other tasks are not scored (default: all)",
+    )
+    p.add_argument(
+        "--seeds",
+        nargs="+",
+        default=["0..9"],
+        metavar="SEED",
+        help="integers and inclusive ranges A..B, one episode each (default 0..9)",
+    )
+    p.add_argument(
+        "--env-kwargs",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="environment arguments for every env, e.g. energy_model=positive_work or randomize=True",
+    )
+    p.add_argument(
+        "--no-schedules",
+        action="store_true",
+        help="do not score the analytic spring-base schedules beside the policies (the energy ratio "
+        "is then over the schedules among --policies alone)",
+    )
+    p.add_argument(
+        "--randomised-column",
+        action="store_true",
+        help="also score every agent and its references with randomize=True, for the agents table's randomised column",
+    )
     p.add_argument("--out", default="outputs/benchmark", help="output folder (default %(default)s)")
     p.add_argument("--readme", type=Path, metavar="FILE", help="Markdown file whose benchmark section to rewrite")
-    p.add_argument("--section", default=README_SECTION,
-                   help=f"the --readme section the table goes to (default %(default)s; the agents table goes to "
-                        f"{AGENTS_SECTION!r} only with the default)")
-    p.add_argument("--video", type=int, default=0, metavar="N",
-                   help="also record the first N episodes of each row to OUT/videos (default %(default)s)")
-    p.add_argument("--torch-threads", type=int, default=1, metavar="N",
-                   help="torch threads for SB3 agents (default %(default)s: one observation at a time gains "
-                        "nothing from more, and on a busy machine extra threads cost about 10 times)")
+    p.add_argument(
+        "--section",
+        default=README_SECTION,
+        help=f"the --readme section the table goes to (default %(default)s; the agents table goes to "
+        f"{AGENTS_SECTION!r} only with the default)",
+    )
+    p.add_argument(
+        "--video",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also record the first N episodes of each row to OUT/videos (default %(default)s)",
+    )
+    p.add_argument(
+        "--torch-threads",
+        type=int,
+        default=1,
+        metavar="N",
+        help="torch threads for SB3 agents (default %(default)s: one observation at a time gains "
+        "nothing from more, and on a busy machine extra threads cost about 10 times)",
+    )
     return p
 
 
@@ -120,11 +177,23 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     set_torch_threads(args.torch_threads)
     out = Path(args.out)
-    results = benchmark(args.policies, robots=args.robots, env_ids=args.env_ids, tasks=args.tasks, seeds=seeds,
-                        env_kwargs=env_kwargs, agents=agents, agent_robots=None if args.env_ids else args.robots,
-                        agent_tasks=args.tasks, baselines=args.baselines, schedules=not args.no_schedules,
-                        randomised=args.randomised_column, videos=args.video, video_dir=out / "videos",
-                        progress=lambda line: print(line, file=sys.stderr))
+    results = benchmark(
+        args.policies,
+        robots=args.robots,
+        env_ids=args.env_ids,
+        tasks=args.tasks,
+        seeds=seeds,
+        env_kwargs=env_kwargs,
+        agents=agents,
+        agent_robots=None if args.env_ids else args.robots,
+        agent_tasks=args.tasks,
+        baselines=args.baselines,
+        schedules=not args.no_schedules,
+        randomised=args.randomised_column,
+        videos=args.video,
+        video_dir=out / "videos",
+        progress=lambda line: print(line, file=sys.stderr),
+    )
     command = shlex.join(["rollbot-gym", "benchmark", *argv])
     figures = importlib.util.find_spec("matplotlib") is not None
     if results and not figures:

@@ -37,14 +37,17 @@ from rollbot_gym.tools.readme import write_section
 def parser() -> argparse.ArgumentParser:
     p = command_parser("ch5", __doc__)
     p.add_argument("--evaluate", action="store_true", help="also run evaluate_policy on the default task")
-    p.add_argument("--episodes", type=int, default=ch5.EPISODES,
-                        help="episodes of the evaluation on each robot and tuning (default %(default)s)")
-    p.add_argument("--seed", type=int, default=ch5.SEED,
-                        help="seed of the evaluation's episodes (default %(default)s)")
-    p.add_argument("--out", type=Path, default=Path("outputs/ch5"),
-                        help="folder of the figures (default %(default)s)")
-    p.add_argument("--readme", type=Path, metavar="FILE",
-                        help="Markdown file whose ch. 5 table to rewrite (runs --evaluate)")
+    p.add_argument(
+        "--episodes",
+        type=int,
+        default=ch5.EPISODES,
+        help="episodes of the evaluation on each robot and tuning (default %(default)s)",
+    )
+    p.add_argument("--seed", type=int, default=ch5.SEED, help="seed of the evaluation's episodes (default %(default)s)")
+    p.add_argument("--out", type=Path, default=Path("outputs/ch5"), help="folder of the figures (default %(default)s)")
+    p.add_argument(
+        "--readme", type=Path, metavar="FILE", help="Markdown file whose ch. 5 table to rewrite (runs --evaluate)"
+    )
     return p
 
 
@@ -67,8 +70,9 @@ def main(argv: list[str] | None = None) -> int:
         print()
         print(ch5.evaluation_text(evaluation, args.episodes, args.seed))
     if args.readme:
-        write_section(args.readme, ch5.README_SECTION,
-                      ch5.readme_table(ch5.summaries(moments, lines, evaluation), args.episodes))
+        write_section(
+            args.readme, ch5.README_SECTION, ch5.readme_table(ch5.summaries(moments, lines, evaluation), args.episodes)
+        )
         print(f"\nrewrote the ch. 5 table of {args.readme}")
     passed = ch5.passed(moments, lines)
     print()

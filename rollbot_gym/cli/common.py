@@ -19,20 +19,28 @@ AGENTS = AGENTS_DIR  # baselines/agents, relative: the working directory's
 
 def command_parser(name: str, description: str | None) -> argparse.ArgumentParser:
     """The parser of ``rollbot-gym NAME``, its help text as written (plain text, no reflow)."""
-    return argparse.ArgumentParser(prog=f"rollbot-gym {name}", description=description,
-                                   formatter_class=argparse.RawDescriptionHelpFormatter)
+    return argparse.ArgumentParser(
+        prog=f"rollbot-gym {name}", description=description, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
 
 
 def env_ids_text() -> str:
     """The registered IDs for help texts, the recommended one first and marked."""
-    others = [env_id for env_id in (*rollbot_gym.ENV_IDS, *rollbot_gym.LOCKING_IDS) if env_id != rollbot_gym.RECOMMENDED_ID]
+    others = [
+        env_id for env_id in (*rollbot_gym.ENV_IDS, *rollbot_gym.LOCKING_IDS) if env_id != rollbot_gym.RECOMMENDED_ID
+    ]
     return f"{rollbot_gym.RECOMMENDED_ID} (recommended: least energy), " + ", ".join(others)
 
 
 def add_env_id(p: argparse.ArgumentParser, default: str = DEFAULT_ENV_ID, *aliases: str) -> None:
     """``--env-id`` (and ``aliases``, e.g. rl-zoo3's ``--env``): a registered ID."""
-    p.add_argument("--env-id", *aliases, default=default, metavar="ID",
-                   help=f"a registered env ID: {env_ids_text()} (default {default})")
+    p.add_argument(
+        "--env-id",
+        *aliases,
+        default=default,
+        metavar="ID",
+        help=f"a registered env ID: {env_ids_text()} (default {default})",
+    )
 
 
 def parse_seeds(items: list[str]) -> list[int]:

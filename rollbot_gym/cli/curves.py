@@ -29,7 +29,7 @@ TABLE_DOC = f"""Tables of training runs read off their committed learning curves
     rollbot-gym curves table                                   # print every table
     rollbot-gym curves table --readme baselines/README.md      # rewrite their sections
 
-({COMMAND.partition(' --')[0]} in a checkout is the same command.) It prints the tables and writes
+({COMMAND.partition(" --")[0]} in a checkout is the same command.) It prints the tables and writes
 only with --readme; the spec and the curves it names are read from the working directory (the
 repository's root, whose baselines/ holds them) or --root.
 
@@ -63,8 +63,12 @@ with several evaluation envs). Writes the one image --out names (matplotlib is t
 def table_parser():
     p = command_parser("curves table", TABLE_DOC)
     p.add_argument("--spec", type=Path, default=SPEC, help="the tables' YAML file (default %(default)s)")
-    p.add_argument("--root", type=Path, default=ROOT,
-                   help="the folder the spec's paths are relative to (default: the working directory)")
+    p.add_argument(
+        "--root",
+        type=Path,
+        default=ROOT,
+        help="the folder the spec's paths are relative to (default: the working directory)",
+    )
     p.add_argument("--readme", type=Path, metavar="FILE", help="rewrite each table's section of this Markdown file")
     return p
 
@@ -74,10 +78,16 @@ def plot_parser():
     p.add_argument("curves", nargs="+", type=Path, help="metrics.csv or STEM_curve.csv files")
     p.add_argument("--labels", nargs="+", help="one legend label per file (default: the file stems)")
     p.add_argument("--title", default="", help="the figure's title (default none)")
-    p.add_argument("--reference", nargs="*", default=[], metavar="NAME=J_PER_M",
-                   help="horizontal lines on the energy panel")
-    p.add_argument("--reference-policy", nargs="*", default=[], metavar="NAME=SPEC",
-                   help="horizontal lines on the energy panel: policies simulated on the evaluation episodes")
+    p.add_argument(
+        "--reference", nargs="*", default=[], metavar="NAME=J_PER_M", help="horizontal lines on the energy panel"
+    )
+    p.add_argument(
+        "--reference-policy",
+        nargs="*",
+        default=[],
+        metavar="NAME=SPEC",
+        help="horizontal lines on the energy panel: policies simulated on the evaluation episodes",
+    )
     p.add_argument("--env-id", metavar="ID", help="the runs' env ID, for --reference-policy")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="the runs' env kwargs")
     p.add_argument("--eval-seed", type=int, default=11000, help="the runs' evaluation seed (default %(default)s)")
@@ -133,8 +143,10 @@ def plot_main(argv: list[str] | None = None) -> int:
     try:
         if len(labels) != len(args.curves):
             raise ValueError(f"{len(args.curves)} curves but {len(labels)} labels")
-        references = {name: float(value) for name, value in
-                      _pairs(args.reference, "--reference", "VALUE", lambda item: item.rpartition("="))}
+        references = {
+            name: float(value)
+            for name, value in _pairs(args.reference, "--reference", "VALUE", lambda item: item.rpartition("="))
+        }
         policies = _pairs(args.reference_policy, "--reference-policy", "SPEC", lambda item: item.partition("="))
         if policies and not args.env_id:
             raise ValueError("--reference-policy needs --env-id (and the runs' --env-kwargs)")
@@ -143,8 +155,9 @@ def plot_main(argv: list[str] | None = None) -> int:
         return _error("plot", str(exc))
     for name, spec in policies:
         try:
-            references[name] = evaluation_energy(spec, args.env_id, env_kwargs, args.eval_seed, args.episodes,
-                                                 args.eval_envs)
+            references[name] = evaluation_energy(
+                spec, args.env_id, env_kwargs, args.eval_seed, args.episodes, args.eval_envs
+            )
         except (AgentFileError, PolicyUnavailable) as exc:
             print(f"rollbot-gym curves plot: {exc}", file=sys.stderr)
             return 1

@@ -52,33 +52,67 @@ from rollbot_gym.tools.readme import write_section
 def parser() -> argparse.ArgumentParser:
     plan = study.Plan()
     p = command_parser("energy-study", __doc__)
-    p.add_argument("--durations", type=float, nargs="+", default=list(plan.durations),
-                        help="travel times, s (default %(default)s)")
-    p.add_argument("--stiffness", type=float, nargs="+", default=list(plan.stiffness),
-                        help="spring stiffnesses, N/m (default %(default)s)")
-    p.add_argument("--base-efficiency", type=float, default=BASE_EFFICIENCY,
-                        help="efficiency eta of the self-locking drive (default %(default)s)")
-    p.add_argument("--bars", type=float, nargs="+", default=[200.0, 800.0],
-                        help="stiffnesses of the stacked-bar figure, N/m (default %(default)s)")
-    p.add_argument("--target-seeds", nargs="+", default=["500..509"], metavar="SEED",
-                        help="random lines of the target check: integers and inclusive ranges A..B "
-                             "(default 500..509)")
-    p.add_argument("--target-stiffness", type=float, nargs="+", default=list(plan.target_stiffness),
-                        help="stiffnesses of the target check, N/m (default %(default)s)")
-    p.add_argument("--quick", action="store_true",
-                        help="10 s lines, 200 and 800 N/m, 3 target seeds: a smoke run of a few minutes")
-    p.add_argument("--tuning", choices=TUNINGS, default=plan.control.tuning,
-                        help="the controller's tuning on every robot (default %(default)s; "
-                             "the first study's: improved)")
-    p.add_argument("--spring-feedforward", choices=SPRING_FEEDFORWARDS, default=plan.control.spring_feedforward,
-                        help="the servo's spring term under the share and support schedules (default %(default)s; "
-                             "the first study's: measured)")
-    p.add_argument("--seed", type=int, default=plan.seed,
-                        help="seed of the sweep's episodes (default %(default)s)")
-    p.add_argument("--out", type=Path, default=Path("outputs/energy_study"),
-                        help="folder of the CSVs and figures (default %(default)s)")
-    p.add_argument("--readme", type=Path, metavar="FILE",
-                        help="Markdown file whose energy-study tables to rewrite")
+    p.add_argument(
+        "--durations", type=float, nargs="+", default=list(plan.durations), help="travel times, s (default %(default)s)"
+    )
+    p.add_argument(
+        "--stiffness",
+        type=float,
+        nargs="+",
+        default=list(plan.stiffness),
+        help="spring stiffnesses, N/m (default %(default)s)",
+    )
+    p.add_argument(
+        "--base-efficiency",
+        type=float,
+        default=BASE_EFFICIENCY,
+        help="efficiency eta of the self-locking drive (default %(default)s)",
+    )
+    p.add_argument(
+        "--bars",
+        type=float,
+        nargs="+",
+        default=[200.0, 800.0],
+        help="stiffnesses of the stacked-bar figure, N/m (default %(default)s)",
+    )
+    p.add_argument(
+        "--target-seeds",
+        nargs="+",
+        default=["500..509"],
+        metavar="SEED",
+        help="random lines of the target check: integers and inclusive ranges A..B (default 500..509)",
+    )
+    p.add_argument(
+        "--target-stiffness",
+        type=float,
+        nargs="+",
+        default=list(plan.target_stiffness),
+        help="stiffnesses of the target check, N/m (default %(default)s)",
+    )
+    p.add_argument(
+        "--quick", action="store_true", help="10 s lines, 200 and 800 N/m, 3 target seeds: a smoke run of a few minutes"
+    )
+    p.add_argument(
+        "--tuning",
+        choices=TUNINGS,
+        default=plan.control.tuning,
+        help="the controller's tuning on every robot (default %(default)s; the first study's: improved)",
+    )
+    p.add_argument(
+        "--spring-feedforward",
+        choices=SPRING_FEEDFORWARDS,
+        default=plan.control.spring_feedforward,
+        help="the servo's spring term under the share and support schedules (default %(default)s; "
+        "the first study's: measured)",
+    )
+    p.add_argument("--seed", type=int, default=plan.seed, help="seed of the sweep's episodes (default %(default)s)")
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("outputs/energy_study"),
+        help="folder of the CSVs and figures (default %(default)s)",
+    )
+    p.add_argument("--readme", type=Path, metavar="FILE", help="Markdown file whose energy-study tables to rewrite")
     return p
 
 
@@ -89,8 +123,15 @@ def main(argv: list[str] | None = None) -> int:
         target_seeds = parse_seeds(args.target_seeds)
     except ValueError as exc:
         p.error(f"--target-seeds: {exc}")
-    plan = study.Plan(tuple(args.durations), tuple(args.stiffness), tuple(target_seeds), tuple(args.target_stiffness),
-                      args.seed, args.base_efficiency, study.Control(args.tuning, args.spring_feedforward))
+    plan = study.Plan(
+        tuple(args.durations),
+        tuple(args.stiffness),
+        tuple(target_seeds),
+        tuple(args.target_stiffness),
+        args.seed,
+        args.base_efficiency,
+        study.Control(args.tuning, args.spring_feedforward),
+    )
     bars = args.bars
     if args.quick:
         plan, bars = plan.quick(), [200.0, 800.0]

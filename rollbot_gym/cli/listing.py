@@ -83,8 +83,12 @@ def section(title: str, rows: list[tuple[str, str]]) -> str:
 
 def parser():
     p = command_parser("list", __doc__)
-    p.add_argument("--agents", type=Path, metavar="DIR",
-                   help="folder of agents with sidecars (default baselines/agents here, where it exists)")
+    p.add_argument(
+        "--agents",
+        type=Path,
+        metavar="DIR",
+        help="folder of agents with sidecars (default baselines/agents here, where it exists)",
+    )
     return p
 
 

@@ -33,15 +33,24 @@ def parser():
     p = command_parser(NAME, __doc__)
     p.add_argument("--policy", required=True, metavar="SPEC", help="policy spec, e.g. controller or sb3:agent.zip")
     add_env_id(p, DEFAULT_ENV_ID)
-    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
-                   help="environment arguments, e.g. task=goal width=320 height=240")
+    p.add_argument(
+        "--env-kwargs",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="environment arguments, e.g. task=goal width=320 height=240",
+    )
     p.add_argument("--seed", type=int, default=0, help="the episode's reset seed (default %(default)s)")
-    p.add_argument("--out", required=True, metavar="FILE",
-                   help="output file: .mp4 (or another ffmpeg format) or .gif")
+    p.add_argument("--out", required=True, metavar="FILE", help="output file: .mp4 (or another ffmpeg format) or .gif")
     p.add_argument("--compare", metavar="SPEC2", help="a second policy, shown to the right on the same episode")
     p.add_argument("--max-seconds", type=float, metavar="S", help="cut the episode after this much sim time (s)")
-    p.add_argument("--every", type=int, default=1, metavar="K",
-                   help="keep every K-th frame, written at render_fps / K (smaller GIFs; default %(default)s)")
+    p.add_argument(
+        "--every",
+        type=int,
+        default=1,
+        metavar="K",
+        help="keep every K-th frame, written at render_fps / K (smaller GIFs; default %(default)s)",
+    )
     return p
 
 
@@ -57,8 +66,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"rollbot-gym {NAME}: {exc}", file=sys.stderr)
         return 2
     try:
-        count, fps = record(args.policy, args.out, args.env_id, env_kwargs=env_kwargs, seed=args.seed,
-                            compare=args.compare, max_seconds=args.max_seconds, every=args.every)
+        count, fps = record(
+            args.policy,
+            args.out,
+            args.env_id,
+            env_kwargs=env_kwargs,
+            seed=args.seed,
+            compare=args.compare,
+            max_seconds=args.max_seconds,
+            every=args.every,
+        )
     except (AgentFileError, PolicyUnavailable) as exc:
         print(f"rollbot-gym {NAME}: {exc}", file=sys.stderr)
         return 1

@@ -27,10 +27,19 @@ NAME = "spring-bases"
 def parser():
     p = command_parser(NAME, __doc__)
     p.add_argument("--policies", nargs="+", required=True, metavar="SPEC", help="policy specs, as the benchmark's")
-    p.add_argument("--env-id", default="rollbot_gym/RollbotVSSLocking-v1", metavar="ID",
-                   help="a registered env ID whose robot has moving, stiff spring bases (default %(default)s)")
-    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
-                   help="environment arguments, e.g. timestep=0.005 frame_skip=4")
+    p.add_argument(
+        "--env-id",
+        default="rollbot_gym/RollbotVSSLocking-v1",
+        metavar="ID",
+        help="a registered env ID whose robot has moving, stiff spring bases (default %(default)s)",
+    )
+    p.add_argument(
+        "--env-kwargs",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="environment arguments, e.g. timestep=0.005 frame_skip=4",
+    )
     p.add_argument("--seed", type=int, default=0, help="the episode's reset seed (default %(default)s)")
     p.add_argument("--title", default="", help="the figure's title (default none)")
     p.add_argument("--out", type=Path, metavar="FILE", help="image file to write (default: print the numbers only)")

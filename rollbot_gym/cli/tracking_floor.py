@@ -28,16 +28,40 @@ NAME = "tracking-floor"
 
 def parser():
     p = command_parser(NAME, __doc__)
-    p.add_argument("--policies", nargs="+", default=["controller:adaptive"], metavar="SPEC",
-                   help="policy specs, as the benchmark's (default %(default)s)")
-    p.add_argument("--robots", nargs="+", choices=list(rollbot_gym.ROBOT_IDS), default=list(rollbot_gym.ROBOT_IDS),
-                   help="robots, each on its latest env ID (default: all)")
-    p.add_argument("--seeds", nargs="+", default=["0..19"], metavar="SEED",
-                   help="integers and inclusive ranges A..B, one line each (default 0..19)")
-    p.add_argument("--env-kwargs", nargs="*", default=["randomize=True"], metavar="KEY=VALUE",
-                   help="env arguments (default randomize=True)")
-    p.add_argument("--bar", type=float, default=ISSUE_BAR,
-                   help="maximum error asked for, a fraction of the path (default 0.003: issue 23's 0.3 %%)")
+    p.add_argument(
+        "--policies",
+        nargs="+",
+        default=["controller:adaptive"],
+        metavar="SPEC",
+        help="policy specs, as the benchmark's (default %(default)s)",
+    )
+    p.add_argument(
+        "--robots",
+        nargs="+",
+        choices=list(rollbot_gym.ROBOT_IDS),
+        default=list(rollbot_gym.ROBOT_IDS),
+        help="robots, each on its latest env ID (default: all)",
+    )
+    p.add_argument(
+        "--seeds",
+        nargs="+",
+        default=["0..19"],
+        metavar="SEED",
+        help="integers and inclusive ranges A..B, one line each (default 0..19)",
+    )
+    p.add_argument(
+        "--env-kwargs",
+        nargs="*",
+        default=["randomize=True"],
+        metavar="KEY=VALUE",
+        help="env arguments (default randomize=True)",
+    )
+    p.add_argument(
+        "--bar",
+        type=float,
+        default=ISSUE_BAR,
+        help="maximum error asked for, a fraction of the path (default 0.003: issue 23's 0.3 %%)",
+    )
     p.add_argument("--readme", type=Path, metavar="FILE", help="Markdown file whose section --section gets the table")
     p.add_argument("--section", default="tracking-floor", help="the --readme section (default %(default)s)")
     return p

@@ -59,49 +59,101 @@ from rollbot_gym.training.sbx_algos import SBX_ALGOS
 
 def parser() -> argparse.ArgumentParser:
     p = command_parser("train", __doc__)
-    p.add_argument("--algo", choices=[*SB3_ALGOS, *SBX_ALGOS], default="ppo",
-                   help="SB3's PPO or SAC (default %(default)s), or SBX's jit-compiled PPO, SAC or CrossQ (the 'sbx' "
-                        "extra; sbx-ppo reads ppo.yml, sbx-sac sac.yml, sbx-crossq crossq.yml)")
+    p.add_argument(
+        "--algo",
+        choices=[*SB3_ALGOS, *SBX_ALGOS],
+        default="ppo",
+        help="SB3's PPO or SAC (default %(default)s), or SBX's jit-compiled PPO, SAC or CrossQ (the 'sbx' "
+        "extra; sbx-ppo reads ppo.yml, sbx-sac sac.yml, sbx-crossq crossq.yml)",
+    )
     add_env_id(p, DEFAULT_ENV_ID, "--env")
     p.add_argument("--task", choices=TASKS, help="the env's task (default: the file's env_kwargs, else line)")
-    p.add_argument("--timesteps", "-n", "--n-timesteps", type=int,
-                   help="env steps to train (default: the file's n_timesteps, or what is left of them when resuming)")
+    p.add_argument(
+        "--timesteps",
+        "-n",
+        "--n-timesteps",
+        type=int,
+        help="env steps to train (default: the file's n_timesteps, or what is left of them when resuming)",
+    )
     p.add_argument("--n-envs", type=int, help="parallel envs (default: the file's n_envs)")
-    p.add_argument("--vec-env", choices=VEC_ENVS, default="dummy",
-                   help="all envs in this process, one process each (SubprocVecEnv), or all robots in one MuJoCo "
-                        "batch (RollbotSb3VecEnv: fastest from about 8 envs, see the README's Speed; no "
-                        "env_wrapper). Default %(default)s: on 2 cores with 2 envs the pipes cost more than the "
-                        "parallel stepping gains (measured: PPO 1315 vs 941 steps/s)")
-    p.add_argument("--seed", type=int, default=0,
-                   help="training seed: robot i is seeded seed + i, evaluation env i seed + 10000 + i "
-                        "(default %(default)s)")
+    p.add_argument(
+        "--vec-env",
+        choices=VEC_ENVS,
+        default="dummy",
+        help="all envs in this process, one process each (SubprocVecEnv), or all robots in one MuJoCo "
+        "batch (RollbotSb3VecEnv: fastest from about 8 envs, see the README's Speed; no "
+        "env_wrapper). Default %(default)s: on 2 cores with 2 envs the pipes cost more than the "
+        "parallel stepping gains (measured: PPO 1315 vs 941 steps/s)",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="training seed: robot i is seeded seed + i, evaluation env i seed + 10000 + i (default %(default)s)",
+    )
     p.add_argument("--out", help="run folder (default outputs/train/<name>)")
-    p.add_argument("--name", help="stem of the saved agent's files (default <algo>_<robot>_<task>, e.g. for a "
-                   "second agent of one robot and task on other env kwargs)")
-    p.add_argument("--conf", "--conf-file", "-conf",
-                   help="hyperparameter file (default baselines/<algo>.yml here, else the package's copy)")
-    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
-                   help="environment arguments, e.g. energy_weight=5 energy_model=positive_work")
-    p.add_argument("--hyperparams", nargs="*", default=[], metavar="KEY=VALUE",
-                   help="override the file's entries, as rl-zoo3's --hyperparams does, e.g. learning_rate=1e-4 "
-                        "gradient_steps=4; with --resume, these (and only these) change the loaded model")
-    p.add_argument("--resume", "-i", "--trained-agent",
-                   help="model .zip to continue training (its VecNormalize stats are loaded too)")
+    p.add_argument(
+        "--name",
+        help="stem of the saved agent's files (default <algo>_<robot>_<task>, e.g. for a "
+        "second agent of one robot and task on other env kwargs)",
+    )
+    p.add_argument(
+        "--conf",
+        "--conf-file",
+        "-conf",
+        help="hyperparameter file (default baselines/<algo>.yml here, else the package's copy)",
+    )
+    p.add_argument(
+        "--env-kwargs",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="environment arguments, e.g. energy_weight=5 energy_model=positive_work",
+    )
+    p.add_argument(
+        "--hyperparams",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override the file's entries, as rl-zoo3's --hyperparams does, e.g. learning_rate=1e-4 "
+        "gradient_steps=4; with --resume, these (and only these) change the loaded model",
+    )
+    p.add_argument(
+        "--resume",
+        "-i",
+        "--trained-agent",
+        help="model .zip to continue training (its VecNormalize stats are loaded too)",
+    )
     p.add_argument("--export", help="also copy the final model and stats here, e.g. baselines/agents")
     p.add_argument("--eval-freq", type=int, default=25_000, help="env steps between evaluations (default %(default)s)")
-    p.add_argument("--eval-episodes", type=int, default=5,
-                   help="fixed episodes of each evaluation (default %(default)s)")
-    p.add_argument("--eval-envs", type=int, default=1,
-                   help="envs the evaluation plays its episodes in, side by side (default %(default)s: one after "
-                        "the other; env i is seeded seed + 10000 + i, so another number plays other episodes)")
-    p.add_argument("--checkpoint-freq", "--save-freq", type=int, default=100_000,
-                   help="env steps between checkpoints (default %(default)s)")
-    p.add_argument("--nthread", type=int, default=1,
-                   help="MuJoCo threads of --vec-env batched (default %(default)s: two runs side by side on 2 cores "
-                        "each keep one; 0 takes every core)")
+    p.add_argument(
+        "--eval-episodes", type=int, default=5, help="fixed episodes of each evaluation (default %(default)s)"
+    )
+    p.add_argument(
+        "--eval-envs",
+        type=int,
+        default=1,
+        help="envs the evaluation plays its episodes in, side by side (default %(default)s: one after "
+        "the other; env i is seeded seed + 10000 + i, so another number plays other episodes)",
+    )
+    p.add_argument(
+        "--checkpoint-freq",
+        "--save-freq",
+        type=int,
+        default=100_000,
+        help="env steps between checkpoints (default %(default)s)",
+    )
+    p.add_argument(
+        "--nthread",
+        type=int,
+        default=1,
+        help="MuJoCo threads of --vec-env batched (default %(default)s: two runs side by side on 2 cores "
+        "each keep one; 0 takes every core)",
+    )
     p.add_argument("--torch-threads", type=int, default=1, help="torch threads in this process (default %(default)s)")
-    p.add_argument("--no-progress-bar", dest="progress_bar", action="store_false",
-                   help="no progress bar (for logs and tests)")
+    p.add_argument(
+        "--no-progress-bar", dest="progress_bar", action="store_false", help="no progress bar (for logs and tests)"
+    )
     p.add_argument("--verbose", type=int, default=0, help="SB3's verbosity: 0, 1 or 2 (default %(default)s)")
     return p
 
@@ -114,13 +166,30 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         p.error(str(exc))
     try:
-        run = train(args.env_id, algo=args.algo, hyperparams=args.conf, overrides=parse_env_kwargs(args.hyperparams),
-                    seed=args.seed, n_timesteps=args.timesteps, out=args.out, name=args.name,
-                    env_kwargs=parse_env_kwargs(args.env_kwargs), task=args.task, n_envs=args.n_envs,
-                    vec_env=args.vec_env, eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
-                    eval_envs=args.eval_envs, checkpoint_freq=args.checkpoint_freq, nthread=args.nthread,
-                    torch_threads=args.torch_threads, resume=args.resume, export=args.export,
-                    progress_bar=args.progress_bar, verbose=args.verbose)
+        run = train(
+            args.env_id,
+            algo=args.algo,
+            hyperparams=args.conf,
+            overrides=parse_env_kwargs(args.hyperparams),
+            seed=args.seed,
+            n_timesteps=args.timesteps,
+            out=args.out,
+            name=args.name,
+            env_kwargs=parse_env_kwargs(args.env_kwargs),
+            task=args.task,
+            n_envs=args.n_envs,
+            vec_env=args.vec_env,
+            eval_freq=args.eval_freq,
+            eval_episodes=args.eval_episodes,
+            eval_envs=args.eval_envs,
+            checkpoint_freq=args.checkpoint_freq,
+            nthread=args.nthread,
+            torch_threads=args.torch_threads,
+            resume=args.resume,
+            export=args.export,
+            progress_bar=args.progress_bar,
+            verbose=args.verbose,
+        )
     except SecondSignal as exc:
         print(f"rollbot-gym train: {exc}; files being written were left as they were", file=sys.stderr)
         return 128 + exc.signum
@@ -129,13 +198,19 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     summary = run.summary
     if run.signal is not None:
-        what = (f"stopped at {run.timesteps} steps and saved {run.model_path} (sidecar: interrupted: true; "
-                f"--resume {run.model_path} trains on)" if run.interrupted else f"saved {run.model_path}")
+        what = (
+            f"stopped at {run.timesteps} steps and saved {run.model_path} (sidecar: interrupted: true; "
+            f"--resume {run.model_path} trains on)"
+            if run.interrupted
+            else f"saved {run.model_path}"
+        )
         print(f"rollbot-gym train: {signal.Signals(run.signal).name}: {what}", file=sys.stderr)
         return 128 + run.signal
-    print(f"{summary['steps_this_run']} steps in {summary['wall_seconds']} s "
-          f"({summary['steps_per_second']} steps/s, {summary['cpu_minutes']} CPU-min); "
-          f"saved {', '.join(summary['files'])}")
+    print(
+        f"{summary['steps_this_run']} steps in {summary['wall_seconds']} s "
+        f"({summary['steps_per_second']} steps/s, {summary['cpu_minutes']} CPU-min); "
+        f"saved {', '.join(summary['files'])}"
+    )
     return 0
 
 

@@ -36,8 +36,18 @@ from pathlib import Path
 from rollbot_gym.cli.common import command_parser
 from rollbot_gym.model.robots import ROBOTS
 from rollbot_gym.studies.validation import (
-    COLUMNS, EXPERIMENTS, README_COLUMNS, README_SECTION, failures, legend, readme_table, run_one, runs,
-    short_table, table, write_csv,
+    COLUMNS,
+    EXPERIMENTS,
+    README_COLUMNS,
+    README_SECTION,
+    failures,
+    legend,
+    readme_table,
+    run_one,
+    runs,
+    short_table,
+    table,
+    write_csv,
 )
 from rollbot_gym.tools.readme import write_section
 
@@ -46,19 +56,29 @@ def parser() -> argparse.ArgumentParser:
     p = command_parser("validate", __doc__)
     p.add_argument("--robots", nargs="+", choices=ROBOTS, default=list(ROBOTS), help="robots to run")
     p.add_argument(
-        "--experiments", nargs="+", choices=list(EXPERIMENTS), default=list(EXPERIMENTS),
+        "--experiments",
+        nargs="+",
+        choices=list(EXPERIMENTS),
+        default=list(EXPERIMENTS),
         help="experiments to run (each on the robots it applies to)",
     )
     p.add_argument("--duration", type=float, default=10.0, help="length of each run, s (default 10)")
     p.add_argument(
-        "--out", type=Path, default=Path("outputs/validation"),
+        "--out",
+        type=Path,
+        default=Path("outputs/validation"),
         help="folder for validation.csv (the full table) and the PNG figures (default %(default)s)",
     )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
-    p.add_argument("--full", action="store_true",
-                        help=f"print every column ({len(COLUMNS)}), not the abridged table ({len(README_COLUMNS)})")
     p.add_argument(
-        "--timestep", type=float, default=None,
+        "--full",
+        action="store_true",
+        help=f"print every column ({len(COLUMNS)}), not the abridged table ({len(README_COLUMNS)})",
+    )
+    p.add_argument(
+        "--timestep",
+        type=float,
+        default=None,
         help="physics step, s (default: the MJCF's 2 ms); e.g. 0.005 for the env's coarser option",
     )
     p.add_argument("--readme", type=Path, metavar="FILE", help="Markdown file whose validation table to rewrite")

@@ -24,8 +24,9 @@ def parser():
     p = command_parser(NAME, __doc__)
     p.add_argument("--policy", default="controller", metavar="SPEC", help="policy spec (default %(default)s)")
     add_env_id(p, DEFAULT_ENV_ID)
-    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
-                   help="environment arguments, e.g. task=goal")
+    p.add_argument(
+        "--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="environment arguments, e.g. task=goal"
+    )
     p.add_argument("--seed", type=int, help="seed of the first episode's reset (default: none)")
     return p
 

@@ -143,14 +143,22 @@ class Tuning:
     lead: bool  # lead the setpoints by the servo's lag
     bias_time: float = 0.0  # s, time constant of the estimate of the masses' centre bias; 0: none
     bias_settle: float = 0.0  # s, measurements ignored at an episode's start (the shell settling on the floor)
-    bias_hold: float = 0.0  # s, the masses held where they start; the estimate is the mean of what it measured till then
+    bias_hold: float = (
+        0.0  # s, the masses held where they start; the estimate is the mean of what it measured till then
+    )
 
 
 # The controller's memory per robot, in {C}: the bias estimate (m), and from the last observation
 # the reaction-free point's velocity (m/s), the masses' centre (m), the angular velocity (rad/s), the
 # number of observations before this one in the episode (0: it starts) and the masses' first positions (m).
-STATE = {"bias": slice(0, 3), "velocity": slice(3, 6), "offset": slice(6, 9), "omega": slice(9, 12), "seen": 12,
-         "start": slice(13, 17)}
+STATE = {
+    "bias": slice(0, 3),
+    "velocity": slice(3, 6),
+    "offset": slice(6, 9),
+    "omega": slice(9, 12),
+    "seen": 12,
+    "start": slice(13, 17),
+}
 STATE_SIZE = 17
 MAX_BIAS = 0.015  # m: the bias estimate is held to this (the masses' +-10 % give up to about 8 mm)
 SPRING_BASE_SCHEDULES = ("home", "share", "support")  # VSS bases: at home (the report), share or carry loads
@@ -192,19 +200,24 @@ def steering_law_report(x: float, y: float, alpha: float, beta: float, gamma: fl
     sg, cg = np.sin(gamma), np.cos(gamma)
     r2, r6 = np.sqrt(2.0), np.sqrt(6.0)
     q1 = q_init + 3 * x * sa * sg + 3 * ca * (x * sb * cg - y * sg) + 3 * y * sa * sb * cg
-    q2 = (
-        q_init - x * sa * sg + ca * (-x * sb * cg + 2 * r2 * x * cb + y * sg)
-        - y * sa * sb * cg + 2 * r2 * y * sa * cb
-    )
+    q2 = q_init - x * sa * sg + ca * (-x * sb * cg + 2 * r2 * x * cb + y * sg) - y * sa * sb * cg + 2 * r2 * y * sa * cb
     q3 = (
-        q_init - x * sa * sg - r6 * x * sa * cg
+        q_init
+        - x * sa * sg
+        - r6 * x * sa * cg
         + ca * (-r2 * x * cb + sg * (r6 * x * sb + y) + cg * (r6 * y - x * sb))
-        + r6 * y * sa * sb * sg - y * sa * sb * cg - r2 * y * sa * cb
+        + r6 * y * sa * sb * sg
+        - y * sa * sb * cg
+        - r2 * y * sa * cb
     )
     q4 = (
-        q_init - x * sa * sg + r6 * x * sa * cg
+        q_init
+        - x * sa * sg
+        + r6 * x * sa * cg
         - ca * (r6 * x * sb * sg + x * sb * cg + r2 * x * cb - y * sg + r6 * y * cg)
-        - r6 * y * sa * sb * sg - y * sa * sb * cg - r2 * y * sa * cb
+        - r6 * y * sa * sb * sg
+        - y * sa * sb * cg
+        - r2 * y * sa * cb
     )
     return np.array([q1, q2, q3, q4])
 
@@ -436,8 +449,14 @@ class ComShiftController:
     0.2 defaulted them: ``tuning="improved", spring_bases="home", spring_feedforward="measured"``.
     """
 
-    def __init__(self, env: gym.Env, tuning: str | Tuning = "adaptive", spring_bases: str | None = None,
-                 support_fraction: float = 1.0, spring_feedforward: str | None = None):
+    def __init__(
+        self,
+        env: gym.Env,
+        tuning: str | Tuning = "adaptive",
+        spring_bases: str | None = None,
+        support_fraction: float = 1.0,
+        spring_feedforward: str | None = None,
+    ):
         base = env.unwrapped
         if spring_bases is None:
             spring_bases = default_spring_bases(base)
@@ -490,7 +509,8 @@ class ComShiftController:
         if bases == "support" and self.support_fraction != 1.0:
             bases = f"support at {self.support_fraction:g}"
         return f"{self.tuning_name}, bases {bases}" + (
-            f" ({self.spring_feedforward} feed-forward)" if self.spring_bases != "home" else "")
+            f" ({self.spring_feedforward} feed-forward)" if self.spring_bases != "home" else ""
+        )
 
     # -- SB3 interface ------------------------------------------------------------------------------
     def predict(
@@ -512,8 +532,10 @@ class ComShiftController:
         """
         observation = np.asarray(observation, dtype=np.float64)
         if observation.ndim not in (1, 2) or observation.shape[-1] != self._observation_size:
-            raise ValueError(f"observation must have shape ({self._observation_size},) or (k, "
-                             f"{self._observation_size}), got {observation.shape}")
+            raise ValueError(
+                f"observation must have shape ({self._observation_size},) or (k, "
+                f"{self._observation_size}), got {observation.shape}"
+            )
         if not np.isfinite(observation).all():
             raise ValueError(f"observation must be finite, got NaN or inf in {observation}")
         if not self.has_memory:  # the state is the caller's, returned as given
@@ -553,13 +575,16 @@ class ComShiftController:
             return self.initial_state(batch)
         state = np.array(state, dtype=np.float64)
         if state.shape != batch + (STATE_SIZE,) or not np.isfinite(state).all():
-            raise ValueError(f"state must be a finite array of shape {batch + (STATE_SIZE,)} (what predict "
-                             f"returned for this batch, or None), got {state.shape}")
+            raise ValueError(
+                f"state must be a finite array of shape {batch + (STATE_SIZE,)} (what predict "
+                f"returned for this batch, or None), got {state.shape}"
+            )
         if episode_start is not None:
             start = np.asarray(episode_start, dtype=bool).reshape(-1)
             if start.size != int(np.prod(batch)):
-                raise ValueError(f"episode_start must hold one flag per observation ({int(np.prod(batch))}), "
-                                 f"got {start.size}")
+                raise ValueError(
+                    f"episode_start must hold one flag per observation ({int(np.prod(batch))}), got {start.size}"
+                )
             state[start.reshape(batch)] = 0.0
         return state
 
@@ -585,7 +610,11 @@ class ComShiftController:
         return np.where(seen * self.dt < self.tuning.bias_hold - 1e-9, held, action), state
 
     def action_for_offset(
-        self, offset: np.ndarray, offset_rate: np.ndarray, up: np.ndarray | None = None, omega: np.ndarray | None = None,
+        self,
+        offset: np.ndarray,
+        offset_rate: np.ndarray,
+        up: np.ndarray | None = None,
+        omega: np.ndarray | None = None,
         extension: np.ndarray | None = None,
     ) -> np.ndarray:
         """Actions that put the masses' centre at ``offset`` (m, {C}), moving at ``offset_rate`` (m/s, {C}).
@@ -609,8 +638,9 @@ class ComShiftController:
             others = load_sharing_bases(q, up, self.params)
         else:  # "support": accelerating as their offset makes the centre (5.6-5.7)
             specific_force = acceleration_for_offset(offset, self.inertia, self.params) - self.params.gravity[2] * up
-            others = supporting_bases(at, specific_force, omega, self.params, self._base_low, self._base_high,
-                                      self.support_fraction)
+            others = supporting_bases(
+                at, specific_force, omega, self.params, self._base_low, self._base_high, self.support_fraction
+            )
         if self.spring_feedforward == "target":
             if extension is None:
                 raise ValueError("spring_feedforward='target' needs the springs' measured extension")
@@ -654,9 +684,11 @@ class ComShiftController:
             position_error=block["position_error"] * POSITION_SCALE,
             velocity_error=block["velocity_error"] * VELOCITY_SCALE,
             reference_acceleration=block["reference_acceleration"] * ACCELERATION_SCALE
-            if "reference_acceleration" in block else np.zeros(lead + (3,)),
+            if "reference_acceleration" in block
+            else np.zeros(lead + (3,)),
             preview=(block["preview"] * POSITION_SCALE).reshape(lead + (-1, 3))
-            if "preview" in block else np.zeros(lead + (0, 3)),
+            if "preview" in block
+            else np.zeros(lead + (0, 3)),
             extension=q - bases - self.params.spring_free_length if moving else None,
             bases=bases,
             bases_rate=block["spring_base_velocity"] * SPOKE_SPEED_SCALE if moving else None,
@@ -673,7 +705,11 @@ class ComShiftController:
         if len(self.horizons):
             reference_velocity = obs.velocity_error + obs.velocity
             jerk, snap = reference_derivatives(
-                obs.position_error, reference_velocity, obs.reference_acceleration, obs.preview, self.horizons,
+                obs.position_error,
+                reference_velocity,
+                obs.reference_acceleration,
+                obs.preview,
+                self.horizons,
                 self._preview_fit,
             )
         else:  # a fixed reference point
@@ -684,8 +720,14 @@ class ComShiftController:
         position_error, velocity_error, a_ref = obs.position_error, obs.velocity_error, obs.reference_acceleration
         if t.reaction:  # about the masses' true centre, bias included (fixed in {C}, it turns with omega)
             position_error, velocity_error = reaction_free_errors(
-                position_error, velocity_error, a_ref, jerk, actual + bias,
-                actual_rate + horizontal(np.cross(obs.omega, bias), obs.up), self.inertia, params
+                position_error,
+                velocity_error,
+                a_ref,
+                jerk,
+                actual + bias,
+                actual_rate + horizontal(np.cross(obs.omega, bias), obs.up),
+                self.inertia,
+                params,
             )
             a_ref = a_ref + params.shell_radius / -params.gravity[2] * snap
         a_d = outer_loop(a_ref, velocity_error, position_error, t.kp, t.kd)
@@ -709,7 +751,9 @@ class ComShiftController:
         base_offset, base_rate = masses_centre(obs.bases, obs.bases_rate, obs.omega)
         return offset + ratio * base_offset, rate + ratio * base_rate
 
-    def _estimated(self, state: np.ndarray, obs: _Observation, offset: np.ndarray, offset_rate: np.ndarray) -> np.ndarray:
+    def _estimated(
+        self, state: np.ndarray, obs: _Observation, offset: np.ndarray, offset_rate: np.ndarray
+    ) -> np.ndarray:
         """The memory after this observation: the bias of the masses' centre, estimated from the
         reaction-free point's acceleration over the last control step, and this step's numbers.
 
@@ -728,8 +772,7 @@ class ComShiftController:
         omega = (obs.omega + state[..., STATE["omega"]]) / 2.0
         before = _turned(state[..., STATE["velocity"]], omega, self.dt)
         mean_offset = (offset + _turned(state[..., STATE["offset"]], omega, self.dt)) / 2.0
-        measured = (offset_for_acceleration((velocity - before) / self.dt, self.inertia, self.params)
-                    - mean_offset)
+        measured = offset_for_acceleration((velocity - before) / self.dt, self.inertia, self.params) - mean_offset
         bias = state[..., STATE["bias"]]
         count = state[..., STATE["seen"], None] - round(t.bias_settle / self.dt)  # this measurement's number, from 1
         mean = np.where(count * self.dt <= t.bias_hold - t.bias_settle + 1e-9, 1.0 / np.maximum(count, 1.0), 0.0)

@@ -52,8 +52,13 @@ def _floor(xy: np.ndarray, height: float = FLOOR_HEIGHT) -> np.ndarray:
 
 def sphere(centre: np.ndarray, radius: float, rgba: np.ndarray) -> Marker:
     """A sphere marker at a 3-D point (m)."""
-    return {"type": mujoco.mjtGeom.mjGEOM_SPHERE, "size": np.full(3, radius), "pos": np.asarray(centre, float),
-            "mat": _IDENTITY, "rgba": np.asarray(rgba, np.float32)}
+    return {
+        "type": mujoco.mjtGeom.mjGEOM_SPHERE,
+        "size": np.full(3, radius),
+        "pos": np.asarray(centre, float),
+        "mat": _IDENTITY,
+        "rgba": np.asarray(rgba, np.float32),
+    }
 
 
 def connector(kind: mujoco.mjtGeom, radius: float, start: np.ndarray, end: np.ndarray, rgba: np.ndarray) -> Marker:
@@ -72,8 +77,11 @@ def polyline(points: np.ndarray, radius: float, rgba: np.ndarray) -> list[Marker
     """Capsules joining consecutive 3-D ``points`` ``(n, 3)``; ``rgba`` one colour or one per segment
     ``(n - 1, 4)``. Segments of zero length (a reference at rest) are left out."""
     colours = np.broadcast_to(np.asarray(rgba, np.float32), (max(len(points) - 1, 0), 4))
-    return [connector(mujoco.mjtGeom.mjGEOM_CAPSULE, radius, a, b, colour)
-            for a, b, colour in zip(points[:-1], points[1:], colours, strict=True) if np.linalg.norm(b - a) > 1e-9]
+    return [
+        connector(mujoco.mjtGeom.mjGEOM_CAPSULE, radius, a, b, colour)
+        for a, b, colour in zip(points[:-1], points[1:], colours, strict=True)
+        if np.linalg.norm(b - a) > 1e-9
+    ]
 
 
 def path_markers(positions: np.ndarray) -> list[Marker]:

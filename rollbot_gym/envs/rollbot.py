@@ -15,8 +15,15 @@ from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from rollbot_gym.sim.config import DEFAULTS, RENDER_MODES, EnvConfig
-from rollbot_gym.sim.core import (FAILED_STEP_FIELDS, INSTABILITY_WARNINGS, SHARED_ATTRIBUTES, STEP_FIELDS, RobotCore,
-                              consecutive, instability)
+from rollbot_gym.sim.core import (
+    FAILED_STEP_FIELDS,
+    INSTABILITY_WARNINGS,
+    SHARED_ATTRIBUTES,
+    STEP_FIELDS,
+    RobotCore,
+    consecutive,
+    instability,
+)
 from rollbot_gym.envs.markers import SceneMarkers
 from rollbot_gym.sim.observation import reference_rows
 from rollbot_gym.model.robots import asset_path
@@ -226,21 +233,53 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         **physical: float,
     ):
         utils.EzPickle.__init__(
-            self, robot=robot, task=task, frame_skip=frame_skip, timestep=timestep, energy_model=energy_model,
-            energy_weight=energy_weight, tracking_weight=tracking_weight, distance_weight=distance_weight,
-            velocity_weight=velocity_weight, motor_constant=motor_constant, base_drive=base_drive,
-            base_efficiency=base_efficiency, base_action=base_action, observe_setpoints=observe_setpoints,
-            randomize=randomize, reset_noise_scale=reset_noise_scale, render_mode=render_mode, width=width, height=height,
-            camera_name=camera_name, render_reference=render_reference, **physical,
+            self,
+            robot=robot,
+            task=task,
+            frame_skip=frame_skip,
+            timestep=timestep,
+            energy_model=energy_model,
+            energy_weight=energy_weight,
+            tracking_weight=tracking_weight,
+            distance_weight=distance_weight,
+            velocity_weight=velocity_weight,
+            motor_constant=motor_constant,
+            base_drive=base_drive,
+            base_efficiency=base_efficiency,
+            base_action=base_action,
+            observe_setpoints=observe_setpoints,
+            randomize=randomize,
+            reset_noise_scale=reset_noise_scale,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_name=camera_name,
+            render_reference=render_reference,
+            **physical,
         )
         config = EnvConfig.from_arguments(
-            robot=robot, task=task, frame_skip=frame_skip, timestep=timestep, energy_model=energy_model,
-            energy_weight=energy_weight, tracking_weight=tracking_weight, distance_weight=distance_weight,
-            velocity_weight=velocity_weight, motor_constant=motor_constant, base_drive=base_drive,
-            base_efficiency=base_efficiency, base_action=base_action, observe_setpoints=observe_setpoints,
-            randomize=randomize, reset_noise_scale=reset_noise_scale,
-            render_mode=render_mode, width=width, height=height, camera_name=camera_name,
-            render_reference=render_reference, physical=physical,
+            robot=robot,
+            task=task,
+            frame_skip=frame_skip,
+            timestep=timestep,
+            energy_model=energy_model,
+            energy_weight=energy_weight,
+            tracking_weight=tracking_weight,
+            distance_weight=distance_weight,
+            velocity_weight=velocity_weight,
+            motor_constant=motor_constant,
+            base_drive=base_drive,
+            base_efficiency=base_efficiency,
+            base_action=base_action,
+            observe_setpoints=observe_setpoints,
+            randomize=randomize,
+            reset_noise_scale=reset_noise_scale,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_name=camera_name,
+            render_reference=render_reference,
+            physical=physical,
         )
         self.core = core = RobotCore(config)
         for name in SHARED_ATTRIBUTES:
@@ -248,8 +287,14 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._scene_markers = SceneMarkers()
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / core.dt))}
         MujocoEnv.__init__(
-            self, str(asset_path(config.robot)), config.frame_skip, observation_space=None,
-            render_mode=config.render_mode, width=config.width, height=config.height, camera_name=config.camera_name,
+            self,
+            str(asset_path(config.robot)),
+            config.frame_skip,
+            observation_space=None,
+            render_mode=config.render_mode,
+            width=config.width,
+            height=config.height,
+            camera_name=config.camera_name,
             # camera_name=None means the free camera; Gymnasium < 1.4 would pick the "track" camera.
             camera_id=-1 if config.camera_name is None else None,
         )
@@ -300,8 +345,10 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             options = self.task.check_options(options)
             super(MujocoEnv, self).reset(seed=seed)
         except Exception as exc:
-            self._step_refusal = (f"the last reset() failed ({type(exc).__name__}: {exc}) and changed nothing; "
-                                  f"call reset() with valid arguments before step()")
+            self._step_refusal = (
+                f"the last reset() failed ({type(exc).__name__}: {exc}) and changed nothing; "
+                f"call reset() with valid arguments before step()"
+            )
             raise
         self._step_refusal = "the last reset() did not finish; call reset() before step()"  # until it has
         core, model, data = self.core, self.model, self.data
@@ -318,8 +365,9 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         mujoco.mj_forward(model, data)
         self._horizon = self.task.horizon_steps
         # Action 0: every setpoint at home until the first step commands another.
-        self._setpoint, self._ctrl[:] = core.commands(np.zeros((1, core.n_actuators)), self._qpos, self._qvel,
-                                                      self._qacc)
+        self._setpoint, self._ctrl[:] = core.commands(
+            np.zeros((1, core.n_actuators)), self._qpos, self._qvel, self._qacc
+        )
         mujoco.mj_forward(model, data)  # forces and accelerations under the first command
         self._step = 0
         self._episode_energy = 0.0
@@ -355,16 +403,18 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             info, success, obs = dict(FAILED_STEP_FIELDS), False, self._last_obs.copy()
         else:
             rows = self._rows()
-            fields, speed = core.evaluate(self._qpos, self._qvel, rows, self.substep_force, self.substep_velocity,
-                                          self._stiffness())
+            fields, speed = core.evaluate(
+                self._qpos, self._qvel, rows, self.substep_force, self.substep_velocity, self._stiffness()
+            )
             info = dict(zip(STEP_FIELDS, fields[:, 0].tolist()))
             success = bool(core.succeeded(self._step, info["tracking_error"], float(speed[0]), self.task.success_time))
             obs = self._get_obs(rows)
         self._last_obs = obs
         self._episode_energy += info["energy"]
         reward = info["reward_tracking"] + info["reward_distance"] + info["reward_velocity"] + info["reward_energy"]
-        info.update(actuator_force=self.substep_force[0, -1].copy(), episode_energy=self._episode_energy,
-                    is_success=success)
+        info.update(
+            actuator_force=self.substep_force[0, -1].copy(), episode_energy=self._episode_energy, is_success=success
+        )
         if error:
             info["physics_error"] = error
         terminated = bool(error)
@@ -398,8 +448,9 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
 
     def _get_obs(self, rows: np.ndarray | None = None) -> np.ndarray:
         remaining = max(0.0, 1.0 - self._step / self._horizon)
-        return self.core.observe(self._qpos, self._qvel, self._rows() if rows is None else rows, np.array([remaining]),
-                                 self._setpoint)[0]
+        return self.core.observe(
+            self._qpos, self._qvel, self._rows() if rows is None else rows, np.array([remaining]), self._setpoint
+        )[0]
 
     def _stiffness(self) -> np.ndarray:
         """The springs' stiffness, ``(1,)``: a view of the model's, which randomisation rewrites in place."""

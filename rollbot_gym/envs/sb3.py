@@ -36,7 +36,13 @@ from rollbot_gym.envs.vector import RollbotVectorEnv
 # Attributes of RollbotEnv that every robot of the batch shares: the core's, and the spaces and
 # constants of one robot.
 SHARED_ATTRIBUTES = frozenset(core.SHARED_ATTRIBUTES) | {
-    "render_mode", "observation_space", "action_space", "dt", "frame_skip", "metadata"}
+    "render_mode",
+    "observation_space",
+    "action_space",
+    "dt",
+    "frame_skip",
+    "metadata",
+}
 _SINGLE = {"observation_space": "single_observation_space", "action_space": "single_action_space"}
 
 
@@ -86,8 +92,10 @@ class RollbotSb3VecEnv(VecEnv):
         if attr_name == "setpoint":
             return [venv.setpoint(i) for i in indices]
         if attr_name not in SHARED_ATTRIBUTES:
-            raise AttributeError(f"RollbotSb3VecEnv holds no per-robot env objects: {attr_name!r} is not one of "
-                                 f"the attributes its robots share ({sorted(SHARED_ATTRIBUTES)}), 'task' or 'setpoint'")
+            raise AttributeError(
+                f"RollbotSb3VecEnv holds no per-robot env objects: {attr_name!r} is not one of "
+                f"the attributes its robots share ({sorted(SHARED_ATTRIBUTES)}), 'task' or 'setpoint'"
+            )
         if attr_name in _SINGLE:
             value = getattr(venv, _SINGLE[attr_name])
         elif attr_name in core.SHARED_ATTRIBUTES:
@@ -102,8 +110,10 @@ class RollbotSb3VecEnv(VecEnv):
     def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
         """``"reference"``, each robot's reference at its step; no other method has a per-robot object."""
         if method_name != "reference":
-            raise AttributeError(f"RollbotSb3VecEnv has no per-robot env objects: of RollbotEnv's methods it "
-                                 f"answers only 'reference', not {method_name!r}")
+            raise AttributeError(
+                f"RollbotSb3VecEnv has no per-robot env objects: of RollbotEnv's methods it "
+                f"answers only 'reference', not {method_name!r}"
+            )
         return [self.venv.reference(i, *method_args, **method_kwargs) for i in self._indices(indices)]
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:

@@ -149,8 +149,10 @@ class RollbotVectorEnv(VectorEnv):
         try:  # all that can refuse the call, before any robot changes
             ids, seeds, robot_options = self._checked_reset(seed, options)
         except Exception as exc:
-            self._step_refusal = (f"the last reset() failed ({type(exc).__name__}: {exc}) and changed nothing; "
-                                  f"call reset() with valid arguments before step()")
+            self._step_refusal = (
+                f"the last reset() failed ({type(exc).__name__}: {exc}) and changed nothing; "
+                f"call reset() with valid arguments before step()"
+            )
             raise
         self._step_refusal = "the last reset() did not finish; call reset() before step()"  # until it has
         for i in ids:
@@ -172,8 +174,10 @@ class RollbotVectorEnv(VectorEnv):
         if mask.shape != (n,) or mask.dtype != bool:
             raise ValueError(f"reset_mask must be a bool array of shape ({n},), got {options['reset_mask']!r}")
         if not self._started and not mask.all():
-            raise ValueError("the first reset must reset every robot (reset_mask all True, or absent): "
-                             f"robots {np.flatnonzero(~mask).tolist()} have no state to go on from")
+            raise ValueError(
+                "the first reset must reset every robot (reset_mask all True, or absent): "
+                f"robots {np.flatnonzero(~mask).tolist()} have no state to go on from"
+            )
         own = shared.pop("robot_options", None)
         if own is None:
             own = [None] * n
@@ -223,7 +227,8 @@ class RollbotVectorEnv(VectorEnv):
         self._ended[ids] = False
         home = np.zeros((len(ids), core.n_actuators))  # action 0: every setpoint at home
         self._setpoints[ids], self.ctrl[ids, self._actuators] = core.commands(
-            home, self.qpos[ids], self.qvel[ids], self.qacc[ids])
+            home, self.qpos[ids], self.qvel[ids], self.qacc[ids]
+        )
         self.batch.forward(ids=ids)  # forces and accelerations under the first command
         self._last_obs[ids] = self._observe(ids, self._reference_rows(ids))
 
@@ -249,8 +254,10 @@ class RollbotVectorEnv(VectorEnv):
 
         mode = self.autoreset_mode
         if mode == AutoresetMode.DISABLED and self._ended.any():
-            raise RuntimeError(f"the episodes of robots {np.flatnonzero(self._ended).tolist()} ended and autoreset_mode "
-                               f"is DISABLED: reset them with reset(options={{'reset_mask': mask}}) before step()")
+            raise RuntimeError(
+                f"the episodes of robots {np.flatnonzero(self._ended).tolist()} ended and autoreset_mode "
+                f"is DISABLED: reset them with reset(options={{'reset_mask': mask}}) before step()"
+            )
 
         n = self.num_envs
         rewards, terminated, truncated = np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
@@ -293,15 +300,18 @@ class RollbotVectorEnv(VectorEnv):
         """Step the robots ``ids`` (an index array, or ``slice(None)`` for all, which keeps views)."""
         core, timestep = self.core, self.core.timestep
         self._setpoints[ids], self.ctrl[ids, self._actuators] = core.commands(
-            actions[ids], self.qpos[ids], self.qvel[ids], self.qacc[ids])
+            actions[ids], self.qpos[ids], self.qvel[ids], self.qacc[ids]
+        )
         robots = self._robots[ids]
         velocity = self._velocity[: len(robots)]
         velocity[:, 0] = self.qvel[ids, self._dofs]
         start = self.time[ids].copy()
         every = len(robots) == self.num_envs
-        record = self._record if every else {
-            name: np.empty((len(robots),) + buffer.shape[1:]) for name, buffer in self._record.items()
-        }
+        record = (
+            self._record
+            if every
+            else {name: np.empty((len(robots),) + buffer.shape[1:]) for name, buffer in self._record.items()}
+        )
         try:
             self.batch.rollout(self.frame_skip, record=tuple(record), ids=None if every else robots, out=record)
         except mjbatch.SimulationError:  # those robots kept their state; ``stopped`` below catches them
@@ -403,6 +413,7 @@ class RollbotVectorEnv(VectorEnv):
         for key, value in values.items():
             info[key][ids] = value
             info[f"_{key}"][ids] = True
+
 
 _STEP_KEYS = (*STEP_FIELDS, "actuator_force", "episode_energy", "is_success")  # and physics_error where one failed
 

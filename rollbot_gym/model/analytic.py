@@ -81,11 +81,7 @@ def point_velocities(
     """
     axes = spoke_axes_world(rotation)
     offsets = q[..., :, None] * axes
-    return (
-        centre_velocity[..., None, :]
-        + np.cross(omega[..., None, :], offsets)
-        + qdot[..., :, None] * axes
-    )
+    return centre_velocity[..., None, :] + np.cross(omega[..., None, :], offsets) + qdot[..., :, None] * axes
 
 
 def point_accelerations(
@@ -119,9 +115,7 @@ def spring_extension(q: np.ndarray, spring_base: np.ndarray | float, free_length
     return q - spring_base - free_length
 
 
-def spring_energy(
-    q: np.ndarray, spring_base: np.ndarray | float, stiffness: float, free_length: float
-) -> np.ndarray:
+def spring_energy(q: np.ndarray, spring_base: np.ndarray | float, stiffness: float, free_length: float) -> np.ndarray:
     """Potential energy stored in each spring, ``k (q_i - q_s,i - l_s)^2 / 2``, shape ``(..., 4)``."""
     return 0.5 * stiffness * spring_extension(q, spring_base, free_length) ** 2
 

@@ -30,11 +30,24 @@ from rollbot_gym.sim.tasks import TASKS
 RENDER_MODES = ("human", "rgb_array", "depth_array")
 # Every constructor argument's default (RollbotEnv's signature shows the same; a test keeps them equal).
 DEFAULTS: dict[str, Any] = {
-    "robot": "nominal", "task": "line", "frame_skip": 10, "timestep": None, "energy_model": "electrical",
-    **REWARD_V1, "motor_constant": MOTOR_CONSTANT, "base_drive": "direct", "base_efficiency": BASE_EFFICIENCY,
-    "base_action": "position", "observe_setpoints": False, "randomize": False, "reset_noise_scale": 0.002,
-    "render_mode": None, "width": 640, "height": 480,
-    "camera_name": "track", "render_reference": True,
+    "robot": "nominal",
+    "task": "line",
+    "frame_skip": 10,
+    "timestep": None,
+    "energy_model": "electrical",
+    **REWARD_V1,
+    "motor_constant": MOTOR_CONSTANT,
+    "base_drive": "direct",
+    "base_efficiency": BASE_EFFICIENCY,
+    "base_action": "position",
+    "observe_setpoints": False,
+    "randomize": False,
+    "reset_noise_scale": 0.002,
+    "render_mode": None,
+    "width": 640,
+    "height": 480,
+    "camera_name": "track",
+    "render_reference": True,
 }
 MIN_TIMESTEP = 1e-4  # s: a finer physics step resolves nothing of this robot and costs 20x the default's
 
@@ -109,8 +122,10 @@ class EnvConfig:
         """
         unknown = [name for name in physical if name not in OVERRIDES]
         if unknown:
-            raise TypeError(f"{caller}.__init__() got an unexpected keyword argument {unknown[0]!r}; its arguments are "
-                            f"{sorted((*DEFAULTS, *own))} and the physical parameters {sorted(OVERRIDES)}")
+            raise TypeError(
+                f"{caller}.__init__() got an unexpected keyword argument {unknown[0]!r}; its arguments are "
+                f"{sorted((*DEFAULTS, *own))} and the physical parameters {sorted(OVERRIDES)}"
+            )
         if render_mode is not None:
             choice("render_mode", render_mode, RENDER_MODES)
         if camera_name is not None and not isinstance(camera_name, str):
@@ -154,13 +169,16 @@ class EnvConfig:
         every initial position inside the setpoint range (``setpoint_span``: the servo's, m)."""
         cameras = [model.camera(i).name for i in range(model.ncam)]
         if self.camera_name is not None and self.camera_name not in cameras:
-            raise ValueError(f"unknown camera_name {self.camera_name!r}; the model's cameras are {cameras} "
-                             f"(None: the free camera)")
+            raise ValueError(
+                f"unknown camera_name {self.camera_name!r}; the model's cameras are {cameras} (None: the free camera)"
+            )
         limit = float(np.min(setpoint_span))
         if self.reset_noise_scale > limit:
-            raise ValueError(f"reset_noise_scale must be <= {limit:.4g} m, the smallest setpoint half-range "
-                             f"(larger noise starts masses where the servo cannot command them), "
-                             f"got {self.reset_noise_scale!r}")
+            raise ValueError(
+                f"reset_noise_scale must be <= {limit:.4g} m, the smallest setpoint half-range "
+                f"(larger noise starts masses where the servo cannot command them), "
+                f"got {self.reset_noise_scale!r}"
+            )
 
 
 def _timestep(value: Any) -> float:
@@ -183,5 +201,7 @@ def check_display() -> None:
         opened = glfw.init()
     if not opened:
         reasons = "; ".join(str(w.message) for w in caught) or "glfw.init() failed"
-        raise RuntimeError(f"render_mode='human' needs a display and GLFW cannot open one ({reasons}); "
-                           f"use render_mode='rgb_array' on a headless machine")
+        raise RuntimeError(
+            f"render_mode='human' needs a display and GLFW cannot open one ({reasons}); "
+            f"use render_mode='rgb_array' on a headless machine"
+        )

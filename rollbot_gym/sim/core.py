@@ -52,7 +52,10 @@ from rollbot_gym.sim.tasks import Task, make_task, succeeded
 # Domain randomisation: multiplicative ranges around the env's own values (the files' or the ones
 # given to the constructor). Friction's gives 0.25-0.6 around the files' 0.3.
 RANDOMIZATION = {
-    "mass": (0.9, 1.1), "shell_mass": (0.9, 1.1), "spring_stiffness": (0.8, 1.2), "friction": (0.25 / 0.3, 0.6 / 0.3)
+    "mass": (0.9, 1.1),
+    "shell_mass": (0.9, 1.1),
+    "spring_stiffness": (0.8, 1.2),
+    "friction": (0.25 / 0.3, 0.6 / 0.3),
 }
 RANDOMIZED_FIELDS = ("body_mass", "body_inertia", "geom_friction", "tendon_stiffness")
 
@@ -61,12 +64,24 @@ MAX_ANGULAR_SPEED = 50.0  # rad/s
 MAX_SPOKE_SPEED = 20.0  # m/s
 HEIGHT_RANGE = (0.9, 1.5)  # shell radii: the centre's height above the floor
 # Non-finite or huge (> 1e10) states are MuJoCo's to catch: it raises these warnings and resets.
-INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
-                        mujoco.mjtWarning.mjWARN_BADQPOS)
+INSTABILITY_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+)
 
 # The per-step numbers of info, in the rows of RobotCore.evaluate's array.
-STEP_FIELDS = ("tracking_error", "work_net", "work_positive", "joule_loss", "energy", "energy_masses",
-               "energy_bases", "spring_energy", *REWARD_TERMS)
+STEP_FIELDS = (
+    "tracking_error",
+    "work_net",
+    "work_positive",
+    "joule_loss",
+    "energy",
+    "energy_masses",
+    "energy_bases",
+    "spring_energy",
+    *REWARD_TERMS,
+)
 
 # What a step whose simulation diverged reports: no energy charged, no reward, and no tracking
 # error or spring energy (the state they would be read from is not valid).
@@ -74,9 +89,26 @@ FAILED_STEP_FIELDS = dict.fromkeys(STEP_FIELDS, 0.0) | {"tracking_error": float(
 
 # Attributes of a RobotCore that both envs expose under the same names (and the SB3 adapter answers).
 SHARED_ATTRIBUTES = (
-    "config", "robot", "energy_model", "weights", "energy_weight", "tracking_weight", "distance_weight",
-    "velocity_weight", "motor_constant", "base_drive", "base_efficiency", "energy_meter", "randomize",
-    "reset_noise_scale", "render_reference", "params", "layout", "servo", "observer", "observation_structure",
+    "config",
+    "robot",
+    "energy_model",
+    "weights",
+    "energy_weight",
+    "tracking_weight",
+    "distance_weight",
+    "velocity_weight",
+    "motor_constant",
+    "base_drive",
+    "base_efficiency",
+    "energy_meter",
+    "randomize",
+    "reset_noise_scale",
+    "render_reference",
+    "params",
+    "layout",
+    "servo",
+    "observer",
+    "observation_structure",
 )
 
 
@@ -110,16 +142,23 @@ class RobotCore:
         self.layout = layout = RobotLayout.from_model(model)
         self.servo = SetpointServo(model, self.params, layout, config.base_action)
         config.check_model(model, self.servo.span)
-        self.energy_meter = EnergyMeter(config.energy_model, config.base_drive, config.base_efficiency,
-                                        config.motor_constant)
+        self.energy_meter = EnergyMeter(
+            config.energy_model, config.base_drive, config.base_efficiency, config.motor_constant
+        )
         self.weights = config.weights
         self.frame_skip = config.frame_skip
         self.timestep = float(model.opt.timestep)
         self.dt = self.timestep * config.frame_skip
         task = self.make_task()
         self.task_type = type(task)
-        self.observer = Observer(layout, self.servo.home, self.servo.span, task.moving_reference,
-                                 len(task.preview_steps), config.observe_setpoints)
+        self.observer = Observer(
+            layout,
+            self.servo.home,
+            self.servo.span,
+            task.moving_reference,
+            len(task.preview_steps),
+            config.observe_setpoints,
+        )
         self.observation_structure = self.observer.blocks
         self.n_actuators = len(self.servo.actuators)
         self.actuators = consecutive(self.servo.actuators)  # ctrl and actuator_force columns
@@ -136,12 +175,16 @@ class RobotCore:
         self._bounds = np.array([MAX_ANGULAR_SPEED**2, MAX_SPOKE_SPEED, *self._height_range])
         params = self.params
         bases = layout.base_qpos if layout.base_qpos.size else np.full(4, -1)  # -1: the base is fixed
-        self._springs = np.concatenate([layout.mass_qpos, bases]).astype(np.int64) if params.has_springs \
+        self._springs = (
+            np.concatenate([layout.mass_qpos, bases]).astype(np.int64)
+            if params.has_springs
             else np.zeros(0, dtype=np.int64)
+        )
         self._spring_constants = np.array([params.spring_base_home, params.spring_free_length])
         weights = config.weights
-        self._reward = np.array([self.task_type.tracking_scale, weights.tracking, weights.distance,
-                                 weights.velocity, weights.energy])
+        self._reward = np.array(
+            [self.task_type.tracking_scale, weights.tracking, weights.distance, weights.velocity, weights.energy]
+        )
 
     # -- the configuration, under the envs' attribute names ----------------------------------------
     robot = property(lambda self: self.config.robot)
@@ -239,8 +282,15 @@ class RobotCore:
         ``stiffness`` the springs' actual stiffness, scalar or ``(n,)`` (zero on the nominal robot)."""
         return _spring_energies(qpos, _per_robot(stiffness, len(qpos)), self._springs, self._spring_constants)
 
-    def evaluate(self, qpos: np.ndarray, qvel: np.ndarray, rows: np.ndarray, force: np.ndarray,
-                 velocity: np.ndarray, stiffness: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def evaluate(
+        self,
+        qpos: np.ndarray,
+        qvel: np.ndarray,
+        rows: np.ndarray,
+        force: np.ndarray,
+        velocity: np.ndarray,
+        stiffness: float | np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """The step's numbers after its physics: ``(fields, speed)``.
 
         ``fields`` is ``(len(STEP_FIELDS), n)``, a row per :data:`STEP_FIELDS` name: tracking error
@@ -250,21 +300,36 @@ class RobotCore:
         """
         # The kernels read n robots from each argument, and one more speed than forces per robot.
         n = len(qpos)
-        if not (len(qvel) == len(rows) == n and force.ndim == 3 and len(force) == n
-                and velocity.shape == (n, force.shape[1] + 1, force.shape[2])):
-            raise ValueError(f"qpos, qvel, rows, force and velocity must hold the same robots, and velocity one "
-                             f"more step than force: got {n}, {len(qvel)}, {len(rows)}, {force.shape} and {velocity.shape}")
+        if not (
+            len(qvel) == len(rows) == n
+            and force.ndim == 3
+            and len(force) == n
+            and velocity.shape == (n, force.shape[1] + 1, force.shape[2])
+        ):
+            raise ValueError(
+                f"qpos, qvel, rows, force and velocity must hold the same robots, and velocity one "
+                f"more step than force: got {n}, {len(qvel)}, {len(rows)}, {force.shape} and {velocity.shape}"
+            )
         energy = self.energy_meter.rows(force, velocity, self.timestep)
-        return _step_numbers(qpos, qvel, rows, energy, _per_robot(stiffness, n), self._springs,
-                             self._spring_constants, self._reward)
+        return _step_numbers(
+            qpos, qvel, rows, energy, _per_robot(stiffness, n), self._springs, self._spring_constants, self._reward
+        )
 
-    def succeeded(self, steps: np.ndarray, error: np.ndarray, speed: np.ndarray, success_time: np.ndarray) -> np.ndarray:
+    def succeeded(
+        self, steps: np.ndarray, error: np.ndarray, speed: np.ndarray, success_time: np.ndarray
+    ) -> np.ndarray:
         """The task's success test per robot at control steps ``steps`` (:func:`~rollbot_gym.sim.tasks.succeeded`)."""
         task = self.task_type
         return succeeded(steps * self.dt, error, speed, success_time, task.success_radius, task.success_speed)
 
-    def observe(self, qpos: np.ndarray, qvel: np.ndarray, rows: np.ndarray, remaining: np.ndarray,
-                setpoints: np.ndarray | None = None) -> np.ndarray:
+    def observe(
+        self,
+        qpos: np.ndarray,
+        qvel: np.ndarray,
+        rows: np.ndarray,
+        remaining: np.ndarray,
+        setpoints: np.ndarray | None = None,
+    ) -> np.ndarray:
         """Observations ``(n, size)`` (the env docstring's table); ``remaining`` the fraction of each
         task's duration left, ``(n,)``; ``setpoints`` the servo's, ``(n, nu)`` (read with ``observe_setpoints``)."""
         return self.observer(qpos, qvel, rows, remaining, setpoints)
@@ -298,7 +363,7 @@ def _diverged(qpos, qvel, spin, spoke_dofs, bounds):
     n = len(qpos)
     out = np.empty(n, dtype=np.bool_)
     for robot in range(n):
-        w = qvel[robot, spin:spin + 3]
+        w = qvel[robot, spin : spin + 3]
         fine = w[0] * w[0] + w[1] * w[1] + w[2] * w[2] < bounds[0]
         for dof in spoke_dofs:
             fine &= abs(qvel[robot, dof]) < bounds[1]
@@ -348,8 +413,20 @@ def _step_numbers(qpos, qvel, rows, energy, stiffness, springs, spring_constants
         stored = _stored_energy(qpos, robot, stiffness, springs, spring_constants)
         charged = energy[3, robot] + energy[4, robot]
         terms = term_values(error, velocity_error, charged, reward[0], reward[1], reward[2], reward[3], reward[4])
-        column = (error, energy[0, robot], energy[1, robot], energy[2, robot], charged, energy[3, robot],
-                  energy[4, robot], stored, terms[0], terms[1], terms[2], terms[3])
+        column = (
+            error,
+            energy[0, robot],
+            energy[1, robot],
+            energy[2, robot],
+            charged,
+            energy[3, robot],
+            energy[4, robot],
+            stored,
+            terms[0],
+            terms[1],
+            terms[2],
+            terms[3],
+        )
         for row in range(len(column)):
             fields[row, robot] = column[row]
     return fields, speed

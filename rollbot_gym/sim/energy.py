@@ -128,15 +128,24 @@ class EnergyMeter:
         force, velocity = np.asarray(force, dtype=float), np.asarray(velocity, dtype=float)
         lead, (steps, nu) = force.shape[:-2], force.shape[-2:]
         if velocity.shape != lead + (steps + 1, nu):
-            raise ValueError(f"velocity must have shape {lead + (steps + 1, nu)} for forces {force.shape}, got {velocity.shape}")
+            raise ValueError(
+                f"velocity must have shape {lead + (steps + 1, nu)} for forces {force.shape}, got {velocity.shape}"
+            )
         rows = self.rows(force.reshape(-1, steps, nu), velocity.reshape(-1, steps + 1, nu), timestep)
         return ChargedEnergy(*rows.reshape((5,) + lead))
 
     def rows(self, force: np.ndarray, velocity: np.ndarray, timestep: float) -> np.ndarray:
         """:meth:`__call__` of a flat batch, ``(n, steps, nu)`` and ``(n, steps + 1, nu)``, as one
         ``(5, n)`` array in :class:`ChargedEnergy`'s field order (the envs' hot path)."""
-        return _charge(force, velocity, timestep, ENERGY_MODELS.index(self.model), self.base_drive == "self_locking",
-                       self.base_efficiency, self.motor_constant)
+        return _charge(
+            force,
+            velocity,
+            timestep,
+            ENERGY_MODELS.index(self.model),
+            self.base_drive == "self_locking",
+            self.base_efficiency,
+            self.motor_constant,
+        )
 
 
 @numba.njit(cache=True)

@@ -53,7 +53,8 @@ class Ledger(gym.Wrapper):
         super().__init__(env)
         self.meters = {
             (model, drive): EnergyMeter(model, drive, base_efficiency)
-            for model in ENERGY_MODELS for drive in BASE_DRIVES
+            for model in ENERGY_MODELS
+            for drive in BASE_DRIVES
         }
         self.totals: dict[str, float] = defaultdict(float)
         self._springs = np.zeros(4)
@@ -105,8 +106,11 @@ def per_metre(totals: dict[str, float], distance: float) -> dict[str, float]:
     (``<model>_<drive>_per_m``), the electrical joules split into :data:`PARTS` per drive
     (``<part>_<drive>_per_m``), and the springs' store and release (``stored_per_m``,
     ``released_per_m``). The parts of a drive add up to its electrical energy."""
-    out = {f"{model}_{drive}_per_m": totals[f"{model}_{drive}"] / distance
-           for model in ENERGY_MODELS for drive in BASE_DRIVES}
+    out = {
+        f"{model}_{drive}_per_m": totals[f"{model}_{drive}"] / distance
+        for model in ENERGY_MODELS
+        for drive in BASE_DRIVES
+    }
     mass_copper = totals["copper_self_locking"]  # a self-locking drive leaves only the mass motors' copper loss
     for drive in BASE_DRIVES:
         copper = totals[f"copper_{drive}"]

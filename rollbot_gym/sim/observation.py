@@ -22,15 +22,22 @@ ANGULAR_VELOCITY_SCALE = 1.0  # rad/s
 SPOKE_SPEED_SCALE = 0.5  # m/s
 
 
-def observation_blocks(moving_bases: bool, moving_reference: bool, n_preview: int,
-                       n_setpoints: int = 0) -> dict[str, slice]:
+def observation_blocks(
+    moving_bases: bool, moving_reference: bool, n_preview: int, n_setpoints: int = 0
+) -> dict[str, slice]:
     """Name -> slice of each block of the observation vector, in order.
 
     A fixed reference point (the ``goal`` task) has no ``reference_acceleration`` block, and no
     ``preview`` (``n_preview = 0``). ``n_setpoints > 0`` (the env's ``observe_setpoints``) adds the
     servo's setpoints, ``setpoint``, last.
     """
-    sizes = [("gravity", 3), ("angular_velocity", 3), ("centre_velocity", 3), ("mass_position", 4), ("mass_velocity", 4)]
+    sizes = [
+        ("gravity", 3),
+        ("angular_velocity", 3),
+        ("centre_velocity", 3),
+        ("mass_position", 4),
+        ("mass_velocity", 4),
+    ]
     if moving_bases:
         sizes += [("spring_base_position", 4), ("spring_base_velocity", 4)]
     sizes += [("position_error", 3), ("velocity_error", 3)]
@@ -71,11 +78,19 @@ class Observer:
     returns ``(n, size)``, blocks as in :attr:`blocks`.
     """
 
-    def __init__(self, layout: RobotLayout, home: np.ndarray, span: np.ndarray, moving_reference: bool, n_preview: int,
-                 observe_setpoints: bool = False):
+    def __init__(
+        self,
+        layout: RobotLayout,
+        home: np.ndarray,
+        span: np.ndarray,
+        moving_reference: bool,
+        n_preview: int,
+        observe_setpoints: bool = False,
+    ):
         moving_bases = layout.base_qpos.size > 0
-        self.blocks = observation_blocks(moving_bases, moving_reference, n_preview,
-                                         len(home) if observe_setpoints else 0)
+        self.blocks = observation_blocks(
+            moving_bases, moving_reference, n_preview, len(home) if observe_setpoints else 0
+        )
         self._setpoint_scale = (home, span) if observe_setpoints else None
         self.size = max(block.stop for block in self.blocks.values())
         self._shell = np.array([layout.shell_quat.start, layout.shell_linear_velocity.start], dtype=np.int64)
@@ -97,15 +112,27 @@ class Observer:
         scale = {"position": POSITION_SCALE, "velocity": VELOCITY_SCALE, "acceleration": ACCELERATION_SCALE}
         self._rows = np.array([[1.0 / scale[kind], kind == "position", kind == "velocity"] for kind in kinds])
 
-    def __call__(self, qpos: np.ndarray, qvel: np.ndarray, rows: np.ndarray, time_remaining: np.ndarray,
-                 setpoints: np.ndarray | None = None) -> np.ndarray:
-        if not qpos.ndim == qvel.ndim == 2 or rows.shape != (len(qpos), len(self._rows), 2) \
-                or np.shape(time_remaining) != (len(qpos),):
-            raise ValueError(f"expected a batch: qpos (n, nq), qvel (n, nv), rows (n, {len(self._rows)}, 2), "
-                             f"time_remaining (n,); got {qpos.shape}, {qvel.shape}, {rows.shape}, "
-                             f"{np.shape(time_remaining)}")
-        observation = _observe(qpos, qvel, rows, time_remaining, self._shell, self._direct_index, self._direct,
-                               self._rows)
+    def __call__(
+        self,
+        qpos: np.ndarray,
+        qvel: np.ndarray,
+        rows: np.ndarray,
+        time_remaining: np.ndarray,
+        setpoints: np.ndarray | None = None,
+    ) -> np.ndarray:
+        if (
+            not qpos.ndim == qvel.ndim == 2
+            or rows.shape != (len(qpos), len(self._rows), 2)
+            or np.shape(time_remaining) != (len(qpos),)
+        ):
+            raise ValueError(
+                f"expected a batch: qpos (n, nq), qvel (n, nv), rows (n, {len(self._rows)}, 2), "
+                f"time_remaining (n,); got {qpos.shape}, {qvel.shape}, {rows.shape}, "
+                f"{np.shape(time_remaining)}"
+            )
+        observation = _observe(
+            qpos, qvel, rows, time_remaining, self._shell, self._direct_index, self._direct, self._rows
+        )
         if self._setpoint_scale is None:
             return observation
         if setpoints is None or np.shape(setpoints) != (len(qpos), len(self._setpoint_scale[0])):
@@ -126,13 +153,16 @@ def _observe(qpos, qvel, rows, remaining, shell, direct_index, direct, row_table
     rotation = np.empty((3, 3))
     quat, linear = shell[0], shell[1]
     for robot in range(n):
-        rotation_into(qpos[robot, quat:quat + 4], rotation)  # shell frame -> world
+        rotation_into(qpos[robot, quat : quat + 4], rotation)  # shell frame -> world
         x = out[robot]
         for j in range(3):
             x[j] = -rotation[2, j]  # gravity direction (0, 0, -1) in the shell frame
             # the centre's velocity in the shell frame, v_C = R^T v
-            x[6 + j] = (qvel[robot, linear] * rotation[0, j] + qvel[robot, linear + 1] * rotation[1, j]
-                        + qvel[robot, linear + 2] * rotation[2, j]) * (1.0 / VELOCITY_SCALE)
+            x[6 + j] = (
+                qvel[robot, linear] * rotation[0, j]
+                + qvel[robot, linear + 1] * rotation[1, j]
+                + qvel[robot, linear + 2] * rotation[2, j]
+            ) * (1.0 / VELOCITY_SCALE)
         for k in range(n_direct):  # angular velocity (3), then spoke positions and speeds
             i = direct_index[k]
             value = qpos[robot, i] if i < nq else qvel[robot, i - nq]
@@ -141,8 +171,12 @@ def _observe(qpos, qvel, rows, remaining, shell, direct_index, direct, row_table
         # its scale, into the shell frame (the task's vectors are horizontal).
         start = 6 + n_direct
         for r in range(n_rows):
-            px = (rows[robot, r, 0] - row_table[r, 1] * qpos[robot, 0] - row_table[r, 2] * qvel[robot, 0]) * row_table[r, 0]
-            py = (rows[robot, r, 1] - row_table[r, 1] * qpos[robot, 1] - row_table[r, 2] * qvel[robot, 1]) * row_table[r, 0]
+            px = (rows[robot, r, 0] - row_table[r, 1] * qpos[robot, 0] - row_table[r, 2] * qvel[robot, 0]) * row_table[
+                r, 0
+            ]
+            py = (rows[robot, r, 1] - row_table[r, 1] * qpos[robot, 1] - row_table[r, 2] * qvel[robot, 1]) * row_table[
+                r, 0
+            ]
             for j in range(3):
                 x[start + 3 * r + j] = px * rotation[0, j] + py * rotation[1, j]
         x[start + 3 * n_rows] = remaining[robot]

@@ -55,8 +55,9 @@ def reward_terms(
 ) -> dict[str, np.ndarray]:
     """The reward's terms (see the module table) for tracking error ``error`` (m), velocity error
     ``velocity_error`` (m/s), step energy ``energy`` (J) and kernel width ``scale`` (m)."""
-    values = term_values(error, velocity_error, energy, scale, weights.tracking, weights.distance, weights.velocity,
-                         weights.energy)
+    values = term_values(
+        error, velocity_error, energy, scale, weights.tracking, weights.distance, weights.velocity, weights.energy
+    )
     return dict(zip(REWARD_TERMS, values))
 
 
@@ -64,5 +65,9 @@ def reward_terms(
 def term_values(error, velocity_error, energy, scale, tracking, distance, velocity, energy_weight):
     """:func:`reward_terms` as a tuple in :data:`REWARD_TERMS` order, on floats or arrays alike
     (compiled: the envs' step calls it per robot from compiled code)."""
-    return (tracking * np.exp(error * error * (-1.0 / scale**2)), -distance * error, -velocity * velocity_error,
-            -energy_weight * energy)
+    return (
+        tracking * np.exp(error * error * (-1.0 / scale**2)),
+        -distance * error,
+        -velocity * velocity_error,
+        -energy_weight * energy,
+    )

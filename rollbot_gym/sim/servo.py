@@ -46,8 +46,7 @@ EXTENSION_LOAD = 2.0 * 9.81  # N per kg of moving mass
 class SetpointServo:
     """Action -> setpoint -> ``ctrl`` for one robot model (see the module docstring)."""
 
-    def __init__(self, model: mujoco.MjModel, params: RobotParams, layout: RobotLayout,
-                 base_action: str = "position"):
+    def __init__(self, model: mujoco.MjModel, params: RobotParams, layout: RobotLayout, base_action: str = "position"):
         self.params = params
         self.layout = layout
         self.moving_bases = layout.base_qpos.size > 0
@@ -71,20 +70,32 @@ class SetpointServo:
         if base_action == "extension":
             if not (self.moving_bases and params.spring_stiffness > 0):
                 raise ValueError("base_action='extension' needs driven spring bases and springs (the VSS robot)")
-            self.extension_span = float(min(EXTENSION_LOAD * params.mass / params.spring_stiffness,
-                                            np.min(self.span[4:])))
+            self.extension_span = float(
+                min(EXTENSION_LOAD * params.mass / params.spring_stiffness, np.min(self.span[4:]))
+            )
         # What the compiled step reads, packed into few arrays (each argument of a compiled call costs).
         # The points the actuators hold: the masses, then (VSS) the spring bases on the same spokes.
         n_bases = layout.base_qpos.size
         axes = np.concatenate([analytic.SPOKE_AXES, analytic.SPOKE_AXES[:n_bases]])
         point_mass = np.array([params.mass] * 4 + [params.spring_base_mass] * n_bases)
         self._points = np.ascontiguousarray(layout.spoke_qpos, dtype=np.int64)
-        self._shell = np.array([layout.shell_quat.start, layout.shell_linear_velocity.start,
-                                layout.shell_angular_velocity.start], dtype=np.int64)
+        self._shell = np.array(
+            [layout.shell_quat.start, layout.shell_linear_velocity.start, layout.shell_angular_velocity.start],
+            dtype=np.int64,
+        )
         self._table = np.column_stack([axes, point_mass, self.home, self.span, 1.0 / self.kp])
-        self._constants = np.array([*params.gravity, float(params.has_springs), params.spring_stiffness,
-                                    params.spring_base_home, params.spring_free_length, MIN_SPRING_LENGTH,
-                                    float(self.moving_bases), self.extension_span])
+        self._constants = np.array(
+            [
+                *params.gravity,
+                float(params.has_springs),
+                params.spring_stiffness,
+                params.spring_base_home,
+                params.spring_free_length,
+                MIN_SPRING_LENGTH,
+                float(self.moving_bases),
+                self.extension_span,
+            ]
+        )
 
     @property
     def setpoint_low(self) -> np.ndarray:
@@ -131,8 +142,9 @@ class SetpointServo:
         """``(setpoints, ctrl)`` of checked actions ``(n, nu)`` in states ``(n, nq)``, ``(n, nv)``:
         :meth:`setpoints`, and the servo commands that track them with feed-forward,
         ``q_set + F_model / kp`` (:meth:`feedforward`)."""
-        setpoint, ctrl, _ = _commands(actions, qpos, qvel, qacc, self._points, self._shell, self._table,
-                                      self._constants)
+        setpoint, ctrl, _ = _commands(
+            actions, qpos, qvel, qacc, self._points, self._shell, self._table, self._constants
+        )
         return setpoint, ctrl
 
 
@@ -152,12 +164,14 @@ def _commands(actions, qpos, qvel, qacc, points, shell, table, constants):
     rotation = np.empty((3, 3))
     shell_force = np.empty(3)
     for robot in range(n):
-        rotation_into(qpos[robot, quat:quat + 4], rotation)  # shell frame -> world
+        rotation_into(qpos[robot, quat : quat + 4], rotation)  # shell frame -> world
         # a_c - g in the shell frame, R^T (a_c - g); the free joint's angular velocity is in {C}.
         for j in range(3):
-            shell_force[j] = ((qacc[robot, linear] - constants[0]) * rotation[0, j]
-                              + (qacc[robot, linear + 1] - constants[1]) * rotation[1, j]
-                              + (qacc[robot, linear + 2] - constants[2]) * rotation[2, j])
+            shell_force[j] = (
+                (qacc[robot, linear] - constants[0]) * rotation[0, j]
+                + (qacc[robot, linear + 1] - constants[1]) * rotation[1, j]
+                + (qacc[robot, linear + 2] - constants[2]) * rotation[2, j]
+            )
         wx, wy, wz = qvel[robot, angular], qvel[robot, angular + 1], qvel[robot, angular + 2]
         speed2 = wx * wx + wy * wy + wz * wz
         for p in range(nu):  # analytic.spoke_loads: F = m (p . (a_c - g) - q (|w|^2 - (p . w)^2))

@@ -159,8 +159,10 @@ class LineTask(Task):
         if "duration" in options:
             duration = number("duration", options["duration"])
             if not self.dt <= duration <= MAX_DURATION:
-                raise ValueError(f"duration must be a positive number of seconds from one control step "
-                                 f"({self.dt:g} s) to {MAX_DURATION:g} s, got {options['duration']!r}")
+                raise ValueError(
+                    f"duration must be a positive number of seconds from one control step "
+                    f"({self.dt:g} s) to {MAX_DURATION:g} s, got {options['duration']!r}"
+                )
             options["duration"] = duration
         return options
 
@@ -194,7 +196,9 @@ class GoalTask(Task):
         goal = _goal(options, rng, self.distance_range)
         self.goal = goal
         self.duration = self.episode_time
-        self._tabulate(start, lambda t: (np.broadcast_to(goal, (len(t), 2)), np.zeros((len(t), 2)), np.zeros((len(t), 2))))
+        self._tabulate(
+            start, lambda t: (np.broadcast_to(goal, (len(t), 2)), np.zeros((len(t), 2)), np.zeros((len(t), 2)))
+        )
 
 
 class VelocityTask(Task):
@@ -221,10 +225,17 @@ class VelocityTask(Task):
                 commands = np.array(value, dtype=float)
             except (TypeError, ValueError):
                 commands = np.empty(0)
-            if (commands.ndim != 2 or commands.shape[1] != 2 or not 1 <= len(commands) <= self.n_segments
-                    or not np.all(np.isfinite(commands)) or np.hypot(*commands.T).max() > MAX_SPEED):
-                raise ValueError(f"commands must be a finite (n, 2) array of velocities in m/s, 1 <= n <= "
-                                 f"{self.n_segments}, each at most {MAX_SPEED:g} m/s, got {value!r}")
+            if (
+                commands.ndim != 2
+                or commands.shape[1] != 2
+                or not 1 <= len(commands) <= self.n_segments
+                or not np.all(np.isfinite(commands))
+                or np.hypot(*commands.T).max() > MAX_SPEED
+            ):
+                raise ValueError(
+                    f"commands must be a finite (n, 2) array of velocities in m/s, 1 <= n <= "
+                    f"{self.n_segments}, each at most {MAX_SPEED:g} m/s, got {value!r}"
+                )
             options["commands"] = commands
         return options
 
@@ -245,7 +256,9 @@ class VelocityTask(Task):
             s, ds, _ = quintic_profile((t - segment * self.segment_time) / self.blend_time)
             velocity = previous + s[:, None] * (commands[segment] - previous)
             acceleration = ds[:, None] * (commands[segment] - previous) / self.blend_time
-            position = np.concatenate([[np.zeros(2)], np.cumsum(0.5 * (velocity[1:] + velocity[:-1]), axis=0) * self.dt])
+            position = np.concatenate(
+                [[np.zeros(2)], np.cumsum(0.5 * (velocity[1:] + velocity[:-1]), axis=0) * self.dt]
+            )
             return position, velocity, acceleration
 
         self._tabulate(start, fn)

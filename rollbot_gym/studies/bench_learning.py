@@ -51,17 +51,45 @@ from rollbot_gym.training import set_torch_threads
 from rollbot_gym.training.callbacks import LineTargets, MetricsEvalCallback, StopOnSuccess, StopOnTargets
 from rollbot_gym.training.envs import EVAL_SEED_OFFSET, eval_envs as make_eval_envs, importable_env_id, run_name
 from rollbot_gym.training.envs import training_envs
-from rollbot_gym.training.hyperparams import (Hyperparameters, algorithm, bare_env_id, learner_hyperparameters,
-                                              load_section, parse_section)
+from rollbot_gym.training.hyperparams import (
+    Hyperparameters,
+    algorithm,
+    bare_env_id,
+    learner_hyperparameters,
+    load_section,
+    parse_section,
+)
 from rollbot_gym.training.metrics import episode_metrics, evaluation_episodes
 from rollbot_gym.training.policies import load_policy
-from rollbot_gym.training.run import (DEFAULT_ENV_ID, env_arguments, own_cpu_seconds, save_final,
-                                      sidecar_entries, versions, worker_cpu_seconds)
+from rollbot_gym.training.run import (
+    DEFAULT_ENV_ID,
+    env_arguments,
+    own_cpu_seconds,
+    save_final,
+    sidecar_entries,
+    versions,
+    worker_cpu_seconds,
+)
 
 WARM_UP_STEPS = 10
-RESULT_COLUMNS = ("seed", "reached", "steps", "wall_s", "eval_s", "steps_per_s", "cpu_s", "cpu_cores",
-                  "env_steps_per_s", "success", "tracking_rms", "evaluations", "tracking_max_path", "energy_per_m",
-                  "reference_energy_per_m", "missed")
+RESULT_COLUMNS = (
+    "seed",
+    "reached",
+    "steps",
+    "wall_s",
+    "eval_s",
+    "steps_per_s",
+    "cpu_s",
+    "cpu_cores",
+    "env_steps_per_s",
+    "success",
+    "tracking_rms",
+    "evaluations",
+    "tracking_max_path",
+    "energy_per_m",
+    "reference_energy_per_m",
+    "missed",
+)
 BENCH_FOLDER = Path("outputs/bench_learning")  # relative: the working directory's
 STOP_RULES = ("success", "targets")
 TARGETS_SCORE = "success / RMS / largest error of the path / energy/m (reference) at the stop"
@@ -138,9 +166,15 @@ class TimedEvaluation(MetricsEvalCallback):
         return keep_going
 
 
-def recipe(env_id: str = DEFAULT_ENV_ID, algo: str = "ppo", hyperparams: str | Path | dict[str, Any] | None = None,
-           overrides: dict[str, Any] | Sequence[str] | None = None, env_kwargs: dict[str, Any] | None = None,
-           task: str | None = None, n_envs: int | None = None) -> Recipe:
+def recipe(
+    env_id: str = DEFAULT_ENV_ID,
+    algo: str = "ppo",
+    hyperparams: str | Path | dict[str, Any] | None = None,
+    overrides: dict[str, Any] | Sequence[str] | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    task: str | None = None,
+    n_envs: int | None = None,
+) -> Recipe:
     """The hyperparameters and env arguments, read as :func:`rollbot_gym.training.train` reads them."""
     conf, section = load_section(algo, env_id, hyperparams, overrides)
     hyper = learner_hyperparameters(algo, parse_section(section))
@@ -184,8 +218,19 @@ def reference_energy(rec: Recipe, spec: str, seed: int, episodes: int, envs: int
 def training_env(rec: Recipe, seed: int, vec_env: str, nthread: int) -> VecEnv:
     """The vector env a training run trains on: its wrappers under ``VecNormalize``."""
     hyper = rec.hyper
-    return training_envs(rec.env_id, rec.n_envs, seed, rec.env_kwargs, vec_env, None, hyper.env_wrapper,
-                         hyper.vec_env_wrapper, hyper.normalize, None, nthread)
+    return training_envs(
+        rec.env_id,
+        rec.n_envs,
+        seed,
+        rec.env_kwargs,
+        vec_env,
+        None,
+        hyper.env_wrapper,
+        hyper.vec_env_wrapper,
+        hyper.normalize,
+        None,
+        nthread,
+    )
 
 
 def env_only_rate(venv: VecEnv, seconds: float, seed: int) -> float:
@@ -208,9 +253,22 @@ def _largest(episodes: list[dict[str, float]], key: str) -> float:
     return float(np.max(values)) if values.size and np.isfinite(values).all() else float("nan")
 
 
-def run_seed(rec: Recipe, seed: int, folder: Path, *, budget: int, stop: StopRule, reference: str | None,
-             eval_freq: int, eval_episodes: int, eval_envs: int, env_seconds: float, vec_env: str, nthread: int,
-             verbose: int = 0) -> dict[str, Any]:
+def run_seed(
+    rec: Recipe,
+    seed: int,
+    folder: Path,
+    *,
+    budget: int,
+    stop: StopRule,
+    reference: str | None,
+    eval_freq: int,
+    eval_episodes: int,
+    eval_envs: int,
+    env_seconds: float,
+    vec_env: str,
+    nthread: int,
+    verbose: int = 0,
+) -> dict[str, Any]:
     """One run from scratch until the stop rule or the budget; its row of the results."""
     if folder.exists():
         shutil.rmtree(folder)  # metrics.csv appends: a previous run's rows must not stay
@@ -226,21 +284,43 @@ def run_seed(rec: Recipe, seed: int, folder: Path, *, budget: int, stop: StopRul
     venv = training_env(rec, seed, vec_env, nthread)
     eval_env = None
     try:
-        eval_env = make_eval_envs(rec.env_id, seed, rec.env_kwargs, hyper.normalize is not None, hyper.env_wrapper,
-                                  vec_env, hyper.vec_env_wrapper, eval_envs)
+        eval_env = make_eval_envs(
+            rec.env_id,
+            seed,
+            rec.env_kwargs,
+            hyper.normalize is not None,
+            hyper.env_wrapper,
+            vec_env,
+            hyper.vec_env_wrapper,
+            eval_envs,
+        )
         model = algorithm(rec.algo)(env=venv, seed=seed, device="cpu", verbose=verbose, **hyper.algo_kwargs)
-        rule = (StopOnSuccess(stop.threshold, verbose=verbose) if stop.rule == "success"
-                else StopOnTargets(stop.targets, energy, verbose=verbose))
-        evaluation = TimedEvaluation(eval_env, seed + EVAL_SEED_OFFSET, n_eval_episodes=eval_episodes,
-                                     eval_freq=max(eval_freq // rec.n_envs, 1), log_path=str(folder / "eval"),
-                                     deterministic=True, callback_after_eval=rule, verbose=verbose)
+        rule = (
+            StopOnSuccess(stop.threshold, verbose=verbose)
+            if stop.rule == "success"
+            else StopOnTargets(stop.targets, energy, verbose=verbose)
+        )
+        evaluation = TimedEvaluation(
+            eval_env,
+            seed + EVAL_SEED_OFFSET,
+            n_eval_episodes=eval_episodes,
+            eval_freq=max(eval_freq // rec.n_envs, 1),
+            log_path=str(folder / "eval"),
+            deterministic=True,
+            callback_after_eval=rule,
+            verbose=verbose,
+        )
         wall, cpu = time.perf_counter(), own_cpu_seconds()
         model.learn(budget, callback=evaluation, progress_bar=False)
         wall = time.perf_counter() - wall
         cpu = own_cpu_seconds() - cpu + worker_cpu_seconds(venv)
-        sidecar = {**sidecar_entries(rec.algo, rec.env_id, rec.env_kwargs, hyper, seed, rec.n_envs, vec_env,
-                                     eval_envs, rec.section),
-                   "timesteps": int(model.num_timesteps), "wall_time_s": round(wall, 1)}
+        sidecar = {
+            **sidecar_entries(
+                rec.algo, rec.env_id, rec.env_kwargs, hyper, seed, rec.n_envs, vec_env, eval_envs, rec.section
+            ),
+            "timesteps": int(model.num_timesteps),
+            "wall_time_s": round(wall, 1),
+        }
         save_final(model, folder, rec.name, None, sidecar)  # after the timing: not part of it
     finally:
         venv.close()
@@ -251,25 +331,49 @@ def run_seed(rec: Recipe, seed: int, folder: Path, *, budget: int, stop: StopRul
     steps = rule.reached_at if rule.reached_at is not None else int(model.num_timesteps)
     missed = [TARGET_NAMES[key] for key, ok in judged["met"].items() if not ok] if judged else []
     return {
-        "seed": seed, "reached": rule.reached_at is not None, "steps": steps, "wall_s": round(wall, 2),
-        "eval_s": round(evaluation.seconds, 2), "steps_per_s": round(steps / wall, 1), "cpu_s": round(cpu, 2),
-        "cpu_cores": round(cpu / wall, 2), "env_steps_per_s": round(env_rate, 1),
-        "success": last.get("success", float("nan")), "tracking_rms": last.get("tracking_rms", float("nan")),
-        "evaluations": evaluation.count, "tracking_max_path": _largest(evaluation.last_episodes, "tracking_max_path"),
-        "energy_per_m": last.get("energy_per_m", float("nan")), "reference_energy_per_m": energy,
+        "seed": seed,
+        "reached": rule.reached_at is not None,
+        "steps": steps,
+        "wall_s": round(wall, 2),
+        "eval_s": round(evaluation.seconds, 2),
+        "steps_per_s": round(steps / wall, 1),
+        "cpu_s": round(cpu, 2),
+        "cpu_cores": round(cpu / wall, 2),
+        "env_steps_per_s": round(env_rate, 1),
+        "success": last.get("success", float("nan")),
+        "tracking_rms": last.get("tracking_rms", float("nan")),
+        "evaluations": evaluation.count,
+        "tracking_max_path": _largest(evaluation.last_episodes, "tracking_max_path"),
+        "energy_per_m": last.get("energy_per_m", float("nan")),
+        "reference_energy_per_m": energy,
         "missed": ", ".join(missed) if stop.rule == "targets" and rule.reached_at is None and judged else "",
     }
 
 
-def bench_learning(env_id: str = DEFAULT_ENV_ID, *, algo: str = "ppo",
-                   hyperparams: str | Path | dict[str, Any] | None = None,
-                   overrides: dict[str, Any] | Sequence[str] | None = None, seeds: Sequence[int] = (0,),
-                   budget: int | None = None, stop: StopRule | None = None, eval_freq: int = 50_000,
-                   eval_episodes: int = 10, eval_envs: int = 1, env_seconds: float = 5.0,
-                   env_kwargs: dict[str, Any] | None = None, task: str | None = None, n_envs: int | None = None,
-                   vec_env: str = "batched", nthread: int = 1, torch_threads: int = 1, out: str | Path | None = None,
-                   command: str | None = None, verbose: int = 0,
-                   on_seed: Callable[[dict[str, Any]], None] | None = None) -> LearningBenchmark:
+def bench_learning(
+    env_id: str = DEFAULT_ENV_ID,
+    *,
+    algo: str = "ppo",
+    hyperparams: str | Path | dict[str, Any] | None = None,
+    overrides: dict[str, Any] | Sequence[str] | None = None,
+    seeds: Sequence[int] = (0,),
+    budget: int | None = None,
+    stop: StopRule | None = None,
+    eval_freq: int = 50_000,
+    eval_episodes: int = 10,
+    eval_envs: int = 1,
+    env_seconds: float = 5.0,
+    env_kwargs: dict[str, Any] | None = None,
+    task: str | None = None,
+    n_envs: int | None = None,
+    vec_env: str = "batched",
+    nthread: int = 1,
+    torch_threads: int = 1,
+    out: str | Path | None = None,
+    command: str | None = None,
+    verbose: int = 0,
+    on_seed: Callable[[dict[str, Any]], None] | None = None,
+) -> LearningBenchmark:
     """Train each seed from scratch until ``stop`` (default: 90 % success) or ``budget`` steps (default:
     the section's ``n_timesteps``), timed; results also written to ``out`` (default
     ``outputs/bench_learning/<algo>_<robot>_<task>``) after each seed, which ``on_seed(row)`` is told.
@@ -294,20 +398,47 @@ def bench_learning(env_id: str = DEFAULT_ENV_ID, *, algo: str = "ppo",
     else:
         shown = list(overrides or [])  # as written
     info = {
-        "command": command or "", "algo": algo.upper(), "env_id": bare_env_id(env_id), "env_kwargs": rec.env_kwargs,
-        "conf": str(rec.conf) if rec.conf else None, "hyperparams": shown, "hyperparameters": rec.section,
-        "n_envs": rec.n_envs, "vec_env": vec_env, "nthread": nthread, "torch_threads": torch_threads,
-        "eval_freq": eval_freq, "eval_episodes": eval_episodes, "eval_envs": eval_envs,
-        "threshold": stop.threshold if stop.rule == "success" else None, "stop": stop.record(reference),
-        "budget": budget, "env_seconds": env_seconds, "seeds": seed_text(seeds),
-        "date": datetime.date.today().isoformat(), "cpus": os.cpu_count(), "load_average": os.getloadavg()[0],
+        "command": command or "",
+        "algo": algo.upper(),
+        "env_id": bare_env_id(env_id),
+        "env_kwargs": rec.env_kwargs,
+        "conf": str(rec.conf) if rec.conf else None,
+        "hyperparams": shown,
+        "hyperparameters": rec.section,
+        "n_envs": rec.n_envs,
+        "vec_env": vec_env,
+        "nthread": nthread,
+        "torch_threads": torch_threads,
+        "eval_freq": eval_freq,
+        "eval_episodes": eval_episodes,
+        "eval_envs": eval_envs,
+        "threshold": stop.threshold if stop.rule == "success" else None,
+        "stop": stop.record(reference),
+        "budget": budget,
+        "env_seconds": env_seconds,
+        "seeds": seed_text(seeds),
+        "date": datetime.date.today().isoformat(),
+        "cpus": os.cpu_count(),
+        "load_average": os.getloadavg()[0],
         "versions": versions(algo),
     }
     rows = []
     for seed in seeds:
-        row = run_seed(rec, seed, out / f"seed{seed}", budget=budget, stop=stop, reference=reference,
-                       eval_freq=eval_freq, eval_episodes=eval_episodes, eval_envs=eval_envs,
-                       env_seconds=env_seconds, vec_env=vec_env, nthread=nthread, verbose=verbose)
+        row = run_seed(
+            rec,
+            seed,
+            out / f"seed{seed}",
+            budget=budget,
+            stop=stop,
+            reference=reference,
+            eval_freq=eval_freq,
+            eval_episodes=eval_episodes,
+            eval_envs=eval_envs,
+            env_seconds=env_seconds,
+            vec_env=vec_env,
+            nthread=nthread,
+            verbose=verbose,
+        )
         rows.append(row)
         write_results(out, rows, info)  # after each seed: a long invocation keeps what it has
         if on_seed is not None:
@@ -315,16 +446,19 @@ def bench_learning(env_id: str = DEFAULT_ENV_ID, *, algo: str = "ppo",
     return LearningBenchmark(rows, info, out)
 
 
-def check(budget: int, eval_freq: int, eval_episodes: int, eval_envs: int, env_seconds: float,
-          seeds: Sequence[int]) -> None:
+def check(
+    budget: int, eval_freq: int, eval_episodes: int, eval_envs: int, env_seconds: float, seeds: Sequence[int]
+) -> None:
     """Refuse, with a ``ValueError`` naming the option, what would waste a run."""
     if not seeds:
         raise ValueError("--seeds: no seeds")
     if budget <= 0:
         raise ValueError(f"--budget {budget}: must be a positive number of steps")
     if eval_freq <= 0 or eval_freq > budget:
-        raise ValueError(f"--eval-freq {eval_freq}: must be positive and at most the budget ({budget} steps), or no "
-                         "evaluation would run")
+        raise ValueError(
+            f"--eval-freq {eval_freq}: must be positive and at most the budget ({budget} steps), or no "
+            "evaluation would run"
+        )
     if eval_episodes < 1:
         raise ValueError(f"--eval-episodes {eval_episodes}: at least one episode")
     if not 1 <= eval_envs <= eval_episodes:
@@ -343,8 +477,10 @@ def _length(metres: float) -> str:
 def _evaluation_seeds(info: dict[str, Any]) -> str:
     if info.get("eval_envs", 1) == 1:
         return f"one after the other, the first seeded seed + {EVAL_SEED_OFFSET}"
-    return (f"{info['eval_envs']} side by side, env i seeded seed + {EVAL_SEED_OFFSET} + i: "
-            f"`--eval-envs {info['eval_envs']}`")
+    return (
+        f"{info['eval_envs']} side by side, env i seeded seed + {EVAL_SEED_OFFSET} + i: "
+        f"`--eval-envs {info['eval_envs']}`"
+    )
 
 
 def _score(row: dict[str, Any]) -> str:
@@ -357,8 +493,10 @@ def _targets_score(row: dict[str, Any]) -> str:
         return "—"
     path = row.get("tracking_max_path", float("nan"))
     path = f"{path:.2%}" if np.isfinite(path) else "—"
-    return (f"{row['success']:.0%} / {_length(row['tracking_rms'])} / {path} / "
-            f"{row.get('energy_per_m', float('nan')):.2f} J/m ({row.get('reference_energy_per_m', float('nan')):.2f})")
+    return (
+        f"{row['success']:.0%} / {_length(row['tracking_rms'])} / {path} / "
+        f"{row.get('energy_per_m', float('nan')):.2f} J/m ({row.get('reference_energy_per_m', float('nan')):.2f})"
+    )
 
 
 def _rule_text(info: dict[str, Any]) -> tuple[str, str, str]:
@@ -367,9 +505,11 @@ def _rule_text(info: dict[str, Any]) -> tuple[str, str, str]:
     if stop["rule"] == "success":
         threshold = f"{stop['threshold']:.0%}"
         return f"the first with success >= {threshold}", f"{threshold} reached", f"reached {threshold} success"
-    clause = (f"the first whose episodes meet the line targets (success {stop['success']:.0%}, RMS <= "
-              f"{stop['max_rms'] * 1e3:g} mm, largest error <= {stop['max_path']:.0%} of the path, energy/m <= "
-              f"{stop['energy_ratio']:g} x `{stop['reference']}`'s on the same episodes)")
+    clause = (
+        f"the first whose episodes meet the line targets (success {stop['success']:.0%}, RMS <= "
+        f"{stop['max_rms'] * 1e3:g} mm, largest error <= {stop['max_path']:.0%} of the path, energy/m <= "
+        f"{stop['energy_ratio']:g} x `{stop['reference']}`'s on the same episodes)"
+    )
     return clause, "targets reached", "reached the targets"
 
 
@@ -386,7 +526,7 @@ def table(rows: list[dict[str, Any]], info: dict[str, Any]) -> str:
         f"It evaluates every {_steps(info['eval_freq'])} steps on {info['eval_episodes']} fixed "
         f"episodes ({_evaluation_seeds(info)}) and stops at {clause}, "
         f"or at {_steps(info['budget'])} steps. Wall time includes the evaluations (their share: "
-        "\"evaluating\"); CPU is user + system time over wall time (cores kept busy); env alone is random "
+        '"evaluating"); CPU is user + system time over wall time (cores kept busy); env alone is random '
         f"actions through the same vector env for {info['env_seconds']:g} s, the learner's ceiling.",
         "",
         f"| seed | {column} | steps | wall time | evaluating | steps/s | CPU (cores) | "
@@ -399,7 +539,8 @@ def table(rows: list[dict[str, Any]], info: dict[str, Any]) -> str:
             f"| {row['seed']} | {mark} | {_steps(row['steps'])} | "
             f"{row['wall_s'] / 60:.1f} min | {row['eval_s'] / 60:.1f} min | {row['steps_per_s']:,.0f} | "
             f"{row['cpu_cores']:.2f} | {row['env_steps_per_s']:,.0f} | "
-            f"{_targets_score(row) if targets else _score(row)} |")
+            f"{_targets_score(row) if targets else _score(row)} |"
+        )
     reached = [row["wall_s"] for row in rows if row["reached"]]
     median = f"; median wall time of those: {np.median(reached) / 60:.1f} min" if reached else ""
     lines += ["", f"{len(reached)} of {len(rows)} seeds {count}{median}."]

@@ -84,8 +84,12 @@ SPRING_TARGETS = {"self_locking": ("nominal", 0.25), "direct": (None, 0.7)}
 # stands for the schedule, which is then not scored twice.
 # The controller's spring-base schedules, each with the default tuning (which holds on the
 # randomised robot); the plain "controller" is one of them, the one that suits its robot.
-SCHEDULES = ("controller:adaptive,home", "controller:adaptive,share", "controller:adaptive,support",
-             "controller:adaptive,support,0.9")
+SCHEDULES = (
+    "controller:adaptive,home",
+    "controller:adaptive,share",
+    "controller:adaptive,support",
+    "controller:adaptive,support,0.9",
+)
 # The learning targets' reference (SPRING_TARGETS): the controller with its bases at home, which is the
 # default controller of every robot but the VSS ones with load-carrying springs.
 HOME_SCHEDULE = SCHEDULES[0]
@@ -157,8 +161,13 @@ class Results(list):
     """The rows of a benchmark run, a list of :class:`Row`; ``skipped`` lists the policies that could
     not serve an env, ``unscored`` the agent files that could not be used, ``settings`` the run's."""
 
-    def __init__(self, rows: Iterable[Row] = (), skipped: Iterable[Skipped] = (), unscored: Iterable[Unscored] = (),
-                 settings: dict[str, Any] | None = None):
+    def __init__(
+        self,
+        rows: Iterable[Row] = (),
+        skipped: Iterable[Skipped] = (),
+        unscored: Iterable[Unscored] = (),
+        settings: dict[str, Any] | None = None,
+    ):
         super().__init__(rows)
         self.skipped, self.unscored, self.settings = list(skipped), list(unscored), dict(settings or {})
 
@@ -166,13 +175,18 @@ class Results(list):
 def env_label(env_id: str, env_kwargs: dict[str, Any]) -> str:
     """``RollbotVSSLocking-v2, frame_skip=4``: the ID without its namespace, then the kwargs that
     differ from the ID's registered ones (the task and render arguments left out)."""
-    return ", ".join([env_id.rpartition("/")[2]] + [f"{k}={v}" for k, v in sorted(_extra_kwargs(env_id, env_kwargs).items())])
+    return ", ".join(
+        [env_id.rpartition("/")[2]] + [f"{k}={v}" for k, v in sorted(_extra_kwargs(env_id, env_kwargs).items())]
+    )
 
 
 def _extra_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
     registered = gym.spec(env_id).kwargs
-    return {k: v for k, v in env_kwargs.items()
-            if k != "task" and k not in RENDER_ARGUMENTS and not (k in registered and registered[k] == v)}
+    return {
+        k: v
+        for k, v in env_kwargs.items()
+        if k != "task" and k not in RENDER_ARGUMENTS and not (k in registered and registered[k] == v)
+    }
 
 
 def _env_key(env_id: str, env_kwargs: dict[str, Any]) -> str:
@@ -233,13 +247,24 @@ class _Setting:
     sidecars: dict[str, dict[str, Any]] = field(default_factory=dict)
 
 
-def benchmark(policies: Sequence[str] = ("controller", "random"), *, robots: Sequence[str] | None = None,
-              env_ids: Sequence[str] | None = None, tasks: Sequence[str] = tuple(TASKS),
-              seeds: Iterable[int] = range(10), env_kwargs: dict[str, Any] | None = None,
-              agents: Iterable[str | Path] = (), agent_robots: Sequence[str] | None = None,
-              agent_tasks: Sequence[str] | None = None, baselines: Sequence[str] = ("controller",),
-              schedules: bool = True, randomised: bool = False, videos: int = 0,
-              video_dir: str | Path = "videos", progress: Progress | None = None) -> Results:
+def benchmark(
+    policies: Sequence[str] = ("controller", "random"),
+    *,
+    robots: Sequence[str] | None = None,
+    env_ids: Sequence[str] | None = None,
+    tasks: Sequence[str] = tuple(TASKS),
+    seeds: Iterable[int] = range(10),
+    env_kwargs: dict[str, Any] | None = None,
+    agents: Iterable[str | Path] = (),
+    agent_robots: Sequence[str] | None = None,
+    agent_tasks: Sequence[str] | None = None,
+    baselines: Sequence[str] = ("controller",),
+    schedules: bool = True,
+    randomised: bool = False,
+    videos: int = 0,
+    video_dir: str | Path = "videos",
+    progress: Progress | None = None,
+) -> Results:
     """Score ``policies`` on every env of ``env_ids`` (default: the latest ID of each of ``robots``,
     default every robot) and task of ``tasks``, and each agent of ``agents`` on its own env beside
     ``baselines``, one episode per seed; ``env_kwargs`` go to every env.
@@ -260,8 +285,9 @@ def benchmark(policies: Sequence[str] = ("controller", "random"), *, robots: Seq
     labels = unique_labels(list(policies))
     for env_id in ids if policies else []:  # no policies: no grid (and no schedules on it)
         for task in tasks:
-            settings.append(_Setting(env_id, {"task": task, **env_kwargs},
-                                     [(labels[spec], spec, None) for spec in policies]))
+            settings.append(
+                _Setting(env_id, {"task": task, **env_kwargs}, [(labels[spec], spec, None) for spec in policies])
+            )
     unscored: list[Unscored] = []
     groups: dict[str, _Setting] = {}
     for agent in map(Path, agents):
@@ -272,7 +298,9 @@ def benchmark(policies: Sequence[str] = ("controller", "random"), *, robots: Seq
             say(f"not scored: {exc}")
             continue
         robot, task = trained_on(sidecar)
-        if (agent_robots is not None and robot not in agent_robots) or (agent_tasks is not None and task not in agent_tasks):
+        if (agent_robots is not None and robot not in agent_robots) or (
+            agent_tasks is not None and task not in agent_tasks
+        ):
             continue
         passes = [False] + ([True] if randomised and not env_kwargs.get("randomize") else [])
         for randomised_pass in passes:
@@ -280,8 +308,9 @@ def benchmark(policies: Sequence[str] = ("controller", "random"), *, robots: Seq
             key = _env_key(sidecar["env_id"], kwargs)
             if key not in groups:
                 base = unique_labels(list(baselines))
-                groups[key] = _Setting(sidecar["env_id"], kwargs, [(base[spec], spec, None) for spec in baselines],
-                                       randomised_pass)
+                groups[key] = _Setting(
+                    sidecar["env_id"], kwargs, [(base[spec], spec, None) for spec in baselines], randomised_pass
+                )
             groups[key].policies.append((agent.stem, f"sb3:{agent}", str(agent)))
             groups[key].sidecars[str(agent)] = sidecar
     settings += groups.values()
@@ -290,11 +319,21 @@ def benchmark(policies: Sequence[str] = ("controller", "random"), *, robots: Seq
     for setting in settings:
         _score_setting(setting, extra, seeds, rows, skipped, unscored, videos, Path(video_dir), say)
     _energy_ratios(rows)
-    energy_model = rows[0].example.energy_model if rows and rows[0].example else str(env_kwargs.get("energy_model",
-                                                                                                   "default"))
-    run = {"policies": list(policies), "env_ids": ids, "tasks": list(tasks), "seeds": seeds, "env_kwargs": env_kwargs,
-           "agents": [str(a) for a in agents], "baselines": list(baselines), "schedules": schedules,
-           "randomised": randomised, "energy_model": energy_model}
+    energy_model = (
+        rows[0].example.energy_model if rows and rows[0].example else str(env_kwargs.get("energy_model", "default"))
+    )
+    run = {
+        "policies": list(policies),
+        "env_ids": ids,
+        "tasks": list(tasks),
+        "seeds": seeds,
+        "env_kwargs": env_kwargs,
+        "agents": [str(a) for a in agents],
+        "baselines": list(baselines),
+        "schedules": schedules,
+        "randomised": randomised,
+        "energy_model": energy_model,
+    }
     return Results(rows, skipped, unscored, run)
 
 
@@ -309,12 +348,24 @@ def _no_floor(env: gym.Env) -> dict[str, float]:
 def _same_controller(a: Any, b: Any) -> bool:
     """Whether two policies are the same controller (type, tuning, schedule, fraction, feed-forward)."""
     names = ("tuning", "tuning_name", "spring_bases", "support_fraction", "spring_feedforward")
-    return type(a) is type(b) and controller_settings(a) is not None and all(
-        getattr(a, name, None) == getattr(b, name, None) for name in names)
+    return (
+        type(a) is type(b)
+        and controller_settings(a) is not None
+        and all(getattr(a, name, None) == getattr(b, name, None) for name in names)
+    )
 
 
-def _score_setting(setting: _Setting, schedules: Sequence[str], seeds: list[int], rows: list[Row],
-                   skipped: list[Skipped], unscored: list[Unscored], videos: int, video_dir: Path, say: Progress) -> None:
+def _score_setting(
+    setting: _Setting,
+    schedules: Sequence[str],
+    seeds: list[int],
+    rows: list[Row],
+    skipped: list[Skipped],
+    unscored: list[Unscored],
+    videos: int,
+    video_dir: Path,
+    say: Progress,
+) -> None:
     """Every policy of ``setting`` and the ``schedules`` its robot has, appended to ``rows``,
     ``skipped`` or ``unscored``."""
     with gym.make(setting.env_id, **setting.env_kwargs) as env:
@@ -324,8 +375,11 @@ def _score_setting(setting: _Setting, schedules: Sequence[str], seeds: list[int]
         where = f"{robot}/{task} [{label}]"
         at_reset = _floor_at_reset if task == "line" else _no_floor
         entries = [(name, spec, agent, None) for name, spec, agent in setting.policies]
-        entries += [(policy_label(spec), spec, None, spec) for spec in schedules
-                    if spec not in [s for _, s, _ in setting.policies]]
+        entries += [
+            (policy_label(spec), spec, None, spec)
+            for spec in schedules
+            if spec not in [s for _, s, _ in setting.policies]
+        ]
         built: list[tuple[str, str, str | None, str | None, Any]] = []
         for name, spec, agent, schedule in entries:
             try:
@@ -350,10 +404,25 @@ def _score_setting(setting: _Setting, schedules: Sequence[str], seeds: list[int]
             start = time.perf_counter()
             episodes = evaluate(env, policy, seeds, at_reset=at_reset)
             metrics = [_with_floor_ratio(episode_metrics(episode)) for episode in episodes]
-            rows.append(Row(name, spec, robot, task, setting.env_id, dict(setting.env_kwargs), list(seeds), metrics,
-                            aggregate(metrics), agent=agent, schedule=schedule, controller=controller_settings(policy),
-                            randomised_pass=setting.randomised_pass, example=episodes[0],
-                            sidecar=setting.sidecars.get(agent) if agent else None))
+            rows.append(
+                Row(
+                    name,
+                    spec,
+                    robot,
+                    task,
+                    setting.env_id,
+                    dict(setting.env_kwargs),
+                    list(seeds),
+                    metrics,
+                    aggregate(metrics),
+                    agent=agent,
+                    schedule=schedule,
+                    controller=controller_settings(policy),
+                    randomised_pass=setting.randomised_pass,
+                    example=episodes[0],
+                    sidecar=setting.sidecars.get(agent) if agent else None,
+                )
+            )
             say(f"scored {name} on {where}: {len(seeds)} episodes in {time.perf_counter() - start:.1f} s")
             if videos:
                 for path in record_videos(env, name, spec, seeds[:videos], video_dir, label):
@@ -372,8 +441,14 @@ def _energy_ratios(rows: list[Row]) -> None:
     for row in rows:
         by_env.setdefault(_env_key(row.env_id, row.env_kwargs), []).append(row)
     for group in by_env.values():
-        candidates = [r for r in group if r.schedule and r.mean("success") >= success_target(r.task)
-                      and math.isfinite(r.mean("energy_per_m")) and r.mean("energy_per_m") > 0]
+        candidates = [
+            r
+            for r in group
+            if r.schedule
+            and r.mean("success") >= success_target(r.task)
+            and math.isfinite(r.mean("energy_per_m"))
+            and r.mean("energy_per_m") > 0
+        ]
         if not candidates:
             continue
         best = min(candidates, key=lambda r: r.mean("energy_per_m"))
@@ -386,8 +461,9 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9.=-]+", "_", text).strip("_")
 
 
-def record_videos(env: gym.Env, label: str, spec: str, seeds: Sequence[int], folder: str | Path,
-                  setting: str = "") -> list[Path]:
+def record_videos(
+    env: gym.Env, label: str, spec: str, seeds: Sequence[int], folder: str | Path, setting: str = ""
+) -> list[Path]:
     """Videos of ``spec``'s episodes on ``seeds`` as the benchmark scores them: a fresh policy, on
     ``env`` made anew to render, plays the seeds in the same order. Named
     ``<label>_<robot>_<task>_<setting>_seed<s>.mp4``, ``setting`` the row's env column."""
@@ -406,15 +482,22 @@ def record_videos(env: gym.Env, label: str, spec: str, seeds: Sequence[int], fol
 
 
 # -- targets -----------------------------------------------------------------------------------------------
-def targets_met(task: str, agent: dict[str, dict[str, float]], controller: dict[str, dict[str, float]],
-                energy_ratio: float = LINE_TARGETS["energy_ratio"]) -> str:
+def targets_met(
+    task: str,
+    agent: dict[str, dict[str, float]],
+    controller: dict[str, dict[str, float]],
+    energy_ratio: float = LINE_TARGETS["energy_ratio"],
+) -> str:
     """Which of the targets (:data:`LINE_TARGETS`, :data:`OTHER_SUCCESS_TARGET`) an agent's summary
     meets; ``energy_ratio`` of the reference controller's energy per metre (:data:`SPRING_TARGETS`)."""
     success = agent["success"]["mean"]
     if task != "line":
         return f"{'met' if success >= OTHER_SUCCESS_TARGET else 'missed'} (success >= {OTHER_SUCCESS_TARGET:.0%})"
-    met = [success >= LINE_TARGETS["success"], agent["tracking_rms"]["mean"] <= LINE_TARGETS["tracking_rms"],
-           agent["energy_per_m"]["mean"] <= energy_ratio * controller["energy_per_m"]["mean"]]
+    met = [
+        success >= LINE_TARGETS["success"],
+        agent["tracking_rms"]["mean"] <= LINE_TARGETS["tracking_rms"],
+        agent["energy_per_m"]["mean"] <= energy_ratio * controller["energy_per_m"]["mean"],
+    ]
     if all(met):
         return "all met"
     if not any(met):
@@ -436,8 +519,11 @@ def reference_row(results: Sequence[Row], row: Row, controller: str = HOME_SCHED
             continue
         if robot is None and _env_key(other.env_id, other.env_kwargs) == _env_key(row.env_id, row.env_kwargs):
             return other, ratio, "its controller, bases at home"
-        if robot is not None and other.robot == robot and (
-                _extra_kwargs(other.env_id, other.env_kwargs) == _extra_kwargs(row.env_id, row.env_kwargs)):
+        if (
+            robot is not None
+            and other.robot == robot
+            and (_extra_kwargs(other.env_id, other.env_kwargs) == _extra_kwargs(row.env_id, row.env_kwargs))
+        ):
             return other, ratio, f"{robot} robot's controller"
     return None, ratio, ""
 
@@ -561,8 +647,10 @@ def _randomised_cell(results: Sequence[Row], row: Row) -> str:
     mine = next((r for r in results if r.agent == row.agent and r.env_kwargs.get("randomize")), None)
     if mine is None:
         return "not scored"
-    return (f"{mine.mean('success'):.0%} / {mine.mean('tracking_rms') * 1e3:.2f} mm / "
-            f"{mine.summary['tracking_max_path']['max'] * 100:.3f} % / {mine.mean('energy_per_m'):.2f} J/m")
+    return (
+        f"{mine.mean('success'):.0%} / {mine.mean('tracking_rms') * 1e3:.2f} mm / "
+        f"{mine.summary['tracking_max_path']['max'] * 100:.3f} % / {mine.mean('energy_per_m'):.2f} J/m"
+    )
 
 
 def agents_table(results: Results, controller: str = HOME_SCHEDULE) -> str:
@@ -570,8 +658,18 @@ def agents_table(results: Results, controller: str = HOME_SCHEDULE) -> str:
     scores beside the reference controller's on the same env and episodes, the two ratios, the
     targets and, where the run scored it (``randomised``), its scores under ``randomize=True``."""
     randomised = any(r.agent and r.env_kwargs.get("randomize") for r in results)
-    headers = ["agent", "from scratch", "steps", "wall time", "success", "RMS tracking", "energy/m (reference)",
-               ENERGY_HEADER, FLOOR_HEADER, "targets"] + ([RANDOMISED_HEADER] if randomised else [])
+    headers = [
+        "agent",
+        "from scratch",
+        "steps",
+        "wall time",
+        "success",
+        "RMS tracking",
+        "energy/m (reference)",
+        ENERGY_HEADER,
+        FLOOR_HEADER,
+        "targets",
+    ] + ([RANDOMISED_HEADER] if randomised else [])
     lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
     for r in results:
         if not r.agent or r.randomised_pass or r.sidecar is None:
@@ -582,9 +680,18 @@ def agents_table(results: Results, controller: str = HOME_SCHEDULE) -> str:
             energy += f" ({base.mean('energy_per_m'):.2f}, {whose}; target {ratio:g} x)"
         scratch = bool(r.sidecar["from_scratch"])
         targets = targets_met(r.task, r.summary, base.summary, ratio) if scratch and base else "n/a"
-        cells = [f"`{Path(r.agent).stem}`", "yes" if scratch else "no", f"{r.sidecar['timesteps'] / 1e6:.1f} M",
-                 f"{r.sidecar['wall_time_s'] / 60:.0f} min", f"{r.mean('success'):.0%}",
-                 f"{r.mean('tracking_rms') * 1e3:.2f} mm", energy, energy_cell(r), floor_cell(r), targets]
+        cells = [
+            f"`{Path(r.agent).stem}`",
+            "yes" if scratch else "no",
+            f"{r.sidecar['timesteps'] / 1e6:.1f} M",
+            f"{r.sidecar['wall_time_s'] / 60:.0f} min",
+            f"{r.mean('success'):.0%}",
+            f"{r.mean('tracking_rms') * 1e3:.2f} mm",
+            energy,
+            energy_cell(r),
+            floor_cell(r),
+            targets,
+        ]
         if randomised:
             cells.append(_randomised_cell(results, r))
         lines.append("| " + " | ".join(cells) + " |")
@@ -611,13 +718,37 @@ def write_csv(results: Sequence[Row], out: str | Path) -> tuple[Path, Path]:
     summary_path, episodes_path = out / "results.csv", out / "episodes.csv"
     with open(summary_path, "w", newline="") as file:
         writer = csv.writer(file)
-        writer.writerow(["policy", "spec", "robot", "task", "env", "env_id", "env_kwargs", "episodes",
-                         "energy_vs_best_schedule", "best_schedule"]
-                        + [f"{m}_{s}" for m in metrics for s in ("mean", "std", "max")])
+        writer.writerow(
+            [
+                "policy",
+                "spec",
+                "robot",
+                "task",
+                "env",
+                "env_id",
+                "env_kwargs",
+                "episodes",
+                "energy_vs_best_schedule",
+                "best_schedule",
+            ]
+            + [f"{m}_{s}" for m in metrics for s in ("mean", "std", "max")]
+        )
         for r in results:
-            writer.writerow([r.policy, r.spec, r.robot, r.task, r.env, r.env_id, json.dumps(r.env_kwargs, default=str),
-                             len(r.seeds), r.energy_vs_best, r.best_schedule or ""]
-                            + [r.summary.get(m, nan)[s] for m in metrics for s in ("mean", "std", "max")])
+            writer.writerow(
+                [
+                    r.policy,
+                    r.spec,
+                    r.robot,
+                    r.task,
+                    r.env,
+                    r.env_id,
+                    json.dumps(r.env_kwargs, default=str),
+                    len(r.seeds),
+                    r.energy_vs_best,
+                    r.best_schedule or "",
+                ]
+                + [r.summary.get(m, nan)[s] for m in metrics for s in ("mean", "std", "max")]
+            )
     with open(episodes_path, "w", newline="") as file:
         writer = csv.writer(file)
         writer.writerow(["policy", "robot", "task", "env", "seed"] + metrics)
@@ -631,11 +762,23 @@ def row_document(row: Row) -> dict[str, Any]:
     """A row as JSON-ready data (NaN -> None)."""
     floor = row.summary.get("tracking_max_floor", {})
     return {
-        "policy": row.policy, "spec": row.spec, "robot": row.robot, "task": row.task, "env": row.env,
-        "env_id": row.env_id, "env_kwargs": row.env_kwargs, "seeds": row.seeds, "agent": row.agent,
-        "schedule": row.schedule, "controller": row.controller, "randomised_pass": row.randomised_pass,
+        "policy": row.policy,
+        "spec": row.spec,
+        "robot": row.robot,
+        "task": row.task,
+        "env": row.env,
+        "env_id": row.env_id,
+        "env_kwargs": row.env_kwargs,
+        "seeds": row.seeds,
+        "agent": row.agent,
+        "schedule": row.schedule,
+        "controller": row.controller,
+        "randomised_pass": row.randomised_pass,
         "energy_per_m_vs_best_schedule": {"ratio": _finite(row.energy_vs_best), "schedule": row.best_schedule},
-        "tracking_max_vs_floor": {"mean": _finite(floor.get("mean", math.nan)), "max": _finite(floor.get("max", math.nan))},
+        "tracking_max_vs_floor": {
+            "mean": _finite(floor.get("mean", math.nan)),
+            "max": _finite(floor.get("max", math.nan)),
+        },
         "summary": {m: {s: _finite(v) for s, v in stats.items()} for m, stats in row.summary.items()},
         "episodes": [{m: _finite(v) for m, v in values.items()} for values in row.metrics],
     }
@@ -645,9 +788,12 @@ def write_json(results: Results, out: str | Path, settings: dict[str, Any] | Non
     """``results.json``: the settings, every row (:func:`row_document`), what was not scored."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    document = {"settings": {**results.settings, **(settings or {})}, "results": [row_document(r) for r in results],
-                "skipped": [vars(s) for s in results.skipped],
-                "unscored": [{"agent": u.agent, "reason": u.reason} for u in results.unscored]}
+    document = {
+        "settings": {**results.settings, **(settings or {})},
+        "results": [row_document(r) for r in results],
+        "skipped": [vars(s) for s in results.skipped],
+        "unscored": [{"agent": u.agent, "reason": u.reason} for u in results.unscored],
+    }
     path = out / "results.json"
     path.write_text(json.dumps(document, indent=2, allow_nan=False, default=str))
     return path
@@ -710,12 +856,28 @@ def plot_energy(results: Sequence[Row], out: str | Path, energy_model: str = "")
     width = 0.8 / max(len(policies), 1)
     for ax, task in zip(axes[0], tasks, strict=True):
         for i, policy in enumerate(policies):
-            stats = [next((r.summary["energy_per_m"] for r in results
-                           if (r.policy, r.robot, r.task) == (policy, robot, task)), None) for robot in robots]
+            stats = [
+                next(
+                    (
+                        r.summary["energy_per_m"]
+                        for r in results
+                        if (r.policy, r.robot, r.task) == (policy, robot, task)
+                    ),
+                    None,
+                )
+                for robot in robots
+            ]
             mean = [s["mean"] if s else np.nan for s in stats]
             std = [s["std"] if s else np.nan for s in stats]
-            ax.bar(np.arange(len(robots)) + (i - (len(policies) - 1) / 2) * width, mean, width, yerr=std,
-                   color=colours[policy], label=policy, capsize=2)
+            ax.bar(
+                np.arange(len(robots)) + (i - (len(policies) - 1) / 2) * width,
+                mean,
+                width,
+                yerr=std,
+                color=colours[policy],
+                label=policy,
+                capsize=2,
+            )
         ax.set_xticks(np.arange(len(robots)), robots)
         heights = [r.mean("energy_per_m") for r in results if r.task == task]
         if heights and min(heights) > 0:  # NaN fails the test too: then the scale stays linear
@@ -750,10 +912,16 @@ def plot_pareto(results: Sequence[Row], out: str | Path) -> list[Path]:
                 if not (math.isfinite(x) and math.isfinite(y)):
                     continue
                 marker, size = ("s", 70) if r.schedule else ("o", 45) if r.agent else ("^", 45)
-                ax.scatter(x, y, marker=marker, s=size, color=colours[r.env], edgecolor="k" if r.schedule else "none",
-                           zorder=3)
-                ax.annotate(schedule_name(r.schedule) if r.schedule else r.policy, (x, y),
-                            textcoords="offset points", xytext=(4, 3), fontsize=6)
+                ax.scatter(
+                    x, y, marker=marker, s=size, color=colours[r.env], edgecolor="k" if r.schedule else "none", zorder=3
+                )
+                ax.annotate(
+                    schedule_name(r.schedule) if r.schedule else r.policy,
+                    (x, y),
+                    textcoords="offset points",
+                    xytext=(4, 3),
+                    fontsize=6,
+                )
             values = [(r.mean("tracking_rms"), r.mean("energy_per_m")) for r in here]
             if values and all(v > 0 for pair in values for v in pair if math.isfinite(v)):
                 ax.set_xscale("log")
@@ -761,8 +929,10 @@ def plot_pareto(results: Sequence[Row], out: str | Path) -> list[Path]:
             ax.set(title=f"{robot} / {task}", xlabel="tracking RMS (mm)", ylabel="energy per metre (J/m)")
             ax.grid(alpha=0.3, which="both")
         handles = [plt.Line2D([], [], ls="", marker="o", color=colour, label=env) for env, colour in colours.items()]
-        handles += [plt.Line2D([], [], ls="", marker=m, color="grey", markeredgecolor="k" if m == "s" else "none",
-                               label=name) for m, name in (("s", "analytic schedule"), ("o", "agent"), ("^", "other"))]
+        handles += [
+            plt.Line2D([], [], ls="", marker=m, color="grey", markeredgecolor="k" if m == "s" else "none", label=name)
+            for m, name in (("s", "analytic schedule"), ("o", "agent"), ("^", "other"))
+        ]
         fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 4), fontsize=7)
         fig.tight_layout(rect=(0, 0.06 + 0.03 * (len(handles) // 4), 1, 1))
         paths.append(out / f"pareto_{_slug(robot)}.png")

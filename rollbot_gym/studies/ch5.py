@@ -59,13 +59,10 @@ README_SECTION = "ch5-table"
 README_HEADERS = {"nominal": "nominal", "spring": "spring", "vss": "VSS"}  # robot -> column
 README_ROWS = {  # row label -> cell template over a robot's Summary; {episodes} in a label is --episodes
     "constant moment, 10 mm offset: measured vs predicted acceleration (bar 2 %)": "{moment_pct:+.2f} %",
-    "1 m line in 10 s, 4 directions, `improved`: max / final error (bars 2 mm / 1 mm)":
-        "≤ {line_max_mm:.2f} / {line_final_mm:.3f} mm",
+    "1 m line in 10 s, 4 directions, `improved`: max / final error (bars 2 mm / 1 mm)": "≤ {line_max_mm:.2f} / {line_final_mm:.3f} mm",
     "same, `report` tuning, +y": "{report_max_mm:.2f} / {report_final_mm:.2f} mm",
-    "energy of the 1 m line (`improved`, +y): positive work / copper loss / electrical":
-        "{work_positive:.2f} / {joule_loss:.1f} / {energy:.1f} J",
-    "`evaluate_policy`, random lines, {episodes} episodes: success, mean / max error":
-        "{success_pct:.0f} %, {error_mean_mm:.2f} / {error_max_mm:.2f} mm",
+    "energy of the 1 m line (`improved`, +y): positive work / copper loss / electrical": "{work_positive:.2f} / {joule_loss:.1f} / {energy:.1f} J",
+    "`evaluate_policy`, random lines, {episodes} episodes: success, mean / max error": "{success_pct:.0f} %, {error_mean_mm:.2f} / {error_max_mm:.2f} mm",
     "electrical energy per metre, same episodes": "{energy_per_m:.1f} J/m",
 }
 
@@ -109,8 +106,16 @@ class Record:
                 self.energy[key].append(self.energy[key][-1] + float(info[key]))
 
     def arrays(self) -> dict[str, np.ndarray]:
-        names = ("time", "position", "velocity", "reference_position", "reference_velocity", "spokes", "force",
-                 "tracking_error")
+        names = (
+            "time",
+            "position",
+            "velocity",
+            "reference_position",
+            "reference_velocity",
+            "spokes",
+            "force",
+            "tracking_error",
+        )
         out = {name: np.asarray(getattr(self, name)) for name in names}
         out.update({f"energy_{key}": np.asarray(values) for key, values in self.energy.items()})
         return out
@@ -233,9 +238,9 @@ def line_runs(robots: Sequence[str] = ROBOTS) -> dict[str, dict[tuple[str, str],
 
 def passed(moments: list[MomentRun], lines: dict[str, dict[tuple[str, str], Record]]) -> bool:
     """Whether every ``improved`` run meets its bar (the ``report`` runs are for comparison)."""
-    return (all(run.ok for run in moments if run.tuning == "improved")
-            and all(line_ok(record) for records in lines.values()
-                    for (tuning, _), record in records.items() if tuning == "improved"))
+    return all(run.ok for run in moments if run.tuning == "improved") and all(
+        line_ok(record) for records in lines.values() for (tuning, _), record in records.items() if tuning == "improved"
+    )
 
 
 # -- the README table -----------------------------------------------------------------------------------------
@@ -250,20 +255,29 @@ def line_summary(records: dict[tuple[str, str], Record]) -> Summary:
     report = np.asarray(records["report", "+y"].tracking_error)
     energy = records["improved", "+y"].totals()
     return {
-        "line_max_mm": 1e3 * max(e.max() for e in improved), "line_final_mm": 1e3 * max(e[-1] for e in improved),
-        "report_max_mm": 1e3 * report.max(), "report_final_mm": 1e3 * report[-1],
+        "line_max_mm": 1e3 * max(e.max() for e in improved),
+        "line_final_mm": 1e3 * max(e[-1] for e in improved),
+        "report_max_mm": 1e3 * report.max(),
+        "report_final_mm": 1e3 * report[-1],
         **{key: energy[key] for key in ("work_positive", "joule_loss", "energy")},
     }
 
 
 def evaluation_summary(result: dict[str, float]) -> Summary:
     """:func:`evaluate`'s result in the table's units."""
-    return {"success_pct": 100.0 * result["success"], "error_mean_mm": 1e3 * result["error_mean"],
-            "error_max_mm": 1e3 * result["error_max"], "energy_per_m": result["energy_per_m"]}
+    return {
+        "success_pct": 100.0 * result["success"],
+        "error_mean_mm": 1e3 * result["error_mean"],
+        "error_max_mm": 1e3 * result["error_max"],
+        "energy_per_m": result["energy_per_m"],
+    }
 
 
-def summaries(moments: list[MomentRun], lines: dict[str, dict[tuple[str, str], Record]],
-              evaluation: dict[tuple[str, str], dict[str, float]] | None = None) -> dict[str, Summary]:
+def summaries(
+    moments: list[MomentRun],
+    lines: dict[str, dict[tuple[str, str], Record]],
+    evaluation: dict[tuple[str, str], dict[str, float]] | None = None,
+) -> dict[str, Summary]:
     """Each robot's figures of the README table from the ``improved`` runs (and evaluation, if given):
     the input of :func:`readme_table`, which needs all three."""
     out = {run.robot: moment_summary(run.measured, run.predicted) for run in moments if run.tuning == "improved"}
@@ -277,8 +291,10 @@ def summaries(moments: list[MomentRun], lines: dict[str, dict[tuple[str, str], R
 
 def readme_table(summaries: dict[str, Summary], episodes: int = EPISODES) -> str:
     """The Markdown table of :data:`README_ROWS`, one column per robot of ``summaries``."""
-    lines = ["| manoeuvre | " + " | ".join(README_HEADERS[robot] for robot in summaries) + " |",
-             "|---" * (len(summaries) + 1) + "|"]
+    lines = [
+        "| manoeuvre | " + " | ".join(README_HEADERS[robot] for robot in summaries) + " |",
+        "|---" * (len(summaries) + 1) + "|",
+    ]
     for label, template in README_ROWS.items():
         cells = [template.format(**summary) for summary in summaries.values()]
         lines.append(f"| {label.format(episodes=episodes)} | " + " | ".join(cells) + " |")
@@ -288,42 +304,54 @@ def readme_table(summaries: dict[str, Summary], episodes: int = EPISODES) -> str
 # -- what the command prints ----------------------------------------------------------------------------------
 def moment_text(moments: list[MomentRun]) -> str:
     """The constant-moment runs' table, with its title."""
-    lines = [f"Constant moment: masses' centre {MOMENT_OFFSET * 1e3:.0f} mm along world +x for "
-             f"{MOMENT_DURATION:.0f} s (acceleration fitted from t = {MOMENT_FIT_FROM} s; bar {MOMENT_TOLERANCE:.0%})",
-             f"{'robot':8s} {'tuning':9s} {'measured':>10s} {'predicted':>10s} {'rel. err':>9s}  bar"]
+    lines = [
+        f"Constant moment: masses' centre {MOMENT_OFFSET * 1e3:.0f} mm along world +x for "
+        f"{MOMENT_DURATION:.0f} s (acceleration fitted from t = {MOMENT_FIT_FROM} s; bar {MOMENT_TOLERANCE:.0%})",
+        f"{'robot':8s} {'tuning':9s} {'measured':>10s} {'predicted':>10s} {'rel. err':>9s}  bar",
+    ]
     for run in moments:
-        lines.append(f"{run.robot:8s} {run.tuning:9s} {run.measured:10.5f} {run.predicted:10.5f} "
-                     f"{run.measured / run.predicted - 1:+9.2%}  {'ok' if run.ok else 'MISSED'}")
+        lines.append(
+            f"{run.robot:8s} {run.tuning:9s} {run.measured:10.5f} {run.predicted:10.5f} "
+            f"{run.measured / run.predicted - 1:+9.2%}  {'ok' if run.ok else 'MISSED'}"
+        )
     return "\n".join(lines)
 
 
 def line_text(lines: dict[str, dict[tuple[str, str], Record]]) -> str:
     """The line runs' table (errors and energies), with its title."""
-    out = [f"Straight line: {LINE_LENGTH:.0f} m in {LINE_DURATION:.0f} s + 3 s settling (bars: max error <= "
-           f"{LINE_MAX_ERROR * 1e3:.0f} mm, final <= {LINE_FINAL_ERROR * 1e3:.0f} mm); energies in J",
-           f"{'robot':8s} {'tuning':9s} {'dir':7s} {'max mm':>7s} {'final mm':>8s} {'work+':>7s} {'joule':>7s} "
-           f"{'electr.':>7s} {'net':>7s}  bar"]
+    out = [
+        f"Straight line: {LINE_LENGTH:.0f} m in {LINE_DURATION:.0f} s + 3 s settling (bars: max error <= "
+        f"{LINE_MAX_ERROR * 1e3:.0f} mm, final <= {LINE_FINAL_ERROR * 1e3:.0f} mm); energies in J",
+        f"{'robot':8s} {'tuning':9s} {'dir':7s} {'max mm':>7s} {'final mm':>8s} {'work+':>7s} {'joule':>7s} "
+        f"{'electr.':>7s} {'net':>7s}  bar",
+    ]
     for robot, records in lines.items():
         for (tuning, direction), record in records.items():
             errors = np.asarray(record.tracking_error)
             e = record.totals()
-            out.append(f"{robot:8s} {tuning:9s} {direction:7s} {errors.max() * 1e3:7.3f} {errors[-1] * 1e3:8.3f} "
-                       f"{e['work_positive']:7.3f} {e['joule_loss']:7.3f} {e['energy']:7.3f} {e['work_net']:7.3f}  "
-                       f"{'ok' if line_ok(record) else 'MISSED'}")
+            out.append(
+                f"{robot:8s} {tuning:9s} {direction:7s} {errors.max() * 1e3:7.3f} {errors[-1] * 1e3:8.3f} "
+                f"{e['work_positive']:7.3f} {e['joule_loss']:7.3f} {e['energy']:7.3f} {e['work_net']:7.3f}  "
+                f"{'ok' if line_ok(record) else 'MISSED'}"
+            )
     return "\n".join(out)
 
 
 def evaluation_text(results: dict[tuple[str, str], dict[str, float]], episodes: int, seed: int) -> str:
     """:func:`evaluation`'s table, with its title."""
-    lines = [f"evaluate_policy: default task (line, random goal and duration), {episodes} episodes, seed {seed}; "
-             "energies per metre of the centre's path (J/m)",
-             f"{'robot':8s} {'tuning':9s} {'return':>8s} {'err mean':>9s} {'err max':>8s} {'success':>8s} "
-             f"{'path m':>7s} {'work+/m':>8s} {'joule/m':>8s} {'electr/m':>8s} {'net/m':>8s} {'diverged':>8s}"]
+    lines = [
+        f"evaluate_policy: default task (line, random goal and duration), {episodes} episodes, seed {seed}; "
+        "energies per metre of the centre's path (J/m)",
+        f"{'robot':8s} {'tuning':9s} {'return':>8s} {'err mean':>9s} {'err max':>8s} {'success':>8s} "
+        f"{'path m':>7s} {'work+/m':>8s} {'joule/m':>8s} {'electr/m':>8s} {'net/m':>8s} {'diverged':>8s}",
+    ]
     for (robot, tuning), r in results.items():
-        lines.append(f"{robot:8s} {tuning:9s} {r['return']:8.2f} {r['error_mean'] * 1e3:7.3f}mm "
-                     f"{r['error_max'] * 1e3:6.3f}mm {r['success']:8.0%} {r['distance']:7.2f} "
-                     f"{r['work_positive_per_m']:8.4f} {r['joule_loss_per_m']:8.3f} {r['energy_per_m']:8.3f} "
-                     f"{r['work_net_per_m']:8.4f} {r['physics_errors']:8d}")
+        lines.append(
+            f"{robot:8s} {tuning:9s} {r['return']:8.2f} {r['error_mean'] * 1e3:7.3f}mm "
+            f"{r['error_max'] * 1e3:6.3f}mm {r['success']:8.0%} {r['distance']:7.2f} "
+            f"{r['work_positive_per_m']:8.4f} {r['joule_loss_per_m']:8.3f} {r['energy_per_m']:8.3f} "
+            f"{r['work_net_per_m']:8.4f} {r['physics_errors']:8d}"
+        )
     return "\n".join(lines)
 
 
@@ -344,8 +372,12 @@ def _common_panels(axes, data: dict[str, np.ndarray]) -> None:
         axes[2, 0].plot(t, data["force"][:, k], label=label, lw=0.8, ls="-" if k < 4 else "--")
     axes[2, 0].set(title="actuator forces", ylabel="F (N)", xlabel="t (s)")
     axes[2, 0].legend(fontsize=7, ncol=2)
-    names = {"work_positive": "positive work", "joule_loss": "Joule loss", "energy": "electrical",
-             "work_net": "net work"}
+    names = {
+        "work_positive": "positive work",
+        "joule_loss": "Joule loss",
+        "energy": "electrical",
+        "work_net": "net work",
+    }
     for key, name in names.items():
         axes[2, 1].plot(t, data[f"energy_{key}"], label=name)
     axes[2, 1].set_yscale("symlog", linthresh=0.01)
@@ -410,8 +442,9 @@ def moment_figures(moments: list[MomentRun], out: Path) -> list[Path]:
     for run in moments:
         if run.tuning == "improved":
             paths.append(out / f"constant_moment_{run.robot}.png")
-            plot_constant_moment(run.record, run.predicted, f"Constant moment, {run.robot} robot ({run.tuning} tuning)",
-                                 paths[-1])
+            plot_constant_moment(
+                run.record, run.predicted, f"Constant moment, {run.robot} robot ({run.tuning} tuning)", paths[-1]
+            )
     return paths
 
 
@@ -422,8 +455,9 @@ def line_figures(lines: dict[str, dict[tuple[str, str], Record]], out: Path) -> 
         for (tuning, direction), record in records.items():
             if direction == "+y":
                 paths.append(out / f"line_{robot}_{tuning}.png")
-                plot_line(record, LINE_DIRECTIONS[direction], f"Straight line +y, {robot} robot ({tuning} tuning)",
-                          paths[-1])
+                plot_line(
+                    record, LINE_DIRECTIONS[direction], f"Straight line +y, {robot} robot ({tuning} tuning)", paths[-1]
+                )
     return paths
 
 
@@ -471,8 +505,9 @@ def evaluate(robot: str, tuning: str = "improved", episodes: int = EPISODES, see
     base = venv.envs[0].unwrapped
     policy = controller(venv.envs[0], tuning)
     stats = EpisodeStats(base.observation_structure["centre_velocity"], base.dt)
-    returns, _ = evaluate_policy(policy, venv, n_eval_episodes=episodes, return_episode_rewards=True,
-                                 callback=stats.callback)
+    returns, _ = evaluate_policy(
+        policy, venv, n_eval_episodes=episodes, return_episode_rewards=True, callback=stats.callback
+    )
     venv.close()
     errors = np.asarray(stats.errors)
     return {
@@ -486,8 +521,9 @@ def evaluate(robot: str, tuning: str = "improved", episodes: int = EPISODES, see
     }
 
 
-def evaluation(episodes: int = EPISODES, seed: int = SEED,
-               robots: Sequence[str] = ROBOTS) -> dict[tuple[str, str], dict[str, float]]:
+def evaluation(
+    episodes: int = EPISODES, seed: int = SEED, robots: Sequence[str] = ROBOTS
+) -> dict[tuple[str, str], dict[str, float]]:
     """:func:`evaluate` of every robot under each of :data:`TUNINGS`, by (robot, tuning).
 
     >>> print(evaluation_text(evaluation(episodes=2), 2, SEED))  # doctest: +SKIP

@@ -88,8 +88,9 @@ def zero_action_energy(spec: dict, episodes: int, root: Path = ROOT) -> float:
     overrides = spec.get("wrapper_kwargs") or {}
     entries = [(cls, {**kwargs, **overrides}) for cls, kwargs in sidecar_wrappers(sidecar["wrapper"])]
     env = apply_wrappers(agent_env(sidecar), entries)
-    played = evaluation_episodes(env, ZeroAction(env.action_space), int(spec["eval_seed"]), episodes,
-                                 int(sidecar.get("eval_envs", 1)))
+    played = evaluation_episodes(
+        env, ZeroAction(env.action_space), int(spec["eval_seed"]), episodes, int(sidecar.get("eval_envs", 1))
+    )
     env.close()
     return float(np.mean([episode_metrics(episode)["energy_per_m"] for episode in played]))
 
@@ -143,8 +144,12 @@ def render_all(spec: Path = SPEC, root: Path = ROOT) -> dict[str, str]:
 
 # -- figures -----------------------------------------------------------------------------------------------
 # The energy panel's horizontal lines, one style each, in order.
-REFERENCE_STYLES = [{"color": "k", "ls": "--"}, {"color": "tab:red", "ls": "-."}, {"color": "tab:purple", "ls": ":"},
-                    {"color": "tab:brown", "ls": "--"}]
+REFERENCE_STYLES = [
+    {"color": "k", "ls": "--"},
+    {"color": "tab:red", "ls": "-."},
+    {"color": "tab:purple", "ls": ":"},
+    {"color": "tab:brown", "ls": "--"},
+]
 # Panel: column, axis label, factor, log scale.
 PANELS = (
     ("return", "evaluation return", 1.0, False),
@@ -168,8 +173,13 @@ def save_figure(fig: Any, out: str | Path, title: str, legend_height: float) -> 
     return out
 
 
-def plot(curves: Sequence[str | Path], labels: Sequence[str], out: str | Path, title: str = "",
-         references: dict[str, float] | None = None) -> Path:
+def plot(
+    curves: Sequence[str | Path],
+    labels: Sequence[str],
+    out: str | Path,
+    title: str = "",
+    references: dict[str, float] | None = None,
+) -> Path:
     """One figure of the four panels, a line per curve file; ``references`` (name -> J/m) are
     horizontal lines on the energy panel. Returns the image path."""
     from rollbot_gym.tools.plots import pyplot
@@ -209,8 +219,9 @@ def default_labels(curves: Sequence[str | Path]) -> list[str]:
     return [Path(path).stem.removesuffix("_curve") for path in curves]
 
 
-def evaluation_energy(spec: str, env_id: str, env_kwargs: dict, eval_seed: int, episodes: int,
-                      eval_envs: int = 1) -> float:
+def evaluation_energy(
+    spec: str, env_id: str, env_kwargs: dict, eval_seed: int, episodes: int, eval_envs: int = 1
+) -> float:
     """Mean energy per metre (J/m) of policy ``spec`` on a run's evaluation episodes: the first reset
     of each of ``eval_envs`` envs seeded from ``eval_seed`` (the run's seed + 10000), the others not,
     as :class:`rollbot_gym.training.callbacks.MetricsEvalCallback` runs them."""

@@ -68,13 +68,21 @@ Row = dict
 # the energy-per-metre table and the rows of the breakdown.
 PER_METRE_SECTION, BREAKDOWN_SECTION, TARGET_SECTION = "energy-per-metre", "energy-breakdown", "energy-target-check"
 README_COLUMNS: tuple[Pick, ...] = (
-    ("nominal", 0.0, "direct"), ("spring", 400.0, "direct"), ("vss home", 200.0, "direct"),
-    ("vss share", 200.0, "direct"), ("vss share", 400.0, "self_locking"), ("vss support", 400.0, "direct"),
+    ("nominal", 0.0, "direct"),
+    ("spring", 400.0, "direct"),
+    ("vss home", 200.0, "direct"),
+    ("vss share", 200.0, "direct"),
+    ("vss share", 400.0, "self_locking"),
+    ("vss support", 400.0, "direct"),
     *(("vss support", k, "self_locking") for k in (200.0, 400.0, 800.0, 1600.0)),
 )
 README_BREAKDOWN: tuple[Pick, ...] = (
-    ("nominal", 0.0, "direct"), ("spring", 800.0, "direct"), ("vss share", 200.0, "direct"),
-    ("vss share", 200.0, "self_locking"), ("vss support", 400.0, "direct"), ("vss support", 400.0, "self_locking"),
+    ("nominal", 0.0, "direct"),
+    ("spring", 800.0, "direct"),
+    ("vss share", 200.0, "direct"),
+    ("vss share", 200.0, "self_locking"),
+    ("vss support", 400.0, "direct"),
+    ("vss support", 400.0, "self_locking"),
     ("vss support", 1600.0, "self_locking"),
 )
 
@@ -118,12 +126,18 @@ class Control:
 
     def of(self, env: gym.Env, spring_bases: str) -> ComShiftController:
         feedforward = self.spring_feedforward if spring_bases != "home" else "measured"
-        return ComShiftController(env, self.tuning, spring_bases=spring_bases, support_fraction=1.0,
-                                  spring_feedforward=feedforward)
+        return ComShiftController(
+            env, self.tuning, spring_bases=spring_bases, support_fraction=1.0, spring_feedforward=feedforward
+        )
 
 
-def make(variant: Variant, base_efficiency: float = BASE_EFFICIENCY, base_drive: str = "direct",
-         randomize: bool = False, control: Control = Control()) -> tuple[Ledger, ComShiftController]:
+def make(
+    variant: Variant,
+    base_efficiency: float = BASE_EFFICIENCY,
+    base_drive: str = "direct",
+    randomize: bool = False,
+    control: Control = Control(),
+) -> tuple[Ledger, ComShiftController]:
     """The variant's env on the ``line`` task, in a :class:`~rollbot_gym.sim.ledger.Ledger`, and its
     controller; ``base_drive`` and ``base_efficiency`` apply to the VSS robot only."""
     kwargs: dict = {"randomize": randomize}
@@ -135,8 +149,13 @@ def make(variant: Variant, base_efficiency: float = BASE_EFFICIENCY, base_drive:
     return env, control.of(env, variant.spring_bases)
 
 
-def measure(variant: Variant, duration: float, seed: int = 0, base_efficiency: float = BASE_EFFICIENCY,
-            control: Control = Control()) -> dict[str, float]:
+def measure(
+    variant: Variant,
+    duration: float,
+    seed: int = 0,
+    base_efficiency: float = BASE_EFFICIENCY,
+    control: Control = Control(),
+) -> dict[str, float]:
     """Mean energies per metre (:func:`~rollbot_gym.sim.ledger.per_metre`'s keys) and the worst
     tracking and final errors (``tracking_max_mm``, ``final_error_mm``) and the success rate of the
     variant over the 1 m lines of :data:`DIRECTIONS`, each in ``duration`` s.
@@ -184,8 +203,13 @@ class Plan:
 
     def quick(self) -> Plan:
         """10 s lines, 200 and 800 N/m, the first 3 target seeds: the command's ``--quick``."""
-        return replace(self, durations=(10.0,), stiffness=(200.0, 800.0), target_seeds=self.target_seeds[:3],
-                       target_stiffness=(200.0, 800.0))
+        return replace(
+            self,
+            durations=(10.0,),
+            stiffness=(200.0, 800.0),
+            target_seeds=self.target_seeds[:3],
+            target_stiffness=(200.0, 800.0),
+        )
 
     @property
     def bar_duration(self) -> float:
@@ -227,8 +251,14 @@ def best_scheme(rows: list[Row], durations: Sequence[float]) -> tuple[str, str, 
     return min(scores, key=scores.get)
 
 
-def target_check(variant: str, drive: str, stiffnesses: Sequence[float], seeds: Sequence[int],
-                 base_efficiency: float = BASE_EFFICIENCY, control: Control = Control()) -> list[dict]:
+def target_check(
+    variant: str,
+    drive: str,
+    stiffnesses: Sequence[float],
+    seeds: Sequence[int],
+    base_efficiency: float = BASE_EFFICIENCY,
+    control: Control = Control(),
+) -> list[dict]:
     """The scheme at each stiffness against the controller on the nominal robot, on the random lines of
     ``seeds``, without and with domain randomisation (each seed draws the same line and physics on
     every robot of one setting). Energy per metre is the mean over episodes. One row per setting and
@@ -255,13 +285,17 @@ def target_check(variant: str, drive: str, stiffnesses: Sequence[float], seeds: 
                 error.append(metrics["tracking_max"] / path_length(episode.reference_path))
             env.close()
             energies.append(np.array(energy))
-            rows.append({
-                "randomize": randomize, "variant": robot.label, "stiffness": robot.stiffness,
-                "energy_per_m": float(np.mean(energy)),
-                "vs_nominal": float(np.mean(energy) / np.mean(energies[0])),
-                "worst_episode_vs_nominal": float(np.max(energies[-1] / energies[0])),
-                "max_error_pct": 100 * float(np.max(error)),
-            })
+            rows.append(
+                {
+                    "randomize": randomize,
+                    "variant": robot.label,
+                    "stiffness": robot.stiffness,
+                    "energy_per_m": float(np.mean(energy)),
+                    "vs_nominal": float(np.mean(energy) / np.mean(energies[0])),
+                    "worst_episode_vs_nominal": float(np.max(energies[-1] / energies[0])),
+                    "max_error_pct": 100 * float(np.max(error)),
+                }
+            )
     return rows
 
 
@@ -269,8 +303,10 @@ def recommended(target: list[dict]) -> dict:
     """The stiffness that spends the least under domain randomisation, among those tracking within
     :data:`MAX_ERROR` of the path with nominal physics (a row of :func:`target_check`)."""
     tracking = {r["stiffness"] for r in target if not r["randomize"] and r["max_error_pct"] <= 100 * MAX_ERROR}
-    return min((r for r in target if r["randomize"] and r["stiffness"] in tracking and r["variant"] != "nominal"),
-               key=lambda r: r["energy_per_m"])
+    return min(
+        (r for r in target if r["randomize"] and r["stiffness"] in tracking and r["variant"] != "nominal"),
+        key=lambda r: r["energy_per_m"],
+    )
 
 
 @dataclass(frozen=True)
@@ -296,8 +332,7 @@ def check_targets(rows: list[Row], plan: Plan = Plan()) -> TargetCheck:
     [('nominal', False), ('vss support', False), ('nominal', True), ('vss support', True)]
     """
     variant, drive, stiffness = best_scheme(rows, plan.durations)
-    target = target_check(variant, drive, plan.target_stiffness, plan.target_seeds, plan.base_efficiency,
-                          plan.control)
+    target = target_check(variant, drive, plan.target_stiffness, plan.target_seeds, plan.base_efficiency, plan.control)
     return TargetCheck(variant, drive, stiffness, tuple(plan.target_seeds), target, recommended(target))
 
 
@@ -323,29 +358,37 @@ def run(plan: Plan = Plan(), progress: Callable[[Row], object] | None = None) ->
 # -- what the command prints -------------------------------------------------------------------------------
 def progress_line(row: Row) -> str:
     """One line per row of the sweep, as it comes."""
-    return (f"T={row['duration_s']:g} s {row['variant']:11s} k={row['stiffness']:6.1f}: "
-            f"{row['electrical_direct_per_m']:.2f} J/m direct, {row['electrical_self_locking_per_m']:.2f} "
-            f"self-locking, max err {row['tracking_max_mm']:.2f} mm")
+    return (
+        f"T={row['duration_s']:g} s {row['variant']:11s} k={row['stiffness']:6.1f}: "
+        f"{row['electrical_direct_per_m']:.2f} J/m direct, {row['electrical_self_locking_per_m']:.2f} "
+        f"self-locking, max err {row['tracking_max_mm']:.2f} mm"
+    )
 
 
 def models_table(rows: list[Row], durations: Sequence[float], base_efficiency: float = BASE_EFFICIENCY) -> str:
     """Energy per metre of every row under every energy model and drive, the parts and the springs,
     with its title (Markdown, the command's stdout)."""
     models = [(model, drive) for model in ENERGY_MODELS for drive in BASE_DRIVES]
-    lines = ["Energy per metre (J/m) under each energy model and base drive (d: direct, s: self-locking); "
-             f"self-locking efficiency {base_efficiency:g}", "",
-             "| T (s) | variant | k (N/m) | " + " | ".join(f"{m} {d[0]}" for m, d in models)
-             + " | electrical s vs nominal | copper d | copper s | stored | released | max error (mm) |",
-             "|---" * (len(models) + 9) + "|"]
+    lines = [
+        "Energy per metre (J/m) under each energy model and base drive (d: direct, s: self-locking); "
+        f"self-locking efficiency {base_efficiency:g}",
+        "",
+        "| T (s) | variant | k (N/m) | "
+        + " | ".join(f"{m} {d[0]}" for m, d in models)
+        + " | electrical s vs nominal | copper d | copper s | stored | released | max error (mm) |",
+        "|---" * (len(models) + 9) + "|",
+    ]
     for duration in durations:
         here = [r for r in rows if r["duration_s"] == duration]
         nominal = next(r for r in here if r["variant"] == "nominal")["electrical_direct_per_m"]
         for r in here:
-            lines.append(f"| {duration:g} | {r['variant']} | {r['stiffness']:g} | "
-                         + " | ".join(f"{r[f'{m}_{d}_per_m']:.2f}" for m, d in models)
-                         + f" | {100 * (r['electrical_self_locking_per_m'] / nominal - 1):+.0f} % | "
-                         f"{r['copper_direct_per_m']:.2f} | {r['copper_self_locking_per_m']:.2f} | "
-                         f"{r['stored_per_m']:.3f} | {r['released_per_m']:.3f} | {r['tracking_max_mm']:.2f} |")
+            lines.append(
+                f"| {duration:g} | {r['variant']} | {r['stiffness']:g} | "
+                + " | ".join(f"{r[f'{m}_{d}_per_m']:.2f}" for m, d in models)
+                + f" | {100 * (r['electrical_self_locking_per_m'] / nominal - 1):+.0f} % | "
+                f"{r['copper_direct_per_m']:.2f} | {r['copper_self_locking_per_m']:.2f} | "
+                f"{r['stored_per_m']:.3f} | {r['released_per_m']:.3f} | {r['tracking_max_mm']:.2f} |"
+            )
     return "\n".join(lines)
 
 
@@ -356,16 +399,25 @@ def best_line(variant: str, drive: str, stiffness: float) -> str:
 
 def target_text(check: TargetCheck) -> str:
     """The target check's table with its title, and the recommended stiffness (the command's stdout)."""
-    lines = [f"Target check: {check.variant}, {check.drive}, on the random lines of seeds "
-             f"{seed_text(check.seeds)} (mean over episodes)", "",
-             "| randomised | robot | k (N/m) | energy/m (J/m) | vs nominal | worst episode vs nominal "
-             "| max error (% of path) |", "|---|---|---|---|---|---|---|"]
+    lines = [
+        f"Target check: {check.variant}, {check.drive}, on the random lines of seeds "
+        f"{seed_text(check.seeds)} (mean over episodes)",
+        "",
+        "| randomised | robot | k (N/m) | energy/m (J/m) | vs nominal | worst episode vs nominal "
+        "| max error (% of path) |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for r in check.rows:
-        lines.append(f"| {'yes' if r['randomize'] else 'no'} | {r['variant']} | {r['stiffness']:g} | "
-                     f"{r['energy_per_m']:.2f} | "
-                     f"{r['vs_nominal']:.3f} | {r['worst_episode_vs_nominal']:.3f} | {r['max_error_pct']:.3f} |")
-    lines += ["", f"recommended: {check.variant}, {check.drive}, k = {check.pick['stiffness']:g} N/m "
-              f"({check.pick['vs_nominal']:.3f} x nominal with domain randomisation)"]
+        lines.append(
+            f"| {'yes' if r['randomize'] else 'no'} | {r['variant']} | {r['stiffness']:g} | "
+            f"{r['energy_per_m']:.2f} | "
+            f"{r['vs_nominal']:.3f} | {r['worst_episode_vs_nominal']:.3f} | {r['max_error_pct']:.3f} |"
+        )
+    lines += [
+        "",
+        f"recommended: {check.variant}, {check.drive}, k = {check.pick['stiffness']:g} N/m "
+        f"({check.pick['vs_nominal']:.3f} x nominal with domain randomisation)",
+    ]
     return "\n".join(lines)
 
 
@@ -399,8 +451,12 @@ def plot(rows: list[Row], durations: Sequence[float], path: Path) -> None:
                 series = sorted((r["stiffness"], r[f"electrical_{drive}_per_m"]) for r in here if r["variant"] == label)
                 name = label if label == "spring" else f"{label}, {drive.replace('_', '-')}"
                 ax.plot(*zip(*series), marker="o", ms=3, color=colour, ls=lines[drive], label=name)
-        ax.set(xscale="log", yscale="log", xlabel="spring stiffness k (N/m)",
-               title=f"1 m in {duration:g} s (mean {LENGTH / duration:.3f} m/s)")
+        ax.set(
+            xscale="log",
+            yscale="log",
+            xlabel="spring stiffness k (N/m)",
+            title=f"1 m in {duration:g} s (mean {LENGTH / duration:.3f} m/s)",
+        )
         ax.grid(alpha=0.3, which="both")
     axes[0][0].set_ylabel("electrical energy per metre (J/m)")
     axes[0][0].legend(fontsize=7)
@@ -418,8 +474,12 @@ def plot_breakdown(rows: list[Row], duration: float, stiffnesses: Sequence[float
     chosen = [r for r in here if r["variant"] == "nominal"]
     chosen += [r for k in stiffnesses for r in here if r["stiffness"] == k and r["variant"] != "nominal"]
     bars = [(r, drive) for r in chosen for drive in (BASE_DRIVES if r["variant"].startswith("vss") else ("direct",))]
-    names = [r["variant"] + ("" if r["variant"] == "nominal" else f" {r['stiffness']:g}")
-             + (f", {drive.replace('_', '-')}" if r["variant"].startswith("vss") else "") for r, drive in bars]
+    names = [
+        r["variant"]
+        + ("" if r["variant"] == "nominal" else f" {r['stiffness']:g}")
+        + (f", {drive.replace('_', '-')}" if r["variant"].startswith("vss") else "")
+        for r, drive in bars
+    ]
     fig, (ax, springs) = plt.subplots(2, 1, figsize=(max(8.0, 0.55 * len(bars)), 8.5))
     x = np.arange(len(bars))
     bottom = np.zeros(len(bars))
@@ -436,8 +496,9 @@ def plot_breakdown(rows: list[Row], duration: float, stiffnesses: Sequence[float
     springs.bar(x - 0.2, [r["stored_per_m"] for r in springy], 0.4, label="stored")
     springs.bar(x + 0.2, [r["released_per_m"] for r in springy], 0.4, label="released")
     springs.set_xticks(x, [f"{r['variant']} {r['stiffness']:g}" for r in springy], rotation=60, ha="right", fontsize=8)
-    springs.set(ylabel="spring energy per metre (J/m)",
-                title="What the springs store and give back (sum over the four)")
+    springs.set(
+        ylabel="spring energy per metre (J/m)", title="What the springs store and give back (sum over the four)"
+    )
     springs.legend()
     springs.grid(axis="y", alpha=0.3)
     fig.tight_layout()
@@ -465,8 +526,9 @@ def _drive(variant: str, drive: str) -> str:
 
 
 def _row(rows: list[Row], duration: float, variant: str, stiffness: float) -> Row | None:
-    return next((r for r in rows if (r["duration_s"], r["variant"], r["stiffness"]) == (duration, variant, stiffness)),
-                None)
+    return next(
+        (r for r in rows if (r["duration_s"], r["variant"], r["stiffness"]) == (duration, variant, stiffness)), None
+    )
 
 
 def per_metre_table(rows: list[Row], durations: Sequence[float]) -> str:
@@ -489,33 +551,47 @@ def per_metre_table(rows: list[Row], durations: Sequence[float]) -> str:
 def breakdown_table(rows: list[Row], duration: float) -> str:
     """Where the joules of :data:`README_BREAKDOWN` go on the ``duration`` lines, and the springs' store
     (the rows the sweep measured)."""
-    lines = ["| robot | drive | copper loss (holding) | mass motors, the rest | base drives, the rest | springs store "
-             "| springs give back |", "|---|---|---|---|---|---|---|"]
+    lines = [
+        "| robot | drive | copper loss (holding) | mass motors, the rest | base drives, the rest | springs store "
+        "| springs give back |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for variant, stiffness, drive in README_BREAKDOWN:
         r = _row(rows, duration, variant, stiffness)
         if r is None:
             continue
-        cells = [_robot(variant, stiffness), _drive(variant, drive), _joules(r[f"copper_{drive}_per_m"]),
-                 _joules(r[f"mass_motion_{drive}_per_m"]),
-                 _joules(r[f"base_drive_{drive}_per_m"]) if variant.startswith("vss") else "",
-                 *((_joules(r["stored_per_m"]), _joules(r["released_per_m"])) if variant != "nominal" else ("", ""))]
+        cells = [
+            _robot(variant, stiffness),
+            _drive(variant, drive),
+            _joules(r[f"copper_{drive}_per_m"]),
+            _joules(r[f"mass_motion_{drive}_per_m"]),
+            _joules(r[f"base_drive_{drive}_per_m"]) if variant.startswith("vss") else "",
+            *((_joules(r["stored_per_m"]), _joules(r["released_per_m"])) if variant != "nominal" else ("", "")),
+        ]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
 def target_table(target: list[dict], drive: str) -> str:
     """The target check's rows (:attr:`TargetCheck.rows`, with its drive)."""
-    lines = ["| randomised | robot | energy/m (J/m) | × nominal | worst episode, × nominal | max tracking error "
-             "(% of path) |", "|---|---|---|---|---|---|"]
+    lines = [
+        "| randomised | robot | energy/m (J/m) | × nominal | worst episode, × nominal | max tracking error "
+        "(% of path) |",
+        "|---|---|---|---|---|---|",
+    ]
     for r in target:
         robot = ", ".join(filter(None, (_robot(r["variant"], r["stiffness"]), _drive(r["variant"], drive))))
-        lines.append(f"| {'yes' if r['randomize'] else 'no'} | {robot} | {r['energy_per_m']:.2f} | "
-                     f"{r['vs_nominal']:.3f} | {r['worst_episode_vs_nominal']:.3f} | {r['max_error_pct']:.3f} |")
+        lines.append(
+            f"| {'yes' if r['randomize'] else 'no'} | {robot} | {r['energy_per_m']:.2f} | "
+            f"{r['vs_nominal']:.3f} | {r['worst_episode_vs_nominal']:.3f} | {r['max_error_pct']:.3f} |"
+        )
     return "\n".join(lines) + "\n"
 
 
 def readme_sections(study: Study) -> dict[str, str]:
     """The README's three tables of a study, by section name (for :func:`rollbot_gym.tools.readme.write_section`)."""
-    return {PER_METRE_SECTION: per_metre_table(study.rows, study.plan.durations),
-            BREAKDOWN_SECTION: breakdown_table(study.rows, study.plan.bar_duration),
-            TARGET_SECTION: target_table(study.target.rows, study.target.drive)}
+    return {
+        PER_METRE_SECTION: per_metre_table(study.rows, study.plan.durations),
+        BREAKDOWN_SECTION: breakdown_table(study.rows, study.plan.bar_duration),
+        TARGET_SECTION: target_table(study.target.rows, study.target.drive),
+    }

@@ -100,8 +100,20 @@ class FloorEnv(gym.Env):
             mujoco.mj_step(self.model, self.data)
             self._force[k] = self._force_view
             self._velocity[k + 1] = self._speed_view
-        info = {key: 0.0 for key in ("tracking_error", "work_net", "work_positive", "joule_loss", "energy",
-                                     "spring_energy", "episode_energy", "reward_tracking", "reward_energy")}
+        info = {
+            key: 0.0
+            for key in (
+                "tracking_error",
+                "work_net",
+                "work_positive",
+                "joule_loss",
+                "energy",
+                "spring_energy",
+                "episode_energy",
+                "reward_tracking",
+                "reward_energy",
+            )
+        }
         info.update(actuator_force=self._force[-1].copy(), is_success=False, physics_error="")
         return self._obs.copy(), 0.0, False, False, info
 
@@ -204,8 +216,9 @@ def single_entries(frame_skip: int) -> dict[str, Callable[[], None]]:
     for robot in FAST_ROBOTS:
         fast = FAST_PHYSICS["frame_skip"]
         single[f"raw mj_step x{fast} at 5 ms ({robot})"] = raw_physics(robot, fast, FAST_PHYSICS["timestep"])
-        single[f"gym.make env.step at 5 ms ({robot})"] = single_env(gym.make(rollbot_gym.ROBOT_IDS[robot],
-                                                                             **FAST_PHYSICS))
+        single[f"gym.make env.step at 5 ms ({robot})"] = single_env(
+            gym.make(rollbot_gym.ROBOT_IDS[robot], **FAST_PHYSICS)
+        )
         floor = FloorEnv(robot, fast, FAST_PHYSICS["timestep"])
         single[f"floor: FloorEnv.step at 5 ms ({robot})"] = single_env(as_made(floor))
     single[HOPPER] = single_env(gym.make("Hopper-v5"))
@@ -267,13 +280,21 @@ def measure(settings: Settings = Settings(), max_processes: int = MAX_PROCESSES)
 def tables(speed: Speed) -> str:
     """The single-env and vector-env tables and the memory line: the README's speed section."""
     median, frame_skip, repeats = speed.median, speed.frame_skip, speed.repeats
-    lines = [f"**Single environment** (env steps/s; {frame_skip} physics steps each; medians of {repeats})", "",
-             "| what | steps/s | ratio to raw physics | ratio to Hopper-v5 |", "|---|---|---|---|"]
+    lines = [
+        f"**Single environment** (env steps/s; {frame_skip} physics steps each; medians of {repeats})",
+        "",
+        "| what | steps/s | ratio to raw physics | ratio to Hopper-v5 |",
+        "|---|---|---|---|",
+    ]
     hopper = median[HOPPER]
     for robot in ROBOTS:
         raw = median[f"raw mj_step x{frame_skip} ({robot})"]
-        for label in (f"raw mj_step x{frame_skip} ({robot})", f"env.step unwrapped ({robot})",
-                      f"gym.make env.step ({robot})", f"floor: FloorEnv.step ({robot})"):
+        for label in (
+            f"raw mj_step x{frame_skip} ({robot})",
+            f"env.step unwrapped ({robot})",
+            f"gym.make env.step ({robot})",
+            f"floor: FloorEnv.step ({robot})",
+        ):
             value = median[label]
             lines.append(f"| {label} | {value:,.0f} | {value / raw:.2f} | {value / hopper:.2f} |")
     for robot in FAST_ROBOTS:
@@ -283,8 +304,13 @@ def tables(speed: Speed) -> str:
             lines.append(f"| {label} | {value:,.0f} | {value / median[raw_label]:.2f} | {value / hopper:.2f} |")
     lines.append(f"| Hopper-v5 env.step | {hopper:,.0f} | | 1.00 |")
 
-    lines += ["", f"**Vector environments**, nominal robot (robot steps/s; medians of {repeats})", "",
-              "| N | what | robot steps/s | ratio to SyncVectorEnv |", "|---|---|---|---|"]
+    lines += [
+        "",
+        f"**Vector environments**, nominal robot (robot steps/s; medians of {repeats})",
+        "",
+        "| N | what | robot steps/s | ratio to SyncVectorEnv |",
+        "|---|---|---|---|",
+    ]
     for n in speed.sizes:
         sync = median[("gym SyncVectorEnv", n)]
         for (name, size), value in ((k, v) for k, v in median.items() if isinstance(k, tuple)):
@@ -339,9 +365,12 @@ def ppo_throughput(sizes: Sequence[int], steps: int, repeats: int) -> dict[tuple
 
 def ppo_text(fps: dict[tuple[int, str, str], float], steps: int, repeats: int) -> str:
     """:func:`ppo_throughput`'s table with its title, each fps also against Hopper-v5's at the same n_envs."""
-    lines = [f"## SB3 PPO training throughput (fps; {steps} steps, n_steps=256, batch 256, 2 epochs; "
-             f"medians of {repeats})", "", "| n_envs | env | vectorisation | fps | ratio to Hopper-v5 |",
-             "|---|---|---|---|---|"]
+    lines = [
+        f"## SB3 PPO training throughput (fps; {steps} steps, n_steps=256, batch 256, 2 epochs; medians of {repeats})",
+        "",
+        "| n_envs | env | vectorisation | fps | ratio to Hopper-v5 |",
+        "|---|---|---|---|---|",
+    ]
     for (n, env, vectorisation), value in fps.items():
         hopper = fps[(n, "Hopper-v5", "DummyVecEnv")]
         lines.append(f"| {n} | {env} | {vectorisation} | {value:,.0f} | {value / hopper:.2f} |")
@@ -384,8 +413,10 @@ def ratios(text: str) -> dict[str, float]:
 
 def drifted(committed: dict[str, float], measured: dict[str, float], tolerance: float) -> list[str]:
     """The ratios that moved by more than ``tolerance`` (relative), and any the other table lacks."""
-    lines = [f"{key}: committed {committed.get(key)}, measured {measured.get(key)}"
-             for key in sorted(set(committed) ^ set(measured))]
+    lines = [
+        f"{key}: committed {committed.get(key)}, measured {measured.get(key)}"
+        for key in sorted(set(committed) ^ set(measured))
+    ]
     for key in sorted(set(committed) & set(measured)):
         if abs(measured[key] - committed[key]) > tolerance * committed[key]:
             lines.append(f"{key}: committed {committed[key]:.2f}, measured {measured[key]:.2f}")

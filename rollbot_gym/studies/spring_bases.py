@@ -54,8 +54,13 @@ def base_record(env: gym.Env, policy, seed: int) -> dict[str, np.ndarray]:
         bases_energy += info["energy_bases"]
         done = terminated or truncated
     time = np.arange(len(bases)) * core.dt
-    return {"time": time, "bases": np.array(bases), "targets": np.array(targets),
-            "energy_masses": masses_energy, "energy_bases": bases_energy}
+    return {
+        "time": time,
+        "bases": np.array(bases),
+        "targets": np.array(targets),
+        "energy_masses": masses_energy,
+        "energy_bases": bases_energy,
+    }
 
 
 def plot(records: dict[str, dict[str, np.ndarray]], out: Path, title: str) -> Path:
@@ -66,8 +71,14 @@ def plot(records: dict[str, dict[str, np.ndarray]], out: Path, title: str) -> Pa
     for (label, record), colour in zip(records.items(), plt.rcParams["axes.prop_cycle"].by_key()["color"]):
         for spoke, ax in enumerate(axes):
             ax.plot(record["time"], record["bases"][:, spoke] * 1e3, color=colour, lw=1.4, label=f"{label}: base q_s")
-            ax.plot(record["time"], record["targets"][:, spoke] * 1e3, color=colour, lw=1.0, ls="--",
-                    label=f"{label}: q - l_s + G/k")
+            ax.plot(
+                record["time"],
+                record["targets"][:, spoke] * 1e3,
+                color=colour,
+                lw=1.0,
+                ls="--",
+                label=f"{label}: q - l_s + G/k",
+            )
     for spoke, ax in enumerate(axes):
         ax.set(title=f"spoke {spoke + 1}", xlabel="time (s)")
         ax.grid(alpha=0.3)
@@ -77,8 +88,9 @@ def plot(records: dict[str, dict[str, np.ndarray]], out: Path, title: str) -> Pa
     return save_figure(fig, out, title, legend_height=0.12)
 
 
-def spring_bases(policies: Sequence[str], env_id: str, env_kwargs: dict[str, Any] | None = None,
-                 seed: int = 0) -> dict[str, dict[str, np.ndarray]]:
+def spring_bases(
+    policies: Sequence[str], env_id: str, env_kwargs: dict[str, Any] | None = None, seed: int = 0
+) -> dict[str, dict[str, np.ndarray]]:
     """:func:`base_record` of each policy spec on a fresh ``env_id`` env, by the spec's table name.
     Raises ``ValueError`` for an env without moving, stiff spring bases, and what
     :func:`rollbot_gym.training.policies.load_policy` raises for a spec that cannot serve it."""
@@ -96,5 +108,7 @@ def miss_rms(record: dict[str, np.ndarray]) -> float:
 
 def summary_line(label: str, record: dict[str, np.ndarray]) -> str:
     """Where a policy's energy went and how far its bases were from ``q - l_s + G/k``."""
-    return (f"{label}: mass motors {record['energy_masses']:.2f} J, base drives {record['energy_bases']:.2f} J, "
-            f"bases off q - l_s + G/k by {miss_rms(record) * 1e3:.1f} mm RMS")
+    return (
+        f"{label}: mass motors {record['energy_masses']:.2f} J, base drives {record['energy_bases']:.2f} J, "
+        f"bases off q - l_s + G/k by {miss_rms(record) * 1e3:.1f} mm RMS"
+    )

@@ -60,19 +60,31 @@ def table(results: dict[str, np.ndarray], policies: Sequence[str], seeds: Sequen
     lines.append("")
     for robot, rows in results.items():
         floor = rows[:, 1]
-        parts = [f"floor up to {100 * floor.max():.3f} % (line {seeds[int(floor.argmax())]}), above "
-                 f"{100 * bar:g} % on {int((floor > bar).sum())} of {len(seeds)} lines"]
+        parts = [
+            f"floor up to {100 * floor.max():.3f} % (line {seeds[int(floor.argmax())]}), above "
+            f"{100 * bar:g} % on {int((floor > bar).sum())} of {len(seeds)} lines"
+        ]
         for j, label in enumerate(labels):
             ratio = rows[:, 2 + j] / floor
-            parts.append(f"{label} up to {100 * rows[:, 2 + j].max():.3f} %, above {100 * bar:g} % on "
-                         f"{int((rows[:, 2 + j] > bar).sum())}, {ratio.min():.2f}-{ratio.max():.2f} x its line's floor")
+            parts.append(
+                f"{label} up to {100 * rows[:, 2 + j].max():.3f} %, above {100 * bar:g} % on "
+                f"{int((rows[:, 2 + j] > bar).sum())}, {ratio.min():.2f}-{ratio.max():.2f} x its line's floor"
+            )
         lines.append(f"- {robot}: " + "; ".join(parts) + ".")
     return "\n".join(lines) + "\n"
 
 
-def report(results: dict[str, np.ndarray], policies: Sequence[str], seeds: Sequence[int], env_arguments: Sequence[str],
-           command: str, bar: float = ISSUE_BAR) -> str:
+def report(
+    results: dict[str, np.ndarray],
+    policies: Sequence[str],
+    seeds: Sequence[int],
+    env_arguments: Sequence[str],
+    command: str,
+    bar: float = ISSUE_BAR,
+) -> str:
     """The README section: the line that says how it was made (``env_arguments`` as given), then :func:`table`."""
-    return (f"Made by `{command}`: the line task, seeds {seed_text(seeds)}, env arguments "
-            f"{', '.join(env_arguments) or 'none'}; maximum tracking error in % of each line's path.\n\n"
-            + table(results, policies, seeds, bar))
+    return (
+        f"Made by `{command}`: the line task, seeds {seed_text(seeds)}, env arguments "
+        f"{', '.join(env_arguments) or 'none'}; maximum tracking error in % of each line's path.\n\n"
+        + table(results, policies, seeds, bar)
+    )

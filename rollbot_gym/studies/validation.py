@@ -64,20 +64,37 @@ class Experiment:
 
 # Sec. 4.3 in SI (the report's accelerations are in mm/s^2: 40 -> 0.04 m/s^2 and so on).
 _EXP1 = {1: CosineProfile(0.04, 5.0)}
-_EXP2 = {1: CosineProfile(0.04, 5.0), 2: CosineProfile(0.04, 5.0), 0: CosineProfile(0.02, 10.0), 3: CosineProfile(0.02, 10.0)}
+_EXP2 = {
+    1: CosineProfile(0.04, 5.0),
+    2: CosineProfile(0.04, 5.0),
+    0: CosineProfile(0.02, 10.0),
+    3: CosineProfile(0.02, 10.0),
+}
 EXPERIMENTS = {
     "exp1": Experiment("exp1", ("nominal", "spring"), _EXP1, description="mass 2: 0.04 cos(2 pi t/5)"),
     "exp2": Experiment(
-        "exp2", ("nominal", "spring"), _EXP2,
+        "exp2",
+        ("nominal", "spring"),
+        _EXP2,
         description="masses 2, 3: 0.04 cos(2 pi t/5); masses 1, 4: 0.02 cos(2 pi t/10)",
     ),
     "vss1": Experiment(
-        "vss1", ("vss",), _EXP1, {1: CosineProfile(-0.005, 10.0)},
+        "vss1",
+        ("vss",),
+        _EXP1,
+        {1: CosineProfile(-0.005, 10.0)},
         description="exp1 + spring base 2: -0.005 cos(2 pi t/10)",
     ),
     "vss2": Experiment(
-        "vss2", ("vss",), _EXP2,
-        {0: CosineProfile(-0.005, 10.0), 1: CosineProfile(-0.005, 10.0), 3: CosineProfile(-0.005, 10.0), 2: CosineProfile(0.005, 5.0)},
+        "vss2",
+        ("vss",),
+        _EXP2,
+        {
+            0: CosineProfile(-0.005, 10.0),
+            1: CosineProfile(-0.005, 10.0),
+            3: CosineProfile(-0.005, 10.0),
+            2: CosineProfile(0.005, 5.0),
+        },
         description="exp2 + spring bases 1, 2, 4: -0.005 cos(2 pi t/10); base 3: 0.005 cos(2 pi t/5)",
     ),
 }
@@ -149,8 +166,14 @@ def run_experiment(
     if exp.bases and not moving_bases:
         raise ValueError(f"experiment {experiment!r} moves spring bases; robot {robot!r} has none")
 
-    kp_mass, kv_mass = model.actuator_gainprm[layout.mass_actuators, 0], -model.actuator_biasprm[layout.mass_actuators, 2]
-    kp_base, kv_base = model.actuator_gainprm[layout.base_actuators, 0], -model.actuator_biasprm[layout.base_actuators, 2]
+    kp_mass, kv_mass = (
+        model.actuator_gainprm[layout.mass_actuators, 0],
+        -model.actuator_biasprm[layout.mass_actuators, 2],
+    )
+    kp_base, kv_base = (
+        model.actuator_gainprm[layout.base_actuators, 0],
+        -model.actuator_biasprm[layout.base_actuators, 2],
+    )
     base_q = np.full(4, params.spring_base_home)
     shell_acc = np.zeros(3), np.zeros(3)
 
@@ -163,8 +186,14 @@ def run_experiment(
         spring_base = data.qpos[layout.base_qpos] if moving_bases else base_q
         acc = analytic.point_accelerations(a_c, omega, omega_dot, rotation, q, qd, qdd_ref)
         force = analytic.actuator_forces(
-            params.mass, acc, rotation, params.gravity, q, spring_base,
-            params.spring_stiffness, params.spring_free_length,
+            params.mass,
+            acc,
+            rotation,
+            params.gravity,
+            q,
+            spring_base,
+            params.spring_stiffness,
+            params.spring_free_length,
         )
         data.ctrl[layout.mass_actuators] = q_ref + (force + kv_mass * qd_ref) / kp_mass
         if moving_bases:
@@ -172,8 +201,14 @@ def run_experiment(
             bd = data.qvel[layout.base_qvel]
             b_acc = analytic.point_accelerations(a_c, omega, omega_dot, rotation, spring_base, bd, bdd_ref)
             b_force = analytic.spring_base_forces(
-                params.spring_base_mass, b_acc, rotation, params.gravity, q, spring_base,
-                params.spring_stiffness, params.spring_free_length,
+                params.spring_base_mass,
+                b_acc,
+                rotation,
+                params.gravity,
+                q,
+                spring_base,
+                params.spring_stiffness,
+                params.spring_free_length,
             )
             data.ctrl[layout.base_actuators] = b_ref + (b_force + kv_base * bd_ref) / kp_base
 
@@ -216,9 +251,21 @@ def run_experiment(
         mujoco.mj_step(model, data)
     arr = {k: np.asarray(v) for k, v in rec.items()}
     return Record(
-        robot, experiment, params, dt, np.arange(n) * dt,
-        arr["qpos"], arr["qvel"], arr["qacc"], arr["force"], arr["pos"], arr["vel"], arr["acc"],
-        arr["energy"], arr["qfrc"], layout,
+        robot,
+        experiment,
+        params,
+        dt,
+        np.arange(n) * dt,
+        arr["qpos"],
+        arr["qvel"],
+        arr["qacc"],
+        arr["force"],
+        arr["pos"],
+        arr["vel"],
+        arr["acc"],
+        arr["energy"],
+        arr["qfrc"],
+        layout,
     )
 
 
@@ -311,9 +358,7 @@ def series(record: Record) -> Series:
 
     pos = np.concatenate([analytic.point_positions(centre, rotation, c[0]) for c in coords], axis=1)
     vel = np.concatenate([analytic.point_velocities(v_c, omega, rotation, c[0], c[1]) for c in coords], axis=1)
-    acc = np.concatenate(
-        [analytic.point_accelerations(a_c, omega, omega_dot, rotation, *c) for c in coords], axis=1
-    )
+    acc = np.concatenate([analytic.point_accelerations(a_c, omega, omega_dot, rotation, *c) for c in coords], axis=1)
     force = analytic.actuator_forces(
         p.mass, acc[:, :4], rotation, p.gravity, q, s, p.spring_stiffness, p.spring_free_length
     )
@@ -457,13 +502,17 @@ def runs(robots: list[str] | None = None, experiments: list[str] | None = None) 
     [('vss', 'vss1'), ('vss', 'vss2')]
     """
     return [
-        (r, e) for r in ROBOTS if robots is None or r in robots
-        for e in EXPERIMENTS if (experiments is None or e in experiments) and r in EXPERIMENTS[e].robots
+        (r, e)
+        for r in ROBOTS
+        if robots is None or r in robots
+        for e in EXPERIMENTS
+        if (experiments is None or e in experiments) and r in EXPERIMENTS[e].robots
     ]
 
 
-def run_one(robot: str, experiment: str, duration: float = 10.0, timestep: float | None = None,
-            figures: Path | None = None) -> Comparison:
+def run_one(
+    robot: str, experiment: str, duration: float = 10.0, timestep: float | None = None, figures: Path | None = None
+) -> Comparison:
     """Run, compare and (where ``figures`` names a folder) plot one pair: :func:`run_experiment` on
     the robot's model at ``timestep`` (the MJCF's where ``None``), then :func:`compare`; the figures
     are :func:`rollbot_gym.studies.validation_plots.save_figures` (the ``plots`` extra).
@@ -560,8 +609,14 @@ def write_csv(comparisons: list[Comparison], path: Path) -> Path:
         writer = csv.writer(file)
         writer.writerow(["robot", "experiment", *(col.header for col in COLUMNS), "result"])
         for c in comparisons:
-            writer.writerow([c.robot, c.experiment, *(getattr(c, col.key) * col.scale for col in COLUMNS),
-                             "FAIL" if failures(c) else "pass"])
+            writer.writerow(
+                [
+                    c.robot,
+                    c.experiment,
+                    *(getattr(c, col.key) * col.scale for col in COLUMNS),
+                    "FAIL" if failures(c) else "pass",
+                ]
+            )
     return path
 
 

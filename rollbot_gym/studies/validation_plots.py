@@ -37,8 +37,12 @@ def _label(ax: Axes, ylabel: str, xlabel: str | None = "time (s)") -> None:
 
 
 def _compare_rows(
-    axes: np.ndarray, time: np.ndarray, analytic: np.ndarray, simulated: np.ndarray,
-    names: list[str], unit: str,
+    axes: np.ndarray,
+    time: np.ndarray,
+    analytic: np.ndarray,
+    simulated: np.ndarray,
+    names: list[str],
+    unit: str,
 ) -> None:
     """Fill a value row and an error row (analytic - MuJoCo) of axes, one column per component."""
     for col, name in enumerate(names):
@@ -69,12 +73,14 @@ def position_figure(s: Series, title: str) -> Figure:
 def kinematics_figure(s: Series, title: str) -> Figure:
     """Velocity (eq. 3.7) and acceleration (eq. 3.9) of mass 2 against MuJoCo (cf. Fig 4.4)."""
     fig, axes = _figure(4, 3, f"{title}: velocity and acceleration of mass 2 (world frame)")
+    _compare_rows(axes[0:2], s.time, s.velocity[:, MASS], s.velocity_sim[:, MASS], [f"v2,{a}" for a in AXES], "m/s")
     _compare_rows(
-        axes[0:2], s.time, s.velocity[:, MASS], s.velocity_sim[:, MASS], [f"v2,{a}" for a in AXES], "m/s"
-    )
-    _compare_rows(
-        axes[2:4], s.time, s.acceleration[:, MASS], s.acceleration_sim[:, MASS],
-        [f"a2,{a}" for a in AXES], "m/s²",
+        axes[2:4],
+        s.time,
+        s.acceleration[:, MASS],
+        s.acceleration_sim[:, MASS],
+        [f"a2,{a}" for a in AXES],
+        "m/s²",
     )
     return fig
 
@@ -86,8 +92,12 @@ def forces_figure(s: Series, title: str) -> Figure:
     _compare_rows(axes[0:2], s.time, s.force, s.force_sim, [f"F{i}" for i in range(1, 5)], "N")
     if moving:
         _compare_rows(
-            axes[2:4], s.time, s.base_force, s.base_force_sim,
-            [f"Fs{i} (spring base)" for i in range(1, 5)], "N",
+            axes[2:4],
+            s.time,
+            s.base_force,
+            s.base_force_sim,
+            [f"Fs{i} (spring base)" for i in range(1, 5)],
+            "N",
         )
     return fig
 

@@ -28,19 +28,28 @@ def caption(frame: np.ndarray, lines: list[str]) -> np.ndarray:
 
     image = Image.fromarray(frame)
     font = ImageFont.load_default(size=max(8, frame.shape[0] // 18))
-    ImageDraw.Draw(image).multiline_text((4, 2), "\n".join(lines), fill=(255, 255, 255), font=font,
-                                         stroke_width=1, stroke_fill=(0, 0, 0))
+    ImageDraw.Draw(image).multiline_text(
+        (4, 2), "\n".join(lines), fill=(255, 255, 255), font=font, stroke_width=1, stroke_fill=(0, 0, 0)
+    )
     return np.asarray(image)
 
 
 def _frame(env: gym.Env, info: dict, title: str) -> np.ndarray:
-    numbers = (f"t {env.unwrapped.data.time:.2f} s   error {1e3 * info['tracking_error']:.2f} mm   "
-               f"energy {info['episode_energy']:.2f} J")
+    numbers = (
+        f"t {env.unwrapped.data.time:.2f} s   error {1e3 * info['tracking_error']:.2f} mm   "
+        f"energy {info['episode_energy']:.2f} J"
+    )
     return caption(env.render(), [title, numbers] if title else [numbers])
 
 
-def episode_frames(env: gym.Env, policy: Policy, seed: int | None, max_seconds: float | None = None,
-                   title: str = "", deterministic: bool = True) -> Iterator[np.ndarray]:
+def episode_frames(
+    env: gym.Env,
+    policy: Policy,
+    seed: int | None,
+    max_seconds: float | None = None,
+    title: str = "",
+    deterministic: bool = True,
+) -> Iterator[np.ndarray]:
     """Captioned frames of one episode, as it runs: ``n + 1`` for ``n`` steps, the episode cut after
     ``max_seconds`` (s of sim time) if it lasts longer."""
     limit = math.inf if max_seconds is None else round(max_seconds / env.unwrapped.dt)
@@ -84,9 +93,17 @@ def write_video(path: str | Path, frames: Iterable[np.ndarray], fps: float) -> i
     return count
 
 
-def record(policy: str, out: str | Path, env_id: str = "rollbot_gym/RollbotNominal-v1", *,
-           env_kwargs: dict | None = None, seed: int | None = 0, compare: str | None = None,
-           max_seconds: float | None = None, every: int = 1) -> tuple[int, float]:
+def record(
+    policy: str,
+    out: str | Path,
+    env_id: str = "rollbot_gym/RollbotNominal-v1",
+    *,
+    env_kwargs: dict | None = None,
+    seed: int | None = 0,
+    compare: str | None = None,
+    max_seconds: float | None = None,
+    every: int = 1,
+) -> tuple[int, float]:
     """One seeded episode of the policy spec ``policy`` on ``env_id`` (with ``env_kwargs``, the
     picture's ``width`` and ``height`` among them) as a video at ``out``: ``.gif`` a GIF, any other
     extension an ffmpeg video, in real time at the env's ``render_fps`` (``every`` keeps every

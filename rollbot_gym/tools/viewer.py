@@ -52,8 +52,15 @@ class ViewerHandle(Protocol):
     def sync(self) -> None: ...
 
 
-def run(env: gym.Env, policy: Policy, viewer: ViewerHandle, *, seed: int | None = None, steps: int | None = None,
-        real_time: bool = True) -> int:
+def run(
+    env: gym.Env,
+    policy: Policy,
+    viewer: ViewerHandle,
+    *,
+    seed: int | None = None,
+    steps: int | None = None,
+    real_time: bool = True,
+) -> int:
     """Step ``env`` with ``policy`` and show every step in ``viewer`` with the markers, until the viewer
     closes or after ``steps`` control steps; a new episode follows each that ends (the first from
     ``reset(seed=seed)``). ``real_time`` paces the steps at the env's ``dt``. Returns the episodes begun."""
@@ -92,8 +99,12 @@ def display_problem() -> str:
     return "; ".join(errors) or "GLFW could not be initialised"
 
 
-def view(policy: str = "controller", env_id: str = "rollbot_gym/RollbotNominal-v1", env_kwargs: dict | None = None,
-         seed: int | None = None) -> int:
+def view(
+    policy: str = "controller",
+    env_id: str = "rollbot_gym/RollbotNominal-v1",
+    env_kwargs: dict | None = None,
+    seed: int | None = None,
+) -> int:
     """Open MuJoCo's passive viewer on ``env_id`` (with ``env_kwargs``) and let the policy spec
     ``policy`` drive it (:func:`run`) until the window closes; the first episode from
     ``reset(seed=seed)``. Raises what :func:`rollbot_gym.training.policies.load_policy` raises for a

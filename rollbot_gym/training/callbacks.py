@@ -113,8 +113,9 @@ class StopOnSuccess(BaseCallback):
 
 def _judged_evaluation(callback: BaseCallback, name: str) -> MetricsEvalCallback:
     if not isinstance(callback.parent, MetricsEvalCallback):
-        raise TypeError(f"{name} judges a MetricsEvalCallback's evaluations: pass it as that callback's "
-                        "callback_after_eval")
+        raise TypeError(
+            f"{name} judges a MetricsEvalCallback's evaluations: pass it as that callback's callback_after_eval"
+        )
     return callback.parent
 
 
@@ -139,6 +140,7 @@ class LineTargets:
 
     def judge(self, episodes: Sequence[dict[str, float]], reference_energy_per_m: float) -> dict[str, Any]:
         """The episodes' figures against the targets: each figure, and ``met`` per target."""
+
         def values(key: str) -> np.ndarray:
             return np.array([episode.get(key, np.nan) for episode in episodes], dtype=float)
 
@@ -215,8 +217,14 @@ class RunCheckpoint(CheckpointCallback):
     checkpoint with one is whole; it makes the checkpoint an agent that
     :func:`rollbot_gym.training.policies.load_agent` loads and that a resume reads its time from."""
 
-    def __init__(self, save_freq: int, save_path: str | Path, name_prefix: str,
-                 ledger: Callable[[], dict[str, Any]] | None = None, verbose: int = 0):
+    def __init__(
+        self,
+        save_freq: int,
+        save_path: str | Path,
+        name_prefix: str,
+        ledger: Callable[[], dict[str, Any]] | None = None,
+        verbose: int = 0,
+    ):
         super().__init__(save_freq, str(save_path), name_prefix=name_prefix, save_vecnormalize=True, verbose=verbose)
         self.ledger = ledger
 

@@ -21,8 +21,7 @@ from typing import Any
 
 import gymnasium as gym
 from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.vec_env import (DummyVecEnv, SubprocVecEnv, VecEnv, VecEnvWrapper, VecMonitor,
-                                              VecNormalize)
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecEnvWrapper, VecMonitor, VecNormalize
 
 from rollbot_gym.training.hyperparams import bare_env_id
 from rollbot_gym.training.metrics import EpisodeMetrics
@@ -63,8 +62,16 @@ def _worker_env(env_id: str, **kwargs: Any) -> gym.Env:
         return gym.make(env_id, **kwargs)
 
 
-def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], vec_env: str = "dummy",
-              monitor_dir: Path | None = None, env_wrapper: Any = None, nthread: int = 1) -> VecEnv:
+def make_envs(
+    env_id: str,
+    n_envs: int,
+    seed: int,
+    env_kwargs: dict[str, Any],
+    vec_env: str = "dummy",
+    monitor_dir: Path | None = None,
+    env_wrapper: Any = None,
+    nthread: int = 1,
+) -> VecEnv:
     """``n_envs`` monitored copies: ``DummyVecEnv``, ``SubprocVecEnv`` (one process each; not for one
     env), or ``"batched"``: the robots in one MuJoCo batch (``RollbotSb3VecEnv``), seeded as
     ``make_vec_env`` seeds its copies, on ``nthread`` MuJoCo threads."""
@@ -75,23 +82,38 @@ def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], v
     subproc = vec_env == "subproc" and n_envs > 1
     make = functools.partial(_worker_env, importable_env_id(env_id)) if subproc else importable_env_id(env_id)
     return make_vec_env(
-        make, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, vec_env_cls=SubprocVecEnv if subproc else DummyVecEnv,
-        monitor_dir=str(monitor_dir) if monitor_dir else None, monitor_kwargs={"info_keywords": MONITOR_KEYS},
+        make,
+        n_envs=n_envs,
+        seed=seed,
+        env_kwargs=env_kwargs,
+        vec_env_cls=SubprocVecEnv if subproc else DummyVecEnv,
+        monitor_dir=str(monitor_dir) if monitor_dir else None,
+        monitor_kwargs={"info_keywords": MONITOR_KEYS},
         wrapper_class=functools.partial(apply_wrappers, entries=env_wrappers(env_wrapper)) if env_wrapper else None,
     )
 
 
-def batched_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], monitor_dir: Path | None,
-                 env_wrapper: Any, nthread: int = 1) -> VecEnv:
+def batched_envs(
+    env_id: str,
+    n_envs: int,
+    seed: int,
+    env_kwargs: dict[str, Any],
+    monitor_dir: Path | None,
+    env_wrapper: Any,
+    nthread: int = 1,
+) -> VecEnv:
     """The native batched env behind SB3's ``VecEnv``, with ``VecMonitor`` logging one file."""
     from rollbot_gym.envs.sb3 import RollbotSb3VecEnv
 
     if env_wrapper:
-        raise ValueError("--vec-env batched steps the bare robots in one MuJoCo batch; the file's env_wrapper "
-                         "needs --vec-env dummy or subproc")
+        raise ValueError(
+            "--vec-env batched steps the bare robots in one MuJoCo batch; the file's env_wrapper "
+            "needs --vec-env dummy or subproc"
+        )
     spec = gym.spec(bare_env_id(env_id))
-    venv = RollbotSb3VecEnv(n_envs, nthread=nthread, max_episode_steps=spec.max_episode_steps,
-                            **{**spec.kwargs, **env_kwargs})
+    venv = RollbotSb3VecEnv(
+        n_envs, nthread=nthread, max_episode_steps=spec.max_episode_steps, **{**spec.kwargs, **env_kwargs}
+    )
     venv.seed(seed)  # robot i gets seed + i, as with make_vec_env
     if monitor_dir is not None:
         monitor_dir.mkdir(parents=True, exist_ok=True)
@@ -108,10 +130,19 @@ def normalized(venv: VecEnv, normalize: dict[str, Any] | None, resume_stats: Pat
     return VecNormalize(venv, **normalize) if normalize is not None else venv
 
 
-def training_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], vec_env: str = "dummy",
-                  monitor_dir: Path | None = None, env_wrapper: Any = None, vec_env_wrapper: Any = None,
-                  normalize: dict[str, Any] | None = None, resume_stats: Path | None = None,
-                  nthread: int = 1) -> VecEnv:
+def training_envs(
+    env_id: str,
+    n_envs: int,
+    seed: int,
+    env_kwargs: dict[str, Any],
+    vec_env: str = "dummy",
+    monitor_dir: Path | None = None,
+    env_wrapper: Any = None,
+    vec_env_wrapper: Any = None,
+    normalize: dict[str, Any] | None = None,
+    resume_stats: Path | None = None,
+    nthread: int = 1,
+) -> VecEnv:
     """What a run trains on: :func:`make_envs`, then the training-only VecEnv wrappers (reward
     shaping, rl-zoo3's ``vec_env_wrapper``) under the normaliser (:func:`normalized`)."""
     venv = make_envs(env_id, n_envs, seed, env_kwargs, vec_env, monitor_dir, env_wrapper, nthread)
@@ -139,8 +170,16 @@ class PassThrough(VecEnvWrapper):
         return self.venv.step_wait()
 
 
-def eval_envs(env_id: str, seed: int, env_kwargs: dict[str, Any], normalize: bool, env_wrapper: Any = None,
-              vec_env: str = "dummy", vec_env_wrapper: Any = None, n_envs: int = 1) -> VecEnv:
+def eval_envs(
+    env_id: str,
+    seed: int,
+    env_kwargs: dict[str, Any],
+    normalize: bool,
+    env_wrapper: Any = None,
+    vec_env: str = "dummy",
+    vec_env_wrapper: Any = None,
+    n_envs: int = 1,
+) -> VecEnv:
     """The envs of evaluation (``n_envs`` in one ``DummyVecEnv``, env ``i`` seeded ``seed + 10000 + i``;
     SB3's ``evaluate_policy`` gives env ``i`` ``(episodes + i) // n_envs`` of the episodes), each
     reporting its episodes' metrics (``EpisodeMetrics``); its ``VecNormalize`` is frozen and the
@@ -153,9 +192,14 @@ def eval_envs(env_id: str, seed: int, env_kwargs: dict[str, Any], normalize: boo
         venv = VecMonitor(DummyVecEnv([make] * n_envs))
         venv.seed(seed + EVAL_SEED_OFFSET)
     else:
-        venv = make_vec_env(importable_env_id(env_id), n_envs=n_envs, seed=seed + EVAL_SEED_OFFSET,
-                            env_kwargs=env_kwargs, vec_env_cls=DummyVecEnv,
-                            wrapper_class=functools.partial(_metered, entries=entries))
+        venv = make_vec_env(
+            importable_env_id(env_id),
+            n_envs=n_envs,
+            seed=seed + EVAL_SEED_OFFSET,
+            env_kwargs=env_kwargs,
+            vec_env_cls=DummyVecEnv,
+            wrapper_class=functools.partial(_metered, entries=entries),
+        )
     for _ in env_wrappers(vec_env_wrapper) if vec_env_wrapper else []:
         venv = PassThrough(venv)
     return VecNormalize(venv, training=False, norm_reward=False) if normalize else venv

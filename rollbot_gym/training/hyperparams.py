@@ -31,8 +31,19 @@ SB3_ALGOS = ("ppo", "sac")  # Stable-Baselines3's learners that the files config
 SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")
 EVALUATED = ("policy_kwargs", "replay_buffer_kwargs")  # Python expressions in strings, as in rl-zoo3
 # Arguments that shape the saved networks or buffers: a resumed model keeps its own.
-FIXED_ON_RESUME = {"policy", "policy_kwargs", "buffer_size", "replay_buffer_class", "replay_buffer_kwargs",
-                   "ent_coef", "n_envs", "normalize", "env_kwargs", "env_wrapper", "n_timesteps"}
+FIXED_ON_RESUME = {
+    "policy",
+    "policy_kwargs",
+    "buffer_size",
+    "replay_buffer_class",
+    "replay_buffer_kwargs",
+    "ent_coef",
+    "n_envs",
+    "normalize",
+    "env_kwargs",
+    "env_wrapper",
+    "n_timesteps",
+}
 
 
 @dataclass
@@ -56,8 +67,9 @@ def hyperparameter_file(algo: str) -> Path:
     shipped = SHIPPED_HYPERPARAMS / f"{algo}.yml"
     if shipped.is_file():
         return shipped
-    raise FileNotFoundError(f"no hyperparameter file {local} in {Path.cwd()}, nor {shipped} in the package; "
-                            "name one with --conf FILE")
+    raise FileNotFoundError(
+        f"no hyperparameter file {local} in {Path.cwd()}, nor {shipped} in the package; name one with --conf FILE"
+    )
 
 
 def algorithm(name: str) -> type:
@@ -162,8 +174,12 @@ def parse_overrides(overrides: dict[str, Any] | Sequence[str] | None) -> dict[st
     return parse_env_kwargs(list(overrides))
 
 
-def load_section(algo: str, env_id: str, hyperparams: str | Path | dict[str, Any] | None = None,
-                 overrides: dict[str, Any] | Sequence[str] | None = None) -> tuple[Path | None, dict[str, Any]]:
+def load_section(
+    algo: str,
+    env_id: str,
+    hyperparams: str | Path | dict[str, Any] | None = None,
+    overrides: dict[str, Any] | Sequence[str] | None = None,
+) -> tuple[Path | None, dict[str, Any]]:
     """The section a run of ``algo`` on ``env_id`` trains with, and the file it came from.
 
     ``hyperparams``: None for the default file (:func:`hyperparameter_file`), a file's path, or a

@@ -90,8 +90,9 @@ def _observe(env: gym.Env, episode: Episode) -> None:
 def _start(env: gym.Env, seed: int | None) -> Episode:
     """A new record of the episode ``env`` was just reset to, holding its first position."""
     core = env.unwrapped
-    episode = Episode(seed, float(core.params.total_mass), float(np.linalg.norm(core.model.opt.gravity)),
-                      core.energy_model)
+    episode = Episode(
+        seed, float(core.params.total_mass), float(np.linalg.norm(core.model.opt.gravity)), core.energy_model
+    )
     _observe(env, episode)
     return episode
 
@@ -100,8 +101,14 @@ AtReset = Callable[[gym.Env], dict[str, float]]
 """Numbers measured on the env an episode was just reset to, before its first step."""
 
 
-def run_episode(env: gym.Env, policy: Policy, seed: int | None, deterministic: bool = True,
-                options: dict | None = None, at_reset: AtReset | None = None) -> Episode:
+def run_episode(
+    env: gym.Env,
+    policy: Policy,
+    seed: int | None,
+    deterministic: bool = True,
+    options: dict | None = None,
+    at_reset: AtReset | None = None,
+) -> Episode:
     """One episode from ``env.reset(seed=seed, options=options)`` to termination or truncation;
     ``at_reset(env)``, where given, measures the state it starts from into ``Episode.extra``."""
     observation, _ = env.reset(seed=seed, options=options)
@@ -194,8 +201,9 @@ class EpisodeMetrics(gym.Wrapper):
         return observation, reward, terminated, truncated, info
 
 
-def evaluate(env: gym.Env, policy: Policy, seeds: Iterable[int], deterministic: bool = True,
-             at_reset: AtReset | None = None) -> list[Episode]:
+def evaluate(
+    env: gym.Env, policy: Policy, seeds: Iterable[int], deterministic: bool = True, at_reset: AtReset | None = None
+) -> list[Episode]:
     """One episode per seed, in order, each from ``reset(seed=seed)`` (``at_reset`` as :func:`run_episode`)."""
     return [run_episode(env, policy, seed, deterministic, at_reset=at_reset) for seed in seeds]
 

@@ -55,8 +55,17 @@ AGENTS_DIR = Path("baselines/agents")
 VECNORMALIZE_SUFFIX = "_vecnormalize.pkl"
 SIDECAR_SUFFIX = ".yml"
 SIDECAR_FILES = ("vecnormalize", "curve")  # entries that name a file beside the sidecar
-SIDECAR_KEYS = ("algo", "env_id", "env_kwargs", "vecnormalize", "wrapper", "from_scratch", "timesteps", "seed",
-                "wall_time_s")
+SIDECAR_KEYS = (
+    "algo",
+    "env_id",
+    "env_kwargs",
+    "vecnormalize",
+    "wrapper",
+    "from_scratch",
+    "timesteps",
+    "seed",
+    "wall_time_s",
+)
 
 
 class Policy(Protocol):
@@ -164,8 +173,11 @@ def read_sidecar(path: str | Path) -> dict[str, Any]:
     except yaml.YAMLError as exc:
         mark, context = getattr(exc, "problem_mark", None), getattr(exc, "context_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
-        since = (f" ({exc.context} from line {context.line + 1})"
-                 if context is not None and getattr(exc, "context", None) and context.line != mark.line else "")
+        since = (
+            f" ({exc.context} from line {context.line + 1})"
+            if context is not None and getattr(exc, "context", None) and context.line != mark.line
+            else ""
+        )
         raise AgentFileError(path, f"invalid YAML{where}: {getattr(exc, 'problem', None) or exc}{since}") from None
     if not isinstance(sidecar, dict):
         raise AgentFileError(path, f"the sidecar is a YAML {type(sidecar).__name__}, not a mapping")
@@ -199,8 +211,11 @@ def registered_versions(env_id: str) -> tuple[str, list[str]]:
     from gymnasium.envs.registration import parse_env_id
 
     namespace, name, _ = parse_env_id(env_id)
-    versions = sorted(spec.version for spec in gym.registry.values()
-                      if (spec.namespace, spec.name) == (namespace, name) and spec.version is not None)
+    versions = sorted(
+        spec.version
+        for spec in gym.registry.values()
+        if (spec.namespace, spec.name) == (namespace, name) and spec.version is not None
+    )
     return (f"{namespace}/{name}" if namespace else name), [f"v{version}" for version in versions]
 
 
@@ -212,8 +227,9 @@ def check_env_id(path: str | Path, env_id: Any) -> None:
         return
     except gym.error.VersionNotFound:
         name, versions = registered_versions(str(env_id))
-        raise AgentFileError(path, f"unknown env ID {env_id!r}: {name} is registered in versions "
-                                   f"{', '.join(versions) or 'none'}") from None
+        raise AgentFileError(
+            path, f"unknown env ID {env_id!r}: {name} is registered in versions {', '.join(versions) or 'none'}"
+        ) from None
     except gym.error.Error as exc:  # NameNotFound, NamespaceNotFound, an ID without a version, a bad format
         namespace = str(env_id).partition("/")[0] if "/" in str(env_id) else None
         names = sorted({spec.id for spec in gym.registry.values() if spec.namespace == namespace}) if namespace else []
@@ -227,8 +243,11 @@ def beside(sidecar: str | Path, key: str, name: str) -> Path:
     folder = Path(sidecar).resolve().parent
     path = (folder / str(name)).resolve()
     if not path.is_relative_to(folder):
-        raise AgentFileError(sidecar, f"its {key} {name!r} resolves to {path}, outside the sidecar's folder "
-                                      f"{folder}; refused: an agent's files are loaded only from beside its sidecar")
+        raise AgentFileError(
+            sidecar,
+            f"its {key} {name!r} resolves to {path}, outside the sidecar's folder "
+            f"{folder}; refused: an agent's files are loaded only from beside its sidecar",
+        )
     return path
 
 
@@ -247,8 +266,9 @@ def agent_env(sidecar: dict[str, Any], **overrides: Any) -> gym.Env:
 
 def find_agents(folder: str | Path) -> list[Path]:
     """Every agent with a sidecar under ``folder``: its model files (``.zip``), in sorted order."""
-    return sorted(p.with_suffix(".zip") for p in Path(folder).rglob(f"*{SIDECAR_SUFFIX}")
-                  if p.with_suffix(".zip").is_file())
+    return sorted(
+        p.with_suffix(".zip") for p in Path(folder).rglob(f"*{SIDECAR_SUFFIX}") if p.with_suffix(".zip").is_file()
+    )
 
 
 def check_agent(path: str | Path) -> dict[str, Any]:
@@ -258,7 +278,9 @@ def check_agent(path: str | Path) -> dict[str, Any]:
     :class:`AgentFileError` with what is wrong; nothing is unpickled."""
     model = Path(path).with_suffix(".zip")
     if not model.is_file():
-        there = "its sidecar is there" if sidecar_path(model).is_file() else f"nor its sidecar {sidecar_path(model).name}"
+        there = (
+            "its sidecar is there" if sidecar_path(model).is_file() else f"nor its sidecar {sidecar_path(model).name}"
+        )
         raise AgentFileError(model, f"no such model file ({there})")
     sidecar = read_sidecar(sidecar_path(model))
     saved_algorithm(model)
@@ -281,8 +303,10 @@ def load_agent(path: str | Path, **overrides: Any) -> tuple[gym.Env, Policy]:
     try:
         env = agent_env(sidecar, **overrides)
     except (TypeError, ValueError) as exc:
-        raise AgentFileError(sidecar_path(model), f"its env {sidecar['env_id']} does not take its env_kwargs "
-                                                  f"{sidecar['env_kwargs']}: {exc}") from None
+        raise AgentFileError(
+            sidecar_path(model),
+            f"its env {sidecar['env_id']} does not take its env_kwargs {sidecar['env_kwargs']}: {exc}",
+        ) from None
     try:
         return env, load_sb3(str(model), env)
     except BaseException:
@@ -347,13 +371,16 @@ def saved_algorithm(model_path: str | Path) -> str:
             raise AgentFileError(model_path, f"unknown algorithm: its policy is from {module_name}")
         return f"sbx-{module[1]}"
     if module[0] != "stable_baselines3" or len(module) < 3:
-        raise AgentFileError(model_path, f"unknown algorithm: its policy is not from stable_baselines3 or sbx "
-                                         f"({module_name})")
+        raise AgentFileError(
+            model_path, f"unknown algorithm: its policy is not from stable_baselines3 or sbx ({module_name})"
+        )
     if module[1] == "common":
         return "ppo" if "clip_range" in data else "a2c"
     if module[1] not in SB3_ALGOS:
-        raise AgentFileError(model_path, f"unknown algorithm {module[1]!r} (its policy is from {module_name}); "
-                                         f"known: {', '.join(SB3_ALGOS)}")
+        raise AgentFileError(
+            model_path,
+            f"unknown algorithm {module[1]!r} (its policy is from {module_name}); known: {', '.join(SB3_ALGOS)}",
+        )
     return module[1]
 
 
@@ -397,8 +424,9 @@ def load_vecnormalize(path: str | Path) -> Any:
     except FileNotFoundError:
         raise AgentFileError(path, "no such statistics file (VecNormalize)") from None
     except Exception as exc:  # a truncated or foreign pickle raises whatever its bytes lead to
-        raise AgentFileError(path, f"the statistics (VecNormalize) do not unpickle: {type(exc).__name__}: "
-                                   f"{_first_line(exc)}") from None
+        raise AgentFileError(
+            path, f"the statistics (VecNormalize) do not unpickle: {type(exc).__name__}: {_first_line(exc)}"
+        ) from None
     if not hasattr(normalizer, "normalize_obs"):
         raise AgentFileError(path, f"not VecNormalize statistics: it holds a {type(normalizer).__name__}")
     normalizer.training = False
@@ -425,9 +453,13 @@ def load_sb3(argument: str, env: gym.Env) -> SB3Policy:
     try:
         model = algorithm.load(path, device="cpu")
     except Exception as exc:  # a zip whose entries are damaged or not a model's
-        raise AgentFileError(path, f"{algorithm.__name__}.load fails: {type(exc).__name__}: {_first_line(exc)}") from None
-    for kind, ours, theirs in (("observation", env.observation_space, model.observation_space),
-                               ("action", env.action_space, model.action_space)):
+        raise AgentFileError(
+            path, f"{algorithm.__name__}.load fails: {type(exc).__name__}: {_first_line(exc)}"
+        ) from None
+    for kind, ours, theirs in (
+        ("observation", env.observation_space, model.observation_space),
+        ("action", env.action_space, model.action_space),
+    ):
         if ours.shape != theirs.shape:
             message = f"trained with {kind} shape {theirs.shape}; this env has {ours.shape}"
             if sidecar is None:  # no sidecar names its env: another robot's agent, perhaps

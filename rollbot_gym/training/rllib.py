@@ -53,7 +53,7 @@ def rllib_env_id(env_id: str) -> str:
     """
     import rollbot_gym
 
-    name = env_id[len(_PREFIX):] if env_id.startswith(_PREFIX) else env_id
+    name = env_id[len(_PREFIX) :] if env_id.startswith(_PREFIX) else env_id
     if "/" not in name:
         name = f"rollbot_gym/{name}"
     if name not in rollbot_gym.REGISTERED_IDS:
@@ -142,8 +142,9 @@ def _build_metrics_callback() -> type:
         def on_episode_step(self, *, episode: Any, **kwargs: Any) -> None:
             _record_step(episode)
 
-        def on_episode_end(self, *, episode: Any, env_runner: Any = None, metrics_logger: Any = None,
-                           **kwargs: Any) -> None:
+        def on_episode_end(
+            self, *, episode: Any, env_runner: Any = None, metrics_logger: Any = None, **kwargs: Any
+        ) -> None:
             if metrics_logger is None:
                 return
             window = _smoothing_window(env_runner)
@@ -166,6 +167,7 @@ def __getattr__(name: str) -> Any:
 
 
 # -- trained policies ------------------------------------------------------------------------------
+
 
 def _module_checkpoint(path: Path, module_id: str) -> Path:
     """Find the RLModule folder in an algorithm, learner-group, learner or MultiRLModule checkpoint."""
@@ -282,12 +284,27 @@ def default_checkpoint_dir(env_id: str, task: str, seed: int) -> Path:
     return RLLIB_FOLDER / f"{robot}-{task}-seed{seed}"
 
 
-def build_config(env_id: str = DEFAULT_ENV_ID, *, task: str = "line", env_kwargs: dict[str, Any] | None = None,
-                 max_episode_steps: int | None = None, num_env_runners: int = 2, num_envs_per_env_runner: int = 2,
-                 num_learners: int = 0, num_gpus_per_learner: float = 0.0, train_batch_size: int = 2048,
-                 minibatch_size: int = 128, num_epochs: int = 10, lr: float = 3e-4, gamma: float = 0.99,
-                 lambda_: float = 0.95, clip_param: float = 0.2, entropy_coeff: float = 0.0,
-                 hidden: Sequence[int] = (128, 128), seed: int = 0) -> Any:
+def build_config(
+    env_id: str = DEFAULT_ENV_ID,
+    *,
+    task: str = "line",
+    env_kwargs: dict[str, Any] | None = None,
+    max_episode_steps: int | None = None,
+    num_env_runners: int = 2,
+    num_envs_per_env_runner: int = 2,
+    num_learners: int = 0,
+    num_gpus_per_learner: float = 0.0,
+    train_batch_size: int = 2048,
+    minibatch_size: int = 128,
+    num_epochs: int = 10,
+    lr: float = 3e-4,
+    gamma: float = 0.99,
+    lambda_: float = 0.95,
+    clip_param: float = 0.2,
+    entropy_coeff: float = 0.0,
+    hidden: Sequence[int] = (128, 128),
+    seed: int = 0,
+) -> Any:
     """The PPO config of the new API stack (RLModule/Learner, EnvRunner/ConnectorV2); defaults are
     sized for a 2-core machine (see baselines/ppo.yml)."""
     from ray.rllib.algorithms.ppo import PPOConfig
@@ -364,22 +381,45 @@ def summarize(result: dict[str, Any]) -> dict[str, float]:
 
 def format_row(row: dict[str, float]) -> str:
     """One line of progress: return, energy, tracking error, success, steps, time."""
-    return (f"iter {row['iteration']:4d} | return {row['episode_return_mean']:9.2f} | "
-            f"energy {row['episode_energy']:8.3f} J | tracking {row['tracking_error']:.4f} m | "
-            f"success {row['is_success']:.2f} | episodes {row['num_episodes']:3d} | "
-            f"steps {row['env_steps']:6d} ({row['env_steps_total']:8d}) | "
-            f"{row['time_s']:6.1f} s ({row['env_steps_per_s']:6.0f} steps/s)")
+    return (
+        f"iter {row['iteration']:4d} | return {row['episode_return_mean']:9.2f} | "
+        f"energy {row['episode_energy']:8.3f} J | tracking {row['tracking_error']:.4f} m | "
+        f"success {row['is_success']:.2f} | episodes {row['num_episodes']:3d} | "
+        f"steps {row['env_steps']:6d} ({row['env_steps_total']:8d}) | "
+        f"{row['time_s']:6.1f} s ({row['env_steps_per_s']:6.0f} steps/s)"
+    )
 
 
-def train_rllib(env_id: str = DEFAULT_ENV_ID, *, task: str = "line", env_kwargs: dict[str, Any] | None = None,
-                max_episode_steps: int | None = None, num_env_runners: int = 2, num_envs_per_env_runner: int = 2,
-                num_learners: int = 0, num_gpus_per_learner: float = 0.0, torch_threads: int = 1,
-                iterations: int = 10, train_batch_size: int = 2048, minibatch_size: int = 128, num_epochs: int = 10,
-                lr: float = 3e-4, gamma: float = 0.99, lambda_: float = 0.95, clip_param: float = 0.2,
-                entropy_coeff: float = 0.0, hidden: Sequence[int] = (128, 128),
-                checkpoint_dir: str | Path | None = None, checkpoint_every: int = 10, logdir: str | Path | None = None,
-                restore: str | Path | None = None, address: str | None = None, num_cpus: int = 2, seed: int = 0,
-                log: Callable[[str], None] | None = None) -> RllibRun:
+def train_rllib(
+    env_id: str = DEFAULT_ENV_ID,
+    *,
+    task: str = "line",
+    env_kwargs: dict[str, Any] | None = None,
+    max_episode_steps: int | None = None,
+    num_env_runners: int = 2,
+    num_envs_per_env_runner: int = 2,
+    num_learners: int = 0,
+    num_gpus_per_learner: float = 0.0,
+    torch_threads: int = 1,
+    iterations: int = 10,
+    train_batch_size: int = 2048,
+    minibatch_size: int = 128,
+    num_epochs: int = 10,
+    lr: float = 3e-4,
+    gamma: float = 0.99,
+    lambda_: float = 0.95,
+    clip_param: float = 0.2,
+    entropy_coeff: float = 0.0,
+    hidden: Sequence[int] = (128, 128),
+    checkpoint_dir: str | Path | None = None,
+    checkpoint_every: int = 10,
+    logdir: str | Path | None = None,
+    restore: str | Path | None = None,
+    address: str | None = None,
+    num_cpus: int = 2,
+    seed: int = 0,
+    log: Callable[[str], None] | None = None,
+) -> RllibRun:
     """Train PPO with RLlib for ``iterations`` iterations; returns the folders, the last checkpoint and
     the iterations' rows.
 
@@ -416,20 +456,36 @@ def train_rllib(env_id: str = DEFAULT_ENV_ID, *, task: str = "line", env_kwargs:
     algo = None
     writer = progress = None
     try:
-        algo = build_config(env_id, task=task, env_kwargs=env_kwargs, max_episode_steps=max_episode_steps,
-                            num_env_runners=num_env_runners, num_envs_per_env_runner=num_envs_per_env_runner,
-                            num_learners=num_learners, num_gpus_per_learner=num_gpus_per_learner,
-                            train_batch_size=train_batch_size, minibatch_size=minibatch_size, num_epochs=num_epochs,
-                            lr=lr, gamma=gamma, lambda_=lambda_, clip_param=clip_param, entropy_coeff=entropy_coeff,
-                            hidden=hidden, seed=seed).build_algo()
+        algo = build_config(
+            env_id,
+            task=task,
+            env_kwargs=env_kwargs,
+            max_episode_steps=max_episode_steps,
+            num_env_runners=num_env_runners,
+            num_envs_per_env_runner=num_envs_per_env_runner,
+            num_learners=num_learners,
+            num_gpus_per_learner=num_gpus_per_learner,
+            train_batch_size=train_batch_size,
+            minibatch_size=minibatch_size,
+            num_epochs=num_epochs,
+            lr=lr,
+            gamma=gamma,
+            lambda_=lambda_,
+            clip_param=clip_param,
+            entropy_coeff=entropy_coeff,
+            hidden=hidden,
+            seed=seed,
+        ).build_algo()
         if restore is not None:
             algo.restore_from_path(Path(restore).expanduser().resolve())
             log(f"resumed from {restore}")
         writer = SummaryWriter(str(logdir))
         progress = (checkpoint_dir / "progress.jsonl").open("a")
-        log(f"PPO on {rllib_env_id(env_id)} (task {task}): {num_env_runners} env runners x "
+        log(
+            f"PPO on {rllib_env_id(env_id)} (task {task}): {num_env_runners} env runners x "
             f"{num_envs_per_env_runner} envs, {train_batch_size} steps per iteration; "
-            f"checkpoints in {checkpoint_dir}, TensorBoard in {logdir}")
+            f"checkpoints in {checkpoint_dir}, TensorBoard in {logdir}"
+        )
         for i in range(1, iterations + 1):
             result = algo.train()
             step = int(result.get("num_env_steps_sampled_lifetime", i))

@@ -68,12 +68,25 @@ import rollbot_gym
 from rollbot_gym.training import atomic, set_torch_threads
 from rollbot_gym.training.callbacks import MetricsEvalCallback, RunCheckpoint, SaveBest, read_curve
 from rollbot_gym.training.envs import EVAL_SEED_OFFSET, eval_envs as make_eval_envs, run_name, training_envs
-from rollbot_gym.training.hyperparams import (FIXED_ON_RESUME, Hyperparameters, algorithm, bare_env_id,
-                                              learner_hyperparameters, load_section, parse_overrides,
-                                              parse_section)
+from rollbot_gym.training.hyperparams import (
+    FIXED_ON_RESUME,
+    Hyperparameters,
+    algorithm,
+    bare_env_id,
+    learner_hyperparameters,
+    load_section,
+    parse_overrides,
+    parse_section,
+)
 from rollbot_gym.training.interrupt import STOP_SIGNALS, StopOnFlag, stop_on_signals
-from rollbot_gym.training.policies import (SIDECAR_KEYS, env_wrappers, load_agent, sb3_algorithm, sidecar_path,
-                                           vecnormalize_path)
+from rollbot_gym.training.policies import (
+    SIDECAR_KEYS,
+    env_wrappers,
+    load_agent,
+    sb3_algorithm,
+    sidecar_path,
+    vecnormalize_path,
+)
 from rollbot_gym.training.sbx_algos import SBX_ALGOS
 
 DEFAULT_ENV_ID = rollbot_gym.ROBOT_IDS["nominal"]
@@ -112,8 +125,9 @@ class TrainingRun:
 
 
 # -- pieces the run and the learning benchmark share --------------------------------------------------
-def env_arguments(hyper: Hyperparameters, env_kwargs: dict[str, Any] | None = None,
-                  task: str | None = None) -> dict[str, Any]:
+def env_arguments(
+    hyper: Hyperparameters, env_kwargs: dict[str, Any] | None = None, task: str | None = None
+) -> dict[str, Any]:
     """The section's ``env_kwargs``, then ``env_kwargs``, then ``task`` (the task defaults to line)."""
     kwargs = {"task": "line", **hyper.env_kwargs, **(env_kwargs or {})}
     if task:
@@ -162,8 +176,13 @@ def versions(algo: str = "ppo") -> dict[str, str]:
     import stable_baselines3
     import torch
 
-    modules = {"rollbot_gym": rollbot_gym, "gymnasium": gym, "mujoco": mujoco, "stable_baselines3": stable_baselines3,
-               "torch": torch}
+    modules = {
+        "rollbot_gym": rollbot_gym,
+        "gymnasium": gym,
+        "mujoco": mujoco,
+        "stable_baselines3": stable_baselines3,
+        "torch": torch,
+    }
     if algo in SBX_ALGOS:
         import jax
         import sbx
@@ -177,20 +196,40 @@ def sidecar_wrapper(env_wrapper: Any) -> Any:
     of them for several)."""
     if not env_wrapper:
         return None
-    items = [{"class": f"{cls.__module__}.{cls.__qualname__}", "kwargs": kwargs}
-             for cls, kwargs in env_wrappers(env_wrapper)]
+    items = [
+        {"class": f"{cls.__module__}.{cls.__qualname__}", "kwargs": kwargs} for cls, kwargs in env_wrappers(env_wrapper)
+    ]
     return items[0] if len(items) == 1 else items
 
 
-def sidecar_entries(algo: str, env_id: str, env_kwargs: dict[str, Any], hyper: Hyperparameters, seed: int,
-                    n_envs: int, vec_env: str, eval_envs: int, hyperparameters: dict[str, Any]) -> dict[str, Any]:
+def sidecar_entries(
+    algo: str,
+    env_id: str,
+    env_kwargs: dict[str, Any],
+    hyper: Hyperparameters,
+    seed: int,
+    n_envs: int,
+    vec_env: str,
+    eval_envs: int,
+    hyperparameters: dict[str, Any],
+) -> dict[str, Any]:
     """A sidecar's entries that do not change as the run goes on (``timesteps`` and ``wall_time_s``
     are filled in when it is written; ``vecnormalize`` and ``curve`` by :func:`save_final`)."""
     return {
-        "algo": algo, "env_id": bare_env_id(env_id), "env_kwargs": env_kwargs, "vecnormalize": None,
-        "wrapper": sidecar_wrapper(hyper.env_wrapper), "from_scratch": not hyper.env_wrapper,
-        "vec_env_wrapper": sidecar_wrapper(hyper.vec_env_wrapper), "timesteps": 0, "seed": seed, "wall_time_s": 0.0,
-        "n_envs": n_envs, "vec_env": vec_env, "eval_envs": eval_envs, "hyperparameters": hyperparameters,
+        "algo": algo,
+        "env_id": bare_env_id(env_id),
+        "env_kwargs": env_kwargs,
+        "vecnormalize": None,
+        "wrapper": sidecar_wrapper(hyper.env_wrapper),
+        "from_scratch": not hyper.env_wrapper,
+        "vec_env_wrapper": sidecar_wrapper(hyper.vec_env_wrapper),
+        "timesteps": 0,
+        "seed": seed,
+        "wall_time_s": 0.0,
+        "n_envs": n_envs,
+        "vec_env": vec_env,
+        "eval_envs": eval_envs,
+        "hyperparameters": hyperparameters,
         "versions": versions(algo),
     }
 
@@ -207,8 +246,11 @@ def save_final(model: BaseAlgorithm, out: Path, name: str, export: Path | None, 
     curve = out / "eval" / "metrics.csv"
     if curve.is_file():  # the learning curve, beside the agent for the README's figures
         files.append(atomic.copy(curve, out / f"{name}_curve.csv"))
-    sidecar = {**sidecar, "vecnormalize": files[1].name if normalizer is not None else None,
-               "curve": files[-1].name if curve.is_file() else None}
+    sidecar = {
+        **sidecar,
+        "vecnormalize": files[1].name if normalizer is not None else None,
+        "curve": files[-1].name if curve.is_file() else None,
+    }
     files.append(atomic.write_yaml(sidecar_path(files[0]), {key: sidecar[key] for key in SIDECAR_KEYS} | sidecar))
     if export is not None:
         export.mkdir(parents=True, exist_ok=True)
@@ -225,8 +267,9 @@ def resumed_sidecar(resume: str | Path | None) -> dict[str, Any]:
     return yaml.safe_load(sidecar_path(resume).read_text()) or {}
 
 
-def trained_hyperparameters(resumed: dict[str, Any], section: dict[str, Any],
-                            overrides: dict[str, Any]) -> dict[str, Any]:
+def trained_hyperparameters(
+    resumed: dict[str, Any], section: dict[str, Any], overrides: dict[str, Any]
+) -> dict[str, Any]:
     """What the model was trained with: the section (overrides included) for a new run; for a
     resume, the resumed model's record with the overrides it changed (the file's networks and the
     like do not apply to it)."""
@@ -236,8 +279,16 @@ def trained_hyperparameters(resumed: dict[str, Any], section: dict[str, Any],
     return {**recorded, **overrides}
 
 
-def build_model(algo: str, hyper: Hyperparameters, venv: VecEnv, out: Path, seed: int, resume: str | Path | None,
-                overrides: dict[str, Any], verbose: int = 0) -> BaseAlgorithm:
+def build_model(
+    algo: str,
+    hyper: Hyperparameters,
+    venv: VecEnv,
+    out: Path,
+    seed: int,
+    resume: str | Path | None,
+    overrides: dict[str, Any],
+    verbose: int = 0,
+) -> BaseAlgorithm:
     """A new model from the hyperparameters, or the one being resumed on the new envs."""
     cls = algorithm(algo)
     if resume:
@@ -253,28 +304,60 @@ def build_model(algo: str, hyper: Hyperparameters, venv: VecEnv, out: Path, seed
     return cls(env=venv, seed=seed, device="cpu", tensorboard_log=str(out / "tb"), verbose=verbose, **hyper.algo_kwargs)
 
 
-def run_callbacks(out: Path, name: str, eval_env: VecEnv, eval_seed: int, n_envs: int, eval_freq: int,
-                  eval_episodes: int, checkpoint_freq: int, ledger: Any = None) -> list[BaseCallback]:
+def run_callbacks(
+    out: Path,
+    name: str,
+    eval_env: VecEnv,
+    eval_seed: int,
+    n_envs: int,
+    eval_freq: int,
+    eval_episodes: int,
+    checkpoint_freq: int,
+    ledger: Any = None,
+) -> list[BaseCallback]:
     """Periodic evaluation on the same seeded episodes each time (keeping the best model, and the
     learning curve in ``eval/metrics.csv``) and checkpoints with their ledgers; frequencies in total
     env steps."""
     evaluation = MetricsEvalCallback(
-        eval_env, eval_seed, n_eval_episodes=eval_episodes, eval_freq=max(eval_freq // n_envs, 1),
-        best_model_save_path=None, log_path=str(out / "eval"), deterministic=True,
+        eval_env,
+        eval_seed,
+        n_eval_episodes=eval_episodes,
+        eval_freq=max(eval_freq // n_envs, 1),
+        best_model_save_path=None,
+        log_path=str(out / "eval"),
+        deterministic=True,
         callback_on_new_best=SaveBest(out),  # best_model.zip and its statistics, atomically
     )
     checkpoints = RunCheckpoint(max(checkpoint_freq // n_envs, 1), out / "checkpoints", name_prefix=name, ledger=ledger)
     return [evaluation, checkpoints]
 
 
-def train(env_id: str = DEFAULT_ENV_ID, *, algo: str = "ppo", hyperparams: str | Path | dict[str, Any] | None = None,
-          overrides: dict[str, Any] | Sequence[str] | None = None, seed: int = 0, n_timesteps: int | None = None,
-          out: str | Path | None = None, name: str | None = None, env_kwargs: dict[str, Any] | None = None,
-          task: str | None = None, n_envs: int | None = None, vec_env: str = "dummy", eval_freq: int = 25_000,
-          eval_episodes: int = 5, eval_envs: int = 1, checkpoint_freq: int = 100_000, nthread: int = 1,
-          torch_threads: int = 1, resume: str | Path | None = None, export: str | Path | None = None,
-          progress_bar: bool = False, verbose: int = 0,
-          stop_signals: Sequence[int] = STOP_SIGNALS) -> TrainingRun:
+def train(
+    env_id: str = DEFAULT_ENV_ID,
+    *,
+    algo: str = "ppo",
+    hyperparams: str | Path | dict[str, Any] | None = None,
+    overrides: dict[str, Any] | Sequence[str] | None = None,
+    seed: int = 0,
+    n_timesteps: int | None = None,
+    out: str | Path | None = None,
+    name: str | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    task: str | None = None,
+    n_envs: int | None = None,
+    vec_env: str = "dummy",
+    eval_freq: int = 25_000,
+    eval_episodes: int = 5,
+    eval_envs: int = 1,
+    checkpoint_freq: int = 100_000,
+    nthread: int = 1,
+    torch_threads: int = 1,
+    resume: str | Path | None = None,
+    export: str | Path | None = None,
+    progress_bar: bool = False,
+    verbose: int = 0,
+    stop_signals: Sequence[int] = STOP_SIGNALS,
+) -> TrainingRun:
     """Train one agent; returns its files, sidecar and summary (also written to ``<out>/run.yml``).
 
     ``hyperparams``: None for ``baselines/<algo>.yml`` (or the package's copy), a file's path, or a
@@ -305,29 +388,77 @@ def train(env_id: str = DEFAULT_ENV_ID, *, algo: str = "ppo", hyperparams: str |
     resumed = resumed_sidecar(resume)
     earlier_wall = float(resumed.get("wall_time_s") or 0.0)
     resume_stats = vecnormalize_path(resume) if resume and hyper.normalize is not None else None
-    entries = sidecar_entries(algo, env_id, env_kwargs, hyper, seed, n_envs, vec_env, eval_envs,
-                              trained_hyperparameters(resumed, section, overrides))
+    entries = sidecar_entries(
+        algo,
+        env_id,
+        env_kwargs,
+        hyper,
+        seed,
+        n_envs,
+        vec_env,
+        eval_envs,
+        trained_hyperparameters(resumed, section, overrides),
+    )
 
     with stop_on_signals(stop_signals) as flag:
-        venv = training_envs(env_id, n_envs, seed, env_kwargs, vec_env, out / "monitor", hyper.env_wrapper,
-                             hyper.vec_env_wrapper, hyper.normalize, resume_stats, nthread)
+        venv = training_envs(
+            env_id,
+            n_envs,
+            seed,
+            env_kwargs,
+            vec_env,
+            out / "monitor",
+            hyper.env_wrapper,
+            hyper.vec_env_wrapper,
+            hyper.normalize,
+            resume_stats,
+            nthread,
+        )
         eval_env = None
         try:
-            eval_env = make_eval_envs(env_id, seed, env_kwargs, hyper.normalize is not None, hyper.env_wrapper,
-                                      vec_env, hyper.vec_env_wrapper, eval_envs)
+            eval_env = make_eval_envs(
+                env_id,
+                seed,
+                env_kwargs,
+                hyper.normalize is not None,
+                hyper.env_wrapper,
+                vec_env,
+                hyper.vec_env_wrapper,
+                eval_envs,
+            )
             model = build_model(algo, hyper, venv, out, seed, resume, overrides, verbose)
             steps = n_timesteps if n_timesteps is not None else max(hyper.n_timesteps - model.num_timesteps, 0)
             start_steps, started, cpu = model.num_timesteps, time.perf_counter(), own_cpu_seconds()
 
             def ledger() -> dict[str, Any]:  # the sidecar's entries as of now, for a checkpoint
-                return {**entries, "timesteps": int(model.num_timesteps),
-                        "wall_time_s": round(time.perf_counter() - started + earlier_wall, 1)}
+                return {
+                    **entries,
+                    "timesteps": int(model.num_timesteps),
+                    "wall_time_s": round(time.perf_counter() - started + earlier_wall, 1),
+                }
 
             if steps > 0 and not flag:
-                callbacks = [StopOnFlag(flag), *run_callbacks(out, name, eval_env, seed + EVAL_SEED_OFFSET, n_envs,
-                                                              eval_freq, eval_episodes, checkpoint_freq, ledger)]
-                model.learn(steps, callback=callbacks, tb_log_name=name, reset_num_timesteps=not resume,
-                            progress_bar=progress_bar)
+                callbacks = [
+                    StopOnFlag(flag),
+                    *run_callbacks(
+                        out,
+                        name,
+                        eval_env,
+                        seed + EVAL_SEED_OFFSET,
+                        n_envs,
+                        eval_freq,
+                        eval_episodes,
+                        checkpoint_freq,
+                        ledger,
+                    ),
+                ]
+                model.learn(
+                    steps,
+                    callback=callbacks,
+                    tb_log_name=name,
+                    reset_num_timesteps=not resume,
+                    progress_bar=progress_bar,
+                )
             wall = time.perf_counter() - started
             cpu = own_cpu_seconds() - cpu + worker_cpu_seconds(venv)
             interrupted = bool(flag)
@@ -341,20 +472,37 @@ def train(env_id: str = DEFAULT_ENV_ID, *, algo: str = "ppo", hyperparams: str |
             if eval_env is not None:
                 eval_env.close()
     summary = {
-        "algo": algo, "env_id": bare_env_id(env_id), "env_kwargs": env_kwargs, "seed": seed,
-        "n_envs": n_envs, "vec_env": vec_env, "conf": str(conf) if conf else None, "hyperparameters": section,
-        "resumed_from": str(resume) if resume else None, "total_timesteps": int(model.num_timesteps),
-        "steps_this_run": int(trained), "wall_seconds": round(wall, 2),
+        "algo": algo,
+        "env_id": bare_env_id(env_id),
+        "env_kwargs": env_kwargs,
+        "seed": seed,
+        "n_envs": n_envs,
+        "vec_env": vec_env,
+        "conf": str(conf) if conf else None,
+        "hyperparameters": section,
+        "resumed_from": str(resume) if resume else None,
+        "total_timesteps": int(model.num_timesteps),
+        "steps_this_run": int(trained),
+        "wall_seconds": round(wall, 2),
         "steps_per_second": round(trained / wall, 1) if wall > 0 else None,
-        "cpu_minutes": round(cpu / 60, 2), "files": [str(f) for f in files], "versions": entries["versions"],
+        "cpu_minutes": round(cpu / 60, 2),
+        "files": [str(f) for f in files],
+        "versions": entries["versions"],
         "interrupted": interrupted,
     }
     atomic.write_yaml(out / "run.yml", summary)
     model_path = out / f"{name}.zip"
     written = yaml.safe_load(sidecar_path(model_path).read_text())
     return TrainingRun(
-        out=out, name=name, model_path=model_path,
+        out=out,
+        name=name,
+        model_path=model_path,
         vecnormalize_path=vecnormalize_path(model_path) if written["vecnormalize"] else None,
-        sidecar_path=sidecar_path(model_path), curve_path=out / written["curve"] if written["curve"] else None,
-        sidecar=written, summary=summary, files=files, interrupted=interrupted, signal=flag.signum,
+        sidecar_path=sidecar_path(model_path),
+        curve_path=out / written["curve"] if written["curve"] else None,
+        sidecar=written,
+        summary=summary,
+        files=files,
+        interrupted=interrupted,
+        signal=flag.signum,
     )

@@ -43,8 +43,13 @@ class ResidualOnController(gym.Wrapper):
         for name, value in (("mass_scale", mass_scale), ("base_scale", base_scale)):
             if not np.isfinite(value) or value < 0:
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-        self.controller = ComShiftController(env, tuning=tuning, spring_bases=spring_bases,
-                                             support_fraction=support_fraction, spring_feedforward=spring_feedforward)
+        self.controller = ComShiftController(
+            env,
+            tuning=tuning,
+            spring_bases=spring_bases,
+            support_fraction=support_fraction,
+            spring_feedforward=spring_feedforward,
+        )
         n = env.action_space.shape[0]
         self.scale = np.where(np.arange(n) < 4, mass_scale, base_scale)
         self._observation: np.ndarray | None = None
@@ -55,8 +60,13 @@ class ResidualOnController(gym.Wrapper):
         controller's ``memory`` (``None``: an episode's first step)."""
         return self.combined(observation, residual, memory)[0]
 
-    def combined(self, observation: np.ndarray, residual: np.ndarray, memory: np.ndarray | None = None,
-                 episode_start: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def combined(
+        self,
+        observation: np.ndarray,
+        residual: np.ndarray,
+        memory: np.ndarray | None = None,
+        episode_start: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`combine`'s action, and the controller's memory after it (cleared first where
         ``episode_start``, as :meth:`ComShiftController.predict` does)."""
         base, memory = self.controller.predict(np.asarray(observation, dtype=np.float64), memory, episode_start)

@@ -25,9 +25,17 @@ from rollbot_gym.sim.tasks import TASKS
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGE = ROOT / "rollbot_gym"
-SIDECAR = {"algo": "ppo", "env_id": "rollbot_gym/RollbotNominal-v1", "env_kwargs": {"task": "goal"},
-           "vecnormalize": "a_vecnormalize.pkl", "wrapper": None, "from_scratch": True, "timesteps": 2_500_000,
-           "seed": 0, "wall_time_s": 1.0}
+SIDECAR = {
+    "algo": "ppo",
+    "env_id": "rollbot_gym/RollbotNominal-v1",
+    "env_kwargs": {"task": "goal"},
+    "vecnormalize": "a_vecnormalize.pkl",
+    "wrapper": None,
+    "from_scratch": True,
+    "timesteps": 2_500_000,
+    "seed": 0,
+    "wall_time_s": 1.0,
+}
 
 
 def write_agent(folder: Path, stem: str = "a", **entries) -> Path:
@@ -165,15 +173,30 @@ def test_every_tool_has_one_name():
     or documentation names a script or module entry point instead."""
     assert sorted(p.name for p in (ROOT / "scripts").glob("*.py")) == ["mutation_test.py"]  # a developer's tool
     stale = re.compile(r"python (?:scripts/\w+\.py|-m rollbot_gym\.\w)")
-    texts = [*PACKAGE.rglob("*.py"), *(ROOT / "docs").rglob("*.md"), ROOT / "README.md", ROOT / "baselines" / "README.md"]
-    named = [f"{path.relative_to(ROOT)}:{number}" for path in texts if "_build" not in path.parts
-             for number, line in enumerate(path.read_text().splitlines(), 1) if stale.search(line)]
+    texts = [
+        *PACKAGE.rglob("*.py"),
+        *(ROOT / "docs").rglob("*.md"),
+        ROOT / "README.md",
+        ROOT / "baselines" / "README.md",
+    ]
+    named = [
+        f"{path.relative_to(ROOT)}:{number}"
+        for path in texts
+        if "_build" not in path.parts
+        for number, line in enumerate(path.read_text().splitlines(), 1)
+        if stale.search(line)
+    ]
     assert not named, named
 
 
 def test_python_dash_m_runs_the_command(tmp_path):
-    result = subprocess.run([sys.executable, "-m", "rollbot_gym", "list"], cwd=tmp_path, capture_output=True,
-                            text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    result = subprocess.run(
+        [sys.executable, "-m", "rollbot_gym", "list"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
     assert result.returncode == 0 and "rollbot_gym/RollbotVSS-v1" in result.stdout
 
 
@@ -214,8 +237,15 @@ def test_spring_bases_records_where_the_bases_are_against_where_the_springs_carr
 
 
 # -- the commands of the benchmark's branch: parsers, help text, imports ------------------------------------
-MY_COMMANDS = {"list": "listing", "benchmark": "benchmark", "record": "record", "view": "view",
-               "spring-bases": "spring_bases", "tracking-floor": "tracking_floor", "curves": "curves"}
+MY_COMMANDS = {
+    "list": "listing",
+    "benchmark": "benchmark",
+    "record": "record",
+    "view": "view",
+    "spring-bases": "spring_bases",
+    "tracking-floor": "tracking_floor",
+    "curves": "curves",
+}
 RST = re.compile(r"``|:(?:mod|class|func|data|meth|attr|obj|ref):`")
 
 
@@ -264,8 +294,12 @@ def test_view_is_a_command_module_and_the_viewer_takes_no_namespace():
 def test_a_command_refuses_a_bad_argument_in_one_line(capsys):
     from rollbot_gym.cli import benchmark, record, spring_bases, tracking_floor
 
-    cases = [(benchmark, ["--policies", "nonsense:x", "--agents"]), (record, ["--policy", "nonsense", "--out", "x.mp4"]),
-             (spring_bases, ["--policies", "nonsense"]), (tracking_floor, ["--seeds", "a..b"])]
+    cases = [
+        (benchmark, ["--policies", "nonsense:x", "--agents"]),
+        (record, ["--policy", "nonsense", "--out", "x.mp4"]),
+        (spring_bases, ["--policies", "nonsense"]),
+        (tracking_floor, ["--seeds", "a..b"]),
+    ]
     for module, argv in cases:
         assert module.main(argv) == 2, module.__name__
         err = capsys.readouterr().err.strip()
@@ -278,6 +312,11 @@ def test_list_says_which_agent_files_are_not_usable(tmp_path, capsys):
     (tmp_path / "foreign.zip").write_bytes(b"")
     assert cli.main(["list", "--agents", str(tmp_path)]) == 0
     text = capsys.readouterr().out
-    assert re.search(r"broken\.zip +ppo on rollbot_gym/RollbotNominal-v1, task goal.*; not usable: not a zip file", text)
-    assert re.search(r"foreign\.zip +not usable: foreign\.yml: unknown env ID 'rollbot_gym/RollbotVSS-v9': "
-                     r"rollbot_gym/RollbotVSS is registered in versions v0, v1", text)
+    assert re.search(
+        r"broken\.zip +ppo on rollbot_gym/RollbotNominal-v1, task goal.*; not usable: not a zip file", text
+    )
+    assert re.search(
+        r"foreign\.zip +not usable: foreign\.yml: unknown env ID 'rollbot_gym/RollbotVSS-v9': "
+        r"rollbot_gym/RollbotVSS is registered in versions v0, v1",
+        text,
+    )

@@ -16,8 +16,14 @@ from rollbot_gym import cli
 
 ROOT = Path(cli.__file__).resolve().parents[2]  # where the package rollbot_gym/ lies
 COMMANDS = ("validate", "ch5", "energy-study", "bench-speed")
-STUDIES = ("studies/validation", "studies/validation_plots", "studies/ch5", "studies/energy_study", "studies/speed",
-           "sim/ledger")
+STUDIES = (
+    "studies/validation",
+    "studies/validation_plots",
+    "studies/ch5",
+    "studies/energy_study",
+    "studies/speed",
+    "sim/ledger",
+)
 MARKUP = re.compile(r"``|:(class|mod|func|data|meth|attr):`")
 
 

@@ -38,11 +38,13 @@ def _zyx(alpha: float, beta: float, gamma: float) -> np.ndarray:
 def _random_rotation(rng: np.random.Generator) -> np.ndarray:
     quat = rng.normal(size=4)
     w, x, y, z = quat / np.linalg.norm(quat)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def test_euler_helper_inverts_the_packages_angles():
@@ -164,8 +166,9 @@ def test_observation_scales_match_the_environment():
     }
     for name, (scale, value) in checks.items():
         assert np.allclose(obs[block[name]] * scale, value, atol=1e-9), name
-    assert np.allclose(base.servo.home[:4] + base.servo.span[:4] * obs[block["mass_position"]],
-                       data.qpos[base.layout.mass_qpos])
+    assert np.allclose(
+        base.servo.home[:4] + base.servo.span[:4] * obs[block["mass_position"]], data.qpos[base.layout.mass_qpos]
+    )
 
 
 def test_works_with_evaluate_policy():
@@ -289,7 +292,7 @@ def _randomised_line(tuning: str, seed: int) -> tuple[float, float, float]:
     env = gym.make(NOMINAL, randomize=True, timestep=0.005, frame_skip=4)
     episode = run_episode(env, ComShiftController(env, tuning), seed)
     metrics, length = episode_metrics(episode), path_length(episode.reference_path)
-    later = episode.series("tracking_error")[round(1.0 / env.unwrapped.dt):].max()
+    later = episode.series("tracking_error")[round(1.0 / env.unwrapped.dt) :].max()
     return metrics["success"], metrics["tracking_max"] / length, later / length
 
 
@@ -381,7 +384,11 @@ def test_policy_specs_name_the_tuning_schedule_fraction_and_feedforward():
     vss = gym.make(VSS, spring_stiffness=400.0)
     policy = load_policy("controller:adaptive,support,0.9,target", vss)
     assert (policy.tuning, policy.spring_bases, policy.support_fraction, policy.spring_feedforward) == (
-        controllers.TUNINGS["adaptive"], "support", 0.9, "target")
+        controllers.TUNINGS["adaptive"],
+        "support",
+        0.9,
+        "target",
+    )
     policy = load_policy("controller:improved,share,,target", vss)  # an empty field takes its default
     assert (policy.spring_bases, policy.support_fraction, policy.spring_feedforward) == ("share", 1.0, "target")
     old = load_policy("controller:report,support,0.8", vss)  # three fields: the feed-forward defaults
@@ -433,25 +440,34 @@ def test_the_adaptive_support_schedule_counts_the_spring_bases_in_the_masses_cen
     assert spend["adaptive"] <= 1.2 * spend["improved"]
 
 
-@pytest.mark.parametrize("env_id, kwargs, bases, feedforward", [
-    (NOMINAL, {}, "home", "measured"),
-    ("rollbot_gym/RollbotVSS-v1", {}, "home", "measured"),  # the report's 7.5 N/m carry nothing
-    ("rollbot_gym/RollbotVSS-v1", {"spring_stiffness": 200.0}, "share", "target"),
-    ("rollbot_gym/RollbotVSSLocking-v2", {}, "support", "target"),
-    ("rollbot_gym/RollbotVSSLocking-v1", {}, "support", "target"),
-])
+@pytest.mark.parametrize(
+    "env_id, kwargs, bases, feedforward",
+    [
+        (NOMINAL, {}, "home", "measured"),
+        ("rollbot_gym/RollbotVSS-v1", {}, "home", "measured"),  # the report's 7.5 N/m carry nothing
+        ("rollbot_gym/RollbotVSS-v1", {"spring_stiffness": 200.0}, "share", "target"),
+        ("rollbot_gym/RollbotVSSLocking-v2", {}, "support", "target"),
+        ("rollbot_gym/RollbotVSSLocking-v1", {}, "support", "target"),
+    ],
+)
 def test_the_defaults_fit_the_robot(env_id, kwargs, bases, feedforward):
     """Adaptive tuning everywhere; the base schedule from the robot's drive and stiffness; and an
     explicit option as it was."""
     env = gym.make(env_id, **kwargs)
     controller = ComShiftController(env)
     assert (controller.tuning_name, controller.spring_bases, controller.spring_feedforward) == (
-        "adaptive", bases, feedforward)
+        "adaptive",
+        bases,
+        feedforward,
+    )
     assert controller.tuning == controllers.TUNINGS["adaptive"] and controller.has_memory
     assert bases in controller.description and "adaptive" in controller.description
     explicit = ComShiftController(env, "improved", spring_bases="home")
     assert (explicit.tuning, explicit.spring_bases, explicit.spring_feedforward) == (
-        controllers.TUNINGS["improved"], "home", "measured")
+        controllers.TUNINGS["improved"],
+        "home",
+        "measured",
+    )
 
 
 def test_a_loop_without_state_runs_as_one_that_passes_it():

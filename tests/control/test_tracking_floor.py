@@ -104,8 +104,12 @@ def test_the_command_writes_the_floor_and_each_policy_per_line(tmp_path, capsys)
 
     readme = tmp_path / "README.md"
     readme.write_text("<!-- tracking-floor:start -->\n<!-- tracking-floor:end -->\n")
-    assert command.main(["--policies", "controller:adaptive", "--robots", "nominal", "--seeds", "2",
-                         "--readme", str(readme)]) == 0
+    assert (
+        command.main(
+            ["--policies", "controller:adaptive", "--robots", "nominal", "--seeds", "2", "--readme", str(readme)]
+        )
+        == 0
+    )
     section = read_section(readme, "tracking-floor")
     assert "| 2 | 0.539 |" in section and "nominal: floor" in section and "x its line's floor" in section
     assert section.strip() in capsys.readouterr().out

@@ -44,7 +44,7 @@ def test_every_option_is_listed_with_its_command(page, commands, gen_cli):
     for command in commands:
         start = page.index(f"\n## rollbot-gym {command.name}\n")
         end = page.find("\n## rollbot-gym ", start + 1)
-        section = page[start:end if end > 0 else None]
+        section = page[start : end if end > 0 else None]
         assert f"usage: rollbot-gym {command.name}" in section
         for action in command.parser._actions:
             for flag in action.option_strings:
@@ -62,8 +62,12 @@ def test_every_command_module_builds_its_parser_in_parser(commands):
 
 
 def _without_help(commands) -> list[str]:
-    return [f"rollbot-gym {c.name} {a.option_strings[0] if a.option_strings else a.dest}"
-            for c in commands for a in c.parser._actions if not a.help]
+    return [
+        f"rollbot-gym {c.name} {a.option_strings[0] if a.option_strings else a.dest}"
+        for c in commands
+        for a in c.parser._actions
+        if not a.help
+    ]
 
 
 def test_every_option_has_help_text(commands):

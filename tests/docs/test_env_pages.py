@@ -12,8 +12,17 @@ from doc_pages import DOCS, script
 
 import rollbot_gym
 
-GYMNASIUM_SECTIONS = ("Description", "Action space", "Observation space", "Rewards", "Starting state",
-                      "Episode end", "Info", "Arguments", "Version history")
+GYMNASIUM_SECTIONS = (
+    "Description",
+    "Action space",
+    "Observation space",
+    "Rewards",
+    "Starting state",
+    "Episode end",
+    "Info",
+    "Arguments",
+    "Version history",
+)
 
 
 @pytest.fixture(scope="module")
@@ -70,8 +79,11 @@ def test_the_recommended_robot_is_marked_on_its_page_and_first_in_the_index(page
 
 def test_a_newly_registered_id_gets_a_page_with_the_closest_gif(generator, tmp_path):
     env_id = "rollbot_gym/RollbotVSSLockingTest-v9"
-    gym.register(env_id, entry_point=rollbot_gym.ENTRY_POINT, kwargs={**rollbot_gym.RECOMMENDED_KWARGS,
-                                                                        "spring_stiffness": 800.0})
+    gym.register(
+        env_id,
+        entry_point=rollbot_gym.ENTRY_POINT,
+        kwargs={**rollbot_gym.RECOMMENDED_KWARGS, "spring_stiffness": 800.0},
+    )
     try:
         generator.write_pages(tmp_path)
         text = (tmp_path / "RollbotVSSLockingTest-v9.md").read_text()

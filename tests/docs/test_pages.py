@@ -21,13 +21,21 @@ def committed_pages():
 
 
 def test_the_pages_name_every_tool_by_its_subcommand():
-    found = [f"docs/{page}: {match}" for page in committed_pages()
-             for match in OLD_NAMES.findall((DOCS / page).read_text())]
+    found = [
+        f"docs/{page}: {match}" for page in committed_pages() for match in OLD_NAMES.findall((DOCS / page).read_text())
+    ]
     assert not found, "pages that name a script or module instead of rollbot-gym COMMAND:\n" + "\n".join(found)
 
 
-LIBRARIES = {"SB3": "Stable-Baselines3", "rl-zoo3": "rl-zoo3", "RLlib": "RLlib", "CleanRL": "CleanRL",
-             "TorchRL": "TorchRL", "skrl": "skrl", "Tianshou": "Tianshou"}
+LIBRARIES = {
+    "SB3": "Stable-Baselines3",
+    "rl-zoo3": "rl-zoo3",
+    "RLlib": "RLlib",
+    "CleanRL": "CleanRL",
+    "TorchRL": "TorchRL",
+    "skrl": "skrl",
+    "Tianshou": "Tianshou",
+}
 
 
 @pytest.mark.parametrize("library", LIBRARIES)
@@ -37,8 +45,9 @@ def test_the_rl_library_snippets_are_the_ones_the_tests_run(library):
     except (ValueError, LookupError) as exc:  # the README no longer holds them: this page is their home
         pytest.skip(f"the README's snippet is gone ({exc})")
     page = (DOCS / "guides" / "rl-libraries.md").read_text()
-    assert f"\n{tested}```" in page, \
+    assert f"\n{tested}```" in page, (
         f"docs/guides/rl-libraries.md's {LIBRARIES[library]} snippet differs from the tested one"
+    )
 
 
 def test_the_link_check_finds_broken_files_and_anchors(tmp_path):
@@ -47,13 +56,16 @@ def test_the_link_check_finds_broken_files_and_anchors(tmp_path):
     (tmp_path / "index.html").write_text(
         '<a href="sub/page.html#there">ok</a> <a href="sub/page.html#nowhere">bad anchor</a>'
         '<a href="missing.html">missing</a> <img src="_images/x.png"> <a href="#top" id="top">self</a>'
-        '<a href="https://example.org/">external</a> <a href="../outside.html">outside</a>')
+        '<a href="https://example.org/">external</a> <a href="../outside.html">outside</a>'
+    )
     (tmp_path / "sub" / "page.html").write_text('<section id="there"></section><a href="../index.html#top">back</a>')
     broken, external = check.broken_links(tmp_path)
-    assert sorted(broken) == sorted([
-        "index.html: sub/page.html#nowhere (no anchor #nowhere)",
-        "index.html: missing.html (no such file)",
-        "index.html: _images/x.png (no such file)",
-        "index.html: ../outside.html (outside the site)",
-    ])
+    assert sorted(broken) == sorted(
+        [
+            "index.html: sub/page.html#nowhere (no anchor #nowhere)",
+            "index.html: missing.html (no such file)",
+            "index.html: _images/x.png (no such file)",
+            "index.html: ../outside.html (outside the site)",
+        ]
+    )
     assert external == ["https://example.org/"]

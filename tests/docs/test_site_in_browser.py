@@ -25,11 +25,23 @@ from urllib.parse import urlsplit
 import pytest
 from doc_pages import DOCS, environment
 
-CANDIDATES = (os.environ.get("ROLLBOT_CHROMIUM"), shutil.which("chromium"), shutil.which("chromium-browser"),
-              "/usr/bin/chromium")
+CANDIDATES = (
+    os.environ.get("ROLLBOT_CHROMIUM"),
+    shutil.which("chromium"),
+    shutil.which("chromium-browser"),
+    "/usr/bin/chromium",
+)
 CHROMIUM = next((path for path in CANDIDATES if path and Path(path).is_file()), None)
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 SCREENS = Path(os.environ.get("ROLLBOT_DOCS_SCREENS", "/tmp/docs_screens"))
 
 pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no Chromium installed (apt-get install chromium)")
@@ -42,8 +54,13 @@ def site(tmp_path_factory) -> Path:
         assert (Path(given) / "index.html").is_file(), f"ROLLBOT_DOCS_HTML={given} holds no built site"
         return Path(given)
     out = tmp_path_factory.mktemp("html")
-    done = subprocess.run([sys.executable, "-m", "sphinx", "-b", "html", "-W", "--keep-going", "-q", str(DOCS),
-                           str(out)], env=environment(), capture_output=True, text=True, timeout=900)
+    done = subprocess.run(
+        [sys.executable, "-m", "sphinx", "-b", "html", "-W", "--keep-going", "-q", str(DOCS), str(out)],
+        env=environment(),
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert done.returncode == 0, f"the documentation does not build:\n{done.stderr[-6000:]}"
     return out
 
@@ -68,12 +85,18 @@ class Watch:
     def __init__(self, page):
         self.errors: list[str] = []
         self.requests: list[str] = []
-        page.on("console", lambda message: self.errors.append(f"console: {message.text}")
-                if message.type == "error" else None)
+        page.on(
+            "console",
+            lambda message: self.errors.append(f"console: {message.text}") if message.type == "error" else None,
+        )
         page.on("pageerror", lambda error: self.errors.append(f"exception: {error}"))
         page.on("requestfailed", lambda request: self.errors.append(f"request failed: {request.url}"))
-        page.on("response", lambda response: self.errors.append(f"HTTP {response.status}: {response.url}")
-                if response.status >= 400 else None)
+        page.on(
+            "response",
+            lambda response: (
+                self.errors.append(f"HTTP {response.status}: {response.url}") if response.status >= 400 else None
+            ),
+        )
         page.on("request", lambda request: self.requests.append(request.url))
 
 
@@ -86,7 +109,8 @@ def browser(tmp_path_factory):
     profile = tmp_path_factory.mktemp("chromium-profile")  # a fresh --user-data-dir
     with sync_playwright() as playwright:
         context = playwright.chromium.launch_persistent_context(
-            str(profile), executable_path=CHROMIUM, headless=True, args=FLAGS, viewport={"width": 1280, "height": 900})
+            str(profile), executable_path=CHROMIUM, headless=True, args=FLAGS, viewport={"width": 1280, "height": 900}
+        )
         yield context
         context.close()
 
@@ -96,8 +120,11 @@ def page(browser, server):
     tab = browser.new_page()
     tab.watch = Watch(tab)
     yield tab
-    foreign = [url for url in tab.watch.requests if urlsplit(url).hostname not in ("127.0.0.1", None)
-               and not url.startswith(("data:", "blob:"))]
+    foreign = [
+        url
+        for url in tab.watch.requests
+        if urlsplit(url).hostname not in ("127.0.0.1", None) and not url.startswith(("data:", "blob:"))
+    ]
     tab.close()
     assert not tab.watch.errors, "the page logged errors:\n" + "\n".join(tab.watch.errors)
     assert not foreign, "the page fetched from other hosts (the site must work offline):\n" + "\n".join(foreign)
@@ -106,8 +133,9 @@ def page(browser, server):
 def visit(page, server: str, path: str, screenshot: str | None = None) -> None:
     page.goto(f"{server}/{path}", wait_until="load")
     page.wait_for_load_state("networkidle")
-    images = page.eval_on_selector_all("img", "imgs => imgs.map(i => [i.getAttribute('src'), i.complete, "
-                                              "i.naturalWidth])")
+    images = page.eval_on_selector_all(
+        "img", "imgs => imgs.map(i => [i.getAttribute('src'), i.complete, i.naturalWidth])"
+    )
     unloaded = [src for src, complete, width in images if not (complete and width > 0)]
     assert not unloaded, f"{path}: images that did not load: {unloaded}"
     if screenshot:
@@ -132,8 +160,18 @@ def test_the_recommended_robots_page_renders(page, server):
     body = page.locator("article").inner_text()
     assert "The recommended robot" in body
     assert 'gym.make("rollbot_gym/RollbotVSSLocking-v2")' in body
-    for section in ("Registered arguments", "Description", "Action space", "Observation space", "Rewards",
-                    "Starting state", "Version history", "Episode end", "Info", "Arguments"):
+    for section in (
+        "Registered arguments",
+        "Description",
+        "Action space",
+        "Observation space",
+        "Rewards",
+        "Starting state",
+        "Version history",
+        "Episode end",
+        "Info",
+        "Arguments",
+    ):
         assert page.locator("h2", has_text=section).count() >= 1, f"no section {section}"
     assert page.locator("table").count() >= 5  # spaces, kwargs, actions, observations, rewards, ...
     # the docstring's roles became links into the API reference
@@ -147,12 +185,16 @@ def test_the_tutorial_renders(page, server):
     assert len(code) >= 5 and any("from rollbot_gym.training import train" in block for block in code)
 
 
-@pytest.mark.parametrize("path", ["theory/model.html", "theory/controller.html", "theory/validation.html",
-                                  "guides/energy-and-metrics.html"])
+@pytest.mark.parametrize(
+    "path", ["theory/model.html", "theory/controller.html", "theory/validation.html", "guides/energy-and-metrics.html"]
+)
 def test_the_equations_are_typeset_by_the_sites_own_mathjax(page, server, path):
     visit(page, server, path)
-    page.wait_for_function("() => window.MathJax && MathJax.Hub && MathJax.Hub.queue.pending === 0 && "
-                           "document.querySelectorAll('.MathJax_CHTML').length > 0", timeout=60_000)
+    page.wait_for_function(
+        "() => window.MathJax && MathJax.Hub && MathJax.Hub.queue.pending === 0 && "
+        "document.querySelectorAll('.MathJax_CHTML').length > 0",
+        timeout=60_000,
+    )
     scripts = page.eval_on_selector_all("script[src*='MathJax']", "s => s.map(e => e.src)")
     assert scripts and all("/_static/mathjax/" in src for src in scripts), scripts
     display = page.locator("div.math").count()

@@ -22,8 +22,16 @@ def needs_rendering():
         pytest.skip(f"offscreen rendering with MUJOCO_GL=egl is unavailable here: {problem}")
 
 
-@pytest.mark.parametrize("page", ["index.md", "getting-started.md", "guides/vector-envs.md",
-                                  "guides/energy-and-metrics.md", "tutorials/register-a-variant.md"])
+@pytest.mark.parametrize(
+    "page",
+    [
+        "index.md",
+        "getting-started.md",
+        "guides/vector-envs.md",
+        "guides/energy-and-metrics.md",
+        "tutorials/register-a-variant.md",
+    ],
+)
 def test_the_page_runs(page, tmp_path):
     run_page(page, tmp_path)
 
@@ -52,8 +60,12 @@ def test_the_training_tutorial_trains_benchmarks_and_records(tmp_path):
     shutil.copy(ROOT / "baselines" / "ppo.yml", tmp_path / "baselines" / "ppo.yml")
     out = run_page("tutorials/train-an-energy-saving-agent.md", tmp_path)
     run = tmp_path / "outputs" / "tutorial" / "ppo_vsslocking_v2"
-    for name in ("ppo_vsslocking_v2_line.zip", "ppo_vsslocking_v2_line.yml", "ppo_vsslocking_v2_line_vecnormalize.pkl",
-                 "ppo_vsslocking_v2_line_curve.csv"):
+    for name in (
+        "ppo_vsslocking_v2_line.zip",
+        "ppo_vsslocking_v2_line.yml",
+        "ppo_vsslocking_v2_line_vecnormalize.pkl",
+        "ppo_vsslocking_v2_line_curve.csv",
+    ):
         assert (run / name).is_file(), f"the run did not write {name}"
     assert "rollbot_gym.training.shaping.VecHoldingCost" in out  # the recipe's holding cost
     assert "| agent |" in out and "| support schedule |" in out and "x the support schedule's energy" in out

@@ -37,20 +37,52 @@ TASKS = ("line", "goal", "velocity")
 N_ACTIONS = {"nominal": 4, "spring": 4, "vss": 8}
 N_OBS = {"nominal": 33, "spring": 33, "vss": 41}
 STEP_KEYS = {
-    "tracking_error", "actuator_force", "work_net", "work_positive", "joule_loss", "energy", "energy_masses",
-    "energy_bases", "spring_energy", "episode_energy", "is_success", "reward_tracking",
-    "reward_distance", "reward_velocity", "reward_energy",
+    "tracking_error",
+    "actuator_force",
+    "work_net",
+    "work_positive",
+    "joule_loss",
+    "energy",
+    "energy_masses",
+    "energy_bases",
+    "spring_energy",
+    "episode_energy",
+    "is_success",
+    "reward_tracking",
+    "reward_distance",
+    "reward_velocity",
+    "reward_energy",
 }  # and physics_error, only on a step whose simulation failed
 RESET_KEYS = {"tracking_error", "actuator_force", "spring_energy", "episode_energy", "is_success"}
 FLOAT_KEYS = {
-    "tracking_error", "work_net", "work_positive", "joule_loss", "energy", "energy_masses", "energy_bases",
-    "spring_energy", "episode_energy", "reward_tracking", "reward_distance", "reward_velocity", "reward_energy",
+    "tracking_error",
+    "work_net",
+    "work_positive",
+    "joule_loss",
+    "energy",
+    "energy_masses",
+    "energy_bases",
+    "spring_energy",
+    "episode_energy",
+    "reward_tracking",
+    "reward_distance",
+    "reward_velocity",
+    "reward_energy",
 }
 # The documented observation blocks, in order (RollbotEnv docstring).
 OBS_BLOCKS = [
-    ("gravity", 3), ("angular_velocity", 3), ("centre_velocity", 3), ("mass_position", 4), ("mass_velocity", 4),
-    ("spring_base_position", 4), ("spring_base_velocity", 4),
-    ("position_error", 3), ("velocity_error", 3), ("reference_acceleration", 3), ("preview", 6), ("time_remaining", 1),
+    ("gravity", 3),
+    ("angular_velocity", 3),
+    ("centre_velocity", 3),
+    ("mass_position", 4),
+    ("mass_velocity", 4),
+    ("spring_base_position", 4),
+    ("spring_base_velocity", 4),
+    ("position_error", 3),
+    ("velocity_error", 3),
+    ("reference_acceleration", 3),
+    ("preview", 6),
+    ("time_remaining", 1),
 ]
 VSS_ONLY = {"spring_base_position", "spring_base_velocity"}
 
@@ -140,8 +172,12 @@ def test_module_prefixed_id_works_in_a_fresh_process(tmp_path):
 
 def test_other_projects_can_register_variants():
     variant = "other_project/StiffSpringRollbot-v0"
-    gym.register(variant, entry_point="rollbot_gym.envs:RollbotEnv", max_episode_steps=77,
-                 kwargs={"robot": "spring", "spring_stiffness": 200.0, "task": "goal", "energy_weight": 2.5})
+    gym.register(
+        variant,
+        entry_point="rollbot_gym.envs:RollbotEnv",
+        max_episode_steps=77,
+        kwargs={"robot": "spring", "spring_stiffness": 200.0, "task": "goal", "energy_weight": 2.5},
+    )
     try:
         env = gym.make(variant)
         inner = env.unwrapped
@@ -224,8 +260,9 @@ def test_gymnasium_env_checker(env_id, task):
 @ids
 @tasks
 def test_sb3_env_checker(env_id, task):
-    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker",
-                                      reason="stable-baselines3 is not installed (the train extra)")
+    sb3_checker = pytest.importorskip(
+        "stable_baselines3.common.env_checker", reason="stable-baselines3 is not installed (the train extra)"
+    )
     with gym.make(env_id, task=task) as env:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
@@ -325,9 +362,14 @@ def test_reset_state_is_reproducible(env_id, randomize):
         def snapshot():
             d = inner.data
             return {
-                "qpos": d.qpos.copy(), "qvel": d.qvel.copy(), "act": d.act.copy(), "ctrl": d.ctrl.copy(),
-                "time": np.array(d.time), "state": _physics_state(inner),
-                "body_mass": inner.model.body_mass.copy(), "friction": inner.model.geom_friction.copy(),
+                "qpos": d.qpos.copy(),
+                "qvel": d.qvel.copy(),
+                "act": d.act.copy(),
+                "ctrl": d.ctrl.copy(),
+                "time": np.array(d.time),
+                "state": _physics_state(inner),
+                "body_mass": inner.model.body_mass.copy(),
+                "friction": inner.model.geom_friction.copy(),
                 "stiffness": inner.model.tendon_stiffness.copy(),
             }
 
@@ -426,8 +468,11 @@ def test_no_constant_observation_elements(env_id, task):
                 observations.append(obs)
                 assert not (terminated or truncated)
         std = np.std(observations, axis=0)
-        names = {i: f"{name}[{i - s.start}]" for name, s in env.unwrapped.observation_structure.items()
-                 for i in range(s.start, s.stop)}
+        names = {
+            i: f"{name}[{i - s.start}]"
+            for name, s in env.unwrapped.observation_structure.items()
+            for i in range(s.start, s.stop)
+        }
     assert np.all(np.isfinite(observations))
     constant = [names[i] for i in np.flatnonzero(std == 0)]
     assert constant == [], f"constant observation elements: {constant}"
@@ -460,8 +505,10 @@ def test_info_keys_and_types(env_id, task):
             _check_info_types(info, n_act)
             assert type(reward) is float
             assert type(terminated) is bool and type(truncated) is bool
-            assert reward == info["reward_tracking"] + info["reward_distance"] + info["reward_velocity"] \
-                + info["reward_energy"]
+            assert (
+                reward
+                == info["reward_tracking"] + info["reward_distance"] + info["reward_velocity"] + info["reward_energy"]
+            )
             assert not terminated
             total += info["energy"]
             assert info["episode_energy"] == pytest.approx(total, rel=1e-12, abs=1e-15)
@@ -512,8 +559,9 @@ def test_gymnasium_vector_envs(env_id):
 
 
 def test_sb3_vector_envs_agree():
-    vec_env = pytest.importorskip("stable_baselines3.common.vec_env",
-                                  reason="stable-baselines3 is not installed (the train extra)")
+    vec_env = pytest.importorskip(
+        "stable_baselines3.common.vec_env", reason="stable-baselines3 is not installed (the train extra)"
+    )
     env_id = "rollbot_gym/RollbotVSS-v1"
     # module-prefixed ID: SubprocVecEnv's forkserver workers have not imported rollbot_gym
     factory = functools.partial(gym.make, "rollbot_gym:" + env_id)
@@ -608,14 +656,23 @@ np.savez(sys.argv[1], **out)
 @pytest.fixture(scope="module")
 def renders(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("render")
-    probe = subprocess.run([sys.executable, "-c", PROBE], cwd=tmp, env=RENDER_ENV, capture_output=True, text=True,
-                           timeout=60)
+    probe = subprocess.run(
+        [sys.executable, "-c", PROBE], cwd=tmp, env=RENDER_ENV, capture_output=True, text=True, timeout=60
+    )
     if probe.returncode != 0:
-        pytest.skip(f"offscreen rendering with MUJOCO_GL=egl is unavailable here: a probe subprocess could not "
-                    f"create a mujoco.Renderer (rc={probe.returncode}): {probe.stderr.strip()[-300:]}")
+        pytest.skip(
+            f"offscreen rendering with MUJOCO_GL=egl is unavailable here: a probe subprocess could not "
+            f"create a mujoco.Renderer (rc={probe.returncode}): {probe.stderr.strip()[-300:]}"
+        )
     path = tmp / "renders.npz"
-    result = subprocess.run([sys.executable, "-c", RENDER_SCRIPT, str(path)], cwd=tmp, env=RENDER_ENV,
-                            capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        [sys.executable, "-c", RENDER_SCRIPT, str(path)],
+        cwd=tmp,
+        env=RENDER_ENV,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert result.returncode == 0, f"the rendering subprocess failed:\n{result.stderr[-3000:]}"
     with np.load(path) as data:
         return dict(data)

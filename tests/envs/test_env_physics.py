@@ -36,8 +36,11 @@ def test_held_setpoints_are_tracked_within_half_a_millimetre(robot):
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_episode_work_equals_the_change_of_mechanical_energy(robot):
     """Summed over an episode, work_net = change of kinetic + gravitational + spring energy."""
-    env = RollbotEnv(robot=robot, task="velocity", energy_model="absolute_work", spring_stiffness=50.0
-                     ) if robot != "nominal" else RollbotEnv(robot=robot, task="velocity", energy_model="absolute_work")
+    env = (
+        RollbotEnv(robot=robot, task="velocity", energy_model="absolute_work", spring_stiffness=50.0)
+        if robot != "nominal"
+        else RollbotEnv(robot=robot, task="velocity", energy_model="absolute_work")
+    )
     env.reset(seed=5)
     start = _mujoco_energy(env)
     rng = np.random.default_rng(1)
@@ -65,7 +68,11 @@ def test_energy_measures_are_consistent():
         assert info["work_positive"] >= max(info["work_net"], 0.0) - 1e-12
         assert info["joule_loss"] > 0
         # electrical = sum max(P + J, 0) dt: at least the net, at most positive work plus Joule loss
-        assert info["work_net"] + info["joule_loss"] - 1e-12 <= info["energy"] <= info["work_positive"] + info["joule_loss"] + 1e-12
+        assert (
+            info["work_net"] + info["joule_loss"] - 1e-12
+            <= info["energy"]
+            <= info["work_positive"] + info["joule_loss"] + 1e-12
+        )
         assert info["episode_energy"] == pytest.approx(total, rel=1e-12)
     positive = RollbotEnv(robot="vss", energy_model="positive_work")
     positive.reset(seed=2)
@@ -78,8 +85,11 @@ def test_the_energy_models_integrate_every_physics_step():
     velocity = np.array([[0.0, 1.0], [1.0, 1.0], [3.0, -1.0]])  # m/s at the step boundaries
     # mean powers: step 1: (2*0.5, -1*1) = (1, -1); step 2: (4*2, 3*0) = (8, 0); copper F^2/4
     joule = np.array([[1.0, 0.25], [4.0, 2.25]])
-    expected = {"positive_work": (1 + 8) * 0.5, "absolute_work": (1 + 1 + 8) * 0.5,
-                "electrical": (2 + 0 + 12 + 2.25) * 0.5}
+    expected = {
+        "positive_work": (1 + 8) * 0.5,
+        "absolute_work": (1 + 1 + 8) * 0.5,
+        "electrical": (2 + 0 + 12 + 2.25) * 0.5,
+    }
     for model, charged in expected.items():
         e = EnergyMeter(model, motor_constant=2.0)(force, velocity, 0.5)
         assert e.work_net == pytest.approx((1 - 1 + 8 + 0) * 0.5)
@@ -166,7 +176,11 @@ def test_random_tasks_draw_within_their_ranges():
 
     goal = RollbotEnv(task="goal")
     goal.reset(seed=1, options={"goal": (0.3, -0.4)})
-    np.testing.assert_allclose(goal.task.reference.position - goal.data.qpos[0:2], [[0.3, -0.4]] * len(goal.task.reference.position), atol=1e-12)
+    np.testing.assert_allclose(
+        goal.task.reference.position - goal.data.qpos[0:2],
+        [[0.3, -0.4]] * len(goal.task.reference.position),
+        atol=1e-12,
+    )
 
     velocity = RollbotEnv(task="velocity")
     velocity.reset(seed=1, options={"commands": [(0.1, 0.0), (0.0, -0.1)]})
@@ -245,7 +259,9 @@ def test_domain_randomisation_is_off_by_default_and_seeded_when_on():
     draws = []
     for seed in (0, 1, 0):
         env.reset(seed=seed)
-        draws.append((env.model.body_mass.copy(), env.model.geom_friction[:, 0].copy(), env.model.tendon_stiffness.copy()))
+        draws.append(
+            (env.model.body_mass.copy(), env.model.geom_friction[:, 0].copy(), env.model.tendon_stiffness.copy())
+        )
     np.testing.assert_array_equal(draws[0][0], draws[2][0])  # same seed, same physics
     assert not np.array_equal(draws[0][0], draws[1][0])
     mass_ids = env.layout.mass_bodies

@@ -106,9 +106,14 @@ BAD_OPTIONS = [
 
 def _env_state(inner) -> dict:
     return {
-        "qpos": inner.data.qpos.copy(), "qvel": inner.data.qvel.copy(), "time": inner.data.time,
-        "step": inner._step, "energy": inner._episode_energy, "reference": inner.task.reference.position.copy(),
-        "body_mass": inner.model.body_mass.copy(), "friction": inner.model.geom_friction.copy(),
+        "qpos": inner.data.qpos.copy(),
+        "qvel": inner.data.qvel.copy(),
+        "time": inner.data.time,
+        "step": inner._step,
+        "energy": inner._episode_energy,
+        "reference": inner.task.reference.position.copy(),
+        "body_mass": inner.model.body_mass.copy(),
+        "friction": inner.model.geom_friction.copy(),
         "rng": inner.np_random.bit_generator.state,
     }
 
@@ -137,8 +142,12 @@ def test_a_refused_reset_of_the_batch_changes_no_robot():
     venv.step(np.zeros((2, 8)))
     qpos, masses = venv.qpos.copy(), venv._model_fields["body_mass"].copy()
     rngs = [rng.bit_generator.state for rng in venv._rngs]
-    for options in ({"gaol": (1.0, 0.0)}, {"robot_options": [None, {"duration": -1.0}]},
-                    {"reset_mask": np.array([1, 0])}, {"robot_options": [None]}):
+    for options in (
+        {"gaol": (1.0, 0.0)},
+        {"robot_options": [None, {"duration": -1.0}]},
+        {"reset_mask": np.array([1, 0])},
+        {"robot_options": [None]},
+    ):
         with pytest.raises((TypeError, ValueError)):
             venv.reset(seed=5, options=options)
         np.testing.assert_array_equal(venv.qpos, qpos)
@@ -247,8 +256,15 @@ def test_bad_arguments_are_refused_by_name(kwargs, error, match):
 
 
 def test_numbers_of_any_numeric_type_are_accepted_and_stored_as_floats():
-    env = RollbotEnv(frame_skip=np.int64(5), energy_weight=np.float32(0.5), width=np.int32(64), height=48.0,
-                     reset_noise_scale=0, camera_name=None, randomize=np.bool_(False))
+    env = RollbotEnv(
+        frame_skip=np.int64(5),
+        energy_weight=np.float32(0.5),
+        width=np.int32(64),
+        height=48.0,
+        reset_noise_scale=0,
+        camera_name=None,
+        randomize=np.bool_(False),
+    )
     assert env.frame_skip == 5 and env.dt == pytest.approx(0.01)
     assert type(env.energy_weight) is float and env.energy_weight == 0.5 and env.weights.energy == 0.5
     assert env.config.width == 64 and env.config.height == 48 and env.randomize is False
@@ -257,8 +273,12 @@ def test_numbers_of_any_numeric_type_are_accepted_and_stored_as_floats():
 
 
 def test_vector_arguments_are_refused_by_name():
-    for kwargs, match in (({"nthread": -1}, "nthread"), ({"max_episode_steps": 0}, "max_episode_steps"),
-                          ({"autoreset_mode": "whenever"}, "autoreset_mode"), ({"randomize": "yes"}, "randomize")):
+    for kwargs, match in (
+        ({"nthread": -1}, "nthread"),
+        ({"max_episode_steps": 0}, "max_episode_steps"),
+        ({"autoreset_mode": "whenever"}, "autoreset_mode"),
+        ({"randomize": "yes"}, "randomize"),
+    ):
         with pytest.raises((TypeError, ValueError), match=match):
             RollbotVectorEnv(2, **kwargs)
 
@@ -314,9 +334,14 @@ def test_option_bounds_accept_their_limits():
     assert line.task.horizon_steps == round(3.02 / 0.02)
 
 
-@pytest.mark.parametrize("task, options", [
-    ("line", {"goal": (100.01, 0.0)}), ("velocity", {"commands": [(0.8, 0.61)]}), ("line", {"duration": 60.01}),
-])
+@pytest.mark.parametrize(
+    "task, options",
+    [
+        ("line", {"goal": (100.01, 0.0)}),
+        ("velocity", {"commands": [(0.8, 0.61)]}),
+        ("line", {"duration": 60.01}),
+    ],
+)
 def test_option_bounds_refuse_just_past_their_limits(task, options):
     with pytest.raises(ValueError):
         RollbotEnv(task=task).reset(seed=0, options=options)
@@ -371,8 +396,9 @@ def test_shell_radius_scales_what_the_docstring_says_and_no_more():
         assert getattr(small.params, name) == getattr(default.params, name), name
     low, high = small.model.jnt_range[small.model.actuator_trnid[small.servo.actuators, 0]].T
     margins = np.repeat([0.02, 0.01], 4)  # to the mass and base joints' limits: not scaled
-    np.testing.assert_allclose(small.servo.span, np.minimum(small.servo.home - low, high - small.servo.home) - margins,
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        small.servo.span, np.minimum(small.servo.home - low, high - small.servo.home) - margins, rtol=1e-12
+    )
     with pytest.raises(ValueError, match="home"):
         RollbotEnv(shell_radius=0.17)
     RollbotEnv(shell_radius=0.17, mass_home=0.14 * 0.17 / 0.29).reset(seed=0)  # giving the home too works
@@ -454,8 +480,11 @@ def test_a_fixed_goal_has_no_preview_in_the_observation():
 
 @pytest.mark.parametrize(
     "task, width, options, steps",
-    [("line", 0.05, {"goal": (0.05, 0.0), "duration": 0.1}, 15), ("goal", 0.25, {"goal": (0.3, 0.0)}, 15),
-     ("velocity", 0.05, {"commands": [(0.2, 0.0)]}, 50)],
+    [
+        ("line", 0.05, {"goal": (0.05, 0.0), "duration": 0.1}, 15),
+        ("goal", 0.25, {"goal": (0.3, 0.0)}, 15),
+        ("velocity", 0.05, {"commands": [(0.2, 0.0)]}, 50),
+    ],
 )
 def test_tracking_kernel_width_per_task(task, width, options, steps):
     env = RollbotEnv(task=task, tracking_weight=2.0)

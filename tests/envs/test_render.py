@@ -41,8 +41,12 @@ OPTIONS = {
     "goal": {"goal": (0.5, 0.2)},
     "velocity": {"commands": [(0.15, 0.0)]},
 }
-CAPSULE, CYLINDER, SPHERE, ARROW = (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER,
-                                    mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_ARROW)
+CAPSULE, CYLINDER, SPHERE, ARROW = (
+    mujoco.mjtGeom.mjGEOM_CAPSULE,
+    mujoco.mjtGeom.mjGEOM_CYLINDER,
+    mujoco.mjtGeom.mjGEOM_SPHERE,
+    mujoco.mjtGeom.mjGEOM_ARROW,
+)
 
 
 def magenta_pixels(image: np.ndarray) -> int:
@@ -266,19 +270,28 @@ np.savez(sys.argv[1], **out)
 def gl(tmp_path_factory) -> Path:
     """A scratch folder, once rendering offscreen is known to work here (else every test using it skips)."""
     tmp = tmp_path_factory.mktemp("render")
-    probe = subprocess.run([sys.executable, "-c", PROBE], cwd=tmp, env=RENDER_ENV, capture_output=True, text=True,
-                           timeout=600)  # seconds when idle; generous for a machine busy training
+    probe = subprocess.run(
+        [sys.executable, "-c", PROBE], cwd=tmp, env=RENDER_ENV, capture_output=True, text=True, timeout=600
+    )  # seconds when idle; generous for a machine busy training
     if probe.returncode != 0:
-        pytest.skip(f"offscreen rendering with MUJOCO_GL=egl is unavailable here: a probe subprocess could not "
-                    f"render the env (rc={probe.returncode}): {probe.stderr.strip()[-300:]}")
+        pytest.skip(
+            f"offscreen rendering with MUJOCO_GL=egl is unavailable here: a probe subprocess could not "
+            f"render the env (rc={probe.returncode}): {probe.stderr.strip()[-300:]}"
+        )
     return tmp
 
 
 @pytest.fixture(scope="module")
 def rendered(gl) -> dict[str, np.ndarray]:
     path = gl / "rendered.npz"
-    result = subprocess.run([sys.executable, "-c", RENDER_SCRIPT % {"options": OPTIONS}, str(path)], cwd=gl,
-                            env=RENDER_ENV, capture_output=True, text=True, timeout=1800)
+    result = subprocess.run(
+        [sys.executable, "-c", RENDER_SCRIPT % {"options": OPTIONS}, str(path)],
+        cwd=gl,
+        env=RENDER_ENV,
+        capture_output=True,
+        text=True,
+        timeout=1800,
+    )
     assert result.returncode == 0, f"the rendering subprocess failed:\n{result.stderr[-3000:]}"
     with np.load(path) as data:
         return dict(data)
@@ -318,8 +331,9 @@ def test_viewer_loop_runs_offscreen_and_resets_at_episode_end(rendered):
 
 
 def _run(args: list[str], cwd: Path, env: dict | None = None, timeout: int = 600) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, *args], cwd=cwd, env=env or RENDER_ENV, capture_output=True, text=True,
-                          timeout=timeout)
+    return subprocess.run(
+        [sys.executable, *args], cwd=cwd, env=env or RENDER_ENV, capture_output=True, text=True, timeout=timeout
+    )
 
 
 def test_record_writes_videos_of_the_expected_length_and_size(gl):
@@ -331,8 +345,23 @@ def test_record_writes_videos_of_the_expected_length_and_size(gl):
     frames = iio.imread(mp4, plugin="FFMPEG", index=None)
     assert frames.shape == (26, 64, 96, 3)  # reset + 25 steps of 20 ms
     assert iio.immeta(mp4, plugin="FFMPEG")["fps"] == 50  # the env's render_fps
-    result = _run([*record, "--policy", "controller", "--compare", "random", *common, "--max-seconds", "0.4",
-                   "--every", "2", "--out", str(gif)], gl)
+    result = _run(
+        [
+            *record,
+            "--policy",
+            "controller",
+            "--compare",
+            "random",
+            *common,
+            "--max-seconds",
+            "0.4",
+            "--every",
+            "2",
+            "--out",
+            str(gif),
+        ],
+        gl,
+    )
     assert result.returncode == 0, result.stderr[-3000:]
     frames = iio.imread(gif, index=None)
     assert frames.shape[1:] == (64, 192, 3) and frames.shape[0] == 11  # 21 frames, every second kept
@@ -340,21 +369,49 @@ def test_record_writes_videos_of_the_expected_length_and_size(gl):
 
 
 def test_record_says_when_a_policy_is_unavailable(tmp_path):
-    result = _run(["-m", "rollbot_gym", "record", "--policy", "sb3:/nowhere/agent.zip", "--out",
-                   str(tmp_path / "x.mp4")], tmp_path)
+    result = _run(
+        ["-m", "rollbot_gym", "record", "--policy", "sb3:/nowhere/agent.zip", "--out", str(tmp_path / "x.mp4")],
+        tmp_path,
+    )
     assert result.returncode == 1 and "no agent file" in result.stderr and not (tmp_path / "x.mp4").exists()
 
 
 def test_benchmark_video_records_the_first_episodes_of_each_row(gl):
     out = gl / "benchmark"
-    result = _run(["-m", "rollbot_gym", "benchmark", "--policies", "controller", "random", "--agents",
-                   "--robots", "nominal", "--tasks", "goal", "--seeds", "0", "1", "--video", "1", "--out", str(out),
-                   "--env-kwargs", "max_episode_steps=10", "width=96", "height=64"], gl)
+    result = _run(
+        [
+            "-m",
+            "rollbot_gym",
+            "benchmark",
+            "--policies",
+            "controller",
+            "random",
+            "--agents",
+            "--robots",
+            "nominal",
+            "--tasks",
+            "goal",
+            "--seeds",
+            "0",
+            "1",
+            "--video",
+            "1",
+            "--out",
+            str(out),
+            "--env-kwargs",
+            "max_episode_steps=10",
+            "width=96",
+            "height=64",
+        ],
+        gl,
+    )
     assert result.returncode == 0, result.stderr[-3000:]
     videos = sorted(p.name for p in (out / "videos").iterdir())
     # The env's settings beyond its robot and task name the files, as they fill the table's env column.
-    assert videos == ["controller_nominal_goal_RollbotNominal-v1_max_episode_steps=10_seed0.mp4",
-                      "random_nominal_goal_RollbotNominal-v1_max_episode_steps=10_seed0.mp4"]
+    assert videos == [
+        "controller_nominal_goal_RollbotNominal-v1_max_episode_steps=10_seed0.mp4",
+        "random_nominal_goal_RollbotNominal-v1_max_episode_steps=10_seed0.mp4",
+    ]
     assert iio.imread(out / "videos" / videos[0], plugin="FFMPEG", index=None).shape == (11, 64, 96, 3)
 
 

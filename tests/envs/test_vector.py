@@ -8,18 +8,42 @@ from gymnasium.vector import AutoresetMode
 import rollbot_gym  # noqa: F401  (registers the IDs)
 from rollbot_gym.envs.vector import RollbotVectorEnv, ran_short
 
-IDS = {"nominal": "rollbot_gym/RollbotNominal-v1", "spring": "rollbot_gym/RollbotSpring-v1", "vss": "rollbot_gym/RollbotVSS-v1"}
-INFO_KEYS = ("tracking_error", "work_net", "work_positive", "joule_loss", "energy", "energy_masses", "energy_bases",
-             "spring_energy", "episode_energy", "reward_tracking", "reward_distance", "reward_velocity", "reward_energy")
+IDS = {
+    "nominal": "rollbot_gym/RollbotNominal-v1",
+    "spring": "rollbot_gym/RollbotSpring-v1",
+    "vss": "rollbot_gym/RollbotVSS-v1",
+}
+INFO_KEYS = (
+    "tracking_error",
+    "work_net",
+    "work_positive",
+    "joule_loss",
+    "energy",
+    "energy_masses",
+    "energy_bases",
+    "spring_energy",
+    "episode_energy",
+    "reward_tracking",
+    "reward_distance",
+    "reward_velocity",
+    "reward_energy",
+)
 
 
-@pytest.mark.parametrize("robot, kwargs", [
-    ("nominal", {}), ("spring", {"spring_stiffness": 60.0}), ("vss", {"randomize": True}),
-    ("vss", {"spring_stiffness": 400.0, "base_drive": "self_locking", "base_efficiency": 0.25}),
-])
+@pytest.mark.parametrize(
+    "robot, kwargs",
+    [
+        ("nominal", {}),
+        ("spring", {"spring_stiffness": 60.0}),
+        ("vss", {"randomize": True}),
+        ("vss", {"spring_stiffness": 400.0, "base_drive": "self_locking", "base_efficiency": 0.25}),
+    ],
+)
 def test_vector_env_equals_n_single_envs_across_autoresets(robot, kwargs):
     n, steps, limit = 3, 90, 40
-    venv = gym.make_vec(IDS[robot], num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=limit, **kwargs)
+    venv = gym.make_vec(
+        IDS[robot], num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=limit, **kwargs
+    )
     assert isinstance(venv, RollbotVectorEnv)
     singles = [gym.make(IDS[robot], max_episode_steps=limit, **kwargs) for _ in range(n)]
     v_obs, v_info = venv.reset(seed=7)
@@ -73,19 +97,36 @@ def assert_infos_equal(batched: dict, sync: dict, n: int, where: str) -> None:
 
 
 @pytest.mark.parametrize("mode", list(AutoresetMode))
-@pytest.mark.parametrize("robot, kwargs", [
-    ("nominal", {}), ("spring", {"spring_stiffness": 60.0}), ("vss", {"randomize": True}),
-    ("vss", {"spring_stiffness": 400.0, "base_drive": "self_locking", "base_efficiency": 0.25}),
-])
+@pytest.mark.parametrize(
+    "robot, kwargs",
+    [
+        ("nominal", {}),
+        ("spring", {"spring_stiffness": 60.0}),
+        ("vss", {"randomize": True}),
+        ("vss", {"spring_stiffness": 400.0, "base_drive": "self_locking", "base_efficiency": 0.25}),
+    ],
+)
 def test_vector_env_equals_sync_vector_env_in_every_autoreset_mode(mode, robot, kwargs):
     """Observations, rewards, flags and infos (keys, masks, values) bit-equal to Gymnasium's
     SyncVectorEnv in the same mode on every step, across episode ends (a time limit and, for robot
     1, a diverging simulation); in DISABLED mode the ended robots are reset by reset_mask."""
     n, steps, limit = 3, 90, 40
-    batched = gym.make_vec(IDS[robot], num_envs=n, vectorization_mode="vector_entry_point", autoreset_mode=mode,
-                           max_episode_steps=limit, **kwargs)
-    sync = gym.make_vec(IDS[robot], num_envs=n, vectorization_mode="sync", vector_kwargs={"autoreset_mode": mode},
-                        max_episode_steps=limit, **kwargs)
+    batched = gym.make_vec(
+        IDS[robot],
+        num_envs=n,
+        vectorization_mode="vector_entry_point",
+        autoreset_mode=mode,
+        max_episode_steps=limit,
+        **kwargs,
+    )
+    sync = gym.make_vec(
+        IDS[robot],
+        num_envs=n,
+        vectorization_mode="sync",
+        vector_kwargs={"autoreset_mode": mode},
+        max_episode_steps=limit,
+        **kwargs,
+    )
     assert batched.metadata["autoreset_mode"] == sync.metadata["autoreset_mode"] == mode
     (b_obs, b_info), (s_obs, s_info) = batched.reset(seed=7), sync.reset(seed=7)
     np.testing.assert_array_equal(b_obs, s_obs)
@@ -104,8 +145,10 @@ def test_vector_env_equals_sync_vector_env_in_every_autoreset_mode(mode, robot, 
         done = s_step[2] | s_step[3]
         ends += int(done.sum())
         if mode == AutoresetMode.DISABLED and done.any():
-            (b_obs, b_info), (s_obs, s_info) = (batched.reset(options={"reset_mask": done.copy()}),
-                                                sync.reset(options={"reset_mask": done.copy()}))
+            (b_obs, b_info), (s_obs, s_info) = (
+                batched.reset(options={"reset_mask": done.copy()}),
+                sync.reset(options={"reset_mask": done.copy()}),
+            )
             np.testing.assert_array_equal(b_obs, s_obs)
             assert_infos_equal(b_info, s_info, n, f"reset after step {step}")
     assert ends >= n + 1  # the run crossed episode boundaries, the diverged one among them

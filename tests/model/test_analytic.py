@@ -10,9 +10,7 @@ from rollbot_gym.studies.validation import _shell_state
 
 
 def test_spoke_axes_match_the_physics_notes():
-    expected = np.array(
-        [[0, 0, 1], [0.9428, 0, -0.3333], [-0.4714, 0.8165, -0.3333], [-0.4714, -0.8165, -0.3333]]
-    )
+    expected = np.array([[0, 0, 1], [0.9428, 0, -0.3333], [-0.4714, 0.8165, -0.3333], [-0.4714, -0.8165, -0.3333]])
     np.testing.assert_allclose(analytic.SPOKE_AXES, expected, atol=1e-4)
 
 
@@ -87,7 +85,9 @@ def test_kinematics_and_forces_equal_mujoco_at_random_states(robot, seed):
         np.testing.assert_allclose(acc[i], res[3:] + model.opt.gravity, atol=1e-10)
 
     base = data.qpos[lay.base_qpos] if lay.base_qpos.size else p.spring_base_home
-    force = analytic.actuator_forces(p.mass, acc, rotation, p.gravity, q, base, p.spring_stiffness, p.spring_free_length)
+    force = analytic.actuator_forces(
+        p.mass, acc, rotation, p.gravity, q, base, p.spring_stiffness, p.spring_free_length
+    )
     sim = data.actuator_force[lay.mass_actuators]
     assert np.max(np.abs(force - sim)) <= 1e-9 * max(1.0, np.max(np.abs(sim)))
     if lay.base_qpos.size:

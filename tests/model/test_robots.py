@@ -45,13 +45,22 @@ def test_home_keyframe_rests_on_the_floor(robot):
     np.testing.assert_allclose(data.qpos[lay.base_qpos], 0.07)
     mujoco.mj_forward(model, data)
     assert data.ncon == 1 and {data.contact.geom1[0], data.contact.geom2[0]} == {
-        model.geom("floor").id, model.geom("shell").id}
+        model.geom("floor").id,
+        model.geom("shell").id,
+    }
 
 
 def test_every_parameter_can_be_overridden():
     values = dict(
-        shell_radius=0.35, shell_mass=6.0, mass=1.5, mass_home=0.15, friction=0.8,
-        spring_stiffness=120.0, spring_free_length=0.05, spring_base_home=0.09, spring_base_mass=0.02,
+        shell_radius=0.35,
+        shell_mass=6.0,
+        mass=1.5,
+        mass_home=0.15,
+        friction=0.8,
+        spring_stiffness=120.0,
+        spring_free_length=0.05,
+        spring_base_home=0.09,
+        spring_base_mass=0.02,
     )
     p = robot_params(build_model("vss", **values))
     for name, value in values.items():
@@ -66,8 +75,7 @@ def test_every_parameter_can_be_overridden():
 
 
 def test_defaults_come_from_the_files():
-    assert robot_params(build_model("spring")) == robot_params(
-        mujoco.MjModel.from_xml_path(str(asset_path("spring"))))
+    assert robot_params(build_model("spring")) == robot_params(mujoco.MjModel.from_xml_path(str(asset_path("spring"))))
 
 
 @pytest.mark.parametrize(

@@ -62,7 +62,9 @@ def test_the_env_charges_its_recorded_forces_and_speeds_as_by_hand():
     charged_bases = 0.0
     for _ in range(60):
         obs, _, _, _, info = env.step(controller.predict(obs)[0])
-        masses, bases = _hand_charge(env.substep_force[0], env.substep_velocity[0], env.model.opt.timestep, 0.35, env.motor_constant)
+        masses, bases = _hand_charge(
+            env.substep_force[0], env.substep_velocity[0], env.model.opt.timestep, 0.35, env.motor_constant
+        )
         assert info["energy_masses"] == pytest.approx(masses, rel=1e-9, abs=1e-12)
         assert info["energy_bases"] == pytest.approx(bases, rel=1e-9, abs=1e-12)
         assert info["energy"] == info["energy_masses"] + info["energy_bases"]

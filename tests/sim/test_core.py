@@ -42,8 +42,15 @@ def test_the_single_envs_defaults_are_the_configurations():
 
 
 def test_both_envs_build_the_same_configuration():
-    kwargs = {"robot": "vss", "task": "goal", "frame_skip": 4, "timestep": 0.005, "spring_stiffness": 300.0,
-              "energy_weight": 2.0, "base_drive": "self_locking"}
+    kwargs = {
+        "robot": "vss",
+        "task": "goal",
+        "frame_skip": 4,
+        "timestep": 0.005,
+        "spring_stiffness": 300.0,
+        "energy_weight": 2.0,
+        "base_drive": "self_locking",
+    }
     single, batched = RollbotEnv(**kwargs), RollbotVectorEnv(2, **kwargs)
     assert single.core.config == batched.core.config == EnvConfig.from_kwargs(**kwargs)
     assert batched.core is not single.core  # each env owns its model
@@ -79,8 +86,9 @@ def test_each_piece_gives_per_robot_what_it_gives_a_batch_of_one(robot):
         p1, c1 = core.commands(actions[one], qpos[one], qvel[one], qacc[one])
         np.testing.assert_allclose(c1[0], ctrl[i], rtol=1e-12, atol=1e-15)
         np.testing.assert_array_equal(p1[0], setpoints[i])
-        np.testing.assert_allclose(core.observe(qpos[one], qvel[one], rows[one], remaining[one])[0], obs[i],
-                                   rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(
+            core.observe(qpos[one], qvel[one], rows[one], remaining[one])[0], obs[i], rtol=1e-12, atol=1e-15
+        )
     # The pieces read the state they are given, not the env's: another robot's state gives other numbers.
     swapped = core.evaluate(qpos[::-1], qvel[::-1], rows, force, velocity, stiffness)[0]
     assert not np.allclose(swapped[0], fields[0])
@@ -146,8 +154,12 @@ def test_randomisation_spans_each_range_around_the_configured_values():
         "friction": np.array([d["geom_friction"][shell, 0] / core.model.geom_friction[shell, 0] for d in draws]),
     }
     # The documented ranges (the env docstring's and the README's), not the constants themselves.
-    expected = {"mass": (0.9, 1.1), "shell_mass": (0.9, 1.1), "spring_stiffness": (0.8, 1.2),
-                "friction": (0.25 / 0.3, 0.6 / 0.3)}
+    expected = {
+        "mass": (0.9, 1.1),
+        "shell_mass": (0.9, 1.1),
+        "spring_stiffness": (0.8, 1.2),
+        "friction": (0.25 / 0.3, 0.6 / 0.3),
+    }
     for name, scale in scales.items():
         low, high = expected[name]
         margin = 0.2 * (high - low)  # 400 uniform draws come this close to each end
@@ -217,15 +229,16 @@ def test_step_numbers_follow_their_definitions():
         np.testing.assert_array_equal(row[name], meter_row)
     assert len(set(energy[:4].ravel())) == 8
     np.testing.assert_allclose(row["tracking_error"], np.linalg.norm(qpos[:, 0:2] - rows[:, 0], axis=1), rtol=1e-12)
-    np.testing.assert_allclose(row["reward_velocity"], -1.0 * np.linalg.norm(rows[:, 1] - qvel[:, 0:2], axis=1),
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        row["reward_velocity"], -1.0 * np.linalg.norm(rows[:, 1] - qvel[:, 0:2], axis=1), rtol=1e-12
+    )
     np.testing.assert_allclose(speed, np.linalg.norm(qvel[:, 0:2], axis=1), rtol=1e-12)
     params = core.params
     extension = qpos[:, core.layout.mass_qpos] - params.spring_base_home - params.spring_free_length
     np.testing.assert_allclose(row["spring_energy"], 0.5 * 80.0 * (extension**2).sum(axis=1), rtol=1e-9)
     assert row["spring_energy"].min() > 0
     nominal = RobotCore(EnvConfig.from_kwargs())
-    np.testing.assert_array_equal(nominal.spring_energy(qpos[:, :nominal.model.nq], 0.0), [0.0, 0.0])
+    np.testing.assert_array_equal(nominal.spring_energy(qpos[:, : nominal.model.nq], 0.0), [0.0, 0.0])
 
 
 def test_randomised_inertia_scales_with_its_bodys_mass():
@@ -241,6 +254,7 @@ def test_the_observation_is_the_documented_one(robot, task):
     """The compiled observation against its definition (RollbotEnv's table, with the scales it documents),
     on a batch of random states and reference rows."""
     from rollbot_gym.model import analytic
+
     core = RobotCore(EnvConfig.from_kwargs(robot=robot, task=task))
     layout, servo, rng, n = core.layout, core.servo, np.random.default_rng(5), 4
     qpos = np.tile(core.model.qpos0, (n, 1)) + rng.normal(scale=0.01, size=(n, core.model.nq))
@@ -258,37 +272,40 @@ def test_the_observation_is_the_documented_one(robot, task):
 
     np.testing.assert_allclose(block("gravity"), to_shell @ [0.0, 0.0, -1.0], atol=1e-12)
     np.testing.assert_allclose(block("angular_velocity"), qvel[:, layout.shell_angular_velocity], atol=1e-12)
-    np.testing.assert_allclose(block("centre_velocity"),
-                               np.einsum("nij,nj->ni", to_shell, qvel[:, 0:3]) / 0.2, atol=1e-12)
+    np.testing.assert_allclose(
+        block("centre_velocity"), np.einsum("nij,nj->ni", to_shell, qvel[:, 0:3]) / 0.2, atol=1e-12
+    )
     masses = slice(0, 4)
-    np.testing.assert_allclose(block("mass_position"),
-                               (qpos[:, layout.mass_qpos] - servo.home[masses]) / servo.span[masses], atol=1e-12)
+    np.testing.assert_allclose(
+        block("mass_position"), (qpos[:, layout.mass_qpos] - servo.home[masses]) / servo.span[masses], atol=1e-12
+    )
     np.testing.assert_allclose(block("mass_velocity"), qvel[:, layout.mass_qvel] / 0.5, atol=1e-12)
     if robot == "vss":
         bases = slice(4, 8)
-        np.testing.assert_allclose(block("spring_base_position"),
-                                   (qpos[:, layout.base_qpos] - servo.home[bases]) / servo.span[bases], atol=1e-12)
-        np.testing.assert_allclose(block("spring_base_velocity"), qvel[:, layout.base_qvel] / 0.5,
-                                   atol=1e-12)
+        np.testing.assert_allclose(
+            block("spring_base_position"),
+            (qpos[:, layout.base_qpos] - servo.home[bases]) / servo.span[bases],
+            atol=1e-12,
+        )
+        np.testing.assert_allclose(block("spring_base_velocity"), qvel[:, layout.base_qvel] / 0.5, atol=1e-12)
 
     def in_shell(world_xy):
         return np.einsum("nij,nj->ni", to_shell, np.concatenate([world_xy, np.zeros((n, 1))], axis=1))
 
-    np.testing.assert_allclose(block("position_error"), in_shell(rows[:, 0] - qpos[:, 0:2]) / 0.5,
-                               atol=1e-12)
-    np.testing.assert_allclose(block("velocity_error"), in_shell(rows[:, 1] - qvel[:, 0:2]) / 0.2,
-                               atol=1e-12)
+    np.testing.assert_allclose(block("position_error"), in_shell(rows[:, 0] - qpos[:, 0:2]) / 0.5, atol=1e-12)
+    np.testing.assert_allclose(block("velocity_error"), in_shell(rows[:, 1] - qvel[:, 0:2]) / 0.2, atol=1e-12)
     if "reference_acceleration" in blocks:
-        np.testing.assert_allclose(block("reference_acceleration"), in_shell(rows[:, 2]) / 0.1,
-                                   atol=1e-12)
+        np.testing.assert_allclose(block("reference_acceleration"), in_shell(rows[:, 2]) / 0.1, atol=1e-12)
     if "preview" in blocks:
         preview = block("preview").reshape(n, -1, 3)
         for j in range(preview.shape[1]):
-            np.testing.assert_allclose(preview[:, j], in_shell(rows[:, 3 + j] - qpos[:, 0:2]) / 0.5,
-                                       atol=1e-12)
+            np.testing.assert_allclose(preview[:, j], in_shell(rows[:, 3 + j] - qpos[:, 0:2]) / 0.5, atol=1e-12)
     np.testing.assert_array_equal(block("time_remaining")[:, 0], remaining)
-    for bad in ((qpos[0], qvel[0], rows[0], remaining[:1]), (qpos, qvel, rows[:, :-1], remaining),
-                (qpos, qvel, rows, remaining[:-1])):  # all wrong, or only the rows, or only the time left
+    for bad in (
+        (qpos[0], qvel[0], rows[0], remaining[:1]),
+        (qpos, qvel, rows[:, :-1], remaining),
+        (qpos, qvel, rows, remaining[:-1]),
+    ):  # all wrong, or only the rows, or only the time left
         with pytest.raises(ValueError, match="expected a batch"):
             core.observe(*bad)
 
@@ -325,8 +342,9 @@ def test_the_reset_numbers_follow_their_definitions():
         qpos[:, layout.spoke_qpos] += rng.uniform(-0.02, 0.02, (n, layout.spoke_qpos.size))
         qpos[:, 0:2] = rng.normal(size=(n, 2))
         rows = rng.normal(size=(n, len(core.observer._rows), 2))
-        np.testing.assert_allclose(core.tracking_error(qpos, rows), np.linalg.norm(qpos[:, 0:2] - rows[:, 0], axis=1),
-                                   rtol=1e-12)
+        np.testing.assert_allclose(
+            core.tracking_error(qpos, rows), np.linalg.norm(qpos[:, 0:2] - rows[:, 0], axis=1), rtol=1e-12
+        )
         base = qpos[:, layout.base_qpos] if robot == "vss" else params.spring_base_home
         extension2 = ((qpos[:, layout.mass_qpos] - base - params.spring_free_length) ** 2).sum(axis=1)
         np.testing.assert_allclose(core.spring_energy(qpos, 80.0), 0.5 * 80.0 * extension2, rtol=1e-12)
@@ -361,7 +379,8 @@ def test_evaluate_refuses_arguments_of_other_shapes(argument, axis):
     core = RobotCore(EnvConfig.from_kwargs(robot="spring"))
     n = 2
     given = {
-        "qpos": np.tile(core.model.qpos0, (n, 1)), "qvel": np.zeros((n, core.model.nv)),
+        "qpos": np.tile(core.model.qpos0, (n, 1)),
+        "qvel": np.zeros((n, core.model.nv)),
         "rows": np.zeros((n, len(core.observer._rows), 2)),
         "force": np.zeros((n, core.frame_skip, core.n_actuators)),
         "velocity": np.zeros((n, core.frame_skip + 1, core.n_actuators)),
@@ -377,6 +396,11 @@ def test_evaluate_refuses_a_force_record_without_its_steps_axis():
     core = RobotCore(EnvConfig.from_kwargs(robot="spring"))
     force = np.zeros((2, core.frame_skip * core.n_actuators))  # (n, steps * nu): the steps flattened away
     with pytest.raises(ValueError, match="must hold the same robots"):
-        core.evaluate(np.tile(core.model.qpos0, (2, 1)), np.zeros((2, core.model.nv)),
-                      np.zeros((2, len(core.observer._rows), 2)), force,
-                      np.zeros((2, core.frame_skip + 1, core.n_actuators)), 7.5)
+        core.evaluate(
+            np.tile(core.model.qpos0, (2, 1)),
+            np.zeros((2, core.model.nv)),
+            np.zeros((2, len(core.observer._rows), 2)),
+            force,
+            np.zeros((2, core.frame_skip + 1, core.n_actuators)),
+            7.5,
+        )

@@ -17,8 +17,15 @@ def run(env: Ledger, steps: int = 40, seed: int = 0) -> None:
         env.step(env.action_space.sample())
 
 
-@pytest.mark.parametrize("kwargs", [{}, {"base_drive": "self_locking"}, {"energy_model": "positive_work"},
-                                    {"energy_model": "absolute_work", "base_drive": "self_locking"}])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {},
+        {"base_drive": "self_locking"},
+        {"energy_model": "positive_work"},
+        {"energy_model": "absolute_work", "base_drive": "self_locking"},
+    ],
+)
 def test_the_ledger_charges_what_the_env_charged_under_its_own_model_and_drive(kwargs):
     env = Ledger(gym.make(rollbot_gym.ROBOT_IDS["vss"], **kwargs))
     run(env)
@@ -35,7 +42,8 @@ def test_the_parts_add_up_to_the_electrical_energy_and_the_models_are_ordered():
     run(env)
     row = per_metre(env.totals, 2.0)
     assert set(row) == {f"{model}_{drive}_per_m" for model in ENERGY_MODELS for drive in BASE_DRIVES} | {
-        f"{part}_{drive}_per_m" for part in PARTS for drive in BASE_DRIVES} | {"stored_per_m", "released_per_m"}
+        f"{part}_{drive}_per_m" for part in PARTS for drive in BASE_DRIVES
+    } | {"stored_per_m", "released_per_m"}
     assert row["electrical_direct_per_m"] == pytest.approx(2 * env.totals["electrical_direct"] / 4)
     for drive in BASE_DRIVES:
         parts = sum(row[f"{part}_{drive}_per_m"] for part in PARTS)

@@ -58,8 +58,9 @@ def test_the_residual_adds_its_scaled_action_to_the_controllers():
     expected = np.clip(base + np.array([0.1] * 4 + [0.5] * 4) * residual, -1.0, 1.0)
     np.testing.assert_allclose(wrapper.combine(obs, residual), expected, atol=1e-7)
     assert wrapper.combine(obs, residual)[3] == 1.0 and wrapper.combine(obs, residual)[7] == -1.0
-    np.testing.assert_array_equal(ResidualOnController(env, mass_scale=0.0).combine(obs, np.ones(8))[:4],
-                                  base[:4].astype(np.float32))  # zero reach: the controller alone
+    np.testing.assert_array_equal(
+        ResidualOnController(env, mass_scale=0.0).combine(obs, np.ones(8))[:4], base[:4].astype(np.float32)
+    )  # zero reach: the controller alone
 
 
 def test_the_residual_policy_acts_deterministically_unless_told_otherwise():
@@ -115,11 +116,16 @@ def test_the_feed_forward_holds_every_point_still_on_its_spoke(robot, stiffness)
     assert np.abs(data.qacc[env.layout.spoke_qvel]).max() < 1e-6
 
 
-@pytest.mark.parametrize("robot, overrides, gravity", [
-    ("nominal", {}, None), ("spring", {}, None), ("vss", {}, None),
-    # a free length other than the base's home, and a tilted gravity (each component is read)
-    ("spring", {"spring_free_length": 0.05, "spring_stiffness": 150.0}, (0.8, -1.5, -9.6)),
-])
+@pytest.mark.parametrize(
+    "robot, overrides, gravity",
+    [
+        ("nominal", {}, None),
+        ("spring", {}, None),
+        ("vss", {}, None),
+        # a free length other than the base's home, and a tilted gravity (each component is read)
+        ("spring", {"spring_free_length": 0.05, "spring_stiffness": 150.0}, (0.8, -1.5, -9.6)),
+    ],
+)
 def test_the_feed_forward_is_the_analytic_spoke_load_and_the_springs(robot, overrides, gravity):
     """The compiled servo step against the analytic model it implements (eqs. 3.19/3.21/3.22), on a
     batch of random states: spoke loads of analytic.spoke_loads plus the springs' pull, setpoints as
@@ -146,8 +152,13 @@ def test_the_feed_forward_is_the_analytic_spoke_load_and_the_springs(robot, over
     n_bases = layout.base_qpos.size
     axes = np.concatenate([analytic.SPOKE_AXES, analytic.SPOKE_AXES[:n_bases]])
     q = qpos[:, layout.spoke_qpos]
-    expected = analytic.spoke_loads(np.array([params.mass] * 4 + [params.spring_base_mass] * n_bases),
-                                    specific_force, qvel[:, layout.shell_angular_velocity], q, axes)
+    expected = analytic.spoke_loads(
+        np.array([params.mass] * 4 + [params.spring_base_mass] * n_bases),
+        specific_force,
+        qvel[:, layout.shell_angular_velocity],
+        q,
+        axes,
+    )
     if params.has_springs:
         base = q[:, 4:] if n_bases else params.spring_base_home
         spring = params.spring_stiffness * analytic.spring_extension(q[:, :4], base, params.spring_free_length)
@@ -185,8 +196,9 @@ def test_the_residual_passes_the_support_fraction_to_its_controller():
     obs, _ = env.reset(seed=2)
     wrapper = ResidualOnController(env, base_scale=0.2, spring_bases="support", support_fraction=0.9)
     assert wrapper.controller.support_fraction == 0.9
-    expected = ComShiftController(env, "improved", spring_bases="support", support_fraction=0.9,
-                                  spring_feedforward="measured").act(obs)
+    expected = ComShiftController(
+        env, "improved", spring_bases="support", support_fraction=0.9, spring_feedforward="measured"
+    ).act(obs)
     np.testing.assert_array_equal(wrapper.combine(obs, np.zeros(8)), expected.astype(np.float32))
     whole = ComShiftController(env, "improved", spring_bases="support", spring_feedforward="measured").act(obs)
     assert not np.allclose(expected[4:], whole[4:])

@@ -65,11 +65,14 @@ def test_references_start_at_the_centres_start():
     np.testing.assert_allclose(goal.reference.position, [[1.3, -1.6]] * len(goal.reference.position), atol=1e-12)
 
 
-@pytest.mark.parametrize("name, options, horizon, rows", [
-    ("line", {"goal": (0.5, 0.0), "duration": 2.0}, 250, 250 + 50 + 1),  # 2 + 3 s, plus the 1 s preview
-    ("goal", {"goal": (0.5, 0.0)}, 750, 750 + 1),  # 15 s, no preview
-    ("velocity", {"commands": [(0.2, 0.0)]}, 1000, 1000 + 50 + 1),  # 20 s, plus the 1 s preview
-])
+@pytest.mark.parametrize(
+    "name, options, horizon, rows",
+    [
+        ("line", {"goal": (0.5, 0.0), "duration": 2.0}, 250, 250 + 50 + 1),  # 2 + 3 s, plus the 1 s preview
+        ("goal", {"goal": (0.5, 0.0)}, 750, 750 + 1),  # 15 s, no preview
+        ("velocity", {"commands": [(0.2, 0.0)]}, 1000, 1000 + 50 + 1),  # 20 s, plus the 1 s preview
+    ],
+)
 def test_the_table_covers_the_episode_and_its_farthest_preview(name, options, horizon, rows):
     task = make_task(name, DT)
     task.reset(np.random.default_rng(0), np.zeros(2), options)
@@ -106,7 +109,9 @@ def test_a_shorter_blend_time_gives_consistent_velocity_and_acceleration():
     task.blend_time = 0.5
     task.reset(np.random.default_rng(0), np.zeros(2), {"commands": [(0.2, 0.0), (0.0, 0.1)]})
     v, a = task.reference.velocity, task.reference.acceleration
-    np.testing.assert_allclose(v[[12, 13]].mean(axis=0), [0.1, 0.0], atol=2e-3)  # t = 0.25 s lies between steps 12 and 13
+    np.testing.assert_allclose(
+        v[[12, 13]].mean(axis=0), [0.1, 0.0], atol=2e-3
+    )  # t = 0.25 s lies between steps 12 and 13
     np.testing.assert_allclose(v[25], [0.2, 0.0], atol=1e-12)  # blended in by 0.5 s
     np.testing.assert_allclose(np.gradient(v, DT, axis=0)[1:-1], a[1:-1], atol=2e-2)
     assert a[:26, 0].max() == pytest.approx(1.875 * 0.2 / 0.5, rel=1e-2)  # 15/8 dv/T at mid-blend
@@ -122,11 +127,14 @@ def test_a_line_goal_may_lie_on_an_axis():
         task.reset(np.random.default_rng(0), np.zeros(2), {"goal": (0.0, 0.0)})
 
 
-@pytest.mark.parametrize("commands", [
-    [(0.1, np.nan)],  # one coordinate not finite
-    [(0.1, 0.0), (1.5, 0.0)],  # the fast one is not the first
-    [(1.5, 0.0), (0.1, 0.0)],  # nor the last
-])
+@pytest.mark.parametrize(
+    "commands",
+    [
+        [(0.1, np.nan)],  # one coordinate not finite
+        [(0.1, 0.0), (1.5, 0.0)],  # the fast one is not the first
+        [(1.5, 0.0), (0.1, 0.0)],  # nor the last
+    ],
+)
 def test_every_velocity_command_is_checked(commands):
     with pytest.raises(ValueError, match="commands must be"):
         make_task("velocity", DT).check_options({"commands": commands})
@@ -140,6 +148,8 @@ def test_random_directions_cover_the_circle():
     for _ in range(40):
         line.reset(rng, np.zeros(2), None)
         velocity.reset(rng, np.zeros(2), None)
-        angles += [np.arctan2(line.goal[1], line.goal[0])] + list(np.arctan2(velocity.commands[:, 1], velocity.commands[:, 0]))
+        angles += [np.arctan2(line.goal[1], line.goal[0])] + list(
+            np.arctan2(velocity.commands[:, 1], velocity.commands[:, 0])
+        )
     sectors = np.floor((np.array(angles) % (2 * np.pi)) / (np.pi / 4)).astype(int)
     assert set(sectors.tolist()) == set(range(8))

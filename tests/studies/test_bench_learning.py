@@ -16,8 +16,13 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
-from rollbot_gym.training.callbacks import (LineTargets, MetricsEvalCallback, StopOnSuccess, StopOnTargets,  # noqa: E402
-                                            read_curve)
+from rollbot_gym.training.callbacks import (
+    LineTargets,
+    MetricsEvalCallback,
+    StopOnSuccess,
+    StopOnTargets,  # noqa: E402
+    read_curve,
+)
 from rollbot_gym.cli import bench_learning  # noqa: E402
 from rollbot_gym.studies import bench_learning as study  # noqa: E402
 from rollbot_gym.training.envs import EVAL_SEED_OFFSET  # noqa: E402
@@ -27,8 +32,18 @@ from rollbot_gym.training.sbx_algos import hyperparameter_stem  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
-TINY = {NOMINAL: {"n_timesteps": 2048, "policy": "MlpPolicy", "n_envs": 4, "normalize": True, "n_steps": 128,
-                  "batch_size": 256, "n_epochs": 1, "policy_kwargs": "dict(net_arch=[16, 16])"}}
+TINY = {
+    NOMINAL: {
+        "n_timesteps": 2048,
+        "policy": "MlpPolicy",
+        "n_envs": 4,
+        "normalize": True,
+        "n_steps": 128,
+        "batch_size": 256,
+        "n_epochs": 1,
+        "policy_kwargs": "dict(net_arch=[16, 16])",
+    }
+}
 # Success of the k-th evaluation of each seed's run: seed 0 reaches 90 % at its third.
 SCRIPT = {0: [0.0, 0.5, 0.9, 1.0], 1: [0.0, 0.1, 0.2, 0.3]}
 
@@ -40,8 +55,7 @@ def conf(tmp_path) -> Path:
     return path
 
 
-def test_a_run_stops_at_the_first_evaluation_that_reaches_the_threshold_or_at_the_budget(
-        conf, tmp_path, monkeypatch):
+def test_a_run_stops_at_the_first_evaluation_that_reaches_the_threshold_or_at_the_budget(conf, tmp_path, monkeypatch):
     real_record = MetricsEvalCallback._record
 
     def scripted(self):  # the real evaluation's row, with the success this test decides
@@ -54,8 +68,24 @@ def test_a_run_stops_at_the_first_evaluation_that_reaches_the_threshold_or_at_th
     start, end = markers("learning-time")
     readme.write_text(f"# x\n\n{start}\nold\n{end}\n\nafter\n")
     out = tmp_path / "out"
-    argv = ["--conf", str(conf), "--seeds", "0..1", "--eval-freq", "512", "--eval-episodes", "1",
-            "--env-seconds", "0.2", "--out", str(out), "--readme", str(readme), "--section", "learning-time"]
+    argv = [
+        "--conf",
+        str(conf),
+        "--seeds",
+        "0..1",
+        "--eval-freq",
+        "512",
+        "--eval-episodes",
+        "1",
+        "--env-seconds",
+        "0.2",
+        "--out",
+        str(out),
+        "--readme",
+        str(readme),
+        "--section",
+        "learning-time",
+    ]
     assert bench_learning.main(argv) == 0
 
     with open(out / "results.csv", newline="") as file:
@@ -87,8 +117,12 @@ def test_stop_on_success_judges_its_parents_latest_evaluation():
     parent = MetricsEvalCallback.__new__(MetricsEvalCallback)  # only last_metrics is read
     stop = StopOnSuccess(0.9)
     stop.parent = parent
-    for steps, success, keep_going in [(100, None, True), (200, 0.8, True), (300, float("nan"), True),
-                                       (400, 0.9, False)]:
+    for steps, success, keep_going in [
+        (100, None, True),
+        (200, 0.8, True),
+        (300, float("nan"), True),
+        (400, 0.9, False),
+    ]:
         parent.last_metrics = None if success is None else {"success": success}
         stop.init_callback(fake_model(steps))
         assert stop.on_step() is keep_going
@@ -104,22 +138,25 @@ def test_stop_on_success_refuses_a_bad_threshold_or_parent():
         stop.on_step()
 
 
-@pytest.mark.parametrize("extra, message", [
-    (["--threshold", "1.5"], "--threshold 1.5"),
-    (["--budget", "0"], "--budget 0"),
-    (["--eval-freq", "0"], "--eval-freq 0"),
-    (["--eval-freq", "4096"], "at most the budget (2048 steps)"),
-    (["--eval-episodes", "0"], "--eval-episodes 0"),
-    (["--env-seconds", "0"], "--env-seconds 0"),
-    (["--seeds", "a"], "--seeds a"),
-    (["--section", "x"], "give --readme too"),
-    (["--readme", "MISSING.md"], "--readme MISSING.md"),
-    (["--max-rms", "0.01"], "--max-rms: options of --stop targets, not of --stop success"),
-    (["--stop", "targets", "--threshold", "0.5"], "--threshold: the success rate of --stop success"),
-    (["--stop", "targets", "--max-rms", "0"], "--max-rms 0: must be positive"),
-    (["--stop", "targets", "--energy-ratio", "-1"], "--energy-ratio -1: must be positive"),
-    (["--stop", "targets", "--reference", "controller:improved,support"], "needs the VSS robot with stiff springs"),
-])
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--threshold", "1.5"], "--threshold 1.5"),
+        (["--budget", "0"], "--budget 0"),
+        (["--eval-freq", "0"], "--eval-freq 0"),
+        (["--eval-freq", "4096"], "at most the budget (2048 steps)"),
+        (["--eval-episodes", "0"], "--eval-episodes 0"),
+        (["--env-seconds", "0"], "--env-seconds 0"),
+        (["--seeds", "a"], "--seeds a"),
+        (["--section", "x"], "give --readme too"),
+        (["--readme", "MISSING.md"], "--readme MISSING.md"),
+        (["--max-rms", "0.01"], "--max-rms: options of --stop targets, not of --stop success"),
+        (["--stop", "targets", "--threshold", "0.5"], "--threshold: the success rate of --stop success"),
+        (["--stop", "targets", "--max-rms", "0"], "--max-rms 0: must be positive"),
+        (["--stop", "targets", "--energy-ratio", "-1"], "--energy-ratio -1: must be positive"),
+        (["--stop", "targets", "--reference", "controller:improved,support"], "needs the VSS robot with stiff springs"),
+    ],
+)
 def test_bad_arguments_are_refused_before_any_training(conf, tmp_path, capsys, extra, message):
     out = tmp_path / "out"
     with pytest.raises(SystemExit) as exit_:
@@ -132,19 +169,46 @@ def test_a_readme_without_the_section_is_refused_naming_the_markers(conf, tmp_pa
     readme = tmp_path / "README.md"
     readme.write_text("# no markers\n")
     with pytest.raises(SystemExit):
-        bench_learning.main(["--conf", str(conf), "--eval-freq", "512", "--readme", str(readme), "--out",
-                             str(tmp_path / "out")])
+        bench_learning.main(
+            ["--conf", str(conf), "--eval-freq", "512", "--readme", str(readme), "--out", str(tmp_path / "out")]
+        )
     assert "<!-- learning-ppo-nominal-line:start -->" in capsys.readouterr().err
 
 
 def test_the_table_counts_the_seeds_that_reached_and_marks_missing_scores():
-    info = {"command": "rollbot-gym bench-learning --seeds 1 2", "date": "2026-01-01", "cpus": 2,
-            "load_average": 0.1, "algo": "PPO", "env_id": NOMINAL, "env_kwargs": {"task": "line"},
-            "conf": "baselines/ppo.yml", "hyperparams": ["n_epochs=5"], "n_envs": 32, "vec_env": "batched",
-            "nthread": 1, "torch_threads": 2, "eval_freq": 50_000, "eval_episodes": 10, "threshold": 0.9,
-            "budget": 3_000_000, "env_seconds": 5.0}
-    row = {"seed": 1, "reached": True, "steps": 1_250_000, "wall_s": 150.0, "eval_s": 12.0, "steps_per_s": 8333.3,
-           "cpu_s": 290.0, "cpu_cores": 1.93, "env_steps_per_s": 35_000.0, "success": 0.9, "tracking_rms": 0.0081}
+    info = {
+        "command": "rollbot-gym bench-learning --seeds 1 2",
+        "date": "2026-01-01",
+        "cpus": 2,
+        "load_average": 0.1,
+        "algo": "PPO",
+        "env_id": NOMINAL,
+        "env_kwargs": {"task": "line"},
+        "conf": "baselines/ppo.yml",
+        "hyperparams": ["n_epochs=5"],
+        "n_envs": 32,
+        "vec_env": "batched",
+        "nthread": 1,
+        "torch_threads": 2,
+        "eval_freq": 50_000,
+        "eval_episodes": 10,
+        "threshold": 0.9,
+        "budget": 3_000_000,
+        "env_seconds": 5.0,
+    }
+    row = {
+        "seed": 1,
+        "reached": True,
+        "steps": 1_250_000,
+        "wall_s": 150.0,
+        "eval_s": 12.0,
+        "steps_per_s": 8333.3,
+        "cpu_s": 290.0,
+        "cpu_cores": 1.93,
+        "env_steps_per_s": 35_000.0,
+        "success": 0.9,
+        "tracking_rms": 0.0081,
+    }
     missed = {**row, "seed": 2, "reached": False, "steps": 3_000_000, "success": math.nan, "tracking_rms": math.nan}
     text = study.table([row, missed], info)
     assert "`baselines/ppo.yml` with `n_epochs=5`" in text and "--torch-threads 2" in text
@@ -227,9 +291,12 @@ def test_the_line_targets_judge_every_episode_of_an_evaluation():
     judged = targets.judge([episode(), episode(tracking_rms=0.0038)], reference_energy_per_m=8.0)
     assert judged["tracking_rms"] == pytest.approx(0.0029) and judged["energy_per_m"] == 10.0
     assert all(judged["met"].values())  # the mean RMS; 10 J/m is 1.25 x 8
-    cases = {"success": [episode(), episode(success=0.0)], "tracking_rms": [episode(tracking_rms=0.0031)],
-             "tracking_max_path": [episode(), episode(tracking_max_path=0.0101)],  # the largest of any episode
-             "energy_per_m": [episode(energy_per_m=10.1)]}
+    cases = {
+        "success": [episode(), episode(success=0.0)],
+        "tracking_rms": [episode(tracking_rms=0.0031)],
+        "tracking_max_path": [episode(), episode(tracking_max_path=0.0101)],  # the largest of any episode
+        "energy_per_m": [episode(energy_per_m=10.1)],
+    }
     for missed, episodes in cases.items():
         met = targets.judge(episodes, 8.0)["met"]
         assert [key for key, ok in met.items() if not ok] == [missed], missed
@@ -243,8 +310,12 @@ def test_stop_on_targets_judges_its_parents_latest_episodes():
     parent = MetricsEvalCallback.__new__(MetricsEvalCallback)  # only last_episodes is read
     stop = StopOnTargets(LineTargets(), reference_energy_per_m=8.0)
     stop.parent = parent
-    for steps, episodes, keep_going in [(100, [], True), (200, [episode(success=0.0)], True),
-                                        (300, [episode(energy_per_m=11.0)], True), (400, [episode()], False)]:
+    for steps, episodes, keep_going in [
+        (100, [], True),
+        (200, [episode(success=0.0)], True),
+        (300, [episode(energy_per_m=11.0)], True),
+        (400, [episode()], False),
+    ]:
         parent.last_episodes = episodes
         stop.init_callback(fake_model(steps))
         assert stop.on_step() is keep_going
@@ -259,8 +330,12 @@ def test_the_reference_is_the_controller_with_the_robots_own_spring_schedule():
     from rollbot_gym.training.policies import load_policy
 
     vss = "rollbot_gym/RollbotVSS-v1"
-    for env_id, kwargs, bases in [(NOMINAL, {}, "home"), (vss, {}, "home"), (vss, {"spring_stiffness": 200.0}, "share"),
-                                  ("rollbot_gym/RollbotVSSLocking-v2", {}, "support")]:
+    for env_id, kwargs, bases in [
+        (NOMINAL, {}, "home"),
+        (vss, {}, "home"),
+        (vss, {"spring_stiffness": 200.0}, "share"),
+        ("rollbot_gym/RollbotVSSLocking-v2", {}, "support"),
+    ]:
         with gym.make(env_id, **kwargs) as env:
             spec = study.default_reference(env)
             assert load_policy(spec, env).spring_bases == bases, (env_id, kwargs)
@@ -268,13 +343,38 @@ def test_the_reference_is_the_controller_with_the_robots_own_spring_schedule():
 
 def test_targets_not_met_within_the_budget_are_reported_not_reached(conf, tmp_path, capsys):
     out = tmp_path / "out"
-    assert bench_learning.main(["--conf", str(conf), "--stop", "targets", "--budget", "1024", "--eval-freq", "512",
-                                "--eval-episodes", "1", "--env-seconds", "0.2", "--out", str(out)]) == 0
+    assert (
+        bench_learning.main(
+            [
+                "--conf",
+                str(conf),
+                "--stop",
+                "targets",
+                "--budget",
+                "1024",
+                "--eval-freq",
+                "512",
+                "--eval-episodes",
+                "1",
+                "--env-seconds",
+                "0.2",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     printed = capsys.readouterr().out
     assert "seed 0: the targets not reached (missed: success" in printed
     results = json.loads((out / "results.json").read_text())
-    assert results["stop"] == {"rule": "targets", "success": 1.0, "max_rms": 0.003, "max_path": 0.01,
-                               "energy_ratio": 1.25, "reference": "controller"}
+    assert results["stop"] == {
+        "rule": "targets",
+        "success": 1.0,
+        "max_rms": 0.003,
+        "max_path": 0.01,
+        "energy_ratio": 1.25,
+        "reference": "controller",
+    }
     run = results["runs"][0]
     assert not run["reached"] and run["steps"] == 1024 and run["evaluations"] == 2 and "success" in run["missed"]
     assert run["reference_energy_per_m"] > 0 and results["threshold"] is None
@@ -293,11 +393,21 @@ def test_a_run_stops_at_the_first_evaluation_whose_episodes_meet_the_targets(con
 
     monkeypatch.setattr(MetricsEvalCallback, "_record", scripted)
     stop = study.StopRule("targets", targets=LineTargets(max_rms=0.004), reference="controller")
-    result = study.bench_learning(NOMINAL, hyperparams=conf, seeds=[0], budget=2048, eval_freq=512,
-                                  eval_episodes=1, env_seconds=0.2, out=tmp_path / "out", stop=stop)
+    result = study.bench_learning(
+        NOMINAL,
+        hyperparams=conf,
+        seeds=[0],
+        budget=2048,
+        eval_freq=512,
+        eval_episodes=1,
+        env_seconds=0.2,
+        out=tmp_path / "out",
+        stop=stop,
+    )
     row = result.rows[0]
     assert row["reached"] and row["steps"] == 1024 and row["evaluations"] == 2 and row["missed"] == ""
     assert result.info["stop"]["max_rms"] == 0.004 and result.info["stop"]["reference"] == "controller"
     assert read_sidecar(tmp_path / "out" / "seed0" / "ppo_nominal_line.yml")["timesteps"] == 1024
-    assert result.table.endswith("1 of 1 seeds reached the targets; median wall time of those: "
-                                 f"{row['wall_s'] / 60:.1f} min.")
+    assert result.table.endswith(
+        f"1 of 1 seeds reached the targets; median wall time of those: {row['wall_s'] / 60:.1f} min."
+    )

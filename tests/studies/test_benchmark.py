@@ -39,8 +39,13 @@ def test_the_docstring_example_runs_from_python_without_argparse():
     rows = benchmark(policies=["controller"], env_ids=[NOMINAL], tasks=["line"], seeds=[0, 1])
     assert isinstance(rows, Results) and len(rows) == 1 and not rows.skipped and not rows.unscored
     (row,) = rows
-    assert (row.policy, row.robot, row.task, row.env_id, row.env) == ("controller", "nominal", "line", NOMINAL,
-                                                                     "RollbotNominal-v1")
+    assert (row.policy, row.robot, row.task, row.env_id, row.env) == (
+        "controller",
+        "nominal",
+        "line",
+        NOMINAL,
+        "RollbotNominal-v1",
+    )
     assert row.seeds == [0, 1] and len(row.metrics) == 2 and row.summary["success"]["mean"] == 1.0
     # The controller with its bases at home is the home schedule: it stands for it, and is the best there.
     assert row.schedule == "controller:adaptive,home" and row.energy_vs_best == 1.0
@@ -48,12 +53,15 @@ def test_the_docstring_example_runs_from_python_without_argparse():
     header = table.splitlines()[0]
     assert f"| {ENERGY_HEADER} |" in header and f"| {FLOOR_HEADER} |" in header
     assert "| controller | nominal | line | RollbotNominal-v1 | 1.00 |" in table and "| 1.00 (home) |" in table
-    assert bench.__doc__.count(">>> rows = benchmark(policies=[\"controller\"], env_ids=[\"rollbot_gym/RollbotNominal-v1\"]")
+    assert bench.__doc__.count(
+        '>>> rows = benchmark(policies=["controller"], env_ids=["rollbot_gym/RollbotNominal-v1"]'
+    )
 
 
 def test_each_line_episode_has_its_floor_and_the_ratio_to_it():
-    rows = benchmark(policies=["controller", "random"], env_ids=[NOMINAL], tasks=["line", "goal"], seeds=[0, 1],
-                     schedules=False)
+    rows = benchmark(
+        policies=["controller", "random"], env_ids=[NOMINAL], tasks=["line", "goal"], seeds=[0, 1], schedules=False
+    )
     with gym.make(NOMINAL, task="line") as env:
         floors = []
         for seed in (0, 1):
@@ -91,18 +99,36 @@ def test_energy_is_divided_by_the_best_schedule_that_succeeds_on_the_same_env():
 
 def _row(spec: str, success: float, energy: float, env_kwargs: dict | None = None) -> Row:
     summary = {"success": {"mean": success}, "energy_per_m": {"mean": energy}}
-    return Row(spec, spec, "vss", "line", LOCKING, {"task": "line", **(env_kwargs or {})}, [0], [], summary,
-               schedule=spec if spec in SCHEDULES else None)
+    return Row(
+        spec,
+        spec,
+        "vss",
+        "line",
+        LOCKING,
+        {"task": "line", **(env_kwargs or {})},
+        [0],
+        [],
+        summary,
+        schedule=spec if spec in SCHEDULES else None,
+    )
 
 
 def test_a_schedule_that_fails_is_no_denominator_and_envs_do_not_mix():
-    rows = [_row("controller:adaptive,support", 0.5, 1.0), _row("controller:adaptive,share", 1.0, 4.0),
-            _row("agent", 1.0, 6.0), _row("controller:adaptive,support", 1.0, 2.0, {"randomize": True}),
-            _row("agent", 1.0, 3.0, {"randomize": True})]
+    rows = [
+        _row("controller:adaptive,support", 0.5, 1.0),
+        _row("controller:adaptive,share", 1.0, 4.0),
+        _row("agent", 1.0, 6.0),
+        _row("controller:adaptive,support", 1.0, 2.0, {"randomize": True}),
+        _row("agent", 1.0, 3.0, {"randomize": True}),
+    ]
     bench._energy_ratios(rows)
     assert [(r.energy_vs_best, r.best_schedule) for r in rows] == [
-        (0.25, "controller:adaptive,share"), (1.0, "controller:adaptive,share"), (1.5, "controller:adaptive,share"),
-        (1.0, "controller:adaptive,support"), (1.5, "controller:adaptive,support")]
+        (0.25, "controller:adaptive,share"),
+        (1.0, "controller:adaptive,share"),
+        (1.5, "controller:adaptive,share"),
+        (1.0, "controller:adaptive,support"),
+        (1.5, "controller:adaptive,support"),
+    ]
     alone = [_row("agent", 1.0, 6.0)]
     bench._energy_ratios(alone)
     assert math.isnan(alone[0].energy_vs_best) and bench.energy_cell(alone[0]) == "n/a"
@@ -125,7 +151,11 @@ def test_randomised_episodes_draw_the_same_robots_for_every_agent_and_reference(
     pytest.importorskip("stable_baselines3")
     rows = benchmark(policies=[], env_ids=[], agents=[agent], seeds=[3, 4], randomised=True, schedules=False)
     assert [(r.policy, r.randomised_pass) for r in rows] == [
-        ("controller", False), ("ppo_nominal_line", False), ("controller", True), ("ppo_nominal_line", True)]
+        ("controller", False),
+        ("ppo_nominal_line", False),
+        ("controller", True),
+        ("ppo_nominal_line", True),
+    ]
     randomised = [r for r in rows if r.randomised_pass]
     assert all(r.env_kwargs["randomize"] is True and "randomize=True" in r.env for r in randomised)
     drawn = []
@@ -142,20 +172,35 @@ def test_randomised_episodes_draw_the_same_robots_for_every_agent_and_reference(
     header, _, line = table.splitlines()[:3]
     assert header.endswith(f"| {RANDOMISED_HEADER} |")
     mine = randomised[1]
-    assert line.endswith(f"| {mine.summary['success']['mean']:.0%} / {mine.summary['tracking_rms']['mean'] * 1e3:.2f} mm"
-                         f" / {mine.summary['tracking_max_path']['max'] * 100:.3f} % / "
-                         f"{mine.summary['energy_per_m']['mean']:.2f} J/m |")
+    assert line.endswith(
+        f"| {mine.summary['success']['mean']:.0%} / {mine.summary['tracking_rms']['mean'] * 1e3:.2f} mm"
+        f" / {mine.summary['tracking_max_path']['max'] * 100:.3f} % / "
+        f"{mine.summary['energy_per_m']['mean']:.2f} J/m |"
+    )
     assert line.count("|") == header.count("|")
 
 
 def test_the_files_hold_the_ratios_and_a_pareto_figure_per_robot(tmp_path):
     pytest.importorskip("matplotlib")
-    rows = benchmark(policies=["controller", "random"], env_ids=[NOMINAL, "rollbot_gym/RollbotVSS-v1"],
-                     tasks=["line"], seeds=[0], env_kwargs={"max_episode_steps": 60})
+    rows = benchmark(
+        policies=["controller", "random"],
+        env_ids=[NOMINAL, "rollbot_gym/RollbotVSS-v1"],
+        tasks=["line"],
+        seeds=[0],
+        env_kwargs={"max_episode_steps": 60},
+    )
     paths = write_outputs(rows, tmp_path, command="rollbot-gym benchmark --seeds 0")
     names = {path.name for path in paths}
-    assert {"table.md", "results.csv", "episodes.csv", "results.json", "trajectory_line.png", "energy_per_metre.png",
-            "pareto_nominal.png", "pareto_vss.png"} <= names
+    assert {
+        "table.md",
+        "results.csv",
+        "episodes.csv",
+        "results.json",
+        "trajectory_line.png",
+        "energy_per_metre.png",
+        "pareto_nominal.png",
+        "pareto_vss.png",
+    } <= names
     assert all((tmp_path / name).stat().st_size > 1000 for name in names if name.endswith(".png"))
     document = json.loads((tmp_path / "results.json").read_text())
     assert document["settings"]["command"] == "rollbot-gym benchmark --seeds 0"

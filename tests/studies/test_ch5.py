@@ -16,16 +16,20 @@ README = Path(__file__).resolve().parents[2] / "README.md"
 
 def committed() -> dict[str, dict[str, str]]:
     """The committed ch. 5 table: row label -> column header -> cell."""
-    lines = [line for line in read_section(README, ch5.README_SECTION).splitlines()
-             if line.startswith("|") and not line.startswith("|---")]
+    lines = [
+        line
+        for line in read_section(README, ch5.README_SECTION).splitlines()
+        if line.startswith("|") and not line.startswith("|---")
+    ]
     rows = [[cell.strip() for cell in line.strip().strip("|").split("|")] for line in lines]
     return {row[0]: dict(zip(rows[0][1:], row[1:], strict=True)) for row in rows[1:]}
 
 
 def label(key: str) -> str:
     """The row label of the README row whose template names ``key``."""
-    return next(text.format(episodes=ch5.EPISODES) for text, template in ch5.README_ROWS.items()
-                if "{" + key in template)
+    return next(
+        text.format(episodes=ch5.EPISODES) for text, template in ch5.README_ROWS.items() if "{" + key in template
+    )
 
 
 def test_the_constant_moment_rolls_the_centre_at_4_m_g_d_R_over_I_c():
@@ -59,14 +63,29 @@ def test_a_line_run_meets_its_bars_and_spends_what_the_table_says(tmp_path):
     assert "nominal  improved  +y" in ch5.line_text({"nominal": {("improved", "+y"): record}})
     pytest.importorskip("matplotlib")
     assert ch5.line_figures({"nominal": {("improved", "+y"): record}}, tmp_path) == [
-        tmp_path / "line_nominal_improved.png"]
+        tmp_path / "line_nominal_improved.png"
+    ]
     assert (tmp_path / "line_nominal_improved.png").stat().st_size > 0
 
 
 def test_the_readme_table_has_the_committed_rows_and_columns():
-    summary = dict.fromkeys(("moment_pct", "line_max_mm", "line_final_mm", "report_max_mm", "report_final_mm",
-                             "work_positive", "joule_loss", "energy", "success_pct", "error_mean_mm",
-                             "error_max_mm", "energy_per_m"), 1.0)
+    summary = dict.fromkeys(
+        (
+            "moment_pct",
+            "line_max_mm",
+            "line_final_mm",
+            "report_max_mm",
+            "report_final_mm",
+            "work_positive",
+            "joule_loss",
+            "energy",
+            "success_pct",
+            "error_mean_mm",
+            "error_max_mm",
+            "energy_per_m",
+        ),
+        1.0,
+    )
     table = ch5.readme_table({robot: summary for robot in ch5.ROBOTS}, ch5.EPISODES)
     lines = [line for line in table.splitlines() if not line.startswith("|---")]
     fresh = [[cell.strip() for cell in line.strip("|").split("|")] for line in lines]

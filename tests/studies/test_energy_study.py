@@ -32,24 +32,33 @@ def rows():
 
 def test_the_sweep_runs_every_variant_once(rows):
     assert [(r["duration_s"], r["variant"], r["stiffness"]) for r in rows] == [
-        (10.0, "nominal", 0.0), (10.0, "spring", 200.0), (10.0, "vss home", 200.0), (10.0, "vss share", 200.0),
-        (10.0, "vss support", 200.0)]
+        (10.0, "nominal", 0.0),
+        (10.0, "spring", 200.0),
+        (10.0, "vss home", 200.0),
+        (10.0, "vss share", 200.0),
+        (10.0, "vss support", 200.0),
+    ]
     assert study.progress_line(rows[0]).startswith("T=10 s nominal     k=   0.0: ")
 
 
 def test_the_rows_are_the_committed_tables_where_they_overlap(rows):
     """Every column of the energy-per-metre table and every row of the breakdown that the tiny plan
     measures, cell for cell (the full study's command is in baselines/README.md)."""
-    fresh, committed = cells(study.per_metre_table(rows, PLAN.durations)), cells(
-        read_section(BASELINES, study.PER_METRE_SECTION))
+    fresh, committed = (
+        cells(study.per_metre_table(rows, PLAN.durations)),
+        cells(read_section(BASELINES, study.PER_METRE_SECTION)),
+    )
     ten = next(row for row in committed if row[0].startswith("10 s"))
     columns = dict(zip(committed[0], ten, strict=True))
     assert len(fresh[0]) == 5  # nominal, VSS home 200, VSS share 200 direct, VSS support 200 self-locking
     assert dict(zip(fresh[0], fresh[1], strict=True)) == {header: columns[header] for header in fresh[0]}
 
     fresh, committed = cells(study.breakdown_table(rows, 10.0)), cells(read_section(BASELINES, study.BREAKDOWN_SECTION))
-    assert [row[:2] for row in fresh[1:]] == [["nominal", ""], ["VSS share 200", "direct"],
-                                              ["VSS share 200", "self-locking"]]
+    assert [row[:2] for row in fresh[1:]] == [
+        ["nominal", ""],
+        ["VSS share 200", "direct"],
+        ["VSS share 200", "self-locking"],
+    ]
     for row in fresh[1:]:
         assert row in committed, row
 
@@ -74,7 +83,11 @@ def test_the_target_check_of_the_best_scheme(rows):
     check = study.check_targets(rows, PLAN)
     assert (check.variant, check.drive, check.stiffness, check.seeds) == ("vss support", "self_locking", 200.0, (500,))
     assert [(r["randomize"], r["variant"]) for r in check.rows] == [
-        (False, "nominal"), (False, "vss support"), (True, "nominal"), (True, "vss support")]
+        (False, "nominal"),
+        (False, "vss support"),
+        (True, "nominal"),
+        (True, "vss support"),
+    ]
     for r in check.rows:
         assert r["max_error_pct"] <= 100 * study.MAX_ERROR
         if r["variant"] == "nominal":
@@ -103,5 +116,9 @@ def test_the_files_of_the_results(rows, tmp_path):
 def test_the_quick_plan_is_the_commands():
     quick = study.Plan().quick()
     assert (quick.durations, quick.stiffness, quick.target_seeds, quick.target_stiffness) == (
-        (10.0,), (200.0, 800.0), (500, 501, 502), (200.0, 800.0))
+        (10.0,),
+        (200.0, 800.0),
+        (500, 501, 502),
+        (200.0, 800.0),
+    )
     assert quick.bar_duration == 10.0 and study.Plan(durations=(7.0, 15.0)).bar_duration == 7.0

@@ -89,8 +89,10 @@ def ch5_cells(robot: str) -> Cells:
     """The robot's column of the committed ch. 5 table, by row label."""
     rows = {row["manoeuvre"]: row for row in table(README, ch5.README_SECTION)}
     labels = {label: label.format(episodes=ch5.EPISODES) for label in ch5.README_ROWS}
-    return {f"ch. 5 table, {labels[label]!r}, {robot}": (template, rows[labels[label]][ch5.README_HEADERS[robot]])
-            for label, template in ch5.README_ROWS.items()}
+    return {
+        f"ch. 5 table, {labels[label]!r}, {robot}": (template, rows[labels[label]][ch5.README_HEADERS[robot]])
+        for label, template in ch5.README_ROWS.items()
+    }
 
 
 @pytest.mark.parametrize("robot", ch5.ROBOTS)
@@ -110,6 +112,7 @@ def test_validation_row_holds_for_the_nominal_robot_exp1(monkeypatch):
     """Every column but the two forward models, which integrate the model step by step in Python
     (most of a minute for the row): they are stubbed out here; tests/studies/test_validation.py asserts
     their tolerance."""
+
     def no_forward_model(params, acceleration, motion_at, time, *initial_state):
         return SimpleNamespace(centre=np.full((len(time), 3), np.nan))
 
@@ -120,8 +123,11 @@ def test_validation_row_holds_for_the_nominal_robot_exp1(monkeypatch):
     row = next(r for r in rows if (r["robot"], r["exp."]) == ("nominal", "exp1"))
     assert row["base force err"] == "—" and math.isnan(values["base_force"])  # no spring bases to move
     stubbed = {"forward_exact", "forward_simplified", "base_force"}
-    cells = {f"validation table, nominal exp1, {header!r}": (template, row[header])
-             for header, template in validation.README_COLUMNS.items() if not stubbed & set(names(template))}
+    cells = {
+        f"validation table, nominal exp1, {header!r}": (template, row[header])
+        for header, template in validation.README_COLUMNS.items()
+        if not stubbed & set(names(template))
+    }
     measured = {name: values[name] for template, _ in cells.values() for name in names(template)}
     assert_table_holds(cells, measured, "rollbot-gym validate --no-plots --readme README.md")
 
@@ -131,8 +137,9 @@ def test_energy_study_nominal_10_s_holds():
     """The nominal robot's 10 s cell of the energy-per-metre table and its row of the breakdown."""
     nominal = energy_study.Variant("nominal", "nominal", 0.0)
     measured = energy_study.measure(nominal, 10.0, 0, BASE_EFFICIENCY)
-    per_metre = next(r for r in table(BASELINES, energy_study.PER_METRE_SECTION)
-                     if r["travel time (mean speed)"].startswith("10 s"))
+    per_metre = next(
+        r for r in table(BASELINES, energy_study.PER_METRE_SECTION) if r["travel time (mean speed)"].startswith("10 s")
+    )
     breakdown = next(r for r in table(BASELINES, energy_study.BREAKDOWN_SECTION) if r["robot"] == "nominal")
     cells = {
         "energy-per-metre table, 10 s, nominal": ("{electrical_direct_per_m}", per_metre["nominal"]),
@@ -140,8 +147,11 @@ def test_energy_study_nominal_10_s_holds():
         "breakdown table, nominal, mass motors": ("{mass_motion_direct_per_m}", breakdown["mass motors, the rest"]),
     }
     wanted = ("electrical_direct_per_m", "copper_direct_per_m", "mass_motion_direct_per_m")
-    assert_table_holds(cells, {key: measured[key] for key in wanted},
-                       "rollbot-gym energy-study --readme baselines/README.md (about 45 min)")
+    assert_table_holds(
+        cells,
+        {key: measured[key] for key in wanted},
+        "rollbot-gym energy-study --readme baselines/README.md (about 45 min)",
+    )
 
 
 # -- the helpers themselves ------------------------------------------------------------------------------------
@@ -157,18 +167,35 @@ def test_write_section_replaces_only_between_the_markers(tmp_path):
 
 
 def test_every_section_is_in_the_readmes():
-    for path, section in [(README, ch5.README_SECTION), (README, validation.README_SECTION),
-                          (BASELINES, energy_study.PER_METRE_SECTION), (BASELINES, energy_study.BREAKDOWN_SECTION),
-                          (BASELINES, energy_study.TARGET_SECTION), (BASELINES, "benchmark"), (BASELINES, "agents"),
-                          (BASELINES, "support-fraction"), (README, "speed-table"), (BASELINES, "tracking-floor"),
-                          *((BASELINES, section) for section in curve_table.load_spec(CURVE_TABLES))]:
+    for path, section in [
+        (README, ch5.README_SECTION),
+        (README, validation.README_SECTION),
+        (BASELINES, energy_study.PER_METRE_SECTION),
+        (BASELINES, energy_study.BREAKDOWN_SECTION),
+        (BASELINES, energy_study.TARGET_SECTION),
+        (BASELINES, "benchmark"),
+        (BASELINES, "agents"),
+        (BASELINES, "support-fraction"),
+        (README, "speed-table"),
+        (BASELINES, "tracking-floor"),
+        *((BASELINES, section) for section in curve_table.load_spec(CURVE_TABLES)),
+    ]:
         assert table(path, section), f"{path.name}: section {section!r} holds no table"
 
 
-@pytest.mark.parametrize("committed, measured, ok", [
-    ("0.47", 0.474999, True), ("0.47", 0.4751, False), ("+0.51", 0.505, True), ("−0.004", -0.0037, True),
-    ("5.9e-14", 2e-14, True), ("5.9e-14", 1e-12, False), ("100", 99.6, True), ("100", 99.4, False),
-])
+@pytest.mark.parametrize(
+    "committed, measured, ok",
+    [
+        ("0.47", 0.474999, True),
+        ("0.47", 0.4751, False),
+        ("+0.51", 0.505, True),
+        ("−0.004", -0.0037, True),
+        ("5.9e-14", 2e-14, True),
+        ("5.9e-14", 1e-12, False),
+        ("100", 99.6, True),
+        ("100", 99.4, False),
+    ],
+)
 def test_agrees_is_the_rounding_of_the_table(committed, measured, ok):
     assert agrees(committed, measured) is ok
 
@@ -180,7 +207,8 @@ def test_a_table_of_training_runs_is_their_committed_curves(section):
     controller whose zero action now spends differently shows here."""
     fresh = curve_table.render(curve_table.load_spec(CURVE_TABLES)[section], ROOT)
     assert read_section(BASELINES, section).strip() == fresh.strip(), (
-        f"baselines/README.md section {section!r} is stale: run {curve_table.COMMAND}")
+        f"baselines/README.md section {section!r} is stale: run {curve_table.COMMAND}"
+    )
 
 
 def test_the_speed_check_reads_every_ratio_and_names_the_ones_that_moved():
@@ -193,7 +221,8 @@ def test_the_speed_check_reads_every_ratio_and_names_the_ones_that_moved():
     key = "gym.make env.step (vss): ratio to Hopper-v5"
     moved = {**committed, key: committed[key] * 1.3}
     assert speed.drifted(committed, moved, 0.25) == [
-        f"{key}: committed {committed[key]:.2f}, measured {moved[key]:.2f}"]
+        f"{key}: committed {committed[key]:.2f}, measured {moved[key]:.2f}"
+    ]
     assert speed.drifted(committed, {**committed, key: committed[key] * 1.2}, 0.25) == []
     fewer = {k: v for k, v in committed.items() if k != key}
     assert speed.drifted(committed, fewer, 0.25) == [f"{key}: committed {committed[key]}, measured None"]
@@ -211,9 +240,14 @@ def test_the_agents_table_is_the_benchmark_runs_and_the_sidecars():
     are its sidecar's."""
     from rollbot_gym.training.policies import read_sidecar
 
-    scored = {(row["policy"].split(" (")[0], "randomize=True" in row["env"]): row for row in table(BASELINES, "benchmark")}
-    sidecars = {path.stem: read_sidecar(path) for path in (ROOT / "baselines" / "agents").rglob("*.yml")
-                if path.with_suffix(".zip").is_file()}
+    scored = {
+        (row["policy"].split(" (")[0], "randomize=True" in row["env"]): row for row in table(BASELINES, "benchmark")
+    }
+    sidecars = {
+        path.stem: read_sidecar(path)
+        for path in (ROOT / "baselines" / "agents").rglob("*.yml")
+        if path.with_suffix(".zip").is_file()
+    }
     rows = table(BASELINES, "agents")
     assert {row["agent"].strip("`") for row in rows} == set(sidecars), "an agent is missing from the table"
     for row in rows:
@@ -221,9 +255,11 @@ def test_the_agents_table_is_the_benchmark_runs_and_the_sidecars():
         mine, sidecar = scored[(stem, False)], sidecars[stem]
         assert float(row["success"].rstrip("%")) / 100 == pytest.approx(float(mine["success"]), abs=0.005 + 1e-9)
         assert float(row["RMS tracking"].split()[0]) == pytest.approx(
-            float(mine["tracking RMS (mm)"].split("±")[0]), abs=0.005 + 1e-9)
+            float(mine["tracking RMS (mm)"].split("±")[0]), abs=0.005 + 1e-9
+        )
         assert float(row["energy/m (reference)"].split()[0]) == pytest.approx(
-            float(mine["energy/m (J/m)"].split("±")[0]), abs=0.005 + 1e-9)
+            float(mine["energy/m (J/m)"].split("±")[0]), abs=0.005 + 1e-9
+        )
         assert row[benchmark.ENERGY_HEADER] == mine[benchmark.ENERGY_HEADER] != "n/a", row  # a schedule succeeded
         assert row[benchmark.FLOOR_HEADER] == mine[benchmark.FLOOR_HEADER], row
         if mine["task"] == "line":  # every line episode has its floor, and no policy goes below it
@@ -244,8 +280,12 @@ def test_the_agents_table_is_the_benchmark_runs_and_the_sidecars():
 
 # -- the benchmark (baselines/README.md) ----------------------------------------------------------------------
 BENCHMARK_COMMAND = "rollbot-gym benchmark --seeds 0..19 --randomised-column --readme baselines/README.md"
-BENCHMARK_TEMPLATES = {"success": "{success}", "tracking RMS (mm)": "{tracking_rms} ± {tracking_rms_std}",
-                       "tracking max (mm)": "{tracking_max}", "energy/m (J/m)": "{energy_per_m} ± {energy_per_m_std}"}
+BENCHMARK_TEMPLATES = {
+    "success": "{success}",
+    "tracking RMS (mm)": "{tracking_rms} ± {tracking_rms_std}",
+    "tracking max (mm)": "{tracking_max}",
+    "energy/m (J/m)": "{energy_per_m} ± {energy_per_m_std}",
+}
 RATIO_TEMPLATES = {benchmark.FLOOR_HEADER: "{floor_mean} / {floor_max}"}
 
 
@@ -253,28 +293,40 @@ def assert_benchmark_rows_hold(results: list, section: str, command: str, ratios
     """Each result's row of a benchmark table (by policy, robot, task and env column): success,
     tracking and energy; with ``ratios``, also energy over the best schedule's and tracking max over
     the floor (the results must then hold the schedules of the table's env)."""
-    rows = {(row["policy"].split(" (")[0], row["robot"], row["task"], row["env"]): row
-            for row in table(BASELINES, section)}
+    rows = {
+        (row["policy"].split(" (")[0], row["robot"], row["task"], row["env"]): row for row in table(BASELINES, section)
+    }
     for result in results:
         key = (result.policy, result.robot, result.task, result.env)
         assert key in rows, f"no row {key} in the {section} table: regenerate with `{command}`"
         row, summary = rows[key], result.summary
-        measured = {"success": summary["success"]["mean"], "tracking_rms": summary["tracking_rms"]["mean"] * 1e3,
-                    "tracking_rms_std": summary["tracking_rms"]["std"] * 1e3,
-                    "tracking_max": summary["tracking_max"]["max"] * 1e3,
-                    "energy_per_m": summary["energy_per_m"]["mean"], "energy_per_m_std": summary["energy_per_m"]["std"]}
+        measured = {
+            "success": summary["success"]["mean"],
+            "tracking_rms": summary["tracking_rms"]["mean"] * 1e3,
+            "tracking_rms_std": summary["tracking_rms"]["std"] * 1e3,
+            "tracking_max": summary["tracking_max"]["max"] * 1e3,
+            "energy_per_m": summary["energy_per_m"]["mean"],
+            "energy_per_m_std": summary["energy_per_m"]["std"],
+        }
         templates = dict(BENCHMARK_TEMPLATES)
         if ratios:
             templates |= RATIO_TEMPLATES
-            measured |= {"floor_mean": summary["tracking_max_floor"]["mean"],
-                         "floor_max": summary["tracking_max_floor"]["max"]}
+            measured |= {
+                "floor_mean": summary["tracking_max_floor"]["mean"],
+                "floor_max": summary["tracking_max_floor"]["max"],
+            }
             ratio, _, schedule = row[benchmark.ENERGY_HEADER].partition(" ")
             assert schedule == f"({benchmark.schedule_name(result.best_schedule)})" and agrees(
-                ratio, result.energy_vs_best), (f"{section} table, {result.policy}, {benchmark.ENERGY_HEADER!r}: the "
-                                               f"table says {row[benchmark.ENERGY_HEADER]}, measured "
-                                               f"{benchmark.energy_cell(result)}; regenerate with `{command}`")
-        cells = {f"{section} table, {result.policy}, {header!r}": (template, row[header])
-                 for header, template in templates.items()}
+                ratio, result.energy_vs_best
+            ), (
+                f"{section} table, {result.policy}, {benchmark.ENERGY_HEADER!r}: the "
+                f"table says {row[benchmark.ENERGY_HEADER]}, measured "
+                f"{benchmark.energy_cell(result)}; regenerate with `{command}`"
+            )
+        cells = {
+            f"{section} table, {result.policy}, {header!r}": (template, row[header])
+            for header, template in templates.items()
+        }
         assert_table_holds(cells, measured, command)
 
 
@@ -290,23 +342,42 @@ def test_benchmark_rows_hold_for_an_agent_and_the_controller_beside_it():
 
 def test_the_best_support_fractions_row_holds():
     """The ``f`` = 0.9 row of the support-fraction table (its command is in baselines/README.md)."""
-    kwargs = {"spring_stiffness": 400, "base_drive": "self_locking", "base_efficiency": 0.3, "timestep": 0.005,
-              "frame_skip": 4}
-    results = benchmark.benchmark(["controller:improved,support,0.9"], robots=["vss"], tasks=["line"],
-                                  seeds=range(20), env_kwargs=kwargs, schedules=False)
+    kwargs = {
+        "spring_stiffness": 400,
+        "base_drive": "self_locking",
+        "base_efficiency": 0.3,
+        "timestep": 0.005,
+        "frame_skip": 4,
+    }
+    results = benchmark.benchmark(
+        ["controller:improved,support,0.9"],
+        robots=["vss"],
+        tasks=["line"],
+        seeds=range(20),
+        env_kwargs=kwargs,
+        schedules=False,
+    )
     assert not results.skipped and len(results) == 1
-    assert_benchmark_rows_hold(results, "support-fraction",
-                               "the benchmark command above the support-fraction table of baselines/README.md",
-                               ratios=False)
+    assert_benchmark_rows_hold(
+        results,
+        "support-fraction",
+        "the benchmark command above the support-fraction table of baselines/README.md",
+        ratios=False,
+    )
 
 
 def test_the_tracking_floor_row_of_line_4_holds():
     """The line whose floor is the highest, on the nominal robot: its floor and the adaptive
     controller's maximum error, as `rollbot-gym tracking-floor` measures them."""
-    command = ("rollbot-gym tracking-floor --policies controller:adaptive --seeds 0..19 --env-kwargs randomize=True "
-               "--readme baselines/README.md")
+    command = (
+        "rollbot-gym tracking-floor --policies controller:adaptive --seeds 0..19 --env-kwargs randomize=True "
+        "--readme baselines/README.md"
+    )
     row = next(row for row in table(BASELINES, "tracking-floor") if row["line (seed)"] == "4")
     path, floor, adaptive = tracking_floor.measure("nominal", ["controller:adaptive"], [4], {"randomize": True})[0]
-    cells = {"path": ("{path}", row["path (m)"]), "floor": ("{floor} %", row["nominal: floor"]),
-             "adaptive": ("{adaptive} %", row["nominal: controller:adaptive"])}
+    cells = {
+        "path": ("{path}", row["path (m)"]),
+        "floor": ("{floor} %", row["nominal: floor"]),
+        "adaptive": ("{adaptive} %", row["nominal: controller:adaptive"]),
+    }
     assert_table_holds(cells, {"path": path, "floor": 100 * floor, "adaptive": 100 * adaptive}, command)

@@ -54,8 +54,11 @@ def test_the_floor_env_is_shaped_like_the_env():
 def test_the_ppo_table_puts_each_run_against_hopper():
     pytest.importorskip("stable_baselines3")
     fps = speed.ppo_throughput([1], steps=256, repeats=1)
-    assert list(fps) == [(1, "Hopper-v5", "DummyVecEnv"), (1, "rollbot nominal", "DummyVecEnv"),
-                         (1, "rollbot nominal", "RollbotSb3VecEnv")]
+    assert list(fps) == [
+        (1, "Hopper-v5", "DummyVecEnv"),
+        (1, "rollbot nominal", "DummyVecEnv"),
+        (1, "rollbot nominal", "RollbotSb3VecEnv"),
+    ]
     lines = speed.ppo_text(fps, 256, 1).splitlines()
     assert lines[0].startswith("## SB3 PPO training throughput (fps; 256 steps") and len(lines) == 4 + len(fps)
     assert lines[4].endswith("| 1.00 |")

@@ -66,8 +66,14 @@ def test_the_coarser_5_ms_physics_step_meets_every_tolerance(robot, experiment):
 
 
 def test_runs_lists_each_experiment_on_the_robots_it_applies_to():
-    assert validation.runs() == [("nominal", "exp1"), ("nominal", "exp2"), ("spring", "exp1"), ("spring", "exp2"),
-                                 ("vss", "vss1"), ("vss", "vss2")]
+    assert validation.runs() == [
+        ("nominal", "exp1"),
+        ("nominal", "exp2"),
+        ("spring", "exp1"),
+        ("spring", "exp2"),
+        ("vss", "vss1"),
+        ("vss", "vss2"),
+    ]
     assert validation.runs(["vss", "nominal"], ["exp1", "vss2"]) == [("nominal", "exp1"), ("vss", "vss2")]
     assert validation.runs(["vss"], ["exp1"]) == []
 
@@ -77,15 +83,20 @@ def test_run_one_writes_the_figures_and_the_tables_show_every_column(tmp_path):
     validation_plots = pytest.importorskip("rollbot_gym.studies.validation_plots")  # matplotlib
     comparison = validation.run_one("vss", "vss1", duration=0.5, figures=tmp_path)
     assert sorted(path.name for path in tmp_path.glob("*.png")) == [
-        f"vss_vss1_{name}.png" for name in sorted(validation_plots.FIGURES)]
+        f"vss_vss1_{name}.png" for name in sorted(validation_plots.FIGURES)
+    ]
     assert (comparison.robot, comparison.experiment) == ("vss", "vss1")
 
     def cells(text: str) -> list[list[str]]:
-        return [[cell.strip() for cell in line.strip("|").split("|")] for line in text.splitlines()
-                if not line.startswith("|---")]
+        return [
+            [cell.strip() for cell in line.strip("|").split("|")]
+            for line in text.splitlines()
+            if not line.startswith("|---")
+        ]
 
-    full, short, readme = (cells(f([comparison])) for f in (validation.table, validation.short_table,
-                                                              validation.readme_table))
+    full, short, readme = (
+        cells(f([comparison])) for f in (validation.table, validation.short_table, validation.readme_table)
+    )
     assert full[0] == ["robot", "experiment", *(col.header for col in validation.COLUMNS), "result"]
     assert short[0] == ["robot", "exp.", *validation.README_COLUMNS, "result"] and readme[0] == short[0][:-1]
     assert full[1][-1] == short[1][-1] == ("FAIL" if validation.failures(comparison) else "pass")
@@ -94,7 +105,8 @@ def test_run_one_writes_the_figures_and_the_tables_show_every_column(tmp_path):
     assert len(csv) == 2 and csv[0].startswith("robot,experiment,tracking max err (mm),")
     legend = validation.legend()
     assert legend.startswith("Asserted: ") and all(
-        col.label in legend for col in validation.COLUMNS if col.key in validation.TOLERANCES)
+        col.label in legend for col in validation.COLUMNS if col.key in validation.TOLERANCES
+    )
 
 
 def test_a_value_that_does_not_apply_reads_as_a_dash():

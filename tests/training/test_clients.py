@@ -96,8 +96,9 @@ def test_torchrl_wraps_the_batched_env(env_id, mode):
     from torchrl.envs import GymWrapper
     from torchrl.envs.utils import check_env_specs
 
-    venv = gym.make_vec(env_id, num_envs=4, vectorization_mode="vector_entry_point", autoreset_mode=mode,
-                        max_episode_steps=4)
+    venv = gym.make_vec(
+        env_id, num_envs=4, vectorization_mode="vector_entry_point", autoreset_mode=mode, max_episode_steps=4
+    )
     assert isinstance(venv, RollbotVectorEnv)
     env = GymWrapper(venv)
     check_env_specs(env)
@@ -147,8 +148,9 @@ def test_skrl_ppo_trains_on_the_batched_env(tmp_path):
         def __init__(self, observation_space, action_space):
             Model.__init__(self, observation_space=observation_space, action_space=action_space)
             GaussianMixin.__init__(self, clip_actions=True)
-            self.net = torch.nn.Sequential(torch.nn.Linear(self.num_observations, 32), torch.nn.Tanh(),
-                                           torch.nn.Linear(32, self.num_actions))
+            self.net = torch.nn.Sequential(
+                torch.nn.Linear(self.num_observations, 32), torch.nn.Tanh(), torch.nn.Linear(32, self.num_actions)
+            )
             self.log_std = torch.nn.Parameter(torch.full((self.num_actions,), -1.0))
 
         def compute(self, inputs, role=""):
@@ -158,21 +160,28 @@ def test_skrl_ppo_trains_on_the_batched_env(tmp_path):
         def __init__(self, observation_space, action_space):
             Model.__init__(self, observation_space=observation_space, action_space=action_space)
             DeterministicMixin.__init__(self)
-            self.net = torch.nn.Sequential(torch.nn.Linear(self.num_observations, 32), torch.nn.Tanh(),
-                                           torch.nn.Linear(32, 1))
+            self.net = torch.nn.Sequential(
+                torch.nn.Linear(self.num_observations, 32), torch.nn.Tanh(), torch.nn.Linear(32, 1)
+            )
 
         def compute(self, inputs, role=""):
             return self.net(inputs["observations"]), {}
 
-    env = wrap_env(gym.make_vec(NOMINAL, num_envs=4, autoreset_mode="SameStep", max_episode_steps=40),
-                   wrapper="gymnasium")
-    models = {"policy": Policy(env.observation_space, env.action_space),
-              "value": Value(env.observation_space, env.action_space)}
+    env = wrap_env(
+        gym.make_vec(NOMINAL, num_envs=4, autoreset_mode="SameStep", max_episode_steps=40), wrapper="gymnasium"
+    )
+    models = {
+        "policy": Policy(env.observation_space, env.action_space),
+        "value": Value(env.observation_space, env.action_space),
+    }
     before = [p.detach().clone() for p in models["policy"].parameters()]
-    agent = PPO(models=models, memory=RandomMemory(memory_size=32, num_envs=env.num_envs),
-                observation_space=env.observation_space, action_space=env.action_space,
-                cfg={"rollouts": 32, "learning_epochs": 2, "mini_batches": 2,
-                     "experiment": {"directory": str(tmp_path)}})  # its logs and checkpoints, not into ./runs
+    agent = PPO(
+        models=models,
+        memory=RandomMemory(memory_size=32, num_envs=env.num_envs),
+        observation_space=env.observation_space,
+        action_space=env.action_space,
+        cfg={"rollouts": 32, "learning_epochs": 2, "mini_batches": 2, "experiment": {"directory": str(tmp_path)}},
+    )  # its logs and checkpoints, not into ./runs
     trainer_cfg = {"timesteps": 100, "headless": True, "disable_progressbar": True, "close_environment_at_exit": False}
     SequentialTrainer(env=env, agents=agent, cfg=trainer_cfg).train()
     env.close()
@@ -194,11 +203,16 @@ def test_tianshou_collects_from_its_vector_envs(vector):
     envs = getattr(tianshou_env, vector)([partial(gym.make, f"rollbot_gym:{NOMINAL}", max_episode_steps=50)] * 2)
     try:
         space = envs.get_env_attr("action_space", 0)[0]
-        actor = ContinuousActorProbabilistic(preprocess_net=Net(state_shape=33, hidden_sizes=(32,)),
-                                             action_shape=space.shape)
+        actor = ContinuousActorProbabilistic(
+            preprocess_net=Net(state_shape=33, hidden_sizes=(32,)), action_shape=space.shape
+        )
         normal = torch.distributions.Normal
-        policy = ProbabilisticActorPolicy(actor=actor, action_space=space, action_scaling=False,
-                                          dist_fn=lambda loc_scale: torch.distributions.Independent(normal(*loc_scale), 1))
+        policy = ProbabilisticActorPolicy(
+            actor=actor,
+            action_space=space,
+            action_scaling=False,
+            dist_fn=lambda loc_scale: torch.distributions.Independent(normal(*loc_scale), 1),
+        )
         collector = Collector(policy, envs, VectorReplayBuffer(400, len(envs)))
         collector.reset()
         stats = collector.collect(n_step=200)
@@ -216,9 +230,14 @@ def test_rl_zoo3_trains_from_the_baselines_file(tmp_path):
     shutil.copy(ROOT / "baselines" / "ppo.yml", tmp_path / "baselines" / "ppo.yml")
     command = snippet("rl-zoo3").replace("\\\n", " ").split("\n", 1)[1].split()
     assert command[:3] == ["python", "-m", "rl_zoo3.train"]
-    run = subprocess.run([sys.executable, *command[1:], "--log-folder", str(tmp_path / "logs"), "--seed", "0"],
-                         cwd=tmp_path, capture_output=True, text=True, timeout=600,
-                         env={**os.environ, "OMP_NUM_THREADS": "1"})  # torch on one thread, as _one_torch_thread
+    run = subprocess.run(
+        [sys.executable, *command[1:], "--log-folder", str(tmp_path / "logs"), "--seed", "0"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env={**os.environ, "OMP_NUM_THREADS": "1"},
+    )  # torch on one thread, as _one_torch_thread
     assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
     assert list((tmp_path / "logs" / "ppo").glob("*/*.zip")), "rl-zoo3 saved no model"
 

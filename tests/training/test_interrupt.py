@@ -23,8 +23,18 @@ from rollbot_gym.training.policies import load_agent, read_sidecar  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
-TINY = {NOMINAL: {"n_timesteps": 2048, "policy": "MlpPolicy", "n_envs": 2, "normalize": True, "n_steps": 256,
-                  "batch_size": 256, "n_epochs": 1, "policy_kwargs": "dict(net_arch=[16, 16])"}}
+TINY = {
+    NOMINAL: {
+        "n_timesteps": 2048,
+        "policy": "MlpPolicy",
+        "n_envs": 2,
+        "normalize": True,
+        "n_steps": 256,
+        "batch_size": 256,
+        "n_epochs": 1,
+        "policy_kwargs": "dict(net_arch=[16, 16])",
+    }
+}
 LONG = ["--timesteps", "10000000", "--eval-freq", "10000000", "--eval-episodes", "1", "--no-progress-bar"]
 
 
@@ -36,11 +46,28 @@ def write_conf(folder: Path) -> Path:
 
 def start_training(folder: Path, *extra: str, start_new_session: bool = False) -> subprocess.Popen:
     """``rollbot-gym train`` in its own process, on a budget it will not finish."""
-    command = [sys.executable, "-m", "rollbot_gym", "train", "--conf", str(write_conf(folder)), "--out",
-               str(folder / "run"), *LONG, *extra]
+    command = [
+        sys.executable,
+        "-m",
+        "rollbot_gym",
+        "train",
+        "--conf",
+        str(write_conf(folder)),
+        "--out",
+        str(folder / "run"),
+        *LONG,
+        *extra,
+    ]
     environment = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONWARNINGS": "ignore"}
-    return subprocess.Popen(command, cwd=folder, env=environment, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=start_new_session)
+    return subprocess.Popen(
+        command,
+        cwd=folder,
+        env=environment,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=start_new_session,
+    )
 
 
 def wait_for(process: subprocess.Popen, pattern: str, folder: Path, timeout: float = 300.0) -> Path:
@@ -136,9 +163,28 @@ def test_a_signal_stops_training_which_saves_an_agent_that_plays_and_resumes(tmp
     metrics = episode_metrics(run_episode(env, policy, seed=0))
     assert metrics["length"] == env.unwrapped.task.horizon_steps and np.isfinite(metrics["tracking_rms"])
     env.close()
-    assert train_command.main(["--conf", str(write_conf(tmp_path)), "--out", str(tmp_path / "resumed"), "--resume",
-                               str(run / "ppo_nominal_line.zip"), "--timesteps", "256", "--vec-env", "batched",
-                               "--eval-freq", "10000", "--eval-episodes", "1", "--no-progress-bar"]) == 0
+    assert (
+        train_command.main(
+            [
+                "--conf",
+                str(write_conf(tmp_path)),
+                "--out",
+                str(tmp_path / "resumed"),
+                "--resume",
+                str(run / "ppo_nominal_line.zip"),
+                "--timesteps",
+                "256",
+                "--vec-env",
+                "batched",
+                "--eval-freq",
+                "10000",
+                "--eval-episodes",
+                "1",
+                "--no-progress-bar",
+            ]
+        )
+        == 0
+    )
     resumed = read_sidecar(tmp_path / "resumed" / "ppo_nominal_line.yml")
     assert resumed["timesteps"] >= sidecar["timesteps"] + 256 and "interrupted" not in resumed
     assert resumed["wall_time_s"] >= sidecar["wall_time_s"]
@@ -168,8 +214,15 @@ def test_a_killed_run_resumes_from_its_newest_checkpoint_with_the_earlier_wall_t
     assert ledger["timesteps"] >= 1024 and ledger["wall_time_s"] > 0 and ledger["seed"] == 0
     assert ledger["vecnormalize"] == f"ppo_nominal_line_vecnormalize_{ledger['timesteps']}_steps.pkl"
     model = ledgers[-1].with_suffix(".zip")
-    resumed = train(NOMINAL, hyperparams=write_conf(tmp_path), out=tmp_path / "resumed", resume=model,
-                    n_timesteps=512, eval_freq=10_000, eval_episodes=1)
+    resumed = train(
+        NOMINAL,
+        hyperparams=write_conf(tmp_path),
+        out=tmp_path / "resumed",
+        resume=model,
+        n_timesteps=512,
+        eval_freq=10_000,
+        eval_episodes=1,
+    )
     assert resumed.timesteps == ledger["timesteps"] + 512
     this_run = resumed.summary["wall_seconds"]
     assert resumed.sidecar["wall_time_s"] == pytest.approx(ledger["wall_time_s"] + this_run, abs=0.11)
@@ -229,10 +282,12 @@ def test_a_process_killed_while_it_writes_a_sidecar_leaves_the_previous_one(tmp_
     sidecar = tmp_path / "agent.yml"
     atomic.write_yaml(sidecar, {"timesteps": 1024, "wall_time_s": 1.5})
     assert oct(sidecar.stat().st_mode & 0o777) == oct(0o666 & ~_umask())
-    code = (f"import os, signal\nfrom rollbot_gym.training import atomic\n"
-            f"with atomic.replacing({str(sidecar)!r}) as temporary:\n"
-            f"    temporary.write_text('timesteps: 20')\n"
-            f"    os.kill(os.getpid(), signal.SIGKILL)\n")
+    code = (
+        f"import os, signal\nfrom rollbot_gym.training import atomic\n"
+        f"with atomic.replacing({str(sidecar)!r}) as temporary:\n"
+        f"    temporary.write_text('timesteps: 20')\n"
+        f"    os.kill(os.getpid(), signal.SIGKILL)\n"
+    )
     killed = subprocess.run([sys.executable, "-c", code], env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=120)
     assert killed.returncode == -signal.SIGKILL
     assert yaml.safe_load(sidecar.read_text()) == {"timesteps": 1024, "wall_time_s": 1.5}

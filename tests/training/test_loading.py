@@ -107,8 +107,9 @@ def no_policy_class(model: Path) -> None:
 
 
 def foreign_policy(model: Path) -> None:
-    rewrite_data(model, lambda data: {**data, "policy_class": {**data["policy_class"],
-                                                               "__module__": "someone.else.policies"}})
+    rewrite_data(
+        model, lambda data: {**data, "policy_class": {**data["policy_class"], "__module__": "someone.else.policies"}}
+    )
 
 
 def another_robots_env(model: Path) -> None:
@@ -118,18 +119,34 @@ def another_robots_env(model: Path) -> None:
 # damage -> what the one line says after the path
 DAMAGES = {
     "truncated zip": (truncated, ".zip", r"not a zip file"),
-    "invalid YAML": (invalid_yaml, ".yml", r"invalid YAML at line 5: expected ',' or '\]', but got ':' "
-                                           r"\(while parsing a flow sequence from line 4\)"),
-    "unknown env version": (unknown_version, ".yml", r"unknown env ID 'rollbot_gym/RollbotVSS-v9': "
-                                                     r"rollbot_gym/RollbotVSS is registered in versions v0, v1"),
-    "statistics missing": (statistics_missing, ".zip", r"its statistics file ppo_nominal_line_damaged_vecnormalize\.pkl "
-                                                       r"\(VecNormalize, named by its sidecar\) is missing"),
+    "invalid YAML": (
+        invalid_yaml,
+        ".yml",
+        r"invalid YAML at line 5: expected ',' or '\]', but got ':' "
+        r"\(while parsing a flow sequence from line 4\)",
+    ),
+    "unknown env version": (
+        unknown_version,
+        ".yml",
+        r"unknown env ID 'rollbot_gym/RollbotVSS-v9': "
+        r"rollbot_gym/RollbotVSS is registered in versions v0, v1",
+    ),
+    "statistics missing": (
+        statistics_missing,
+        ".zip",
+        r"its statistics file ppo_nominal_line_damaged_vecnormalize\.pkl "
+        r"\(VecNormalize, named by its sidecar\) is missing",
+    ),
     "no algorithm": (no_algorithm, ".yml", r"the sidecar lacks \['algo'\]"),
     "unknown algorithm": (unknown_algorithm, ".yml", r"unknown algorithm 'qlearning'; known: a2c, "),
     "no policy class": (no_policy_class, ".zip", r"names no policy class: the algorithm that saved it is missing"),
     "foreign policy": (foreign_policy, ".zip", r"unknown algorithm: its policy is not from stable_baselines3 or sbx"),
-    "observation shape": (another_robots_env, ".zip", r"trained with observation shape \(\d+,\); this env has "
-                                                      r"\(\d+,\) \(rollbot_gym/RollbotVSS-v1, the env its sidecar names\)"),
+    "observation shape": (
+        another_robots_env,
+        ".zip",
+        r"trained with observation shape \(\d+,\); this env has "
+        r"\(\d+,\) \(rollbot_gym/RollbotVSS-v1, the env its sidecar names\)",
+    ),
 }
 CHEAP = [name for name in DAMAGES if name != "observation shape"]  # found without unpickling anything
 
@@ -190,8 +207,11 @@ def test_a_missing_model_and_a_missing_sidecar(tmp_path):
 def test_unknown_names_list_the_namespace(tmp_path):
     model = copy_agent(tmp_path)
     edit_sidecar(model, env_id="rollbot_gym/RollbotVSX-v1")
-    with pytest.raises(AgentFileError, match=r"unknown env ID 'rollbot_gym/RollbotVSX-v1' \(.*\); registered in "
-                                             r"rollbot_gym: .*rollbot_gym/RollbotVSS-v1"):
+    with pytest.raises(
+        AgentFileError,
+        match=r"unknown env ID 'rollbot_gym/RollbotVSX-v1' \(.*\); registered in "
+        r"rollbot_gym: .*rollbot_gym/RollbotVSS-v1",
+    ):
         read_sidecar(sidecar_path(model))
 
 
@@ -219,10 +239,32 @@ def test_benchmark_scores_the_good_agent_and_lists_the_damaged_one(tmp_path, nam
     out = tmp_path / "out"
     readme = tmp_path / "README.md"
     readme.write_text("<!-- benchmark:start -->\n<!-- benchmark:end -->\n<!-- agents:start -->\n<!-- agents:end -->\n")
-    result = subprocess.run([sys.executable, "-m", "rollbot_gym", "benchmark", "--policies", "--baselines",
-                             "--no-schedules", "--agents", str(tmp_path / "agents"), "--tasks", "line", "--seeds", "0",
-                             "--out", str(out), "--readme", str(readme)],
-                            cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=900)
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "rollbot_gym",
+            "benchmark",
+            "--policies",
+            "--baselines",
+            "--no-schedules",
+            "--agents",
+            str(tmp_path / "agents"),
+            "--tasks",
+            "line",
+            "--seeds",
+            "0",
+            "--out",
+            str(out),
+            "--readme",
+            str(readme),
+        ],
+        cwd=tmp_path,
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert result.returncode == 1, result.stderr[-3000:]
     assert "Traceback" not in result.stderr
     import re
@@ -240,13 +282,35 @@ def test_benchmark_scores_the_good_agent_and_lists_the_damaged_one(tmp_path, nam
 @pytest.mark.parametrize("command", ["record", "spring-bases", "view"])
 def test_the_other_loaders_say_it_in_one_line(tmp_path, command):
     model, path, pattern = damaged(tmp_path, "truncated zip")
-    argv = {"record": ["--policy", f"sb3:{model}", "--env-kwargs", "timestep=0.005", "frame_skip=4",
-                       "--out", str(tmp_path / "x.mp4")],
-            "spring-bases": ["--policies", f"sb3:{model}", "--env-id", NOMINAL, "--env-kwargs", "timestep=0.005",
-                             "frame_skip=4"],
-            "view": ["--policy", f"sb3:{model}", "--env-kwargs", "timestep=0.005", "frame_skip=4"]}[command]
-    result = subprocess.run([sys.executable, "-m", "rollbot_gym", command, *argv], cwd=tmp_path, env=ENV,
-                            capture_output=True, text=True, timeout=600)
+    argv = {
+        "record": [
+            "--policy",
+            f"sb3:{model}",
+            "--env-kwargs",
+            "timestep=0.005",
+            "frame_skip=4",
+            "--out",
+            str(tmp_path / "x.mp4"),
+        ],
+        "spring-bases": [
+            "--policies",
+            f"sb3:{model}",
+            "--env-id",
+            NOMINAL,
+            "--env-kwargs",
+            "timestep=0.005",
+            "frame_skip=4",
+        ],
+        "view": ["--policy", f"sb3:{model}", "--env-kwargs", "timestep=0.005", "frame_skip=4"],
+    }[command]
+    result = subprocess.run(
+        [sys.executable, "-m", "rollbot_gym", command, *argv],
+        cwd=tmp_path,
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert result.returncode == 1, result.stderr[-3000:]
     err = result.stderr.strip().splitlines()
     assert "Traceback" not in result.stderr and len(err) == 1, result.stderr

@@ -49,7 +49,9 @@ def _ppo_config(env: str, env_config: dict, num_env_runners: int = 1):
     )
 
 
-@pytest.mark.parametrize("given", ["rollbot_gym/RollbotVSS-v1", "rollbot_gym:rollbot_gym/RollbotVSS-v1", "RollbotVSS-v1"])
+@pytest.mark.parametrize(
+    "given", ["rollbot_gym/RollbotVSS-v1", "rollbot_gym:rollbot_gym/RollbotVSS-v1", "RollbotVSS-v1"]
+)
 def test_rllib_env_id_adds_the_importing_prefix(given):
     assert rllib_env_id(given) == "rollbot_gym:rollbot_gym/RollbotVSS-v1"
 
@@ -61,10 +63,12 @@ def test_rllib_env_id_rejects_unknown_envs():
 
 def test_helpers_import_without_ray():
     """``rollbot_gym.training.rllib`` imports where Ray is absent; only its RLlib parts need it."""
-    code = ("import sys; sys.modules['ray'] = None\n"
-            "import rollbot_gym.training.rllib as r\n"
-            "assert r.rllib_env_id('RollbotSpring-v1').endswith('RollbotSpring-v1')\n"
-            "try:\n    r.RollbotMetricsCallback\nexcept ImportError:\n    print('lazy')\n")
+    code = (
+        "import sys; sys.modules['ray'] = None\n"
+        "import rollbot_gym.training.rllib as r\n"
+        "assert r.rllib_env_id('RollbotSpring-v1').endswith('RollbotSpring-v1')\n"
+        "try:\n    r.RollbotMetricsCallback\nexcept ImportError:\n    print('lazy')\n"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
     assert out.stdout.strip() == "lazy"
 
@@ -173,11 +177,40 @@ def test_policy_from_checkpoint_rejects_a_folder_without_a_module(tmp_path):
 def test_train_script_runs_resumes_and_saves(trained, tmp_path):
     """rollbot-gym train-rllib end to end, resuming from the fixture's checkpoint (same model)."""
     out_dir = tmp_path / "run"
-    cmd = [sys.executable, "-m", "rollbot_gym", "train-rllib", "--env-id", ENV_ID, "--task", "line",
-           "--max-episode-steps", "50", "--num-env-runners", "0", "--num-envs-per-env-runner", "2",
-           "--iterations", "2", "--train-batch-size", "200", "--minibatch-size", "100", "--num-epochs", "1",
-           "--hidden", ",".join(map(str, HIDDEN)), "--checkpoint-dir", str(out_dir), "--checkpoint-every", "1",
-           "--restore", str(trained["checkpoint"]), "--seed", "3"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "rollbot_gym",
+        "train-rllib",
+        "--env-id",
+        ENV_ID,
+        "--task",
+        "line",
+        "--max-episode-steps",
+        "50",
+        "--num-env-runners",
+        "0",
+        "--num-envs-per-env-runner",
+        "2",
+        "--iterations",
+        "2",
+        "--train-batch-size",
+        "200",
+        "--minibatch-size",
+        "100",
+        "--num-epochs",
+        "1",
+        "--hidden",
+        ",".join(map(str, HIDDEN)),
+        "--checkpoint-dir",
+        str(out_dir),
+        "--checkpoint-every",
+        "1",
+        "--restore",
+        str(trained["checkpoint"]),
+        "--seed",
+        "3",
+    ]
     env = {**os.environ, "RAY_DEDUP_LOGS": "0"}
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=240, cwd=tmp_path, env=env)
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
@@ -186,7 +219,9 @@ def test_train_script_runs_resumes_and_saves(trained, tmp_path):
     assert "resumed from" in run.stdout
     rows = [json.loads(line) for line in (out_dir / "progress.jsonl").read_text().splitlines()]
     assert [row["iteration"] for row in rows] == [2, 3]  # counting on from the restored iteration
-    assert rows[-1]["env_steps_total"] >= 600 and all(np.isfinite(rows[-1][k]) for k in ("episode_energy", "is_success"))
+    assert rows[-1]["env_steps_total"] >= 600 and all(
+        np.isfinite(rows[-1][k]) for k in ("episode_energy", "is_success")
+    )
     for row in rows:
         assert (out_dir / f"iter_{row['iteration']:06d}" / "learner_group").is_dir()
     assert list((out_dir / "tensorboard").glob("events.out.tfevents.*"))

@@ -14,12 +14,24 @@ from rollbot_gym.training import rllib
 from rollbot_gym.training.rllib import EPISODE_METRICS, RllibRun, default_checkpoint_dir, format_row, scalars, summarize
 
 RESULT = {
-    "training_iteration": 3, "num_env_steps_sampled_lifetime": 6000, "time_this_iter_s": 2.0, "time_total_s": 6.5,
+    "training_iteration": 3,
+    "num_env_steps_sampled_lifetime": 6000,
+    "time_this_iter_s": 2.0,
+    "time_total_s": 6.5,
     "config": {"lr": 1.0},
-    "env_runners": {"episode_return_mean": -12.5, "episode_len_mean": 50.0, "num_episodes": 4,
-                    "num_env_steps_sampled": 2000, "episode_energy": 1.25, "tracking_error": 0.012,
-                    "tracking_error_final": 0.02, "is_success": 0.5, "physics_error": 0.0, "flag": True,
-                    "bad": math.nan},
+    "env_runners": {
+        "episode_return_mean": -12.5,
+        "episode_len_mean": 50.0,
+        "num_episodes": 4,
+        "num_env_steps_sampled": 2000,
+        "episode_energy": 1.25,
+        "tracking_error": 0.012,
+        "tracking_error_final": 0.02,
+        "is_success": 0.5,
+        "physics_error": 0.0,
+        "flag": True,
+        "bad": math.nan,
+    },
 }
 
 
@@ -44,8 +56,27 @@ def test_the_command_hands_its_arguments_to_the_library(monkeypatch, capsys, tmp
 
     monkeypatch.setattr(command.importlib.util, "find_spec", lambda name: object())  # as if Ray were there
     monkeypatch.setattr(command, "train_rllib", fake_train_rllib)
-    assert command.main(["--env-id", "RollbotVSS-v1", "--task", "goal", "--hidden", "32,16", "--iterations", "2",
-                         "--env-kwargs", '{"energy_weight": 5.0}', "--lambda", "0.9", "--seed", "4"]) == 0
+    assert (
+        command.main(
+            [
+                "--env-id",
+                "RollbotVSS-v1",
+                "--task",
+                "goal",
+                "--hidden",
+                "32,16",
+                "--iterations",
+                "2",
+                "--env-kwargs",
+                '{"energy_weight": 5.0}',
+                "--lambda",
+                "0.9",
+                "--seed",
+                "4",
+            ]
+        )
+        == 0
+    )
     assert seen["env_id"] == "RollbotVSS-v1" and seen["task"] == "goal" and seen["hidden"] == [32, 16]
     assert seen["iterations"] == 2 and seen["env_kwargs"] == {"energy_weight": 5.0} and seen["lambda_"] == 0.9
     assert seen["seed"] == 4 and seen["checkpoint_dir"] is None and seen["torch_threads"] == 1

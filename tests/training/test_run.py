@@ -53,16 +53,45 @@ def test_a_section_from_a_file_with_overrides_as_strings_or_a_dict(tmp_path):
     import yaml
 
     conf = tmp_path / "conf.yml"
-    conf.write_text(yaml.safe_dump({"default": {"n_timesteps": 64, "policy": "MlpPolicy", "n_envs": 1,
-                                                "normalize": False, "n_steps": 32, "batch_size": 32, "n_epochs": 1,
-                                                "policy_kwargs": "dict(net_arch=[8])"}}))
-    first = train(NOMINAL, hyperparams=conf, overrides=["n_epochs=2"], out=tmp_path / "a", eval_freq=10_000,
-                  eval_episodes=1, task="goal", stop_signals=())
+    conf.write_text(
+        yaml.safe_dump(
+            {
+                "default": {
+                    "n_timesteps": 64,
+                    "policy": "MlpPolicy",
+                    "n_envs": 1,
+                    "normalize": False,
+                    "n_steps": 32,
+                    "batch_size": 32,
+                    "n_epochs": 1,
+                    "policy_kwargs": "dict(net_arch=[8])",
+                }
+            }
+        )
+    )
+    first = train(
+        NOMINAL,
+        hyperparams=conf,
+        overrides=["n_epochs=2"],
+        out=tmp_path / "a",
+        eval_freq=10_000,
+        eval_episodes=1,
+        task="goal",
+        stop_signals=(),
+    )
     assert first.vecnormalize_path is None and first.curve_path is None and first.curve is None
     assert first.name == "ppo_nominal_goal" and first.sidecar["env_kwargs"] == {"task": "goal"}
     assert first.sidecar["hyperparameters"]["n_epochs"] == 2 and first.summary["conf"] == str(conf)
-    second = train(NOMINAL, hyperparams=conf, overrides={"n_epochs": 3}, out=tmp_path / "b", eval_freq=10_000,
-                   eval_episodes=1, name="other", env_kwargs={"max_episode_steps": 50})
+    second = train(
+        NOMINAL,
+        hyperparams=conf,
+        overrides={"n_epochs": 3},
+        out=tmp_path / "b",
+        eval_freq=10_000,
+        eval_episodes=1,
+        name="other",
+        env_kwargs={"max_episode_steps": 50},
+    )
     assert second.model_path == tmp_path / "b" / "other.zip" and second.sidecar["hyperparameters"]["n_epochs"] == 3
     assert second.sidecar["env_kwargs"] == {"task": "line", "max_episode_steps": 50}
 
@@ -101,8 +130,12 @@ def test_no_function_outside_the_commands_takes_an_argparse_namespace():
 def test_the_training_commands_import_no_other_command_but_common(command):
     tree = ast.parse((PACKAGE / "cli" / f"{command}.py").read_text())
     imported = [node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom) and node.module]
-    imported += [f"{node.module}.{alias.name}" for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)
-                 and node.module == "rollbot_gym.cli" for alias in node.names]
+    imported += [
+        f"{node.module}.{alias.name}"
+        for node in ast.walk(tree)
+        if isinstance(node, ast.ImportFrom) and node.module == "rollbot_gym.cli"
+        for alias in node.names
+    ]
     commands = [name for name in imported if name.startswith("rollbot_gym.cli")]
     assert set(commands) <= {"rollbot_gym.cli.common"}, commands
     source = (PACKAGE / "cli" / f"{command}.py").read_text()

@@ -35,11 +35,13 @@ def test_the_holding_power_is_the_servos_feed_forward_at_rest(kwargs):
     feedforward = env.servo.feedforward(env.data.qpos, env.data.qvel, np.zeros(env.model.nv))
     held = 8 if kwargs.get("robot") == "vss" and kwargs.get("base_drive", "direct") == "direct" else 4
     potential = potential_of(env, horizon=0.5)
-    np.testing.assert_allclose(potential.holding_power(observation[None]), [np.sum(feedforward[:held] ** 2)],
-                               rtol=1e-10)
+    np.testing.assert_allclose(
+        potential.holding_power(observation[None]), [np.sum(feedforward[:held] ** 2)], rtol=1e-10
+    )
     # Phi = -energy_weight * horizon * P_hold, with P_hold the copper loss in W.
-    np.testing.assert_allclose(potential(observation[None]),
-                               -env.energy_weight * 0.5 * np.sum(feedforward[:held] ** 2) / env.motor_constant**2)
+    np.testing.assert_allclose(
+        potential(observation[None]), -env.energy_weight * 0.5 * np.sum(feedforward[:held] ** 2) / env.motor_constant**2
+    )
 
 
 def test_the_nominal_robots_holding_power_does_not_depend_on_its_orientation():
@@ -97,8 +99,9 @@ def test_the_shaping_telescopes_and_ends_with_the_episode():
 
 def test_the_shaped_reward_is_the_envs_plus_the_term():
     plain = RollbotSb3VecEnv(2, robot="vss", spring_stiffness=400.0, base_drive="self_locking")
-    shaped = VecHoldingShaping(RollbotSb3VecEnv(2, robot="vss", spring_stiffness=400.0, base_drive="self_locking"),
-                               horizon=1.0, gamma=0.99)
+    shaped = VecHoldingShaping(
+        RollbotSb3VecEnv(2, robot="vss", spring_stiffness=400.0, base_drive="self_locking"), horizon=1.0, gamma=0.99
+    )
     plain.seed(3)
     shaped.venv.seed(3)
     plain.reset()

@@ -45,21 +45,32 @@ ROOT = Path(__file__).resolve().parents[2]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
 TINY_PPO = {
     NOMINAL: {
-        "n_timesteps": 2048, "policy": "MlpPolicy", "n_envs": 2, "normalize": True, "n_steps": 512,
-        "batch_size": 256, "n_epochs": 2, "learning_rate": "lin_0.0003", "policy_kwargs": "dict(net_arch=[32, 32])",
+        "n_timesteps": 2048,
+        "policy": "MlpPolicy",
+        "n_envs": 2,
+        "normalize": True,
+        "n_steps": 512,
+        "batch_size": 256,
+        "n_epochs": 2,
+        "learning_rate": "lin_0.0003",
+        "policy_kwargs": "dict(net_arch=[32, 32])",
     }
 }
 TINY_SAC = {
     NOMINAL: {
-        "n_timesteps": 300, "policy": "MlpPolicy", "n_envs": 1, "normalize": "{'norm_obs': True, 'norm_reward': False}",
-        "buffer_size": 1000, "learning_starts": 100, "batch_size": 32, "policy_kwargs": "dict(net_arch=[32, 32])",
+        "n_timesteps": 300,
+        "policy": "MlpPolicy",
+        "n_envs": 1,
+        "normalize": "{'norm_obs': True, 'norm_reward': False}",
+        "buffer_size": 1000,
+        "learning_starts": 100,
+        "batch_size": 32,
+        "policy_kwargs": "dict(net_arch=[32, 32])",
     }
 }
 QUIET = ["--vec-env", "dummy", "--no-progress-bar", "--eval-episodes", "1"]
 BATCHED_QUIET = ["--vec-env", "batched", "--no-progress-bar", "--eval-episodes", "1"]
 VSS = "rollbot_gym/RollbotVSS-v1"
-
-
 
 
 def write_conf(folder: Path, sections: dict) -> Path:
@@ -74,18 +85,42 @@ def ppo_run(tmp_path_factory) -> Path:
     to ``<run>/project/baselines/agents`` as it would be to the project's."""
     out = tmp_path_factory.mktemp("ppo")
     conf = write_conf(out, TINY_PPO)
-    train.main(["--algo", "ppo", "--env-id", NOMINAL, "--task", "line", "--conf", str(conf), "--out", str(out),
-                "--eval-freq", "1024", "--checkpoint-freq", "1024", "--export", str(out / "project" / AGENTS_DIR),
-                *QUIET])
+    train.main(
+        [
+            "--algo",
+            "ppo",
+            "--env-id",
+            NOMINAL,
+            "--task",
+            "line",
+            "--conf",
+            str(conf),
+            "--out",
+            str(out),
+            "--eval-freq",
+            "1024",
+            "--checkpoint-freq",
+            "1024",
+            "--export",
+            str(out / "project" / AGENTS_DIR),
+            *QUIET,
+        ]
+    )
     return out
 
 
 # -- training ------------------------------------------------------------------------------------------
 def test_ppo_run_writes_model_stats_logs_and_checkpoints(ppo_run):
-    for name in ("ppo_nominal_line.zip", "ppo_nominal_line_vecnormalize.pkl", "best_model.zip",
-                 "best_model_vecnormalize.pkl", "eval/evaluations.npz", "run.yml",
-                 "checkpoints/ppo_nominal_line_1024_steps.zip",
-                 "checkpoints/ppo_nominal_line_vecnormalize_1024_steps.pkl"):
+    for name in (
+        "ppo_nominal_line.zip",
+        "ppo_nominal_line_vecnormalize.pkl",
+        "best_model.zip",
+        "best_model_vecnormalize.pkl",
+        "eval/evaluations.npz",
+        "run.yml",
+        "checkpoints/ppo_nominal_line_1024_steps.zip",
+        "checkpoints/ppo_nominal_line_vecnormalize_1024_steps.pkl",
+    ):
         assert (ppo_run / name).is_file(), name
     assert any((ppo_run / "tb").rglob("events.out.tfevents.*"))
     assert len(list((ppo_run / "monitor").glob("*.monitor.csv"))) == 2
@@ -132,8 +167,11 @@ def test_saved_agent_loads_with_frozen_stats_and_acts_deterministically(ppo_run)
 def test_exported_agent_is_what_the_ppo_alias_loads(ppo_run, monkeypatch):
     exported = ppo_run / "project" / AGENTS_DIR
     assert sorted(p.name for p in exported.iterdir()) == [
-        "ppo_nominal_line.yml", "ppo_nominal_line.zip", "ppo_nominal_line_curve.csv",
-        "ppo_nominal_line_vecnormalize.pkl"]
+        "ppo_nominal_line.yml",
+        "ppo_nominal_line.zip",
+        "ppo_nominal_line_curve.csv",
+        "ppo_nominal_line_vecnormalize.pkl",
+    ]
     monkeypatch.chdir(ppo_run / "project")  # the alias reads baselines/agents/ of the working directory
     policy = load_policy("ppo", gym.make(NOMINAL, task="line"))
     assert policy.normalizer is not None
@@ -148,8 +186,23 @@ def test_resume_refuses_another_algorithm(ppo_run):
 
 def test_resume_continues_model_and_stats(ppo_run, tmp_path):
     model = ppo_run / "ppo_nominal_line.zip"
-    train.main(["--algo", "ppo", "--env-id", NOMINAL, "--conf", str(write_conf(tmp_path, TINY_PPO)),
-                "--out", str(tmp_path), "--resume", str(model), "--timesteps", "512", *QUIET])
+    train.main(
+        [
+            "--algo",
+            "ppo",
+            "--env-id",
+            NOMINAL,
+            "--conf",
+            str(write_conf(tmp_path, TINY_PPO)),
+            "--out",
+            str(tmp_path),
+            "--resume",
+            str(model),
+            "--timesteps",
+            "512",
+            *QUIET,
+        ]
+    )
     summary = yaml.safe_load((tmp_path / "run.yml").read_text())
     assert summary["resumed_from"] == str(model)
     assert summary["total_timesteps"] >= 2048 + 512  # counted on from the saved model
@@ -167,22 +220,72 @@ def test_hyperparams_override_the_file_and_change_a_resumed_model(ppo_run, tmp_p
     edited = {NOMINAL: {**TINY_PPO[NOMINAL], "policy_kwargs": "dict(net_arch=[8])"}}
     resumed_out = tmp_path / "resumed"
     resumed_out.mkdir()
-    train.main(["--algo", "ppo", "--env-id", NOMINAL, "--conf", str(write_conf(resumed_out, edited)),
-                "--out", str(resumed_out), "--resume", str(model), "--timesteps", "256",
-                "--hyperparams", "learning_rate=1e-5", "n_epochs=4", *QUIET])
+    train.main(
+        [
+            "--algo",
+            "ppo",
+            "--env-id",
+            NOMINAL,
+            "--conf",
+            str(write_conf(resumed_out, edited)),
+            "--out",
+            str(resumed_out),
+            "--resume",
+            str(model),
+            "--timesteps",
+            "256",
+            "--hyperparams",
+            "learning_rate=1e-5",
+            "n_epochs=4",
+            *QUIET,
+        ]
+    )
     resumed = PPO.load(resumed_out / "ppo_nominal_line.zip")
     assert resumed.learning_rate == 1e-5 and resumed.n_epochs == 4
     assert PPO.load(model).learning_rate != 1e-5
     recorded = read_sidecar(resumed_out / "ppo_nominal_line.yml")["hyperparameters"]
-    assert recorded == {**read_sidecar(ppo_run / "ppo_nominal_line.yml")["hyperparameters"], "learning_rate": 1e-5,
-                        "n_epochs": 4}
+    assert recorded == {
+        **read_sidecar(ppo_run / "ppo_nominal_line.yml")["hyperparameters"],
+        "learning_rate": 1e-5,
+        "n_epochs": 4,
+    }
     assert recorded["policy_kwargs"] == TINY_PPO[NOMINAL]["policy_kwargs"]
     with pytest.raises(ValueError, match="policy_kwargs: fixed by the model being resumed"):
-        train.main(["--algo", "ppo", "--env-id", NOMINAL, "--conf", conf, "--out", str(tmp_path), "--resume",
-                    str(model), "--hyperparams", "policy_kwargs=dict(net_arch=[8])", *QUIET])
+        train.main(
+            [
+                "--algo",
+                "ppo",
+                "--env-id",
+                NOMINAL,
+                "--conf",
+                conf,
+                "--out",
+                str(tmp_path),
+                "--resume",
+                str(model),
+                "--hyperparams",
+                "policy_kwargs=dict(net_arch=[8])",
+                *QUIET,
+            ]
+        )
     fresh = tmp_path / "fresh"
-    train.main(["--algo", "ppo", "--env-id", NOMINAL, "--conf", conf, "--out", str(fresh), "--timesteps", "256",
-                "--hyperparams", "n_epochs=3", *QUIET])
+    train.main(
+        [
+            "--algo",
+            "ppo",
+            "--env-id",
+            NOMINAL,
+            "--conf",
+            conf,
+            "--out",
+            str(fresh),
+            "--timesteps",
+            "256",
+            "--hyperparams",
+            "n_epochs=3",
+            *QUIET,
+        ]
+    )
     assert PPO.load(fresh / "ppo_nominal_line.zip").n_epochs == 3
     assert yaml.safe_load((fresh / "run.yml").read_text())["hyperparameters"]["n_epochs"] == 3
 
@@ -194,21 +297,78 @@ def test_a_training_only_vec_env_wrapper_wraps_training_and_is_recorded(tmp_path
     entry = "vec_env_wrapper=[{rollbot_gym.training.shaping.VecHoldingCost: {weight: 10.0}}]"
     conf = str(write_conf(tmp_path, {VSS: TINY_PPO[NOMINAL]}))
     out = tmp_path / "held"
-    train.main(["--algo", "ppo", "--env-id", VSS, "--env-kwargs", "spring_stiffness=200.0", "--conf", conf,
-                "--out", str(out), "--eval-freq", "1024", "--timesteps", "1024",
-                "--name", "ppo_vss200_line", "--hyperparams", entry, *BATCHED_QUIET])
+    train.main(
+        [
+            "--algo",
+            "ppo",
+            "--env-id",
+            VSS,
+            "--env-kwargs",
+            "spring_stiffness=200.0",
+            "--conf",
+            conf,
+            "--out",
+            str(out),
+            "--eval-freq",
+            "1024",
+            "--timesteps",
+            "1024",
+            "--name",
+            "ppo_vss200_line",
+            "--hyperparams",
+            entry,
+            *BATCHED_QUIET,
+        ]
+    )
     sidecar = read_sidecar(out / "ppo_vss200_line.yml")
-    assert sidecar["vec_env_wrapper"] == {"class": "rollbot_gym.training.shaping.VecHoldingCost", "kwargs": {"weight": 10.0}}
+    assert sidecar["vec_env_wrapper"] == {
+        "class": "rollbot_gym.training.shaping.VecHoldingCost",
+        "kwargs": {"weight": 10.0},
+    }
     assert sidecar["vecnormalize"] == "ppo_vss200_line_vecnormalize.pkl" and sidecar["from_scratch"]
     assert (out / "eval" / "metrics.csv").is_file()
-    train.main(["--algo", "ppo", "--env-id", VSS, "--env-kwargs", "spring_stiffness=200.0", "--conf", conf,
-                "--out", str(out), "--timesteps", "256", "--name", "ppo_vss200_line",
-                "--resume", str(out / "ppo_vss200_line.zip"), "--hyperparams", entry, *BATCHED_QUIET])
+    train.main(
+        [
+            "--algo",
+            "ppo",
+            "--env-id",
+            VSS,
+            "--env-kwargs",
+            "spring_stiffness=200.0",
+            "--conf",
+            conf,
+            "--out",
+            str(out),
+            "--timesteps",
+            "256",
+            "--name",
+            "ppo_vss200_line",
+            "--resume",
+            str(out / "ppo_vss200_line.zip"),
+            "--hyperparams",
+            entry,
+            *BATCHED_QUIET,
+        ]
+    )
     assert read_sidecar(out / "ppo_vss200_line.yml")["timesteps"] > sidecar["timesteps"]
-    env = envs.training_envs(VSS, 2, 0, {"spring_stiffness": 200.0}, "batched", normalize={},
-                             vec_env_wrapper=[{"rollbot_gym.training.shaping.VecHoldingCost": {"weight": 10.0}}])
-    evaluation = envs.eval_envs(VSS, 0, {"spring_stiffness": 200.0}, True, None, "batched",
-                                [{"rollbot_gym.training.shaping.VecHoldingCost": {"weight": 10.0}}])
+    env = envs.training_envs(
+        VSS,
+        2,
+        0,
+        {"spring_stiffness": 200.0},
+        "batched",
+        normalize={},
+        vec_env_wrapper=[{"rollbot_gym.training.shaping.VecHoldingCost": {"weight": 10.0}}],
+    )
+    evaluation = envs.eval_envs(
+        VSS,
+        0,
+        {"spring_stiffness": 200.0},
+        True,
+        None,
+        "batched",
+        [{"rollbot_gym.training.shaping.VecHoldingCost": {"weight": 10.0}}],
+    )
     assert isinstance(env.venv, VecHoldingCost) and isinstance(evaluation.venv, envs.PassThrough)
     env.close()
     evaluation.close()
@@ -241,12 +401,23 @@ def test_batched_envs_match_dummy_copies_and_train(tmp_path):
         np.testing.assert_allclose(reward, expected_reward, rtol=1e-6)  # SB3 hands rewards as float32
         assert info[1]["energy"] == pytest.approx(expected_info[1]["energy"], abs=1e-12)
     with pytest.raises(ValueError, match="env_wrapper"):
-        envs.make_envs(NOMINAL, 2, 0, kwargs, vec_env="batched", env_wrapper="rollbot_gym.training.wrappers.ResidualOnController")
+        envs.make_envs(
+            NOMINAL, 2, 0, kwargs, vec_env="batched", env_wrapper="rollbot_gym.training.wrappers.ResidualOnController"
+        )
     out = tmp_path / "run"
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        done = run.train(NOMINAL, algo="ppo", hyperparams=write_conf(tmp_path, TINY_PPO), out=out, n_timesteps=1024,
-                         eval_freq=512, vec_env="batched", n_envs=4, eval_episodes=1)
+        done = run.train(
+            NOMINAL,
+            algo="ppo",
+            hyperparams=write_conf(tmp_path, TINY_PPO),
+            out=out,
+            n_timesteps=1024,
+            eval_freq=512,
+            vec_env="batched",
+            n_envs=4,
+            eval_episodes=1,
+        )
     summary = done.summary
     # Each env is monitored once: the eval env's VecMonitor stands alone, with no Monitor under it.
     assert not [w for w in caught if "already wrapped with a Monitor" in str(w.message)]
@@ -256,7 +427,9 @@ def test_batched_envs_match_dummy_copies_and_train(tmp_path):
     evaluations = summary["steps_this_run"] // 512  # every 512 steps; one rollout is 4 x 512 steps
     assert len((out / "eval" / "metrics.csv").read_text().splitlines()) == 1 + evaluations
     sidecar = read_sidecar(out / "ppo_nominal_line.yml")
-    assert sidecar["vec_env"] == "batched" and sidecar["n_envs"] == 4 and sidecar["curve"] == "ppo_nominal_line_curve.csv"
+    assert (
+        sidecar["vec_env"] == "batched" and sidecar["n_envs"] == 4 and sidecar["curve"] == "ppo_nominal_line_curve.csv"
+    )
     assert done.sidecar == sidecar and done.sidecar_path == out / "ppo_nominal_line.yml" and not done.interrupted
     assert done.curve_path == out / "ppo_nominal_line_curve.csv" and len(done.curve["timesteps"]) == evaluations
 
@@ -275,8 +448,21 @@ def test_the_eval_env_is_monitored_once_and_mirrors_the_training_wrappers(vec_en
 
 
 def test_sac_smoke(tmp_path):
-    train.main(["--algo", "sac", "--env-id", NOMINAL, "--conf", str(write_conf(tmp_path, TINY_SAC)),
-                "--out", str(tmp_path), "--eval-freq", "100000", *QUIET])
+    train.main(
+        [
+            "--algo",
+            "sac",
+            "--env-id",
+            NOMINAL,
+            "--conf",
+            str(write_conf(tmp_path, TINY_SAC)),
+            "--out",
+            str(tmp_path),
+            "--eval-freq",
+            "100000",
+            *QUIET,
+        ]
+    )
     env = gym.make(NOMINAL)
     policy = load_policy(f"sb3:{tmp_path}/sac_nominal_line.zip", env)
     assert type(policy.model).__name__ == "SAC"
@@ -296,21 +482,32 @@ def test_hyperparameter_files_build_a_model_for_every_env(algo):
 
 
 def test_hyperparameter_parsing_follows_rl_zoo3():
-    hyper = hyperparams.parse_section({
-        "n_timesteps": 1e3, "policy": "MlpPolicy", "normalize": "dict(norm_reward=False)", "gamma": 0.98,
-        "learning_rate": "lin_0.001", "train_freq": [1, "episode"],
-        "policy_kwargs": "dict(net_arch=[8], activation_fn=nn.ReLU)", "env_kwargs": {"task": "goal"}})
+    hyper = hyperparams.parse_section(
+        {
+            "n_timesteps": 1e3,
+            "policy": "MlpPolicy",
+            "normalize": "dict(norm_reward=False)",
+            "gamma": 0.98,
+            "learning_rate": "lin_0.001",
+            "train_freq": [1, "episode"],
+            "policy_kwargs": "dict(net_arch=[8], activation_fn=nn.ReLU)",
+            "env_kwargs": {"task": "goal"},
+        }
+    )
     assert hyper.n_timesteps == 1000 and hyper.n_envs == 1 and hyper.env_kwargs == {"task": "goal"}
     assert hyper.normalize == {"norm_reward": False, "gamma": 0.98}
     assert hyper.algo_kwargs["learning_rate"](0.5) == pytest.approx(0.0005)
     assert hyper.algo_kwargs["train_freq"] == (1, "episode")
     assert hyper.algo_kwargs["policy_kwargs"]["activation_fn"].__name__ == "ReLU"
     assert parse_env_kwargs(["energy_weight=5", "energy_model=positive_work"]) == {
-        "energy_weight": 5, "energy_model": "positive_work"}
+        "energy_weight": 5,
+        "energy_model": "positive_work",
+    }
     assert envs.importable_env_id(NOMINAL) == "rollbot_gym:" + NOMINAL
     assert envs.run_name("sac", "rollbot_gym:rollbot_gym/RollbotVSS-v1", "goal") == "sac_vss_goal"
     assert envs.run_name("ppo", "rollbot_gym/RollbotVSSLocking-v1", "line", residual=True) == (
-        "ppo_residual_vsslocking_line")
+        "ppo_residual_vsslocking_line"
+    )
 
 
 # -- policies and metrics ------------------------------------------------------------------------------
@@ -321,7 +518,9 @@ def test_policy_specs():
         split_spec("nonsense:x")
     assert policy_label("sb3:a/b/sac_{robot}_{task}.zip") == "sac" and policy_label("controller") == "controller"
     assert benchmark.unique_labels(["ppo", "sb3:x/ppo_{robot}_{task}.zip"]) == {
-        "ppo": "ppo", "sb3:x/ppo_{robot}_{task}.zip": "sb3:x/ppo_{robot}_{task}.zip"}
+        "ppo": "ppo",
+        "sb3:x/ppo_{robot}_{task}.zip": "sb3:x/ppo_{robot}_{task}.zip",
+    }
     assert vecnormalize_path("a/ppo_vss_line.zip") == Path("a/ppo_vss_line_vecnormalize.pkl")
     assert vecnormalize_path("c/ppo_vss_line_2048_steps.zip") == Path("c/ppo_vss_line_vecnormalize_2048_steps.pkl")
     with pytest.raises(PolicyUnavailable, match="no agent file"):
@@ -334,8 +533,14 @@ def test_episode_metrics_on_a_made_up_episode():
     episode.positions = [np.array([0.0, 0.0]), np.array([3.0, 4.0]), np.array([3.0, 4.0])]  # 5 m, then still
     episode.references = [np.zeros(2), np.array([2.0, 0.0]), np.array([2.0, 0.0])]  # a 2 m path
     episode.rewards = [1.0, 2.0]
-    step = {"work_positive": 2.0, "joule_loss": 3.0, "work_net": -1.0, "energy": 5.0, "is_success": False,
-            "actuator_force": np.array([1.0, -7.0])}
+    step = {
+        "work_positive": 2.0,
+        "joule_loss": 3.0,
+        "work_net": -1.0,
+        "energy": 5.0,
+        "is_success": False,
+        "actuator_force": np.array([1.0, -7.0]),
+    }
     episode.infos = [{**step, "tracking_error": 0.3}, {**step, "tracking_error": 0.4, "is_success": True}]
     m = episode_metrics(episode)
     assert m["success"] == 1.0 and m["length"] == 2 and m["return"] == 3.0 and m["distance"] == 5.0
@@ -365,11 +570,34 @@ def test_benchmark_writes_table_csv_json_plots_and_readme(ppo_run, tmp_path):
     start, end = markers("benchmark")
     readme.write_text(f"# Title\n\nbefore\n{start}\nold table\n{end}\nafter\n")
     out = tmp_path / "bench"
-    assert benchmark_cli.main(["--policies", "random", agent, "sb3:/nowhere/x.zip", "--agents", "--robots", "nominal",
-                               "--tasks", "line", "--seeds", "0..1", "--out", str(out), "--readme", str(readme)]) == 0
+    assert (
+        benchmark_cli.main(
+            [
+                "--policies",
+                "random",
+                agent,
+                "sb3:/nowhere/x.zip",
+                "--agents",
+                "--robots",
+                "nominal",
+                "--tasks",
+                "line",
+                "--seeds",
+                "0..1",
+                "--out",
+                str(out),
+                "--readme",
+                str(readme),
+            ]
+        )
+        == 0
+    )
 
     table = (out / "table.md").read_text()
-    assert "| policy | robot | task | env | success |" in table and "| random | nominal | line | RollbotNominal-v1 |" in table
+    assert (
+        "| policy | robot | task | env | success |" in table
+        and "| random | nominal | line | RollbotNominal-v1 |" in table
+    )
     assert "| ppo | nominal | line | RollbotNominal-v1 |" in table and "no agent file /nowhere/x.zip" in table
     text = readme.read_text()
     assert text.startswith("# Title\n\nbefore\n") and text.endswith(f"{end}\nafter\n")
@@ -379,12 +607,19 @@ def test_benchmark_writes_table_csv_json_plots_and_readme(ppo_run, tmp_path):
         rows = list(csv.DictReader(file))
     # The home schedule (the controller's bases at home, the only one the nominal robot has) beside them.
     assert [r["policy"] for r in rows] == ["random", "ppo", "controller:adaptive,home"]
-    assert all(r["episodes"] == "2" for r in rows) and {r["best_schedule"] for r in rows} == {"controller:adaptive,home"}
+    assert all(r["episodes"] == "2" for r in rows) and {r["best_schedule"] for r in rows} == {
+        "controller:adaptive,home"
+    }
     with open(out / "episodes.csv") as file:
         episodes = list(csv.DictReader(file))
     assert [(e["policy"], e["seed"]) for e in episodes] == [
-        ("random", "0"), ("random", "1"), ("ppo", "0"), ("ppo", "1"), ("controller:adaptive,home", "0"),
-        ("controller:adaptive,home", "1")]
+        ("random", "0"),
+        ("random", "1"),
+        ("ppo", "0"),
+        ("ppo", "1"),
+        ("controller:adaptive,home", "0"),
+        ("controller:adaptive,home", "1"),
+    ]
 
     document = json.loads((out / "results.json").read_text())
     assert document["settings"]["seeds"] == [0, 1] and len(document["skipped"]) == 1
@@ -456,13 +691,36 @@ def test_env_wrapper_entries_in_rl_zoo3_forms():
 def test_residual_agent_trains_saves_its_wrapper_and_replays_on_the_bare_env(tmp_path):
     from rollbot_gym.training.wrappers import ResidualPolicy
 
-    sections = {NOMINAL: {**TINY_PPO[NOMINAL], "env_wrapper": [{"rollbot_gym.training.wrappers.ResidualOnController": {"mass_scale": 0.05}}]}}
+    sections = {
+        NOMINAL: {
+            **TINY_PPO[NOMINAL],
+            "env_wrapper": [{"rollbot_gym.training.wrappers.ResidualOnController": {"mass_scale": 0.05}}],
+        }
+    }
     conf = write_conf(tmp_path, sections)
-    train.main(["--algo", "ppo", "--env-id", NOMINAL, "--task", "line", "--conf", str(conf), "--out", str(tmp_path),
-                "--eval-freq", "100000", *QUIET])
+    train.main(
+        [
+            "--algo",
+            "ppo",
+            "--env-id",
+            NOMINAL,
+            "--task",
+            "line",
+            "--conf",
+            str(conf),
+            "--out",
+            str(tmp_path),
+            "--eval-freq",
+            "100000",
+            *QUIET,
+        ]
+    )
     model = tmp_path / "ppo_residual_nominal_line.zip"
     sidecar = read_sidecar(sidecar_path(model))
-    assert sidecar["wrapper"] == {"class": "rollbot_gym.training.wrappers.ResidualOnController", "kwargs": {"mass_scale": 0.05}}
+    assert sidecar["wrapper"] == {
+        "class": "rollbot_gym.training.wrappers.ResidualOnController",
+        "kwargs": {"mass_scale": 0.05},
+    }
     assert sidecar["from_scratch"] is False
     env = gym.make(NOMINAL)
     policy = load_policy(f"sb3:{model}", env)
@@ -477,8 +735,17 @@ AGENTS = ROOT / AGENTS_DIR
 SHIPPED = benchmark.shipped_agents(AGENTS)
 # The agents that baselines/README.md reports as solving their task (success on at least 90 % of the
 # benchmark's lines, 80 % of its velocity episodes): every shipped one.
-SOLVING = {"ppo_nominal_line", "ppo_spring_line", "ppo_vss_line", "sac_vss_line", "ppo_nominal_velocity",
-           "ppo_residual_vss_line", "ppo_vsslocking_line", "ppo_vss200_line", "ppo_vsslocking_v2_line"}
+SOLVING = {
+    "ppo_nominal_line",
+    "ppo_spring_line",
+    "ppo_vss_line",
+    "sac_vss_line",
+    "ppo_nominal_velocity",
+    "ppo_residual_vss_line",
+    "ppo_vsslocking_line",
+    "ppo_vss200_line",
+    "ppo_vsslocking_v2_line",
+}
 # The agents that learned to use the springs, and the most energy per metre each may spend on the
 # benchmark's first line, as a fraction of the controller's with its bases at home on the same env
 # and episode. On that line they spend 0.30 x and 0.53 x; over the benchmark's 20 lines 0.18 x and
@@ -521,29 +788,50 @@ def test_benchmark_scores_an_agent_on_its_own_env_beside_the_controller(ppo_run,
     readme = tmp_path / "README.md"
     start, end = markers(benchmark_cli.AGENTS_SECTION)
     readme.write_text("\n".join([*markers(benchmark_cli.README_SECTION), start, "old", end]) + "\n")
-    assert benchmark_cli.main(["--policies", "--agents", str(ppo_run / "ppo_nominal_line.zip"), "--seeds", "3",
-                               "--out", str(out), "--readme", str(readme)]) == 0
+    assert (
+        benchmark_cli.main(
+            [
+                "--policies",
+                "--agents",
+                str(ppo_run / "ppo_nominal_line.zip"),
+                "--seeds",
+                "3",
+                "--out",
+                str(out),
+                "--readme",
+                str(readme),
+            ]
+        )
+        == 0
+    )
     with open(out / "results.csv") as file:
         rows = list(csv.DictReader(file))
     # The controller (its bases at home: the nominal robot's only schedule) and the agent, on the agent's env.
     assert [(r["policy"], r["robot"], r["task"], r["env"]) for r in rows] == [
-        ("controller", "nominal", "line", "RollbotNominal-v1"), ("ppo_nominal_line", "nominal", "line", "RollbotNominal-v1")]
+        ("controller", "nominal", "line", "RollbotNominal-v1"),
+        ("ppo_nominal_line", "nominal", "line", "RollbotNominal-v1"),
+    ]
     with open(out / "episodes.csv") as file:
         episodes = list(csv.DictReader(file))
     assert {e["distance"] for e in episodes} != {episodes[0]["distance"]}  # two policies, two paths
     # The agents section: the sidecar's training beside the scores, against the targets.
     agent_row = [line for line in readme.read_text().splitlines() if line.startswith("| `ppo_nominal_line`")]
-    summaries = [{m: {"mean": float(r[f"{m}_mean"])} for m in ("success", "tracking_rms", "energy_per_m")} for r in rows]
+    summaries = [
+        {m: {"mean": float(r[f"{m}_mean"])} for m in ("success", "tracking_rms", "energy_per_m")} for r in rows
+    ]
     targets = benchmark.targets_met("line", summaries[1], summaries[0])  # checked on its own below
     minutes = read_sidecar(sidecar_path(ppo_run / "ppo_nominal_line.zip"))["wall_time_s"] / 60
     ratio, floor = float(rows[1]["energy_vs_best_schedule"]), float(rows[1]["tracking_max_floor_mean"])
     assert rows[1]["best_schedule"] == "controller:adaptive,home" and ratio == pytest.approx(
-        float(rows[1]["energy_per_m_mean"]) / float(rows[0]["energy_per_m_mean"]))
-    assert agent_row == [f"| `ppo_nominal_line` | yes | 0.0 M | {minutes:.0f} min | {float(rows[1]['success_mean']):.0%} | "
-                         f"{float(rows[1]['tracking_rms_mean']) * 1e3:.2f} mm | "
-                         f"{float(rows[1]['energy_per_m_mean']):.2f} J/m ({float(rows[0]['energy_per_m_mean']):.2f}, controller; "
-                         f"target 1.1 x) | {ratio:.2f} (home) | {floor:.2f} / {float(rows[1]['tracking_max_floor_max']):.2f} | "
-                         f"{targets} |"]
+        float(rows[1]["energy_per_m_mean"]) / float(rows[0]["energy_per_m_mean"])
+    )
+    assert agent_row == [
+        f"| `ppo_nominal_line` | yes | 0.0 M | {minutes:.0f} min | {float(rows[1]['success_mean']):.0%} | "
+        f"{float(rows[1]['tracking_rms_mean']) * 1e3:.2f} mm | "
+        f"{float(rows[1]['energy_per_m_mean']):.2f} J/m ({float(rows[0]['energy_per_m_mean']):.2f}, controller; "
+        f"target 1.1 x) | {ratio:.2f} (home) | {floor:.2f} / {float(rows[1]['tracking_max_floor_max']):.2f} | "
+        f"{targets} |"
+    ]
 
 
 def test_the_targets_of_a_line_agent_and_of_the_other_tasks():
@@ -565,15 +853,23 @@ def test_the_targets_of_a_line_agent_and_of_the_other_tasks():
 def test_agents_on_load_carrying_springs_get_the_spring_targets_and_schedules():
     """Self-locking bases answer to 0.25 x the nominal robot's controller, direct-drive ones to 0.7 x
     their own env's; the report's 7.5 N/m springs carry nothing, and keep the line targets."""
-    cases = [({"robot": "vss", "spring_stiffness": 400.0, "base_drive": "self_locking"}, "self_locking"),
-             ({"robot": "vss", "spring_stiffness": 200.0}, "direct"), ({"robot": "vss"}, None), ({"robot": "spring",
-              "spring_stiffness": 400.0}, None), ({}, None)]
+    cases = [
+        ({"robot": "vss", "spring_stiffness": 400.0, "base_drive": "self_locking"}, "self_locking"),
+        ({"robot": "vss", "spring_stiffness": 200.0}, "direct"),
+        ({"robot": "vss"}, None),
+        ({"robot": "spring", "spring_stiffness": 400.0}, None),
+        ({}, None),
+    ]
     for kwargs, drive in cases:
         with gym.make("rollbot_gym/RollbotNominal-v1", **kwargs) as env:
             assert benchmark.carrying_drive(env) == drive, kwargs
     assert benchmark.SPRING_TARGETS == {"self_locking": ("nominal", 0.25), "direct": (None, 0.7)}
-    assert benchmark.SCHEDULES == ("controller:adaptive,home", "controller:adaptive,share", "controller:adaptive,support",
-                                   "controller:adaptive,support,0.9")  # scored on every env that has them
+    assert benchmark.SCHEDULES == (
+        "controller:adaptive,home",
+        "controller:adaptive,share",
+        "controller:adaptive,support",
+        "controller:adaptive,support,0.9",
+    )  # scored on every env that has them
 
 
 def test_an_agent_refuses_a_robot_or_task_it_was_not_trained_on(ppo_run):
@@ -596,9 +892,13 @@ def test_evaluation_episodes_replays_an_evaluation_played_in_several_envs(vec_en
     recorded = []
     policy = ZeroAction()
     venv.seed(3 + envs.EVAL_SEED_OFFSET)  # as MetricsEvalCallback seeds each evaluation
-    evaluate_policy(policy, venv, n_eval_episodes=5, deterministic=True,
-                    callback=lambda local, _: recorded.append(local["info"]["episode_metrics"])
-                    if local["done"] else None)
+    evaluate_policy(
+        policy,
+        venv,
+        n_eval_episodes=5,
+        deterministic=True,
+        callback=lambda local, _: recorded.append(local["info"]["episode_metrics"]) if local["done"] else None,
+    )
     venv.close()
     env = gym.make(NOMINAL, **kwargs)
     replayed = [episode_metrics(e) for e in evaluation_episodes(env, policy, 3 + envs.EVAL_SEED_OFFSET, 5, envs=3)]
@@ -611,9 +911,21 @@ def test_evaluation_episodes_replays_an_evaluation_played_in_several_envs(vec_en
 
 def test_train_takes_an_sbx_learner_and_its_agent_replays(tmp_path, in_own_process):
     pytest.importorskip("sbx")
-    conf = write_conf(tmp_path, {NOMINAL: {"n_timesteps": 256, "policy": "MlpPolicy", "n_envs": 2, "normalize": True,
-                                           "n_steps": 64, "batch_size": 64, "n_epochs": 1,
-                                           "policy_kwargs": "dict(net_arch=[16, 16], activation_fn=nn.Tanh)"}})
+    conf = write_conf(
+        tmp_path,
+        {
+            NOMINAL: {
+                "n_timesteps": 256,
+                "policy": "MlpPolicy",
+                "n_envs": 2,
+                "normalize": True,
+                "n_steps": 64,
+                "batch_size": 64,
+                "n_epochs": 1,
+                "policy_kwargs": "dict(net_arch=[16, 16], activation_fn=nn.Tanh)",
+            }
+        },
+    )
     in_own_process(f"""
         import gymnasium as gym
         import numpy as np
