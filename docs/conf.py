@@ -21,7 +21,7 @@ ROOT = DOCS.parent
 sys.path.insert(0, str(ROOT))  # this checkout's package, whatever else is installed
 sys.path.insert(0, str(DOCS / "_scripts"))
 
-import rollbot_gym  # noqa: E402
+import rollbot_gym  # noqa: E402  (after sys.path puts this checkout first)
 
 project = "rollbot_gym"
 author = "the rollbot_gym developers"

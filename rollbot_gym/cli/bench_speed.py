@@ -34,7 +34,6 @@ slow round from tripping it). The benchmark itself is rollbot_gym.studies.speed.
 from __future__ import annotations
 
 import argparse
-
 from pathlib import Path
 
 from rollbot_gym.cli.common import command_parser

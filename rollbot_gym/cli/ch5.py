@@ -25,7 +25,6 @@ are rollbot_gym.studies.ch5.
 from __future__ import annotations
 
 import argparse
-
 from pathlib import Path
 
 from rollbot_gym.cli.common import command_parser

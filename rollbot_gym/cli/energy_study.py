@@ -38,7 +38,6 @@ The study itself is rollbot_gym.studies.energy_study (run, sweep, check_targets)
 from __future__ import annotations
 
 import argparse
-
 from pathlib import Path
 
 from rollbot_gym.cli.common import command_parser, parse_seeds

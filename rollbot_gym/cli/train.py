@@ -3,15 +3,15 @@
     rollbot-gym train --algo ppo --env-id rollbot_gym/RollbotVSS-v1 --task line \\
         --seed 0 --out outputs/train/ppo_vss_line --export baselines/agents
 
-(From Python, rollbot_gym.training.train is the same run.) The hyperparameter file (default baselines/<algo>.yml of the working directory
-where it exists, else the copy the package ships) has rl-zoo3's layout: a top-level key per env ID
-(or default) holding n_timesteps, policy, n_envs, normalize, policy_kwargs (a Python expression in
-a string; nn is torch.nn), optionally env_kwargs, and the algorithm's own arguments; lin_<x> for
-learning_rate or clip_range is a linear decay from x to 0. The same file therefore works with
-python -m rl_zoo3.train --gym-packages rollbot_gym --algo ppo --env rollbot_gym/RollbotVSS-v1
---conf-file baselines/ppo.yml, and this command takes rl-zoo3's flag names beside its own: --env,
---conf-file, -n/--n-timesteps, -i/--trained-agent, --save-freq, --hyperparams, --eval-freq,
---eval-episodes, --seed, --vec-env.
+(From Python, rollbot_gym.training.train is the same run.) The hyperparameter file (default
+baselines/<algo>.yml of the working directory where it exists, else the copy the package ships) has
+rl-zoo3's layout: a top-level key per env ID (or default) holding n_timesteps, policy, n_envs,
+normalize, policy_kwargs (a Python expression in a string; nn is torch.nn), optionally env_kwargs,
+and the algorithm's own arguments; lin_<x> for learning_rate or clip_range is a linear decay from x
+to 0. The same file therefore works with python -m rl_zoo3.train --gym-packages rollbot_gym --algo
+ppo --env rollbot_gym/RollbotVSS-v1 --conf-file baselines/ppo.yml, and this command takes rl-zoo3's
+flag names beside its own: --env, --conf-file, -n/--n-timesteps, -i/--trained-agent, --save-freq,
+--hyperparams, --eval-freq, --eval-episodes, --seed, --vec-env.
 
 The n_envs copies of the env run in this process (--vec-env dummy), one process each (subproc), or
 all in one MuJoCo batch (batched). Observations and rewards are normalised by VecNormalize when the

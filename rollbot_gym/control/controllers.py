@@ -59,7 +59,8 @@ robot, where ``improved`` does not):
     instead (0.74 %) or filtering over 0.15 s (1.8 %, rings) or 0.6 s (0.56 %) measured worse.
     On 18 of the 20 lines the worst error comes 0.12-0.46 s after the start, as the masses take
     the bias out; after the first second every line stays within 0.25 % of its path. With nominal
-    parameters its max error is 0.096-0.100 % (0.079 % for ``improved``). On the VSS robot the spring bases' masses count in the masses' centre
+    parameters its max error is 0.096-0.100 % (0.079 % for ``improved``). On the VSS robot the
+    spring bases' masses count in the masses' centre
     (:meth:`ComShiftController._centre`): left out, the estimate read the bases' motion under the
     ``support`` schedule as bias, and the masses and bases rang (line 508 at 800 N/m, randomised,
     with ``spring_feedforward="target"``: 20.6 J/m, 4.1 J/m with them counted).
@@ -70,9 +71,9 @@ with the true stiffness off by ``dk``, the mass and the base no longer push apar
 extension it assumes stays within :data:`TARGET_BAND` (25 %) of the measured one, so that a spring
 not yet loaded (the bases travelling from home in an episode's first 0.1 s) gets no feed-forward it
 does not push with, nor one that overshot its target a pull back: without that band the masses were
-shifted by up to ``G / kp`` = 10 mm as the bases left home, and on the 20 benchmark lines, randomised, the recommended robot's
-worst error was 0.67 % of the path (lines 12 and 13, both at 0.12 s); with it, 0.54 %, at 3.51 J/m
-against 3.86 (the env's default 2 ms x 10 steps).
+shifted by up to ``G / kp`` = 10 mm as the bases left home, and on the 20 benchmark lines,
+randomised, the recommended robot's worst error was 0.67 % of the path (lines 12 and 13, both at
+0.12 s); with it, 0.54 %, at 3.51 J/m against 3.86 (the env's default 2 ms x 10 steps).
 With ``adaptive`` on the self-locking ``support`` schedule (the energy study's target check, lines
 500-509, randomised; ``baselines/README.md``) the robot spends 0.175 / 0.127 / 0.108 x the nominal
 robot's controller at 400 / 800 / 1600 N/m, against 0.181 / 0.306 / 5.7 x with ``improved`` and the
@@ -121,6 +122,7 @@ import gymnasium as gym
 import numpy as np
 
 from rollbot_gym.model.analytic import SPOKE_AXES, spoke_loads
+from rollbot_gym.model.params import RobotParams
 from rollbot_gym.sim.checks import choice, number
 from rollbot_gym.sim.observation import (
     ACCELERATION_SCALE,
@@ -129,7 +131,6 @@ from rollbot_gym.sim.observation import (
     SPOKE_SPEED_SCALE,
     VELOCITY_SCALE,
 )
-from rollbot_gym.model.params import RobotParams
 from rollbot_gym.sim.servo import MIN_SPRING_LENGTH
 
 

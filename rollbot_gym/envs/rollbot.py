@@ -14,6 +14,8 @@ import numpy as np
 from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
+from rollbot_gym.envs.markers import SceneMarkers
+from rollbot_gym.model.robots import asset_path
 from rollbot_gym.sim.config import DEFAULTS, RENDER_MODES, EnvConfig
 from rollbot_gym.sim.core import (
     FAILED_STEP_FIELDS,
@@ -24,9 +26,7 @@ from rollbot_gym.sim.core import (
     consecutive,
     instability,
 )
-from rollbot_gym.envs.markers import SceneMarkers
 from rollbot_gym.sim.observation import reference_rows
-from rollbot_gym.model.robots import asset_path
 
 _D = DEFAULTS
 
@@ -203,7 +203,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     within 100 m; ``T`` from one control step to 60 s; 1 to 6 commands of at most 1 m/s
     (:mod:`rollbot_gym.sim.tasks`). A key the task does not read raises ``ValueError``. A reset that
     raises changes nothing, and ``step`` then raises ``RuntimeError`` until a reset succeeds.
-    """
+    """  # noqa: E501  (the Markdown tables of the env's page: one row a line)
 
     metadata = {"render_modes": list(RENDER_MODES)}
 
@@ -406,7 +406,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             fields, speed = core.evaluate(
                 self._qpos, self._qvel, rows, self.substep_force, self.substep_velocity, self._stiffness()
             )
-            info = dict(zip(STEP_FIELDS, fields[:, 0].tolist()))
+            info = dict(zip(STEP_FIELDS, fields[:, 0].tolist(), strict=True))
             success = bool(core.succeeded(self._step, info["tracking_error"], float(speed[0]), self.task.success_time))
             obs = self._get_obs(rows)
         self._last_obs = obs

@@ -3,8 +3,8 @@
 SB3 resets a finished environment inside the same step, hands back its last observation as
 ``info["terminal_observation"]`` beside that step's ``info``, and keeps the reset's ``info`` in
 ``reset_infos``; the adapter runs the vector env with ``AutoresetMode.SAME_STEP`` (which returns the
-reset's ``info`` and the step's in ``info["final_info"]``, as Gymnasium's) and translates. Wrap it in ``VecMonitor`` for SB3's episode logging
-(and ``VecNormalize`` as usual)::
+reset's ``info`` and the step's in ``info["final_info"]``, as Gymnasium's) and translates. Wrap it
+in ``VecMonitor`` for SB3's episode logging (and ``VecNormalize`` as usual)::
 
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor
@@ -30,8 +30,8 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvObs, VecEnvStepReturn
 
-from rollbot_gym.sim import core
 from rollbot_gym.envs.vector import RollbotVectorEnv
+from rollbot_gym.sim import core
 
 # Attributes of RollbotEnv that every robot of the batch shares: the core's, and the spaces and
 # constants of one robot.
@@ -137,7 +137,7 @@ def _split(info: dict[str, Any], n: int) -> list[dict[str, Any]]:
         column = values.tolist() if values.ndim == 1 and values.dtype != object else list(values)
         mask = info.get(f"_{key}")
         if mask is None or mask.all():
-            for item, value in zip(out, column):
+            for item, value in zip(out, column, strict=True):
                 item[key] = value
         else:
             for i in np.flatnonzero(mask):

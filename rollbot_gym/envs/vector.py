@@ -337,7 +337,7 @@ class RollbotVectorEnv(VectorEnv):
                 info[name][robots[failed]] = value
         rows = self._reference_rows(good)
         fields, speed = core.evaluate(self.qpos[good], self.qvel[good], rows, force, velocity, self._stiffness(good))
-        for name, value in zip(STEP_FIELDS, fields):
+        for name, value in zip(STEP_FIELDS, fields, strict=True):
             info[name][good] = value
         self._last_obs[good] = self._observe(good, rows)
         info["is_success"][good] = core.succeeded(self._steps[good], fields[0], speed, self._success_time[good])
@@ -431,8 +431,8 @@ def ran_short(elapsed: np.ndarray, substeps: int, timestep: float) -> np.ndarray
 def _empty_step_info(n: int, nu: int) -> dict[str, np.ndarray]:
     """A step's info arrays, zeros, with all-True ``_key`` masks (rows of two blocks: fewer allocations)."""
     floats = np.zeros((len(_STEP_KEYS), n))
-    info: dict[str, np.ndarray] = dict(zip(_STEP_KEYS, floats))
+    info: dict[str, np.ndarray] = dict(zip(_STEP_KEYS, floats, strict=True))
     info["actuator_force"] = np.zeros((n, nu))
     info["is_success"] = np.zeros(n, dtype=bool)
-    info.update(zip([f"_{key}" for key in _STEP_KEYS], np.ones((len(_STEP_KEYS), n), dtype=bool)))
+    info.update(zip([f"_{key}" for key in _STEP_KEYS], np.ones((len(_STEP_KEYS), n), dtype=bool), strict=True))
     return info

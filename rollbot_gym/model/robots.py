@@ -80,7 +80,7 @@ def load_spec(robot: str, timestep: float | None = None, **overrides: float) -> 
         if timestep > limit:
             raise ValueError(f"timestep must be <= {limit} s (half the contact time constant), got {timestep}")
         spec.option.timestep = timestep
-    for name, value in overrides.items():
+    for name in overrides:
         if name not in OVERRIDES:
             raise ValueError(f"unknown robot parameter {name!r}; expected one of {sorted(OVERRIDES)}")
         if robot not in OVERRIDES[name]:
@@ -255,7 +255,7 @@ class RobotLayout:
         return quat_to_rotation(data.qpos[self.shell_quat])
 
     @classmethod
-    def from_model(cls, model: mujoco.MjModel) -> "RobotLayout":
+    def from_model(cls, model: mujoco.MjModel) -> RobotLayout:
         def joints(prefix):
             names = [f"{prefix}{i}" for i in SPOKES]
             if prefix == "spring_base" and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, names[0]) < 0:

@@ -7,7 +7,8 @@ same arguments; each builds one :class:`EnvConfig`, and from it a :class:`~rollb
 before anything is built, so a bad value fails with its name and never as a numpy or MuJoCo error
 later; :meth:`EnvConfig.check_model` adds the checks that need the compiled model. The physical
 parameters' ranges (and which robot takes which) are checked where they are applied,
-:func:`rollbot_gym.model.robots.load_spec`. Reset options are the task's: :meth:`rollbot_gym.sim.tasks.Task.check_options`.
+:func:`rollbot_gym.model.robots.load_spec`. Reset options are the task's:
+:meth:`rollbot_gym.sim.tasks.Task.check_options`.
 """
 
 from __future__ import annotations
@@ -20,10 +21,10 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from rollbot_gym.model.robots import OVERRIDES, ROBOTS
 from rollbot_gym.sim.checks import choice, flag, integer, number
 from rollbot_gym.sim.energy import BASE_DRIVES, BASE_EFFICIENCY, ENERGY_MODELS, MOTOR_CONSTANT
 from rollbot_gym.sim.rewards import REWARD_V1, RewardWeights
-from rollbot_gym.model.robots import OVERRIDES, ROBOTS
 from rollbot_gym.sim.servo import BASE_ACTIONS
 from rollbot_gym.sim.tasks import TASKS
 

@@ -41,11 +41,11 @@ import mujoco
 import numba
 import numpy as np
 
+from rollbot_gym.model.robots import RobotLayout, build_model, robot_params
 from rollbot_gym.sim.config import EnvConfig
 from rollbot_gym.sim.energy import EnergyMeter
 from rollbot_gym.sim.observation import Observer
 from rollbot_gym.sim.rewards import REWARD_TERMS, term_values
-from rollbot_gym.model.robots import RobotLayout, build_model, robot_params
 from rollbot_gym.sim.servo import SetpointServo
 from rollbot_gym.sim.tasks import Task, make_task, succeeded
 

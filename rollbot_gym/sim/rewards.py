@@ -58,7 +58,7 @@ def reward_terms(
     values = term_values(
         error, velocity_error, energy, scale, weights.tracking, weights.distance, weights.velocity, weights.energy
     )
-    return dict(zip(REWARD_TERMS, values))
+    return dict(zip(REWARD_TERMS, values, strict=True))
 
 
 @numba.njit(cache=True)

@@ -49,8 +49,8 @@ from stable_baselines3.common.vec_env import VecEnv
 from rollbot_gym.tools.tables import seed_text, steps_text
 from rollbot_gym.training import set_torch_threads
 from rollbot_gym.training.callbacks import LineTargets, MetricsEvalCallback, StopOnSuccess, StopOnTargets
-from rollbot_gym.training.envs import EVAL_SEED_OFFSET, eval_envs as make_eval_envs, importable_env_id, run_name
-from rollbot_gym.training.envs import training_envs
+from rollbot_gym.training.envs import EVAL_SEED_OFFSET, importable_env_id, run_name, training_envs
+from rollbot_gym.training.envs import eval_envs as make_eval_envs
 from rollbot_gym.training.hyperparams import (
     Hyperparameters,
     algorithm,

@@ -270,11 +270,12 @@ def benchmark(
     ``baselines``, one episode per seed; ``env_kwargs`` go to every env.
 
     ``agent_robots`` and ``agent_tasks`` keep only the agents trained on those (default: all).
-    ``schedules`` also scores the analytic schedules (:data:`SCHEDULES`) on every env that is
-    scored (no ``policies``: no grid), the denominator of ``Row.energy_vs_best``. ``randomised`` scores every agent (and its references)
-    once more with ``randomize=True``, for the agents table's randomised column (rows with
-    ``randomised_pass``). ``videos`` records the first that many episodes of each row into
-    ``video_dir`` (:mod:`rollbot_gym.tools.video`). ``progress`` receives a line per row scored.
+    ``schedules`` also scores the analytic schedules (:data:`SCHEDULES`) on every env that is scored
+    (no ``policies``: no grid), the denominator of ``Row.energy_vs_best``. ``randomised`` scores
+    every agent (and its references) once more with ``randomize=True``, for the agents table's
+    randomised column (rows with ``randomised_pass``). ``videos`` records the first that many
+    episodes of each row into ``video_dir`` (:mod:`rollbot_gym.tools.video`). ``progress`` receives
+    a line per row scored.
     """
     seeds, env_kwargs, say = [int(seed) for seed in seeds], dict(env_kwargs or {}), progress or (lambda line: None)
     if not seeds:
@@ -503,7 +504,7 @@ def targets_met(
     if not any(met):
         return "all missed"
     names = ("success", "RMS", "energy")
-    return "missed: " + ", ".join(name for name, ok in zip(names, met) if not ok)
+    return "missed: " + ", ".join(name for name, ok in zip(names, met, strict=True) if not ok)
 
 
 def reference_row(results: Sequence[Row], row: Row, controller: str = HOME_SCHEDULE) -> tuple[Row | None, float, str]:

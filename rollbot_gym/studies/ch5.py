@@ -59,10 +59,16 @@ README_SECTION = "ch5-table"
 README_HEADERS = {"nominal": "nominal", "spring": "spring", "vss": "VSS"}  # robot -> column
 README_ROWS = {  # row label -> cell template over a robot's Summary; {episodes} in a label is --episodes
     "constant moment, 10 mm offset: measured vs predicted acceleration (bar 2 %)": "{moment_pct:+.2f} %",
-    "1 m line in 10 s, 4 directions, `improved`: max / final error (bars 2 mm / 1 mm)": "≤ {line_max_mm:.2f} / {line_final_mm:.3f} mm",
+    "1 m line in 10 s, 4 directions, `improved`: max / final error (bars 2 mm / 1 mm)": (
+        "≤ {line_max_mm:.2f} / {line_final_mm:.3f} mm"
+    ),
     "same, `report` tuning, +y": "{report_max_mm:.2f} / {report_final_mm:.2f} mm",
-    "energy of the 1 m line (`improved`, +y): positive work / copper loss / electrical": "{work_positive:.2f} / {joule_loss:.1f} / {energy:.1f} J",
-    "`evaluate_policy`, random lines, {episodes} episodes: success, mean / max error": "{success_pct:.0f} %, {error_mean_mm:.2f} / {error_max_mm:.2f} mm",
+    "energy of the 1 m line (`improved`, +y): positive work / copper loss / electrical": (
+        "{work_positive:.2f} / {joule_loss:.1f} / {energy:.1f} J"
+    ),
+    "`evaluate_policy`, random lines, {episodes} episodes: success, mean / max error": (
+        "{success_pct:.0f} %, {error_mean_mm:.2f} / {error_max_mm:.2f} mm"
+    ),
     "electrical energy per metre, same episodes": "{energy_per_m:.1f} J/m",
 }
 

@@ -194,7 +194,7 @@ def plot(
         steps = curve["timesteps"] / 1e6
         for ax, (column, _, factor, _) in zip(axes, PANELS, strict=True):
             ax.plot(steps, curve[column] * factor, lw=1.4, label=label)
-    for (name, value), style in zip((references or {}).items(), REFERENCE_STYLES * 4):
+    for (name, value), style in zip((references or {}).items(), REFERENCE_STYLES * 4, strict=False):
         axes[3].axhline(value, lw=1.0, label=name, **style)
     axes[2].axhline(10.0, color="grey", ls=":", lw=1.0, label="1 cm")
     for ax, (_, ylabel, _, log) in zip(axes, PANELS, strict=True):

@@ -442,7 +442,7 @@ def plot(rows: list[Row], durations: Sequence[float], path: Path) -> None:
     plt = pyplot()
     colours, lines = _styles()
     fig, axes = plt.subplots(1, len(durations), figsize=(4.4 * len(durations), 4.0), sharey=True, squeeze=False)
-    for ax, duration in zip(axes[0], durations):
+    for ax, duration in zip(axes[0], durations, strict=True):
         here = [r for r in rows if r["duration_s"] == duration]
         nominal = next(r for r in here if r["variant"] == "nominal")
         ax.axhline(nominal["electrical_direct_per_m"], color="k", ls=":", label="nominal")
@@ -450,7 +450,7 @@ def plot(rows: list[Row], durations: Sequence[float], path: Path) -> None:
             for drive in BASE_DRIVES if label.startswith("vss") else ("direct",):
                 series = sorted((r["stiffness"], r[f"electrical_{drive}_per_m"]) for r in here if r["variant"] == label)
                 name = label if label == "spring" else f"{label}, {drive.replace('_', '-')}"
-                ax.plot(*zip(*series), marker="o", ms=3, color=colour, ls=lines[drive], label=name)
+                ax.plot(*zip(*series, strict=True), marker="o", ms=3, color=colour, ls=lines[drive], label=name)
         ax.set(
             xscale="log",
             yscale="log",

@@ -351,9 +351,9 @@ def ppo_throughput(sizes: Sequence[int], steps: int, repeats: int) -> dict[tuple
     out = {}
     for n in sizes:
         makers = {
-            ("Hopper-v5", "DummyVecEnv"): lambda: make_vec_env("Hopper-v5", n_envs=n, seed=0),
-            ("rollbot nominal", "DummyVecEnv"): lambda: make_vec_env("rollbot_gym:" + nominal, n_envs=n, seed=0),
-            ("rollbot nominal", "RollbotSb3VecEnv"): lambda: VecMonitor(RollbotSb3VecEnv(n, robot="nominal")),
+            ("Hopper-v5", "DummyVecEnv"): lambda n=n: make_vec_env("Hopper-v5", n_envs=n, seed=0),
+            ("rollbot nominal", "DummyVecEnv"): lambda n=n: make_vec_env("rollbot_gym:" + nominal, n_envs=n, seed=0),
+            ("rollbot nominal", "RollbotSb3VecEnv"): lambda n=n: VecMonitor(RollbotSb3VecEnv(n, robot="nominal")),
         }
         runs: dict = {key: [] for key in makers}
         for _ in range(repeats):

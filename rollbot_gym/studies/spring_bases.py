@@ -68,7 +68,9 @@ def plot(records: dict[str, dict[str, np.ndarray]], out: Path, title: str) -> Pa
     position (dashed), in mm."""
     plt = pyplot()
     fig, axes = plt.subplots(1, 4, figsize=(16, 3.8), sharey=True)
-    for (label, record), colour in zip(records.items(), plt.rcParams["axes.prop_cycle"].by_key()["color"]):
+    for (label, record), colour in zip(
+        records.items(), plt.rcParams["axes.prop_cycle"].by_key()["color"], strict=False
+    ):
         for spoke, ax in enumerate(axes):
             ax.plot(record["time"], record["bases"][:, spoke] * 1e3, color=colour, lw=1.4, label=f"{label}: base q_s")
             ax.plot(

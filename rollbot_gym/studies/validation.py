@@ -30,9 +30,9 @@ import mujoco
 import numpy as np
 
 from rollbot_gym.model import analytic
-from rollbot_gym.sim.energy import step_power
 from rollbot_gym.model.params import RobotParams
 from rollbot_gym.model.robots import ROBOTS, RobotLayout, build_model, robot_params
+from rollbot_gym.sim.energy import step_power
 
 
 @dataclass(frozen=True)
@@ -105,7 +105,7 @@ def reference(profiles: dict[int, CosineProfile], home: float, t: np.ndarray):
     t = np.asarray(t, dtype=float)
     out = [np.full(t.shape + (4,), home), np.zeros(t.shape + (4,)), np.zeros(t.shape + (4,))]
     for spoke, profile in profiles.items():
-        for series, value in zip(out, profile(t, home)):
+        for series, value in zip(out, profile(t, home), strict=True):
             series[..., spoke] = value
     return out
 
@@ -136,7 +136,10 @@ def _shell_state(qpos, qvel, qacc, layout: RobotLayout):
     rotation = analytic.quat_to_rotation(qpos[..., layout.shell_qpos][..., 3:7])
     v = qvel[..., layout.shell_qvel]
     a = qacc[..., layout.shell_qvel]
-    to_world = lambda local: np.einsum("...ij,...j->...i", rotation, local)  # noqa: E731
+
+    def to_world(local):
+        return np.einsum("...ij,...j->...i", rotation, local)
+
     return (
         qpos[..., layout.shell_qpos][..., 0:3],
         rotation,
@@ -417,9 +420,14 @@ def series(record: Record) -> Series:
 def compare(record: Record, s: Series | None = None) -> Comparison:
     """Measure the analytic model's errors against one MuJoCo run (see :class:`Comparison`)."""
     s = s if s is not None else series(record)
-    norm = lambda x: float(np.max(np.linalg.norm(x, axis=-1)))  # noqa: E731
+
+    def norm(x):
+        return float(np.max(np.linalg.norm(x, axis=-1)))
+
     # Relative error of each actuator against its own largest force, worst actuator.
-    relative = lambda a, b: float(np.max(np.max(np.abs(a - b), axis=0) / np.max(np.abs(b), axis=0)))  # noqa: E731
+    def relative(a, b):
+        return float(np.max(np.max(np.abs(a - b), axis=0) / np.max(np.abs(b), axis=0)))
+
     gross = float(s.work_abs.sum())
     tracking = np.max(np.abs(s.q - s.q_ref))
     base_err = float("nan")
@@ -427,7 +435,10 @@ def compare(record: Record, s: Series | None = None) -> Comparison:
         tracking = max(tracking, np.max(np.abs(s.base - s.base_ref)))
         base_err = relative(s.base_force, s.base_force_sim)
     path = float(np.sum(np.linalg.norm(np.diff(s.centre[:, :2], axis=0), axis=1)))
-    centre_err = lambda traj: norm(traj.centre[:, :2] - s.centre[:, :2]) / path  # noqa: E731
+
+    def centre_err(traj):
+        return norm(traj.centre[:, :2] - s.centre[:, :2]) / path
+
     return Comparison(
         record.robot,
         record.experiment,
@@ -461,7 +472,7 @@ def spoke_motion(exp: Experiment, params: RobotParams):
         series = reference(exp.masses, params.mass_home, t)
         if moving:
             bases = reference(exp.bases, params.spring_base_home, t)
-            series = [np.concatenate([a, b]) for a, b in zip(series, bases)]
+            series = [np.concatenate([a, b]) for a, b in zip(series, bases, strict=True)]
         return analytic.SpokeMotion(masses, spoke, *series)
 
     return motion_at

@@ -88,8 +88,9 @@ def write_video(path: str | Path, frames: Iterable[np.ndarray], fps: float) -> i
         return len(frames)
     count = 0
     with imageio.v2.get_writer(path, format="FFMPEG", fps=fps) as writer:
-        for count, frame in enumerate(frames, start=1):
+        for frame in frames:
             writer.append_data(frame)
+            count += 1
     return count
 
 

@@ -67,7 +67,8 @@ from stable_baselines3.common.vec_env import VecEnv
 import rollbot_gym
 from rollbot_gym.training import atomic, set_torch_threads
 from rollbot_gym.training.callbacks import MetricsEvalCallback, RunCheckpoint, SaveBest, read_curve
-from rollbot_gym.training.envs import EVAL_SEED_OFFSET, eval_envs as make_eval_envs, run_name, training_envs
+from rollbot_gym.training.envs import EVAL_SEED_OFFSET, run_name, training_envs
+from rollbot_gym.training.envs import eval_envs as make_eval_envs
 from rollbot_gym.training.hyperparams import (
     FIXED_ON_RESUME,
     Hyperparameters,

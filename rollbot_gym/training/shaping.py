@@ -48,7 +48,6 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from rollbot_gym.model.analytic import spoke_loads
 from rollbot_gym.sim.observation import ANGULAR_VELOCITY_SCALE
 
-
 # What the potential reads of an env (a RollbotEnv's attributes, or its vector env's, by name).
 ATTRIBUTES = ("params", "servo", "observation_structure", "motor_constant", "base_drive", "energy_weight")
 
@@ -63,7 +62,7 @@ class HoldingPotential:
     def __init__(self, attributes: dict[str, Any], horizon: float):
         if not np.isfinite(horizon) or horizon < 0:
             raise ValueError(f"horizon must be a finite number of seconds >= 0, got {horizon!r}")
-        self.params = params = attributes["params"]
+        self.params = attributes["params"]
         servo = attributes["servo"]
         self.blocks = dict(attributes["observation_structure"])
         self.home, self.span = servo.home, servo.span
@@ -136,7 +135,7 @@ class VecHoldingShaping(VecEnvWrapper):
         terminated = done & ~np.array([info.get("TimeLimit.truncated", False) for info in infos])
         after[terminated] = 0.0
         shaping = self.gamma * after - self._last
-        for info, value in zip(infos, shaping):
+        for info, value in zip(infos, shaping, strict=True):
             info["reward_shaping"] = float(value)
         self._last = following
         return observation, (reward + shaping).astype(reward.dtype), done, infos
@@ -185,7 +184,7 @@ class VecHoldingCost(VecEnvWrapper):
     def step_wait(self):
         observation, reward, done, infos = self.venv.step_wait()
         cost = self.potential(next_observations(observation, done, infos))
-        for info, value in zip(infos, cost):
+        for info, value in zip(infos, cost, strict=True):
             info["reward_holding"] = float(value)
         return observation, (reward + cost).astype(reward.dtype), done, infos
 
@@ -216,6 +215,6 @@ class VecTrackingKernel(VecEnvWrapper):
         observation, reward, done, infos = self.venv.step_wait()
         error = np.array([info["tracking_error"] for info in infos])
         bonus = self.weight * np.exp(-((error / self.scale) ** 2))
-        for info, value in zip(infos, bonus):
+        for info, value in zip(infos, bonus, strict=True):
             info["reward_precision"] = float(value)
         return observation, (reward + bonus).astype(reward.dtype), done, infos

@@ -16,12 +16,12 @@ import yaml
 
 import rollbot_gym
 from rollbot_gym import cli
-from rollbot_gym.cli import listing, validate
 from rollbot_gym.cli import common as paths
-from rollbot_gym.studies.benchmark import agent_files
-from rollbot_gym.training.policies import parse_env_kwargs, read_sidecar
+from rollbot_gym.cli import listing, validate
 from rollbot_gym.model.robots import ROBOTS
 from rollbot_gym.sim.tasks import TASKS
+from rollbot_gym.studies.benchmark import agent_files
+from rollbot_gym.training.policies import parse_env_kwargs, read_sidecar
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGE = ROOT / "rollbot_gym"

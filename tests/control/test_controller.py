@@ -5,14 +5,13 @@ import numpy as np
 import pytest
 
 pytest.importorskip("stable_baselines3", reason="evaluate_policy comes from stable-baselines3 (the train extra)")
-from stable_baselines3.common.evaluation import evaluate_policy  # noqa: E402
-from stable_baselines3.common.monitor import Monitor  # noqa: E402
-from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: E402
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv
 
-import rollbot_gym  # noqa: E402,F401  (registers the environments)
-from rollbot_gym.control import controllers  # noqa: E402
-from rollbot_gym.model import analytic  # noqa: E402
-from rollbot_gym.control.controllers import (  # noqa: E402
+import rollbot_gym  # noqa: F401  (registers the environments)
+from rollbot_gym.control import controllers
+from rollbot_gym.control.controllers import (
     ComShiftController,
     acceleration_for_offset,
     contact_inertia,
@@ -20,6 +19,7 @@ from rollbot_gym.control.controllers import (  # noqa: E402
     steering_law,
     steering_law_report,
 )
+from rollbot_gym.model import analytic
 
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
 VSS = "rollbot_gym/RollbotVSS-v1"

@@ -8,18 +8,19 @@ import numpy as np
 import pytest
 
 import rollbot_gym  # noqa: F401  (registers the environments)
-from rollbot_gym.model.analytic import SPOKE_AXES
 from rollbot_gym.control.controllers import STATE, TUNINGS, ComShiftController
-from rollbot_gym.training.metrics import episode_metrics, path_length, run_episode
-from rollbot_gym.tools.readme import read_section
 from rollbot_gym.control.tracking_floor import reaction_shift, tracking_floor
+from rollbot_gym.model.analytic import SPOKE_AXES
+from rollbot_gym.tools.readme import read_section
+from rollbot_gym.training.metrics import episode_metrics, path_length, run_episode
 
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
 
 
 def test_the_point_the_masses_reaction_leaves_alone_moves_as_their_moment_says():
     """MuJoCo, from rest on a randomised robot with the masses swinging: ``x~ = x + u`` follows
-    ``x~'' = (g/R) u`` (the bound's model) to 6 % of its travel (23 % with ``u`` 20 % off), while ``x`` alone does not."""
+    ``x~'' = (g/R) u`` (the bound's model) to 6 % of its travel (23 % with ``u`` 20 % off), while
+    ``x`` alone does not."""
     env = gym.make(NOMINAL, task="line", randomize=True, timestep=0.002, frame_skip=1)
     env.reset(seed=3)
     core = env.unwrapped

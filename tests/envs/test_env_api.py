@@ -118,7 +118,7 @@ def _assert_info_equal(a: dict, b: dict) -> None:
 
 def _assert_rollouts_identical(first, second) -> None:
     assert len(first) == len(second)
-    for (o1, r1, te1, tr1, i1), (o2, r2, te2, tr2, i2) in zip(first, second):
+    for (o1, r1, te1, tr1, i1), (o2, r2, te2, tr2, i2) in zip(first, second, strict=True):
         assert o1.tobytes() == o2.tobytes()  # bit-identical
         assert r1 == r2 and te1 == te2 and tr1 == tr2
         _assert_info_equal(i1, i2)
@@ -534,7 +534,7 @@ def test_truncated_exactly_at_the_task_horizon(env_id):
 @ids
 def test_gymnasium_vector_envs(env_id):
     n_obs, n_act = N_OBS[ENV_IDS[env_id]], N_ACTIONS[ENV_IDS[env_id]]
-    actions = np.stack([np.stack(pair) for pair in zip(_actions(env_id, 8, 0), _actions(env_id, 8, 1))])
+    actions = np.stack([np.stack(pair) for pair in zip(_actions(env_id, 8, 0), _actions(env_id, 8, 1), strict=True)])
     results = {}
     for mode in ("sync", "async"):
         envs = gym.make_vec(env_id, num_envs=2, vectorization_mode=mode)
@@ -554,7 +554,7 @@ def test_gymnasium_vector_envs(env_id):
             results[mode] = trace
         finally:
             envs.close()
-    for a, b in zip(results["sync"], results["async"]):
+    for a, b in zip(results["sync"], results["async"], strict=True):
         np.testing.assert_array_equal(a, b)
 
 
@@ -573,7 +573,7 @@ def test_sb3_vector_envs_agree():
         obs_d, obs_s = dummy.reset(), subproc.reset()
         assert obs_d.shape == (2, 41)
         np.testing.assert_array_equal(obs_d, obs_s)
-        for action in zip(_actions(env_id, 15, 0), _actions(env_id, 15, 1)):
+        for action in zip(_actions(env_id, 15, 0), _actions(env_id, 15, 1), strict=True):
             action = np.stack(action)
             obs_d, rew_d, done_d, info_d = dummy.step(action)
             obs_s, rew_s, done_s, info_s = subproc.step(action)
@@ -581,7 +581,7 @@ def test_sb3_vector_envs_agree():
             # DummyVecEnv stores rewards in a float32 buffer, SubprocVecEnv stacks the float64 ones
             np.testing.assert_array_equal(rew_d, rew_s.astype(np.float32))
             np.testing.assert_array_equal(done_d, done_s)
-            for a, b in zip(info_d, info_s):
+            for a, b in zip(info_d, info_s, strict=True):
                 _assert_info_equal(a, b)
     finally:
         dummy.close()

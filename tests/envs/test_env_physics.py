@@ -4,9 +4,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from rollbot_gym.sim.energy import EnergyMeter
 from rollbot_gym.envs import RollbotEnv
 from rollbot_gym.model.robots import ROBOTS
+from rollbot_gym.sim.energy import EnergyMeter
 from rollbot_gym.sim.tasks import LineTask
 
 

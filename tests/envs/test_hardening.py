@@ -18,8 +18,8 @@ import pytest
 import rollbot_gym
 from rollbot_gym.envs import RollbotEnv
 from rollbot_gym.envs.vector import RollbotVectorEnv
-from rollbot_gym.training.policies import parse_env_kwargs
 from rollbot_gym.sim.tasks import make_task
+from rollbot_gym.training.policies import parse_env_kwargs
 
 NOMINAL, VSS = "rollbot_gym/RollbotNominal-v1", "rollbot_gym/RollbotVSS-v1"
 ZERO4 = np.zeros(4, dtype=np.float32)

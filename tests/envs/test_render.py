@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 import pytest
 
-import rollbot_gym  # noqa: F401
+import rollbot_gym  # noqa: F401  (registers the IDs)
 from rollbot_gym.envs.markers import (
     MARKER_RGBA,
     MAX_PATH_SEGMENTS,

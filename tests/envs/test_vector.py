@@ -139,7 +139,7 @@ def test_vector_env_equals_sync_vector_env_in_every_autoreset_mode(mode, robot, 
             sync.envs[1].unwrapped.data.qvel[batched.layout.mass_qvel] = 1e6
         actions = rng.uniform(-1, 1, batched.action_space.shape)
         b_step, s_step = batched.step(actions), sync.step(actions)
-        for name, b, s in zip(("obs", "rewards", "terminated", "truncated"), b_step[:4], s_step[:4]):
+        for name, b, s in zip(("obs", "rewards", "terminated", "truncated"), b_step[:4], s_step[:4], strict=True):
             np.testing.assert_array_equal(b, s, err_msg=f"step {step}: {name}")
         assert_infos_equal(b_step[4], s_step[4], n, f"step {step}")
         done = s_step[2] | s_step[3]
@@ -260,7 +260,7 @@ def test_sb3_adapter_trains_and_follows_sb3_semantics():
     first = env.reset()
     env.seed(11)
     np.testing.assert_array_equal(env.reset(), first)  # seeded resets reproduce
-    for step in range(6):
+    for _ in range(6):
         obs, rewards, dones, infos = env.step(np.zeros((2, 4)))
         assert rewards.dtype == np.float32 and len(infos) == 2
     assert dones.all()

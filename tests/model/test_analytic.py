@@ -164,7 +164,7 @@ def test_quat_to_rotation_matches_mujoco_single_and_batched():
     quats = rng.normal(size=(5, 4))
     quats /= np.linalg.norm(quats, axis=1, keepdims=True)
     batched = analytic.quat_to_rotation(quats)
-    for quat, rotation in zip(quats, batched):
+    for quat, rotation in zip(quats, batched, strict=True):
         expected = np.empty(9)
         mujoco.mju_quat2Mat(expected, quat)
         np.testing.assert_allclose(rotation, expected.reshape(3, 3), atol=1e-15)

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 import rollbot_gym
-from rollbot_gym.model import analytic
 from rollbot_gym.control.controllers import ComShiftController, supporting_bases
-from rollbot_gym.sim.energy import MASS_ACTUATORS, EnergyMeter
 from rollbot_gym.envs import RollbotEnv
 from rollbot_gym.envs.vector import RollbotVectorEnv
+from rollbot_gym.model import analytic
+from rollbot_gym.sim.energy import MASS_ACTUATORS, EnergyMeter
 from rollbot_gym.sim.servo import MIN_SPRING_LENGTH
 
 VSS = "rollbot_gym/RollbotVSS-v1"

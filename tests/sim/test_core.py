@@ -8,11 +8,11 @@ import mujoco
 import numpy as np
 import pytest
 
+from rollbot_gym.envs import RollbotEnv
+from rollbot_gym.envs.vector import RollbotVectorEnv
 from rollbot_gym.sim import core as core_module
 from rollbot_gym.sim.config import DEFAULTS, EnvConfig
 from rollbot_gym.sim.core import STEP_FIELDS, RobotCore, instability
-from rollbot_gym.envs import RollbotEnv
-from rollbot_gym.envs.vector import RollbotVectorEnv
 
 ENVS = Path(core_module.__file__).parents[1] / "envs"
 
@@ -223,9 +223,11 @@ def test_step_numbers_follow_their_definitions():
     rng = np.random.default_rng(8)
     force, velocity = rng.normal(size=(2, core.frame_skip, 4)), rng.normal(size=(2, core.frame_skip + 1, 4))
     fields, speed = core.evaluate(qpos, qvel, rows, force, velocity, 80.0)
-    row = dict(zip(STEP_FIELDS, fields))
+    row = dict(zip(STEP_FIELDS, fields, strict=True))
     energy = core.energy_meter.rows(force, velocity, core.timestep)  # each meter row in its own field
-    for name, meter_row in zip(("work_net", "work_positive", "joule_loss", "energy_masses", "energy_bases"), energy):
+    for name, meter_row in zip(
+        ("work_net", "work_positive", "joule_loss", "energy_masses", "energy_bases"), energy, strict=True
+    ):
         np.testing.assert_array_equal(row[name], meter_row)
     assert len(set(energy[:4].ravel())) == 8
     np.testing.assert_allclose(row["tracking_error"], np.linalg.norm(qpos[:, 0:2] - rows[:, 0], axis=1), rtol=1e-12)

@@ -16,19 +16,19 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
+from rollbot_gym.cli import bench_learning
+from rollbot_gym.studies import bench_learning as study
+from rollbot_gym.tools.readme import markers, read_section
 from rollbot_gym.training.callbacks import (
     LineTargets,
     MetricsEvalCallback,
     StopOnSuccess,
-    StopOnTargets,  # noqa: E402
+    StopOnTargets,
     read_curve,
 )
-from rollbot_gym.cli import bench_learning  # noqa: E402
-from rollbot_gym.studies import bench_learning as study  # noqa: E402
-from rollbot_gym.training.envs import EVAL_SEED_OFFSET  # noqa: E402
-from rollbot_gym.training.policies import read_sidecar  # noqa: E402
-from rollbot_gym.tools.readme import markers, read_section  # noqa: E402
-from rollbot_gym.training.sbx_algos import hyperparameter_stem  # noqa: E402
+from rollbot_gym.training.envs import EVAL_SEED_OFFSET
+from rollbot_gym.training.policies import read_sidecar
+from rollbot_gym.training.sbx_algos import hyperparameter_stem
 
 ROOT = Path(__file__).resolve().parents[2]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"

@@ -22,9 +22,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from rollbot_gym.sim.energy import BASE_EFFICIENCY
 from rollbot_gym.studies import benchmark, ch5, energy_study, speed, tracking_floor, validation
 from rollbot_gym.studies import curves as curve_table
-from rollbot_gym.sim.energy import BASE_EFFICIENCY
 from rollbot_gym.tools.readme import markers, read_section, write_section
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -22,9 +22,9 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from readme_snippets import run_python, snippet
 
 import rollbot_gym
-from readme_snippets import run_python, snippet
 from rollbot_gym.envs.vector import RollbotVectorEnv
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -185,7 +185,7 @@ def test_skrl_ppo_trains_on_the_batched_env(tmp_path):
     trainer_cfg = {"timesteps": 100, "headless": True, "disable_progressbar": True, "close_environment_at_exit": False}
     SequentialTrainer(env=env, agents=agent, cfg=trainer_cfg).train()
     env.close()
-    assert any(not torch.equal(a, b.detach()) for a, b in zip(before, models["policy"].parameters()))
+    assert any(not torch.equal(a, b.detach()) for a, b in zip(before, models["policy"].parameters(), strict=True))
 
 
 # -- Tianshou ------------------------------------------------------------------------------------------

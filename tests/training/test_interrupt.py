@@ -16,10 +16,10 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
-from rollbot_gym.cli import train as train_command  # noqa: E402
-from rollbot_gym.training import atomic, interrupt, train  # noqa: E402
-from rollbot_gym.training.metrics import episode_metrics, run_episode  # noqa: E402
-from rollbot_gym.training.policies import load_agent, read_sidecar  # noqa: E402
+from rollbot_gym.cli import train as train_command
+from rollbot_gym.training import atomic, interrupt, train
+from rollbot_gym.training.metrics import episode_metrics, run_episode
+from rollbot_gym.training.policies import load_agent, read_sidecar
 
 ROOT = Path(__file__).resolve().parents[2]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
@@ -95,7 +95,9 @@ def finish(process: subprocess.Popen, timeout: float = 300.0) -> tuple[int, str,
 
 # -- signals -------------------------------------------------------------------------------------------
 def test_the_first_signal_sets_the_flag_a_second_stops_at_once_and_the_handlers_come_back():
-    mine = lambda signum, frame: None  # noqa: E731
+    def mine(signum, frame):
+        return None
+
     previous = signal.signal(signal.SIGTERM, mine)
     try:
         with interrupt.stop_on_signals() as flag:

@@ -23,8 +23,8 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
-import rollbot_gym  # noqa: E402, F401
-from rollbot_gym.training.policies import (  # noqa: E402
+import rollbot_gym  # noqa: F401  (registers the IDs)
+from rollbot_gym.training.policies import (
     AgentFileError,
     PolicyUnavailable,
     check_agent,
@@ -232,7 +232,6 @@ def test_benchmark_scores_the_good_agent_and_lists_the_damaged_one(tmp_path, nam
     """`rollbot-gym benchmark --agents DIR`, DIR holding a good agent beside a damaged one: the good
     one is scored, the other is listed as not scored in the output with its one line, and the
     command exits non-zero, without a traceback."""
-    from rollbot_gym.cli import benchmark
 
     good = copy_agent(tmp_path / "agents")
     model, path, pattern = damaged(tmp_path, name)

@@ -20,10 +20,10 @@ ray = pytest.importorskip("ray", reason="RLlib tests need the rllib extra: bash 
 pytest.importorskip("ray.rllib", reason="RLlib tests need ray[rllib]: bash scripts/test_rllib.sh")
 torch = pytest.importorskip("torch", reason="RLlib's PPO here runs on torch")
 
-import gymnasium as gym  # noqa: E402
+import gymnasium as gym  # noqa: E402  (after the importorskips: the module skips without Ray)
 
-import rollbot_gym  # noqa: E402
-from rollbot_gym.training.rllib import EPISODE_METRICS, RllibPolicy, env_creator, rllib_env_id  # noqa: E402
+import rollbot_gym  # noqa: E402, F401  (after the importorskips; registers the IDs)
+from rollbot_gym.training.rllib import EPISODE_METRICS, RllibPolicy, env_creator, rllib_env_id  # noqa: E402  (imports Ray)
 
 ROOT = Path(__file__).resolve().parents[2]
 ENV_ID = "rollbot_gym/RollbotNominal-v1"
@@ -35,6 +35,7 @@ HIDDEN = [16, 16]
 def _ppo_config(env: str, env_config: dict, num_env_runners: int = 1):
     from ray.rllib.algorithms.ppo import PPOConfig
     from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
+
     from rollbot_gym.training.rllib import RollbotMetricsCallback
 
     return (

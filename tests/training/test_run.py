@@ -13,8 +13,8 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from rollbot_gym.training import TrainingRun, run, train  # noqa: E402
-from rollbot_gym.training.policies import read_sidecar  # noqa: E402
+from rollbot_gym.training import TrainingRun, run, train
+from rollbot_gym.training.policies import read_sidecar
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGE = ROOT / "rollbot_gym"

@@ -86,7 +86,7 @@ def test_the_shaping_telescopes_and_ends_with_the_episode():
     start = potential(first)
     total = np.zeros(2)
     rng = np.random.default_rng(1)
-    for step in range(30):
+    for _ in range(30):
         observation, reward, done, infos = shaped.step(rng.uniform(-0.5, 0.5, (2, 8)).astype(np.float32))
         total += [info["reward_shaping"] for info in infos]
     assert done.all() and all(info["TimeLimit.truncated"] for info in infos)

@@ -14,25 +14,25 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
-from stable_baselines3 import PPO  # noqa: E402
-from stable_baselines3.common.vec_env import SubprocVecEnv, VecMonitor, VecNormalize  # noqa: E402
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import SubprocVecEnv, VecMonitor, VecNormalize
 
-import rollbot_gym  # noqa: E402
-from rollbot_gym.control.controllers import ComShiftController  # noqa: E402
-from rollbot_gym.training.shaping import VecHoldingCost  # noqa: E402
-from rollbot_gym.cli import benchmark as benchmark_cli, train  # noqa: E402
-from rollbot_gym.cli.common import parse_seeds  # noqa: E402
-from rollbot_gym.studies import benchmark  # noqa: E402
-from rollbot_gym.tools.readme import markers  # noqa: E402
-from rollbot_gym.training import envs, hyperparams, run  # noqa: E402
-from rollbot_gym.training.metrics import ENERGY_MEASURES, Episode, aggregate, episode_metrics, run_episode  # noqa: E402
-from rollbot_gym.training.policies import (  # noqa: E402
-    load_agent,
+import rollbot_gym
+from rollbot_gym.cli import benchmark as benchmark_cli
+from rollbot_gym.cli import train
+from rollbot_gym.cli.common import parse_seeds
+from rollbot_gym.control.controllers import ComShiftController
+from rollbot_gym.studies import benchmark
+from rollbot_gym.tools.readme import markers
+from rollbot_gym.training import envs, hyperparams, run
+from rollbot_gym.training.metrics import ENERGY_MEASURES, Episode, aggregate, episode_metrics, run_episode
+from rollbot_gym.training.policies import (
     AGENTS_DIR,
+    SIDECAR_KEYS,
     PolicyUnavailable,
     RandomPolicy,
+    load_agent,
     load_policy,
-    SIDECAR_KEYS,
     parse_env_kwargs,
     policy_label,
     read_sidecar,
@@ -40,6 +40,7 @@ from rollbot_gym.training.policies import (  # noqa: E402
     split_spec,
     vecnormalize_path,
 )
+from rollbot_gym.training.shaping import VecHoldingCost
 
 ROOT = Path(__file__).resolve().parents[2]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
@@ -638,7 +639,7 @@ def test_benchmark_writes_table_csv_json_plots_and_readme(ppo_run, tmp_path):
 
 def test_benchmark_scores_the_controller():
     try:
-        from rollbot_gym.control.controllers import ComShiftController  # noqa: F401
+        from rollbot_gym.control.controllers import ComShiftController  # noqa: F401  (only whether it imports)
     except ImportError as exc:
         pytest.skip(f"rollbot_gym.control.controllers does not import: {exc}")
     results = benchmark.benchmark(["controller"], robots=["nominal"], tasks=["line"], seeds=[0], schedules=False)
@@ -903,7 +904,10 @@ def test_evaluation_episodes_replays_an_evaluation_played_in_several_envs(vec_en
     env = gym.make(NOMINAL, **kwargs)
     replayed = [episode_metrics(e) for e in evaluation_episodes(env, policy, 3 + envs.EVAL_SEED_OFFSET, 5, envs=3)]
     assert len(recorded) == len(replayed) == 5
-    key = lambda m: m["energy"]  # noqa: E731
+
+    def key(m):
+        return m["energy"]
+
     np.testing.assert_allclose(sorted(map(key, recorded)), sorted(map(key, replayed)), rtol=1e-9)
     one_env = [episode_metrics(e) for e in evaluation_episodes(env, policy, 3 + envs.EVAL_SEED_OFFSET, 5)]
     assert sorted(map(key, one_env)) != sorted(map(key, replayed))  # other episodes: the seeds differ
