@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 from rollbot_gym.cli.common import command_parser
 from rollbot_gym.model.robots import ROBOTS
@@ -102,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.profile:
         print(speed.profile_step(args.profile, PROFILE_STEPS))
         return 0
-    changes = {"ppo_envs": tuple(args.ppo_envs)}
+    changes: dict[str, Any] = {"ppo_envs": tuple(args.ppo_envs)}
     if args.repeats:
         changes["repeats"] = args.repeats
     if args.vector_sizes:

@@ -102,7 +102,10 @@ def main(argv: list[str] | None = None) -> int:
     parts = [
         section("env IDs (gymnasium.make):", [(env_id, env_line(env_id)) for env_id in ids]),
         section("robots (robot=):", [(robot, ROBOT_LINES.get(robot, "")) for robot in ROBOTS]),
-        section("tasks (task=):", [(name, cls.__doc__.strip().splitlines()[0]) for name, cls in TASK_CLASSES.items()]),
+        section(
+            "tasks (task=):",
+            [(name, (cls.__doc__ or "").strip().splitlines()[0]) for name, cls in TASK_CLASSES.items()],
+        ),
     ]
     if folder is None:
         parts.append("agents: none (no baselines/agents here; --agents DIR names a folder)")

@@ -116,7 +116,7 @@ the first two:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -132,6 +132,9 @@ from rollbot_gym.sim.observation import (
     VELOCITY_SCALE,
 )
 from rollbot_gym.sim.servo import MIN_SPRING_LENGTH
+
+if TYPE_CHECKING:
+    from rollbot_gym.envs.rollbot import RollbotEnv
 
 
 @dataclass(frozen=True)
@@ -152,7 +155,7 @@ class Tuning:
 # The controller's memory per robot, in {C}: the bias estimate (m), and from the last observation
 # the reaction-free point's velocity (m/s), the masses' centre (m), the angular velocity (rad/s), the
 # number of observations before this one in the episode (0: it starts) and the masses' first positions (m).
-STATE = {
+STATE: dict[str, slice | int] = {
     "bias": slice(0, 3),
     "velocity": slice(3, 6),
     "offset": slice(6, 9),
@@ -255,7 +258,7 @@ def offset_for_acceleration(acceleration: np.ndarray, inertia: float, params: Ro
     return inertia * np.asarray(acceleration) / _moment_gain(params)
 
 
-def acceleration_for_offset(offset: np.ndarray, inertia: float, params: RobotParams) -> np.ndarray:
+def acceleration_for_offset(offset: np.ndarray | float, inertia: float, params: RobotParams) -> np.ndarray:
     """The constant-moment prediction ``a = 4 m g R d / I_c`` (inverse of :func:`offset_for_acceleration`)."""
     return _moment_gain(params) * np.asarray(offset) / inertia
 
@@ -390,7 +393,7 @@ def default_spring_bases(env: Any) -> str:
     ``support`` on self-locking base drives, which hold a load for free; ``share`` on direct-drive
     bases whose springs can carry a load (:data:`SHARING_STIFFNESS` or stiffer); ``home`` where the
     bases do not move or the springs carry next to nothing (the report's 7.5 N/m)."""
-    base = env.unwrapped
+    base = cast("RollbotEnv", env.unwrapped)
     params = base.params
     if not (params.moving_spring_bases and params.spring_stiffness > 0):
         return "home"
@@ -458,7 +461,7 @@ class ComShiftController:
         support_fraction: float = 1.0,
         spring_feedforward: str | None = None,
     ):
-        base = env.unwrapped
+        base = cast("RollbotEnv", env.unwrapped)
         if spring_bases is None:
             spring_bases = default_spring_bases(base)
         if spring_feedforward is None:
@@ -520,7 +523,7 @@ class ComShiftController:
         state: np.ndarray | None = None,
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
-    ) -> tuple[np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray | None]:
         """Actions for an observation ``(n,)`` or a batch ``(k, n)``: float32 in ``[-1, 1]``; and the
         memory to pass back with the next observation, as SB3's recurrent policies do (a tuning
         without memory, :attr:`has_memory`, returns ``state`` as given).
@@ -635,9 +638,11 @@ class ComShiftController:
             return self._servo.action_of(np.concatenate([q, others], axis=-1)).astype(np.float32)
         # Where the masses are (the lead is for their servo, 63 ms behind; the bases' lags 20 ms).
         at = steering_law(offset, self.params.mass_home)
+        assert up is not None, f"the {self.spring_bases!r} schedule needs up, the world's vertical in {{C}}"
         if self.spring_bases == "share":
             others = load_sharing_bases(q, up, self.params)
         else:  # "support": accelerating as their offset makes the centre (5.6-5.7)
+            assert omega is not None, "the 'support' schedule needs the shell's angular velocity omega"
             specific_force = acceleration_for_offset(offset, self.inertia, self.params) - self.params.gravity[2] * up
             others = supporting_bases(
                 at, specific_force, omega, self.params, self._base_low, self._base_high, self.support_fraction
@@ -749,6 +754,7 @@ class ComShiftController:
         if obs.bases is None or self.params.spring_base_mass == 0.0:
             return offset, rate
         ratio = self.params.spring_base_mass / self.params.mass
+        assert obs.bases_rate is not None  # (for type checkers: observed with the bases)
         base_offset, base_rate = masses_centre(obs.bases, obs.bases_rate, obs.omega)
         return offset + ratio * base_offset, rate + ratio * base_rate
 

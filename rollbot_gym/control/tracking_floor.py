@@ -38,9 +38,14 @@ start and stays there; the masses' servos (63 ms lag) cannot shift their moment 
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, cast
+
 import gymnasium as gym
 import mujoco
 import numpy as np
+
+if TYPE_CHECKING:
+    from rollbot_gym.envs.rollbot import RollbotEnv
 
 
 def internal_moment(model: mujoco.MjModel, data: mujoco.MjData, shell_body: int) -> np.ndarray:
@@ -65,7 +70,7 @@ def contact_inertia_about(model: mujoco.MjModel, data: mujoco.MjData, point: np.
 def reaction_shift(env: gym.Env) -> np.ndarray:
     """``u = (R^2 / I_c) M`` (m, world axes, ``(2,)``) in ``env``'s present state: how far ``x~ = x + u``
     is ahead of the shell centre, with ``I_c`` about the horizontal axis normal to ``M``."""
-    core = env.unwrapped
+    core = cast("RollbotEnv", env.unwrapped)
     model, data, shell = core.model, core.data, core.layout.shell_body
     radius = float(core.params.shell_radius)
     moment = internal_moment(model, data, shell)[:2]
@@ -83,7 +88,7 @@ def tracking_floor(env: gym.Env) -> float:
     begun (call it right after ``reset``, the robot at rest), from the bound of the module docstring:
     ``|u(0) + e(0) + tau e'(0) - tau int exp(-s/tau) a_ref(s) ds|`` with the reference's acceleration
     as the task tabulates it (trapezoid rule over its control steps)."""
-    core = env.unwrapped
+    core = cast("RollbotEnv", env.unwrapped)
     data, reference = core.data, core.task.reference
     if reference is None:
         raise ValueError("tracking_floor needs an episode: call env.reset() first")

@@ -7,7 +7,7 @@ counters, rendering, and calls the core with a batch of one (views of ``MjData``
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -27,6 +27,14 @@ from rollbot_gym.sim.core import (
     instability,
 )
 from rollbot_gym.sim.observation import reference_rows
+
+if TYPE_CHECKING:
+    from rollbot_gym.model.params import RobotParams
+    from rollbot_gym.model.robots import RobotLayout
+    from rollbot_gym.sim.energy import EnergyMeter
+    from rollbot_gym.sim.observation import Observer
+    from rollbot_gym.sim.rewards import RewardWeights
+    from rollbot_gym.sim.servo import SetpointServo
 
 _D = DEFAULTS
 
@@ -207,6 +215,30 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
 
     metadata = {"render_modes": list(RENDER_MODES)}
 
+    if TYPE_CHECKING:  # for type checkers only: the core's attributes __init__ copies (SHARED_ATTRIBUTES)
+        config: EnvConfig
+        robot: str
+        energy_model: str
+        weights: RewardWeights
+        energy_weight: float
+        tracking_weight: float
+        distance_weight: float
+        velocity_weight: float
+        motor_constant: float
+        base_drive: str
+        base_efficiency: float
+        energy_meter: EnergyMeter
+        randomize: bool
+        reset_noise_scale: float
+        render_reference: bool
+        params: RobotParams
+        layout: RobotLayout
+        servo: SetpointServo
+        observer: Observer
+        observation_structure: dict[str, slice]
+        action_space: spaces.Box
+        observation_space: spaces.Box
+
     def __init__(
         self,
         robot: str = _D["robot"],
@@ -309,8 +341,8 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._episode_energy = 0.0
         self._physics_error = ""
         self._step_refusal = "call reset() before step()"  # why step() must not run now; "" when it may
-        self._last_obs = None
-        self._reference_rows = None
+        self._last_obs: np.ndarray | None = None  # None until the first reset
+        self._reference_rows: np.ndarray | None = None
         self._setpoint = core.servo.home[None].copy()
         # Views into MjData (its buffers never move): the state as a batch of one, and what the
         # physics steps record.
@@ -360,6 +392,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         rng = self.np_random
         # The task first: every robot then draws the same task from the same seed.
         self.task.reset(rng, data.qpos[0:2].copy(), options)
+        assert self.task.reference is not None  # (for type checkers: the task's reset draws it)
         self._reference_rows = reference_rows(self.task.reference, self.task.moving_reference, self.task.preview_steps)
         core.draw_initial_state(rng, data.qpos)
         mujoco.mj_forward(model, data)
@@ -399,7 +432,9 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._step += 1
         self._physics_error = error = self._check_physics()
 
+        info: dict[str, Any]
         if error:
+            assert self._last_obs is not None  # (for type checkers: the reset step() needs sets it)
             info, success, obs = dict(FAILED_STEP_FIELDS), False, self._last_obs.copy()
         else:
             rows = self._rows()
@@ -444,7 +479,9 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
 
     def _rows(self) -> np.ndarray:
         """The reference rows (:func:`~rollbot_gym.sim.observation.reference_rows`) at this step, ``(1, n_rows, 2)``."""
-        return self._reference_rows[None, min(self._step, len(self._reference_rows) - 1)]
+        table = self._reference_rows
+        assert table is not None  # (for type checkers: reset() tabulates it)
+        return table[None, min(self._step, len(table) - 1)]
 
     def _get_obs(self, rows: np.ndarray | None = None) -> np.ndarray:
         remaining = max(0.0, 1.0 - self._step / self._horizon)
@@ -464,5 +501,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
 
     def reference(self) -> dict[str, Any]:
         """The task's reference at the current step: position, velocity, acceleration (world, m)."""
-        p, v, a = self.task.reference.at(self._step)
+        reference = self.task.reference
+        assert reference is not None, "call reset() first"  # (the task draws its reference at reset)
+        p, v, a = reference.at(self._step)
         return {"position": p.copy(), "velocity": v.copy(), "acceleration": a.copy()}

@@ -76,8 +76,8 @@ class RollbotSb3VecEnv(VecEnv):
             for i in np.flatnonzero(dones):
                 self.reset_infos[i], infos[i] = infos[i], finals[i]
                 infos[i]["terminal_observation"] = info["final_obs"][i]
-        for i, item in enumerate(infos):
-            item["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+        for j, item in enumerate(infos):
+            item["TimeLimit.truncated"] = bool(truncated[j] and not terminated[j])
         return obs, rewards.astype(np.float32), dones, infos
 
     def close(self) -> None:

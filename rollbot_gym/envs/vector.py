@@ -30,7 +30,7 @@ Rendering is not supported here; use the single env.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import mujoco
 import numpy as np
@@ -78,6 +78,10 @@ class RollbotVectorEnv(VectorEnv):
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP}
 
+    if TYPE_CHECKING:  # for type checkers only: what __init__ builds (the batched spaces are Boxes)
+        action_space: spaces.Box
+        observation_space: spaces.Box
+
     def __init__(
         self,
         num_envs: int,
@@ -106,8 +110,8 @@ class RollbotVectorEnv(VectorEnv):
         self.render_mode = None
         self.single_observation_space = spaces.Box(-np.inf, np.inf, (core.observer.size,), dtype=np.float64)
         self.single_action_space = spaces.Box(-1.0, 1.0, (core.n_actuators,), dtype=np.float32)
-        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.observation_space = cast(spaces.Box, batch_space(self.single_observation_space, self.num_envs))
+        self.action_space = cast(spaces.Box, batch_space(self.single_action_space, self.num_envs))
         self.observation_structure = core.observation_structure
 
         self.model, self.layout, self.servo = core.model, core.layout, core.servo
@@ -131,7 +135,7 @@ class RollbotVectorEnv(VectorEnv):
         self._setpoints = np.tile(self.servo.home, (n, 1))
         self._last_obs = np.zeros((n, self.single_observation_space.shape[0]))
         self._ended = np.zeros(n, dtype=bool)
-        self._references = None  # (n, L, n_rows, 2): each task's reference_rows, held past its end
+        self._references: np.ndarray | None = None  # (n, L, n_rows, 2): each task's reference_rows, held past its end
         self._lengths = np.zeros(n, dtype=int)
         self._success_time = np.zeros(n)
         self._velocity = np.zeros((n, self.frame_skip + 1, nu))
@@ -169,10 +173,10 @@ class RollbotVectorEnv(VectorEnv):
         if options is not None and not isinstance(options, Mapping):
             raise TypeError(f"options must be a dict or None, got {options!r}")
         shared = dict(options or {})
-        mask = shared.pop("reset_mask", None)
-        mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask)
+        given = shared.pop("reset_mask", None)
+        mask = np.ones(n, dtype=bool) if given is None else np.asarray(given)
         if mask.shape != (n,) or mask.dtype != bool:
-            raise ValueError(f"reset_mask must be a bool array of shape ({n},), got {options['reset_mask']!r}")
+            raise ValueError(f"reset_mask must be a bool array of shape ({n},), got {given!r}")
         if not self._started and not mask.all():
             raise ValueError(
                 "the first reset must reset every robot (reset_mask all True, or absent): "
@@ -261,7 +265,7 @@ class RollbotVectorEnv(VectorEnv):
 
         n = self.num_envs
         rewards, terminated, truncated = np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
-        info = _empty_step_info(n, len(self.servo.actuators))
+        info: dict[str, Any] = _empty_step_info(n, len(self.servo.actuators))  # (final_info, a dict, joins it)
         restart = self._ended & (mode == AutoresetMode.NEXT_STEP)
         if restart.any():  # robots reset this step do not step; their info is the reset's
             ids = np.flatnonzero(restart)
@@ -365,13 +369,16 @@ class RollbotVectorEnv(VectorEnv):
 
     def reference(self, i: int) -> dict[str, Any]:
         """Robot ``i``'s reference at its current step, as :meth:`RollbotEnv.reference`."""
-        p, v, a = self.tasks[i].reference.at(int(self._steps[i]))
+        reference = self.tasks[i].reference
+        assert reference is not None, "call reset() first"  # (the task draws its reference at reset)
+        p, v, a = reference.at(int(self._steps[i]))
         return {"position": p.copy(), "velocity": v.copy(), "acceleration": a.copy()}
 
     # -- the parts ----------------------------------------------------------------------------------------
     def _reference_rows(self, ids) -> np.ndarray:
         """Each robot's reference rows (:func:`~rollbot_gym.sim.observation.reference_rows`) at its step."""
         robots = self._robots[ids]
+        assert self._references is not None  # (for type checkers: the first reset tabulates them)
         return self._references[robots, np.minimum(self._steps[robots], self._lengths[robots] - 1)]
 
     def _observe(self, ids, rows: np.ndarray) -> np.ndarray:

@@ -140,6 +140,7 @@ def actuator_forces(
     axes = spoke_axes_world(rotation)
     forces = mass * np.sum(axes * (accelerations - gravity), axis=-1)
     if stiffness:
+        assert q is not None, "a spring's force needs the positions q"
         forces = forces + stiffness * spring_extension(q, spring_base, free_length)
     return forces
 

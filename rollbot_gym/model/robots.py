@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -174,7 +175,7 @@ def robot_params(model: mujoco.MjModel, robot: str | None = None) -> RobotParams
     if not np.allclose(masses, masses[0]):
         raise ValueError(f"the four moving masses differ: {masses}")
     home = model.key("home").qpos
-    kwargs = dict(
+    kwargs: dict[str, Any] = dict(
         robot=robot,
         shell_radius=float(model.geom("shell").size[0]),
         shell_mass=float(model.body_mass[shell]),
@@ -270,13 +271,19 @@ class RobotLayout:
 
         shell_joint = model.joint("shell")
         qadr, vadr = shell_joint.qposadr[0], shell_joint.dofadr[0]
-        mass = [np.array(x, dtype=int) for x in joints("mass")]
-        base = [np.array(x, dtype=int) for x in joints("spring_base")]
+        mass_bodies, mass_qpos, mass_qvel, mass_actuators = (np.array(x, dtype=int) for x in joints("mass"))
+        base_bodies, base_qpos, base_qvel, base_actuators = (np.array(x, dtype=int) for x in joints("spring_base"))
         return cls(
             model.body("shell").id,
             slice(qadr, qadr + 7),
             slice(vadr, vadr + 6),
-            *mass,
-            *base,
+            mass_bodies,
+            mass_qpos,
+            mass_qvel,
+            mass_actuators,
+            base_bodies,
+            base_qpos,
+            base_qvel,
+            base_actuators,
             model.nq,
         )

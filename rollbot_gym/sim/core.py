@@ -316,8 +316,12 @@ class RobotCore:
         )
 
     def succeeded(
-        self, steps: np.ndarray, error: np.ndarray, speed: np.ndarray, success_time: np.ndarray
-    ) -> np.ndarray:
+        self,
+        steps: np.ndarray | int,
+        error: np.ndarray | float,
+        speed: np.ndarray | float,
+        success_time: np.ndarray | float,
+    ) -> np.ndarray | np.bool_:
         """The task's success test per robot at control steps ``steps`` (:func:`~rollbot_gym.sim.tasks.succeeded`)."""
         task = self.task_type
         return succeeded(steps * self.dt, error, speed, success_time, task.success_radius, task.success_speed)

@@ -73,7 +73,9 @@ def step_power(force: np.ndarray, velocity: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def self_locking_energy(work_positive: np.ndarray, work_net: np.ndarray, efficiency: float) -> np.ndarray:
+def self_locking_energy(
+    work_positive: np.ndarray | float, work_net: np.ndarray | float, efficiency: float
+) -> np.ndarray | float:
     """Input work (J) of self-locking drives from their mechanical work (see the module docstring).
 
     ``W+ / eta + W- (1/eta - 2)``, with ``W+`` the work done against the load (``work_positive``)

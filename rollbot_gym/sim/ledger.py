@@ -25,12 +25,32 @@ nothing above :mod:`rollbot_gym.sim`.
 from __future__ import annotations
 
 from collections import defaultdict
+from typing import TYPE_CHECKING, Protocol, cast
 
 import gymnasium as gym
 import numpy as np
 
 from rollbot_gym.model import analytic
 from rollbot_gym.sim.energy import BASE_DRIVES, BASE_EFFICIENCY, ENERGY_MODELS, EnergyMeter
+
+if TYPE_CHECKING:
+    import mujoco
+
+    from rollbot_gym.model.params import RobotParams
+    from rollbot_gym.model.robots import RobotLayout
+
+    class _RecordingEnv(Protocol):
+        """What the ledger reads of the env it wraps, by attribute (a RollbotEnv's)."""
+
+        substep_force: np.ndarray
+        substep_velocity: np.ndarray
+        model: mujoco.MjModel
+        data: mujoco.MjData
+        params: RobotParams
+        layout: RobotLayout
+        energy_model: str
+        base_drive: str
+
 
 PARTS = ("copper", "mass_motion", "base_drive")
 """Where the electrical joules go: the copper loss of the direct-drive motors (holding), the rest
@@ -67,7 +87,7 @@ class Ledger(gym.Wrapper):
 
     def step(self, action):
         out = self.env.step(action)
-        core = self.env.unwrapped
+        core = cast("_RecordingEnv", self.env.unwrapped)
         for (model, drive), meter in self.meters.items():
             energy = meter(core.substep_force[0], core.substep_velocity[0], core.model.opt.timestep)
             self.totals[f"{model}_{drive}"] += float(energy.total)
@@ -86,14 +106,14 @@ class Ledger(gym.Wrapper):
     def check(self) -> None:
         """Raise ``RuntimeError`` unless the ledger's total for the env's own energy model and base
         drive equals what the env charged (``info["energy"]``) since the reset."""
-        core = self.env.unwrapped
+        core = cast("_RecordingEnv", self.env.unwrapped)
         own = self.totals[f"{core.energy_model}_{core.base_drive}"]
         if not np.isclose(own, self.totals["charged_by_env"], rtol=1e-9, atol=1e-12):
             raise RuntimeError(f"the ledger charged {own} J where the env charged {self.totals['charged_by_env']} J")
 
     def _spring_energies(self) -> np.ndarray:
         """Each spring's stored energy, ``k (q_i - q_s,i - l_s)^2 / 2`` (J), from the state."""
-        core = self.env.unwrapped
+        core = cast("_RecordingEnv", self.env.unwrapped)
         params, layout, qpos = core.params, core.layout, core.data.qpos
         if not params.has_springs:
             return np.zeros(4)

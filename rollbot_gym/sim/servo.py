@@ -133,9 +133,9 @@ class SetpointServo:
         """
         qpos, qvel, qacc = (np.asarray(x, dtype=float) for x in (qpos, qvel, qacc))
         lead = qpos.shape[:-1]
-        flat = [x.reshape(-1, x.shape[-1]) for x in (qpos, qvel, qacc)]
-        actions = np.zeros((len(flat[0]), len(self.home)))
-        force = _commands(actions, *flat, self._points, self._shell, self._table, self._constants)[2]
+        q, v, a = (x.reshape(-1, x.shape[-1]) for x in (qpos, qvel, qacc))
+        actions = np.zeros((len(q), len(self.home)))
+        force = _commands(actions, q, v, a, self._points, self._shell, self._table, self._constants)[2]
         return force.reshape(lead + (-1,))
 
     def commands(self, actions: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray):

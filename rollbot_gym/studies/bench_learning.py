@@ -40,7 +40,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -236,7 +236,7 @@ def training_env(rec: Recipe, seed: int, vec_env: str, nthread: int) -> VecEnv:
 def env_only_rate(venv: VecEnv, seconds: float, seed: int) -> float:
     """Steps per second (all envs together) of ``venv`` under uniformly random actions."""
     rng = np.random.default_rng(seed)
-    space = venv.action_space
+    space = cast(gym.spaces.Box, venv.action_space)
     actions = rng.uniform(space.low, space.high, (64, venv.num_envs, *space.shape)).astype(space.dtype)
     venv.reset()
     for action in actions[:WARM_UP_STEPS]:  # the first steps load the compiled kernels

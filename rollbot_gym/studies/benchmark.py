@@ -46,7 +46,7 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -67,6 +67,9 @@ from rollbot_gym.training.policies import (
     policy_label,
     trained_on,
 )
+
+if TYPE_CHECKING:
+    from rollbot_gym.envs.rollbot import RollbotEnv
 
 ENV_IDS = dict(rollbot_gym.ROBOT_IDS)  # robot -> the latest ID of it: the grid of --robots
 # What a from-scratch agent should reach (the learning issue's targets): on the line task the 1 cm
@@ -214,7 +217,7 @@ def unique_labels(specs: Sequence[str]) -> dict[str, str]:
 def carrying_drive(env: gym.Env) -> str | None:
     """The spring-base drive of a VSS robot whose springs can carry its loads (a key of
     :data:`SPRING_TARGETS`), or None for the other robots."""
-    return env.unwrapped.base_drive if default_spring_bases(env) != "home" else None
+    return cast("RollbotEnv", env.unwrapped).base_drive if default_spring_bases(env) != "home" else None
 
 
 # -- agents ------------------------------------------------------------------------------------------------
@@ -370,12 +373,14 @@ def _score_setting(
     """Every policy of ``setting`` and the ``schedules`` its robot has, appended to ``rows``,
     ``skipped`` or ``unscored``."""
     with gym.make(setting.env_id, **setting.env_kwargs) as env:
-        core = env.unwrapped
+        core = cast("RollbotEnv", env.unwrapped)
         robot, task = core.robot, core.task.name
         label = env_label(setting.env_id, setting.env_kwargs)
         where = f"{robot}/{task} [{label}]"
         at_reset = _floor_at_reset if task == "line" else _no_floor
-        entries = [(name, spec, agent, None) for name, spec, agent in setting.policies]
+        entries: list[tuple[str, str, str | None, str | None]] = [
+            (name, spec, agent, None) for name, spec, agent in setting.policies
+        ]
         entries += [
             (policy_label(spec), spec, None, spec)
             for spec in schedules
@@ -470,9 +475,10 @@ def record_videos(
     ``<label>_<robot>_<task>_<setting>_seed<s>.mp4``, ``setting`` the row's env column."""
     from rollbot_gym.tools.video import episode_frames, write_video
 
-    core = env.unwrapped
+    core = cast("RollbotEnv", env.unwrapped)
     name = "_".join(_slug(part) for part in (label, core.robot, core.task.name, setting) if part)
     paths = []
+    assert env.spec is not None  # (an env of gym.make)
     with gym.make(env.spec, render_mode="rgb_array") as render_env:
         policy = load_policy(spec, render_env)
         for seed in seeds:
@@ -514,7 +520,8 @@ def reference_row(results: Sequence[Row], row: Row, controller: str = HOME_SCHED
     (a reward version does not change what the controller spends, so the ID's version is not matched)."""
     with gym.make(row.env_id, **row.env_kwargs) as env:
         drive = carrying_drive(env)
-    robot, ratio = SPRING_TARGETS.get(drive, (None, LINE_TARGETS["energy_ratio"]))
+    default: tuple[str | None, float] = (None, LINE_TARGETS["energy_ratio"])
+    robot, ratio = SPRING_TARGETS.get(drive, default) if drive is not None else default
     for other in results:
         if other.schedule != controller or other.task != row.task or other.randomised_pass != row.randomised_pass:
             continue
@@ -828,10 +835,12 @@ def plot_trajectories(results: Sequence[Row], out: str | Path) -> list[Path]:
         for ax, robot in zip(axes[0], robots, strict=True):
             here = [r for r in rows if r.robot == robot]
             if here:
+                assert here[0].example is not None  # (rows are those with an example)
                 reference = here[0].example.reference_path
                 ax.plot(reference[:, 0], reference[:, 1], "k--", lw=1.0, label="reference", zorder=3)
                 ax.plot(*reference[-1], "k*", ms=9, zorder=3)  # the goal task's reference is this point alone
             for r in here:
+                assert r.example is not None
                 path = r.example.path
                 ax.plot(path[:, 0], path[:, 1], color=colours[r.policy], lw=1.2, label=r.policy)
                 ax.plot(*path[0], "o", color=colours[r.policy], ms=4)

@@ -26,6 +26,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, cast
 
 import gymnasium as gym
 import numpy as np
@@ -34,6 +35,9 @@ import rollbot_gym
 from rollbot_gym.control.controllers import ComShiftController, acceleration_for_offset, contact_inertia
 from rollbot_gym.sim.observation import VELOCITY_SCALE
 from rollbot_gym.tools.plots import pyplot
+
+if TYPE_CHECKING:
+    from rollbot_gym.envs.rollbot import RollbotEnv
 
 ROBOTS = tuple(rollbot_gym.ROBOT_IDS)  # nominal, spring, vss: each run on its latest env ID
 TUNINGS = ("improved", "report")  # the bars apply to the first
@@ -96,7 +100,7 @@ class Record:
     energy: dict[str, list[float]] = field(default_factory=lambda: {key: [0.0] for key in ENERGY_KEYS})
 
     def add(self, env: gym.Env, info: dict) -> None:
-        base = env.unwrapped
+        base = cast("RollbotEnv", env.unwrapped)
         data, layout = base.data, base.layout
         reference = base.reference()
         self.time.append(float(data.time))
@@ -161,7 +165,7 @@ def constant_moment(robot: str, tuning: str = "improved") -> MomentRun:
     (True, '+0.51 %')
     """
     env = gym.make(rollbot_gym.ROBOT_IDS[robot])
-    base = env.unwrapped
+    base = cast("RollbotEnv", env.unwrapped)
     policy = controller(env, tuning)
     obs, info = env.reset(seed=SEED, options={"goal": (LINE_LENGTH, 0.0), "duration": LINE_DURATION})
     record = Record()
@@ -508,11 +512,17 @@ def evaluate(robot: str, tuning: str = "improved", episodes: int = EPISODES, see
 
     venv = DummyVecEnv([lambda: Monitor(gym.make(rollbot_gym.ROBOT_IDS[robot]))])
     venv.seed(seed)
-    base = venv.envs[0].unwrapped
+    base = cast("RollbotEnv", venv.envs[0].unwrapped)
     policy = controller(venv.envs[0], tuning)
     stats = EpisodeStats(base.observation_structure["centre_velocity"], base.dt)
+    # SB3's PolicyPredictor protocol wants a tuple state; the controller's is one array, which evaluate_policy
+    # only passes back to it.
     returns, _ = evaluate_policy(
-        policy, venv, n_eval_episodes=episodes, return_episode_rewards=True, callback=stats.callback
+        policy,  # type: ignore[arg-type]
+        venv,
+        n_eval_episodes=episodes,
+        return_episode_rewards=True,
+        callback=stats.callback,
     )
     venv.close()
     errors = np.asarray(stats.errors)

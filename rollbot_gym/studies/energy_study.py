@@ -248,7 +248,7 @@ def best_scheme(rows: list[Row], durations: Sequence[float]) -> tuple[str, str, 
         for key, here in runs.items()
         if len(here) == len(durations) and all(r["tracking_max_mm"] <= 1e3 * MAX_ERROR * LENGTH for r in here)
     }
-    return min(scores, key=scores.get)
+    return min(scores, key=scores.__getitem__)
 
 
 def target_check(
@@ -538,10 +538,14 @@ def per_metre_table(rows: list[Row], durations: Sequence[float]) -> str:
     names = [", ".join(filter(None, (_robot(v, k), _drive(v, d)))) for v, k, d in picks]
     lines = ["| travel time (mean speed) | " + " | ".join(names) + " |", "|---" * (len(picks) + 1) + "|"]
     for duration in durations:
-        nominal = _row(rows, duration, "nominal", 0.0)["electrical_direct_per_m"]
+        nominal_row = _row(rows, duration, "nominal", 0.0)
+        assert nominal_row is not None, f"no nominal row at {duration} s"
+        nominal = nominal_row["electrical_direct_per_m"]
         cells = []
         for variant, stiffness, drive in picks:
-            value = _row(rows, duration, variant, stiffness)[f"electrical_{drive}_per_m"]
+            row = _row(rows, duration, variant, stiffness)
+            assert row is not None, f"no {variant} row at {duration} s"
+            value = row[f"electrical_{drive}_per_m"]
             change = _minus(f" ({100 * (value / nominal - 1):+.0f} %)") if variant != "nominal" else ""
             cells.append(f"{value:.2f}{change}")
         lines.append(f"| {duration:g} s ({LENGTH / duration:#.2g} m/s) | " + " | ".join(cells) + " |")

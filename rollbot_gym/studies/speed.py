@@ -31,6 +31,7 @@ import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, cast
 
 import gymnasium as gym
 import mujoco
@@ -39,9 +40,15 @@ import numpy as np
 import rollbot_gym
 from rollbot_gym.model.robots import ROBOTS, RobotLayout, build_model
 
+if TYPE_CHECKING:
+    from stable_baselines3.common.vec_env import VecEnv
+
+    from rollbot_gym.envs.rollbot import RollbotEnv
+
 README_SECTION = "speed-table"
 MAX_PROCESSES = 8  # N up to which the process-based vector envs are measured
-FAST_PHYSICS = {"timestep": 0.005, "frame_skip": 4}  # the README's coarser physics step, same control step
+# the README's coarser physics step, same control step
+FAST_PHYSICS: dict[str, Any] = {"timestep": 0.005, "frame_skip": 4}
 FAST_ROBOTS = ("nominal", "vss")  # the robots measured at the coarser step
 HOPPER = "Hopper-v5 env.step"
 
@@ -100,7 +107,7 @@ class FloorEnv(gym.Env):
             mujoco.mj_step(self.model, self.data)
             self._force[k] = self._force_view
             self._velocity[k + 1] = self._speed_view
-        info = {
+        info: dict[str, Any] = {
             key: 0.0
             for key in (
                 "tracking_error",
@@ -126,7 +133,7 @@ def as_made(env: gym.Env) -> gym.Env:
 def single_env(env: gym.Env) -> Callable[[], None]:
     """One zero-action step of ``env`` per call (reset at the episode's end), after a seeded reset."""
     env.reset(seed=0)
-    action = np.zeros(env.action_space.shape)
+    action = np.zeros(cast(gym.spaces.Box, env.action_space).shape)
 
     def step():
         _, _, terminated, truncated, _ = env.step(action)
@@ -235,7 +242,7 @@ def vector_entries(sizes: Sequence[int], max_processes: int = MAX_PROCESSES) -> 
 
     nominal = rollbot_gym.ROBOT_IDS["nominal"]
     vector: dict[tuple[str, int], Callable[[], None]] = {}
-    closers = []
+    closers: list[gym.vector.VectorEnv | VecEnv] = []
     for n in sizes:
         batched = RollbotVectorEnv(n, robot="nominal")
         vector[("batched (vector_entry_point)", n)] = vector_env(batched)
@@ -261,7 +268,7 @@ def measure(settings: Settings = Settings(), max_processes: int = MAX_PROCESSES)
     >>> sorted(ratios(tables(speed)))[:1]  # doctest: +SKIP
     ['1 SB3 DummyVecEnv: ratio to SyncVectorEnv']
     """
-    frame_skip = gym.make(rollbot_gym.ROBOT_IDS["nominal"]).unwrapped.frame_skip
+    frame_skip = cast("RollbotEnv", gym.make(rollbot_gym.ROBOT_IDS["nominal"]).unwrapped).frame_skip
     single = single_entries(frame_skip)
     vector, closers = vector_entries(settings.sizes, max_processes)
     results: dict = {key: [] for key in list(single) + list(vector)}
@@ -322,7 +329,7 @@ def tables(speed: Speed) -> str:
 
 
 # -- SB3 PPO's throughput, and a profile -----------------------------------------------------------------
-def ppo_fps(make_env: Callable[[], object], steps: int) -> float:
+def ppo_fps(make_env: Callable[[], VecEnv], steps: int) -> float:
     """SB3 PPO's training throughput (env steps/s) on a fresh VecEnv, fixed settings."""
     from stable_baselines3 import PPO
 
@@ -348,14 +355,14 @@ def ppo_throughput(sizes: Sequence[int], steps: int, repeats: int) -> dict[tuple
     from rollbot_gym.envs.sb3 import RollbotSb3VecEnv
 
     nominal = rollbot_gym.ROBOT_IDS["nominal"]
-    out = {}
+    out: dict[tuple[int, str, str], float] = {}
     for n in sizes:
         makers = {
             ("Hopper-v5", "DummyVecEnv"): lambda n=n: make_vec_env("Hopper-v5", n_envs=n, seed=0),
             ("rollbot nominal", "DummyVecEnv"): lambda n=n: make_vec_env("rollbot_gym:" + nominal, n_envs=n, seed=0),
             ("rollbot nominal", "RollbotSb3VecEnv"): lambda n=n: VecMonitor(RollbotSb3VecEnv(n, robot="nominal")),
         }
-        runs: dict = {key: [] for key in makers}
+        runs: dict[tuple[str, str], list[float]] = {key: [] for key in makers}
         for _ in range(repeats):
             for key, make in makers.items():
                 runs[key].append(ppo_fps(make, steps))

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -29,11 +29,14 @@ from rollbot_gym.studies.curves import save_figure
 from rollbot_gym.tools.plots import pyplot
 from rollbot_gym.training.policies import load_policy, policy_label
 
+if TYPE_CHECKING:
+    from rollbot_gym.envs.rollbot import RollbotEnv
 
-def base_record(env: gym.Env, policy, seed: int) -> dict[str, np.ndarray]:
+
+def base_record(env: gym.Env, policy, seed: int) -> dict[str, Any]:
     """One episode's time (s), base positions and load-carrying positions ``(n, 4)`` (m), and the
     energy charged to the mass motors and the base drives (J)."""
-    core = env.unwrapped
+    core = cast("RollbotEnv", env.unwrapped)
     params, servo, blocks = core.params, core.servo, core.observation_structure
     if "spring_base_position" not in blocks or params.spring_stiffness <= 0:
         raise ValueError(f"{env.spec.id if env.spec else env} has no moving spring bases with a stiffness")

@@ -25,6 +25,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from string import Formatter
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -100,7 +101,7 @@ EXPERIMENTS = {
 }
 
 
-def reference(profiles: dict[int, CosineProfile], home: float, t: np.ndarray):
+def reference(profiles: dict[int, CosineProfile], home: float, t: np.ndarray | float):
     """Reference q, qdot, qddot of the four spokes at times ``t``, shape ``t.shape + (4,)``."""
     t = np.asarray(t, dtype=float)
     out = [np.full(t.shape + (4,), home), np.zeros(t.shape + (4,)), np.zeros(t.shape + (4,))]
@@ -230,7 +231,9 @@ def run_experiment(
 
     bodies = np.concatenate([layout.mass_bodies, layout.base_bodies])
     n = int(round(duration / dt)) + 1
-    rec = {k: [] for k in ("qpos", "qvel", "qacc", "force", "pos", "vel", "acc", "energy", "qfrc")}
+    rec: dict[str, list[Any]] = {
+        k: [] for k in ("qpos", "qvel", "qacc", "force", "pos", "vel", "acc", "energy", "qfrc")
+    }
     vel6, acc6 = np.zeros(6), np.zeros(6)
     for k in range(n):
         command(k * dt)

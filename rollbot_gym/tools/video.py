@@ -15,11 +15,15 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, cast
 
 import gymnasium as gym
 import numpy as np
 
 from rollbot_gym.training.policies import Policy
+
+if TYPE_CHECKING:
+    from rollbot_gym.envs.rollbot import RollbotEnv
 
 
 def caption(frame: np.ndarray, lines: list[str]) -> np.ndarray:
@@ -35,11 +39,12 @@ def caption(frame: np.ndarray, lines: list[str]) -> np.ndarray:
 
 
 def _frame(env: gym.Env, info: dict, title: str) -> np.ndarray:
+    core = cast("RollbotEnv", env.unwrapped)
     numbers = (
-        f"t {env.unwrapped.data.time:.2f} s   error {1e3 * info['tracking_error']:.2f} mm   "
+        f"t {core.data.time:.2f} s   error {1e3 * info['tracking_error']:.2f} mm   "
         f"energy {info['episode_energy']:.2f} J"
     )
-    return caption(env.render(), [title, numbers] if title else [numbers])
+    return caption(cast(np.ndarray, env.render()), [title, numbers] if title else [numbers])  # (an rgb_array env)
 
 
 def episode_frames(
@@ -52,7 +57,7 @@ def episode_frames(
 ) -> Iterator[np.ndarray]:
     """Captioned frames of one episode, as it runs: ``n + 1`` for ``n`` steps, the episode cut after
     ``max_seconds`` (s of sim time) if it lasts longer."""
-    limit = math.inf if max_seconds is None else round(max_seconds / env.unwrapped.dt)
+    limit = math.inf if max_seconds is None else round(max_seconds / cast("RollbotEnv", env.unwrapped).dt)
     observation, info = env.reset(seed=seed)
     yield _frame(env, info, title)
     state, start, steps, done = None, np.array([True]), 0, False
@@ -89,7 +94,7 @@ def write_video(path: str | Path, frames: Iterable[np.ndarray], fps: float) -> i
     count = 0
     with imageio.v2.get_writer(path, format="FFMPEG", fps=fps) as writer:
         for frame in frames:
-            writer.append_data(frame)
+            writer.append_data(frame)  # type: ignore[attr-defined]  # imageio types the v2 writer as its base class
             count += 1
     return count
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import time
 from contextlib import AbstractContextManager
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol, cast
 
 import gymnasium as gym
 import mujoco
@@ -29,6 +29,9 @@ import numpy as np
 
 from rollbot_gym.envs.markers import SceneMarkers, add_to_scene
 from rollbot_gym.training.policies import Policy, load_policy
+
+if TYPE_CHECKING:
+    from rollbot_gym.envs.rollbot import RollbotEnv
 
 NO_DISPLAY = (
     "the live viewer needs a display, and this machine has none ({why}). Record a video instead: "
@@ -64,7 +67,7 @@ def run(
     """Step ``env`` with ``policy`` and show every step in ``viewer`` with the markers, until the viewer
     closes or after ``steps`` control steps; a new episode follows each that ends (the first from
     ``reset(seed=seed)``). ``real_time`` paces the steps at the env's ``dt``. Returns the episodes begun."""
-    core, markers = env.unwrapped, SceneMarkers()
+    core, markers = cast("RollbotEnv", env.unwrapped), SceneMarkers()
     observation, _ = env.reset(seed=seed)
     state, start, episodes, taken = None, np.array([True]), 1, 0
     tick = time.perf_counter()
@@ -90,16 +93,19 @@ def display_problem() -> str:
     import glfw  # MuJoCo's viewer runs on GLFW
 
     errors: list[str] = []
-    glfw.set_error_callback(lambda code, description: errors.append(description.decode()))
+    # pyGLFW passes the description as bytes and takes None to remove the callback; its annotations say neither.
+    glfw.set_error_callback(lambda code, description: errors.append(description.decode()))  # type: ignore[attr-defined]
     ready = glfw.init()
-    glfw.set_error_callback(None)
+    glfw.set_error_callback(None)  # type: ignore[arg-type]
     if ready:
         glfw.terminate()  # the viewer initialises GLFW itself, on its own thread
         return ""
     return "; ".join(errors) or "GLFW could not be initialised"
 
 
-def view(
+# Gymnasium annotates Env.__exit__ as returning bool (it returns False), so mypy takes the with block for one that
+# may swallow an exception and fall through without a return.
+def view(  # type: ignore[return]
     policy: str = "controller",
     env_id: str = "rollbot_gym/RollbotNominal-v1",
     env_kwargs: dict | None = None,
@@ -115,7 +121,7 @@ def view(
         problem = display_problem()
         if problem:
             raise NoDisplay(NO_DISPLAY.format(why=problem, policy=policy, env_id=env_id))
-        core = env.unwrapped
+        core = cast("RollbotEnv", env.unwrapped)
         with mujoco.viewer.launch_passive(core.model, core.data) as viewer:
             with viewer.lock():  # follow the shell, from behind and above as the env's "track" camera
                 viewer.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING

@@ -72,7 +72,7 @@ class MetricsEvalCallback(EvalCallback):
 
     def _record(self) -> None:
         self.last_episodes = list(self._episodes)
-        row = {"timesteps": self.num_timesteps, "episodes": len(self._episodes)}
+        row: dict[str, float] = {"timesteps": self.num_timesteps, "episodes": len(self._episodes)}
         for name in CURVE_METRICS:
             values = np.array([episode[name] for episode in self._episodes], dtype=float)
             row[name] = float(np.nanmean(values)) if np.isfinite(values).any() else float("nan")

@@ -189,7 +189,7 @@ def eval_envs(
     entries = env_wrappers(env_wrapper) if env_wrapper else []
     if vec_env == "batched":
         make = functools.partial(_eval_env, importable_env_id(env_id), env_kwargs, entries)
-        venv = VecMonitor(DummyVecEnv([make] * n_envs))
+        venv: VecEnv = VecMonitor(DummyVecEnv([make] * n_envs))
         venv.seed(seed + EVAL_SEED_OFFSET)
     else:
         venv = make_vec_env(

@@ -19,11 +19,14 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import rollbot_gym
 from rollbot_gym.training.policies import parse_env_kwargs
 from rollbot_gym.training.sbx_algos import SBX_ALGOS, hyperparameter_stem, jax_policy_kwargs, sbx_algorithm
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
 
 BASELINES = Path("baselines")  # relative: the working directory's
 SHIPPED_HYPERPARAMS = Path(rollbot_gym.__file__).resolve().parent / "hyperparams"
@@ -72,7 +75,7 @@ def hyperparameter_file(algo: str) -> Path:
     )
 
 
-def algorithm(name: str) -> type:
+def algorithm(name: str) -> type[BaseAlgorithm]:
     """The learner class of ``algo``: SB3's ``ppo`` or ``sac``, or SBX's ``sbx-...`` (the ``sbx`` extra)."""
     if name in SBX_ALGOS:
         return sbx_algorithm(name)

@@ -41,11 +41,15 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, cast
 
 import gymnasium as gym
 import numpy as np
 
 from rollbot_gym.training.policies import Policy
+
+if TYPE_CHECKING:
+    from rollbot_gym.envs.rollbot import RollbotEnv
 
 ENERGY_MEASURES = ("work_positive", "joule_loss", "work_net", "energy")
 MIN_DISTANCE = 1e-3  # m: below this, energy per metre and cost of transport are NaN
@@ -82,14 +86,14 @@ class Episode:
 
 
 def _observe(env: gym.Env, episode: Episode) -> None:
-    core = env.unwrapped
+    core = cast("RollbotEnv", env.unwrapped)
     episode.positions.append(core.data.qpos[0:2].copy())
     episode.references.append(np.asarray(core.reference()["position"], dtype=float))
 
 
 def _start(env: gym.Env, seed: int | None) -> Episode:
     """A new record of the episode ``env`` was just reset to, holding its first position."""
-    core = env.unwrapped
+    core = cast("RollbotEnv", env.unwrapped)
     episode = Episode(
         seed, float(core.params.total_mass), float(np.linalg.norm(core.model.opt.gravity)), core.energy_model
     )

@@ -44,12 +44,21 @@ import warnings
 import zipfile
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar, cast
 
 import gymnasium as gym
 import numpy as np
 
 from rollbot_gym._moved import current_path
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
+    from stable_baselines3.common.vec_env import VecEnv
+
+    from rollbot_gym.envs.rollbot import RollbotEnv
+    from rollbot_gym.training.wrappers import ResidualPolicy
+
+_EnvT = TypeVar("_EnvT", "gym.Env", "VecEnv")  # an env, or SB3's vector env (rl-zoo3's vec_env_wrapper)
 
 AGENTS_DIR = Path("baselines/agents")
 VECNORMALIZE_SUFFIX = "_vecnormalize.pkl"
@@ -116,7 +125,7 @@ class RandomPolicy:
 
 def load_random(argument: str, env: gym.Env) -> RandomPolicy:
     """``random`` or ``random:SEED``."""
-    return RandomPolicy(env.action_space, int(argument) if argument else 0)
+    return RandomPolicy(cast(gym.spaces.Box, env.action_space), int(argument) if argument else 0)
 
 
 # -- Stable-Baselines3 agents -----------------------------------------------------------------------
@@ -175,7 +184,7 @@ def read_sidecar(path: str | Path) -> dict[str, Any]:
         where = f" at line {mark.line + 1}" if mark is not None else ""
         since = (
             f" ({exc.context} from line {context.line + 1})"
-            if context is not None and getattr(exc, "context", None) and context.line != mark.line
+            if context is not None and getattr(exc, "context", None) and mark is not None and context.line != mark.line
             else ""
         )
         raise AgentFileError(path, f"invalid YAML{where}: {getattr(exc, 'problem', None) or exc}{since}") from None
@@ -326,7 +335,7 @@ def env_wrappers(entry: Any) -> list[tuple[type, dict[str, Any]]]:
     return pairs
 
 
-def apply_wrappers(env: gym.Env, entries: list[tuple[type, dict[str, Any]]]) -> gym.Env:
+def apply_wrappers(env: _EnvT, entries: list[tuple[type, dict[str, Any]]]) -> _EnvT:
     """``env`` inside each ``(class, kwargs)`` wrapper of :func:`env_wrappers`, innermost first."""
     for cls, kwargs in entries:
         env = cls(env, **kwargs)
@@ -384,7 +393,7 @@ def saved_algorithm(model_path: str | Path) -> str:
     return module[1]
 
 
-def sb3_algorithm(model_path: str | Path) -> type:
+def sb3_algorithm(model_path: str | Path) -> type[BaseAlgorithm]:
     """The SB3 (or SBX, with the ``sbx`` extra) algorithm class that saved ``model_path``
     (:func:`saved_algorithm`)."""
     name = saved_algorithm(model_path)
@@ -436,10 +445,11 @@ def load_vecnormalize(path: str | Path) -> Any:
 
 def fill_placeholders(argument: str, env: gym.Env) -> Path:
     """A path with ``{robot}`` and ``{task}`` replaced by the environment's."""
-    return Path(argument.format(robot=env.unwrapped.robot, task=env.unwrapped.task.name))
+    core = cast("RollbotEnv", env.unwrapped)
+    return Path(argument.format(robot=core.robot, task=core.task.name))
 
 
-def load_sb3(argument: str, env: gym.Env) -> SB3Policy:
+def load_sb3(argument: str, env: gym.Env) -> SB3Policy | ResidualPolicy:
     """``sb3:PATH.zip``, PATH possibly holding ``{robot}`` and ``{task}``."""
     if not argument:
         raise ValueError("the sb3 spec needs a path: sb3:path/to/model.zip")
@@ -482,7 +492,7 @@ def _first_line(exc: BaseException) -> str:
     return lines[0] if lines else ""
 
 
-def trained_on(sidecar: dict[str, Any]) -> tuple[str, str]:
+def trained_on(sidecar: dict[str, Any]) -> tuple[str | None, str]:
     """The robot and task an agent was trained on, from its sidecar."""
     return gym.spec(sidecar["env_id"]).kwargs.get("robot"), sidecar["env_kwargs"].get("task", "line")
 
@@ -490,9 +500,10 @@ def trained_on(sidecar: dict[str, Any]) -> tuple[str, str]:
 def _check_trained_for(path: Path, sidecar: dict[str, Any], env: gym.Env) -> None:
     """An agent serves only the robot and task it was trained on."""
     trained = trained_on(sidecar)
-    here = (env.unwrapped.robot, env.unwrapped.task.name)
+    core = cast("RollbotEnv", env.unwrapped)
+    here = (core.robot, core.task.name)
     if trained != here:
-        raise PolicyUnavailable(f"{path} was trained on robot/task {'/'.join(trained)}, not {'/'.join(here)}")
+        raise PolicyUnavailable(f"{path} was trained on robot/task {'/'.join(map(str, trained))}, not {'/'.join(here)}")
 
 
 def _normalizer(path: Path, sidecar: dict[str, Any] | None) -> Any | None:
@@ -532,7 +543,7 @@ def load_controller(argument: str, env: gym.Env) -> Policy:
     if len(fields) > 4:
         raise ValueError(f"the controller spec takes at most TUNING,BASES,FRACTION,FEEDFORWARD, got {argument!r}")
     tuning, bases, fraction, feedforward = fields + [""] * (4 - len(fields))
-    params = env.unwrapped.params
+    params = cast("RollbotEnv", env.unwrapped).params
     if bases in ("share", "support") and not (params.moving_spring_bases and params.spring_stiffness > 0):
         raise PolicyUnavailable(f"the {bases!r} spring-base schedule needs the VSS robot with stiff springs")
     kwargs: dict[str, Any] = {}

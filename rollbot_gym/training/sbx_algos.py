@@ -16,12 +16,15 @@ Requires the ``sbx`` extra (``pip install 'rollbot-gym[sbx]'``).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
 
 SBX_ALGOS = {"sbx-ppo": "PPO", "sbx-sac": "SAC", "sbx-crossq": "CrossQ"}
 
 
-def sbx_algorithm(name: str) -> type:
+def sbx_algorithm(name: str) -> type[BaseAlgorithm]:
     """The SBX class of ``--algo name``; a clear error when the extra is missing."""
     try:
         import sbx

@@ -39,7 +39,7 @@ Requires stable-baselines3 (the ``train`` extra) for the ``VecEnv`` wrappers.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -47,6 +47,9 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from rollbot_gym.model.analytic import spoke_loads
 from rollbot_gym.sim.observation import ANGULAR_VELOCITY_SCALE
+
+if TYPE_CHECKING:
+    from rollbot_gym.envs.rollbot import RollbotEnv
 
 # What the potential reads of an env (a RollbotEnv's attributes, or its vector env's, by name).
 ATTRIBUTES = ("params", "servo", "observation_structure", "motor_constant", "base_drive", "energy_weight")
@@ -123,11 +126,12 @@ class VecHoldingShaping(VecEnvWrapper):
 
     def reset(self):
         observation = self.venv.reset()
-        self._last = self.potential(observation)
+        self._last = self.potential(cast(np.ndarray, observation))  # (a Box's: SB3 types any space's)
         return observation
 
     def step_wait(self):
         observation, reward, done, infos = self.venv.step_wait()
+        observation = cast(np.ndarray, observation)  # (a Box's: SB3 types any space's)
         after = self.potential(next_observations(observation, done, infos))
         following = after.copy()  # Phi of the next step's start: a new episode's first observation where one ended
         if done.any():
@@ -154,7 +158,7 @@ class HoldingCost(gym.Wrapper):
 
     def __init__(self, env: gym.Env, weight: float = 10.0):
         super().__init__(env)
-        core = env.unwrapped
+        core = cast("RollbotEnv", env.unwrapped)
         self.potential = holding_cost_potential({name: getattr(core, name) for name in ATTRIBUTES}, weight, core.dt)
 
     def step(self, action):
@@ -183,7 +187,7 @@ class VecHoldingCost(VecEnvWrapper):
 
     def step_wait(self):
         observation, reward, done, infos = self.venv.step_wait()
-        cost = self.potential(next_observations(observation, done, infos))
+        cost = self.potential(next_observations(cast(np.ndarray, observation), done, infos))
         for info, value in zip(infos, cost, strict=True):
             info["reward_holding"] = float(value)
         return observation, (reward + cost).astype(reward.dtype), done, infos

@@ -9,7 +9,7 @@ with memory (``"adaptive"``) keeps it across the episode's steps: the wrapper cl
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -50,7 +50,7 @@ class ResidualOnController(gym.Wrapper):
             support_fraction=support_fraction,
             spring_feedforward=spring_feedforward,
         )
-        n = env.action_space.shape[0]
+        n = cast(gym.spaces.Box, env.action_space).shape[0]
         self.scale = np.where(np.arange(n) < 4, mass_scale, base_scale)
         self._observation: np.ndarray | None = None
         self._memory: np.ndarray | None = None  # the controller's, over the episode
@@ -66,7 +66,7 @@ class ResidualOnController(gym.Wrapper):
         residual: np.ndarray,
         memory: np.ndarray | None = None,
         episode_start: np.ndarray | None = None,
-    ) -> tuple[np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray | None]:
         """:meth:`combine`'s action, and the controller's memory after it (cleared first where
         ``episode_start``, as :meth:`ComShiftController.predict` does)."""
         base, memory = self.controller.predict(np.asarray(observation, dtype=np.float64), memory, episode_start)
