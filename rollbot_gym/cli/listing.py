@@ -18,9 +18,9 @@ import gymnasium as gym
 
 import rollbot_gym
 from rollbot_gym.cli.common import agents_folder, command_parser
-from rollbot_gym.training.policies import AgentFileError, check_agent, find_agents, read_sidecar, sidecar_path
 from rollbot_gym.model.robots import ROBOTS
 from rollbot_gym.sim.tasks import TASK_CLASSES
+from rollbot_gym.training.policies import AgentFileError, check_agent, find_agents, read_sidecar, sidecar_path
 
 NAMESPACE = "rollbot_gym"
 ROBOT_LINES = {
@@ -83,8 +83,12 @@ def section(title: str, rows: list[tuple[str, str]]) -> str:
 
 def parser():
     p = command_parser("list", __doc__)
-    p.add_argument("--agents", type=Path, metavar="DIR",
-                   help="folder of agents with sidecars (default baselines/agents here, where it exists)")
+    p.add_argument(
+        "--agents",
+        type=Path,
+        metavar="DIR",
+        help="folder of agents with sidecars (default baselines/agents here, where it exists)",
+    )
     return p
 
 
@@ -98,7 +102,10 @@ def main(argv: list[str] | None = None) -> int:
     parts = [
         section("env IDs (gymnasium.make):", [(env_id, env_line(env_id)) for env_id in ids]),
         section("robots (robot=):", [(robot, ROBOT_LINES.get(robot, "")) for robot in ROBOTS]),
-        section("tasks (task=):", [(name, cls.__doc__.strip().splitlines()[0]) for name, cls in TASK_CLASSES.items()]),
+        section(
+            "tasks (task=):",
+            [(name, (cls.__doc__ or "").strip().splitlines()[0]) for name, cls in TASK_CLASSES.items()],
+        ),
     ]
     if folder is None:
         parts.append("agents: none (no baselines/agents here; --agents DIR names a folder)")

@@ -59,7 +59,8 @@ robot, where ``improved`` does not):
     instead (0.74 %) or filtering over 0.15 s (1.8 %, rings) or 0.6 s (0.56 %) measured worse.
     On 18 of the 20 lines the worst error comes 0.12-0.46 s after the start, as the masses take
     the bias out; after the first second every line stays within 0.25 % of its path. With nominal
-    parameters its max error is 0.096-0.100 % (0.079 % for ``improved``). On the VSS robot the spring bases' masses count in the masses' centre
+    parameters its max error is 0.096-0.100 % (0.079 % for ``improved``). On the VSS robot the
+    spring bases' masses count in the masses' centre
     (:meth:`ComShiftController._centre`): left out, the estimate read the bases' motion under the
     ``support`` schedule as bias, and the masses and bases rang (line 508 at 800 N/m, randomised,
     with ``spring_feedforward="target"``: 20.6 J/m, 4.1 J/m with them counted).
@@ -70,9 +71,9 @@ with the true stiffness off by ``dk``, the mass and the base no longer push apar
 extension it assumes stays within :data:`TARGET_BAND` (25 %) of the measured one, so that a spring
 not yet loaded (the bases travelling from home in an episode's first 0.1 s) gets no feed-forward it
 does not push with, nor one that overshot its target a pull back: without that band the masses were
-shifted by up to ``G / kp`` = 10 mm as the bases left home, and on the 20 benchmark lines, randomised, the recommended robot's
-worst error was 0.67 % of the path (lines 12 and 13, both at 0.12 s); with it, 0.54 %, at 3.51 J/m
-against 3.86 (the env's default 2 ms x 10 steps).
+shifted by up to ``G / kp`` = 10 mm as the bases left home, and on the 20 benchmark lines,
+randomised, the recommended robot's worst error was 0.67 % of the path (lines 12 and 13, both at
+0.12 s); with it, 0.54 %, at 3.51 J/m against 3.86 (the env's default 2 ms x 10 steps).
 With ``adaptive`` on the self-locking ``support`` schedule (the energy study's target check, lines
 500-509, randomised; ``baselines/README.md``) the robot spends 0.175 / 0.127 / 0.108 x the nominal
 robot's controller at 400 / 800 / 1600 N/m, against 0.181 / 0.306 / 5.7 x with ``improved`` and the
@@ -115,12 +116,13 @@ the first two:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import gymnasium as gym
 import numpy as np
 
 from rollbot_gym.model.analytic import SPOKE_AXES, spoke_loads
+from rollbot_gym.model.params import RobotParams
 from rollbot_gym.sim.checks import choice, number
 from rollbot_gym.sim.observation import (
     ACCELERATION_SCALE,
@@ -129,8 +131,10 @@ from rollbot_gym.sim.observation import (
     SPOKE_SPEED_SCALE,
     VELOCITY_SCALE,
 )
-from rollbot_gym.model.params import RobotParams
 from rollbot_gym.sim.servo import MIN_SPRING_LENGTH
+
+if TYPE_CHECKING:
+    from rollbot_gym.envs.rollbot import RollbotEnv
 
 
 @dataclass(frozen=True)
@@ -143,14 +147,22 @@ class Tuning:
     lead: bool  # lead the setpoints by the servo's lag
     bias_time: float = 0.0  # s, time constant of the estimate of the masses' centre bias; 0: none
     bias_settle: float = 0.0  # s, measurements ignored at an episode's start (the shell settling on the floor)
-    bias_hold: float = 0.0  # s, the masses held where they start; the estimate is the mean of what it measured till then
+    bias_hold: float = (
+        0.0  # s, the masses held where they start; the estimate is the mean of what it measured till then
+    )
 
 
 # The controller's memory per robot, in {C}: the bias estimate (m), and from the last observation
 # the reaction-free point's velocity (m/s), the masses' centre (m), the angular velocity (rad/s), the
 # number of observations before this one in the episode (0: it starts) and the masses' first positions (m).
-STATE = {"bias": slice(0, 3), "velocity": slice(3, 6), "offset": slice(6, 9), "omega": slice(9, 12), "seen": 12,
-         "start": slice(13, 17)}
+STATE: dict[str, slice | int] = {
+    "bias": slice(0, 3),
+    "velocity": slice(3, 6),
+    "offset": slice(6, 9),
+    "omega": slice(9, 12),
+    "seen": 12,
+    "start": slice(13, 17),
+}
 STATE_SIZE = 17
 MAX_BIAS = 0.015  # m: the bias estimate is held to this (the masses' +-10 % give up to about 8 mm)
 SPRING_BASE_SCHEDULES = ("home", "share", "support")  # VSS bases: at home (the report), share or carry loads
@@ -192,19 +204,24 @@ def steering_law_report(x: float, y: float, alpha: float, beta: float, gamma: fl
     sg, cg = np.sin(gamma), np.cos(gamma)
     r2, r6 = np.sqrt(2.0), np.sqrt(6.0)
     q1 = q_init + 3 * x * sa * sg + 3 * ca * (x * sb * cg - y * sg) + 3 * y * sa * sb * cg
-    q2 = (
-        q_init - x * sa * sg + ca * (-x * sb * cg + 2 * r2 * x * cb + y * sg)
-        - y * sa * sb * cg + 2 * r2 * y * sa * cb
-    )
+    q2 = q_init - x * sa * sg + ca * (-x * sb * cg + 2 * r2 * x * cb + y * sg) - y * sa * sb * cg + 2 * r2 * y * sa * cb
     q3 = (
-        q_init - x * sa * sg - r6 * x * sa * cg
+        q_init
+        - x * sa * sg
+        - r6 * x * sa * cg
         + ca * (-r2 * x * cb + sg * (r6 * x * sb + y) + cg * (r6 * y - x * sb))
-        + r6 * y * sa * sb * sg - y * sa * sb * cg - r2 * y * sa * cb
+        + r6 * y * sa * sb * sg
+        - y * sa * sb * cg
+        - r2 * y * sa * cb
     )
     q4 = (
-        q_init - x * sa * sg + r6 * x * sa * cg
+        q_init
+        - x * sa * sg
+        + r6 * x * sa * cg
         - ca * (r6 * x * sb * sg + x * sb * cg + r2 * x * cb - y * sg + r6 * y * cg)
-        - r6 * y * sa * sb * sg - y * sa * sb * cg - r2 * y * sa * cb
+        - r6 * y * sa * sb * sg
+        - y * sa * sb * cg
+        - r2 * y * sa * cb
     )
     return np.array([q1, q2, q3, q4])
 
@@ -241,7 +258,7 @@ def offset_for_acceleration(acceleration: np.ndarray, inertia: float, params: Ro
     return inertia * np.asarray(acceleration) / _moment_gain(params)
 
 
-def acceleration_for_offset(offset: np.ndarray, inertia: float, params: RobotParams) -> np.ndarray:
+def acceleration_for_offset(offset: np.ndarray | float, inertia: float, params: RobotParams) -> np.ndarray:
     """The constant-moment prediction ``a = 4 m g R d / I_c`` (inverse of :func:`offset_for_acceleration`)."""
     return _moment_gain(params) * np.asarray(offset) / inertia
 
@@ -376,7 +393,7 @@ def default_spring_bases(env: Any) -> str:
     ``support`` on self-locking base drives, which hold a load for free; ``share`` on direct-drive
     bases whose springs can carry a load (:data:`SHARING_STIFFNESS` or stiffer); ``home`` where the
     bases do not move or the springs carry next to nothing (the report's 7.5 N/m)."""
-    base = env.unwrapped
+    base = cast("RollbotEnv", env.unwrapped)
     params = base.params
     if not (params.moving_spring_bases and params.spring_stiffness > 0):
         return "home"
@@ -436,9 +453,15 @@ class ComShiftController:
     0.2 defaulted them: ``tuning="improved", spring_bases="home", spring_feedforward="measured"``.
     """
 
-    def __init__(self, env: gym.Env, tuning: str | Tuning = "adaptive", spring_bases: str | None = None,
-                 support_fraction: float = 1.0, spring_feedforward: str | None = None):
-        base = env.unwrapped
+    def __init__(
+        self,
+        env: gym.Env,
+        tuning: str | Tuning = "adaptive",
+        spring_bases: str | None = None,
+        support_fraction: float = 1.0,
+        spring_feedforward: str | None = None,
+    ):
+        base = cast("RollbotEnv", env.unwrapped)
         if spring_bases is None:
             spring_bases = default_spring_bases(base)
         if spring_feedforward is None:
@@ -490,7 +513,8 @@ class ComShiftController:
         if bases == "support" and self.support_fraction != 1.0:
             bases = f"support at {self.support_fraction:g}"
         return f"{self.tuning_name}, bases {bases}" + (
-            f" ({self.spring_feedforward} feed-forward)" if self.spring_bases != "home" else "")
+            f" ({self.spring_feedforward} feed-forward)" if self.spring_bases != "home" else ""
+        )
 
     # -- SB3 interface ------------------------------------------------------------------------------
     def predict(
@@ -499,7 +523,7 @@ class ComShiftController:
         state: np.ndarray | None = None,
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
-    ) -> tuple[np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray | None]:
         """Actions for an observation ``(n,)`` or a batch ``(k, n)``: float32 in ``[-1, 1]``; and the
         memory to pass back with the next observation, as SB3's recurrent policies do (a tuning
         without memory, :attr:`has_memory`, returns ``state`` as given).
@@ -512,8 +536,10 @@ class ComShiftController:
         """
         observation = np.asarray(observation, dtype=np.float64)
         if observation.ndim not in (1, 2) or observation.shape[-1] != self._observation_size:
-            raise ValueError(f"observation must have shape ({self._observation_size},) or (k, "
-                             f"{self._observation_size}), got {observation.shape}")
+            raise ValueError(
+                f"observation must have shape ({self._observation_size},) or (k, "
+                f"{self._observation_size}), got {observation.shape}"
+            )
         if not np.isfinite(observation).all():
             raise ValueError(f"observation must be finite, got NaN or inf in {observation}")
         if not self.has_memory:  # the state is the caller's, returned as given
@@ -553,13 +579,16 @@ class ComShiftController:
             return self.initial_state(batch)
         state = np.array(state, dtype=np.float64)
         if state.shape != batch + (STATE_SIZE,) or not np.isfinite(state).all():
-            raise ValueError(f"state must be a finite array of shape {batch + (STATE_SIZE,)} (what predict "
-                             f"returned for this batch, or None), got {state.shape}")
+            raise ValueError(
+                f"state must be a finite array of shape {batch + (STATE_SIZE,)} (what predict "
+                f"returned for this batch, or None), got {state.shape}"
+            )
         if episode_start is not None:
             start = np.asarray(episode_start, dtype=bool).reshape(-1)
             if start.size != int(np.prod(batch)):
-                raise ValueError(f"episode_start must hold one flag per observation ({int(np.prod(batch))}), "
-                                 f"got {start.size}")
+                raise ValueError(
+                    f"episode_start must hold one flag per observation ({int(np.prod(batch))}), got {start.size}"
+                )
             state[start.reshape(batch)] = 0.0
         return state
 
@@ -589,7 +618,11 @@ class ComShiftController:
         return np.where(seen * self.dt < self.tuning.bias_hold - 1e-9, held, action), state
 
     def action_for_offset(
-        self, offset: np.ndarray, offset_rate: np.ndarray, up: np.ndarray | None = None, omega: np.ndarray | None = None,
+        self,
+        offset: np.ndarray,
+        offset_rate: np.ndarray,
+        up: np.ndarray | None = None,
+        omega: np.ndarray | None = None,
         extension: np.ndarray | None = None,
     ) -> np.ndarray:
         """Actions that put the masses' centre at ``offset`` (m, {C}), moving at ``offset_rate`` (m/s, {C}).
@@ -609,12 +642,15 @@ class ComShiftController:
             return self._servo.action_of(np.concatenate([q, others], axis=-1)).astype(np.float32)
         # Where the masses are (the lead is for their servo, 63 ms behind; the bases' lags 20 ms).
         at = steering_law(offset, self.params.mass_home)
+        assert up is not None, f"the {self.spring_bases!r} schedule needs up, the world's vertical in {{C}}"
         if self.spring_bases == "share":
             others = load_sharing_bases(q, up, self.params)
         else:  # "support": accelerating as their offset makes the centre (5.6-5.7)
+            assert omega is not None, "the 'support' schedule needs the shell's angular velocity omega"
             specific_force = acceleration_for_offset(offset, self.inertia, self.params) - self.params.gravity[2] * up
-            others = supporting_bases(at, specific_force, omega, self.params, self._base_low, self._base_high,
-                                      self.support_fraction)
+            others = supporting_bases(
+                at, specific_force, omega, self.params, self._base_low, self._base_high, self.support_fraction
+            )
         if self.spring_feedforward == "target":
             if extension is None:
                 raise ValueError("spring_feedforward='target' needs the springs' measured extension")
@@ -658,9 +694,11 @@ class ComShiftController:
             position_error=block["position_error"] * POSITION_SCALE,
             velocity_error=block["velocity_error"] * VELOCITY_SCALE,
             reference_acceleration=block["reference_acceleration"] * ACCELERATION_SCALE
-            if "reference_acceleration" in block else np.zeros(lead + (3,)),
+            if "reference_acceleration" in block
+            else np.zeros(lead + (3,)),
             preview=(block["preview"] * POSITION_SCALE).reshape(lead + (-1, 3))
-            if "preview" in block else np.zeros(lead + (0, 3)),
+            if "preview" in block
+            else np.zeros(lead + (0, 3)),
             extension=q - bases - self.params.spring_free_length if moving else None,
             bases=bases,
             bases_rate=block["spring_base_velocity"] * SPOKE_SPEED_SCALE if moving else None,
@@ -677,7 +715,11 @@ class ComShiftController:
         if len(self.horizons):
             reference_velocity = obs.velocity_error + obs.velocity
             jerk, snap = reference_derivatives(
-                obs.position_error, reference_velocity, obs.reference_acceleration, obs.preview, self.horizons,
+                obs.position_error,
+                reference_velocity,
+                obs.reference_acceleration,
+                obs.preview,
+                self.horizons,
                 self._preview_fit,
             )
         else:  # a fixed reference point
@@ -688,8 +730,14 @@ class ComShiftController:
         position_error, velocity_error, a_ref = obs.position_error, obs.velocity_error, obs.reference_acceleration
         if t.reaction:  # about the masses' true centre, bias included (fixed in {C}, it turns with omega)
             position_error, velocity_error = reaction_free_errors(
-                position_error, velocity_error, a_ref, jerk, actual + bias,
-                actual_rate + horizontal(np.cross(obs.omega, bias), obs.up), self.inertia, params
+                position_error,
+                velocity_error,
+                a_ref,
+                jerk,
+                actual + bias,
+                actual_rate + horizontal(np.cross(obs.omega, bias), obs.up),
+                self.inertia,
+                params,
             )
             a_ref = a_ref + params.shell_radius / -params.gravity[2] * snap
         a_d = outer_loop(a_ref, velocity_error, position_error, t.kp, t.kd)
@@ -710,10 +758,13 @@ class ComShiftController:
         if obs.bases is None or self.params.spring_base_mass == 0.0:
             return offset, rate
         ratio = self.params.spring_base_mass / self.params.mass
+        assert obs.bases_rate is not None  # (for type checkers: observed with the bases)
         base_offset, base_rate = masses_centre(obs.bases, obs.bases_rate, obs.omega)
         return offset + ratio * base_offset, rate + ratio * base_rate
 
-    def _estimated(self, state: np.ndarray, obs: _Observation, offset: np.ndarray, offset_rate: np.ndarray) -> np.ndarray:
+    def _estimated(
+        self, state: np.ndarray, obs: _Observation, offset: np.ndarray, offset_rate: np.ndarray
+    ) -> np.ndarray:
         """The memory after this observation: the bias of the masses' centre, estimated from the
         reaction-free point's acceleration over the last control step, and this step's numbers.
 
@@ -732,8 +783,7 @@ class ComShiftController:
         omega = (obs.omega + state[..., STATE["omega"]]) / 2.0
         before = _turned(state[..., STATE["velocity"]], omega, self.dt)
         mean_offset = (offset + _turned(state[..., STATE["offset"]], omega, self.dt)) / 2.0
-        measured = (offset_for_acceleration((velocity - before) / self.dt, self.inertia, self.params)
-                    - mean_offset)
+        measured = offset_for_acceleration((velocity - before) / self.dt, self.inertia, self.params) - mean_offset
         bias = state[..., STATE["bias"]]
         count = state[..., STATE["seen"], None] - round(t.bias_settle / self.dt)  # this measurement's number, from 1
         mean = np.where(count * self.dt <= t.bias_hold - t.bias_settle + 1e-9, 1.0 / np.maximum(count, 1.0), 0.0)

@@ -7,19 +7,34 @@ counters, rendering, and calls the core with a batch of one (views of ``MjData``
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
 from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
-from rollbot_gym.sim.config import DEFAULTS, RENDER_MODES, EnvConfig
-from rollbot_gym.sim.core import (FAILED_STEP_FIELDS, INSTABILITY_WARNINGS, SHARED_ATTRIBUTES, STEP_FIELDS, RobotCore,
-                              consecutive, instability)
 from rollbot_gym.envs.markers import SceneMarkers
-from rollbot_gym.sim.observation import reference_rows
 from rollbot_gym.model.robots import asset_path
+from rollbot_gym.sim.config import DEFAULTS, RENDER_MODES, EnvConfig
+from rollbot_gym.sim.core import (
+    FAILED_STEP_FIELDS,
+    INSTABILITY_WARNINGS,
+    SHARED_ATTRIBUTES,
+    STEP_FIELDS,
+    RobotCore,
+    consecutive,
+    instability,
+)
+from rollbot_gym.sim.observation import reference_rows
+
+if TYPE_CHECKING:
+    from rollbot_gym.model.params import RobotParams
+    from rollbot_gym.model.robots import RobotLayout
+    from rollbot_gym.sim.energy import EnergyMeter
+    from rollbot_gym.sim.observation import Observer
+    from rollbot_gym.sim.rewards import RewardWeights
+    from rollbot_gym.sim.servo import SetpointServo
 
 _D = DEFAULTS
 
@@ -196,9 +211,33 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     within 100 m; ``T`` from one control step to 60 s; 1 to 6 commands of at most 1 m/s
     (:mod:`rollbot_gym.sim.tasks`). A key the task does not read raises ``ValueError``. A reset that
     raises changes nothing, and ``step`` then raises ``RuntimeError`` until a reset succeeds.
-    """
+    """  # noqa: E501  (the Markdown tables of the env's page: one row a line)
 
     metadata = {"render_modes": list(RENDER_MODES)}
+
+    if TYPE_CHECKING:  # for type checkers only: the core's attributes __init__ copies (SHARED_ATTRIBUTES)
+        config: EnvConfig
+        robot: str
+        energy_model: str
+        weights: RewardWeights
+        energy_weight: float
+        tracking_weight: float
+        distance_weight: float
+        velocity_weight: float
+        motor_constant: float
+        base_drive: str
+        base_efficiency: float
+        energy_meter: EnergyMeter
+        randomize: bool
+        reset_noise_scale: float
+        render_reference: bool
+        params: RobotParams
+        layout: RobotLayout
+        servo: SetpointServo
+        observer: Observer
+        observation_structure: dict[str, slice]
+        action_space: spaces.Box
+        observation_space: spaces.Box
 
     def __init__(
         self,
@@ -226,21 +265,53 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         **physical: float,
     ):
         utils.EzPickle.__init__(
-            self, robot=robot, task=task, frame_skip=frame_skip, timestep=timestep, energy_model=energy_model,
-            energy_weight=energy_weight, tracking_weight=tracking_weight, distance_weight=distance_weight,
-            velocity_weight=velocity_weight, motor_constant=motor_constant, base_drive=base_drive,
-            base_efficiency=base_efficiency, base_action=base_action, observe_setpoints=observe_setpoints,
-            randomize=randomize, reset_noise_scale=reset_noise_scale, render_mode=render_mode, width=width, height=height,
-            camera_name=camera_name, render_reference=render_reference, **physical,
+            self,
+            robot=robot,
+            task=task,
+            frame_skip=frame_skip,
+            timestep=timestep,
+            energy_model=energy_model,
+            energy_weight=energy_weight,
+            tracking_weight=tracking_weight,
+            distance_weight=distance_weight,
+            velocity_weight=velocity_weight,
+            motor_constant=motor_constant,
+            base_drive=base_drive,
+            base_efficiency=base_efficiency,
+            base_action=base_action,
+            observe_setpoints=observe_setpoints,
+            randomize=randomize,
+            reset_noise_scale=reset_noise_scale,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_name=camera_name,
+            render_reference=render_reference,
+            **physical,
         )
         config = EnvConfig.from_arguments(
-            robot=robot, task=task, frame_skip=frame_skip, timestep=timestep, energy_model=energy_model,
-            energy_weight=energy_weight, tracking_weight=tracking_weight, distance_weight=distance_weight,
-            velocity_weight=velocity_weight, motor_constant=motor_constant, base_drive=base_drive,
-            base_efficiency=base_efficiency, base_action=base_action, observe_setpoints=observe_setpoints,
-            randomize=randomize, reset_noise_scale=reset_noise_scale,
-            render_mode=render_mode, width=width, height=height, camera_name=camera_name,
-            render_reference=render_reference, physical=physical,
+            robot=robot,
+            task=task,
+            frame_skip=frame_skip,
+            timestep=timestep,
+            energy_model=energy_model,
+            energy_weight=energy_weight,
+            tracking_weight=tracking_weight,
+            distance_weight=distance_weight,
+            velocity_weight=velocity_weight,
+            motor_constant=motor_constant,
+            base_drive=base_drive,
+            base_efficiency=base_efficiency,
+            base_action=base_action,
+            observe_setpoints=observe_setpoints,
+            randomize=randomize,
+            reset_noise_scale=reset_noise_scale,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_name=camera_name,
+            render_reference=render_reference,
+            physical=physical,
         )
         self.core = core = RobotCore(config)
         for name in SHARED_ATTRIBUTES:
@@ -248,8 +319,14 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._scene_markers = SceneMarkers()
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / core.dt))}
         MujocoEnv.__init__(
-            self, str(asset_path(config.robot)), config.frame_skip, observation_space=None,
-            render_mode=config.render_mode, width=config.width, height=config.height, camera_name=config.camera_name,
+            self,
+            str(asset_path(config.robot)),
+            config.frame_skip,
+            observation_space=None,
+            render_mode=config.render_mode,
+            width=config.width,
+            height=config.height,
+            camera_name=config.camera_name,
             # camera_name=None means the free camera; Gymnasium < 1.4 would pick the "track" camera.
             camera_id=-1 if config.camera_name is None else None,
         )
@@ -264,8 +341,8 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._episode_energy = 0.0
         self._physics_error = ""
         self._step_refusal = "call reset() before step()"  # why step() must not run now; "" when it may
-        self._last_obs = None
-        self._reference_rows = None
+        self._last_obs: np.ndarray | None = None  # None until the first reset
+        self._reference_rows: np.ndarray | None = None
         self._setpoint = core.servo.home[None].copy()
         # Views into MjData (its buffers never move): the state as a batch of one, and what the
         # physics steps record.
@@ -300,8 +377,10 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             options = self.task.check_options(options)
             super(MujocoEnv, self).reset(seed=seed)
         except Exception as exc:
-            self._step_refusal = (f"the last reset() failed ({type(exc).__name__}: {exc}) and changed nothing; "
-                                  f"call reset() with valid arguments before step()")
+            self._step_refusal = (
+                f"the last reset() failed ({type(exc).__name__}: {exc}) and changed nothing; "
+                f"call reset() with valid arguments before step()"
+            )
             raise
         self._step_refusal = "the last reset() did not finish; call reset() before step()"  # until it has
         core, model, data = self.core, self.model, self.data
@@ -313,13 +392,15 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         rng = self.np_random
         # The task first: every robot then draws the same task from the same seed.
         self.task.reset(rng, data.qpos[0:2].copy(), options)
+        assert self.task.reference is not None  # (for type checkers: the task's reset draws it)
         self._reference_rows = reference_rows(self.task.reference, self.task.moving_reference, self.task.preview_steps)
         core.draw_initial_state(rng, data.qpos)
         mujoco.mj_forward(model, data)
         self._horizon = self.task.horizon_steps
         # Action 0: every setpoint at home until the first step commands another.
-        self._setpoint, self._ctrl[:] = core.commands(np.zeros((1, core.n_actuators)), self._qpos, self._qvel,
-                                                      self._qacc)
+        self._setpoint, self._ctrl[:] = core.commands(
+            np.zeros((1, core.n_actuators)), self._qpos, self._qvel, self._qacc
+        )
         mujoco.mj_forward(model, data)  # forces and accelerations under the first command
         self._step = 0
         self._episode_energy = 0.0
@@ -351,20 +432,24 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._step += 1
         self._physics_error = error = self._check_physics()
 
+        info: dict[str, Any]
         if error:
+            assert self._last_obs is not None  # (for type checkers: the reset step() needs sets it)
             info, success, obs = dict(FAILED_STEP_FIELDS), False, self._last_obs.copy()
         else:
             rows = self._rows()
-            fields, speed = core.evaluate(self._qpos, self._qvel, rows, self.substep_force, self.substep_velocity,
-                                          self._stiffness())
-            info = dict(zip(STEP_FIELDS, fields[:, 0].tolist()))
+            fields, speed = core.evaluate(
+                self._qpos, self._qvel, rows, self.substep_force, self.substep_velocity, self._stiffness()
+            )
+            info = dict(zip(STEP_FIELDS, fields[:, 0].tolist(), strict=True))
             success = bool(core.succeeded(self._step, info["tracking_error"], float(speed[0]), self.task.success_time))
             obs = self._get_obs(rows)
         self._last_obs = obs
         self._episode_energy += info["energy"]
         reward = info["reward_tracking"] + info["reward_distance"] + info["reward_velocity"] + info["reward_energy"]
-        info.update(actuator_force=self.substep_force[0, -1].copy(), episode_energy=self._episode_energy,
-                    is_success=success)
+        info.update(
+            actuator_force=self.substep_force[0, -1].copy(), episode_energy=self._episode_energy, is_success=success
+        )
         if error:
             info["physics_error"] = error
         terminated = bool(error)
@@ -394,12 +479,15 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
 
     def _rows(self) -> np.ndarray:
         """The reference rows (:func:`~rollbot_gym.sim.observation.reference_rows`) at this step, ``(1, n_rows, 2)``."""
-        return self._reference_rows[None, min(self._step, len(self._reference_rows) - 1)]
+        table = self._reference_rows
+        assert table is not None  # (for type checkers: reset() tabulates it)
+        return table[None, min(self._step, len(table) - 1)]
 
     def _get_obs(self, rows: np.ndarray | None = None) -> np.ndarray:
         remaining = max(0.0, 1.0 - self._step / self._horizon)
-        return self.core.observe(self._qpos, self._qvel, self._rows() if rows is None else rows, np.array([remaining]),
-                                 self._setpoint)[0]
+        return self.core.observe(
+            self._qpos, self._qvel, self._rows() if rows is None else rows, np.array([remaining]), self._setpoint
+        )[0]
 
     def _stiffness(self) -> np.ndarray:
         """The springs' stiffness, ``(1,)``: a view of the model's, which randomisation rewrites in place."""
@@ -413,5 +501,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
 
     def reference(self) -> dict[str, Any]:
         """The task's reference at the current step: position, velocity, acceleration (world, m)."""
-        p, v, a = self.task.reference.at(self._step)
+        reference = self.task.reference
+        assert reference is not None, "call reset() first"  # (the task draws its reference at reset)
+        p, v, a = reference.at(self._step)
         return {"position": p.copy(), "velocity": v.copy(), "acceleration": a.copy()}

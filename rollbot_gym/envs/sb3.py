@@ -3,8 +3,8 @@
 SB3 resets a finished environment inside the same step, hands back its last observation as
 ``info["terminal_observation"]`` beside that step's ``info``, and keeps the reset's ``info`` in
 ``reset_infos``; the adapter runs the vector env with ``AutoresetMode.SAME_STEP`` (which returns the
-reset's ``info`` and the step's in ``info["final_info"]``, as Gymnasium's) and translates. Wrap it in ``VecMonitor`` for SB3's episode logging
-(and ``VecNormalize`` as usual)::
+reset's ``info`` and the step's in ``info["final_info"]``, as Gymnasium's) and translates. Wrap it
+in ``VecMonitor`` for SB3's episode logging (and ``VecNormalize`` as usual)::
 
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor
@@ -30,13 +30,19 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvObs, VecEnvStepReturn
 
-from rollbot_gym.sim import core
 from rollbot_gym.envs.vector import RollbotVectorEnv
+from rollbot_gym.sim import core
 
 # Attributes of RollbotEnv that every robot of the batch shares: the core's, and the spaces and
 # constants of one robot.
 SHARED_ATTRIBUTES = frozenset(core.SHARED_ATTRIBUTES) | {
-    "render_mode", "observation_space", "action_space", "dt", "frame_skip", "metadata"}
+    "render_mode",
+    "observation_space",
+    "action_space",
+    "dt",
+    "frame_skip",
+    "metadata",
+}
 _SINGLE = {"observation_space": "single_observation_space", "action_space": "single_action_space"}
 
 
@@ -70,8 +76,8 @@ class RollbotSb3VecEnv(VecEnv):
             for i in np.flatnonzero(dones):
                 self.reset_infos[i], infos[i] = infos[i], finals[i]
                 infos[i]["terminal_observation"] = info["final_obs"][i]
-        for i, item in enumerate(infos):
-            item["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+        for j, item in enumerate(infos):
+            item["TimeLimit.truncated"] = bool(truncated[j] and not terminated[j])
         return obs, rewards.astype(np.float32), dones, infos
 
     def close(self) -> None:
@@ -86,8 +92,10 @@ class RollbotSb3VecEnv(VecEnv):
         if attr_name == "setpoint":
             return [venv.setpoint(i) for i in indices]
         if attr_name not in SHARED_ATTRIBUTES:
-            raise AttributeError(f"RollbotSb3VecEnv holds no per-robot env objects: {attr_name!r} is not one of "
-                                 f"the attributes its robots share ({sorted(SHARED_ATTRIBUTES)}), 'task' or 'setpoint'")
+            raise AttributeError(
+                f"RollbotSb3VecEnv holds no per-robot env objects: {attr_name!r} is not one of "
+                f"the attributes its robots share ({sorted(SHARED_ATTRIBUTES)}), 'task' or 'setpoint'"
+            )
         if attr_name in _SINGLE:
             value = getattr(venv, _SINGLE[attr_name])
         elif attr_name in core.SHARED_ATTRIBUTES:
@@ -102,8 +110,10 @@ class RollbotSb3VecEnv(VecEnv):
     def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
         """``"reference"``, each robot's reference at its step; no other method has a per-robot object."""
         if method_name != "reference":
-            raise AttributeError(f"RollbotSb3VecEnv has no per-robot env objects: of RollbotEnv's methods it "
-                                 f"answers only 'reference', not {method_name!r}")
+            raise AttributeError(
+                f"RollbotSb3VecEnv has no per-robot env objects: of RollbotEnv's methods it "
+                f"answers only 'reference', not {method_name!r}"
+            )
         return [self.venv.reference(i, *method_args, **method_kwargs) for i in self._indices(indices)]
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
@@ -127,7 +137,7 @@ def _split(info: dict[str, Any], n: int) -> list[dict[str, Any]]:
         column = values.tolist() if values.ndim == 1 and values.dtype != object else list(values)
         mask = info.get(f"_{key}")
         if mask is None or mask.all():
-            for item, value in zip(out, column):
+            for item, value in zip(out, column, strict=True):
                 item[key] = value
         else:
             for i in np.flatnonzero(mask):

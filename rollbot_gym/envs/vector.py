@@ -30,7 +30,7 @@ Rendering is not supported here; use the single env.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import mujoco
 import numpy as np
@@ -78,6 +78,10 @@ class RollbotVectorEnv(VectorEnv):
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP}
 
+    if TYPE_CHECKING:  # for type checkers only: what __init__ builds (the batched spaces are Boxes)
+        action_space: spaces.Box
+        observation_space: spaces.Box
+
     def __init__(
         self,
         num_envs: int,
@@ -106,8 +110,8 @@ class RollbotVectorEnv(VectorEnv):
         self.render_mode = None
         self.single_observation_space = spaces.Box(-np.inf, np.inf, (core.observer.size,), dtype=np.float64)
         self.single_action_space = spaces.Box(-1.0, 1.0, (core.n_actuators,), dtype=np.float32)
-        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.observation_space = cast(spaces.Box, batch_space(self.single_observation_space, self.num_envs))
+        self.action_space = cast(spaces.Box, batch_space(self.single_action_space, self.num_envs))
         self.observation_structure = core.observation_structure
 
         self.model, self.layout, self.servo = core.model, core.layout, core.servo
@@ -131,7 +135,7 @@ class RollbotVectorEnv(VectorEnv):
         self._setpoints = np.tile(self.servo.home, (n, 1))
         self._last_obs = np.zeros((n, self.single_observation_space.shape[0]))
         self._ended = np.zeros(n, dtype=bool)
-        self._references = None  # (n, L, n_rows, 2): each task's reference_rows, held past its end
+        self._references: np.ndarray | None = None  # (n, L, n_rows, 2): each task's reference_rows, held past its end
         self._lengths = np.zeros(n, dtype=int)
         self._success_time = np.zeros(n)
         self._velocity = np.zeros((n, self.frame_skip + 1, nu))
@@ -149,8 +153,10 @@ class RollbotVectorEnv(VectorEnv):
         try:  # all that can refuse the call, before any robot changes
             ids, seeds, robot_options = self._checked_reset(seed, options)
         except Exception as exc:
-            self._step_refusal = (f"the last reset() failed ({type(exc).__name__}: {exc}) and changed nothing; "
-                                  f"call reset() with valid arguments before step()")
+            self._step_refusal = (
+                f"the last reset() failed ({type(exc).__name__}: {exc}) and changed nothing; "
+                f"call reset() with valid arguments before step()"
+            )
             raise
         self._step_refusal = "the last reset() did not finish; call reset() before step()"  # until it has
         for i in ids:
@@ -167,13 +173,15 @@ class RollbotVectorEnv(VectorEnv):
         if options is not None and not isinstance(options, Mapping):
             raise TypeError(f"options must be a dict or None, got {options!r}")
         shared = dict(options or {})
-        mask = shared.pop("reset_mask", None)
-        mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask)
+        given = shared.pop("reset_mask", None)
+        mask = np.ones(n, dtype=bool) if given is None else np.asarray(given)
         if mask.shape != (n,) or mask.dtype != bool:
-            raise ValueError(f"reset_mask must be a bool array of shape ({n},), got {options['reset_mask']!r}")
+            raise ValueError(f"reset_mask must be a bool array of shape ({n},), got {given!r}")
         if not self._started and not mask.all():
-            raise ValueError("the first reset must reset every robot (reset_mask all True, or absent): "
-                             f"robots {np.flatnonzero(~mask).tolist()} have no state to go on from")
+            raise ValueError(
+                "the first reset must reset every robot (reset_mask all True, or absent): "
+                f"robots {np.flatnonzero(~mask).tolist()} have no state to go on from"
+            )
         own = shared.pop("robot_options", None)
         if own is None:
             own = [None] * n
@@ -223,7 +231,8 @@ class RollbotVectorEnv(VectorEnv):
         self._ended[ids] = False
         home = np.zeros((len(ids), core.n_actuators))  # action 0: every setpoint at home
         self._setpoints[ids], self.ctrl[ids, self._actuators] = core.commands(
-            home, self.qpos[ids], self.qvel[ids], self.qacc[ids])
+            home, self.qpos[ids], self.qvel[ids], self.qacc[ids]
+        )
         self.batch.forward(ids=ids)  # forces and accelerations under the first command
         self._last_obs[ids] = self._observe(ids, self._reference_rows(ids))
 
@@ -249,12 +258,14 @@ class RollbotVectorEnv(VectorEnv):
 
         mode = self.autoreset_mode
         if mode == AutoresetMode.DISABLED and self._ended.any():
-            raise RuntimeError(f"the episodes of robots {np.flatnonzero(self._ended).tolist()} ended and autoreset_mode "
-                               f"is DISABLED: reset them with reset(options={{'reset_mask': mask}}) before step()")
+            raise RuntimeError(
+                f"the episodes of robots {np.flatnonzero(self._ended).tolist()} ended and autoreset_mode "
+                f"is DISABLED: reset them with reset(options={{'reset_mask': mask}}) before step()"
+            )
 
         n = self.num_envs
         rewards, terminated, truncated = np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
-        info = _empty_step_info(n, len(self.servo.actuators))
+        info: dict[str, Any] = _empty_step_info(n, len(self.servo.actuators))  # (final_info, a dict, joins it)
         restart = self._ended & (mode == AutoresetMode.NEXT_STEP)
         if restart.any():  # robots reset this step do not step; their info is the reset's
             ids = np.flatnonzero(restart)
@@ -293,15 +304,18 @@ class RollbotVectorEnv(VectorEnv):
         """Step the robots ``ids`` (an index array, or ``slice(None)`` for all, which keeps views)."""
         core, timestep = self.core, self.core.timestep
         self._setpoints[ids], self.ctrl[ids, self._actuators] = core.commands(
-            actions[ids], self.qpos[ids], self.qvel[ids], self.qacc[ids])
+            actions[ids], self.qpos[ids], self.qvel[ids], self.qacc[ids]
+        )
         robots = self._robots[ids]
         velocity = self._velocity[: len(robots)]
         velocity[:, 0] = self.qvel[ids, self._dofs]
         start = self.time[ids].copy()
         every = len(robots) == self.num_envs
-        record = self._record if every else {
-            name: np.empty((len(robots),) + buffer.shape[1:]) for name, buffer in self._record.items()
-        }
+        record = (
+            self._record
+            if every
+            else {name: np.empty((len(robots),) + buffer.shape[1:]) for name, buffer in self._record.items()}
+        )
         try:
             self.batch.rollout(self.frame_skip, record=tuple(record), ids=None if every else robots, out=record)
         except mjbatch.SimulationError:  # those robots kept their state; ``stopped`` below catches them
@@ -327,7 +341,7 @@ class RollbotVectorEnv(VectorEnv):
                 info[name][robots[failed]] = value
         rows = self._reference_rows(good)
         fields, speed = core.evaluate(self.qpos[good], self.qvel[good], rows, force, velocity, self._stiffness(good))
-        for name, value in zip(STEP_FIELDS, fields):
+        for name, value in zip(STEP_FIELDS, fields, strict=True):
             info[name][good] = value
         self._last_obs[good] = self._observe(good, rows)
         info["is_success"][good] = core.succeeded(self._steps[good], fields[0], speed, self._success_time[good])
@@ -355,13 +369,16 @@ class RollbotVectorEnv(VectorEnv):
 
     def reference(self, i: int) -> dict[str, Any]:
         """Robot ``i``'s reference at its current step, as :meth:`RollbotEnv.reference`."""
-        p, v, a = self.tasks[i].reference.at(int(self._steps[i]))
+        reference = self.tasks[i].reference
+        assert reference is not None, "call reset() first"  # (the task draws its reference at reset)
+        p, v, a = reference.at(int(self._steps[i]))
         return {"position": p.copy(), "velocity": v.copy(), "acceleration": a.copy()}
 
     # -- the parts ----------------------------------------------------------------------------------------
     def _reference_rows(self, ids) -> np.ndarray:
         """Each robot's reference rows (:func:`~rollbot_gym.sim.observation.reference_rows`) at its step."""
         robots = self._robots[ids]
+        assert self._references is not None  # (for type checkers: the first reset tabulates them)
         return self._references[robots, np.minimum(self._steps[robots], self._lengths[robots] - 1)]
 
     def _observe(self, ids, rows: np.ndarray) -> np.ndarray:
@@ -404,6 +421,7 @@ class RollbotVectorEnv(VectorEnv):
             info[key][ids] = value
             info[f"_{key}"][ids] = True
 
+
 _STEP_KEYS = (*STEP_FIELDS, "actuator_force", "episode_energy", "is_success")  # and physics_error where one failed
 
 
@@ -420,8 +438,8 @@ def ran_short(elapsed: np.ndarray, substeps: int, timestep: float) -> np.ndarray
 def _empty_step_info(n: int, nu: int) -> dict[str, np.ndarray]:
     """A step's info arrays, zeros, with all-True ``_key`` masks (rows of two blocks: fewer allocations)."""
     floats = np.zeros((len(_STEP_KEYS), n))
-    info: dict[str, np.ndarray] = dict(zip(_STEP_KEYS, floats))
+    info: dict[str, np.ndarray] = dict(zip(_STEP_KEYS, floats, strict=True))
     info["actuator_force"] = np.zeros((n, nu))
     info["is_success"] = np.zeros(n, dtype=bool)
-    info.update(zip([f"_{key}" for key in _STEP_KEYS], np.ones((len(_STEP_KEYS), n), dtype=bool)))
+    info.update(zip([f"_{key}" for key in _STEP_KEYS], np.ones((len(_STEP_KEYS), n), dtype=bool), strict=True))
     return info

@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -80,7 +81,7 @@ def load_spec(robot: str, timestep: float | None = None, **overrides: float) -> 
         if timestep > limit:
             raise ValueError(f"timestep must be <= {limit} s (half the contact time constant), got {timestep}")
         spec.option.timestep = timestep
-    for name, value in overrides.items():
+    for name in overrides:
         if name not in OVERRIDES:
             raise ValueError(f"unknown robot parameter {name!r}; expected one of {sorted(OVERRIDES)}")
         if robot not in OVERRIDES[name]:
@@ -174,7 +175,7 @@ def robot_params(model: mujoco.MjModel, robot: str | None = None) -> RobotParams
     if not np.allclose(masses, masses[0]):
         raise ValueError(f"the four moving masses differ: {masses}")
     home = model.key("home").qpos
-    kwargs = dict(
+    kwargs: dict[str, Any] = dict(
         robot=robot,
         shell_radius=float(model.geom("shell").size[0]),
         shell_mass=float(model.body_mass[shell]),
@@ -255,7 +256,7 @@ class RobotLayout:
         return quat_to_rotation(data.qpos[self.shell_quat])
 
     @classmethod
-    def from_model(cls, model: mujoco.MjModel) -> "RobotLayout":
+    def from_model(cls, model: mujoco.MjModel) -> RobotLayout:
         def joints(prefix):
             names = [f"{prefix}{i}" for i in SPOKES]
             if prefix == "spring_base" and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, names[0]) < 0:
@@ -270,13 +271,19 @@ class RobotLayout:
 
         shell_joint = model.joint("shell")
         qadr, vadr = shell_joint.qposadr[0], shell_joint.dofadr[0]
-        mass = [np.array(x, dtype=int) for x in joints("mass")]
-        base = [np.array(x, dtype=int) for x in joints("spring_base")]
+        mass_bodies, mass_qpos, mass_qvel, mass_actuators = (np.array(x, dtype=int) for x in joints("mass"))
+        base_bodies, base_qpos, base_qvel, base_actuators = (np.array(x, dtype=int) for x in joints("spring_base"))
         return cls(
             model.body("shell").id,
             slice(qadr, qadr + 7),
             slice(vadr, vadr + 6),
-            *mass,
-            *base,
+            mass_bodies,
+            mass_qpos,
+            mass_qvel,
+            mass_actuators,
+            base_bodies,
+            base_qpos,
+            base_qvel,
+            base_actuators,
             model.nq,
         )

@@ -31,6 +31,7 @@ import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, cast
 
 import gymnasium as gym
 import mujoco
@@ -39,9 +40,15 @@ import numpy as np
 import rollbot_gym
 from rollbot_gym.model.robots import ROBOTS, RobotLayout, build_model
 
+if TYPE_CHECKING:
+    from stable_baselines3.common.vec_env import VecEnv
+
+    from rollbot_gym.envs.rollbot import RollbotEnv
+
 README_SECTION = "speed-table"
 MAX_PROCESSES = 8  # N up to which the process-based vector envs are measured
-FAST_PHYSICS = {"timestep": 0.005, "frame_skip": 4}  # the README's coarser physics step, same control step
+# the README's coarser physics step, same control step
+FAST_PHYSICS: dict[str, Any] = {"timestep": 0.005, "frame_skip": 4}
 FAST_ROBOTS = ("nominal", "vss")  # the robots measured at the coarser step
 HOPPER = "Hopper-v5 env.step"
 
@@ -100,8 +107,20 @@ class FloorEnv(gym.Env):
             mujoco.mj_step(self.model, self.data)
             self._force[k] = self._force_view
             self._velocity[k + 1] = self._speed_view
-        info = {key: 0.0 for key in ("tracking_error", "work_net", "work_positive", "joule_loss", "energy",
-                                     "spring_energy", "episode_energy", "reward_tracking", "reward_energy")}
+        info: dict[str, Any] = {
+            key: 0.0
+            for key in (
+                "tracking_error",
+                "work_net",
+                "work_positive",
+                "joule_loss",
+                "energy",
+                "spring_energy",
+                "episode_energy",
+                "reward_tracking",
+                "reward_energy",
+            )
+        }
         info.update(actuator_force=self._force[-1].copy(), is_success=False, physics_error="")
         return self._obs.copy(), 0.0, False, False, info
 
@@ -114,7 +133,7 @@ def as_made(env: gym.Env) -> gym.Env:
 def single_env(env: gym.Env) -> Callable[[], None]:
     """One zero-action step of ``env`` per call (reset at the episode's end), after a seeded reset."""
     env.reset(seed=0)
-    action = np.zeros(env.action_space.shape)
+    action = np.zeros(cast(gym.spaces.Box, env.action_space).shape)
 
     def step():
         _, _, terminated, truncated, _ = env.step(action)
@@ -204,8 +223,9 @@ def single_entries(frame_skip: int) -> dict[str, Callable[[], None]]:
     for robot in FAST_ROBOTS:
         fast = FAST_PHYSICS["frame_skip"]
         single[f"raw mj_step x{fast} at 5 ms ({robot})"] = raw_physics(robot, fast, FAST_PHYSICS["timestep"])
-        single[f"gym.make env.step at 5 ms ({robot})"] = single_env(gym.make(rollbot_gym.ROBOT_IDS[robot],
-                                                                             **FAST_PHYSICS))
+        single[f"gym.make env.step at 5 ms ({robot})"] = single_env(
+            gym.make(rollbot_gym.ROBOT_IDS[robot], **FAST_PHYSICS)
+        )
         floor = FloorEnv(robot, fast, FAST_PHYSICS["timestep"])
         single[f"floor: FloorEnv.step at 5 ms ({robot})"] = single_env(as_made(floor))
     single[HOPPER] = single_env(gym.make("Hopper-v5"))
@@ -222,7 +242,7 @@ def vector_entries(sizes: Sequence[int], max_processes: int = MAX_PROCESSES) -> 
 
     nominal = rollbot_gym.ROBOT_IDS["nominal"]
     vector: dict[tuple[str, int], Callable[[], None]] = {}
-    closers = []
+    closers: list[gym.vector.VectorEnv | VecEnv] = []
     for n in sizes:
         batched = RollbotVectorEnv(n, robot="nominal")
         vector[("batched (vector_entry_point)", n)] = vector_env(batched)
@@ -248,7 +268,7 @@ def measure(settings: Settings = Settings(), max_processes: int = MAX_PROCESSES)
     >>> sorted(ratios(tables(speed)))[:1]  # doctest: +SKIP
     ['1 SB3 DummyVecEnv: ratio to SyncVectorEnv']
     """
-    frame_skip = gym.make(rollbot_gym.ROBOT_IDS["nominal"]).unwrapped.frame_skip
+    frame_skip = cast("RollbotEnv", gym.make(rollbot_gym.ROBOT_IDS["nominal"]).unwrapped).frame_skip
     single = single_entries(frame_skip)
     vector, closers = vector_entries(settings.sizes, max_processes)
     results: dict = {key: [] for key in list(single) + list(vector)}
@@ -267,13 +287,21 @@ def measure(settings: Settings = Settings(), max_processes: int = MAX_PROCESSES)
 def tables(speed: Speed) -> str:
     """The single-env and vector-env tables and the memory line: the README's speed section."""
     median, frame_skip, repeats = speed.median, speed.frame_skip, speed.repeats
-    lines = [f"**Single environment** (env steps/s; {frame_skip} physics steps each; medians of {repeats})", "",
-             "| what | steps/s | ratio to raw physics | ratio to Hopper-v5 |", "|---|---|---|---|"]
+    lines = [
+        f"**Single environment** (env steps/s; {frame_skip} physics steps each; medians of {repeats})",
+        "",
+        "| what | steps/s | ratio to raw physics | ratio to Hopper-v5 |",
+        "|---|---|---|---|",
+    ]
     hopper = median[HOPPER]
     for robot in ROBOTS:
         raw = median[f"raw mj_step x{frame_skip} ({robot})"]
-        for label in (f"raw mj_step x{frame_skip} ({robot})", f"env.step unwrapped ({robot})",
-                      f"gym.make env.step ({robot})", f"floor: FloorEnv.step ({robot})"):
+        for label in (
+            f"raw mj_step x{frame_skip} ({robot})",
+            f"env.step unwrapped ({robot})",
+            f"gym.make env.step ({robot})",
+            f"floor: FloorEnv.step ({robot})",
+        ):
             value = median[label]
             lines.append(f"| {label} | {value:,.0f} | {value / raw:.2f} | {value / hopper:.2f} |")
     for robot in FAST_ROBOTS:
@@ -283,8 +311,13 @@ def tables(speed: Speed) -> str:
             lines.append(f"| {label} | {value:,.0f} | {value / median[raw_label]:.2f} | {value / hopper:.2f} |")
     lines.append(f"| Hopper-v5 env.step | {hopper:,.0f} | | 1.00 |")
 
-    lines += ["", f"**Vector environments**, nominal robot (robot steps/s; medians of {repeats})", "",
-              "| N | what | robot steps/s | ratio to SyncVectorEnv |", "|---|---|---|---|"]
+    lines += [
+        "",
+        f"**Vector environments**, nominal robot (robot steps/s; medians of {repeats})",
+        "",
+        "| N | what | robot steps/s | ratio to SyncVectorEnv |",
+        "|---|---|---|---|",
+    ]
     for n in speed.sizes:
         sync = median[("gym SyncVectorEnv", n)]
         for (name, size), value in ((k, v) for k, v in median.items() if isinstance(k, tuple)):
@@ -296,7 +329,7 @@ def tables(speed: Speed) -> str:
 
 
 # -- SB3 PPO's throughput, and a profile -----------------------------------------------------------------
-def ppo_fps(make_env: Callable[[], object], steps: int) -> float:
+def ppo_fps(make_env: Callable[[], VecEnv], steps: int) -> float:
     """SB3 PPO's training throughput (env steps/s) on a fresh VecEnv, fixed settings."""
     from stable_baselines3 import PPO
 
@@ -322,14 +355,14 @@ def ppo_throughput(sizes: Sequence[int], steps: int, repeats: int) -> dict[tuple
     from rollbot_gym.envs.sb3 import RollbotSb3VecEnv
 
     nominal = rollbot_gym.ROBOT_IDS["nominal"]
-    out = {}
+    out: dict[tuple[int, str, str], float] = {}
     for n in sizes:
         makers = {
-            ("Hopper-v5", "DummyVecEnv"): lambda: make_vec_env("Hopper-v5", n_envs=n, seed=0),
-            ("rollbot nominal", "DummyVecEnv"): lambda: make_vec_env("rollbot_gym:" + nominal, n_envs=n, seed=0),
-            ("rollbot nominal", "RollbotSb3VecEnv"): lambda: VecMonitor(RollbotSb3VecEnv(n, robot="nominal")),
+            ("Hopper-v5", "DummyVecEnv"): lambda n=n: make_vec_env("Hopper-v5", n_envs=n, seed=0),
+            ("rollbot nominal", "DummyVecEnv"): lambda n=n: make_vec_env("rollbot_gym:" + nominal, n_envs=n, seed=0),
+            ("rollbot nominal", "RollbotSb3VecEnv"): lambda n=n: VecMonitor(RollbotSb3VecEnv(n, robot="nominal")),
         }
-        runs: dict = {key: [] for key in makers}
+        runs: dict[tuple[str, str], list[float]] = {key: [] for key in makers}
         for _ in range(repeats):
             for key, make in makers.items():
                 runs[key].append(ppo_fps(make, steps))
@@ -339,9 +372,12 @@ def ppo_throughput(sizes: Sequence[int], steps: int, repeats: int) -> dict[tuple
 
 def ppo_text(fps: dict[tuple[int, str, str], float], steps: int, repeats: int) -> str:
     """:func:`ppo_throughput`'s table with its title, each fps also against Hopper-v5's at the same n_envs."""
-    lines = [f"## SB3 PPO training throughput (fps; {steps} steps, n_steps=256, batch 256, 2 epochs; "
-             f"medians of {repeats})", "", "| n_envs | env | vectorisation | fps | ratio to Hopper-v5 |",
-             "|---|---|---|---|---|"]
+    lines = [
+        f"## SB3 PPO training throughput (fps; {steps} steps, n_steps=256, batch 256, 2 epochs; medians of {repeats})",
+        "",
+        "| n_envs | env | vectorisation | fps | ratio to Hopper-v5 |",
+        "|---|---|---|---|---|",
+    ]
     for (n, env, vectorisation), value in fps.items():
         hopper = fps[(n, "Hopper-v5", "DummyVecEnv")]
         lines.append(f"| {n} | {env} | {vectorisation} | {value:,.0f} | {value / hopper:.2f} |")
@@ -384,8 +420,10 @@ def ratios(text: str) -> dict[str, float]:
 
 def drifted(committed: dict[str, float], measured: dict[str, float], tolerance: float) -> list[str]:
     """The ratios that moved by more than ``tolerance`` (relative), and any the other table lacks."""
-    lines = [f"{key}: committed {committed.get(key)}, measured {measured.get(key)}"
-             for key in sorted(set(committed) ^ set(measured))]
+    lines = [
+        f"{key}: committed {committed.get(key)}, measured {measured.get(key)}"
+        for key in sorted(set(committed) ^ set(measured))
+    ]
     for key in sorted(set(committed) & set(measured)):
         if abs(measured[key] - committed[key]) > tolerance * committed[key]:
             lines.append(f"{key}: committed {committed[key]:.2f}, measured {measured[key]:.2f}")

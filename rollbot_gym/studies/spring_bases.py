@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -29,11 +29,14 @@ from rollbot_gym.studies.curves import save_figure
 from rollbot_gym.tools.plots import pyplot
 from rollbot_gym.training.policies import load_policy, policy_label
 
+if TYPE_CHECKING:
+    from rollbot_gym.envs.rollbot import RollbotEnv
 
-def base_record(env: gym.Env, policy, seed: int) -> dict[str, np.ndarray]:
+
+def base_record(env: gym.Env, policy, seed: int) -> dict[str, Any]:
     """One episode's time (s), base positions and load-carrying positions ``(n, 4)`` (m), and the
     energy charged to the mass motors and the base drives (J)."""
-    core = env.unwrapped
+    core = cast("RollbotEnv", env.unwrapped)
     params, servo, blocks = core.params, core.servo, core.observation_structure
     if "spring_base_position" not in blocks or params.spring_stiffness <= 0:
         raise ValueError(f"{env.spec.id if env.spec else env} has no moving spring bases with a stiffness")
@@ -54,8 +57,13 @@ def base_record(env: gym.Env, policy, seed: int) -> dict[str, np.ndarray]:
         bases_energy += info["energy_bases"]
         done = terminated or truncated
     time = np.arange(len(bases)) * core.dt
-    return {"time": time, "bases": np.array(bases), "targets": np.array(targets),
-            "energy_masses": masses_energy, "energy_bases": bases_energy}
+    return {
+        "time": time,
+        "bases": np.array(bases),
+        "targets": np.array(targets),
+        "energy_masses": masses_energy,
+        "energy_bases": bases_energy,
+    }
 
 
 def plot(records: dict[str, dict[str, np.ndarray]], out: Path, title: str) -> Path:
@@ -63,11 +71,19 @@ def plot(records: dict[str, dict[str, np.ndarray]], out: Path, title: str) -> Pa
     position (dashed), in mm."""
     plt = pyplot()
     fig, axes = plt.subplots(1, 4, figsize=(16, 3.8), sharey=True)
-    for (label, record), colour in zip(records.items(), plt.rcParams["axes.prop_cycle"].by_key()["color"]):
+    for (label, record), colour in zip(
+        records.items(), plt.rcParams["axes.prop_cycle"].by_key()["color"], strict=False
+    ):
         for spoke, ax in enumerate(axes):
             ax.plot(record["time"], record["bases"][:, spoke] * 1e3, color=colour, lw=1.4, label=f"{label}: base q_s")
-            ax.plot(record["time"], record["targets"][:, spoke] * 1e3, color=colour, lw=1.0, ls="--",
-                    label=f"{label}: q - l_s + G/k")
+            ax.plot(
+                record["time"],
+                record["targets"][:, spoke] * 1e3,
+                color=colour,
+                lw=1.0,
+                ls="--",
+                label=f"{label}: q - l_s + G/k",
+            )
     for spoke, ax in enumerate(axes):
         ax.set(title=f"spoke {spoke + 1}", xlabel="time (s)")
         ax.grid(alpha=0.3)
@@ -77,8 +93,9 @@ def plot(records: dict[str, dict[str, np.ndarray]], out: Path, title: str) -> Pa
     return save_figure(fig, out, title, legend_height=0.12)
 
 
-def spring_bases(policies: Sequence[str], env_id: str, env_kwargs: dict[str, Any] | None = None,
-                 seed: int = 0) -> dict[str, dict[str, np.ndarray]]:
+def spring_bases(
+    policies: Sequence[str], env_id: str, env_kwargs: dict[str, Any] | None = None, seed: int = 0
+) -> dict[str, dict[str, np.ndarray]]:
     """:func:`base_record` of each policy spec on a fresh ``env_id`` env, by the spec's table name.
     Raises ``ValueError`` for an env without moving, stiff spring bases, and what
     :func:`rollbot_gym.training.policies.load_policy` raises for a spec that cannot serve it."""
@@ -96,5 +113,7 @@ def miss_rms(record: dict[str, np.ndarray]) -> float:
 
 def summary_line(label: str, record: dict[str, np.ndarray]) -> str:
     """Where a policy's energy went and how far its bases were from ``q - l_s + G/k``."""
-    return (f"{label}: mass motors {record['energy_masses']:.2f} J, base drives {record['energy_bases']:.2f} J, "
-            f"bases off q - l_s + G/k by {miss_rms(record) * 1e3:.1f} mm RMS")
+    return (
+        f"{label}: mass motors {record['energy_masses']:.2f} J, base drives {record['energy_bases']:.2f} J, "
+        f"bases off q - l_s + G/k by {miss_rms(record) * 1e3:.1f} mm RMS"
+    )

@@ -25,14 +25,15 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from string import Formatter
+from typing import Any
 
 import mujoco
 import numpy as np
 
 from rollbot_gym.model import analytic
-from rollbot_gym.sim.energy import step_power
 from rollbot_gym.model.params import RobotParams
 from rollbot_gym.model.robots import ROBOTS, RobotLayout, build_model, robot_params
+from rollbot_gym.sim.energy import step_power
 
 
 @dataclass(frozen=True)
@@ -64,31 +65,48 @@ class Experiment:
 
 # Sec. 4.3 in SI (the report's accelerations are in mm/s^2: 40 -> 0.04 m/s^2 and so on).
 _EXP1 = {1: CosineProfile(0.04, 5.0)}
-_EXP2 = {1: CosineProfile(0.04, 5.0), 2: CosineProfile(0.04, 5.0), 0: CosineProfile(0.02, 10.0), 3: CosineProfile(0.02, 10.0)}
+_EXP2 = {
+    1: CosineProfile(0.04, 5.0),
+    2: CosineProfile(0.04, 5.0),
+    0: CosineProfile(0.02, 10.0),
+    3: CosineProfile(0.02, 10.0),
+}
 EXPERIMENTS = {
     "exp1": Experiment("exp1", ("nominal", "spring"), _EXP1, description="mass 2: 0.04 cos(2 pi t/5)"),
     "exp2": Experiment(
-        "exp2", ("nominal", "spring"), _EXP2,
+        "exp2",
+        ("nominal", "spring"),
+        _EXP2,
         description="masses 2, 3: 0.04 cos(2 pi t/5); masses 1, 4: 0.02 cos(2 pi t/10)",
     ),
     "vss1": Experiment(
-        "vss1", ("vss",), _EXP1, {1: CosineProfile(-0.005, 10.0)},
+        "vss1",
+        ("vss",),
+        _EXP1,
+        {1: CosineProfile(-0.005, 10.0)},
         description="exp1 + spring base 2: -0.005 cos(2 pi t/10)",
     ),
     "vss2": Experiment(
-        "vss2", ("vss",), _EXP2,
-        {0: CosineProfile(-0.005, 10.0), 1: CosineProfile(-0.005, 10.0), 3: CosineProfile(-0.005, 10.0), 2: CosineProfile(0.005, 5.0)},
+        "vss2",
+        ("vss",),
+        _EXP2,
+        {
+            0: CosineProfile(-0.005, 10.0),
+            1: CosineProfile(-0.005, 10.0),
+            3: CosineProfile(-0.005, 10.0),
+            2: CosineProfile(0.005, 5.0),
+        },
         description="exp2 + spring bases 1, 2, 4: -0.005 cos(2 pi t/10); base 3: 0.005 cos(2 pi t/5)",
     ),
 }
 
 
-def reference(profiles: dict[int, CosineProfile], home: float, t: np.ndarray):
+def reference(profiles: dict[int, CosineProfile], home: float, t: np.ndarray | float):
     """Reference q, qdot, qddot of the four spokes at times ``t``, shape ``t.shape + (4,)``."""
     t = np.asarray(t, dtype=float)
     out = [np.full(t.shape + (4,), home), np.zeros(t.shape + (4,)), np.zeros(t.shape + (4,))]
     for spoke, profile in profiles.items():
-        for series, value in zip(out, profile(t, home)):
+        for series, value in zip(out, profile(t, home), strict=True):
             series[..., spoke] = value
     return out
 
@@ -119,7 +137,10 @@ def _shell_state(qpos, qvel, qacc, layout: RobotLayout):
     rotation = analytic.quat_to_rotation(qpos[..., layout.shell_qpos][..., 3:7])
     v = qvel[..., layout.shell_qvel]
     a = qacc[..., layout.shell_qvel]
-    to_world = lambda local: np.einsum("...ij,...j->...i", rotation, local)  # noqa: E731
+
+    def to_world(local):
+        return np.einsum("...ij,...j->...i", rotation, local)
+
     return (
         qpos[..., layout.shell_qpos][..., 0:3],
         rotation,
@@ -149,8 +170,14 @@ def run_experiment(
     if exp.bases and not moving_bases:
         raise ValueError(f"experiment {experiment!r} moves spring bases; robot {robot!r} has none")
 
-    kp_mass, kv_mass = model.actuator_gainprm[layout.mass_actuators, 0], -model.actuator_biasprm[layout.mass_actuators, 2]
-    kp_base, kv_base = model.actuator_gainprm[layout.base_actuators, 0], -model.actuator_biasprm[layout.base_actuators, 2]
+    kp_mass, kv_mass = (
+        model.actuator_gainprm[layout.mass_actuators, 0],
+        -model.actuator_biasprm[layout.mass_actuators, 2],
+    )
+    kp_base, kv_base = (
+        model.actuator_gainprm[layout.base_actuators, 0],
+        -model.actuator_biasprm[layout.base_actuators, 2],
+    )
     base_q = np.full(4, params.spring_base_home)
     shell_acc = np.zeros(3), np.zeros(3)
 
@@ -163,8 +190,14 @@ def run_experiment(
         spring_base = data.qpos[layout.base_qpos] if moving_bases else base_q
         acc = analytic.point_accelerations(a_c, omega, omega_dot, rotation, q, qd, qdd_ref)
         force = analytic.actuator_forces(
-            params.mass, acc, rotation, params.gravity, q, spring_base,
-            params.spring_stiffness, params.spring_free_length,
+            params.mass,
+            acc,
+            rotation,
+            params.gravity,
+            q,
+            spring_base,
+            params.spring_stiffness,
+            params.spring_free_length,
         )
         data.ctrl[layout.mass_actuators] = q_ref + (force + kv_mass * qd_ref) / kp_mass
         if moving_bases:
@@ -172,8 +205,14 @@ def run_experiment(
             bd = data.qvel[layout.base_qvel]
             b_acc = analytic.point_accelerations(a_c, omega, omega_dot, rotation, spring_base, bd, bdd_ref)
             b_force = analytic.spring_base_forces(
-                params.spring_base_mass, b_acc, rotation, params.gravity, q, spring_base,
-                params.spring_stiffness, params.spring_free_length,
+                params.spring_base_mass,
+                b_acc,
+                rotation,
+                params.gravity,
+                q,
+                spring_base,
+                params.spring_stiffness,
+                params.spring_free_length,
             )
             data.ctrl[layout.base_actuators] = b_ref + (b_force + kv_base * bd_ref) / kp_base
 
@@ -192,7 +231,9 @@ def run_experiment(
 
     bodies = np.concatenate([layout.mass_bodies, layout.base_bodies])
     n = int(round(duration / dt)) + 1
-    rec = {k: [] for k in ("qpos", "qvel", "qacc", "force", "pos", "vel", "acc", "energy", "qfrc")}
+    rec: dict[str, list[Any]] = {
+        k: [] for k in ("qpos", "qvel", "qacc", "force", "pos", "vel", "acc", "energy", "qfrc")
+    }
     vel6, acc6 = np.zeros(6), np.zeros(6)
     for k in range(n):
         command(k * dt)
@@ -216,9 +257,21 @@ def run_experiment(
         mujoco.mj_step(model, data)
     arr = {k: np.asarray(v) for k, v in rec.items()}
     return Record(
-        robot, experiment, params, dt, np.arange(n) * dt,
-        arr["qpos"], arr["qvel"], arr["qacc"], arr["force"], arr["pos"], arr["vel"], arr["acc"],
-        arr["energy"], arr["qfrc"], layout,
+        robot,
+        experiment,
+        params,
+        dt,
+        np.arange(n) * dt,
+        arr["qpos"],
+        arr["qvel"],
+        arr["qacc"],
+        arr["force"],
+        arr["pos"],
+        arr["vel"],
+        arr["acc"],
+        arr["energy"],
+        arr["qfrc"],
+        layout,
     )
 
 
@@ -311,9 +364,7 @@ def series(record: Record) -> Series:
 
     pos = np.concatenate([analytic.point_positions(centre, rotation, c[0]) for c in coords], axis=1)
     vel = np.concatenate([analytic.point_velocities(v_c, omega, rotation, c[0], c[1]) for c in coords], axis=1)
-    acc = np.concatenate(
-        [analytic.point_accelerations(a_c, omega, omega_dot, rotation, *c) for c in coords], axis=1
-    )
+    acc = np.concatenate([analytic.point_accelerations(a_c, omega, omega_dot, rotation, *c) for c in coords], axis=1)
     force = analytic.actuator_forces(
         p.mass, acc[:, :4], rotation, p.gravity, q, s, p.spring_stiffness, p.spring_free_length
     )
@@ -372,9 +423,14 @@ def series(record: Record) -> Series:
 def compare(record: Record, s: Series | None = None) -> Comparison:
     """Measure the analytic model's errors against one MuJoCo run (see :class:`Comparison`)."""
     s = s if s is not None else series(record)
-    norm = lambda x: float(np.max(np.linalg.norm(x, axis=-1)))  # noqa: E731
+
+    def norm(x):
+        return float(np.max(np.linalg.norm(x, axis=-1)))
+
     # Relative error of each actuator against its own largest force, worst actuator.
-    relative = lambda a, b: float(np.max(np.max(np.abs(a - b), axis=0) / np.max(np.abs(b), axis=0)))  # noqa: E731
+    def relative(a, b):
+        return float(np.max(np.max(np.abs(a - b), axis=0) / np.max(np.abs(b), axis=0)))
+
     gross = float(s.work_abs.sum())
     tracking = np.max(np.abs(s.q - s.q_ref))
     base_err = float("nan")
@@ -382,7 +438,10 @@ def compare(record: Record, s: Series | None = None) -> Comparison:
         tracking = max(tracking, np.max(np.abs(s.base - s.base_ref)))
         base_err = relative(s.base_force, s.base_force_sim)
     path = float(np.sum(np.linalg.norm(np.diff(s.centre[:, :2], axis=0), axis=1)))
-    centre_err = lambda traj: norm(traj.centre[:, :2] - s.centre[:, :2]) / path  # noqa: E731
+
+    def centre_err(traj):
+        return norm(traj.centre[:, :2] - s.centre[:, :2]) / path
+
     return Comparison(
         record.robot,
         record.experiment,
@@ -416,7 +475,7 @@ def spoke_motion(exp: Experiment, params: RobotParams):
         series = reference(exp.masses, params.mass_home, t)
         if moving:
             bases = reference(exp.bases, params.spring_base_home, t)
-            series = [np.concatenate([a, b]) for a, b in zip(series, bases)]
+            series = [np.concatenate([a, b]) for a, b in zip(series, bases, strict=True)]
         return analytic.SpokeMotion(masses, spoke, *series)
 
     return motion_at
@@ -457,13 +516,17 @@ def runs(robots: list[str] | None = None, experiments: list[str] | None = None) 
     [('vss', 'vss1'), ('vss', 'vss2')]
     """
     return [
-        (r, e) for r in ROBOTS if robots is None or r in robots
-        for e in EXPERIMENTS if (experiments is None or e in experiments) and r in EXPERIMENTS[e].robots
+        (r, e)
+        for r in ROBOTS
+        if robots is None or r in robots
+        for e in EXPERIMENTS
+        if (experiments is None or e in experiments) and r in EXPERIMENTS[e].robots
     ]
 
 
-def run_one(robot: str, experiment: str, duration: float = 10.0, timestep: float | None = None,
-            figures: Path | None = None) -> Comparison:
+def run_one(
+    robot: str, experiment: str, duration: float = 10.0, timestep: float | None = None, figures: Path | None = None
+) -> Comparison:
     """Run, compare and (where ``figures`` names a folder) plot one pair: :func:`run_experiment` on
     the robot's model at ``timestep`` (the MJCF's where ``None``), then :func:`compare`; the figures
     are :func:`rollbot_gym.studies.validation_plots.save_figures` (the ``plots`` extra).
@@ -560,8 +623,14 @@ def write_csv(comparisons: list[Comparison], path: Path) -> Path:
         writer = csv.writer(file)
         writer.writerow(["robot", "experiment", *(col.header for col in COLUMNS), "result"])
         for c in comparisons:
-            writer.writerow([c.robot, c.experiment, *(getattr(c, col.key) * col.scale for col in COLUMNS),
-                             "FAIL" if failures(c) else "pass"])
+            writer.writerow(
+                [
+                    c.robot,
+                    c.experiment,
+                    *(getattr(c, col.key) * col.scale for col in COLUMNS),
+                    "FAIL" if failures(c) else "pass",
+                ]
+            )
     return path
 
 

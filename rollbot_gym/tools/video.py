@@ -15,11 +15,15 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, cast
 
 import gymnasium as gym
 import numpy as np
 
 from rollbot_gym.training.policies import Policy
+
+if TYPE_CHECKING:
+    from rollbot_gym.envs.rollbot import RollbotEnv
 
 
 def caption(frame: np.ndarray, lines: list[str]) -> np.ndarray:
@@ -28,22 +32,32 @@ def caption(frame: np.ndarray, lines: list[str]) -> np.ndarray:
 
     image = Image.fromarray(frame)
     font = ImageFont.load_default(size=max(8, frame.shape[0] // 18))
-    ImageDraw.Draw(image).multiline_text((4, 2), "\n".join(lines), fill=(255, 255, 255), font=font,
-                                         stroke_width=1, stroke_fill=(0, 0, 0))
+    ImageDraw.Draw(image).multiline_text(
+        (4, 2), "\n".join(lines), fill=(255, 255, 255), font=font, stroke_width=1, stroke_fill=(0, 0, 0)
+    )
     return np.asarray(image)
 
 
 def _frame(env: gym.Env, info: dict, title: str) -> np.ndarray:
-    numbers = (f"t {env.unwrapped.data.time:.2f} s   error {1e3 * info['tracking_error']:.2f} mm   "
-               f"energy {info['episode_energy']:.2f} J")
-    return caption(env.render(), [title, numbers] if title else [numbers])
+    core = cast("RollbotEnv", env.unwrapped)
+    numbers = (
+        f"t {core.data.time:.2f} s   error {1e3 * info['tracking_error']:.2f} mm   "
+        f"energy {info['episode_energy']:.2f} J"
+    )
+    return caption(cast(np.ndarray, env.render()), [title, numbers] if title else [numbers])  # (an rgb_array env)
 
 
-def episode_frames(env: gym.Env, policy: Policy, seed: int | None, max_seconds: float | None = None,
-                   title: str = "", deterministic: bool = True) -> Iterator[np.ndarray]:
+def episode_frames(
+    env: gym.Env,
+    policy: Policy,
+    seed: int | None,
+    max_seconds: float | None = None,
+    title: str = "",
+    deterministic: bool = True,
+) -> Iterator[np.ndarray]:
     """Captioned frames of one episode, as it runs: ``n + 1`` for ``n`` steps, the episode cut after
     ``max_seconds`` (s of sim time) if it lasts longer."""
-    limit = math.inf if max_seconds is None else round(max_seconds / env.unwrapped.dt)
+    limit = math.inf if max_seconds is None else round(max_seconds / cast("RollbotEnv", env.unwrapped).dt)
     observation, info = env.reset(seed=seed)
     yield _frame(env, info, title)
     state, start, steps, done = None, np.array([True]), 0, False
@@ -79,14 +93,23 @@ def write_video(path: str | Path, frames: Iterable[np.ndarray], fps: float) -> i
         return len(frames)
     count = 0
     with imageio.v2.get_writer(path, format="FFMPEG", fps=fps) as writer:
-        for count, frame in enumerate(frames, start=1):
-            writer.append_data(frame)
+        for frame in frames:
+            writer.append_data(frame)  # type: ignore[attr-defined]  # imageio types the v2 writer as its base class
+            count += 1
     return count
 
 
-def record(policy: str, out: str | Path, env_id: str = "rollbot_gym/RollbotNominal-v1", *,
-           env_kwargs: dict | None = None, seed: int | None = 0, compare: str | None = None,
-           max_seconds: float | None = None, every: int = 1) -> tuple[int, float]:
+def record(
+    policy: str,
+    out: str | Path,
+    env_id: str = "rollbot_gym/RollbotNominal-v1",
+    *,
+    env_kwargs: dict | None = None,
+    seed: int | None = 0,
+    compare: str | None = None,
+    max_seconds: float | None = None,
+    every: int = 1,
+) -> tuple[int, float]:
     """One seeded episode of the policy spec ``policy`` on ``env_id`` (with ``env_kwargs``, the
     picture's ``width`` and ``height`` among them) as a video at ``out``: ``.gif`` a GIF, any other
     extension an ffmpeg video, in real time at the env's ``render_fps`` (``every`` keeps every

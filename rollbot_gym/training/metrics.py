@@ -41,11 +41,15 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, cast
 
 import gymnasium as gym
 import numpy as np
 
 from rollbot_gym.training.policies import Policy
+
+if TYPE_CHECKING:
+    from rollbot_gym.envs.rollbot import RollbotEnv
 
 ENERGY_MEASURES = ("work_positive", "joule_loss", "work_net", "energy")
 MIN_DISTANCE = 1e-3  # m: below this, energy per metre and cost of transport are NaN
@@ -82,16 +86,17 @@ class Episode:
 
 
 def _observe(env: gym.Env, episode: Episode) -> None:
-    core = env.unwrapped
+    core = cast("RollbotEnv", env.unwrapped)
     episode.positions.append(core.data.qpos[0:2].copy())
     episode.references.append(np.asarray(core.reference()["position"], dtype=float))
 
 
 def _start(env: gym.Env, seed: int | None) -> Episode:
     """A new record of the episode ``env`` was just reset to, holding its first position."""
-    core = env.unwrapped
-    episode = Episode(seed, float(core.params.total_mass), float(np.linalg.norm(core.model.opt.gravity)),
-                      core.energy_model)
+    core = cast("RollbotEnv", env.unwrapped)
+    episode = Episode(
+        seed, float(core.params.total_mass), float(np.linalg.norm(core.model.opt.gravity)), core.energy_model
+    )
     _observe(env, episode)
     return episode
 
@@ -100,8 +105,14 @@ AtReset = Callable[[gym.Env], dict[str, float]]
 """Numbers measured on the env an episode was just reset to, before its first step."""
 
 
-def run_episode(env: gym.Env, policy: Policy, seed: int | None, deterministic: bool = True,
-                options: dict | None = None, at_reset: AtReset | None = None) -> Episode:
+def run_episode(
+    env: gym.Env,
+    policy: Policy,
+    seed: int | None,
+    deterministic: bool = True,
+    options: dict | None = None,
+    at_reset: AtReset | None = None,
+) -> Episode:
     """One episode from ``env.reset(seed=seed, options=options)`` to termination or truncation;
     ``at_reset(env)``, where given, measures the state it starts from into ``Episode.extra``."""
     observation, _ = env.reset(seed=seed, options=options)
@@ -194,8 +205,9 @@ class EpisodeMetrics(gym.Wrapper):
         return observation, reward, terminated, truncated, info
 
 
-def evaluate(env: gym.Env, policy: Policy, seeds: Iterable[int], deterministic: bool = True,
-             at_reset: AtReset | None = None) -> list[Episode]:
+def evaluate(
+    env: gym.Env, policy: Policy, seeds: Iterable[int], deterministic: bool = True, at_reset: AtReset | None = None
+) -> list[Episode]:
     """One episode per seed, in order, each from ``reset(seed=seed)`` (``at_reset`` as :func:`run_episode`)."""
     return [run_episode(env, policy, seed, deterministic, at_reset=at_reset) for seed in seeds]
 

@@ -44,19 +44,37 @@ import warnings
 import zipfile
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar, cast
 
 import gymnasium as gym
 import numpy as np
 
 from rollbot_gym._moved import current_path
 
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
+    from stable_baselines3.common.vec_env import VecEnv
+
+    from rollbot_gym.envs.rollbot import RollbotEnv
+    from rollbot_gym.training.wrappers import ResidualPolicy
+
+_EnvT = TypeVar("_EnvT", "gym.Env", "VecEnv")  # an env, or SB3's vector env (rl-zoo3's vec_env_wrapper)
+
 AGENTS_DIR = Path("baselines/agents")
 VECNORMALIZE_SUFFIX = "_vecnormalize.pkl"
 SIDECAR_SUFFIX = ".yml"
 SIDECAR_FILES = ("vecnormalize", "curve")  # entries that name a file beside the sidecar
-SIDECAR_KEYS = ("algo", "env_id", "env_kwargs", "vecnormalize", "wrapper", "from_scratch", "timesteps", "seed",
-                "wall_time_s")
+SIDECAR_KEYS = (
+    "algo",
+    "env_id",
+    "env_kwargs",
+    "vecnormalize",
+    "wrapper",
+    "from_scratch",
+    "timesteps",
+    "seed",
+    "wall_time_s",
+)
 
 
 class Policy(Protocol):
@@ -107,7 +125,7 @@ class RandomPolicy:
 
 def load_random(argument: str, env: gym.Env) -> RandomPolicy:
     """``random`` or ``random:SEED``."""
-    return RandomPolicy(env.action_space, int(argument) if argument else 0)
+    return RandomPolicy(cast(gym.spaces.Box, env.action_space), int(argument) if argument else 0)
 
 
 # -- Stable-Baselines3 agents -----------------------------------------------------------------------
@@ -164,8 +182,11 @@ def read_sidecar(path: str | Path) -> dict[str, Any]:
     except yaml.YAMLError as exc:
         mark, context = getattr(exc, "problem_mark", None), getattr(exc, "context_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
-        since = (f" ({exc.context} from line {context.line + 1})"
-                 if context is not None and getattr(exc, "context", None) and context.line != mark.line else "")
+        since = (
+            f" ({exc.context} from line {context.line + 1})"
+            if context is not None and getattr(exc, "context", None) and mark is not None and context.line != mark.line
+            else ""
+        )
         raise AgentFileError(path, f"invalid YAML{where}: {getattr(exc, 'problem', None) or exc}{since}") from None
     if not isinstance(sidecar, dict):
         raise AgentFileError(path, f"the sidecar is a YAML {type(sidecar).__name__}, not a mapping")
@@ -199,8 +220,11 @@ def registered_versions(env_id: str) -> tuple[str, list[str]]:
     from gymnasium.envs.registration import parse_env_id
 
     namespace, name, _ = parse_env_id(env_id)
-    versions = sorted(spec.version for spec in gym.registry.values()
-                      if (spec.namespace, spec.name) == (namespace, name) and spec.version is not None)
+    versions = sorted(
+        spec.version
+        for spec in gym.registry.values()
+        if (spec.namespace, spec.name) == (namespace, name) and spec.version is not None
+    )
     return (f"{namespace}/{name}" if namespace else name), [f"v{version}" for version in versions]
 
 
@@ -212,8 +236,9 @@ def check_env_id(path: str | Path, env_id: Any) -> None:
         return
     except gym.error.VersionNotFound:
         name, versions = registered_versions(str(env_id))
-        raise AgentFileError(path, f"unknown env ID {env_id!r}: {name} is registered in versions "
-                                   f"{', '.join(versions) or 'none'}") from None
+        raise AgentFileError(
+            path, f"unknown env ID {env_id!r}: {name} is registered in versions {', '.join(versions) or 'none'}"
+        ) from None
     except gym.error.Error as exc:  # NameNotFound, NamespaceNotFound, an ID without a version, a bad format
         namespace = str(env_id).partition("/")[0] if "/" in str(env_id) else None
         names = sorted({spec.id for spec in gym.registry.values() if spec.namespace == namespace}) if namespace else []
@@ -227,8 +252,11 @@ def beside(sidecar: str | Path, key: str, name: str) -> Path:
     folder = Path(sidecar).resolve().parent
     path = (folder / str(name)).resolve()
     if not path.is_relative_to(folder):
-        raise AgentFileError(sidecar, f"its {key} {name!r} resolves to {path}, outside the sidecar's folder "
-                                      f"{folder}; refused: an agent's files are loaded only from beside its sidecar")
+        raise AgentFileError(
+            sidecar,
+            f"its {key} {name!r} resolves to {path}, outside the sidecar's folder "
+            f"{folder}; refused: an agent's files are loaded only from beside its sidecar",
+        )
     return path
 
 
@@ -247,8 +275,9 @@ def agent_env(sidecar: dict[str, Any], **overrides: Any) -> gym.Env:
 
 def find_agents(folder: str | Path) -> list[Path]:
     """Every agent with a sidecar under ``folder``: its model files (``.zip``), in sorted order."""
-    return sorted(p.with_suffix(".zip") for p in Path(folder).rglob(f"*{SIDECAR_SUFFIX}")
-                  if p.with_suffix(".zip").is_file())
+    return sorted(
+        p.with_suffix(".zip") for p in Path(folder).rglob(f"*{SIDECAR_SUFFIX}") if p.with_suffix(".zip").is_file()
+    )
 
 
 def check_agent(path: str | Path) -> dict[str, Any]:
@@ -258,7 +287,9 @@ def check_agent(path: str | Path) -> dict[str, Any]:
     :class:`AgentFileError` with what is wrong; nothing is unpickled."""
     model = Path(path).with_suffix(".zip")
     if not model.is_file():
-        there = "its sidecar is there" if sidecar_path(model).is_file() else f"nor its sidecar {sidecar_path(model).name}"
+        there = (
+            "its sidecar is there" if sidecar_path(model).is_file() else f"nor its sidecar {sidecar_path(model).name}"
+        )
         raise AgentFileError(model, f"no such model file ({there})")
     sidecar = read_sidecar(sidecar_path(model))
     saved_algorithm(model)
@@ -281,8 +312,10 @@ def load_agent(path: str | Path, **overrides: Any) -> tuple[gym.Env, Policy]:
     try:
         env = agent_env(sidecar, **overrides)
     except (TypeError, ValueError) as exc:
-        raise AgentFileError(sidecar_path(model), f"its env {sidecar['env_id']} does not take its env_kwargs "
-                                                  f"{sidecar['env_kwargs']}: {exc}") from None
+        raise AgentFileError(
+            sidecar_path(model),
+            f"its env {sidecar['env_id']} does not take its env_kwargs {sidecar['env_kwargs']}: {exc}",
+        ) from None
     try:
         return env, load_sb3(str(model), env)
     except BaseException:
@@ -302,7 +335,7 @@ def env_wrappers(entry: Any) -> list[tuple[type, dict[str, Any]]]:
     return pairs
 
 
-def apply_wrappers(env: gym.Env, entries: list[tuple[type, dict[str, Any]]]) -> gym.Env:
+def apply_wrappers(env: _EnvT, entries: list[tuple[type, dict[str, Any]]]) -> _EnvT:
     """``env`` inside each ``(class, kwargs)`` wrapper of :func:`env_wrappers`, innermost first."""
     for cls, kwargs in entries:
         env = cls(env, **kwargs)
@@ -347,17 +380,20 @@ def saved_algorithm(model_path: str | Path) -> str:
             raise AgentFileError(model_path, f"unknown algorithm: its policy is from {module_name}")
         return f"sbx-{module[1]}"
     if module[0] != "stable_baselines3" or len(module) < 3:
-        raise AgentFileError(model_path, f"unknown algorithm: its policy is not from stable_baselines3 or sbx "
-                                         f"({module_name})")
+        raise AgentFileError(
+            model_path, f"unknown algorithm: its policy is not from stable_baselines3 or sbx ({module_name})"
+        )
     if module[1] == "common":
         return "ppo" if "clip_range" in data else "a2c"
     if module[1] not in SB3_ALGOS:
-        raise AgentFileError(model_path, f"unknown algorithm {module[1]!r} (its policy is from {module_name}); "
-                                         f"known: {', '.join(SB3_ALGOS)}")
+        raise AgentFileError(
+            model_path,
+            f"unknown algorithm {module[1]!r} (its policy is from {module_name}); known: {', '.join(SB3_ALGOS)}",
+        )
     return module[1]
 
 
-def sb3_algorithm(model_path: str | Path) -> type:
+def sb3_algorithm(model_path: str | Path) -> type[BaseAlgorithm]:
     """The SB3 (or SBX, with the ``sbx`` extra) algorithm class that saved ``model_path``
     (:func:`saved_algorithm`)."""
     name = saved_algorithm(model_path)
@@ -397,8 +433,9 @@ def load_vecnormalize(path: str | Path) -> Any:
     except FileNotFoundError:
         raise AgentFileError(path, "no such statistics file (VecNormalize)") from None
     except Exception as exc:  # a truncated or foreign pickle raises whatever its bytes lead to
-        raise AgentFileError(path, f"the statistics (VecNormalize) do not unpickle: {type(exc).__name__}: "
-                                   f"{_first_line(exc)}") from None
+        raise AgentFileError(
+            path, f"the statistics (VecNormalize) do not unpickle: {type(exc).__name__}: {_first_line(exc)}"
+        ) from None
     if not hasattr(normalizer, "normalize_obs"):
         raise AgentFileError(path, f"not VecNormalize statistics: it holds a {type(normalizer).__name__}")
     normalizer.training = False
@@ -408,10 +445,11 @@ def load_vecnormalize(path: str | Path) -> Any:
 
 def fill_placeholders(argument: str, env: gym.Env) -> Path:
     """A path with ``{robot}`` and ``{task}`` replaced by the environment's."""
-    return Path(argument.format(robot=env.unwrapped.robot, task=env.unwrapped.task.name))
+    core = cast("RollbotEnv", env.unwrapped)
+    return Path(argument.format(robot=core.robot, task=core.task.name))
 
 
-def load_sb3(argument: str, env: gym.Env) -> SB3Policy:
+def load_sb3(argument: str, env: gym.Env) -> SB3Policy | ResidualPolicy:
     """``sb3:PATH.zip``, PATH possibly holding ``{robot}`` and ``{task}``."""
     if not argument:
         raise ValueError("the sb3 spec needs a path: sb3:path/to/model.zip")
@@ -425,9 +463,13 @@ def load_sb3(argument: str, env: gym.Env) -> SB3Policy:
     try:
         model = algorithm.load(path, device="cpu")
     except Exception as exc:  # a zip whose entries are damaged or not a model's
-        raise AgentFileError(path, f"{algorithm.__name__}.load fails: {type(exc).__name__}: {_first_line(exc)}") from None
-    for kind, ours, theirs in (("observation", env.observation_space, model.observation_space),
-                               ("action", env.action_space, model.action_space)):
+        raise AgentFileError(
+            path, f"{algorithm.__name__}.load fails: {type(exc).__name__}: {_first_line(exc)}"
+        ) from None
+    for kind, ours, theirs in (
+        ("observation", env.observation_space, model.observation_space),
+        ("action", env.action_space, model.action_space),
+    ):
         if ours.shape != theirs.shape:
             message = f"trained with {kind} shape {theirs.shape}; this env has {ours.shape}"
             if sidecar is None:  # no sidecar names its env: another robot's agent, perhaps
@@ -450,7 +492,7 @@ def _first_line(exc: BaseException) -> str:
     return lines[0] if lines else ""
 
 
-def trained_on(sidecar: dict[str, Any]) -> tuple[str, str]:
+def trained_on(sidecar: dict[str, Any]) -> tuple[str | None, str]:
     """The robot and task an agent was trained on, from its sidecar."""
     return gym.spec(sidecar["env_id"]).kwargs.get("robot"), sidecar["env_kwargs"].get("task", "line")
 
@@ -458,9 +500,10 @@ def trained_on(sidecar: dict[str, Any]) -> tuple[str, str]:
 def _check_trained_for(path: Path, sidecar: dict[str, Any], env: gym.Env) -> None:
     """An agent serves only the robot and task it was trained on."""
     trained = trained_on(sidecar)
-    here = (env.unwrapped.robot, env.unwrapped.task.name)
+    core = cast("RollbotEnv", env.unwrapped)
+    here = (core.robot, core.task.name)
     if trained != here:
-        raise PolicyUnavailable(f"{path} was trained on robot/task {'/'.join(trained)}, not {'/'.join(here)}")
+        raise PolicyUnavailable(f"{path} was trained on robot/task {'/'.join(map(str, trained))}, not {'/'.join(here)}")
 
 
 def _normalizer(path: Path, sidecar: dict[str, Any] | None) -> Any | None:
@@ -500,7 +543,7 @@ def load_controller(argument: str, env: gym.Env) -> Policy:
     if len(fields) > 4:
         raise ValueError(f"the controller spec takes at most TUNING,BASES,FRACTION,FEEDFORWARD, got {argument!r}")
     tuning, bases, fraction, feedforward = fields + [""] * (4 - len(fields))
-    params = env.unwrapped.params
+    params = cast("RollbotEnv", env.unwrapped).params
     if bases in ("share", "support") and not (params.moving_spring_bases and params.spring_stiffness > 0):
         raise PolicyUnavailable(f"the {bases!r} spring-base schedule needs the VSS robot with stiff springs")
     kwargs: dict[str, Any] = {}
