@@ -25,14 +25,21 @@ def tracked_files() -> list[Path]:
 
 def test_no_large_file_outside_the_shipped_agents():
     agents = ROOT / "baselines" / "agents"
-    large = [f"{path.relative_to(ROOT)} ({path.stat().st_size / 1e6:.1f} MB)" for path in tracked_files()
-             if path.is_file() and not path.is_relative_to(agents) and path.stat().st_size > MAX_BYTES]
+    large = [
+        f"{path.relative_to(ROOT)} ({path.stat().st_size / 1e6:.1f} MB)"
+        for path in tracked_files()
+        if path.is_file() and not path.is_relative_to(agents) and path.stat().st_size > MAX_BYTES
+    ]
     assert not large, f"files over {MAX_BYTES / 1e6:g} MB outside baselines/agents/: {large}"
 
 
 def test_study_runs_keep_curves_and_sidecars_not_models():
     runs = ROOT / "baselines" / "runs"
-    models = [str(path.relative_to(ROOT)) for path in tracked_files()
-              if path.is_relative_to(runs) and path.suffix in BINARIES
-              and not any(path.is_relative_to(runs / run) for run in REPLAYED_RUNS)]
+    models = [
+        str(path.relative_to(ROOT))
+        for path in tracked_files()
+        if path.is_relative_to(runs)
+        and path.suffix in BINARIES
+        and not any(path.is_relative_to(runs / run) for run in REPLAYED_RUNS)
+    ]
     assert not models, f"model files of study runs that nothing replays: {models[:5]} ({len(models)} in all)"

@@ -71,7 +71,7 @@ def test_observed_setpoints_are_the_servos_last_step_after_the_default_observati
     assert "setpoint" not in plain.unwrapped.observation_structure
     first, _ = observed.reset(seed=2)
     np.testing.assert_array_equal(first[blocks["setpoint"]], np.zeros(n))  # action 0 until the first step
-    np.testing.assert_array_equal(first[: -n], plain.reset(seed=2)[0])
+    np.testing.assert_array_equal(first[:-n], plain.reset(seed=2)[0])
     servo = observed.unwrapped.servo
     np.testing.assert_array_equal(observed.unwrapped._setpoint[0], servo.home)
     rng = np.random.default_rng(0)
@@ -80,7 +80,7 @@ def test_observed_setpoints_are_the_servos_last_step_after_the_default_observati
         obs, *_ = observed.step(action)
         expected = (servo.setpoints(np.clip(action, -1, 1)[None].astype(float)) - servo.home) / servo.span
         np.testing.assert_allclose(obs[blocks["setpoint"]], expected[0])
-        np.testing.assert_array_equal(obs[: -n], plain.step(action)[0])
+        np.testing.assert_array_equal(obs[:-n], plain.step(action)[0])
 
 
 def test_the_batched_env_observes_the_same_setpoints():
