@@ -52,7 +52,7 @@ def test_the_docstring_example_runs_from_python_without_argparse():
     table = markdown_table(rows)
     header = table.splitlines()[0]
     assert f"| {ENERGY_HEADER} |" in header and f"| {FLOOR_HEADER} |" in header
-    assert "| controller | nominal | line | RollbotNominal-v1 | 1.00 |" in table and "| 1.00 (home) |" in table
+    assert "| controller (adaptive, home) | nominal | line | RollbotNominal-v1 | 1.00 |" in table and "| 1.00 (home) |" in table
     assert bench.__doc__.count(
         '>>> rows = benchmark(policies=["controller"], env_ids=["rollbot_gym/RollbotNominal-v1"]'
     )

@@ -829,7 +829,7 @@ def test_benchmark_scores_an_agent_on_its_own_env_beside_the_controller(ppo_run,
     assert agent_row == [
         f"| `ppo_nominal_line` | yes | 0.0 M | {minutes:.0f} min | {float(rows[1]['success_mean']):.0%} | "
         f"{float(rows[1]['tracking_rms_mean']) * 1e3:.2f} mm | "
-        f"{float(rows[1]['energy_per_m_mean']):.2f} J/m ({float(rows[0]['energy_per_m_mean']):.2f}, controller; "
+        f"{float(rows[1]['energy_per_m_mean']):.2f} J/m ({float(rows[0]['energy_per_m_mean']):.2f}, its controller, bases at home; "
         f"target 1.1 x) | {ratio:.2f} (home) | {floor:.2f} / {float(rows[1]['tracking_max_floor_max']):.2f} | "
         f"{targets} |"
     ]
