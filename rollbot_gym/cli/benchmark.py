@@ -1,7 +1,9 @@
 """Score policies on the same seeded episodes of every robot and task: table, CSV, JSON and figures.
 
     rollbot-gym benchmark --policies controller random ppo sac --seeds 0..9 \\
-        --readme baselines/README.md
+        --readme docs/results/benchmark.md
+    rollbot-gym benchmark --seeds 0..19 --randomised-column --readme docs/results/benchmark.md \\
+        --headline README.md    # the results page's tables and the README's headline numbers
 
 (In Python it is rollbot_gym.studies.benchmark.benchmark, which returns the rows as data.)
 
@@ -41,6 +43,12 @@ controller's against the learning targets, the two ratios and, with --randomised
 success, RMS tracking, largest error in % of the path and energy per metre under randomize=True
 (every agent and its references scored once more on randomised robots, in the same run).
 --section NAME sends the table to another section instead (then the agents table is not written).
+--headline FILE rewrites FILE's section "headline" with a few rows of the run: on the recommended
+robot (rollbot_gym/RollbotVSSLocking-v2, line task) its default controller, the best analytic
+schedule and the best agent, and on the nominal robot its controller, each with energy per metre
+over the nominal robot's controller on the same lines and settings; the run must have scored the
+recommended robot's agents (or --env-ids with it) and the nominal robot's controller on the same
+arguments (the shipped ppo_nominal_line beside it does).
 """
 
 from __future__ import annotations
@@ -52,7 +60,15 @@ from pathlib import Path
 
 from rollbot_gym.cli.common import agents_folder, command_parser, parse_seeds
 from rollbot_gym.sim.tasks import TASKS
-from rollbot_gym.studies.benchmark import ENV_IDS, agent_files, agents_table, benchmark, report, write_outputs
+from rollbot_gym.studies.benchmark import (
+    ENV_IDS,
+    agent_files,
+    agents_table,
+    benchmark,
+    headline_table,
+    report,
+    write_outputs,
+)
 from rollbot_gym.tools.readme import write_section
 from rollbot_gym.tools.tables import seed_text  # noqa: F401  (cli.bench_learning imports it from here)
 from rollbot_gym.training import set_torch_threads
@@ -60,6 +76,7 @@ from rollbot_gym.training.policies import parse_env_kwargs, split_spec
 
 README_SECTION = "benchmark"
 AGENTS_SECTION = "agents"
+HEADLINE_SECTION = "headline"
 NAME = "benchmark"
 
 
@@ -94,6 +111,10 @@ def parser():
     p.add_argument("--section", default=README_SECTION,
                    help=f"the --readme section the table goes to (default %(default)s; the agents table goes to "
                         f"{AGENTS_SECTION!r} only with the default)")
+    p.add_argument("--headline", type=Path, metavar="FILE",
+                   help=f"Markdown file whose {HEADLINE_SECTION!r} section to rewrite with the headline numbers "
+                        "(the recommended robot's controller, best schedule and best agent beside the nominal "
+                        "robot's controller)")
     p.add_argument("--video", type=int, default=0, metavar="N",
                    help="also record the first N episodes of each row to OUT/videos (default %(default)s)")
     p.add_argument("--torch-threads", type=int, default=1, metavar="N",
@@ -136,9 +157,16 @@ def main(argv: list[str] | None = None) -> int:
         if (agents or results.unscored) and args.section == README_SECTION:
             write_section(args.readme, AGENTS_SECTION, agents_table(results))
     print(section)
+    failed = bool(results.unscored)
+    if args.headline:
+        try:
+            write_section(args.headline, HEADLINE_SECTION, headline_table(results, command))
+        except ValueError as exc:
+            _error(f"--headline: {exc}")
+            failed = True
     for unscored in results.unscored:
         _error(unscored.message)
-    return 1 if results.unscored else 0
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

@@ -30,7 +30,8 @@ Every row also holds two distances from an optimum:
   tasks have no floor: NaN.
 
 The rest turns rows into files, each a function of the rows alone: :func:`markdown_table`,
-:func:`report` (the README section), :func:`agents_table`, :func:`write_csv`, :func:`write_json`,
+:func:`report` (the benchmark section of ``docs/results/benchmark.md``), :func:`agents_table`,
+:func:`headline_table` (the README's headline numbers), :func:`write_csv`, :func:`write_json`,
 :func:`plot_trajectories`, :func:`plot_energy`, :func:`plot_pareto` (energy per metre against RMS
 tracking, per robot, the schedules marked), or all of them by :func:`write_outputs`. Agents are
 pickles: score only agents you trust.
@@ -590,6 +591,61 @@ def agents_table(results: Results, controller: str = HOME_SCHEDULE) -> str:
         lines.append("| " + " | ".join(cells) + " |")
     if results.unscored:
         lines += ["", "Not scored:", *unscored_lines(results.unscored)]
+    return "\n".join(lines) + "\n"
+
+
+def _nominal_controller(rows: Sequence[Row], like: Row) -> Row | None:
+    """The nominal robot's controller (its bases at home, its one schedule) on ``like``'s task and
+    seeds, with the same arguments beyond the two IDs' own: the headline's denominator."""
+    extra = _extra_kwargs(like.env_id, like.env_kwargs)
+    found = [r for r in rows if r.robot == "nominal" and r.schedule == HOME_SCHEDULE and r.task == like.task
+             and r.seeds == like.seeds and not r.randomised_pass and _extra_kwargs(r.env_id, r.env_kwargs) == extra]
+    return min(found, key=lambda r: r.env_id != ENV_IDS["nominal"], default=None)  # the latest ID first
+
+
+def headline_table(results: Sequence[Row], command: str | None = None) -> str:
+    """The README's headline numbers, from a benchmark run that scored the agents of the recommended
+    robot (:data:`rollbot_gym.RECOMMENDED_ID`) and the nominal robot's controller on the same line
+    episodes and arguments: on the recommended robot its default controller, the best analytic
+    schedule and the best agent (the least energy per metre among those that reach the success
+    target, else among all), and on the nominal robot its controller; each with energy per metre,
+    that over the nominal robot's controller on the same lines and settings, RMS tracking and
+    success. Raises ``ValueError`` naming what the run lacks."""
+    line = [r for r in results if r.task == "line" and not r.randomised_pass]
+    recommended = [r for r in line if r.env_id == rollbot_gym.RECOMMENDED_ID]
+    agents = [r for r in recommended if r.agent]
+    best_agent = min(agents, key=lambda r: (r.mean("success") < success_target(r.task), r.mean("energy_per_m")),
+                     default=None)
+    if not recommended:
+        raise ValueError(f"no line rows on {rollbot_gym.RECOMMENDED_ID}: score its agents, or give it in --env-ids")
+    key = _env_key((best_agent or recommended[0]).env_id, (best_agent or recommended[0]).env_kwargs)
+    group = [r for r in recommended if _env_key(r.env_id, r.env_kwargs) == key]
+    controller = next((r for r in group if r.spec == "controller"), None)
+    best = next((r for r in group if r.schedule and r.schedule == r.best_schedule), None)
+    nominal = _nominal_controller(line, group[0])
+    if nominal is None:
+        raise ValueError(f"no row of the nominal robot's controller on the seeds and arguments of {group[0].env}")
+    entries: list[tuple[str, Row]] = []
+    for name, row in (("its default controller", controller), ("the best analytic schedule", best),
+                      ("the best agent", best_agent), ("its controller: the ratio's denominator", nominal)):
+        if row is None:
+            continue
+        if any(other is row for _, other in entries):  # the controller is the best schedule: one row, both names
+            entries = [(f"{label}, {name}" if other is row else label, other) for label, other in entries]
+        else:
+            entries.append((name, row))
+    seeds = group[0].seeds
+    made = f"Made by `{command}`: " if command else ""
+    lines = [f"{made}the line task, seeds {seed_text(seeds)}, every row on the same episodes and env arguments "
+             f"({group[0].env}; the nominal robot: {nominal.env}). Energy per metre and RMS tracking are means over "
+             "the episodes, success the share of them that passed the task's test.", "",
+             f"| robot | what | policy | energy/m (J/m) | × the nominal robot's controller on the same {len(seeds)} "
+             f"line{'s' * (len(seeds) != 1)} | tracking RMS (mm) | success |", "|---|---|---|---|---|---|---|"]
+    for name, row in entries:
+        robot = "nominal" if row is nominal else "recommended"
+        lines.append(f"| {robot} | {name} | `{policy_cell(row)}` | {row.mean('energy_per_m'):.2f} | "
+                     f"{row.mean('energy_per_m') / nominal.mean('energy_per_m'):.3f} | "
+                     f"{row.mean('tracking_rms') * 1e3:.2f} | {row.mean('success'):.0%} |")
     return "\n".join(lines) + "\n"
 
 

@@ -166,3 +166,64 @@ def test_the_files_hold_the_ratios_and_a_pareto_figure_per_robot(tmp_path):
     assert "energy_vs_best_schedule,best_schedule" in header and "tracking_max_floor_mean" in header
     table = (tmp_path / "table.md").read_text()
     assert re.search(r"\| controller:adaptive,share \| vss \| line \| RollbotVSS-v1, max_episode_steps=60 \|", table)
+
+
+@pytest.fixture(scope="module")
+def headline_run():
+    """The recommended robot's shipped agent on its env (its controller and schedules beside it) and
+    the nominal robot's controller on the same arguments, one line."""
+    pytest.importorskip("stable_baselines3")
+    agent = ROOT / "baselines" / "agents" / "ppo_vsslocking_v2_line.zip"
+    return benchmark(["controller"], env_ids=[NOMINAL], tasks=["line"], seeds=[0], env_kwargs=FAST, agents=[agent])
+
+
+def test_the_headline_names_each_ratios_denominator_and_takes_it_from_the_same_lines(headline_run):
+    rows = {(r.env_id, r.policy): r for r in headline_run}
+    nominal, agent = rows[(NOMINAL, "controller")], rows[(LOCKING, "ppo_vsslocking_v2_line")]
+    controller = rows[(LOCKING, "controller")]
+    best = next(r for r in headline_run if r.env_id == LOCKING and r.schedule == controller.best_schedule)
+    text = bench.headline_table(headline_run, "rollbot-gym benchmark --seeds 0")
+    assert text.startswith("Made by `rollbot-gym benchmark --seeds 0`: the line task, seeds 0, ")
+    assert "(RollbotVSSLocking-v2, frame_skip=4, timestep=0.005; the nominal robot: RollbotNominal-v1, frame_skip=4, " \
+           "timestep=0.005)" in text
+    table = [line for line in text.splitlines() if line.startswith("| ")]
+    assert table[0] == ("| robot | what | policy | energy/m (J/m) | × the nominal robot's controller on the same "
+                        "1 line | tracking RMS (mm) | success |")
+    body = {line.split(" | ")[1]: line for line in table[1:]}
+    expected = ["its default controller", "the best analytic schedule", "the best agent",
+                "its controller: the ratio's denominator"]
+    if best is controller:  # one row, both names
+        expected[:2] = ["its default controller, the best analytic schedule"]
+    assert list(body) == expected
+    for what, row in zip(expected, [controller, *([best] if best is not controller else []), agent, nominal],
+                         strict=True):
+        energy = row.mean("energy_per_m")
+        assert body[what].endswith(f"| {energy:.2f} | {energy / nominal.mean('energy_per_m'):.3f} | "
+                                   f"{row.mean('tracking_rms') * 1e3:.2f} | {row.mean('success'):.0%} |"), body[what]
+    assert body[expected[-1]].startswith("| nominal | ") and "| 1.000 |" in body[expected[-1]]
+    assert "`controller (adaptive, support)`" in body[expected[0]]  # what the plain controller ran there
+
+
+def test_a_headline_without_its_rows_says_what_is_missing(headline_run):
+    with pytest.raises(ValueError, match="no line rows on rollbot_gym/RollbotVSSLocking-v2"):
+        bench.headline_table([r for r in headline_run if r.env_id != LOCKING])
+    with pytest.raises(ValueError, match="no row of the nominal robot's controller"):
+        bench.headline_table([r for r in headline_run if r.env_id != NOMINAL])
+
+
+def test_the_benchmark_command_writes_the_headline_section(headline_run, tmp_path, monkeypatch):
+    from rollbot_gym.cli import benchmark as cli
+    from rollbot_gym.tools.readme import markers, read_section
+
+    monkeypatch.setattr(cli, "benchmark", lambda *args, **kwargs: headline_run)
+    monkeypatch.setattr(cli, "write_outputs", lambda *args, **kwargs: [])
+    readme = tmp_path / "README.md"
+    readme.write_text("# Title\n" + "\n".join(markers(cli.HEADLINE_SECTION)) + "\nafter\n")
+    argv = ["--policies", "controller", "--agents", "--seeds", "0", "--headline", str(readme)]
+    assert cli.main(argv) == 0
+    written = read_section(readme, cli.HEADLINE_SECTION)
+    assert written.strip() == bench.headline_table(headline_run, f"rollbot-gym benchmark {' '.join(argv)}").strip()
+    assert readme.read_text().endswith("after\n")
+    without = Results([r for r in headline_run if r.env_id != LOCKING])
+    monkeypatch.setattr(cli, "benchmark", lambda *args, **kwargs: without)
+    assert cli.main(argv) == 1  # the headline's rows are missing: said, and the status says so
