@@ -358,14 +358,14 @@ def target_text(check: TargetCheck) -> str:
     """The target check's table with its title, and the recommended stiffness (the command's stdout)."""
     lines = [f"Target check: {check.variant}, {check.drive}, on the random lines of seeds "
              f"{seed_text(check.seeds)} (mean over episodes)", "",
-             "| randomised | robot | k (N/m) | energy/m (J/m) | vs nominal | worst episode vs nominal "
+             "| randomised | robot | k (N/m) | energy/m (J/m) | x nominal robot's controller | worst line, x it "
              "| max error (% of path) |", "|---|---|---|---|---|---|---|"]
     for r in check.rows:
         lines.append(f"| {'yes' if r['randomize'] else 'no'} | {r['variant']} | {r['stiffness']:g} | "
                      f"{r['energy_per_m']:.2f} | "
                      f"{r['vs_nominal']:.3f} | {r['worst_episode_vs_nominal']:.3f} | {r['max_error_pct']:.3f} |")
     lines += ["", f"recommended: {check.variant}, {check.drive}, k = {check.pick['stiffness']:g} N/m "
-              f"({check.pick['vs_nominal']:.3f} x nominal with domain randomisation)"]
+              f"({check.pick['vs_nominal']:.3f} x the nominal robot's controller on the same lines, randomised)"]
     return "\n".join(lines)
 
 
@@ -505,8 +505,9 @@ def breakdown_table(rows: list[Row], duration: float) -> str:
 
 def target_table(target: list[dict], drive: str) -> str:
     """The target check's rows (:attr:`TargetCheck.rows`, with its drive)."""
-    lines = ["| randomised | robot | energy/m (J/m) | × nominal | worst episode, × nominal | max tracking error "
-             "(% of path) |", "|---|---|---|---|---|---|"]
+    lines = ["| randomised | robot | energy/m (J/m) | × the nominal robot's controller on the same lines "
+             "| worst line, × the nominal robot's controller on it | max tracking error (% of path) |",
+             "|---|---|---|---|---|---|"]
     for r in target:
         robot = ", ".join(filter(None, (_robot(r["variant"], r["stiffness"]), _drive(r["variant"], drive))))
         lines.append(f"| {'yes' if r['randomize'] else 'no'} | {robot} | {r['energy_per_m']:.2f} | "
