@@ -1,7 +1,7 @@
 # Tables of training runs, read off their committed learning curves and written into
-# baselines/README.md by `python scripts/curve_table.py --readme baselines/README.md`.
+# docs/results/learning.md by `rollbot-gym curves table --readme docs/results/learning.md`.
 # Each section: the curve metrics a cell shows, the steps of the columns, and one row per run
-# (a label, and the run's curve: the evaluation log of scripts/train.py). A residual run's row may
+# (a label, and the run's curve: the evaluation log of `rollbot-gym train`). A residual run's row may
 # add `zero_action`: the sidecar whose env and wrapper it ran on, wrapper overrides, and the
 # evaluation seed (the run's seed + 10000), to simulate the controller alone on its episodes.
 

@@ -8,7 +8,7 @@ entry points):
 - ``rollbot_gym/RollbotVSS-v1``: springs with actuated bases, variable stiffness (3.3).
 
 and one configuration, :data:`RECOMMENDED_ID`: the VSS robot that the energy study
-(``baselines/README.md``) recommends for spending the least, springs of :data:`RECOMMENDED_KWARGS`
+(``docs/results/energy.md``) recommends for spending the least, springs of :data:`RECOMMENDED_KWARGS`
 on self-locking spring-base drives, made to carry the spokes' loads (the controller's
 ``spring_bases="support"``, :mod:`rollbot_gym.control.controllers`). Its versions (:data:`LOCKING_VERSIONS`,
 all on the current reward) are the study's picks: ``RollbotVSSLocking-v2`` (1600 N/m) since the
@@ -50,7 +50,7 @@ ALL_ENV_IDS = {
     f"rollbot_gym/Rollbot{name}-{version}": robot for version in VERSIONS for name, robot in ROBOTS_BY_NAME.items()
 }
 
-# The energy study's picks (baselines/README.md), on the current reward; not robots of ENV_IDS. v1: the
+# The energy study's picks (docs/results/energy.md), on the current reward; not robots of ENV_IDS. v1: the
 # first study's, when the servo's spring feed-forward made stiffer springs fight under randomisation;
 # v2: the study run again with the controller that holds on the randomised robot.
 _LOCKING = {"robot": "vss", "base_drive": "self_locking", "base_efficiency": 0.3}

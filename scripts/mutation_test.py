@@ -8,7 +8,7 @@ run there with a timeout: a failing or timed-out run kills the mutant, a passing
 Survivors are listed with their source line, to be judged equivalent (no test could tell) or a gap
 in the tests. Not part of the test suite or CI: it takes minutes.
 
-    .venv/bin/python scripts/mutation_test.py rollbot_gym/tasks.py \\
+    .venv/bin/python scripts/mutation_test.py rollbot_gym/sim/tasks.py \\
         --tests tests/envs/test_hardening.py tests/envs/test_env_physics.py -k "task or success or option"
 
 Runs at ``nice 10``, one test run at a time; ``--max`` samples mutants evenly for a quicker look.
@@ -30,9 +30,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 COPIED = ("rollbot_gym", "envs_assets", "tests", "scripts", "baselines", "pyproject.toml")
-DEFAULT_MODULES = ("rollbot_gym/energy.py", "rollbot_gym/tasks.py", "rollbot_gym/servo.py", "rollbot_gym/observation.py",
-                   "rollbot_gym/core.py", "rollbot_gym/envs/rollbot.py", "rollbot_gym/envs/vector.py",
-                   "rollbot_gym/wrappers.py")
+DEFAULT_MODULES = ("rollbot_gym/sim/energy.py", "rollbot_gym/sim/tasks.py", "rollbot_gym/sim/servo.py",
+                   "rollbot_gym/sim/observation.py", "rollbot_gym/sim/core.py", "rollbot_gym/envs/rollbot.py",
+                   "rollbot_gym/envs/vector.py", "rollbot_gym/training/wrappers.py")
 
 SWAPS = {
     ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult, ast.Pow: ast.Mult,

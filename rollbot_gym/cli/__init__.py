@@ -1,7 +1,7 @@
 """The ``rollbot-gym`` command (also ``python -m rollbot_gym``): one subcommand a module.
 
 Each module of this package is one subcommand with a ``main(argv=None) -> int`` that tests call
-directly; ``scripts/*.py`` of a checkout are shims that call the same ``main``. A module is
+directly. A module is
 imported only when its subcommand runs, so ``rollbot-gym list`` needs no torch, and a subcommand
 whose extra is not installed says which one to install. These modules import the environments,
 never the other way round.
@@ -68,7 +68,7 @@ def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="rollbot-gym", formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Tools of the rollbot_gym environments. Outputs go under the working directory; "
-                    "--readme FILE rewrites a README's tables only when it is given.",
+                    "--readme FILE rewrites a Markdown file's generated tables (docs/results/) only when it is given.",
         epilog=f"commands:\n{listing}\n\n'rollbot-gym COMMAND --help' says what each takes.")
     p.add_argument("command", choices=COMMANDS, metavar="COMMAND", help="one of the commands below")
     p.add_argument("arguments", nargs=argparse.REMAINDER, help="the command's own arguments")

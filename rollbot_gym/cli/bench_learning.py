@@ -1,7 +1,7 @@
 """Time to a trained agent: train from scratch until the evaluations meet a stop rule, and time it.
 
     rollbot-gym bench-learning --algo ppo --env-id rollbot_gym/RollbotNominal-v1 --task line \\
-        --seeds 1000 2000 3000 --budget 3000000 --readme README.md
+        --seeds 1000 2000 3000 --budget 3000000 --readme docs/results/learning.md
 
 Each seed is one run, one after the other, built as rollbot-gym train builds it (the same
 hyperparameter file and --hyperparams overrides, the same envs, VecNormalize, and evaluations on

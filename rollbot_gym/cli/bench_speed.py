@@ -18,7 +18,7 @@ Measured, each over --repeats interleaved rounds (medians reported):
     rollbot-gym bench-speed --quick        # fewer repeats and sizes
     rollbot-gym bench-speed --profile      # where one env.step of the nominal robot spends its time
     rollbot-gym bench-speed --profile vss  # the same on another robot (pyinstrument)
-    rollbot-gym bench-speed --no-ppo --vector-sizes 64 --check README.md
+    rollbot-gym bench-speed --no-ppo --vector-sizes 64 --check docs/results/speed.md
 
 The tables go to stdout;
 --readme FILE rewrites FILE's speed-table section, only when it is given. The vector-env and PPO

@@ -9,13 +9,13 @@
   error and the energy spent.
 
 Prints a table, writes figures to outputs/ch5/ of the working directory (--out) and exits with
-status 1 if a bar is missed (the bars apply to the default, improved tuning; the report tuning is
+status 1 if a bar is missed (the bars apply to the improved tuning; the report tuning is
 shown for comparison). --evaluate adds SB3's evaluate_policy on each robot's default task (random
 lines) over fixed seeds. --readme FILE rewrites FILE's ch. 5 table (between the ch5-table markers;
 it quotes the evaluation, so the evaluation runs too); tests/studies/test_numbers.py checks that
 table.
 
-    rollbot-gym ch5 [--evaluate] [--episodes 10] [--seed 0] [--out outputs/ch5] [--readme README.md]
+    rollbot-gym ch5 [--evaluate] [--episodes 10] [--seed 0] [--out outputs/ch5] [--readme docs/results/controller.md]
 
 --evaluate needs
 Stable-Baselines3 (the train extra), the figures matplotlib (plots). The experiments themselves

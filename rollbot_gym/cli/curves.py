@@ -1,14 +1,14 @@
 """The tables of training runs and the learning-curve figures, from committed curves.
 
     rollbot-gym curves table                                   # print every table
-    rollbot-gym curves table --readme baselines/README.md      # rewrite their sections
+    rollbot-gym curves table --readme docs/results/learning.md  # rewrite their sections
     rollbot-gym curves plot baselines/agents/ppo_nominal_line_curve.csv \\
         --out baselines/curves/ppo_nominal_line.png
 
 A training result is a learning curve: rollbot-gym train writes the means over the same seeded
 evaluation episodes at every evaluation (RUN/eval/metrics.csv, committed beside a run as
 STEM_curve.csv). "table" prints the tables that baselines/curve_tables.yml lists, read off those
-curves, and rewrites a README's sections only with --readme. "plot" draws curve files into the one
+curves, and rewrites their sections of a Markdown file only with --readme. "plot" draws curve files into the one
 image --out names. 'rollbot-gym curves PART --help' says what each takes. In Python:
 rollbot_gym.studies.curves.
 """
@@ -27,7 +27,7 @@ from rollbot_gym.training.policies import AgentFileError, PolicyUnavailable, par
 TABLE_DOC = f"""Tables of training runs read off their committed learning curves.
 
     rollbot-gym curves table                                   # print every table
-    rollbot-gym curves table --readme baselines/README.md      # rewrite their sections
+    rollbot-gym curves table --readme docs/results/learning.md  # rewrite their sections
 
 ({COMMAND.partition(' --')[0]} in a checkout is the same command.) It prints the tables and writes
 only with --readme; the spec and the curves it names are read from the working directory (the

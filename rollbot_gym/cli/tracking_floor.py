@@ -1,7 +1,7 @@
 """How close policies track to the least error any controller can reach, line by line.
 
     rollbot-gym tracking-floor --policies controller:adaptive --seeds 0..19 \\
-        --env-kwargs randomize=True --readme baselines/README.md
+        --env-kwargs randomize=True --readme docs/results/controller.md
 
 For every seed and robot it resets the line task, takes the floor of that episode (what the
 masses' moment at the start and the line's start at rest cost any controller; see

@@ -69,7 +69,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--n-envs", type=int, help="parallel envs (default: the file's n_envs)")
     p.add_argument("--vec-env", choices=VEC_ENVS, default="dummy",
                    help="all envs in this process, one process each (SubprocVecEnv), or all robots in one MuJoCo "
-                        "batch (RollbotSb3VecEnv: fastest from about 8 envs, see the README's Speed; no "
+                        "batch (RollbotSb3VecEnv: fastest from about 8 envs, see docs/results/speed.md; no "
                         "env_wrapper). Default %(default)s: on 2 cores with 2 envs the pipes cost more than the "
                         "parallel stepping gains (measured: PPO 1315 vs 941 steps/s)")
     p.add_argument("--seed", type=int, default=0,

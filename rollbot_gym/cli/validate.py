@@ -3,7 +3,7 @@
     rollbot-gym validate                       # every experiment on every robot
     rollbot-gym validate --robots vss --no-plots
     rollbot-gym validate --experiments exp1 --duration 5 --out /tmp/validation
-    rollbot-gym validate --no-plots --readme README.md   # rewrite the README's table
+    rollbot-gym validate --no-plots --readme docs/results/validation.md   # rewrite the results page's table
 
 Each (robot, experiment) pair is run in MuJoCo with the experiment's mass (and spring-base)
 accelerations imposed; the analytic model is then evaluated on the recorded state and compared

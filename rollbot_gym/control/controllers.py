@@ -16,7 +16,7 @@ robot, where ``improved`` does not):
     the report's scheme: eq. 5.11 on the shell centre, the inertia about the contact point with
     the masses frozen at home, ``K_p = 1 s^-2``, ``K_d = 2 s^-1``.
 ``improved``
-    two additions, each measured by ``scripts/reproduce_ch5.py``:
+    two additions, each measured by ``rollbot-gym ch5``:
 
     - *reaction compensation*: pushing the masses forward pushes the shell back. To first order in
       the offset ``d`` of the masses' centre (world axes, from the shell centre), the angular
@@ -74,7 +74,7 @@ shifted by up to ``G / kp`` = 10 mm as the bases left home, and on the 20 benchm
 worst error was 0.67 % of the path (lines 12 and 13, both at 0.12 s); with it, 0.54 %, at 3.51 J/m
 against 3.86 (the env's default 2 ms x 10 steps).
 With ``adaptive`` on the self-locking ``support`` schedule (the energy study's target check, lines
-500-509, randomised; ``baselines/README.md``) the robot spends 0.175 / 0.127 / 0.108 x the nominal
+500-509, randomised; ``docs/results/energy.md``) the robot spends 0.175 / 0.127 / 0.108 x the nominal
 robot's controller at 400 / 800 / 1600 N/m, against 0.181 / 0.306 / 5.7 x with ``improved`` and the
 servo's own feed-forward. At 400 N/m the bases' screw work alone is about 0.157 x (3.56 J/m
 against 22.7 J/m, measured with ``improved``; randomisation also lowers the nominal robot's
@@ -109,7 +109,7 @@ the first two:
     ``f G`` and leaves ``(1 - f) G`` to the mass motors: the screws' work falls as ``f``, the
     copper loss rises as ``(1 - f)^2``, so a little less than the whole load costs less. On the
     first recommended robot (400 N/m, self-locking, ``rollbot_gym/RollbotVSSLocking-v1``) the sweep of
-    ``baselines/README.md`` puts the optimum near ``f = 0.9``.
+    ``docs/results/energy.md`` puts the optimum near ``f = 0.9``.
 """
 
 from __future__ import annotations

@@ -28,7 +28,7 @@ reference has ``z(0) = u(0)``: a robot whose masses' moment is off centre at the
 starting the line at rest: the shell cannot lean into the line before it starts.
 
 What it holds against (``rollbot-gym tracking-floor``, the 20 benchmark lines, seeds 0-19,
-``randomize=True``, table in ``baselines/README.md``): the floor is up to 0.280 % of the path
+``randomize=True``, table in ``docs/results/controller.md``): the floor is up to 0.280 % of the path
 (line 4), so issue 23's 0.3 % leaves 7 % above the floor there. The ``adaptive`` controller reaches
 1.8-3.6 x its line's floor (up to 0.552 %); told the true bias from the first step instead of
 estimating it, 1.45-1.93 x (up to 0.432 %, above 0.3 % on lines 1, 2, 4, 12 and 13;

@@ -93,10 +93,10 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     the kernel rewards precision but is flat beyond about ``2 s``, so on its own a robot a metre
     off learns nothing about which way to roll. The distance term gives that slope everywhere, and
     the velocity term rewards rolling with the reference before a position error has built up.
-    Why these weights: ``baselines/README.md`` compares the designs by training runs. The energy
+    Why these weights: ``docs/results/learning.md`` compares the designs by training runs. The energy
     is what the ``energy_model`` charged this step: ``"electrical"`` (default: mechanical power
     plus motor copper loss, no regeneration), ``"positive_work"`` or ``"absolute_work"``. Holding
-    the masses against gravity costs about 1.3 W whatever the policy does (``baselines/README.md``),
+    the masses against gravity costs about 1.3 W whatever the policy does (``docs/results/energy.md``),
     so at 1/J the energy term is 0.026 per step of holding: it prices wasted motion without
     drowning the tracking terms.
 
@@ -164,7 +164,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     | robot               | ``"nominal"``    | ``"nominal"``, ``"spring"`` or ``"vss"``                  |
     | task                | ``"line"``       | ``"line"``, ``"goal"`` or ``"velocity"`` (:mod:`rollbot_gym.sim.tasks`) |
     | frame_skip          | 10               | physics steps per control step                            |
-    | timestep            | None             | physics step, s; None: the file's 2 ms. From 0.0001 to 0.01 (half the contact time constant); ``timestep=0.005, frame_skip=4`` keeps the 20 ms control step at less than half the physics cost (see the README) |
+    | timestep            | None             | physics step, s; None: the file's 2 ms. From 0.0001 to 0.01 (half the contact time constant); ``timestep=0.005, frame_skip=4`` keeps the 20 ms control step at less than half the physics cost (``docs/results/speed.md``) |
     | energy_model        | ``"electrical"`` | see Rewards                                               |
     | energy_weight, tracking_weight, distance_weight, velocity_weight | :data:`~rollbot_gym.sim.rewards.REWARD_V1` | see Rewards; each ``>= 0`` |
     | motor_constant      | 10.0             | K_m, N/sqrt(W), for the copper loss                       |

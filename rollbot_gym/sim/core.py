@@ -25,7 +25,7 @@ The arithmetic of a step runs compiled (numba, ``cache=True``: compiled once per
 loaded): the servo's (:func:`rollbot_gym.sim.servo._commands`), the energy's
 (:func:`rollbot_gym.sim.energy._charge`), the observation's (:func:`rollbot_gym.sim.observation._observe`)
 and the divergence, tracking, spring-energy and reward numbers here. A robot's step has a few dozen
-numbers, where numpy's cost per call, not the arithmetic, would set the speed (README, "Speed").
+numbers, where numpy's cost per call, not the arithmetic, would set the speed (``docs/results/speed.md``).
 Each compiled piece loops over the batch, so N robots in one batch and N batches of one compute
 the same operations in the same order.
 

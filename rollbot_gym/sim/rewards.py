@@ -17,7 +17,7 @@ add up to the reward. Each works elementwise on arrays (a batch of robots) or on
 ====================  ====================================================  ==========
 
 :data:`REWARD_V0` is the first release's reward (kernel and energy alone); :data:`REWARD_V1`
-the one standard algorithms learn from (``baselines/README.md`` has the comparison).
+the one standard algorithms learn from (``docs/results/learning.md`` has the comparison).
 """
 
 from __future__ import annotations

@@ -150,7 +150,7 @@ def recipe(env_id: str = DEFAULT_ENV_ID, algo: str = "ppo", hyperparams: str | P
 
 
 def default_section(name: str) -> str:
-    """``ppo_nominal_line`` -> ``learning-ppo-nominal-line``: the README section of a recipe."""
+    """``ppo_nominal_line`` -> ``learning-ppo-nominal-line``: the results section of a recipe."""
     return f"learning-{name.replace('_', '-')}"
 
 

@@ -40,7 +40,7 @@ from rollbot_gym.training.policies import agent_env, apply_wrappers, load_policy
 
 ROOT = Path()  # the working directory: the spec's paths are relative to it
 SPEC = Path("baselines/curve_tables.yml")
-COMMAND = "rollbot-gym curves table --readme baselines/README.md"
+COMMAND = "rollbot-gym curves table --readme docs/results/learning.md"
 STEP_TOLERANCE = 0.05  # an evaluation this close (relative) to a column's step stands for it
 
 

@@ -27,8 +27,8 @@ The study, in steps that return their results: :func:`sweep` (one row per travel
 :class:`Variant`, from :func:`measure`), :func:`check_targets` (the best scheme and its target
 check), or both at once with :func:`run`; what a :class:`Plan` (the study's settings) names. Of
 those results: :func:`models_table` and :func:`target_text` (the command's stdout),
-:func:`write_csv`, :func:`plot` and :func:`plot_breakdown` (the files), and the README's three
-tables, :func:`per_metre_table`, :func:`breakdown_table` and :func:`target_table`.
+:func:`write_csv`, :func:`plot` and :func:`plot_breakdown` (the files), and the three tables of
+``docs/results/energy.md``, :func:`per_metre_table`, :func:`breakdown_table` and :func:`target_table`.
 ``rollbot-gym energy-study`` (:mod:`rollbot_gym.cli.energy_study`) runs it.
 """
 
@@ -516,7 +516,7 @@ def target_table(target: list[dict], drive: str) -> str:
 
 
 def readme_sections(study: Study) -> dict[str, str]:
-    """The README's three tables of a study, by section name (for :func:`rollbot_gym.tools.readme.write_section`)."""
+    """The results page's three tables of a study, by section name (:func:`rollbot_gym.tools.readme.write_section`)."""
     return {PER_METRE_SECTION: per_metre_table(study.rows, study.plan.durations),
             BREAKDOWN_SECTION: breakdown_table(study.rows, study.plan.bar_duration),
             TARGET_SECTION: target_table(study.target.rows, study.target.drive)}

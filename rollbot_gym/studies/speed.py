@@ -16,7 +16,7 @@ Measured by :func:`measure`, each over interleaved rounds (medians reported):
 envs) on our env, through ``DummyVecEnv`` and through the native adapter
 (:class:`~rollbot_gym.envs.sb3.RollbotSb3VecEnv`), and on Hopper; :func:`profile_step` where one
 ``env.step`` spends its time (pyinstrument). :func:`tables` and :func:`ppo_text` write the results
-as the README's Markdown.
+as the Markdown of ``docs/results/speed.md``.
 
 Ratios are against raw physics (single env) and against ``SyncVectorEnv`` (vector envs), always
 from the same run. Steps per second are the machine's; the ratios are the code's, so
@@ -41,7 +41,7 @@ from rollbot_gym.model.robots import ROBOTS, RobotLayout, build_model
 
 README_SECTION = "speed-table"
 MAX_PROCESSES = 8  # N up to which the process-based vector envs are measured
-FAST_PHYSICS = {"timestep": 0.005, "frame_skip": 4}  # the README's coarser physics step, same control step
+FAST_PHYSICS = {"timestep": 0.005, "frame_skip": 4}  # the coarser physics step: the same control step
 FAST_ROBOTS = ("nominal", "vss")  # the robots measured at the coarser step
 HOPPER = "Hopper-v5 env.step"
 
@@ -265,7 +265,7 @@ def measure(settings: Settings = Settings(), max_processes: int = MAX_PROCESSES)
 
 
 def tables(speed: Speed) -> str:
-    """The single-env and vector-env tables and the memory line: the README's speed section."""
+    """The single-env and vector-env tables and the memory line: the speed section of ``docs/results/speed.md``."""
     median, frame_skip, repeats = speed.median, speed.frame_skip, speed.repeats
     lines = [f"**Single environment** (env steps/s; {frame_skip} physics steps each; medians of {repeats})", "",
              "| what | steps/s | ratio to raw physics | ratio to Hopper-v5 |", "|---|---|---|---|"]

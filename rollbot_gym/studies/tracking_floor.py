@@ -72,7 +72,7 @@ def table(results: dict[str, np.ndarray], policies: Sequence[str], seeds: Sequen
 
 def report(results: dict[str, np.ndarray], policies: Sequence[str], seeds: Sequence[int], env_arguments: Sequence[str],
            command: str, bar: float = ISSUE_BAR) -> str:
-    """The README section: the line that says how it was made (``env_arguments`` as given), then :func:`table`."""
+    """The results section: the line that says how it was made (``env_arguments`` as given), then :func:`table`."""
     return (f"Made by `{command}`: the line task, seeds {seed_text(seeds)}, env arguments "
             f"{', '.join(env_arguments) or 'none'}; maximum tracking error in % of each line's path.\n\n"
             + table(results, policies, seeds, bar))

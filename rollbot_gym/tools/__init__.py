@@ -1,1 +1,1 @@
-"""Tools around the envs: episode videos, the live viewer, and the README table writer."""
+"""Tools around the envs: episode videos, the live viewer, and the writer of generated Markdown tables."""

@@ -1,10 +1,11 @@
 """Sections of a Markdown file that a script regenerates: the text between two HTML comments,
 ``<!-- NAME:start -->`` and ``<!-- NAME:end -->``, which Markdown renders as nothing.
 
-The scripts that measure (``validate_model.py``, ``reproduce_ch5.py``, ``energy_study.py``,
-``benchmark.py``, ``bench_speed.py``) or read committed learning curves (``curve_table.py``)
-rewrite their sections with ``--readme FILE``; ``tests/studies/test_numbers.py`` reads them back to check
-that the committed numbers still hold.
+The commands that measure (``rollbot-gym validate``, ``ch5``, ``energy-study``, ``benchmark``,
+``tracking-floor``, ``bench-speed``, ``bench-learning``) or read committed learning curves
+(``rollbot-gym curves table``) rewrite their sections with ``--readme FILE``, the pages of
+``docs/results/`` (and ``benchmark --headline`` the README's); ``tests/studies/test_numbers.py``
+reads them back to check that the committed numbers still hold.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Potential-based shaping of the holding power: a training aid for learning to use the springs.
 
 Holding the masses against their spokes' loads is almost all the energy this robot spends (energy
-study, ``baselines/README.md``), and on the VSS robot a spring base placed at
+study, ``docs/results/energy.md``), and on the VSS robot a spring base placed at
 ``q_s = q - l_s + G / k`` takes that load off the mass motor. A policy that explores with noise on
 its setpoints pays far more for the noise than the springs can save (exploration noise of 0.37 on
 the base actions costs the self-locking robot about 340 J/m, against a saving of 20 J/m), so the
@@ -26,7 +26,7 @@ env's own reward unchanged, so the agent is still judged, and evaluated, on the 
 ``VecNormalize``), as rl-zoo3's ``vec_env_wrapper`` entry of a hyperparameter file. It reads the
 nominal parameters; on a randomised robot the potential is an estimate, which shaping allows.
 
-Measured (``baselines/README.md``, "Learning to use the springs"): shaping does not help here. The
+Measured (``docs/results/learning.md``, "Learning to use the springs"): shaping does not help here. The
 springs' saving is a property of the current action, which the next action can undo, so the
 potential's reward for it is taken back one step later and PPO's advantages see no more of it than
 of the energy itself. What does help is charging the holding power once more,

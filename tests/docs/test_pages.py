@@ -7,7 +7,7 @@ import re
 
 import pytest
 import readme_snippets
-from doc_pages import DOCS, script
+from doc_pages import DOCS, ROOT, run_page, script
 
 OLD_NAMES = re.compile(r"python (?:-m rollbot_gym\.[\w.]+|scripts/(?!test_|mutation_)\w+\.py)|scripts/\w+\.py --")
 GENERATED = ("environments", "guides/cli.md", "api/_autosummary", "_build")
@@ -32,13 +32,19 @@ LIBRARIES = {"SB3": "Stable-Baselines3", "rl-zoo3": "rl-zoo3", "RLlib": "RLlib",
 
 @pytest.mark.parametrize("library", LIBRARIES)
 def test_the_rl_library_snippets_are_the_ones_the_tests_run(library):
-    try:
-        tested = readme_snippets.snippet(library)
-    except (ValueError, LookupError) as exc:  # the README no longer holds them: this page is their home
-        pytest.skip(f"the README's snippet is gone ({exc})")
+    """The tests of each library run the guide's snippet under its ``## <library>`` heading."""
+    tested = readme_snippets.snippet(library)
     page = (DOCS / "guides" / "rl-libraries.md").read_text()
-    assert f"\n{tested}```" in page, \
-        f"docs/guides/rl-libraries.md's {LIBRARIES[library]} snippet differs from the tested one"
+    heading = page.index(f"\n## {LIBRARIES[library]}\n")
+    following = page.find("\n## ", heading + 1)
+    assert f"\n{tested}```" in page[heading:following if following > 0 else None], \
+        f"docs/guides/rl-libraries.md's {LIBRARIES[library]} section does not hold the tested snippet"
+
+
+def test_the_readme_quickstart_runs(tmp_path):
+    """README.md's Python (the quickstart on the recommended robot) runs as it is written."""
+    out = run_page(ROOT / "README.md", tmp_path)
+    assert "J/m" in out
 
 
 def test_the_link_check_finds_broken_files_and_anchors(tmp_path):

@@ -153,8 +153,8 @@ def test_the_table_counts_the_seeds_that_reached_and_marks_missing_scores():
     assert text.endswith("1 of 2 seeds reached 90% success; median wall time of those: 2.5 min.")
 
 
-def test_the_readme_commands_fill_the_readme_sections():
-    text = (ROOT / "README.md").read_text()
+def test_the_pages_commands_fill_the_pages_sections():
+    text = (ROOT / "docs" / "results" / "learning.md").read_text()
     commands = [line.strip("`") for line in text.splitlines() if line.startswith("`rollbot-gym bench-learning ")]
     assert len(commands) == 4  # timed: SB3's and SBX's PPO on the nominal line, SBX's PPO and SAC on VSS
     for command in commands:
@@ -163,7 +163,7 @@ def test_the_readme_commands_fill_the_readme_sections():
         rec = study.recipe(args.env_id, args.algo, args.conf, args.hyperparams, task=args.task)
         section = args.section or study.default_section(rec.name)
         start, end = markers(section)
-        assert args.readme == Path("README.md") and start in text and end in text, command
+        assert args.readme == Path("docs/results/learning.md") and start in text and end in text, command
 
 
 @pytest.mark.skipif(importlib.util.find_spec("sbx") is not None, reason="sbx-rl is installed here")

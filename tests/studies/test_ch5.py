@@ -1,5 +1,5 @@
 """The report's ch. 5 experiments from Python: the constant moment against its physics and the
-committed table (README.md), one line run, the table's layout, and the evaluation's result."""
+committed table (docs/results/controller.md), one line run, the table's layout, and the evaluation's result."""
 
 from pathlib import Path
 
@@ -11,12 +11,12 @@ from rollbot_gym.model.robots import build_model, robot_params
 from rollbot_gym.studies import ch5
 from rollbot_gym.tools.readme import read_section
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+CONTROLLER = Path(__file__).resolve().parents[2] / "docs" / "results" / "controller.md"
 
 
 def committed() -> dict[str, dict[str, str]]:
     """The committed ch. 5 table: row label -> column header -> cell."""
-    lines = [line for line in read_section(README, ch5.README_SECTION).splitlines()
+    lines = [line for line in read_section(CONTROLLER, ch5.README_SECTION).splitlines()
              if line.startswith("|") and not line.startswith("|---")]
     rows = [[cell.strip() for cell in line.strip().strip("|").split("|")] for line in lines]
     return {row[0]: dict(zip(rows[0][1:], row[1:], strict=True)) for row in rows[1:]}

@@ -1,6 +1,6 @@
 """The energy study from Python, on a tiny plan: one travel time, one stiffness, one target seed.
 
-Its rows are the committed tables' (baselines/README.md) where they overlap, and the physics holds:
+Its rows are the committed tables' (docs/results/energy.md) where they overlap, and the physics holds:
 the parts add up, a self-locking screw holds for free, the tracking stays within the bound.
 """
 
@@ -12,7 +12,7 @@ from rollbot_gym.sim.ledger import PARTS
 from rollbot_gym.studies import energy_study as study
 from rollbot_gym.tools.readme import read_section
 
-BASELINES = Path(__file__).resolve().parents[2] / "baselines" / "README.md"
+ENERGY = Path(__file__).resolve().parents[2] / "docs" / "results" / "energy.md"
 PLAN = study.Plan(durations=(10.0,), stiffness=(200.0,), target_seeds=(500,), target_stiffness=(200.0,))
 
 
@@ -39,15 +39,15 @@ def test_the_sweep_runs_every_variant_once(rows):
 
 def test_the_rows_are_the_committed_tables_where_they_overlap(rows):
     """Every column of the energy-per-metre table and every row of the breakdown that the tiny plan
-    measures, cell for cell (the full study's command is in baselines/README.md)."""
+    measures, cell for cell (the full study's command is on docs/results/energy.md)."""
     fresh, committed = cells(study.per_metre_table(rows, PLAN.durations)), cells(
-        read_section(BASELINES, study.PER_METRE_SECTION))
+        read_section(ENERGY, study.PER_METRE_SECTION))
     ten = next(row for row in committed if row[0].startswith("10 s"))
     columns = dict(zip(committed[0], ten, strict=True))
     assert len(fresh[0]) == 5  # nominal, VSS home 200, VSS share 200 direct, VSS support 200 self-locking
     assert dict(zip(fresh[0], fresh[1], strict=True)) == {header: columns[header] for header in fresh[0]}
 
-    fresh, committed = cells(study.breakdown_table(rows, 10.0)), cells(read_section(BASELINES, study.BREAKDOWN_SECTION))
+    fresh, committed = cells(study.breakdown_table(rows, 10.0)), cells(read_section(ENERGY, study.BREAKDOWN_SECTION))
     assert [row[:2] for row in fresh[1:]] == [["nominal", ""], ["VSS share 200", "direct"],
                                               ["VSS share 200", "self-locking"]]
     for row in fresh[1:]:

@@ -1,4 +1,4 @@
-"""The numbers the READMEs quote still hold.
+"""The numbers the results pages and the README quote still hold.
 
 Each table that a script rewrites with ``--readme`` lies between markers (:mod:`rollbot_gym.tools.readme`).
 These tests read the committed table back and recompute a cheap part of it with the script's own
@@ -28,7 +28,10 @@ from rollbot_gym.sim.energy import BASE_EFFICIENCY
 from rollbot_gym.tools.readme import markers, read_section, write_section
 
 ROOT = Path(__file__).resolve().parents[2]
-README, BASELINES = ROOT / "README.md", ROOT / "baselines" / "README.md"
+README = ROOT / "README.md"
+RESULTS = ROOT / "docs" / "results"
+VALIDATION, CONTROLLER, ENERGY = RESULTS / "validation.md", RESULTS / "controller.md", RESULTS / "energy.md"
+BENCHMARK, LEARNING, SPEED = RESULTS / "benchmark.md", RESULTS / "learning.md", RESULTS / "speed.md"
 NUMBER = re.compile(r"[-+−]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 
 Cells = dict[str, tuple[str, str]]
@@ -81,13 +84,13 @@ def assert_table_holds(cells: Cells, measured: dict[str, float], command: str) -
     assert not wrong, f"regenerate with `{command}`:\n" + "\n".join(wrong)
 
 
-# -- ch. 5: the controller's manoeuvres (README.md) ----------------------------------------------------------
-CH5_COMMAND = "rollbot-gym ch5 --readme README.md"
+# -- ch. 5: the controller's manoeuvres (docs/results/controller.md) -------------------------------------------
+CH5_COMMAND = "rollbot-gym ch5 --readme docs/results/controller.md"
 
 
 def ch5_cells(robot: str) -> Cells:
     """The robot's column of the committed ch. 5 table, by row label."""
-    rows = {row["manoeuvre"]: row for row in table(README, ch5.README_SECTION)}
+    rows = {row["manoeuvre"]: row for row in table(CONTROLLER, ch5.README_SECTION)}
     labels = {label: label.format(episodes=ch5.EPISODES) for label in ch5.README_ROWS}
     return {f"ch. 5 table, {labels[label]!r}, {robot}": (template, rows[labels[label]][ch5.README_HEADERS[robot]])
             for label, template in ch5.README_ROWS.items()}
@@ -105,7 +108,7 @@ def test_ch5_line_rows_hold_on_the_nominal_robot():
     assert_table_holds(ch5_cells("nominal"), summary, CH5_COMMAND)
 
 
-# -- ch. 4: the validation table (README.md) ---------------------------------------------------------------
+# -- ch. 4: the validation table (docs/results/validation.md) ------------------------------------------------
 def test_validation_row_holds_for_the_nominal_robot_exp1(monkeypatch):
     """Every column but the two forward models, which integrate the model step by step in Python
     (most of a minute for the row): they are stubbed out here; tests/studies/test_validation.py asserts
@@ -116,24 +119,24 @@ def test_validation_row_holds_for_the_nominal_robot_exp1(monkeypatch):
     monkeypatch.setattr(validation.analytic, "integrate_rolling", no_forward_model)
     comparison = validation.run_one("nominal", "exp1", 10.0)
     values = {col.key: getattr(comparison, col.key) * col.scale for col in validation.COLUMNS}
-    rows = table(README, validation.README_SECTION)
+    rows = table(VALIDATION, validation.README_SECTION)
     row = next(r for r in rows if (r["robot"], r["exp."]) == ("nominal", "exp1"))
     assert row["base force err"] == "—" and math.isnan(values["base_force"])  # no spring bases to move
     stubbed = {"forward_exact", "forward_simplified", "base_force"}
     cells = {f"validation table, nominal exp1, {header!r}": (template, row[header])
              for header, template in validation.README_COLUMNS.items() if not stubbed & set(names(template))}
     measured = {name: values[name] for template, _ in cells.values() for name in names(template)}
-    assert_table_holds(cells, measured, "rollbot-gym validate --no-plots --readme README.md")
+    assert_table_holds(cells, measured, "rollbot-gym validate --no-plots --readme docs/results/validation.md")
 
 
-# -- the energy study (baselines/README.md) ------------------------------------------------------------------
+# -- the energy study (docs/results/energy.md) ---------------------------------------------------------------
 def test_energy_study_nominal_10_s_holds():
     """The nominal robot's 10 s cell of the energy-per-metre table and its row of the breakdown."""
     nominal = energy_study.Variant("nominal", "nominal", 0.0)
     measured = energy_study.measure(nominal, 10.0, 0, BASE_EFFICIENCY)
-    per_metre = next(r for r in table(BASELINES, energy_study.PER_METRE_SECTION)
+    per_metre = next(r for r in table(ENERGY, energy_study.PER_METRE_SECTION)
                      if r["travel time (mean speed)"].startswith("10 s"))
-    breakdown = next(r for r in table(BASELINES, energy_study.BREAKDOWN_SECTION) if r["robot"] == "nominal")
+    breakdown = next(r for r in table(ENERGY, energy_study.BREAKDOWN_SECTION) if r["robot"] == "nominal")
     cells = {
         "energy-per-metre table, 10 s, nominal": ("{electrical_direct_per_m}", per_metre["nominal"]),
         "breakdown table, nominal, copper loss": ("{copper_direct_per_m}", breakdown["copper loss (holding)"]),
@@ -141,7 +144,7 @@ def test_energy_study_nominal_10_s_holds():
     }
     wanted = ("electrical_direct_per_m", "copper_direct_per_m", "mass_motion_direct_per_m")
     assert_table_holds(cells, {key: measured[key] for key in wanted},
-                       "rollbot-gym energy-study --readme baselines/README.md (about 45 min)")
+                       "rollbot-gym energy-study --out baselines/energy_study --readme docs/results/energy.md")
 
 
 # -- the helpers themselves ------------------------------------------------------------------------------------
@@ -156,13 +159,34 @@ def test_write_section_replaces_only_between_the_markers(tmp_path):
         write_section(path, "other", "x")
 
 
-def test_every_section_is_in_the_readmes():
-    for path, section in [(README, ch5.README_SECTION), (README, validation.README_SECTION),
-                          (BASELINES, energy_study.PER_METRE_SECTION), (BASELINES, energy_study.BREAKDOWN_SECTION),
-                          (BASELINES, energy_study.TARGET_SECTION), (BASELINES, "benchmark"), (BASELINES, "agents"),
-                          (BASELINES, "support-fraction"), (README, "speed-table"), (BASELINES, "tracking-floor"),
-                          *((BASELINES, section) for section in curve_table.load_spec(CURVE_TABLES))]:
-        assert table(path, section), f"{path.name}: section {section!r} holds no table"
+SECTIONS = [(CONTROLLER, ch5.README_SECTION), (VALIDATION, validation.README_SECTION),
+            (ENERGY, energy_study.PER_METRE_SECTION), (ENERGY, energy_study.BREAKDOWN_SECTION),
+            (ENERGY, energy_study.TARGET_SECTION), (BENCHMARK, "benchmark"), (BENCHMARK, "agents"),
+            (ENERGY, "support-fraction"), (SPEED, "speed-table"), (CONTROLLER, "tracking-floor"),
+            *((LEARNING, f"learning-{name}") for name in ("ppo-nominal-line", "sbx-ppo-nominal-line",
+                                                          "sbx-ppo-vss-line", "sbx-sac-vss-line")),
+            *((LEARNING, section) for section in curve_table.load_spec(CURVE_TABLES))]
+# Sections the commands of a later change will fill: their markers are in place, a placeholder between them.
+TO_FILL = [(RESULTS / "optimum.md", "optimum-study"), (LEARNING, "randomisation-study")]
+
+
+def test_every_section_is_on_its_page():
+    for path, section in SECTIONS:
+        assert table(path, section), f"{path.relative_to(ROOT)}: section {section!r} holds no table"
+    for path, section in TO_FILL:
+        read_section(path, section)  # raises where the markers are missing
+
+
+def test_every_section_is_on_one_page_only_and_the_readmes_hold_none_but_the_headline():
+    pages = [README, ROOT / "baselines" / "README.md", *sorted(RESULTS.glob("*.md"))]
+    found: dict[str, list[str]] = {}
+    for page in pages:
+        for name in re.findall(r"^<!-- ([\w-]+):start -->$", page.read_text(), flags=re.M):
+            found.setdefault(name, []).append(page.relative_to(ROOT).as_posix())
+    assert {name: where for name, where in found.items() if len(where) > 1} == {}
+    assert {name for name, (where,) in found.items() if not where.startswith("docs/results/")} == {"headline"}
+    assert {(RESULTS / where[0].rpartition("/")[2], name) for name, where in found.items()
+            if name != "headline"} == set(SECTIONS) | set(TO_FILL)
 
 
 @pytest.mark.parametrize("committed, measured, ok", [
@@ -179,13 +203,13 @@ def test_a_table_of_training_runs_is_their_committed_curves(section):
     fresh rendering: a curve replaced, a row's step or label changed, or (for the residual runs) a
     controller whose zero action now spends differently shows here."""
     fresh = curve_table.render(curve_table.load_spec(CURVE_TABLES)[section], ROOT)
-    assert read_section(BASELINES, section).strip() == fresh.strip(), (
-        f"baselines/README.md section {section!r} is stale: run {curve_table.COMMAND}")
+    assert read_section(LEARNING, section).strip() == fresh.strip(), (
+        f"docs/results/learning.md section {section!r} is stale: run {curve_table.COMMAND}")
 
 
 def test_the_speed_check_reads_every_ratio_and_names_the_ones_that_moved():
     """``bench_speed.py --check`` (a timing: run by hand, never here) compares the ratio columns."""
-    committed = speed.ratios(read_section(README, speed.README_SECTION))
+    committed = speed.ratios(read_section(SPEED, speed.README_SECTION))
     assert committed["Hopper-v5 env.step: ratio to Hopper-v5"] == 1.0
     assert committed["64 gym SyncVectorEnv: ratio to SyncVectorEnv"] == 1.0
     assert sum(key.endswith("ratio to Hopper-v5") for key in committed) >= 19
@@ -204,17 +228,18 @@ def _leading_number(cell: str) -> float:
 
 
 def test_the_agents_table_is_the_benchmark_runs_and_the_sidecars():
-    """baselines/README.md's agents section and its benchmark section come from one benchmark run
+    """docs/results/benchmark.md's agents section and its benchmark section come from one benchmark run
     (``BENCHMARK_COMMAND``): each agent's success, RMS tracking and energy per metre are its
     benchmark row's, and so are its energy over the best schedule's and its tracking max over the
     floor; its randomised column is its benchmark row under randomize=True; its steps and wall time
     are its sidecar's."""
     from rollbot_gym.training.policies import read_sidecar
 
-    scored = {(row["policy"].split(" (")[0], "randomize=True" in row["env"]): row for row in table(BASELINES, "benchmark")}
+    scored = {(row["policy"].split(" (")[0], "randomize=True" in row["env"]): row
+              for row in table(BENCHMARK, "benchmark")}
     sidecars = {path.stem: read_sidecar(path) for path in (ROOT / "baselines" / "agents").rglob("*.yml")
                 if path.with_suffix(".zip").is_file()}
-    rows = table(BASELINES, "agents")
+    rows = table(BENCHMARK, "agents")
     assert {row["agent"].strip("`") for row in rows} == set(sidecars), "an agent is missing from the table"
     for row in rows:
         stem = row["agent"].strip("`")
@@ -242,19 +267,21 @@ def test_the_agents_table_is_the_benchmark_runs_and_the_sidecars():
         assert energy == randomised["energy/m (J/m)"].split("±")[0].strip()
 
 
-# -- the benchmark (baselines/README.md) ----------------------------------------------------------------------
-BENCHMARK_COMMAND = "rollbot-gym benchmark --seeds 0..19 --randomised-column --readme baselines/README.md"
+# -- the benchmark (docs/results/benchmark.md) and the README's headline ---------------------------------------
+BENCHMARK_COMMAND = ("rollbot-gym benchmark --seeds 0..19 --randomised-column --readme docs/results/benchmark.md "
+                     "--headline README.md")
 BENCHMARK_TEMPLATES = {"success": "{success}", "tracking RMS (mm)": "{tracking_rms} ± {tracking_rms_std}",
                        "tracking max (mm)": "{tracking_max}", "energy/m (J/m)": "{energy_per_m} ± {energy_per_m_std}"}
 RATIO_TEMPLATES = {benchmark.FLOOR_HEADER: "{floor_mean} / {floor_max}"}
 
 
-def assert_benchmark_rows_hold(results: list, section: str, command: str, ratios: bool = True) -> None:
+def assert_benchmark_rows_hold(results: list, section: str, command: str, ratios: bool = True,
+                               page: Path = BENCHMARK) -> None:
     """Each result's row of a benchmark table (by policy, robot, task and env column): success,
     tracking and energy; with ``ratios``, also energy over the best schedule's and tracking max over
     the floor (the results must then hold the schedules of the table's env)."""
     rows = {(row["policy"].split(" (")[0], row["robot"], row["task"], row["env"]): row
-            for row in table(BASELINES, section)}
+            for row in table(page, section)}
     for result in results:
         key = (result.policy, result.robot, result.task, result.env)
         assert key in rows, f"no row {key} in the {section} table: regenerate with `{command}`"
@@ -289,24 +316,48 @@ def test_benchmark_rows_hold_for_an_agent_and_the_controller_beside_it():
 
 
 def test_the_best_support_fractions_row_holds():
-    """The ``f`` = 0.9 row of the support-fraction table (its command is in baselines/README.md)."""
+    """The ``f`` = 0.9 row of the support-fraction table (its command is on docs/results/energy.md)."""
     kwargs = {"spring_stiffness": 400, "base_drive": "self_locking", "base_efficiency": 0.3, "timestep": 0.005,
               "frame_skip": 4}
     results = benchmark.benchmark(["controller:improved,support,0.9"], robots=["vss"], tasks=["line"],
                                   seeds=range(20), env_kwargs=kwargs, schedules=False)
     assert not results.skipped and len(results) == 1
     assert_benchmark_rows_hold(results, "support-fraction",
-                               "the benchmark command above the support-fraction table of baselines/README.md",
-                               ratios=False)
+                               "the benchmark command above the support-fraction table of docs/results/energy.md",
+                               ratios=False, page=ENERGY)
 
 
 def test_the_tracking_floor_row_of_line_4_holds():
     """The line whose floor is the highest, on the nominal robot: its floor and the adaptive
     controller's maximum error, as `rollbot-gym tracking-floor` measures them."""
     command = ("rollbot-gym tracking-floor --policies controller:adaptive --seeds 0..19 --env-kwargs randomize=True "
-               "--readme baselines/README.md")
-    row = next(row for row in table(BASELINES, "tracking-floor") if row["line (seed)"] == "4")
+               "--readme docs/results/controller.md")
+    row = next(row for row in table(CONTROLLER, "tracking-floor") if row["line (seed)"] == "4")
     path, floor, adaptive = tracking_floor.measure("nominal", ["controller:adaptive"], [4], {"randomize": True})[0]
     cells = {"path": ("{path}", row["path (m)"]), "floor": ("{floor} %", row["nominal: floor"]),
              "adaptive": ("{adaptive} %", row["nominal: controller:adaptive"])}
     assert_table_holds(cells, {"path": path, "floor": 100 * floor, "adaptive": 100 * adaptive}, command)
+
+
+def test_the_readmes_headline_is_the_benchmark_tables_rows():
+    """README.md's headline (``--headline``) comes from the benchmark run of docs/results/benchmark.md:
+    each row's energy per metre, RMS tracking and success are the benchmark table's row of that
+    policy and env, and its ratio is that energy over the nominal robot's controller's row."""
+    text = read_section(README, "headline")
+    envs = re.search(r"\(([^;()]+); the nominal robot: ([^()]+)\)", text)
+    assert envs, f"the headline names no envs: regenerate with `{BENCHMARK_COMMAND}`"
+    scored = {(row["policy"], row["env"]): row for row in table(BENCHMARK, "benchmark")}
+    rows = table(README, "headline")
+    ratio_header = next(header for header in rows[0] if header.startswith("× the nominal robot's controller"))
+    nominal = next(row for row in rows if row["robot"] == "nominal")
+    denominator = float(scored[(nominal["policy"].strip("`"), envs[2])]["energy/m (J/m)"].split("±")[0])
+    assert {row["robot"] for row in rows} == {"recommended", "nominal"} and len(rows) >= 3
+    for row in rows:
+        key = (row["policy"].strip("`"), envs[1] if row["robot"] == "recommended" else envs[2])
+        assert key in scored, f"no benchmark row {key}: regenerate with `{BENCHMARK_COMMAND}`"
+        mine = scored[key]
+        energy = float(mine["energy/m (J/m)"].split("±")[0])
+        assert row["energy/m (J/m)"] == f"{energy:.2f}", (row, mine)
+        assert row["tracking RMS (mm)"] == mine["tracking RMS (mm)"].split("±")[0].strip(), (row, mine)
+        assert float(row["success"].rstrip("%")) / 100 == pytest.approx(float(mine["success"]), abs=0.005 + 1e-9)
+        assert float(row[ratio_header]) == pytest.approx(energy / denominator, rel=2e-3, abs=1e-3), row

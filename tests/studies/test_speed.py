@@ -12,11 +12,11 @@ from rollbot_gym.cli import bench_speed
 from rollbot_gym.studies import speed
 from rollbot_gym.tools.readme import read_section
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+SPEED = Path(__file__).resolve().parents[2] / "docs" / "results" / "speed.md"
 
 
 def test_the_tables_have_every_row_of_the_committed_ones():
-    """The same rows and ratio columns as README.md's speed section, the vector rows at the N measured
+    """The same rows and ratio columns as docs/results/speed.md's speed section, the vector rows at the N measured
     (the committed N=64 is above the process-based envs' limit, so are these)."""
     pytest.importorskip("stable_baselines3")
     result = speed.measure(speed.Settings(repeats=1, sizes=(1,), calls=2), max_processes=0)
@@ -24,7 +24,7 @@ def test_the_tables_have_every_row_of_the_committed_ones():
     assert all(value > 0.0 for value in result.median.values())
     text = speed.tables(result)
     measured = speed.ratios(text)
-    committed = speed.ratios(read_section(README, speed.README_SECTION))
+    committed = speed.ratios(read_section(SPEED, speed.README_SECTION))
     assert {key.replace("64 ", "1 ", 1) if key.startswith("64 ") else key for key in committed} == set(measured)
     for key, value in measured.items():  # by construction, not by timing
         if key.startswith("raw mj_step") and key.endswith("ratio to raw physics"):
