@@ -164,7 +164,7 @@ def test_every_tool_has_one_name():
     """The commands are ``rollbot-gym COMMAND`` and nothing else: no script shims, and no code, help
     or documentation names a script or module entry point instead."""
     assert sorted(p.name for p in (ROOT / "scripts").glob("*.py")) == ["mutation_test.py"]  # a developer's tool
-    stale = re.compile(r"python (?:scripts/\w+\.py|-m rollbot_gym\.\w)")
+    stale = re.compile(r"python (?:scripts/(?!mutation_test\.py)\w+\.py|-m rollbot_gym\.\w)")  # but that tool
     texts = [*PACKAGE.rglob("*.py"), *(ROOT / "docs").rglob("*.md"), ROOT / "README.md", ROOT / "baselines" / "README.md"]
     named = [f"{path.relative_to(ROOT)}:{number}" for path in texts if "_build" not in path.parts
              for number, line in enumerate(path.read_text().splitlines(), 1) if stale.search(line)]
