@@ -184,7 +184,7 @@ def recipe(
 
 
 def default_section(name: str) -> str:
-    """``ppo_nominal_line`` -> ``learning-ppo-nominal-line``: the README section of a recipe."""
+    """``ppo_nominal_line`` -> ``learning-ppo-nominal-line``: the results section of a recipe."""
     return f"learning-{name.replace('_', '-')}"
 
 

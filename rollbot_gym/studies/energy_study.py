@@ -27,8 +27,8 @@ The study, in steps that return their results: :func:`sweep` (one row per travel
 :class:`Variant`, from :func:`measure`), :func:`check_targets` (the best scheme and its target
 check), or both at once with :func:`run`; what a :class:`Plan` (the study's settings) names. Of
 those results: :func:`models_table` and :func:`target_text` (the command's stdout),
-:func:`write_csv`, :func:`plot` and :func:`plot_breakdown` (the files), and the README's three
-tables, :func:`per_metre_table`, :func:`breakdown_table` and :func:`target_table`.
+:func:`write_csv`, :func:`plot` and :func:`plot_breakdown` (the files), and the three tables of
+``docs/results/energy.md``, :func:`per_metre_table`, :func:`breakdown_table` and :func:`target_table`.
 ``rollbot-gym energy-study`` (:mod:`rollbot_gym.cli.energy_study`) runs it.
 """
 
@@ -403,7 +403,7 @@ def target_text(check: TargetCheck) -> str:
         f"Target check: {check.variant}, {check.drive}, on the random lines of seeds "
         f"{seed_text(check.seeds)} (mean over episodes)",
         "",
-        "| randomised | robot | k (N/m) | energy/m (J/m) | vs nominal | worst episode vs nominal "
+        "| randomised | robot | k (N/m) | energy/m (J/m) | x nominal robot's controller | worst line, x it "
         "| max error (% of path) |",
         "|---|---|---|---|---|---|---|",
     ]
@@ -416,7 +416,7 @@ def target_text(check: TargetCheck) -> str:
     lines += [
         "",
         f"recommended: {check.variant}, {check.drive}, k = {check.pick['stiffness']:g} N/m "
-        f"({check.pick['vs_nominal']:.3f} x nominal with domain randomisation)",
+        f"({check.pick['vs_nominal']:.3f} x the nominal robot's controller on the same lines, randomised)",
     ]
     return "\n".join(lines)
 
@@ -579,8 +579,8 @@ def breakdown_table(rows: list[Row], duration: float) -> str:
 def target_table(target: list[dict], drive: str) -> str:
     """The target check's rows (:attr:`TargetCheck.rows`, with its drive)."""
     lines = [
-        "| randomised | robot | energy/m (J/m) | × nominal | worst episode, × nominal | max tracking error "
-        "(% of path) |",
+        "| randomised | robot | energy/m (J/m) | × the nominal robot's controller on the same lines "
+        "| worst line, × the nominal robot's controller on it | max tracking error (% of path) |",
         "|---|---|---|---|---|---|",
     ]
     for r in target:
@@ -593,7 +593,7 @@ def target_table(target: list[dict], drive: str) -> str:
 
 
 def readme_sections(study: Study) -> dict[str, str]:
-    """The README's three tables of a study, by section name (for :func:`rollbot_gym.tools.readme.write_section`)."""
+    """The results page's three tables of a study, by section name (:func:`rollbot_gym.tools.readme.write_section`)."""
     return {
         PER_METRE_SECTION: per_metre_table(study.rows, study.plan.durations),
         BREAKDOWN_SECTION: breakdown_table(study.rows, study.plan.bar_duration),

@@ -82,7 +82,7 @@ def report(
     command: str,
     bar: float = ISSUE_BAR,
 ) -> str:
-    """The README section: the line that says how it was made (``env_arguments`` as given), then :func:`table`."""
+    """The results section: the line that says how it was made (``env_arguments`` as given), then :func:`table`."""
     return (
         f"Made by `{command}`: the line task, seeds {seed_text(seeds)}, env arguments "
         f"{', '.join(env_arguments) or 'none'}; maximum tracking error in % of each line's path.\n\n"

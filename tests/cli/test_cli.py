@@ -172,7 +172,7 @@ def test_every_tool_has_one_name():
     """The commands are ``rollbot-gym COMMAND`` and nothing else: no script shims, and no code, help
     or documentation names a script or module entry point instead."""
     assert sorted(p.name for p in (ROOT / "scripts").glob("*.py")) == ["mutation_test.py"]  # a developer's tool
-    stale = re.compile(r"python (?:scripts/\w+\.py|-m rollbot_gym\.\w)")
+    stale = re.compile(r"python (?:scripts/(?!mutation_test\.py)\w+\.py|-m rollbot_gym\.\w)")  # but that tool
     texts = [
         *PACKAGE.rglob("*.py"),
         *(ROOT / "docs").rglob("*.md"),
