@@ -96,3 +96,26 @@ learning-recipes:
       curve: baselines/runs/learning_recipes/r512x8_mb1024_seed8000_curve.csv
     - label: "1024 x 4, minibatch 1024, seed 7000: 90 % at 0.79 M"
       curve: baselines/runs/learning_recipes/r1024x4_mb1024_seed7000_curve.csv
+
+# The optimum study (issue 33): levers toward the analytic optimum on the recommended robot,
+# RollbotVSSLocking-v2, line task, seed 1000, each from scratch with the holding cost of the spring
+# recipe (VecHoldingCost 10 /J); SBX PPO with 512 robots x 8 steps (minibatch 1024) unless the
+# label says otherwise; two runs side by side on the 2 cores. Each run's command is in
+# baselines/runs/optimum/README.md, its sidecar beside its curve.
+optimum-study:
+  page: docs/results/optimum.md
+  metrics: [success, tracking_rms, tracking_max, energy_per_m]
+  steps: [1000000, 2000000, 5000000, 10000000, 20000000]
+  rows:
+    - label: "SB3 PPO, 32 robots x 128 steps (the shipped `ppo_vsslocking_v2_line`)"
+      curve: baselines/agents/ppo_vsslocking_v2_line_curve.csv
+    - label: "SBX PPO, 512 x 8 (the base of the levers below)"
+      curve: baselines/runs/optimum/base/base_curve.csv
+    - label: "base actions set the spring's extension (`--env-kwargs base_action=extension`)"
+      curve: baselines/runs/optimum/ext/ext_curve.csv
+    - label: "a second, 5 mm tracking kernel in training (`VecTrackingKernel`, weight 1)"
+      curve: baselines/runs/optimum/kern/kern_curve.csv
+    - label: "lower initial exploration noise, `log_std_init` −2 (−1 above)"
+      curve: baselines/runs/optimum/lowstd/lowstd_curve.csv
+    - label: "SBX SAC (`baselines/sac.yml`, 32 robots, 2 gradient steps per 32 transitions), stopped at 1 M"
+      curve: baselines/runs/optimum/sac/sac_curve.csv

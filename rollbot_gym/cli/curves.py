@@ -20,18 +20,19 @@ import sys
 from pathlib import Path
 
 from rollbot_gym.cli.common import command_parser
-from rollbot_gym.studies.curves import COMMAND, ROOT, SPEC, default_labels, evaluation_energy, load_spec, plot, render
-from rollbot_gym.tools.readme import write_section
+from rollbot_gym.studies.curves import ROOT, SPEC, default_labels, evaluation_energy, load_spec, plot, render
+from rollbot_gym.tools.readme import markers, write_section
 from rollbot_gym.training.policies import AgentFileError, PolicyUnavailable, parse_env_kwargs
 
-TABLE_DOC = f"""Tables of training runs read off their committed learning curves.
+TABLE_DOC = """Tables of training runs read off their committed learning curves.
 
     rollbot-gym curves table                                   # print every table
-    rollbot-gym curves table --readme docs/results/learning.md  # rewrite their sections
+    rollbot-gym curves table --readme docs/results/learning.md  # rewrite the sections it holds
+    rollbot-gym curves table --readme docs/results/optimum.md   # and those of the optimum study
 
-({COMMAND.partition(" --")[0]} in a checkout is the same command.) It prints the tables and writes
-only with --readme; the spec and the curves it names are read from the working directory (the
-repository's root, whose baselines/ holds them) or --root.
+It prints the tables and writes only with --readme (a table's spec names the page it goes to);
+the spec and the curves it names are read from the working directory (the repository's root,
+whose baselines/ holds them) or --root.
 
 Which runs go into which table, and at which steps, is baselines/curve_tables.yml; this only reads
 the curves, so a table can be rewritten (and tests/studies/test_numbers.py can check it) without
@@ -69,7 +70,12 @@ def table_parser():
         default=ROOT,
         help="the folder the spec's paths are relative to (default: the working directory)",
     )
-    p.add_argument("--readme", type=Path, metavar="FILE", help="rewrite each table's section of this Markdown file")
+    p.add_argument(
+        "--readme",
+        type=Path,
+        metavar="FILE",
+        help="rewrite the sections of this Markdown file that hold a table (each table's spec names its page)",
+    )
     return p
 
 
@@ -122,7 +128,7 @@ def table_main(argv: list[str] | None = None) -> int:
             print(f"rollbot-gym curves table: section {name!r}: {exc}", file=sys.stderr)
             return 1
         print(f"## {name}\n{text}")
-        if args.readme:
+        if args.readme and markers(name)[0] in args.readme.read_text():  # the tables this page holds
             write_section(args.readme, name, text)
     return 0
 

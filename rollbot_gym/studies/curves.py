@@ -40,7 +40,8 @@ from rollbot_gym.training.policies import agent_env, apply_wrappers, load_policy
 
 ROOT = Path()  # the working directory: the spec's paths are relative to it
 SPEC = Path("baselines/curve_tables.yml")
-COMMAND = "rollbot-gym curves table --readme docs/results/learning.md"
+PAGE = "docs/results/learning.md"  # where a table goes unless its spec names another "page"
+COMMAND = f"rollbot-gym curves table --readme {PAGE}"
 STEP_TOLERANCE = 0.05  # an evaluation this close (relative) to a column's step stands for it
 
 
@@ -59,6 +60,7 @@ METRICS = {
     "success": ("success", lambda v: f"{100 * v:.0f} %"),
     "tracking_rms": ("RMS", _rms),
     "energy_per_m": ("J/m", lambda v: f"{v:.2f}"),
+    "tracking_max": ("max error", _rms),
 }
 
 
@@ -107,7 +109,8 @@ def render(table: dict, root: Path = ROOT) -> str:
     what = " / ".join(METRICS[m][0] for m in metrics)
     zero = any("zero_action" in row for row in table["rows"])
     lines = [
-        f"Made by `{COMMAND}` from `baselines/curve_tables.yml`: each cell is {what} at the "
+        f"Made by `rollbot-gym curves table --readme {table.get('page', PAGE)}` from `baselines/curve_tables.yml`: "
+        f"each cell is {what} at the "
         "evaluation nearest the column's step (the mean over the run's evaluation episodes), "
         "— where the run had stopped or did not evaluate."
         + (" The zero action is the controller alone through the run's wrapper, on the same episodes." if zero else ""),
