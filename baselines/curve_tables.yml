@@ -117,5 +117,18 @@ optimum-study:
       curve: baselines/runs/optimum/kern/kern_curve.csv
     - label: "lower initial exploration noise, `log_std_init` −2 (−1 above)"
       curve: baselines/runs/optimum/lowstd/lowstd_curve.csv
+    - label: "the same run trained on to 20 M (the shipped `sbx-ppo_vsslocking_v2_line`)"
+      curve: baselines/agents/sbx-ppo_vsslocking_v2_line_curve.csv
     - label: "SBX SAC (`baselines/sac.yml`, 32 robots, 2 gradient steps per 32 transitions), stopped at 1 M"
       curve: baselines/runs/optimum/sac/sac_curve.csv
+
+randomisation-study:
+  metrics: [success, tracking_rms, tracking_max, energy_per_m]
+  steps: [1000000, 2000000, 5000000, 10000000]
+  rows:
+    - label: "`RollbotVSSLocking-v2`, `randomize=True`, the optimum study's `log_std_init` −2 recipe"
+      curve: baselines/runs/randomisation/rand_low/rand_low_curve.csv
+    - label: "the same with the mass and base setpoints observed (`observe_setpoints=True`)"
+      curve: baselines/runs/randomisation/rand_low_sp/rand_low_sp_curve.csv
+    - label: "`RollbotNominal-v1`, `randomize=True`, setpoints observed (SBX PPO, `baselines/ppo.yml`'s nominal section, `log_std_init` −2)"
+      curve: baselines/runs/randomisation/nom_rand_sp/nom_rand_sp_curve.csv

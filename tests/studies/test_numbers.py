@@ -184,17 +184,16 @@ SECTIONS = [
         (LEARNING, f"learning-{name}")
         for name in ("ppo-nominal-line", "sbx-ppo-nominal-line", "sbx-ppo-vss-line", "sbx-sac-vss-line")
     ),
-    *((LEARNING, section) for section in curve_table.load_spec(CURVE_TABLES)),
+    *(
+        (ROOT / table.get("page", curve_table.PAGE), name)
+        for name, table in curve_table.load_spec(CURVE_TABLES).items()
+    ),
 ]
-# Sections the commands of a later change will fill: their markers are in place, a placeholder between them.
-TO_FILL = [(RESULTS / "optimum.md", "optimum-study"), (LEARNING, "randomisation-study")]
 
 
 def test_every_section_is_on_its_page():
     for path, section in SECTIONS:
         assert table(path, section), f"{path.relative_to(ROOT)}: section {section!r} holds no table"
-    for path, section in TO_FILL:
-        read_section(path, section)  # raises where the markers are missing
 
 
 def test_every_section_is_on_one_page_only_and_the_readmes_hold_none_but_the_headline():
@@ -207,7 +206,7 @@ def test_every_section_is_on_one_page_only_and_the_readmes_hold_none_but_the_hea
     assert {name for name, (where,) in found.items() if not where.startswith("docs/results/")} == {"headline"}
     assert {
         (RESULTS / where[0].rpartition("/")[2], name) for name, where in found.items() if name != "headline"
-    } == set(SECTIONS) | set(TO_FILL)
+    } == set(SECTIONS)
 
 
 @pytest.mark.parametrize(
@@ -232,9 +231,11 @@ def test_a_table_of_training_runs_is_their_committed_curves(section):
     """The training runs' tables are read off the curves in the repository, so they must equal a
     fresh rendering: a curve replaced, a row's step or label changed, or (for the residual runs) a
     controller whose zero action now spends differently shows here."""
-    fresh = curve_table.render(curve_table.load_spec(CURVE_TABLES)[section], ROOT)
-    assert read_section(LEARNING, section).strip() == fresh.strip(), (
-        f"docs/results/learning.md section {section!r} is stale: run {curve_table.COMMAND}"
+    table = curve_table.load_spec(CURVE_TABLES)[section]
+    page = table.get("page", curve_table.PAGE)
+    fresh = curve_table.render(table, ROOT)
+    assert read_section(ROOT / page, section).strip() == fresh.strip(), (
+        f"{page} section {section!r} is stale: run rollbot-gym curves table --readme {page}"
     )
 
 

@@ -746,14 +746,19 @@ SOLVING = {
     "ppo_vsslocking_line",
     "ppo_vss200_line",
     "ppo_vsslocking_v2_line",
+    "sbx-ppo_vsslocking_v2_line",
 }
 # The agents that learned to use the springs, and the most energy per metre each may spend on the
 # benchmark's first line, as a fraction of the controller's with its bases at home on the same env
-# and episode. On that line they spend 0.30 x and 0.53 x; over the benchmark's 20 lines 0.18 x and
-# 0.55 x (baselines/README.md, "Learning to use the springs"). The 1600 N/m agent spends 0.055 x
-# there: with its bases at home the controller fights the stiff springs (97.5 J/m). An agent that
-# ignores its springs spends about 1 x.
-SPRING_AGENTS = {"ppo_vsslocking_line": 0.35, "ppo_vss200_line": 0.7, "ppo_vsslocking_v2_line": 0.1}
+# and episode. On that line the 400 N/m and 200 N/m agents spend 0.30 x and 0.53 x; the two 1600 N/m
+# agents 0.055 x and 0.061 x, because with its bases at home the controller fights the stiff springs
+# (97.5 J/m). An agent that ignores its springs spends about 1 x.
+SPRING_AGENTS = {
+    "ppo_vsslocking_line": 0.35,
+    "ppo_vss200_line": 0.7,
+    "ppo_vsslocking_v2_line": 0.1,
+    "sbx-ppo_vsslocking_v2_line": 0.1,
+}
 
 
 @pytest.mark.parametrize("agent", SHIPPED, ids=[str(a.relative_to(AGENTS)) for a in SHIPPED])
