@@ -128,7 +128,7 @@ randomisation-study:
   rows:
     - label: "`RollbotVSSLocking-v2`, `randomize=True`, the optimum study's `log_std_init` −2 recipe"
       curve: baselines/runs/randomisation/rand_low/rand_low_curve.csv
-    - label: "the same with the mass and base setpoints observed (`observe_setpoints=True`)"
+    - label: "the same with the mass and base setpoints observed (`observe_setpoints=True`: the shipped `sbx-ppo_vsslocking_v2_rand_line`)"
       curve: baselines/runs/randomisation/rand_low_sp/rand_low_sp_curve.csv
     - label: "`RollbotNominal-v1`, `randomize=True`, setpoints observed (SBX PPO, `baselines/ppo.yml`'s nominal section, `log_std_init` −2)"
       curve: baselines/runs/randomisation/nom_rand_sp/nom_rand_sp_curve.csv

@@ -193,6 +193,14 @@ def _extra_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+# Options that change only what a policy observes: a reference on another robot need not share them.
+OBSERVATION_OPTIONS = ("observe_setpoints",)
+
+
+def _physics_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in _extra_kwargs(env_id, env_kwargs).items() if k not in OBSERVATION_OPTIONS}
+
+
 def _env_key(env_id: str, env_kwargs: dict[str, Any]) -> str:
     kwargs = {k: v for k, v in env_kwargs.items() if k not in RENDER_ARGUMENTS}
     return json.dumps([env_id, kwargs], sort_keys=True, default=str)
@@ -310,6 +318,9 @@ def benchmark(
         passes = [False] + ([True] if randomised and not env_kwargs.get("randomize") else [])
         for randomised_pass in passes:
             kwargs = {**sidecar["env_kwargs"], **env_kwargs, **({"randomize": True} if randomised_pass else {})}
+            if len(passes) == 2 and not randomised_pass:
+                # an agent trained under randomisation gets its nominal column on the nominal robot too
+                kwargs.pop("randomize", None)
             key = _env_key(sidecar["env_id"], kwargs)
             if key not in groups:
                 base = unique_labels(list(baselines))
@@ -531,7 +542,7 @@ def reference_row(results: Sequence[Row], row: Row, controller: str = HOME_SCHED
         if (
             robot is not None
             and other.robot == robot
-            and (_extra_kwargs(other.env_id, other.env_kwargs) == _extra_kwargs(row.env_id, row.env_kwargs))
+            and _physics_kwargs(other.env_id, other.env_kwargs) == _physics_kwargs(row.env_id, row.env_kwargs)
         ):
             return other, ratio, f"{robot} robot's controller"
     return None, ratio, ""
@@ -712,7 +723,7 @@ def agents_table(results: Results, controller: str = HOME_SCHEDULE) -> str:
 def _nominal_controller(rows: Sequence[Row], like: Row) -> Row | None:
     """The nominal robot's controller (its bases at home, its one schedule) on ``like``'s task and
     seeds, with the same arguments beyond the two IDs' own: the headline's denominator."""
-    extra = _extra_kwargs(like.env_id, like.env_kwargs)
+    extra = _physics_kwargs(like.env_id, like.env_kwargs)
     found = [
         r
         for r in rows
@@ -721,7 +732,7 @@ def _nominal_controller(rows: Sequence[Row], like: Row) -> Row | None:
         and r.task == like.task
         and r.seeds == like.seeds
         and not r.randomised_pass
-        and _extra_kwargs(r.env_id, r.env_kwargs) == extra
+        and _physics_kwargs(r.env_id, r.env_kwargs) == extra
     ]
     return min(found, key=lambda r: r.env_id != ENV_IDS["nominal"], default=None)  # the latest ID first
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import shutil
 from pathlib import Path
 
 import gymnasium as gym
@@ -137,6 +138,31 @@ def test_a_schedule_that_fails_is_no_denominator_and_envs_do_not_mix():
     assert math.isnan(alone[0].energy_vs_best) and bench.energy_cell(alone[0]) == "n/a"
 
 
+def test_an_observation_option_does_not_hide_the_reference_on_the_nominal_robot():
+    """A spring agent that observes its setpoints is judged against the nominal robot's controller
+    on the same physics: ``observe_setpoints`` changes what it sees, not what any robot spends. A
+    physics argument (a stiffness) still keeps the envs apart."""
+    nominal = Row(
+        bench.HOME_SCHEDULE,
+        bench.HOME_SCHEDULE,
+        "nominal",
+        "line",
+        NOMINAL,
+        {"task": "line", **FAST},
+        [0],
+        [],
+        {},
+        schedule=bench.HOME_SCHEDULE,
+    )
+    agent = _row("agent", 1.0, 5.0, {**FAST, "observe_setpoints": True})
+    base, ratio, whose = bench.reference_row([nominal, agent], agent)
+    assert (
+        base is nominal and whose == "nominal robot's controller" and ratio == bench.SPRING_TARGETS["self_locking"][1]
+    )
+    stiffer = _row("agent", 1.0, 5.0, {**FAST, "observe_setpoints": True, "spring_stiffness": 400.0})
+    assert bench.reference_row([nominal, stiffer], stiffer)[0] is None
+
+
 def test_the_env_column_is_the_registered_id_and_what_differs_from_it():
     assert env_label(LOCKING, {"task": "line", **FAST}) == "RollbotVSSLocking-v2, frame_skip=4, timestep=0.005"
     # The ID's own kwargs, the task and render arguments are not repeated.
@@ -181,6 +207,27 @@ def test_randomised_episodes_draw_the_same_robots_for_every_agent_and_reference(
         f"{mine.summary['energy_per_m']['mean']:.2f} J/m |"
     )
     assert line.count("|") == header.count("|")
+
+
+def test_an_agent_trained_under_randomisation_gets_its_nominal_column_on_the_nominal_robot(tmp_path):
+    """With ``randomised=True``, an agent whose sidecar says ``randomize=True`` is scored once on the
+    nominal robot and once on drawn robots, as every other agent is: its two columns differ."""
+    pytest.importorskip("stable_baselines3")
+    import yaml
+
+    source = ROOT / "baselines" / "agents"
+    for suffix in (".zip", "_vecnormalize.pkl", "_curve.csv"):
+        shutil.copy(source / f"ppo_nominal_line{suffix}", tmp_path / f"ppo_nominal_line{suffix}")
+    sidecar = yaml.safe_load((source / "ppo_nominal_line.yml").read_text())
+    sidecar["env_kwargs"]["randomize"] = True
+    (tmp_path / "ppo_nominal_line.yml").write_text(yaml.safe_dump(sidecar))
+    rows = benchmark(
+        policies=[], env_ids=[], agents=[tmp_path / "ppo_nominal_line.zip"], seeds=[3], randomised=True, schedules=False
+    )
+    agent = {r.randomised_pass: r for r in rows if r.agent}
+    assert sorted(agent) == [False, True]
+    assert "randomize" not in agent[False].env_kwargs and agent[True].env_kwargs["randomize"] is True
+    assert agent[False].metrics[0]["tracking_floor"] != agent[True].metrics[0]["tracking_floor"]
 
 
 def test_the_files_hold_the_ratios_and_a_pareto_figure_per_robot(tmp_path):

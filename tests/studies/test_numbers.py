@@ -366,7 +366,7 @@ def test_benchmark_rows_hold_for_an_agent_and_the_controller_beside_it():
     agent = ROOT / "baselines" / "agents" / "ppo_nominal_line.zip"
     results = benchmark.benchmark([], agents=[agent], seeds=range(20))
     assert not results.skipped and not results.unscored and len(results) == 2
-    assert results[0].schedule == "controller:improved,home" and results[1].best_schedule == results[0].schedule
+    assert results[0].schedule == "controller:adaptive,home" and results[1].best_schedule == results[0].schedule
     assert_benchmark_rows_hold(results, "benchmark", BENCHMARK_COMMAND)
 
 
@@ -421,7 +421,7 @@ def test_the_readmes_headline_is_the_benchmark_tables_rows():
     text = read_section(README, "headline")
     envs = re.search(r"\(([^;()]+); the nominal robot: ([^()]+)\)", text)
     assert envs, f"the headline names no envs: regenerate with `{BENCHMARK_COMMAND}`"
-    scored = {(row["policy"], row["env"]): row for row in table(BENCHMARK, "benchmark")}
+    scored = {(row["policy"], row["env"]): row for row in table(BENCHMARK, "benchmark") if row["task"] == "line"}
     rows = table(README, "headline")
     ratio_header = next(header for header in rows[0] if header.startswith("× the nominal robot's controller"))
     nominal = next(row for row in rows if row["robot"] == "nominal")
