@@ -264,8 +264,8 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         render_reference: bool = _D["render_reference"],
         **physical: float,
     ):
-        utils.EzPickle.__init__(
-            self,
+        # The constructor's arguments, once: pickled by EzPickle and read into the configuration.
+        arguments: dict[str, Any] = dict(
             robot=robot,
             task=task,
             frame_skip=frame_skip,
@@ -287,32 +287,9 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             height=height,
             camera_name=camera_name,
             render_reference=render_reference,
-            **physical,
         )
-        config = EnvConfig.from_arguments(
-            robot=robot,
-            task=task,
-            frame_skip=frame_skip,
-            timestep=timestep,
-            energy_model=energy_model,
-            energy_weight=energy_weight,
-            tracking_weight=tracking_weight,
-            distance_weight=distance_weight,
-            velocity_weight=velocity_weight,
-            motor_constant=motor_constant,
-            base_drive=base_drive,
-            base_efficiency=base_efficiency,
-            base_action=base_action,
-            observe_setpoints=observe_setpoints,
-            randomize=randomize,
-            reset_noise_scale=reset_noise_scale,
-            render_mode=render_mode,
-            width=width,
-            height=height,
-            camera_name=camera_name,
-            render_reference=render_reference,
-            physical=physical,
-        )
+        utils.EzPickle.__init__(self, **arguments, **physical)
+        config = EnvConfig.from_arguments(**arguments, physical=physical)
         self.core = core = RobotCore(config)
         for name in SHARED_ATTRIBUTES:
             setattr(self, name, getattr(core, name))

@@ -41,7 +41,6 @@ from rollbot_gym.training.policies import agent_env, apply_wrappers, load_policy
 ROOT = Path()  # the working directory: the spec's paths are relative to it
 SPEC = Path("baselines/curve_tables.yml")
 PAGE = "docs/results/learning.md"  # where a table goes unless its spec names another "page"
-COMMAND = f"rollbot-gym curves table --readme {PAGE}"
 STEP_TOLERANCE = 0.05  # an evaluation this close (relative) to a column's step stands for it
 
 
@@ -97,6 +96,11 @@ def zero_action_energy(spec: dict, episodes: int, root: Path = ROOT) -> float:
     return float(np.mean([episode_metrics(episode)["energy_per_m"] for episode in played]))
 
 
+def table_page(table: dict) -> str:
+    """The page a table of the spec is written to: its ``page``, else :data:`PAGE`."""
+    return table.get("page", PAGE)
+
+
 def render(table: dict, root: Path = ROOT) -> str:
     """One table of the spec as Markdown, with the line that says how it was made."""
     from rollbot_gym.training.callbacks import read_curve  # imports SB3: the "train" extra
@@ -109,7 +113,7 @@ def render(table: dict, root: Path = ROOT) -> str:
     what = " / ".join(METRICS[m][0] for m in metrics)
     zero = any("zero_action" in row for row in table["rows"])
     lines = [
-        f"Made by `rollbot-gym curves table --readme {table.get('page', PAGE)}` from `baselines/curve_tables.yml`: "
+        f"Made by `rollbot-gym curves table --readme {table_page(table)}` from `baselines/curve_tables.yml`: "
         f"each cell is {what} at the "
         "evaluation nearest the column's step (the mean over the run's evaluation episodes), "
         "— where the run had stopped or did not evaluate."

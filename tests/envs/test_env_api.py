@@ -54,21 +54,7 @@ STEP_KEYS = {
     "reward_energy",
 }  # and physics_error, only on a step whose simulation failed
 RESET_KEYS = {"tracking_error", "actuator_force", "spring_energy", "episode_energy", "is_success"}
-FLOAT_KEYS = {
-    "tracking_error",
-    "work_net",
-    "work_positive",
-    "joule_loss",
-    "energy",
-    "energy_masses",
-    "energy_bases",
-    "spring_energy",
-    "episode_energy",
-    "reward_tracking",
-    "reward_distance",
-    "reward_velocity",
-    "reward_energy",
-}
+FLOAT_KEYS = STEP_KEYS - {"actuator_force", "is_success"}  # the per-step scalars
 # The documented observation blocks, in order (RollbotEnv docstring).
 OBS_BLOCKS = [
     ("gravity", 3),

@@ -184,10 +184,7 @@ SECTIONS = [
         (LEARNING, f"learning-{name}")
         for name in ("ppo-nominal-line", "sbx-ppo-nominal-line", "sbx-ppo-vss-line", "sbx-sac-vss-line")
     ),
-    *(
-        (ROOT / table.get("page", curve_table.PAGE), name)
-        for name, table in curve_table.load_spec(CURVE_TABLES).items()
-    ),
+    *((ROOT / curve_table.table_page(table), name) for name, table in curve_table.load_spec(CURVE_TABLES).items()),
 ]
 
 
@@ -232,7 +229,7 @@ def test_a_table_of_training_runs_is_their_committed_curves(section):
     fresh rendering: a curve replaced, a row's step or label changed, or (for the residual runs) a
     controller whose zero action now spends differently shows here."""
     table = curve_table.load_spec(CURVE_TABLES)[section]
-    page = table.get("page", curve_table.PAGE)
+    page = curve_table.table_page(table)
     fresh = curve_table.render(table, ROOT)
     assert read_section(ROOT / page, section).strip() == fresh.strip(), (
         f"{page} section {section!r} is stale: run rollbot-gym curves table --readme {page}"
