@@ -394,23 +394,8 @@ def train_rllib(
     env_id: str = DEFAULT_ENV_ID,
     *,
     task: str = "line",
-    env_kwargs: dict[str, Any] | None = None,
-    max_episode_steps: int | None = None,
-    num_env_runners: int = 2,
-    num_envs_per_env_runner: int = 2,
-    num_learners: int = 0,
-    num_gpus_per_learner: float = 0.0,
     torch_threads: int = 1,
     iterations: int = 10,
-    train_batch_size: int = 2048,
-    minibatch_size: int = 128,
-    num_epochs: int = 10,
-    lr: float = 3e-4,
-    gamma: float = 0.99,
-    lambda_: float = 0.95,
-    clip_param: float = 0.2,
-    entropy_coeff: float = 0.0,
-    hidden: Sequence[int] = (128, 128),
     checkpoint_dir: str | Path | None = None,
     checkpoint_every: int = 10,
     logdir: str | Path | None = None,
@@ -419,6 +404,7 @@ def train_rllib(
     num_cpus: int = 2,
     seed: int = 0,
     log: Callable[[str], None] | None = None,
+    **config: Any,
 ) -> RllibRun:
     """Train PPO with RLlib for ``iterations`` iterations; returns the folders, the last checkpoint and
     the iterations' rows.
@@ -428,9 +414,11 @@ def train_rllib(
     :func:`default_checkpoint_dir`) receives ``progress.jsonl`` (one row a line) and a checkpoint
     ``iter_NNNNNN`` every ``checkpoint_every`` iterations and at the end; ``logdir`` (default
     ``<checkpoint_dir>/tensorboard``) the TensorBoard logs; ``restore``: an algorithm checkpoint to
-    go on from. ``torch_threads``: of this process, where the learner runs with ``num_learners=0``
-    (0: torch's default). ``log`` is given each line of progress (None: nothing is printed).
-    Needs the ``rllib`` extra; Ray is shut down again when it returns.
+    go on from. ``config``: the keyword arguments of :func:`build_config` (the env's arguments, the
+    env runners and learners, PPO's hyperparameters), with its defaults. ``torch_threads``: of this
+    process, where the learner runs with ``num_learners=0`` (0: torch's default). ``log`` is given
+    each line of progress (None: nothing is printed). Needs the ``rllib`` extra; Ray is shut down
+    again when it returns.
     """
     # A local instance sends no usage statistics (on a cluster, `ray start` on the head decides).
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
@@ -456,34 +444,16 @@ def train_rllib(
     algo = None
     writer = progress = None
     try:
-        algo = build_config(
-            env_id,
-            task=task,
-            env_kwargs=env_kwargs,
-            max_episode_steps=max_episode_steps,
-            num_env_runners=num_env_runners,
-            num_envs_per_env_runner=num_envs_per_env_runner,
-            num_learners=num_learners,
-            num_gpus_per_learner=num_gpus_per_learner,
-            train_batch_size=train_batch_size,
-            minibatch_size=minibatch_size,
-            num_epochs=num_epochs,
-            lr=lr,
-            gamma=gamma,
-            lambda_=lambda_,
-            clip_param=clip_param,
-            entropy_coeff=entropy_coeff,
-            hidden=hidden,
-            seed=seed,
-        ).build_algo()
+        ppo = build_config(env_id, task=task, seed=seed, **config)
+        algo = ppo.build_algo()
         if restore is not None:
             algo.restore_from_path(Path(restore).expanduser().resolve())
             log(f"resumed from {restore}")
         writer = SummaryWriter(str(logdir))
         progress = (checkpoint_dir / "progress.jsonl").open("a")
         log(
-            f"PPO on {rllib_env_id(env_id)} (task {task}): {num_env_runners} env runners x "
-            f"{num_envs_per_env_runner} envs, {train_batch_size} steps per iteration; "
+            f"PPO on {rllib_env_id(env_id)} (task {task}): {ppo.num_env_runners} env runners x "
+            f"{ppo.num_envs_per_env_runner} envs, {ppo.train_batch_size_per_learner} steps per iteration; "
             f"checkpoints in {checkpoint_dir}, TensorBoard in {logdir}"
         )
         for i in range(1, iterations + 1):
