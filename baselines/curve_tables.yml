@@ -42,7 +42,7 @@ spring-learning:
   metrics: [success, tracking_rms, energy_per_m]
   steps: [1000000, 2000000, 3000000, 5000000, 10000000]
   rows:
-    - label: "`baselines/ppo.yml` as it is (energy 1 /J)"
+    - label: "`ppo.yml` as it is (energy 1 /J)"
       curve: baselines/runs/ppo_vsslocking_line_plain/ppo_vsslocking_line_curve.csv
     - label: "gSDE (`--hyperparams use_sde=True sde_sample_freq=-1`, `log_std_init` −3), stopped"
       curve: baselines/runs/ppo_vsslocking_line_sde/ppo_vsslocking_line_curve.csv
@@ -68,7 +68,7 @@ bases-only:
     - label: "holding power charged again at 10 /J, stopped"
       curve: baselines/runs/bases_only_holding/ppo_residual_vsslocking_line_curve.csv
 
-# SBX's PPO on the nominal line from scratch, baselines/ppo.yml's settings but for the robots x steps
+# SBX's PPO on the nominal line from scratch, ppo.yml's settings but for the robots x steps
 # per update and the minibatch (--n-envs N --hyperparams n_steps=S batch_size=B; 4096 samples an
 # update), --eval-envs 10, tuning seeds 7000 and 8000; two runs side by side on the 2 cores, so the
 # steps count, not the time. Runs stopped at their first evaluation at 90 % success, or by hand.
@@ -119,7 +119,7 @@ optimum-study:
       curve: baselines/runs/optimum/lowstd/lowstd_curve.csv
     - label: "the same run trained on to 20 M (the shipped `sbx-ppo_vsslocking_v2_line`)"
       curve: baselines/agents/sbx-ppo_vsslocking_v2_line_curve.csv
-    - label: "SBX SAC (`baselines/sac.yml`, 32 robots, 2 gradient steps per 32 transitions), stopped at 1 M"
+    - label: "SBX SAC (`sac.yml`, 32 robots, 2 gradient steps per 32 transitions), stopped at 1 M"
       curve: baselines/runs/optimum/sac/sac_curve.csv
 
 randomisation-study:
@@ -130,5 +130,34 @@ randomisation-study:
       curve: baselines/runs/randomisation/rand_low/rand_low_curve.csv
     - label: "the same with the mass and base setpoints observed (`observe_setpoints=True`: the shipped `sbx-ppo_vsslocking_v2_rand_line`)"
       curve: baselines/runs/randomisation/rand_low_sp/rand_low_sp_curve.csv
-    - label: "`RollbotNominal-v1`, `randomize=True`, setpoints observed (SBX PPO, `baselines/ppo.yml`'s nominal section, `log_std_init` −2)"
+    - label: "`RollbotNominal-v1`, `randomize=True`, setpoints observed (SBX PPO, `ppo.yml`'s nominal section, `log_std_init` −2)"
       curve: baselines/runs/randomisation/nom_rand_sp/nom_rand_sp_curve.csv
+
+# Learning on slopes and rough ground (issue 38): SB3 PPO on RollbotVSSLockingTerrain-v0 (the
+# recommended robot) and RollbotNominalTerrain-v0, randomised robots, the terrain curriculum, seed
+# 1000, each evaluated every 250 k steps on 20 episodes of the terrain ID's own draws (its evaluation
+# seeds 11000-11009); two runs side by side on the 2 cores, each from its own worktree snapshot.
+# The runs' scripts and commits are in baselines/runs/terrain/README.md. From scratch and from the
+# controller in two tables, as the issue asks.
+terrain-scratch:
+  page: docs/results/terrain.md
+  metrics: [success, tracking_rms, tracking_max, energy_per_m]
+  steps: [1000000, 2000000, 5000000, 10000000]
+  rows:
+    - label: "from scratch: the terrain recipe (`ppo_terrain.yml`)"
+      curve: baselines/runs/terrain/plain_vss/ppo_vsslockingterrain_line_curve.csv
+    - label: "from scratch: the same with the last 8 observations (`history=8`)"
+      curve: baselines/runs/terrain/hist8_vss/ppo_vsslockingterrain_line_curve.csv
+
+terrain-controller:
+  page: docs/results/terrain.md
+  metrics: [success, tracking_rms, tracking_max, energy_per_m]
+  steps: [250000, 1000000, 2000000, 5000000]
+  rows:
+    - label: "from the controller: cloned (DAgger, `history=8`), then PPO with the flat recipe's holding cost, stopped"
+      curve: baselines/runs/terrain/clone_vss_holdcost/clone_vss_holdcost_curve.csv
+    - label: "from the controller: cloned (DAgger, `history=8`), then PPO on the env's reward, stopped"
+      curve: baselines/runs/terrain/clone_vss/ppo_vsslockingterrain_line_curve.csv
+    - label: "from the controller: PPO as a residual on the slope controller (`ppo_terrain_residual.yml`)"
+      curve: baselines/runs/terrain/res_vss/ppo_residual_vsslockingterrain_line_curve.csv
+      zero_action: {sidecar: baselines/runs/terrain/res_vss/ppo_residual_vsslockingterrain_line.yml, eval_seed: 11000}

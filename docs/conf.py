@@ -6,7 +6,8 @@ docstrings. Before Sphinx reads the sources, ``builder-inited`` runs the generat
 (``environments/``) and the CLI reference from the argparse parsers (``guides/cli.md``). Their
 output is not committed (``.gitignore``). Equations are typeset by MathJax 2 copied from Debian's
 ``libjs-mathjax`` into the built site, so the site needs no network (``ROLLBOT_MATHJAX`` names
-another copy of MathJax 2).
+another copy of MathJax 2). A figure that the prose quotes is a MyST substitution read from the
+generated table that measured it (``docs/_scripts/numbers_of_results.py``).
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ DOCS = Path(__file__).resolve().parent
 ROOT = DOCS.parent
 sys.path.insert(0, str(ROOT))  # this checkout's package, whatever else is installed
 sys.path.insert(0, str(DOCS / "_scripts"))
+
+import numbers_of_results  # noqa: E402  (docs/_scripts/, on the path above)
 
 import rollbot_gym  # noqa: E402  (after sys.path puts this checkout first)
 
@@ -40,9 +43,11 @@ templates_path = ["_templates"]
 root_doc = "index"
 
 # -- MyST ----------------------------------------------------------------------------------------
-myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
+myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist", "substitution"]
 myst_heading_anchors = 3  # every h1-h3 gets a slug, so [text](page.md#slug) is checked at build time
 myst_update_mathjax = False  # the MathJax 2 configuration below is ours
+# {{ name }} in a page: a measured figure read from the generated table that holds it (_scripts/numbers_of_results.py)
+myst_substitutions = numbers_of_results.substitutions(ROOT)
 
 # -- autodoc ---------------------------------------------------------------------------------------
 autosummary_generate = True

@@ -18,11 +18,17 @@ controller holds on the randomised robot, ``-v1`` (400 N/m) the first study's, k
 release's (:data:`~rollbot_gym.sim.rewards.REWARD_V0`) for reproducing its results. The version history
 is in the docstring of :class:`rollbot_gym.envs.RollbotEnv`.
 
+Two IDs put robots on slopes and rough ground (:data:`TERRAIN_IDS`, :mod:`rollbot_gym.sim.terrain`):
+``rollbot_gym/RollbotNominalTerrain-v0`` and the recommended robot's ``rollbot_gym/RollbotVSSLockingTerrain-v0``
+(:data:`RECOMMENDED_TERRAIN_ID`), each episode on a ground drawn from :data:`TERRAIN_KWARGS`.
+
 ``gymnasium.make("rollbot_gym:rollbot_gym/RollbotVSS-v1")`` imports the package itself, so it works
 in fresh processes (e.g. ``SubprocVecEnv`` workers); ``gymnasium.register_envs(rollbot_gym)`` is the
 idiom after ``import rollbot_gym``. Other projects can register variants of
 ``rollbot_gym.envs:RollbotEnv`` with their own keyword arguments.
 """
+
+from typing import Any
 
 from gymnasium.envs.registration import register, registry
 
@@ -63,10 +69,21 @@ RECOMMENDED_VERSION = "v2"
 RECOMMENDED_ID = f"rollbot_gym/RollbotVSSLocking-{RECOMMENDED_VERSION}"
 #: The kwargs the recommended ID registers: the VSS robot with 1600 N/m springs on self-locking bases.
 RECOMMENDED_KWARGS = LOCKING_VERSIONS[RECOMMENDED_VERSION]
+# Slopes and rough ground (rollbot_gym.sim.terrain): each episode draws its grade, uphill direction and relief.
+#: The ground every terrain ID draws from, on the v1 reward: a grade of 0-3 degrees and a relief of 0-3 mm RMS.
+TERRAIN_KWARGS = {"grade_deg": (0.0, 3.0), "roughness": (0.0, 0.003)}
+#: ``rollbot_gym/Rollbot<name>Terrain-v0`` -> the robot's kwargs: the nominal robot and the recommended one.
+TERRAIN_IDS: dict[str, dict[str, Any]] = {
+    "rollbot_gym/RollbotNominalTerrain-v0": {"robot": "nominal"},
+    "rollbot_gym/RollbotVSSLockingTerrain-v0": dict(RECOMMENDED_KWARGS),
+}
+#: The recommended robot on terrain: ``rollbot_gym/RollbotVSSLockingTerrain-v0``.
+RECOMMENDED_TERRAIN_ID = "rollbot_gym/RollbotVSSLockingTerrain-v0"
 _KWARGS = {env_id: {"robot": robot, **VERSIONS[env_id.rpartition("-")[2]]} for env_id, robot in ALL_ENV_IDS.items()}
 _KWARGS |= {env_id: {**VERSIONS[LATEST], **LOCKING_VERSIONS[version]} for env_id, version in LOCKING_IDS.items()}
+_KWARGS |= {env_id: {**VERSIONS[LATEST], **robot, **TERRAIN_KWARGS} for env_id, robot in TERRAIN_IDS.items()}
 
-#: Every ID this package registers: the robots' versions and the self-locking configurations.
+#: Every ID this package registers: the robots' versions, the self-locking configurations and the terrain IDs.
 REGISTERED_IDS = tuple(_KWARGS)
 
 for _env_id, _kwargs in _KWARGS.items():

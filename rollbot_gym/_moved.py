@@ -1,9 +1,15 @@
-"""The package's old flat module paths, kept importable after the move into layers (0.3.0).
+"""The package's old module paths, kept importable after the moves: the flat paths of 0.2 (moved into
+layers in 0.3.0) and the modules of 0.3 that moved into :mod:`rollbot_gym.agents` (0.4.0).
 
 ``import rollbot_gym.shaping`` (or a sidecar or hyperparameter file naming
 ``rollbot_gym.shaping.VecHoldingCost``) still works: the old name is an alias of the module at its
 new path, the same module object, with a ``DeprecationWarning``. :func:`current_path` maps a dotted
-name the way a sidecar loader needs it, without the warning.
+name the way a sidecar loader needs it, without the warning. The files this repository ships name
+the current paths (``tests/agents/test_shipped_sidecars.py`` loads them with this module disabled);
+the aliases go in 0.5.0 (CHANGELOG.md).
+
+``rollbot_gym.policies`` and ``rollbot_gym.training.policies`` have no alias: their names went to
+several modules of :mod:`rollbot_gym.agents`.
 """
 
 from __future__ import annotations
@@ -32,7 +38,6 @@ LAYERS = {
     "markers": "envs",
     "controllers": "control",
     "tracking_floor": "control",
-    "policies": "training",
     "metrics": "training",
     "callbacks": "training",
     "shaping": "training",
@@ -45,18 +50,27 @@ LAYERS = {
     "validation": "studies",
     "validation_plots": "studies",
 }
-MOVED = {f"rollbot_gym.{name}": f"rollbot_gym.{layer}.{name}" for name, layer in LAYERS.items()}
+# modules of 0.3 -> where 0.4 put them
+MOVED_AGAIN = {
+    "rollbot_gym.training.metrics": "rollbot_gym.agents.episodes",
+    "rollbot_gym.training.wrappers": "rollbot_gym.agents.residual",
+}
+MOVED = {
+    f"rollbot_gym.{name}": MOVED_AGAIN.get(f"rollbot_gym.{layer}.{name}", f"rollbot_gym.{layer}.{name}")
+    for name, layer in LAYERS.items()
+} | MOVED_AGAIN
 
 
 def current_path(dotted: str) -> str:
-    """``"rollbot_gym.shaping.VecHoldingCost"`` -> ``"rollbot_gym.training.shaping.VecHoldingCost"``;
-    any other name as given."""
-    module, _, rest = dotted.partition(".")
-    if module != "rollbot_gym" or not rest:
-        return dotted
-    name, _, tail = rest.partition(".")
-    old = f"rollbot_gym.{name}"
-    return f"{MOVED[old]}.{tail}".rstrip(".") if old in MOVED else dotted
+    """``"rollbot_gym.shaping.VecHoldingCost"`` -> ``"rollbot_gym.training.shaping.VecHoldingCost"``,
+    ``"rollbot_gym.training.wrappers.ResidualOnController"`` ->
+    ``"rollbot_gym.agents.residual.ResidualOnController"``; any other name as given."""
+    parts = dotted.split(".")
+    for end in range(len(parts), 0, -1):  # the longest module path that moved
+        old = ".".join(parts[:end])
+        if old in MOVED:
+            return ".".join([MOVED[old], *parts[end:]])
+    return dotted
 
 
 class _Aliases(importlib.abc.MetaPathFinder, importlib.abc.Loader):

@@ -70,7 +70,8 @@ def test_installed_wheel_loads_robots_from_another_directory(wheel, tmp_path):
 def test_wheel_ships_the_command_and_the_hyperparameter_files(wheel):
     archive = zipfile.ZipFile(wheel)
     for algo in ("ppo", "sac", "ppo_residual"):
-        assert archive.read(f"rollbot_gym/hyperparams/{algo}.yml") == (ROOT / "baselines" / f"{algo}.yml").read_bytes()
+        shipped = ROOT / "rollbot_gym" / "hyperparams" / f"{algo}.yml"
+        assert archive.read(f"rollbot_gym/hyperparams/{algo}.yml") == shipped.read_bytes()
     (entry_points,) = [n for n in archive.namelist() if n.endswith(".dist-info/entry_points.txt")]
     assert "rollbot-gym = rollbot_gym.cli:main" in archive.read(entry_points).decode()
     assert not [n for n in archive.namelist() if n.endswith((".zip", ".pkl"))]  # agents stay out of the wheel

@@ -69,12 +69,30 @@ GIFS = {
     ),
     "rollbot_gym/RollbotVSSLocking-v1": Gif(
         "springs_agent_vs_support.gif",
-        "the PPO agent `ppo_vsslocking_line` (left) and the controller's support schedule at 90 % (right) on the "
-        "same line, seed 0",
+        "the PPO agent `ppo_vsslocking_line` (left) and the controller's support schedule at 90 % (right, 0.2's "
+        "tuning and the servo's own spring feed-forward, as the learning page's) on the same line, seed 0",
         "MUJOCO_GL=egl rollbot-gym record --policy sb3:baselines/agents/ppo_vsslocking_line.zip "
-        '--compare "controller:improved,support,0.9" --env-id rollbot_gym/RollbotVSSLocking-v1 '
+        '--compare "controller:improved,support,0.9,measured" --env-id rollbot_gym/RollbotVSSLocking-v1 '
         "--env-kwargs width=240 height=180 timestep=0.005 frame_skip=4 --seed 0 --max-seconds 9 --every 5 "
         "--out docs/springs_agent_vs_support.gif",
+    ),
+    "rollbot_gym/RollbotNominalTerrain-v0": Gif(
+        "terrain_report_vs_slope.gif",
+        "the report's controller (`controller:report`, left) and the slope-aware controller (`controller:slope`, "
+        "this ID's default, right) on the same line straight up a 2.5 degree grade, seed 1",
+        "MUJOCO_GL=egl rollbot-gym record --policy controller:report --compare controller:slope "
+        "--env-id rollbot_gym/RollbotNominalTerrain-v0 --env-kwargs grade_deg=2.5 uphill_deg=-17.8 roughness=0.0 "
+        "width=240 height=180 timestep=0.005 frame_skip=4 --seed 1 --max-seconds 12 --every 8 "
+        "--out docs/terrain_report_vs_slope.gif",
+    ),
+    "rollbot_gym/RollbotVSSLockingTerrain-v0": Gif(
+        "terrain_adaptive_vs_slope_vsslocking.gif",
+        "the flat ground's default controller (`controller:adaptive`, left) and the slope-aware one "
+        "(`controller:slope`, this ID's default, right) on the same line straight up a 2 degree grade, seed 1",
+        "MUJOCO_GL=egl rollbot-gym record --policy controller:adaptive --compare controller:slope "
+        "--env-id rollbot_gym/RollbotVSSLockingTerrain-v0 --env-kwargs grade_deg=2.0 uphill_deg=-17.8 roughness=0.0 "
+        "width=240 height=180 timestep=0.005 frame_skip=4 --seed 1 --max-seconds 12 --every 8 "
+        "--out docs/terrain_adaptive_vs_slope_vsslocking.gif",
     ),
 }
 # What each family of IDs is (the name between "Rollbot" and the version).
@@ -85,10 +103,16 @@ FAMILIES = {
     "base motors",
     "VSSLocking": "the VSS robot with stiff springs on self-locking spring-base drives, which hold a load without "
     "power: the energy study's configuration",
+    "NominalTerrain": "the nominal robot on slopes and rough ground: each episode draws a grade, its uphill "
+    "direction and a relief (rollbot_gym.sim.terrain)",
+    "VSSLockingTerrain": "RollbotVSSLocking-v2's configuration, the robot recommended on flat ground, on slopes and "
+    "rough ground: each episode draws a grade, its uphill direction and a relief (rollbot_gym.sim.terrain)",
 }
 VERSION_MEANING = {
     "VSSLocking": "the suffix numbers the configuration (the spring stiffness), every version on the current `-v1` "
     "reward",
+    "NominalTerrain": "the suffix numbers the terrain ID's versions (its ground's draws and the reward), from `-v0`",
+    "VSSLockingTerrain": "the suffix numbers the terrain ID's versions (its ground's draws and the reward), from `-v0`",
 }
 DEFAULT_VERSION_MEANING = "the suffix is the reward's version (`-v1` the current reward, `-v0` the first release's)"
 
@@ -97,7 +121,8 @@ DEFAULT_VERSION_MEANING = "the suffix is the reward's version (`-v1` the current
 def registered_ids() -> list[str]:
     """Every ID of the package's namespace: the recommended one first, then the robots' latest
     versions, the other configurations, the older versions, and any other ID registered under it."""
-    ids = [rollbot_gym.RECOMMENDED_ID, *rollbot_gym.ENV_IDS, *rollbot_gym.LOCKING_IDS, *rollbot_gym.ALL_ENV_IDS]
+    ids = [rollbot_gym.RECOMMENDED_ID, *rollbot_gym.ENV_IDS, *rollbot_gym.LOCKING_IDS, *rollbot_gym.TERRAIN_IDS]
+    ids += list(rollbot_gym.ALL_ENV_IDS)
     ids += sorted(env_id for env_id in gym.registry if env_id.startswith(f"{NAMESPACE}/"))
     return list(dict.fromkeys(ids))
 

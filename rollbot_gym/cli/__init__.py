@@ -1,7 +1,8 @@
 """The ``rollbot-gym`` command (also ``python -m rollbot_gym``): one subcommand a module.
 
 Each module of this package is one subcommand with a ``main(argv=None) -> int`` that tests call
-directly. A module is
+directly. Ctrl-C ends any of them with one line and exit status 130 (a command that keeps what it
+had done, such as ``benchmark``, says where). A module is
 imported only when its subcommand runs, so ``rollbot-gym list`` needs no torch, and a subcommand
 whose extra is not installed says which one to install. These modules import the environments,
 never the other way round.
@@ -92,6 +93,24 @@ COMMANDS = {
         "policies' maximum tracking error on the line task beside the least any "
         "controller can reach there, line by line; table on stdout",
     ),
+    "controller-targets": Command(
+        "rollbot_gym.cli.controller_targets",
+        None,
+        "the default controller against its targets on validation lines (randomised and nominal "
+        "robots); table on stdout, exit status 1 where a target is missed",
+    ),
+    "clone": Command(
+        "rollbot_gym.cli.clone",
+        "train",
+        "clone the controller into a PPO agent (behaviour cloning with DAgger) for train --resume to "
+        "fine-tune; model, statistics and sidecar in --out",
+    ),
+    "terrain-study": Command(
+        "rollbot_gym.cli.terrain_study",
+        "plots",
+        "the controllers on slopes (grade x uphill, downhill, across) and rough ground, beside the "
+        "statics bound; tables on stdout, CSV and figure in outputs/terrain/ (about 15 min)",
+    ),
     "curves": Command(
         "rollbot_gym.cli.curves",
         "train",
@@ -123,6 +142,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         module = importlib.import_module(command.module)
         return int(module.main(argv[1:]) or 0)
+    except KeyboardInterrupt:  # Ctrl-C where the command does not say more itself: one line, no traceback
+        print(f"rollbot-gym {args.command}: interrupted", file=sys.stderr)
+        return 130
     except ModuleNotFoundError as exc:
         if command.extra is None or (exc.name or "").split(".")[0] == "rollbot_gym":
             raise

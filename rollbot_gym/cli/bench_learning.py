@@ -10,7 +10,7 @@ it evaluates, and the run ends at the first evaluation that meets the stop rule,
 steps:
 
 - --stop success (the default): the evaluation's success reaches --threshold (default 0.9);
-- --stop targets: the evaluation's episodes meet the benchmark's line targets: every episode a
+- --stop optimum: the evaluation's episodes meet the optimum targets: every episode a
   success, mean RMS tracking error at most --max-rms (default 0.003 m), no episode's largest error
   above --max-path-pct of its path (default 1 %), and mean energy per metre at most --energy-ratio
   (default 1.25) times the --reference policy's on the same episodes (default: the controller, with
@@ -35,7 +35,7 @@ holding its curve (eval/metrics.csv, copied to <algo>_<robot>_<task>_curve.csv) 
 was at the stop, with its sidecar (saved after the timing), for rollbot-gym benchmark. A seed's
 folder is emptied before its run. --readme FILE rewrites FILE's section --section (default
 learning-<algo>-<robot>-<task>) with the table and a "Made by" line that holds this command. From
-Python: rollbot_gym.studies.bench_learning.bench_learning.
+Python: rollbot_gym.studies.bench_learning.bench_learning(Experiment(...)).
 """
 
 from __future__ import annotations
@@ -45,7 +45,8 @@ import shlex
 import sys
 from pathlib import Path
 
-from rollbot_gym.cli.common import DEFAULT_ENV_ID, add_env_id, command_parser, parse_seeds
+from rollbot_gym.agents.errors import PolicyUnavailable
+from rollbot_gym.cli.common import DEFAULT_ENV_ID, add_env_id, command_parser, experiment, parse_seeds
 from rollbot_gym.sim.tasks import TASKS
 from rollbot_gym.studies.bench_learning import (
     STOP_RULES,
@@ -53,15 +54,12 @@ from rollbot_gym.studies.bench_learning import (
     bench_learning,
     check,
     default_section,
-    recipe,
     reference_spec,
 )
 from rollbot_gym.tools.readme import read_section, write_section
-from rollbot_gym.training.callbacks import LineTargets
-from rollbot_gym.training.envs import VEC_ENVS
-from rollbot_gym.training.hyperparams import SB3_ALGOS, algorithm
-from rollbot_gym.training.policies import PolicyUnavailable, parse_env_kwargs
-from rollbot_gym.training.sbx_algos import SBX_ALGOS
+from rollbot_gym.training.callbacks import OptimumTargets
+from rollbot_gym.training.experiment import VEC_ENVS
+from rollbot_gym.training.hyperparams import LEARNERS, algorithm
 
 TARGET_OPTIONS = ("max_rms", "max_path_pct", "energy_ratio", "reference")
 
@@ -70,7 +68,7 @@ def parser() -> argparse.ArgumentParser:
     p = command_parser("bench-learning", __doc__)
     p.add_argument(
         "--algo",
-        choices=[*SB3_ALGOS, *SBX_ALGOS],
+        choices=list(LEARNERS),
         default="ppo",
         help="SB3's PPO or SAC, or SBX's (JAX; the 'sbx' extra) PPO, SAC or CrossQ; sbx-ppo reads "
         "ppo.yml, sbx-sac sac.yml, sbx-crossq crossq.yml (default %(default)s)",
@@ -88,7 +86,7 @@ def parser() -> argparse.ArgumentParser:
         choices=STOP_RULES,
         default="success",
         help="what ends a run before its budget: success (the evaluation's success reaches --threshold) "
-        "or targets (its episodes meet the line targets below); default %(default)s",
+        "or targets (its episodes meet the optimum targets below); default %(default)s",
     )
     p.add_argument(
         "--threshold", type=float, help="with --stop success: the success rate that ends a run (default 0.9)"
@@ -96,25 +94,25 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--max-rms",
         type=float,
-        help="with --stop targets: the largest mean RMS tracking error, in "
-        f"metres (default {LineTargets.max_rms:g}, i.e. 3 mm)",
+        help="with --stop optimum: the largest mean RMS tracking error, in "
+        f"metres (default {OptimumTargets.max_rms:g}, i.e. 3 mm)",
     )
     p.add_argument(
         "--max-path-pct",
         type=float,
-        help="with --stop targets: the largest error any episode may "
-        f"reach, in percent of its path's length (default {LineTargets.max_path * 100:g})",
+        help="with --stop optimum: the largest error any episode may "
+        f"reach, in percent of its path's length (default {OptimumTargets.max_path * 100:g})",
     )
     p.add_argument(
         "--energy-ratio",
         type=float,
-        help="with --stop targets: the most energy per metre, as a "
-        f"multiple of the reference policy's on the same episodes (default {LineTargets.energy_ratio:g})",
+        help="with --stop optimum: the most energy per metre, as a "
+        f"multiple of the reference policy's on the same episodes (default {OptimumTargets.energy_ratio:g})",
     )
     p.add_argument(
         "--reference",
         metavar="POLICY_SPEC",
-        help="with --stop targets: the policy whose energy per metre the targets compare against, "
+        help="with --stop optimum: the policy whose energy per metre the targets compare against, "
         "e.g. controller:improved,support (default: the controller, with the support schedule on "
         "self-locking spring bases, share on direct-drive ones)",
     )
@@ -135,7 +133,9 @@ def parser() -> argparse.ArgumentParser:
         help="seconds of random actions through the vector env alone, per run (default %(default)s)",
     )
     p.add_argument(
-        "--conf", "--conf-file", help="hyperparameter file (default baselines/<algo>.yml here, else the package's copy)"
+        "--conf",
+        "--conf-file",
+        help="hyperparameter file, or the name of one of the package's; default the package's <algo>.yml",
     )
     p.add_argument(
         "--hyperparams",
@@ -167,15 +167,15 @@ def stop_rule(p: argparse.ArgumentParser, args: argparse.Namespace) -> StopRule:
     """The --stop rule with its thresholds; refuses a threshold of the other rule."""
     given = [f"--{name.replace('_', '-')}" for name in TARGET_OPTIONS if getattr(args, name) is not None]
     if args.stop == "success" and given:
-        p.error(f"{', '.join(given)}: options of --stop targets, not of --stop success")
-    if args.stop == "targets" and args.threshold is not None:
-        p.error("--threshold: the success rate of --stop success; --stop targets requires 100 % success")
+        p.error(f"{', '.join(given)}: options of --stop optimum, not of --stop success")
+    if args.stop == "optimum" and args.threshold is not None:
+        p.error("--threshold: the success rate of --stop success; --stop optimum requires 100 % success")
     for name in ("max_rms", "max_path_pct", "energy_ratio"):
         value = getattr(args, name)
         if value is not None and not value > 0:
             p.error(f"--{name.replace('_', '-')} {value:g}: must be positive")
-    defaults = LineTargets()
-    targets = LineTargets(
+    defaults = OptimumTargets()
+    targets = OptimumTargets(
         max_rms=args.max_rms if args.max_rms is not None else defaults.max_rms,
         max_path=args.max_path_pct / 100 if args.max_path_pct is not None else defaults.max_path,
         energy_ratio=args.energy_ratio if args.energy_ratio is not None else defaults.energy_ratio,
@@ -195,15 +195,15 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         p.error(f"--seeds {' '.join(args.seeds)}: {exc}")
     stop = stop_rule(p, args)
-    env_kwargs = parse_env_kwargs(args.env_kwargs)
+    run_of = experiment(args, overrides=args.hyperparams, n_timesteps=args.budget)
     try:
         algorithm(args.algo)
-        rec = recipe(args.env_id, args.algo, args.conf, args.hyperparams, env_kwargs, args.task, args.n_envs)
+        rec = run_of.resolve()
     except (ImportError, FileNotFoundError, KeyError) as exc:
         p.error(str(exc.args[0] if isinstance(exc, KeyError) else exc))
     budget = args.budget if args.budget is not None else rec.hyper.n_timesteps
     try:  # what bench_learning would refuse, refused here before anything is written
-        check(budget, args.eval_freq, args.eval_episodes, args.eval_envs, args.env_seconds, seeds)
+        check(run_of, budget, args.env_seconds, seeds)
         reference_spec(rec, stop)
     except (ValueError, PolicyUnavailable) as exc:
         p.error(str(exc))
@@ -215,7 +215,7 @@ def main(argv: list[str] | None = None) -> int:
             read_section(args.readme, section)
         except (OSError, ValueError) as exc:
             p.error(f"--readme {args.readme}: {exc}")
-    goal = f"{stop.threshold:.0%}" if stop.rule == "success" else "the targets"
+    goal = f"{stop.threshold:.0%}" if stop.rule == "success" else "the optimum targets"
 
     def report(row: dict) -> None:
         outcome = f"reached {goal}" if row["reached"] else f"{goal} not reached"
@@ -228,24 +228,10 @@ def main(argv: list[str] | None = None) -> int:
         )
 
     result = bench_learning(
-        args.env_id,
-        algo=args.algo,
-        hyperparams=args.conf,
-        overrides=args.hyperparams,
+        run_of,
         seeds=seeds,
-        budget=budget,
         stop=stop,
-        eval_freq=args.eval_freq,
-        eval_episodes=args.eval_episodes,
-        eval_envs=args.eval_envs,
         env_seconds=args.env_seconds,
-        env_kwargs=env_kwargs,
-        task=args.task,
-        n_envs=args.n_envs,
-        vec_env=args.vec_env,
-        nthread=args.nthread,
-        torch_threads=args.torch_threads,
-        out=args.out,
         command=f"rollbot-gym bench-learning {shlex.join(argv)}".strip(),
         verbose=args.verbose,
         on_seed=report,

@@ -28,7 +28,7 @@ import argparse
 from pathlib import Path
 
 from rollbot_gym.cli.common import command_parser
-from rollbot_gym.studies import ch5
+from rollbot_gym.studies import ch5, ch5_pages
 from rollbot_gym.tools.plots import pyplot
 from rollbot_gym.tools.readme import write_section
 
@@ -57,20 +57,22 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
 
     moments = ch5.constant_moments()
-    ch5.moment_figures(moments, args.out)
-    print(ch5.moment_text(moments))
+    ch5_pages.moment_figures(moments, args.out)
+    print(ch5_pages.moment_text(moments))
     print()
     lines = ch5.line_runs()
-    ch5.line_figures(lines, args.out)
-    print(ch5.line_text(lines))
+    ch5_pages.line_figures(lines, args.out)
+    print(ch5_pages.line_text(lines))
     evaluation = {}
     if args.evaluate or args.readme:
         evaluation = ch5.evaluation(args.episodes, args.seed)
         print()
-        print(ch5.evaluation_text(evaluation, args.episodes, args.seed))
+        print(ch5_pages.evaluation_text(evaluation, args.episodes, args.seed))
     if args.readme:
         write_section(
-            args.readme, ch5.README_SECTION, ch5.readme_table(ch5.summaries(moments, lines, evaluation), args.episodes)
+            args.readme,
+            ch5_pages.README_SECTION,
+            ch5_pages.readme_table(ch5.summaries(moments, lines, evaluation), args.episodes),
         )
         print(f"\nrewrote the ch. 5 table of {args.readme}")
     passed = ch5.passed(moments, lines)

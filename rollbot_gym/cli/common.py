@@ -8,12 +8,17 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 import rollbot_gym
-from rollbot_gym.training.hyperparams import hyperparameter_file  # noqa: F401  (the commands' --conf default)
-from rollbot_gym.training.policies import AGENTS_DIR
+from rollbot_gym.agents.sidecar import AGENTS_DIR
+from rollbot_gym.training.experiment import Experiment
+from rollbot_gym.training.hyperparams import (
+    hyperparameter_file,  # noqa: F401  (the commands' --conf default)
+    parse_env_kwargs,
+)
 
-DEFAULT_ENV_ID = rollbot_gym.ROBOT_IDS["nominal"]
+DEFAULT_ENV_ID = rollbot_gym.RECOMMENDED_ID  # every command's --env-id default
 AGENTS = AGENTS_DIR  # baselines/agents, relative: the working directory's
 
 
@@ -57,3 +62,24 @@ def parse_seeds(items: list[str]) -> list[int]:
 def agents_folder() -> Path | None:
     """``baselines/agents`` of the working directory, where it exists (agents are not in the wheel)."""
     return AGENTS if AGENTS.is_dir() else None
+
+
+def experiment(args: argparse.Namespace, **fields: Any) -> Experiment:
+    """The :class:`~rollbot_gym.training.experiment.Experiment` of a training command's options
+    (``train``'s and ``bench-learning``'s share these), with the command's own ``fields``."""
+    return Experiment(
+        args.env_id,
+        algo=args.algo,
+        hyperparams=args.conf,
+        env_kwargs=parse_env_kwargs(args.env_kwargs),
+        task=args.task,
+        n_envs=args.n_envs,
+        vec_env=args.vec_env,
+        nthread=args.nthread,
+        torch_threads=args.torch_threads,
+        eval_freq=args.eval_freq,
+        eval_episodes=args.eval_episodes,
+        eval_envs=args.eval_envs,
+        out=args.out,
+        **fields,
+    )

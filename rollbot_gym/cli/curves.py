@@ -19,10 +19,20 @@ import argparse
 import sys
 from pathlib import Path
 
-from rollbot_gym.cli.common import command_parser
-from rollbot_gym.studies.curves import ROOT, SPEC, default_labels, evaluation_energy, load_spec, plot, render
+from rollbot_gym.agents.errors import AgentFileError, PolicyUnavailable
+from rollbot_gym.cli.common import command_parser, env_ids_text
+from rollbot_gym.studies.curves import (
+    ROOT,
+    SPEC,
+    default_labels,
+    evaluation_energy,
+    load_spec,
+    plot,
+    plot_table,
+    render,
+)
 from rollbot_gym.tools.readme import markers, write_section
-from rollbot_gym.training.policies import AgentFileError, PolicyUnavailable, parse_env_kwargs
+from rollbot_gym.training.hyperparams import parse_env_kwargs
 
 TABLE_DOC = """Tables of training runs read off their committed learning curves.
 
@@ -30,7 +40,10 @@ TABLE_DOC = """Tables of training runs read off their committed learning curves.
     rollbot-gym curves table --readme docs/results/learning.md  # rewrite the sections it holds
     rollbot-gym curves table --readme docs/results/optimum.md   # and those of the optimum study
 
-It prints the tables and writes only with --readme (a table's spec names the page it goes to);
+It prints the tables and writes only with --readme (a table's spec names the page it goes to): each
+section then gets its tables (the runs and their curves, then a table per metric) and its figure,
+curves/SECTION.png beside the page (success, RMS tracking and energy per metre against steps, a
+line per run; matplotlib is the plots extra);
 the spec and the curves it names are read from the working directory (the repository's root,
 whose baselines/ holds them) or --root.
 
@@ -46,8 +59,8 @@ run drew (the first reset seeded, the rest continuing its stream).
 PLOT_DOC = """Learning curves of trained agents: return, success, tracking error and energy per metre against steps.
 
     rollbot-gym curves plot baselines/agents/ppo_nominal_line_curve.csv --out baselines/curves/ppo_nominal_line.png
-    rollbot-gym curves plot baselines/curves/seeds/ppo_nominal_line_seed*_curve.csv \\
-        --labels "seed 1000" "seed 2000" "seed 3000" --out baselines/curves/ppo_nominal_line_seeds.png
+    rollbot-gym curves plot baselines/runs/bench_learning/ppo_nominal_line/seed*/ppo_nominal_line_curve.csv \\
+        --labels "seed 1000" "seed 2000" "seed 3000" --out outputs/ppo_nominal_line_seeds.png
 
 Each CSV is an evaluation log of rollbot-gym train (RUN/eval/metrics.csv, copied beside an exported
 agent as STEM_curve.csv): the means over the same seeded evaluation episodes at every evaluation.
@@ -94,7 +107,7 @@ def plot_parser():
         metavar="NAME=SPEC",
         help="horizontal lines on the energy panel: policies simulated on the evaluation episodes",
     )
-    p.add_argument("--env-id", metavar="ID", help="the runs' env ID, for --reference-policy")
+    p.add_argument("--env-id", metavar="ID", help=f"the runs' env ID, for --reference-policy: {env_ids_text()}")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="the runs' env kwargs")
     p.add_argument("--eval-seed", type=int, default=11000, help="the runs' evaluation seed (default %(default)s)")
     p.add_argument("--episodes", type=int, default=10, help="evaluation episodes (default %(default)s)")
@@ -123,12 +136,13 @@ def table_main(argv: list[str] | None = None) -> int:
         return _error("table", f"--spec {args.spec}: {exc.strerror or exc}")
     for name, table in tables.items():
         try:
-            text = render(table, args.root)
+            text = render(table, args.root, name)
         except (AgentFileError, OSError) as exc:  # a curve or a zero action's sidecar that does not read
             print(f"rollbot-gym curves table: section {name!r}: {exc}", file=sys.stderr)
             return 1
         print(f"## {name}\n{text}")
         if args.readme and markers(name)[0] in args.readme.read_text():  # the tables this page holds
+            print(f"wrote {plot_table(name, table, args.root)}", file=sys.stderr)
             write_section(args.readme, name, text)
     return 0
 

@@ -19,10 +19,10 @@ where it falls); and the worst tracking error.
 
 The scheme (schedule and base drive) that spends the least over the travel times, tracking within
 1 % of the path, is then checked against the controller on the nominal robot on the random lines
-of the line task from --target-seeds (seeds no tuning used), at each --target-stiffness, with the
-robots' nominal parameters and with domain randomisation. The recommended stiffness is the one
-that spends the least under randomisation, among those that track within 1 % with nominal
-parameters: a robot's true stiffness is never the one its servo assumes.
+of the line task from --target-seeds (validation lines, rollbot_gym.seeds: never the benchmark's),
+at each --target-stiffness, with the robots' nominal parameters and with domain randomisation. The
+recommended stiffness is the one that spends the least under randomisation, among those that track
+within 1 % with nominal parameters: a robot's true stiffness is never the one its servo assumes.
 
 Writes Markdown tables (stdout), energy_study.csv, target_check.csv, energy_study.png (electrical
 energy per metre against stiffness, one panel per travel time) and energy_breakdown.png (stacked
@@ -44,8 +44,10 @@ from rollbot_gym.cli.common import command_parser, parse_seeds
 from rollbot_gym.control.controllers import SPRING_FEEDFORWARDS, TUNINGS
 from rollbot_gym.sim.energy import BASE_EFFICIENCY
 from rollbot_gym.studies import energy_study as study
+from rollbot_gym.studies import energy_study_pages as energy_pages
 from rollbot_gym.tools.plots import pyplot
 from rollbot_gym.tools.readme import write_section
+from rollbot_gym.tools.tables import seed_text
 
 
 def parser() -> argparse.ArgumentParser:
@@ -77,9 +79,10 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--target-seeds",
         nargs="+",
-        default=["500..509"],
+        default=[seed_text(plan.target_seeds)],
         metavar="SEED",
-        help="random lines of the target check: integers and inclusive ranges A..B (default 500..509)",
+        help="random lines of the target check: integers and inclusive ranges A..B (default "
+        f"{seed_text(plan.target_seeds)}, the first validation lines)",
     )
     p.add_argument(
         "--target-stiffness",
@@ -137,19 +140,19 @@ def main(argv: list[str] | None = None) -> int:
     pyplot()  # the figures need matplotlib (the plots extra): say so now, not after the runs
     args.out.mkdir(parents=True, exist_ok=True)
 
-    rows = study.sweep(plan, progress=lambda row: print(study.progress_line(row), flush=True))
-    study.write_csv(rows, args.out / "energy_study.csv")
-    study.plot(rows, plan.durations, args.out / "energy_study.png")
-    study.plot_breakdown(rows, plan.bar_duration, bars, args.out / "energy_breakdown.png")
-    print("\n" + study.models_table(rows, plan.durations, plan.base_efficiency))
+    rows = study.sweep(plan, progress=lambda row: print(energy_pages.progress_line(row), flush=True))
+    energy_pages.write_csv(rows, args.out / "energy_study.csv")
+    energy_pages.plot(rows, plan.durations, args.out / "energy_study.png")
+    energy_pages.plot_breakdown(rows, plan.bar_duration, bars, args.out / "energy_breakdown.png")
+    print("\n" + energy_pages.models_table(rows, plan.durations, plan.base_efficiency))
 
-    print("\n" + study.best_line(*study.best_scheme(rows, plan.durations)), flush=True)
+    print("\n" + energy_pages.best_line(*study.best_scheme(rows, plan.durations)), flush=True)
     check = study.check_targets(rows, plan)
-    print("\n" + study.target_text(check))
-    study.write_csv(check.rows, args.out / "target_check.csv")
+    print("\n" + energy_pages.target_text(check))
+    energy_pages.write_csv(check.rows, args.out / "target_check.csv")
     print(f"\nwritten: {args.out}/energy_study.csv, energy_study.png, energy_breakdown.png, target_check.csv")
     if args.readme:
-        for section, text in study.readme_sections(study.Study(plan, rows, check)).items():
+        for section, text in energy_pages.readme_sections(study.Study(plan, rows, check)).items():
             write_section(args.readme, section, text)
         print(f"rewrote the energy-study tables of {args.readme}")
     return 0

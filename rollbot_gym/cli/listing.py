@@ -17,10 +17,11 @@ from typing import Any
 import gymnasium as gym
 
 import rollbot_gym
+from rollbot_gym.agents.errors import AgentFileError
+from rollbot_gym.agents.sidecar import check_agent, find_agents, read_sidecar, sidecar_path
 from rollbot_gym.cli.common import agents_folder, command_parser
 from rollbot_gym.model.robots import ROBOTS
 from rollbot_gym.sim.tasks import TASK_CLASSES
-from rollbot_gym.training.policies import AgentFileError, check_agent, find_agents, read_sidecar, sidecar_path
 
 NAMESPACE = "rollbot_gym"
 ROBOT_LINES = {

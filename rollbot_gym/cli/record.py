@@ -22,9 +22,11 @@ from __future__ import annotations
 
 import sys
 
+from rollbot_gym.agents.errors import AgentFileError, PolicyUnavailable
+from rollbot_gym.agents.spec import PolicySpec
 from rollbot_gym.cli.common import DEFAULT_ENV_ID, add_env_id, command_parser
 from rollbot_gym.tools.video import record
-from rollbot_gym.training.policies import AgentFileError, PolicyUnavailable, parse_env_kwargs, split_spec
+from rollbot_gym.training.hyperparams import parse_env_kwargs
 
 NAME = "record"
 
@@ -60,19 +62,19 @@ def main(argv: list[str] | None = None) -> int:
         if args.every < 1:
             raise ValueError("--every must be at least 1")
         env_kwargs = parse_env_kwargs(args.env_kwargs)
-        for spec in filter(None, (args.policy, args.compare)):
-            split_spec(spec)
+        policy = PolicySpec.parse(args.policy)
+        compare = PolicySpec.parse(args.compare) if args.compare else None
     except ValueError as exc:
         print(f"rollbot-gym {NAME}: {exc}", file=sys.stderr)
         return 2
     try:
         count, fps = record(
-            args.policy,
+            policy,
             args.out,
             args.env_id,
             env_kwargs=env_kwargs,
             seed=args.seed,
-            compare=args.compare,
+            compare=compare,
             max_seconds=args.max_seconds,
             every=args.every,
         )

@@ -18,10 +18,14 @@ import sys
 from pathlib import Path
 
 import rollbot_gym
+from rollbot_gym.agents.errors import AgentFileError, PolicyUnavailable
+from rollbot_gym.agents.spec import PolicySpec
 from rollbot_gym.cli.common import command_parser, parse_seeds
+from rollbot_gym.seeds import BENCHMARK_SEEDS
 from rollbot_gym.studies.tracking_floor import ISSUE_BAR, measure, report
 from rollbot_gym.tools.readme import write_section
-from rollbot_gym.training.policies import AgentFileError, PolicyUnavailable, parse_env_kwargs, split_spec
+from rollbot_gym.tools.tables import seed_text
+from rollbot_gym.training.hyperparams import parse_env_kwargs
 
 NAME = "tracking-floor"
 
@@ -45,9 +49,10 @@ def parser():
     p.add_argument(
         "--seeds",
         nargs="+",
-        default=["0..19"],
+        default=[seed_text(BENCHMARK_SEEDS)],
         metavar="SEED",
-        help="integers and inclusive ranges A..B, one line each (default 0..19)",
+        help=f"integers and inclusive ranges A..B, one line each (default {seed_text(BENCHMARK_SEEDS)}: the "
+        "benchmark's)",
     )
     p.add_argument(
         "--env-kwargs",
@@ -72,18 +77,17 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:  # the arguments: a seed, an env argument or a spec that does not parse
         seeds, env_kwargs = parse_seeds(args.seeds), parse_env_kwargs(args.env_kwargs)
-        for spec in args.policies:
-            split_spec(spec)
+        policies = [PolicySpec.parse(spec) for spec in args.policies]
     except ValueError as exc:
         print(f"rollbot-gym {NAME}: {exc}", file=sys.stderr)
         return 2
     try:
-        results = {robot: measure(robot, args.policies, seeds, env_kwargs) for robot in args.robots}
+        results = {robot: measure(robot, policies, seeds, env_kwargs) for robot in args.robots}
     except (AgentFileError, PolicyUnavailable) as exc:
         print(f"rollbot-gym {NAME}: {exc}", file=sys.stderr)
         return 1
     command = "rollbot-gym tracking-floor " + shlex.join(argv)
-    text = report(results, args.policies, seeds, args.env_kwargs, command, args.bar)
+    text = report(results, policies, seeds, args.env_kwargs, command, args.bar)
     print(text)
     if args.readme:
         write_section(args.readme, args.section, text)

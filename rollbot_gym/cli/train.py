@@ -1,15 +1,17 @@
 """Train a Stable-Baselines3 agent on a rollbot_gym environment, from an rl-zoo3-style YAML file.
 
-    rollbot-gym train --algo ppo --env-id rollbot_gym/RollbotVSS-v1 --task line \\
-        --seed 0 --out outputs/train/ppo_vss_line --export baselines/agents
+    rollbot-gym train --algo ppo --env-id rollbot_gym/RollbotVSSLocking-v2 --task line \\
+        --vec-env batched --seed 1000 --out outputs/train/ppo_vsslocking_v2_line
 
-(From Python, rollbot_gym.training.train is the same run.) The hyperparameter file (default
-baselines/<algo>.yml of the working directory where it exists, else the copy the package ships) has
-rl-zoo3's layout: a top-level key per env ID (or default) holding n_timesteps, policy, n_envs,
-normalize, policy_kwargs (a Python expression in a string; nn is torch.nn), optionally env_kwargs,
-and the algorithm's own arguments; lin_<x> for learning_rate or clip_range is a linear decay from x
+(From Python, rollbot_gym.training.train(Experiment(...)) is the same run: these options are the
+fields of rollbot_gym.training.experiment.Experiment, and their defaults are its own.) The
+hyperparameter file (default: the package's <algo>.yml, the same from any folder; --conf names a
+file, or another of the package's by name, e.g. --conf ppo_residual) has rl-zoo3's layout: a
+top-level key per env ID (or default) holding n_timesteps, policy, n_envs, normalize,
+policy_kwargs (a Python expression in a string; nn is torch.nn), optionally env_kwargs, and the
+algorithm's own arguments; lin_<x> for learning_rate or clip_range is a linear decay from x
 to 0. The same file therefore works with python -m rl_zoo3.train --gym-packages rollbot_gym --algo
-ppo --env rollbot_gym/RollbotVSS-v1 --conf-file baselines/ppo.yml, and this command takes rl-zoo3's
+ppo --env rollbot_gym/RollbotVSS-v1 --conf-file <the file>, and this command takes rl-zoo3's
 flag names beside its own: --env, --conf-file, -n/--n-timesteps, -i/--trained-agent, --save-freq,
 --hyperparams, --eval-freq, --eval-episodes, --seed, --vec-env.
 
@@ -47,26 +49,24 @@ import argparse
 import signal
 import sys
 
-from rollbot_gym.cli.common import DEFAULT_ENV_ID, add_env_id, command_parser
+from rollbot_gym.cli.common import add_env_id, command_parser, experiment
 from rollbot_gym.sim.tasks import TASKS
-from rollbot_gym.training.envs import VEC_ENVS
-from rollbot_gym.training.hyperparams import SB3_ALGOS
+from rollbot_gym.training.experiment import VEC_ENVS, Experiment
+from rollbot_gym.training.hyperparams import LEARNERS, parse_env_kwargs
 from rollbot_gym.training.interrupt import SecondSignal
-from rollbot_gym.training.policies import parse_env_kwargs
-from rollbot_gym.training.run import check_eval_envs, train
-from rollbot_gym.training.sbx_algos import SBX_ALGOS
+from rollbot_gym.training.run import train
 
 
 def parser() -> argparse.ArgumentParser:
     p = command_parser("train", __doc__)
     p.add_argument(
         "--algo",
-        choices=[*SB3_ALGOS, *SBX_ALGOS],
-        default="ppo",
+        choices=list(LEARNERS),
+        default=Experiment.algo,
         help="SB3's PPO or SAC (default %(default)s), or SBX's jit-compiled PPO, SAC or CrossQ (the 'sbx' "
         "extra; sbx-ppo reads ppo.yml, sbx-sac sac.yml, sbx-crossq crossq.yml)",
     )
-    add_env_id(p, DEFAULT_ENV_ID, "--env")
+    add_env_id(p, Experiment.env_id, "--env")
     p.add_argument("--task", choices=TASKS, help="the env's task (default: the file's env_kwargs, else line)")
     p.add_argument(
         "--timesteps",
@@ -79,16 +79,16 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--vec-env",
         choices=VEC_ENVS,
-        default="dummy",
+        default=Experiment.vec_env,
         help="all envs in this process, one process each (SubprocVecEnv), or all robots in one MuJoCo "
-        "batch (RollbotSb3VecEnv: fastest from about 8 envs, see docs/results/speed.md; no "
-        "env_wrapper). Default %(default)s: on 2 cores with 2 envs the pipes cost more than the "
-        "parallel stepping gains (measured: PPO 1315 vs 941 steps/s)",
+        "batch (RollbotSb3VecEnv; no env_wrapper). Which is fastest at which size is "
+        "docs/results/speed.md's vector-env table (default %(default)s: with few envs on few cores "
+        "the pipes of subproc cost more than its parallel stepping gains)",
     )
     p.add_argument(
         "--seed",
         type=int,
-        default=0,
+        default=Experiment.seed,
         help="training seed: robot i is seeded seed + i, evaluation env i seed + 10000 + i (default %(default)s)",
     )
     p.add_argument("--out", help="run folder (default outputs/train/<name>)")
@@ -101,7 +101,8 @@ def parser() -> argparse.ArgumentParser:
         "--conf",
         "--conf-file",
         "-conf",
-        help="hyperparameter file (default baselines/<algo>.yml here, else the package's copy)",
+        help="hyperparameter file, or the name of one of the package's (ppo_residual, ...); default "
+        "the package's <algo>.yml",
     )
     p.add_argument(
         "--env-kwargs",
@@ -125,14 +126,22 @@ def parser() -> argparse.ArgumentParser:
         help="model .zip to continue training (its VecNormalize stats are loaded too)",
     )
     p.add_argument("--export", help="also copy the final model and stats here, e.g. baselines/agents")
-    p.add_argument("--eval-freq", type=int, default=25_000, help="env steps between evaluations (default %(default)s)")
     p.add_argument(
-        "--eval-episodes", type=int, default=5, help="fixed episodes of each evaluation (default %(default)s)"
+        "--eval-freq",
+        type=int,
+        default=Experiment.eval_freq,
+        help="env steps between evaluations (default %(default)s)",
+    )
+    p.add_argument(
+        "--eval-episodes",
+        type=int,
+        default=Experiment.eval_episodes,
+        help="fixed episodes of each evaluation (default %(default)s)",
     )
     p.add_argument(
         "--eval-envs",
         type=int,
-        default=1,
+        default=Experiment.eval_envs,
         help="envs the evaluation plays its episodes in, side by side (default %(default)s: one after "
         "the other; env i is seeded seed + 10000 + i, so another number plays other episodes)",
     )
@@ -140,17 +149,22 @@ def parser() -> argparse.ArgumentParser:
         "--checkpoint-freq",
         "--save-freq",
         type=int,
-        default=100_000,
+        default=Experiment.checkpoint_freq,
         help="env steps between checkpoints (default %(default)s)",
     )
     p.add_argument(
         "--nthread",
         type=int,
-        default=1,
+        default=Experiment.nthread,
         help="MuJoCo threads of --vec-env batched (default %(default)s: two runs side by side on 2 cores "
         "each keep one; 0 takes every core)",
     )
-    p.add_argument("--torch-threads", type=int, default=1, help="torch threads in this process (default %(default)s)")
+    p.add_argument(
+        "--torch-threads",
+        type=int,
+        default=Experiment.torch_threads,
+        help="torch threads in this process (default %(default)s)",
+    )
     p.add_argument(
         "--no-progress-bar", dest="progress_bar", action="store_false", help="no progress bar (for logs and tests)"
     )
@@ -161,30 +175,21 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     p = parser()
     args = p.parse_args(argv)
+    run_of = experiment(
+        args,
+        overrides=parse_env_kwargs(args.hyperparams),
+        n_timesteps=args.timesteps,
+        seed=args.seed,
+        checkpoint_freq=args.checkpoint_freq,
+        name=args.name,
+    )
     try:
-        check_eval_envs(args.eval_envs, args.eval_episodes)
+        run_of.check()
     except ValueError as exc:
         p.error(str(exc))
     try:
         run = train(
-            args.env_id,
-            algo=args.algo,
-            hyperparams=args.conf,
-            overrides=parse_env_kwargs(args.hyperparams),
-            seed=args.seed,
-            n_timesteps=args.timesteps,
-            out=args.out,
-            name=args.name,
-            env_kwargs=parse_env_kwargs(args.env_kwargs),
-            task=args.task,
-            n_envs=args.n_envs,
-            vec_env=args.vec_env,
-            eval_freq=args.eval_freq,
-            eval_episodes=args.eval_episodes,
-            eval_envs=args.eval_envs,
-            checkpoint_freq=args.checkpoint_freq,
-            nthread=args.nthread,
-            torch_threads=args.torch_threads,
+            run_of,
             resume=args.resume,
             export=args.export,
             progress_bar=args.progress_bar,

@@ -20,7 +20,7 @@ default <checkpoint-dir>/tensorboard; the episode metrics sit beside
 env_runners/episode_return_mean) and, as one JSON object a line, to <checkpoint-dir>/progress.jsonl
 (default outputs/rllib/<robot>-<task>-seed<seed> of the working directory). Checkpoints are written
 every --checkpoint-every iterations and at the end to <checkpoint-dir>/iter_NNNNNN; load one for
-scoring with rollbot_gym.training.rllib.RllibPolicy.from_checkpoint(path), or resume training with
+scoring with rollbot_gym.agents.rllib.RllibPolicy.from_checkpoint(path), or resume training with
 --restore path.
 """
 
@@ -32,7 +32,7 @@ import json
 import sys
 from pathlib import Path
 
-from rollbot_gym.cli.common import command_parser
+from rollbot_gym.cli.common import command_parser, env_ids_text
 from rollbot_gym.sim.tasks import TASKS
 from rollbot_gym.training.rllib import DEFAULT_ENV_ID, rllib_env_id, train_rllib
 
@@ -43,13 +43,13 @@ RLLIB_MISSING = (
 
 
 def parser() -> argparse.ArgumentParser:
-    """The command line; defaults are sized for a 2-core machine (see baselines/ppo.yml)."""
+    """The command line; defaults are sized for a 2-core machine (as the package's ppo.yml is)."""
     p = command_parser("train-rllib", __doc__)
     p.add_argument(
         "--env-id",
         default=DEFAULT_ENV_ID,
         metavar="ID",
-        help="registered env, with or without the 'rollbot_gym:' prefix (default %(default)s)",
+        help=f"a registered env ID, with or without the 'rollbot_gym:' prefix: {env_ids_text()} (default %(default)s)",
     )
     p.add_argument("--task", default="line", choices=TASKS, help="the env's task (default %(default)s)")
     p.add_argument(
@@ -167,8 +167,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     if run.checkpoint is not None:
         print(
-            f"score it with: rollbot_gym.training.rllib.RllibPolicy.from_checkpoint({str(run.checkpoint)!r})"
-            ".predict(obs)"
+            f"score it with: rollbot_gym.agents.rllib.RllibPolicy.from_checkpoint({str(run.checkpoint)!r}).predict(obs)"
         )
     return 0
 

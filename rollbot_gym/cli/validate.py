@@ -35,16 +35,14 @@ from pathlib import Path
 
 from rollbot_gym.cli.common import command_parser
 from rollbot_gym.model.robots import ROBOTS
-from rollbot_gym.studies.validation import (
+from rollbot_gym.studies.validation import failures, run_one, runs
+from rollbot_gym.studies.validation_experiments import EXPERIMENTS
+from rollbot_gym.studies.validation_pages import (
     COLUMNS,
-    EXPERIMENTS,
     README_COLUMNS,
     README_SECTION,
-    failures,
     legend,
     readme_table,
-    run_one,
-    runs,
     short_table,
     table,
     write_csv,

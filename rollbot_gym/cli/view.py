@@ -13,9 +13,11 @@ from __future__ import annotations
 
 import sys
 
+from rollbot_gym.agents.errors import AgentFileError, PolicyUnavailable
+from rollbot_gym.agents.spec import PolicySpec
 from rollbot_gym.cli.common import DEFAULT_ENV_ID, add_env_id, command_parser
 from rollbot_gym.tools.viewer import NoDisplay, view
-from rollbot_gym.training.policies import AgentFileError, PolicyUnavailable, parse_env_kwargs, split_spec
+from rollbot_gym.training.hyperparams import parse_env_kwargs
 
 NAME = "view"
 
@@ -35,12 +37,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         env_kwargs = parse_env_kwargs(args.env_kwargs)
-        split_spec(args.policy)
+        policy = PolicySpec.parse(args.policy)
     except ValueError as exc:
         print(f"rollbot-gym {NAME}: {exc}", file=sys.stderr)
         return 2
     try:
-        view(args.policy, args.env_id, env_kwargs, args.seed)
+        view(policy, args.env_id, env_kwargs, args.seed)
     except (NoDisplay, AgentFileError, PolicyUnavailable) as exc:
         print(f"rollbot-gym {NAME}: {exc}", file=sys.stderr)
         return 1

@@ -9,108 +9,10 @@ it can be evaluated in {C} directly; its output is horizontal in the world becau
 and so is the offset of the masses' centre it asks for. The steering law in closed form then only
 needs the spokes' shell-frame axes: no Euler angles and no world frame at run time.
 
-Three tunings, :data:`TUNINGS`; ``adaptive`` is the default since 0.3 (it holds on the randomised
-robot, where ``improved`` does not):
-
-``report``
-    the report's scheme: eq. 5.11 on the shell centre, the inertia about the contact point with
-    the masses frozen at home, ``K_p = 1 s^-2``, ``K_d = 2 s^-1``.
-``improved``
-    two additions, each measured by ``rollbot-gym ch5``:
-
-    - *reaction compensation*: pushing the masses forward pushes the shell back. To first order in
-      the offset ``d`` of the masses' centre (world axes, from the shell centre), the angular
-      momentum about the contact point is ``I_c omega + 4 m R e_z x d'``, so the centre moves as
-      ``a = (d - (R/g) d'') / k`` with ``k = I_c / (4 m g R)`` (the report's 5.6-5.7 keep only the
-      first term). The second term is a non-minimum-phase zero at ``sqrt(g/R) = 5.8 rad/s`` that
-      feeds velocity feedback straight back through the masses: it is why gains much above
-      ``K_p = 1 s^-2, K_d = 2 s^-1`` ring (``K_p = 2, K_d = 2.8`` already rings to ~50 mm).
-      The point ``x~ = x + c d`` with ``c = 4 m R^2 / I_c`` obeys ``x~'' = d / k`` exactly in that
-      model, so the outer loop runs on ``x~``, toward ``p_ref + (R/g) a_ref`` (the reference's
-      jerk and snap are fitted to the preview);
-    - *servo lead*: the mass servo (a critically damped PD, ``kv`` on the absolute speed) lags a
-      moving setpoint by ``kv / kp`` (63 ms), and the setpoint is held over a control step (half a
-      step on average), so each setpoint leads by ``kv / kp + dt / 2`` along the offset's rate.
-
-    With the reaction removed the loop takes ``K_p = 9 s^-2``, ``K_d = 6 s^-1`` (critically damped
-    at 3 rad/s, half the zero's frequency). On 1 m in 10 s the maximum tracking error drops from
-    1.96 mm (``report``) to 0.47 mm, most of it the first 0.2 s, when the masses leave their
-    randomised initial positions.
-
-``adaptive``
-    ``improved`` plus an estimate of the robot's true parameters. With the env's domain
-    randomisation (masses +-10 %) the masses' centre at home is off the shell centre by
-    millimetres, a bias fixed in the shell that ``improved`` leaves as an error of about
-    bias / K_p (8-12 mm, 40-60 mm with ``report``). ``adaptive`` measures it each control step
-    from the reaction-free point's acceleration (``x~'' = (d + b) / k``, its velocity at the last
-    observation turned into this one's frame) and takes it off the offset asked for. The first
-    step is skipped (``bias_settle``: the shell settles 0.4 mm onto the floor, which reads as
-    millimetres of bias), the masses are held where they start until ``bias_hold`` so that the
-    next step measures the bias alone (moving masses of unknown weight corrupt it by
-    ``(R/g) (dm/m) d''``, millimetres while the servos pull them off their reset noise), and that
-    measurement is the estimate, filtered in {C} over ``bias_time`` (0.3 s; faster filters ring)
-    from then on. Its memory goes through ``predict``'s ``state`` and ``episode_start`` (SB3's
-    recurrent-policy convention; ``None`` starts an episode). On the 20 benchmark lines (the env's
-    default 2 ms x 10 steps), randomised: success 100 %, max error 0.55 % of the path on each robot
-    (nominal robot: 0.80 % with the filter alone; ``improved``: 95 % success, 1.87 % at 5 ms x 4).
-    What is left: the held measurement is still 1-3 mm off what the filter settles to (lines 2, 4,
-    5, 12), and taking a bias ``b`` out moves the shell by about ``c b`` (``c = 4 m R^2 / I_c`` =
-    0.31; up to 2.5 mm), which the loop at 3 rad/s does not hide. Averaging the first 0.3 s
-    instead (0.74 %) or filtering over 0.15 s (1.8 %, rings) or 0.6 s (0.56 %) measured worse.
-    On 18 of the 20 lines the worst error comes 0.12-0.46 s after the start, as the masses take
-    the bias out; after the first second every line stays within 0.25 % of its path. With nominal
-    parameters its max error is 0.096-0.100 % (0.079 % for ``improved``). On the VSS robot the
-    spring bases' masses count in the masses' centre
-    (:meth:`ComShiftController._centre`): left out, the estimate read the bases' motion under the
-    ``support`` schedule as bias, and the masses and bases rang (line 508 at 800 N/m, randomised,
-    with ``spring_feedforward="target"``: 20.6 J/m, 4.1 J/m with them counted).
-
-``spring_feedforward="target"`` (``share`` and ``support`` schedules) moves the servo's spring
-term onto the extension the schedule asks for (:meth:`ComShiftController._on_target_extension`):
-with the true stiffness off by ``dk``, the mass and the base no longer push apart through it. The
-extension it assumes stays within :data:`TARGET_BAND` (25 %) of the measured one, so that a spring
-not yet loaded (the bases travelling from home in an episode's first 0.1 s) gets no feed-forward it
-does not push with, nor one that overshot its target a pull back: without that band the masses were
-shifted by up to ``G / kp`` = 10 mm as the bases left home, and on the 20 benchmark lines,
-randomised, the recommended robot's worst error was 0.67 % of the path (lines 12 and 13, both at
-0.12 s); with it, 0.54 %, at 3.51 J/m against 3.86 (the env's default 2 ms x 10 steps).
-With ``adaptive`` on the self-locking ``support`` schedule (the energy study's target check, lines
-500-509, randomised; ``docs/results/energy.md``) the robot spends 0.175 / 0.127 / 0.108 x the nominal
-robot's controller at 400 / 800 / 1600 N/m, against 0.181 / 0.306 / 5.7 x with ``improved`` and the
-servo's own feed-forward. At 400 N/m the bases' screw work alone is about 0.157 x (3.56 J/m
-against 22.7 J/m, measured with ``improved``; randomisation also lowers the nominal robot's
-25.1 J/m), and ``support_fraction`` 0.9 or 0.8 trades it for copper loss at 0.157 x and 0.163 x:
-no share of the load between the motors reaches 0.15 x at 400 N/m. Stiffer springs move their
-bases less (``dG / k``), which is why the study now picks 1600 N/m.
-
-Spring bases of the VSS robot, ``spring_bases``; by default the schedule that suits the robot
-(:func:`default_spring_bases`): ``support`` on self-locking drives, ``share`` on direct drives with
-springs of 50 N/m or more, ``home`` otherwise, and ``spring_feedforward="target"`` with either of
-the first two:
-
-``home``
-    held at home (action 0), as in the report. With the report's 7.5 N/m springs against a
-    ~10 N weight, no base schedule changes the masses' loads by more than about 0.4 N.
-``share``
-    placed so that each spoke's weight is split equally between the mass motor and the base
-    motor (:func:`load_sharing_bases`). Copper loss goes as the square of each force, so the
-    holding loss drops to about half. The springs must be stiff enough to carry half a weight
-    within the bases' travel (about 100 N/m or more): on the 1 m line in 10 s with 200 N/m, the
-    electrical energy falls from 16.7 J (nominal robot) to 9.3 J, tracking within 0.6 mm.
-``support``
-    placed so that each spring carries its spoke's whole load and the mass motor nothing
-    (:func:`supporting_bases`): the schedule for bases on self-locking drives
-    (``base_drive="self_locking"``, :mod:`rollbot_gym.sim.energy`), which hold that load without
-    power and pay only to move. The load is the feed-forward's (gravity, the centre's
-    acceleration and the shell's rotation; :func:`rollbot_gym.model.analytic.spoke_loads`), evaluated
-    for the masses where the steering law puts them, with the acceleration their offset gives
-    (5.6-5.7) and the observed angular velocity. The bases move by ``dG / k`` as the loads turn,
-    so stiffer springs need less travel and less base work: 9.81 N takes 49 mm at 200 N/m,
-    against the bases' +-50 mm. ``support_fraction`` ``f`` (default 1) has the springs carry
-    ``f G`` and leaves ``(1 - f) G`` to the mass motors: the screws' work falls as ``f``, the
-    copper loss rises as ``(1 - f)^2``, so a little less than the whole load costs less. On the
-    first recommended robot (400 N/m, self-locking, ``rollbot_gym/RollbotVSSLocking-v1``) the sweep of
-    ``docs/results/energy.md`` puts the optimum near ``f = 0.9``.
+The tunings (:data:`TUNINGS`: ``report``, ``improved``, ``adaptive``, the default), the spring-base
+schedules (``home``, ``share``, ``support``; :func:`default_spring_bases`) and the spring
+feed-forward on target are derived, with what each was measured to do, in the documentation's
+theory page of the controller (``docs/theory/controller.md``).
 """
 
 from __future__ import annotations
@@ -121,7 +23,8 @@ from typing import TYPE_CHECKING, Any, cast
 import gymnasium as gym
 import numpy as np
 
-from rollbot_gym.model.analytic import SPOKE_AXES, spoke_loads
+from rollbot_gym.control.allocation import allocate
+from rollbot_gym.model.analytic import SPOKE_AXES, contact_inertia, spoke_loads
 from rollbot_gym.model.params import RobotParams
 from rollbot_gym.sim.checks import choice, number
 from rollbot_gym.sim.observation import (
@@ -150,11 +53,16 @@ class Tuning:
     bias_hold: float = (
         0.0  # s, the masses held where they start; the estimate is the mean of what it measured till then
     )
+    grade_time: float = 0.0  # s, time constant of the estimate of a grade's pull (fixed in the world); 0: none
+    reach: bool = False  # the masses' whole reach (control.allocation), not the steering law's sphere
+    # The target feed-forward's extension held within this share of the measured one; None: as asked.
+    target_band: float | None = None
 
 
 # The controller's memory per robot, in {C}: the bias estimate (m), and from the last observation
 # the reaction-free point's velocity (m/s), the masses' centre (m), the angular velocity (rad/s), the
-# number of observations before this one in the episode (0: it starts) and the masses' first positions (m).
+# number of observations before this one in the episode (0: it starts), the masses' first positions (m)
+# and the estimate of a grade's pull as the offset that balances it (m, fixed in the world).
 STATE: dict[str, slice | int] = {
     "bias": slice(0, 3),
     "velocity": slice(3, 6),
@@ -162,23 +70,42 @@ STATE: dict[str, slice | int] = {
     "omega": slice(9, 12),
     "seen": 12,
     "start": slice(13, 17),
+    "grade": slice(17, 20),
 }
-STATE_SIZE = 17
+STATE_SIZE = 20
 MAX_BIAS = 0.015  # m: the bias estimate is held to this (the masses' +-10 % give up to about 8 mm)
+MAX_GRADE_OFFSET = 0.1  # m: the grade estimate's offset is held to this (about 8.6 deg; no robot holds half)
 SPRING_BASE_SCHEDULES = ("home", "share", "support")  # VSS bases: at home (the report), share or carry loads
 SPRING_FEEDFORWARDS = ("measured", "target")
 # N/m: from here on a direct-drive spring carries half a spoke's weight within the bases' travel
 # (the energy study's k >= 50 N/m), so the default schedule of such bases is "share".
 SHARING_STIFFNESS = 50.0
-# How far from the measured extension the target feed-forward's may lie, relative: the servos settle
-# within 20 % of the target for a stiffness 20 % off, inside the band.
-TARGET_BAND = 0.25  # the servo's spring term as it is, or moved onto the target extension
+# The slope tuning's band on the target feed-forward's extension, relative to the measured one (the
+# servos settle within 20 % of the target for a stiffness 20 % off, inside it). The flat tunings have
+# none: on the validation lines the band raised the randomised robot's worst line and largest error
+# (docs/theory/controller.md).
+TARGET_BAND = 0.25
 
 TUNINGS = {
     "report": Tuning(kp=1.0, kd=2.0, reaction=False, lead=False),
     "improved": Tuning(kp=9.0, kd=6.0, reaction=True, lead=True),
     "adaptive": Tuning(kp=9.0, kd=6.0, reaction=True, lead=True, bias_time=0.3, bias_settle=0.02, bias_hold=0.04),
+    "slope": Tuning(
+        kp=9.0,
+        kd=6.0,
+        reaction=True,
+        lead=True,
+        bias_time=2.0,
+        bias_settle=0.02,
+        bias_hold=0.04,
+        grade_time=0.3,
+        reach=True,
+        target_band=TARGET_BAND,
+    ),
 }
+# The share of the actuators' force limit the slope tuning's reach leaves to the mass motors, for the
+# servo's tracking on top of the static load.
+REACH_FORCE_SHARE = 0.8
 
 
 def steering_law(offset: np.ndarray, q_init: float) -> np.ndarray:
@@ -224,23 +151,6 @@ def steering_law_report(x: float, y: float, alpha: float, beta: float, gamma: fl
         - r2 * y * sa * cb
     )
     return np.array([q1, q2, q3, q4])
-
-
-def contact_inertia(params: RobotParams) -> float:
-    """Inertia ``I_c`` (kg m^2) about a horizontal axis through the contact point, masses at home (5.6).
-
-    Shell: ``I_shell + M R^2`` (5/3 M R^2 for the thin shell). Four points of mass ``m`` at
-    ``R e_z + q p_i``: ``4 m (R^2 + 2/3 q^2)``, the same for every horizontal axis and shell
-    orientation since ``sum p_i = 0`` and ``sum p_i p_i^T = 4/3 I``. The VSS robot's spring bases
-    count the same way at their home.
-    """
-    radius = params.shell_radius
-
-    def points(mass: float, q: float) -> float:
-        return 4.0 * mass * (radius**2 + 2.0 / 3.0 * q**2)
-
-    shell = params.shell_inertia + params.shell_mass * radius**2
-    return shell + points(params.mass, params.mass_home) + points(params.spring_base_mass, params.spring_base_home)
 
 
 def _moment_gain(params: RobotParams) -> float:
@@ -402,6 +312,12 @@ def default_spring_bases(env: Any) -> str:
     return "share" if params.spring_stiffness >= SHARING_STIFFNESS else "home"
 
 
+def default_tuning(env: Any) -> str:
+    """The tuning that suits the ground of ``env`` (a rollbot env, unwrapped or not): ``slope`` on a
+    terrain env (:mod:`rollbot_gym.sim.terrain`), ``adaptive`` on flat ground."""
+    return "adaptive" if cast("RollbotEnv", env.unwrapped).terrain.flat else "slope"
+
+
 def _turned(vector: np.ndarray, omega: np.ndarray, dt: float) -> np.ndarray:
     """A world-fixed ``vector`` in {C}, ``dt`` later, the shell turning at ``omega`` (rad/s, {C}) meanwhile:
     rotated by ``-omega dt`` (Rodrigues), shapes ``(..., 3)``."""
@@ -409,6 +325,12 @@ def _turned(vector: np.ndarray, omega: np.ndarray, dt: float) -> np.ndarray:
     axis = -omega / np.maximum(np.linalg.norm(omega, axis=-1, keepdims=True), 1e-12)
     along = np.sum(axis * vector, axis=-1, keepdims=True)
     return vector * np.cos(angle) + np.cross(axis, vector) * np.sin(angle) + axis * along * (1.0 - np.cos(angle))
+
+
+def _capped(vector: np.ndarray, most: float) -> np.ndarray:
+    """``vector`` ``(..., 3)`` shortened, direction kept, to at most ``most``."""
+    norm = np.linalg.norm(vector, axis=-1, keepdims=True)
+    return vector * np.minimum(1.0, most / np.maximum(norm, 1e-12))
 
 
 def horizontal(vector: np.ndarray, up: np.ndarray) -> np.ndarray:
@@ -456,12 +378,14 @@ class ComShiftController:
     def __init__(
         self,
         env: gym.Env,
-        tuning: str | Tuning = "adaptive",
+        tuning: str | Tuning | None = None,
         spring_bases: str | None = None,
         support_fraction: float = 1.0,
         spring_feedforward: str | None = None,
     ):
         base = cast("RollbotEnv", env.unwrapped)
+        if tuning is None:
+            tuning = default_tuning(base)
         if spring_bases is None:
             spring_bases = default_spring_bases(base)
         if spring_feedforward is None:
@@ -500,6 +424,8 @@ class ComShiftController:
         self._other_setpoints = base.servo.home[4:].copy()  # spring bases held at home
         self._base_home, self._base_span = base.servo.home[4:].copy(), base.servo.span[4:].copy()
         self._base_low, self._base_high = base.servo.setpoint_low[4:], base.servo.setpoint_high[4:]
+        self._mass_low, self._mass_high = base.servo.setpoint_low[:4], base.servo.setpoint_high[:4]
+        self._force_limit = float(np.min(np.abs(base.servo.force_limit[:4])))
         self.lag = float(np.mean(base.servo.kv[:4] / base.servo.kp[:4])) + base.dt / 2.0  # s
         self.max_offset = float(np.min(self._mass_span)) / 3.0  # m: keeps every |q_i - q_init| in span
         self._time_left = self.structure["time_remaining"]
@@ -636,12 +562,12 @@ class ComShiftController:
         moment of sec. 5.2.1).
         """
         target = offset + self.lag * offset_rate if self.tuning.lead else offset
-        q = steering_law(target, self.params.mass_home)
+        q = self._positions(target, up)
         if self.spring_bases == "home":
             others = np.broadcast_to(self._other_setpoints, q.shape[:-1] + self._other_setpoints.shape)
             return self._servo.action_of(np.concatenate([q, others], axis=-1)).astype(np.float32)
         # Where the masses are (the lead is for their servo, 63 ms behind; the bases' lags 20 ms).
-        at = steering_law(offset, self.params.mass_home)
+        at = self._positions(offset, up)
         assert up is not None, f"the {self.spring_bases!r} schedule needs up, the world's vertical in {{C}}"
         if self.spring_bases == "share":
             others = load_sharing_bases(q, up, self.params)
@@ -657,6 +583,44 @@ class ComShiftController:
             q, others = self._on_target_extension(q, others, at - others - self.params.spring_free_length, extension)
         return self._servo.action_of(np.concatenate([q, others], axis=-1)).astype(np.float32)
 
+    def _positions(self, offset: np.ndarray, up: np.ndarray | None) -> np.ndarray:
+        """Mass positions (m) for the masses' centre at ``offset`` ({C}): the steering law (5.4-5.5),
+        or with the tuning's ``reach`` the whole range the masses can hold, preferring where their
+        springs carry them (:func:`allocate` within :meth:`mass_ranges`)."""
+        if not self.tuning.reach:
+            return steering_law(offset, self.params.mass_home)
+        assert up is not None, "the reach allocation needs up, the world's vertical in {C}"
+        low, high, preferred = self.mass_ranges(up)
+        return allocate(horizontal(offset, up), up, low, high, self.params.mass_home, preferred)[0]
+
+    def mass_ranges(self, up: np.ndarray) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
+        """``(low, high, preferred)``: each mass's range (m, ``(..., 4)``) at rest with the world's
+        vertical ``up`` ({C}), and where springs tie the masses to bases, the ranges where a spring
+        carries its mass's whole load (``None`` without springs: there every position costs the same).
+
+        The range is the setpoint range, and where a spring ties the mass to a base, the positions
+        whose spring force its motor holds within :data:`REACH_FORCE_SHARE` of its force limit with
+        the base anywhere in the schedule's range (at home for ``"home"``). Statics only: the mass
+        motor carries ``G_i + k (q_i - q_s,i - l_s)``, ``G_i = m g (p_i . up)`` (eq. 3.21), which is
+        zero at ``q_i = q_s,i + l_s - G_i / k``.
+        """
+        shape = np.shape(up)[:-1] + (4,)
+        low, high = np.broadcast_to(self._mass_low, shape), np.broadcast_to(self._mass_high, shape)
+        params = self.params
+        if not params.has_springs or params.spring_stiffness == 0.0:
+            return low, high, None
+        if params.moving_spring_bases and self.spring_bases != "home":
+            base_low, base_high = self._base_low, self._base_high
+        else:
+            base_low = base_high = np.full(4, params.spring_base_home)
+        load = params.mass * -params.gravity[2] * (np.asarray(up) @ SPOKE_AXES.T)
+        force = REACH_FORCE_SHARE * self._force_limit
+        k, free = params.spring_stiffness, params.spring_free_length
+        low = np.maximum(low, base_low + free - (force + load) / k)
+        high = np.maximum(low, np.minimum(high, base_high + free + (force - load) / k))
+        carried = (np.clip(base_low + free - load / k, low, high), np.clip(base_high + free - load / k, low, high))
+        return low, high, carried
+
     def _on_target_extension(self, q: np.ndarray, bases: np.ndarray, target: np.ndarray, measured: np.ndarray):
         """Mass and base setpoints (m) shifted so that the servo's spring feed-forward acts on the
         ``target`` extension instead of the ``measured`` one (both ``(..., 4)``, m).
@@ -671,11 +635,13 @@ class ComShiftController:
         with ``L = 1/kp_mass + 1/kp_base`` (within 4 % of the spring force asked for at 1600 N/m, 10 %
         at 400 N/m, for a stiffness within +-20 %).
         """
-        # Within TARGET_BAND of the measured extension: a spring still unloaded (the bases travelling
-        # from home at an episode's start) gets no feed-forward it does not yet push with, and one that
-        # overshot its target no feed-forward that yanks its mass back.
-        band = TARGET_BAND * np.abs(measured)
-        shift = self.params.spring_stiffness * (np.clip(target, measured - band, measured + band) - measured)
+        if self.tuning.target_band is not None:
+            # Within the band of the measured extension: a spring still unloaded (the bases travelling
+            # from home at an episode's start) gets no feed-forward it does not yet push with, and one
+            # that overshot its target no feed-forward that yanks its mass back.
+            band = self.tuning.target_band * np.abs(measured)
+            target = np.clip(target, measured - band, measured + band)
+        shift = self.params.spring_stiffness * (target - measured)
         return q + shift / self._servo.kp[:4], bases - shift / self._servo.kp[4:]
 
     def _unpack(self, observation: np.ndarray) -> _Observation:
@@ -727,14 +693,16 @@ class ComShiftController:
         actual, actual_rate = (horizontal(x, obs.up) for x in self._centre(obs))
         state = self._estimated(state, obs, actual, actual_rate)
         bias = horizontal(state[..., STATE["bias"]], obs.up)
+        grade = horizontal(state[..., STATE["grade"]], obs.up)  # world-fixed; zero without grade_time
         position_error, velocity_error, a_ref = obs.position_error, obs.velocity_error, obs.reference_acceleration
-        if t.reaction:  # about the masses' true centre, bias included (fixed in {C}, it turns with omega)
+        if t.reaction:  # about the masses' true centre, bias included (fixed in {C}, it turns with omega),
+            # from where they balance a grade (fixed in the world): at rest on it the centre is then on its reference
             position_error, velocity_error = reaction_free_errors(
                 position_error,
                 velocity_error,
                 a_ref,
                 jerk,
-                actual + bias,
+                actual + bias + grade,
                 actual_rate + horizontal(np.cross(obs.omega, bias), obs.up),
                 self.inertia,
                 params,
@@ -742,11 +710,13 @@ class ComShiftController:
             a_ref = a_ref + params.shell_radius / -params.gravity[2] * snap
         a_d = outer_loop(a_ref, velocity_error, position_error, t.kp, t.kd)
         # Rate of a_d: the reference's jerk, and the errors' rates with the acceleration the masses give now.
-        a_now = acceleration_for_offset(actual + bias, self.inertia, params)
+        a_now = acceleration_for_offset(actual + bias + grade, self.inertia, params)
         a_d_rate = jerk + t.kd * (a_ref - a_now) + t.kp * velocity_error
         wanted = offset_for_acceleration(a_d, self.inertia, params)
-        offset = self._limited(wanted - bias)
-        # d/dt of a world-fixed direction seen in {C} rotates with -omega; the bias is fixed in {C}.
+        # The reach allocation shortens what the masses cannot reach itself, along its direction.
+        offset = wanted - bias - grade if t.reach else self._limited(wanted - bias - grade)
+        # d/dt of a world-fixed direction seen in {C} rotates with -omega; the bias is fixed in {C}, the
+        # grade's pull in the world.
         offset_rate = offset_for_acceleration(a_d_rate, self.inertia, params) - np.cross(obs.omega, offset + bias)
         return offset, offset_rate, state
 
@@ -774,6 +744,13 @@ class ComShiftController:
         step's mean ``x~''``; less the mean offset ``d``, it measures ``b``. The steps of the first
         ``bias_settle`` are left out, those up to ``bias_hold`` averaged, and a first-order filter of
         ``bias_time`` follows the later ones in {C}. Its horizontal part is what the step measured.
+
+        With ``grade_time`` the measurement is split between that bias and a grade's pull, the offset
+        ``g`` that the shell's weight on a grade is worth (``M R sin(theta) / 4 m`` downhill), which is
+        fixed in the world: ``x~'' = (d + b + g) / k``. ``g`` is turned with the shell between steps,
+        takes the held measurement (a robot at rest cannot tell the two apart, and on terrain the grade
+        is the larger) and follows the innovation over ``grade_time``; ``b`` follows it over the slower
+        ``bias_time``, so that what turns with the shell ends in ``b`` and what stays in the world in ``g``.
         """
         t = self.tuning
         if t.bias_time == 0.0:
@@ -785,18 +762,26 @@ class ComShiftController:
         mean_offset = (offset + _turned(state[..., STATE["offset"]], omega, self.dt)) / 2.0
         measured = offset_for_acceleration((velocity - before) / self.dt, self.inertia, self.params) - mean_offset
         bias = state[..., STATE["bias"]]
+        grade = _turned(state[..., STATE["grade"]], omega, self.dt) if t.grade_time else state[..., STATE["grade"]]
         count = state[..., STATE["seen"], None] - round(t.bias_settle / self.dt)  # this measurement's number, from 1
-        mean = np.where(count * self.dt <= t.bias_hold - t.bias_settle + 1e-9, 1.0 / np.maximum(count, 1.0), 0.0)
-        step = np.where(count >= 1.0, np.maximum(self.dt / (t.bias_time + self.dt), mean), 0.0)
-        bias = bias + step * horizontal(measured - bias, obs.up)
-        norm = np.linalg.norm(bias, axis=-1, keepdims=True)
+        held = count * self.dt <= t.bias_hold - t.bias_settle + 1e-9
+        mean = np.where(held, 1.0 / np.maximum(count, 1.0), 0.0)
+        innovation = horizontal(measured - bias - grade, obs.up)
+        if t.grade_time:
+            grade = (
+                grade + np.where(count >= 1.0, np.maximum(self.dt / (t.grade_time + self.dt), mean), 0.0) * innovation
+            )
+            bias = bias + np.where((count >= 1.0) & ~held, self.dt / (t.bias_time + self.dt), 0.0) * innovation
+        else:
+            bias = bias + np.where(count >= 1.0, np.maximum(self.dt / (t.bias_time + self.dt), mean), 0.0) * innovation
         new = np.empty_like(state)
-        new[..., STATE["bias"]] = bias * np.minimum(1.0, MAX_BIAS / np.maximum(norm, 1e-12))
+        new[..., STATE["bias"]] = _capped(bias, MAX_BIAS)
         new[..., STATE["velocity"]] = velocity
         new[..., STATE["offset"]] = offset
         new[..., STATE["omega"]] = obs.omega
         new[..., STATE["seen"]] = state[..., STATE["seen"]] + 1.0
         new[..., STATE["start"]] = state[..., STATE["start"]]
+        new[..., STATE["grade"]] = _capped(grade, MAX_GRADE_OFFSET)
         return new
 
     def _limited(self, offset: np.ndarray) -> np.ndarray:

@@ -27,13 +27,12 @@ reference has ``z(0) = u(0)``: a robot whose masses' moment is off centre at the
 ``(R^2 / I_c) |M(0)|``, and no controller can hide it. The reference's own term is the price of
 starting the line at rest: the shell cannot lean into the line before it starts.
 
-What it holds against (``rollbot-gym tracking-floor``, the 20 benchmark lines, seeds 0-19,
-``randomize=True``, table in ``docs/results/controller.md``): the floor is up to 0.280 % of the path
-(line 4), so issue 23's 0.3 % leaves 7 % above the floor there. The ``adaptive`` controller reaches
-1.8-3.6 x its line's floor (up to 0.552 %); told the true bias from the first step instead of
-estimating it, 1.45-1.93 x (up to 0.432 %, above 0.3 % on lines 1, 2, 4, 12 and 13;
-``tests/control/test_tracking_floor.py``). The bound is reached only by an error that jumps to it at the
-start and stays there; the masses' servos (63 ms lag) cannot shift their moment that fast.
+What it holds against, line by line and beside the ``adaptive`` controller's error, is the table of
+``rollbot-gym tracking-floor`` in ``docs/results/controller.md`` ("The least any controller can
+do"); ``tests/control/test_tracking_floor.py`` checks that the controller told the true bias from
+the first step lies between the floor and a bounded multiple of it. The bound is reached only by an
+error that jumps to it at the start and stays there; the masses' servos, which lag their setpoints,
+cannot shift their moment that fast.
 """
 
 from __future__ import annotations

@@ -14,7 +14,8 @@ every task    the trail of the shell centre on the floor over the last :data:`TR
 
 The task's markers are :data:`MARKER_RGBA` (magenta, a colour the model has nowhere), the trail
 :data:`TRAIL_RGB`. What lies on the floor is drawn under the points it stands for (the reference's,
-the shell centre's ``(x, y)``), so a centre on its reference draws its trail along the path.
+the shell centre's ``(x, y)``), so a centre on its reference draws its trail along the path; on
+terrain the floor is the ground's surface (:class:`~rollbot_gym.sim.terrain.Ground`), slope and relief.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import numpy as np
 
 if TYPE_CHECKING:
     from rollbot_gym.envs.rollbot import RollbotEnv
+    from rollbot_gym.sim.terrain import Ground
 
 Marker = dict[str, Any]
 """A geom for one frame: ``type`` (``mjtGeom``), ``size`` (as ``mjv_initGeom`` reads it: a model's
@@ -46,8 +48,11 @@ ARROW_SCALE = 4.0  # s: the arrow's length (its connector's span) per m/s of com
 _IDENTITY = np.eye(3).ravel()
 
 
-def _floor(xy: np.ndarray, height: float = FLOOR_HEIGHT) -> np.ndarray:
-    return np.array([xy[0], xy[1], height], dtype=float)
+def _floor(xy: np.ndarray, height: float = FLOOR_HEIGHT, ground: Ground | None = None) -> np.ndarray:
+    """The point ``height`` (m) above the floor under the planar ``xy``: the plane ``z = 0``, or on
+    terrain the ground's surface."""
+    base = 0.0 if ground is None else float(ground.height(np.asarray(xy[:2], dtype=float)))
+    return np.array([xy[0], xy[1], base + height], dtype=float)
 
 
 def sphere(centre: np.ndarray, radius: float, rgba: np.ndarray) -> Marker:
@@ -84,35 +89,38 @@ def polyline(points: np.ndarray, radius: float, rgba: np.ndarray) -> list[Marker
     ]
 
 
-def path_markers(positions: np.ndarray) -> list[Marker]:
-    """A planar path ``(n, 2)`` on the floor, through at most :data:`MAX_PATH_SEGMENTS` + 1 of its
-    points, and only those where it turns: a straight line is one capsule (each costs render time)."""
+def path_markers(positions: np.ndarray, ground: Ground | None = None) -> list[Marker]:
+    """A planar path ``(n, 2)`` on the floor (on ``ground``, where given), through at most
+    :data:`MAX_PATH_SEGMENTS` + 1 of its points, and only those where it turns: a straight line is one
+    capsule (each costs render time). Over a relief every point stays, so the path follows the ground."""
     index = np.unique(np.linspace(0, len(positions) - 1, MAX_PATH_SEGMENTS + 1).round().astype(int))
     points = positions[index]
     points = points[np.r_[True, np.linalg.norm(np.diff(points, axis=0), axis=1) > 1e-9]]  # no repeats (at rest)
-    if len(points) > 2:  # keep the ends and every point where the direction changes
+    if len(points) > 2 and (ground is None or ground.roughness == 0.0):  # ends and every turn
         step = np.diff(points, axis=0)
         step /= np.linalg.norm(step, axis=1, keepdims=True)
         a, b = step[:-1], step[1:]
         straight = (np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]) < 1e-6) & ((a * b).sum(axis=1) > 0)
         points = points[np.r_[True, ~straight, True]]
-    return polyline(np.array([_floor(p) for p in points]), LINE_RADIUS, MARKER_RGBA)
+    return polyline(np.array([_floor(p, ground=ground) for p in points]), LINE_RADIUS, MARKER_RGBA)
 
 
-def goal_markers(goal: np.ndarray, height: float) -> list[Marker]:
+def goal_markers(goal: np.ndarray, height: float, ground: Ground | None = None) -> list[Marker]:
     """A disc on the floor at the planar ``goal`` and a pole from it up to ``height`` (m)."""
-    disc = connector(mujoco.mjtGeom.mjGEOM_CYLINDER, GOAL_RADIUS, _floor(goal, 0.0), _floor(goal), MARKER_RGBA)
-    pole = connector(mujoco.mjtGeom.mjGEOM_CYLINDER, LINE_RADIUS, _floor(goal), _floor(goal, height), MARKER_RGBA)
+    low, top = _floor(goal, 0.0, ground), _floor(goal, ground=ground)
+    disc = connector(mujoco.mjtGeom.mjGEOM_CYLINDER, GOAL_RADIUS, low, top, MARKER_RGBA)
+    pole = connector(mujoco.mjtGeom.mjGEOM_CYLINDER, LINE_RADIUS, top, _floor(goal, height, ground), MARKER_RGBA)
     return [disc, pole]
 
 
-def velocity_markers(point: np.ndarray, velocity: np.ndarray) -> list[Marker]:
+def velocity_markers(point: np.ndarray, velocity: np.ndarray, ground: Ground | None = None) -> list[Marker]:
     """The commanded planar velocity (m/s) as an arrow on the floor from ``point``, its length
     growing with the speed (:data:`ARROW_SCALE`); none at rest."""
     step = ARROW_SCALE * np.asarray(velocity, float)
     if np.linalg.norm(step) < 1e-3:
         return []
-    return [connector(mujoco.mjtGeom.mjGEOM_ARROW, 2 * LINE_RADIUS, _floor(point), _floor(point + step), MARKER_RGBA)]
+    start, end = _floor(point, ground=ground), _floor(point + step, ground=ground)
+    return [connector(mujoco.mjtGeom.mjGEOM_ARROW, 2 * LINE_RADIUS, start, end, MARKER_RGBA)]
 
 
 class Trail:
@@ -131,10 +139,10 @@ class Trail:
         while time - self.times[0] > TRAIL_DURATION:
             del self.times[0], self.points[0]
 
-    def markers(self, time: float, centre: np.ndarray) -> list[Marker]:
+    def markers(self, time: float, centre: np.ndarray, ground: Ground | None = None) -> list[Marker]:
         """Capsules from the oldest point to ``centre``, each fading with its age at ``time`` (slowly
-        at first: the opacity is ``1 - (age / TRAIL_DURATION)^2``)."""
-        points = np.array([_floor(p) for p in [*self.points, centre[:2]]])
+        at first: the opacity is ``1 - (age / TRAIL_DURATION)^2``), on ``ground`` where given."""
+        points = np.array([_floor(p, ground=ground) for p in [*self.points, centre[:2]]])
         ages = time - np.array(self.times)  # age of each segment's older end
         rgba = np.column_stack([np.broadcast_to(TRAIL_RGB, (len(ages), 3)), 1.0 - (ages / TRAIL_DURATION) ** 2])
         return polyline(points, TRAIL_RADIUS, rgba)
@@ -156,17 +164,18 @@ class SceneMarkers:
             return []
         if task.reference is not self._reference:
             self.trail, self._reference = Trail(), task.reference
-        centre, time = env.data.qpos[0:2], float(env.data.time)
+        centre, time, ground = env.data.qpos[0:2], float(env.data.time), env.ground
         self.trail.update(time, centre)
         reference = env.reference()
         point = reference["position"]
+        trail = self.trail.markers(time, centre, ground)
         if task.name == "goal":
-            return goal_markers(point, env.params.shell_radius) + self.trail.markers(time, centre)
+            return goal_markers(point, env.params.shell_radius, ground) + trail
         if task.name == "line":
-            markers = path_markers(task.reference.position)
+            markers = path_markers(task.reference.position, ground)
         else:  # velocity, or any other moving reference: where it heads
-            markers = velocity_markers(point, reference["velocity"])
-        return [*markers, sphere(_floor(point), POINT_RADIUS, MARKER_RGBA), *self.trail.markers(time, centre)]
+            markers = velocity_markers(point, reference["velocity"], ground)
+        return [*markers, sphere(_floor(point, ground=ground), POINT_RADIUS, MARKER_RGBA), *trail]
 
 
 def add_to_scene(scene: mujoco.MjvScene, markers: list[Marker]) -> int:

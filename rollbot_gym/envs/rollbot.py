@@ -15,6 +15,7 @@ from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from rollbot_gym.envs.markers import SceneMarkers
+from rollbot_gym.model.ground import RELIEF_NAME, fill_relief_view, show
 from rollbot_gym.model.robots import asset_path
 from rollbot_gym.sim.config import DEFAULTS, RENDER_MODES, EnvConfig
 from rollbot_gym.sim.core import (
@@ -27,6 +28,7 @@ from rollbot_gym.sim.core import (
     instability,
 )
 from rollbot_gym.sim.observation import reference_rows
+from rollbot_gym.sim.terrain import N_MODES, Ground, stack
 
 if TYPE_CHECKING:
     from rollbot_gym.model.params import RobotParams
@@ -35,6 +37,7 @@ if TYPE_CHECKING:
     from rollbot_gym.sim.observation import Observer
     from rollbot_gym.sim.rewards import RewardWeights
     from rollbot_gym.sim.servo import SetpointServo
+    from rollbot_gym.sim.terrain import TerrainConfig
 
 _D = DEFAULTS
 
@@ -49,7 +52,11 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     too (eqs. 3.20-3.22). Moving the masses shifts the centre of mass and the shell rolls toward
     it. The agent commands setpoints of the masses (and spring bases); an inner PD loop with
     model feed-forward tracks them (:mod:`rollbot_gym.sim.servo`). The reward trades tracking of the
-    task's reference against the energy the actuators draw (:mod:`rollbot_gym.sim.energy`).
+    task's reference against the energy the actuators draw (:mod:`rollbot_gym.sim.energy`). On
+    terrain (``grade_deg``, ``roughness``; the ``Rollbot*Terrain`` IDs) the floor is an inclined plane
+    with a fractal relief, drawn per episode (:mod:`rollbot_gym.sim.terrain`); the task's reference
+    follows the ground: its ``(x, y)`` is the task's, on the world's horizontal map, its height the
+    ground's, and tracking is measured on that map.
 
     ## Action space
     ``Box(-1, 1, (4,), float32)`` on ``"nominal"`` and ``"spring"``, ``(8,)`` on ``"vss"``. Each
@@ -91,6 +98,10 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     | preview                 | 6    | p_ref(t + 0.5 s) - p and p_ref(t + 1 s) - p, in {C} (not on ``goal``) | 0.5 m |
     | time_remaining          | 1    | fraction of the task's duration left                       | 1          |
     | setpoint                | 4/8  | (q_set - home) / span of the setpoints the servo tracks (only with ``observe_setpoints``) | span |
+    | terrain                 | 30   | privileged, only with ``observe_terrain``: the ground's normal at the contact and its mean plane's, then 8 ground points 0.25 m around the contact, each from it, in {C} | 1, 0.25 m |
+
+    Without ``observe_terrain`` the observation holds what the robot senses: its shell's tilt
+    (``gravity``) does not show the grade under it, which a policy must infer from how it moves.
 
     ## Rewards
     ``reward = reward_tracking + reward_distance + reward_velocity + reward_energy``, each term in
@@ -118,14 +129,20 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     ## Starting state
     Every reset puts the shell at rest on the floor at the origin, in a uniformly random
     orientation (any orientation is an equilibrium with the masses at home, since the spokes sum to
-    zero), with the masses (and spring bases) at home plus uniform noise of ``reset_noise_scale``
-    on each. The task is drawn from the same seed (:mod:`rollbot_gym.sim.tasks`): on ``line`` a
+    zero; on a grade it is not, and the robot starts to roll down), with the masses (and spring
+    bases) at home plus uniform noise of ``reset_noise_scale`` on each. On terrain the ground is drawn
+    last (so a flat ID's draws are as they were): its grade, uphill direction and relief. The task is drawn from the same seed (:mod:`rollbot_gym.sim.tasks`): on ``line`` a
     goal 0.5-1.2 m away in a random direction, reached in 8-15 s; on ``goal`` a point 0.3-1.0 m
     away; on ``velocity`` a planar velocity command of 0-0.2 m/s, changing every 4 s. With
     ``randomize=True`` the physical parameters are drawn first. Reset options fix the task
     (end of Arguments).
 
     ## Version history
+    - Terrain IDs (``RollbotNominalTerrain-v0``, ``RollbotVSSLockingTerrain-v0``), v0: the v1 reward on
+      ground drawn from :data:`rollbot_gym.TERRAIN_KWARGS` (a grade of 0-3 degrees uphill in a random
+      direction, a relief of 0-3 mm RMS at a 1 m wavelength), the nominal robot and the
+      recommended one (RollbotVSSLocking-v2's). ``info["potential_energy"]`` joined every ID then; no
+      other ID changed.
     - v1: the reward above: a linear distance term and a velocity-error term beside the kernel,
       energy weight 1/J. Observation, action, dynamics and episode end as in v0.
     - v0: first release: ``reward_tracking + reward_energy`` only, ``energy_weight = 10``
@@ -160,6 +177,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     | energy_masses       | the part charged to the four mass motors                                |
     | energy_bases        | the part charged to the spring-base drives (0 without moving bases)     |
     | spring_energy       | energy stored in the springs at the end of the step                     |
+    | potential_energy    | gravitational potential energy gained since the reset (J; a grade's lift)|
     | episode_energy      | running total of ``energy`` this episode                                |
     | is_success          | bool: the task's success test (line: after the travel time, within 1 cm) |
     | physics_error       | str, only on the step whose simulation failed: what went wrong          |
@@ -194,6 +212,11 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     | width, height       | 640, 480         | rendered image size, pixels, ``>= 1``                     |
     | camera_name         | ``"track"``      | the camera following the shell; None: the free camera; any other name must be a camera of the model |
     | render_reference    | True             | draw the task (reference path and point, goal, commanded direction) and the shell's trail in ``rgb_array`` and ``human`` renders (:mod:`rollbot_gym.envs.markers`); never in ``depth_array`` |
+    | grade_deg           | 0.0              | the ground's grade, degrees: a number, or ``(low, high)`` drawn uniformly per episode; 0 to 15 (:mod:`rollbot_gym.sim.terrain`) |
+    | uphill_deg          | None             | the azimuth the ground rises along, degrees from the world's x axis; None: drawn uniformly per episode |
+    | roughness           | 0.0              | RMS height of the relief, m: a number or ``(low, high)``; its curvature must stay below the shell's (about 6 mm at the default wavelength) |
+    | roughness_wavelength | 1.0             | the relief's longest wavelength, m (three octaves down from it) |
+    | observe_terrain     | False            | add the privileged ``terrain`` block (Observation space): for critics and studies, not for deployed policies |
 
     Every argument is checked once, at construction (:class:`rollbot_gym.sim.config.EnvConfig`): a
     value of the wrong type raises ``TypeError`` (numbers are never read from strings, ``randomize``
@@ -209,7 +232,8 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
     Reset options: ``{"goal": (x, y), "duration": T}`` on ``line``, ``{"goal": (x, y)}`` on
     ``goal``, ``{"commands": [(vx, vy), ...]}`` on ``velocity``; goals in metres from the start,
     within 100 m; ``T`` from one control step to 60 s; 1 to 6 commands of at most 1 m/s
-    (:mod:`rollbot_gym.sim.tasks`). A key the task does not read raises ``ValueError``. A reset that
+    (:mod:`rollbot_gym.sim.tasks`). On terrain also ``grade_deg``, ``uphill_deg`` and ``roughness``,
+    which fix the episode's ground. A key the task does not read raises ``ValueError``. A reset that
     raises changes nothing, and ``step`` then raises ``RuntimeError`` until a reset succeeds.
     """  # noqa: E501  (the Markdown tables of the env's page: one row a line)
 
@@ -230,6 +254,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         energy_meter: EnergyMeter
         randomize: bool
         reset_noise_scale: float
+        terrain: TerrainConfig
         render_reference: bool
         params: RobotParams
         layout: RobotLayout
@@ -255,8 +280,14 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         base_efficiency: float = _D["base_efficiency"],
         base_action: str = _D["base_action"],
         observe_setpoints: bool = _D["observe_setpoints"],
+        history: int = _D["history"],
         randomize: bool = _D["randomize"],
         reset_noise_scale: float = _D["reset_noise_scale"],
+        grade_deg: float | tuple[float, float] = _D["grade_deg"],
+        uphill_deg: float | None = _D["uphill_deg"],
+        roughness: float | tuple[float, float] = _D["roughness"],
+        roughness_wavelength: float = _D["roughness_wavelength"],
+        observe_terrain: bool = _D["observe_terrain"],
         render_mode: str | None = _D["render_mode"],
         width: int = _D["width"],
         height: int = _D["height"],
@@ -280,8 +311,14 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             base_efficiency=base_efficiency,
             base_action=base_action,
             observe_setpoints=observe_setpoints,
+            history=history,
             randomize=randomize,
             reset_noise_scale=reset_noise_scale,
+            grade_deg=grade_deg,
+            uphill_deg=uphill_deg,
+            roughness=roughness,
+            roughness_wavelength=roughness_wavelength,
+            observe_terrain=observe_terrain,
             render_mode=render_mode,
             width=width,
             height=height,
@@ -331,6 +368,18 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         warnings = consecutive(np.array(sorted(int(w) for w in INSTABILITY_WARNINGS)))
         self._warning_view = data.warning.number[warnings]
         self._stiffness_view = self.model.tendon_stiffness[:1] if self.model.ntendon else np.zeros(1)
+        self._body_mass = self.model.body_mass[None]  # a view: randomisation rewrites the masses in place
+        self._potential_start = 0.0  # J: the potential energy at the episode's reset
+        # The episode's ground (sim.terrain; None on flat ground) and its arrays as the core reads them.
+        self.ground: Ground | None = None
+        self._slopes, self._modes = np.zeros((1, 3)), np.zeros((1, N_MODES, 4))
+        self._planes: np.ndarray | None = None  # (1, 4): the floor's tangent plane under the shell
+        track = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, "track")
+        # The tracking camera's pose as the file sets it (looking along +y): on a grade it is turned about
+        # the vertical to look across the slope, uphill to the right, where a grade shows.
+        self._track = (
+            (track, self.model.cam_pos[track].copy(), self.model.cam_quat[track].copy()) if track >= 0 else None
+        )
 
     # -- MujocoEnv hooks --------------------------------------------------------------------------
     def render(self):
@@ -351,7 +400,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         # All that can refuse the call runs before any state changes: a refused reset changes
         # nothing (not even the generator), and step() refuses to go on until a reset succeeds.
         try:
-            options = self.task.check_options(options)
+            options, ground_options = self.core.check_options(self.task, options)
             super(MujocoEnv, self).reset(seed=seed)
         except Exception as exc:
             self._step_refusal = (
@@ -372,6 +421,8 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         assert self.task.reference is not None  # (for type checkers: the task's reset draws it)
         self._reference_rows = reference_rows(self.task.reference, self.task.moving_reference, self.task.preview_steps)
         core.draw_initial_state(rng, data.qpos)
+        if not core.terrain.flat:  # after the task and the start: a flat ID's draws stay as they were
+            self._lay_ground(core.draw_ground(rng, ground_options))
         mujoco.mj_forward(model, data)
         self._horizon = self.task.horizon_steps
         # Action 0: every setpoint at home until the first step commands another.
@@ -382,6 +433,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self._step = 0
         self._episode_energy = 0.0
         self._physics_error = ""
+        self._potential_start = float(core.potential_energy(self._qpos, self._body_mass)[0])
         rows = self._rows()
         obs = self._get_obs(rows)
         self._last_obs = obs
@@ -390,6 +442,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             "tracking_error": float(core.tracking_error(self._qpos, rows)[0]),
             "actuator_force": self._force_view.copy(),
             "spring_energy": float(core.spring_energy(self._qpos, self._stiffness())[0]),
+            "potential_energy": 0.0,
             "episode_energy": 0.0,
             "is_success": False,
         }
@@ -414,13 +467,16 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
             assert self._last_obs is not None  # (for type checkers: the reset step() needs sets it)
             info, success, obs = dict(FAILED_STEP_FIELDS), False, self._last_obs.copy()
         else:
+            if self.ground is not None and self.ground.roughness > 0.0:
+                self._pose_floor()  # tangent to the relief where the shell now touches it
             rows = self._rows()
+            potential = core.potential_energy(self._qpos, self._body_mass) - self._potential_start
             fields, speed = core.evaluate(
-                self._qpos, self._qvel, rows, self.substep_force, self.substep_velocity, self._stiffness()
+                self._qpos, self._qvel, rows, self.substep_force, self.substep_velocity, self._stiffness(), potential
             )
             info = dict(zip(STEP_FIELDS, fields[:, 0].tolist(), strict=True))
             success = bool(core.succeeded(self._step, info["tracking_error"], float(speed[0]), self.task.success_time))
-            obs = self._get_obs(rows)
+            obs = self._get_obs(rows, self._last_obs)
         self._last_obs = obs
         self._episode_energy += info["energy"]
         reward = info["reward_tracking"] + info["reward_distance"] + info["reward_velocity"] + info["reward_energy"]
@@ -450,9 +506,37 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         data = self.data
         if any(self._warning_view.tolist()):  # (tolist: a tenth of the cost of ndarray.any on 3 numbers)
             return instability(data.warning.number, data.time)
-        if self.core.diverged(self._qpos, self._qvel)[0]:
-            return self.core.divergence(data.qpos, data.qvel, data.time)
+        if self.core.diverged(self._qpos, self._qvel, self._planes)[0]:
+            plane = None if self._planes is None else self._planes[0]
+            return self.core.divergence(data.qpos, data.qvel, data.time, plane)
         return ""
+
+    def _lay_ground(self, ground: Ground) -> None:
+        """Make ``ground`` this episode's: the floor plane on it under the shell, the relief drawn."""
+        self.ground = ground
+        self._slopes, self._modes = stack([ground])
+        self._pose_floor()
+        core, model = self.core, self.model
+        relief = ground.roughness > 0.0
+        show(model, core.floor, not relief)  # the plane where it is the ground, the height field where not
+        show(model, core.relief, relief)
+        if relief:
+            fill_relief_view(model, ground.height)
+            for viewer in self.mujoco_renderer._viewers.values():  # Gymnasium has no public way to its contexts
+                mujoco.mjr_uploadHField(model, viewer.con, model.hfield(RELIEF_NAME).id)
+        if self._track is not None:
+            camera, position, orientation = self._track
+            turn = np.empty(4)
+            mujoco.mju_axisAngle2Quat(turn, np.array([0.0, 0.0, 1.0]), np.radians(ground.uphill_deg))
+            mujoco.mju_rotVecQuat(model.cam_pos[camera], position, turn)
+            mujoco.mju_mulQuat(model.cam_quat[camera], turn, orientation)
+
+    def _pose_floor(self) -> None:
+        """The floor plane tangent to the ground where the shell touches it over the coming step
+        (:meth:`~rollbot_gym.sim.core.RobotCore.ground_contact`, :mod:`rollbot_gym.sim.terrain`)."""
+        points, quats, self._planes = self.core.ground_contact(self._qpos, self._slopes, self._modes, self._qvel)
+        self.model.geom_pos[self.core.floor] = points[0]
+        self.model.geom_quat[self.core.floor] = quats[0]
 
     def _rows(self) -> np.ndarray:
         """The reference rows (:func:`~rollbot_gym.sim.observation.reference_rows`) at this step, ``(1, n_rows, 2)``."""
@@ -460,10 +544,22 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         assert table is not None  # (for type checkers: reset() tabulates it)
         return table[None, min(self._step, len(table) - 1)]
 
-    def _get_obs(self, rows: np.ndarray | None = None) -> np.ndarray:
+    def _get_obs(self, rows: np.ndarray | None = None, previous: np.ndarray | None = None) -> np.ndarray:
+        """This step's observation (``previous``: the last one, which a ``history`` reads; None at a reset)."""
         remaining = max(0.0, 1.0 - self._step / self._horizon)
+        ground = None
+        if self.core.terrain.observe_terrain:
+            assert self._planes is not None  # (for type checkers: a terrain env's reset lays the ground)
+            points = self.model.geom_pos[self.core.floor][None]
+            ground = (points, self._planes[:, :3], self._slopes, self._modes)
         return self.core.observe(
-            self._qpos, self._qvel, self._rows() if rows is None else rows, np.array([remaining]), self._setpoint
+            self._qpos,
+            self._qvel,
+            self._rows() if rows is None else rows,
+            np.array([remaining]),
+            self._setpoint,
+            ground,
+            None if previous is None else previous[None],
         )[0]
 
     def _stiffness(self) -> np.ndarray:

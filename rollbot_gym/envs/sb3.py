@@ -108,11 +108,17 @@ class RollbotSb3VecEnv(VecEnv):
         raise AttributeError("RollbotSb3VecEnv shares one configuration across robots; set attributes at construction")
 
     def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
-        """``"reference"``, each robot's reference at its step; no other method has a per-robot object."""
+        """``"reference"``, each robot's reference at its step, and ``"set_ground_options"``, each
+        robot's ground from its next reset on (:meth:`RollbotVectorEnv.set_ground_options`, one
+        options dict per robot of ``indices``); no other method has a per-robot object."""
+        if method_name == "set_ground_options":
+            robots = list(self._indices(indices))
+            self.venv.set_ground_options(robots, *method_args, **method_kwargs)
+            return [None] * len(robots)
         if method_name != "reference":
             raise AttributeError(
                 f"RollbotSb3VecEnv has no per-robot env objects: of RollbotEnv's methods it "
-                f"answers only 'reference', not {method_name!r}"
+                f"answers only 'reference' and 'set_ground_options', not {method_name!r}"
             )
         return [self.venv.reference(i, *method_args, **method_kwargs) for i in self._indices(indices)]
 

@@ -45,6 +45,7 @@ from rollbot_gym.sim.config import EnvConfig
 from rollbot_gym.sim.core import FAILED_STEP_FIELDS, RANDOMIZED_FIELDS, STEP_FIELDS, RobotCore, instability
 from rollbot_gym.sim.observation import reference_rows
 from rollbot_gym.sim.rewards import REWARD_TERMS
+from rollbot_gym.sim.terrain import N_MODES, Ground
 
 _ALL_WARNINGS = tuple(w for w in mujoco.mjtWarning.__members__.values() if w != mujoco.mjtWarning.mjNWARNING)
 # The constructor's arguments beside RollbotEnv's (named in the refusal of an unknown one).
@@ -122,6 +123,18 @@ class RollbotVectorEnv(VectorEnv):
         self.time = self.batch.bind("time")
         if core.randomize:
             self._model_fields = {name: self.batch.expand(name) for name in RANDOMIZED_FIELDS}
+        self._body_mass = self._model_fields["body_mass"] if core.randomize else self.model.body_mass[None]
+        n = self.num_envs
+        self._potential_start = np.zeros(n)
+        # Each robot's ground (sim.terrain): its floor plane posed in its own world, tangent under its shell.
+        self.grounds: list[Ground | None] = [None] * n
+        self._slopes, self._modes = np.zeros((n, 3)), np.zeros((n, N_MODES, 4))
+        self._relief = np.zeros(n, dtype=bool)
+        self._ground_options: list[dict[str, float]] = [{} for _ in range(n)]  # set_ground_options'
+        self._planes: np.ndarray | None = None
+        if not core.terrain.flat:
+            self._floor_pos, self._floor_quat = self.batch.expand("geom_pos"), self.batch.expand("geom_quat")
+            self._planes = np.tile([0.0, 0.0, 1.0, 0.0], (n, 1))
 
         n, nu = self.num_envs, core.n_actuators
         self._actuators = core.actuators
@@ -167,8 +180,8 @@ class RollbotVectorEnv(VectorEnv):
         self._step_refusal = ""
         return self._last_obs.copy(), self._reset_info(ids)
 
-    def _checked_reset(self, seed, options) -> tuple[np.ndarray, list[int | None], dict[int, dict]]:
-        """The robots to reset, every robot's seed and each reset robot's checked task options."""
+    def _checked_reset(self, seed, options) -> tuple[np.ndarray, list[int | None], dict[int, tuple[dict, dict]]]:
+        """The robots to reset, every robot's seed and each reset robot's checked task and ground options."""
         n = self.num_envs
         if options is not None and not isinstance(options, Mapping):
             raise TypeError(f"options must be a dict or None, got {options!r}")
@@ -192,7 +205,7 @@ class RollbotVectorEnv(VectorEnv):
         for i in ids:
             if own[i] is not None and not isinstance(own[i], Mapping):
                 raise TypeError(f"robot_options[{i}] must be a dict or None, got {own[i]!r}")
-            robot_options[int(i)] = self.tasks[i].check_options({**shared, **(own[i] or {})})
+            robot_options[int(i)] = self.core.check_options(self.tasks[i], {**shared, **(own[i] or {})})
         return ids, self._seeds(seed), robot_options
 
     def _seeds(self, seed) -> list[int | None]:
@@ -206,8 +219,8 @@ class RollbotVectorEnv(VectorEnv):
             raise ValueError(f"seed must be None, an integer or a list of {self.num_envs} seeds, got {seed!r}")
         return [None if s is None else integer("seed", s, low=0) for s in seeds]
 
-    def _reset_envs(self, ids: np.ndarray, options: dict[int, dict] | None) -> None:
-        """Reset robots ``ids``, each with its checked task options ``options[i]`` (None: none)."""
+    def _reset_envs(self, ids: np.ndarray, options: dict[int, tuple[dict, dict]] | None) -> None:
+        """Reset robots ``ids``, each with its checked task and ground options ``options[i]`` (None: none)."""
         if len(ids) == 0:
             return
         core = self.core
@@ -218,13 +231,22 @@ class RollbotVectorEnv(VectorEnv):
                     self._model_fields[name][i] = value
             self.batch.set_const()
         self.batch.reset(ids=ids, keyframe=core.home_key, stage=0)
-        for i in ids:  # task, then initial state, as in RollbotEnv.reset
+        for i in ids:  # task, initial state, then ground, as in RollbotEnv.reset
             task = self.tasks[i]
-            task.reset(self._rngs[i], self.qpos[i, 0:2].copy(), options[i] if options else None)
+            task_options, ground_options = options[i] if options else (None, None)
+            task.reset(self._rngs[i], self.qpos[i, 0:2].copy(), task_options)
             self._store_reference(i, task)
             self._horizons[i] = task.horizon_steps
             self._success_time[i] = task.success_time
             core.draw_initial_state(self._rngs[i], self.qpos[i])
+            if not core.terrain.flat:
+                ground_options = {**self._ground_options[i], **(ground_options or {})}
+                ground = self.grounds[i] = core.draw_ground(self._rngs[i], ground_options)
+                self._slopes[i], self._modes[i] = ground.slope, 0.0
+                self._modes[i, : len(ground.modes)] = ground.modes
+                self._relief[i] = ground.roughness > 0.0
+        if not core.terrain.flat:
+            self._pose_floors(ids)
         self.batch.forward(ids=ids)
         self._steps[ids] = 0
         self._episode_energy[ids] = 0.0
@@ -234,7 +256,8 @@ class RollbotVectorEnv(VectorEnv):
             home, self.qpos[ids], self.qvel[ids], self.qacc[ids]
         )
         self.batch.forward(ids=ids)  # forces and accelerations under the first command
-        self._last_obs[ids] = self._observe(ids, self._reference_rows(ids))
+        self._potential_start[ids] = core.potential_energy(self.qpos[ids], self.body_masses(ids))
+        self._last_obs[ids] = self._observe(ids, self._reference_rows(ids), fresh=True)
 
     def _store_reference(self, i: int, task) -> None:
         table = reference_rows(task.reference, task.moving_reference, task.preview_steps)
@@ -325,7 +348,8 @@ class RollbotVectorEnv(VectorEnv):
         self._steps[ids] += 1
 
         stopped = ran_short(self.time[ids] - start, self.frame_skip, timestep)
-        failed = stopped | core.diverged(self.qpos[ids], self.qvel[ids])
+        planes = None if self._planes is None else self._planes[ids]
+        failed = stopped | core.diverged(self.qpos[ids], self.qvel[ids], planes)
         any_failed = failed.any()
         if any_failed:  # the key only where a robot failed, as SyncVectorEnv gathers RollbotEnv's
             errors = info.setdefault("physics_error", np.full(self.num_envs, None, dtype=object))
@@ -339,8 +363,14 @@ class RollbotVectorEnv(VectorEnv):
             force, velocity = force[~failed], velocity[~failed]
             for name, value in FAILED_STEP_FIELDS.items():
                 info[name][robots[failed]] = value
+        if self._relief.any():
+            stepped = robots[~failed] if any_failed else robots
+            self._pose_floors(stepped[self._relief[stepped]])  # tangent to each relief where its shell now touches it
         rows = self._reference_rows(good)
-        fields, speed = core.evaluate(self.qpos[good], self.qvel[good], rows, force, velocity, self._stiffness(good))
+        potential = core.potential_energy(self.qpos[good], self.body_masses(good)) - self._potential_start[good]
+        fields, speed = core.evaluate(
+            self.qpos[good], self.qvel[good], rows, force, velocity, self._stiffness(good), potential
+        )
         for name, value in zip(STEP_FIELDS, fields, strict=True):
             info[name][good] = value
         self._last_obs[good] = self._observe(good, rows)
@@ -360,7 +390,19 @@ class RollbotVectorEnv(VectorEnv):
             counts, time = self.batch.get_data(i).warning.number, float(self.time[i])
             reported = self.batch.error(i) or instability(counts, time, _ALL_WARNINGS)
             return reported or f"MuJoCo stopped the simulation at t={time:.3f} s"
-        return self.core.divergence(self.qpos[i], self.qvel[i], float(self.time[i]))
+        plane = None if self._planes is None else self._planes[i]
+        return self.core.divergence(self.qpos[i], self.qvel[i], float(self.time[i]), plane)
+
+    def set_ground_options(self, ids: Sequence[int], options: Sequence[dict[str, float]]) -> None:
+        """Fix the ground of robot ``ids[k]``'s next episodes with ``options[k]`` (the terrain reset
+        options ``grade_deg``, ``uphill_deg``, ``roughness``; ``{}`` draws from the env's ranges
+        again), at every reset of it, its autoresets included, under any a reset passes. A terrain
+        curriculum sets each robot's level this way; ``ValueError`` for a bad option, before any is set."""
+        if len(ids) != len(options):
+            raise ValueError(f"one options dict per robot: {len(ids)} robots, {len(options)} dicts")
+        checked = [self.core.check_options(self.tasks[int(i)], dict(o))[1] for i, o in zip(ids, options, strict=True)]
+        for i, ground in zip(ids, checked, strict=True):
+            self._ground_options[int(i)] = ground
 
     # -- per-robot views, as the single env's ------------------------------------------------------------
     def setpoint(self, i: int) -> np.ndarray:
@@ -381,9 +423,31 @@ class RollbotVectorEnv(VectorEnv):
         assert self._references is not None  # (for type checkers: the first reset tabulates them)
         return self._references[robots, np.minimum(self._steps[robots], self._lengths[robots] - 1)]
 
-    def _observe(self, ids, rows: np.ndarray) -> np.ndarray:
+    def _observe(self, ids, rows: np.ndarray, fresh: bool = False) -> np.ndarray:
+        """Robots ``ids``'s observations; ``fresh``: just reset (no earlier observation for a ``history``)."""
         remaining = np.maximum(0.0, 1.0 - self._steps[ids] / self._horizons[ids])
-        return self.core.observe(self.qpos[ids], self.qvel[ids], rows, remaining, self._setpoints[ids])
+        ground = None
+        if self.core.terrain.observe_terrain:
+            assert self._planes is not None  # (for type checkers: a terrain env poses its floors)
+            floor = self.core.floor
+            ground = (self._floor_pos[ids, floor], self._planes[ids, :3], self._slopes[ids], self._modes[ids])
+        previous = None if fresh else self._last_obs[ids]
+        return self.core.observe(
+            self.qpos[ids], self.qvel[ids], rows, remaining, self._setpoints[ids], ground, previous
+        )
+
+    def _pose_floors(self, ids) -> None:
+        """Each robot's floor plane tangent to its ground under its shell (:mod:`rollbot_gym.sim.terrain`)."""
+        assert self._planes is not None  # (for type checkers: only a terrain env poses its floors)
+        points, quats, self._planes[ids] = self.core.ground_contact(
+            self.qpos[ids], self._slopes[ids], self._modes[ids], self.qvel[ids]
+        )
+        floor = self.core.floor
+        self._floor_pos[ids, floor], self._floor_quat[ids, floor] = points, quats
+
+    def body_masses(self, ids) -> np.ndarray:
+        """The body masses of robots ``ids`` (one row for all where the robots are not randomised)."""
+        return self._body_mass[ids] if self.core.randomize else self._body_mass
 
     def _stiffness(self, ids) -> float | np.ndarray:
         """The springs' stiffness of robots ``ids`` (per robot when randomised)."""
@@ -400,6 +464,7 @@ class RollbotVectorEnv(VectorEnv):
             "tracking_error": np.zeros(n),
             "actuator_force": np.zeros((n, self.core.n_actuators)),
             "spring_energy": np.zeros(n),
+            "potential_energy": np.zeros(n),
             "episode_energy": np.zeros(n),
             "is_success": np.zeros(n, dtype=bool),
         }
@@ -414,6 +479,7 @@ class RollbotVectorEnv(VectorEnv):
             "tracking_error": self.core.tracking_error(self.qpos[ids], self._reference_rows(ids)),
             "actuator_force": self.batch.bind("actuator_force")[ids, self._actuators],
             "spring_energy": self.core.spring_energy(self.qpos[ids], self._stiffness(ids)),
+            "potential_energy": 0.0,
             "episode_energy": 0.0,
             "is_success": False,
         }

@@ -432,3 +432,20 @@ def spoke_loads(
     spin = omega_shell @ axes.T
     speed2 = (omega_shell * omega_shell).sum(axis=-1, keepdims=True)
     return mass * (along - q * (speed2 - spin * spin))
+
+
+def contact_inertia(params: RobotParams) -> float:
+    """Inertia ``I_c`` (kg m^2) about a horizontal axis through the contact point, masses at home (5.6).
+
+    Shell: ``I_shell + M R^2`` (5/3 M R^2 for the thin shell). Four points of mass ``m`` at
+    ``R e_z + q p_i``: ``4 m (R^2 + 2/3 q^2)``, the same for every horizontal axis and shell
+    orientation since ``sum p_i = 0`` and ``sum p_i p_i^T = 4/3 I``. The VSS robot's spring bases
+    count the same way at their home.
+    """
+    radius = params.shell_radius
+
+    def points(mass: float, q: float) -> float:
+        return 4.0 * mass * (radius**2 + 2.0 / 3.0 * q**2)
+
+    shell = params.shell_inertia + params.shell_mass * radius**2
+    return shell + points(params.mass, params.mass_home) + points(params.spring_base_mass, params.spring_base_home)

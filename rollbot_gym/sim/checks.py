@@ -4,7 +4,7 @@ Every public argument and reset option goes through one of these (:mod:`rollbot_
 constructor's arguments, :mod:`rollbot_gym.sim.tasks` for reset options). A value of the wrong kind
 raises ``TypeError``, one out of its range ``ValueError``; both messages name the argument and quote
 the bad value. Numbers are never parsed from strings here: command lines parse them
-(:func:`rollbot_gym.training.policies.parse_env_kwargs`), so a string where a number goes is a caller's bug.
+(:func:`rollbot_gym.training.hyperparams.parse_env_kwargs`), so a string where a number goes is a caller's bug.
 """
 
 from __future__ import annotations

@@ -27,6 +27,7 @@ from rollbot_gym.sim.energy import BASE_DRIVES, BASE_EFFICIENCY, ENERGY_MODELS, 
 from rollbot_gym.sim.rewards import REWARD_V1, RewardWeights
 from rollbot_gym.sim.servo import BASE_ACTIONS
 from rollbot_gym.sim.tasks import TASKS
+from rollbot_gym.sim.terrain import TerrainConfig
 
 RENDER_MODES = ("human", "rgb_array", "depth_array")
 # Every constructor argument's default (RollbotEnv's signature shows the same; a test keeps them equal).
@@ -42,14 +43,21 @@ DEFAULTS: dict[str, Any] = {
     "base_efficiency": BASE_EFFICIENCY,
     "base_action": "position",
     "observe_setpoints": False,
+    "history": 1,
     "randomize": False,
     "reset_noise_scale": 0.002,
+    "grade_deg": 0.0,
+    "uphill_deg": None,
+    "roughness": 0.0,
+    "roughness_wavelength": 1.0,
+    "observe_terrain": False,
     "render_mode": None,
     "width": 640,
     "height": 480,
     "camera_name": "track",
     "render_reference": True,
 }
+MAX_HISTORY = 64  # observations a history may hold: 1.3 s at the 20 ms control step
 MIN_TIMESTEP = 1e-4  # s: a finer physics step resolves nothing of this robot and costs 20x the default's
 
 
@@ -68,8 +76,10 @@ class EnvConfig:
     base_efficiency: float  # range checked by EnergyMeter, for the drive that reads it
     base_action: str  # what a spring-base action sets: its position, or the spring's extension
     observe_setpoints: bool  # the servo's setpoints as a last observation block
+    history: int  # observations per observation: this step's and the history - 1 before it
     randomize: bool
     reset_noise_scale: float  # m
+    terrain: TerrainConfig  # the ground's grade and relief (flat on the flat IDs)
     render_mode: str | None
     width: int
     height: int
@@ -103,7 +113,13 @@ class EnvConfig:
         randomize: Any,
         base_action: Any = "position",
         observe_setpoints: Any = False,
+        history: Any = 1,
         reset_noise_scale: Any,
+        grade_deg: Any = 0.0,
+        uphill_deg: Any = None,
+        roughness: Any = 0.0,
+        roughness_wavelength: Any = 1.0,
+        observe_terrain: Any = False,
         render_mode: Any,
         width: Any,
         height: Any,
@@ -148,8 +164,12 @@ class EnvConfig:
             base_efficiency=number("base_efficiency", base_efficiency),
             base_action=choice("base_action", base_action, BASE_ACTIONS),
             observe_setpoints=flag("observe_setpoints", observe_setpoints),
+            history=integer("history", history, low=1, high=MAX_HISTORY),
             randomize=flag("randomize", randomize),
             reset_noise_scale=number("reset_noise_scale", reset_noise_scale, 0.0),
+            terrain=TerrainConfig.from_arguments(
+                grade_deg, uphill_deg, roughness, roughness_wavelength, observe_terrain
+            ),
             render_mode=render_mode,
             width=integer("width", width, low=1),
             height=integer("height", height, low=1),
@@ -166,8 +186,10 @@ class EnvConfig:
         return config
 
     def check_model(self, model: mujoco.MjModel, setpoint_span: np.ndarray) -> None:
-        """The checks that need the compiled model: the camera exists, and the reset noise keeps
-        every initial position inside the setpoint range (``setpoint_span``: the servo's, m)."""
+        """The checks that need the compiled model: the camera exists, the reset noise keeps
+        every initial position inside the setpoint range (``setpoint_span``: the servo's, m), and
+        the relief is smoother than the shell (:meth:`~rollbot_gym.sim.terrain.TerrainConfig.check_radius`)."""
+        self.terrain.check_radius(float(model.geom("shell").size[0]))
         cameras = [model.camera(i).name for i in range(model.ncam)]
         if self.camera_name is not None and self.camera_name not in cameras:
             raise ValueError(

@@ -41,13 +41,17 @@ import mujoco
 import numba
 import numpy as np
 
-from rollbot_gym.model.robots import RobotLayout, build_model, robot_params
+from rollbot_gym.model.analytic import SPOKE_AXES
+from rollbot_gym.model.ground import RELIEF_NAME, add_relief_view, free_pose
+from rollbot_gym.model.robots import RobotLayout, load_spec, robot_params
 from rollbot_gym.sim.config import EnvConfig
 from rollbot_gym.sim.energy import EnergyMeter
 from rollbot_gym.sim.observation import Observer
 from rollbot_gym.sim.rewards import REWARD_TERMS, term_values
 from rollbot_gym.sim.servo import SetpointServo
 from rollbot_gym.sim.tasks import Task, make_task, succeeded
+from rollbot_gym.sim.terrain import TERRAIN_OPTIONS, Ground, floor_poses
+from rollbot_gym.sim.terrain import check_options as check_ground_options
 
 # Domain randomisation: multiplicative ranges around the env's own values (the files' or the ones
 # given to the constructor). Friction's gives 0.25-0.6 around the files' 0.3.
@@ -80,12 +84,17 @@ STEP_FIELDS = (
     "energy_masses",
     "energy_bases",
     "spring_energy",
+    "potential_energy",
     *REWARD_TERMS,
 )
 
 # What a step whose simulation diverged reports: no energy charged, no reward, and no tracking
 # error or spring energy (the state they would be read from is not valid).
-FAILED_STEP_FIELDS = dict.fromkeys(STEP_FIELDS, 0.0) | {"tracking_error": float("nan"), "spring_energy": float("nan")}
+FAILED_STEP_FIELDS = dict.fromkeys(STEP_FIELDS, 0.0) | {
+    "tracking_error": float("nan"),
+    "spring_energy": float("nan"),
+    "potential_energy": float("nan"),
+}
 
 # Attributes of a RobotCore that both envs expose under the same names (and the SB3 adapter answers).
 SHARED_ATTRIBUTES = (
@@ -103,6 +112,7 @@ SHARED_ATTRIBUTES = (
     "energy_meter",
     "randomize",
     "reset_noise_scale",
+    "terrain",
     "render_reference",
     "params",
     "layout",
@@ -137,7 +147,14 @@ class RobotCore:
 
     def __init__(self, config: EnvConfig):
         self.config = config
-        self.model = model = build_model(config.robot, config.timestep, **dict(config.physical))
+        spec = load_spec(config.robot, config.timestep, **dict(config.physical))
+        if not config.terrain.flat:
+            add_relief_view(spec)
+        self.model = model = spec.compile()
+        # On terrain the floor plane is posed on the ground at run time (sim.terrain) and a height field
+        # draws the relief; the flat IDs' model is the file's.
+        self.floor = free_pose(model, "floor") if not config.terrain.flat else -1
+        self.relief = free_pose(model, RELIEF_NAME) if not config.terrain.flat else -1
         self.params = robot_params(model, config.robot)
         self.layout = layout = RobotLayout.from_model(model)
         self.servo = SetpointServo(model, self.params, layout, config.base_action)
@@ -158,6 +175,8 @@ class RobotCore:
             task.moving_reference,
             len(task.preview_steps),
             config.observe_setpoints,
+            config.terrain.observe_terrain,
+            config.history,
         )
         self.observation_structure = self.observer.blocks
         self.n_actuators = len(self.servo.actuators)
@@ -181,6 +200,11 @@ class RobotCore:
             else np.zeros(0, dtype=np.int64)
         )
         self._spring_constants = np.array([params.spring_base_home, params.spring_free_length])
+        # The points whose height the potential energy reads: each spoke's masses, then its bases.
+        self._points_qpos = np.ascontiguousarray(layout.spoke_qpos, dtype=np.int64)
+        self._point_bodies = np.concatenate([layout.mass_bodies, layout.base_bodies]).astype(np.int64)
+        self._point_axes = np.ascontiguousarray(np.concatenate([SPOKE_AXES, SPOKE_AXES[: layout.base_bodies.size]]))
+        self._gravity = float(np.linalg.norm(model.opt.gravity))
         weights = config.weights
         self._reward = np.array(
             [self.task_type.tracking_scale, weights.tracking, weights.distance, weights.velocity, weights.energy]
@@ -198,11 +222,24 @@ class RobotCore:
     base_efficiency = property(lambda self: self.config.base_efficiency)
     randomize = property(lambda self: self.config.randomize)
     reset_noise_scale = property(lambda self: self.config.reset_noise_scale)
+    terrain = property(lambda self: self.config.terrain)
     render_reference = property(lambda self: self.config.render_reference)
 
     def make_task(self) -> Task:
         """A new task of the configured kind on this control step (one per robot: it holds the episode)."""
         return make_task(self.config.task, self.dt)
+
+    def check_options(self, task: Task, options: dict | None) -> tuple[dict, dict]:
+        """A reset's ``options`` split and checked: ``(the task's, the ground's)``
+        (:meth:`~rollbot_gym.sim.tasks.Task.check_options`, :func:`~rollbot_gym.sim.terrain.check_options`);
+        raises naming the bad option, and changes nothing."""
+        options = dict(options) if isinstance(options, dict) else options
+        ground = {}
+        if isinstance(options, dict):
+            ground = check_ground_options(options, self.terrain, self.params.shell_radius)
+            for key in TERRAIN_OPTIONS:
+                options.pop(key, None)
+        return task.check_options(options), ground
 
     # -- actions and servo -------------------------------------------------------------------------------
     def checked_actions(self, actions: Any, shape: tuple[int, ...], name: str = "action") -> np.ndarray:
@@ -222,17 +259,22 @@ class RobotCore:
         return self.servo.commands(actions, qpos, qvel, qacc)
 
     # -- divergence ----------------------------------------------------------------------------------------
-    def diverged(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+    def diverged(self, qpos: np.ndarray, qvel: np.ndarray, normals: np.ndarray | None = None) -> np.ndarray:
         """``(n,)`` bools: the shell spins faster than :data:`MAX_ANGULAR_SPEED`, a spoke moves faster
-        than :data:`MAX_SPOKE_SPEED`, or the centre left :data:`HEIGHT_RANGE`. Written so that a NaN
+        than :data:`MAX_SPOKE_SPEED`, or the centre left :data:`HEIGHT_RANGE` above the ground (the
+        floor's height ``z`` on flat ground; on terrain the distance from the tangent planes of
+        :meth:`ground_contact`, ``normals`` ``(n, 4)``: unit normal and offset). Written so that a NaN
         fails; non-finite states are also MuJoCo's :data:`INSTABILITY_WARNINGS`, checked before this."""
-        return _diverged(qpos, qvel, self._spin_start, self._spoke_dofs, self._bounds)
+        planes = _NO_PLANES if normals is None else normals
+        return _diverged(qpos, qvel, self._spin_start, self._spoke_dofs, self._bounds, planes)
 
-    def divergence(self, qpos: np.ndarray, qvel: np.ndarray, time: float) -> str:
-        """What is wrong with one robot's state ``(nq,)``, ``(nv,)`` (see :meth:`diverged`), or ``""``."""
+    def divergence(self, qpos: np.ndarray, qvel: np.ndarray, time: float, plane: np.ndarray | None = None) -> str:
+        """What is wrong with one robot's state ``(nq,)``, ``(nv,)`` (see :meth:`diverged`; ``plane``
+        ``(4,)`` its ground's tangent plane on terrain), or ``""``."""
         omega = float(np.sqrt(np.sum(qvel[self._spin] ** 2)))
         spoke_speed = float(np.abs(qvel[self.spoke_dofs]).max())
-        height = float(qpos[2] / self.params.shell_radius)
+        above = qpos[2] if plane is None else float(plane[:3] @ qpos[:3] - plane[3])
+        height = float(above / self.params.shell_radius)
         if not omega < MAX_ANGULAR_SPEED:
             return f"shell angular speed {omega:.4g} rad/s exceeds {MAX_ANGULAR_SPEED} rad/s at t={time:.3f} s"
         if not spoke_speed < MAX_SPOKE_SPEED:
@@ -242,6 +284,35 @@ class RobotCore:
         if not (np.isfinite(qpos).all() and np.isfinite(qvel).all()):
             return f"non-finite state at t={time:.3f} s"
         return ""
+
+    # -- the ground ----------------------------------------------------------------------------------------
+    def draw_ground(self, rng: np.random.Generator, options: dict | None = None) -> Ground:
+        """An episode's ground (:meth:`~rollbot_gym.sim.terrain.TerrainConfig.draw`); nothing is drawn
+        from ``rng`` on flat ground."""
+        return self.terrain.draw(rng, self.params.shell_radius, options)
+
+    def ground_contact(self, qpos: np.ndarray, slopes: np.ndarray, modes: np.ndarray, qvel: np.ndarray | None = None):
+        """``(floor_pos, floor_quat, planes)`` of robots in states ``qpos`` ``(n, nq)`` on grounds
+        ``slopes``, ``modes`` (:func:`~rollbot_gym.sim.terrain.stack`): the floor plane's pose tangent
+        to each ground under its shell, and those planes as ``(n, 4)`` unit normal and offset.
+
+        With ``qvel`` the plane is the one for the coming control step: tangent where the shell will
+        touch half a step on (the centre moved on by ``v dt / 2``), so that over the step it lies off
+        the ground's slope by half the turn it makes, either way, not the whole of it behind.
+        """
+        n = len(qpos)
+        points, quats, planes = np.empty((n, 3)), np.empty((n, 4)), np.empty((n, 4))
+        velocity, lead = (qpos, 0.0) if qvel is None else (qvel, 0.5 * self.dt)
+        floor_poses(qpos, velocity, lead, slopes, modes, points, quats, planes)
+        return points, quats, planes
+
+    def potential_energy(self, qpos: np.ndarray, body_mass: np.ndarray) -> np.ndarray:
+        """Gravitational potential energy of each robot's bodies, ``g sum m_b z_b`` (J) at states
+        ``qpos`` ``(n, nq)``, with body masses ``body_mass`` ``(n, nbody)`` or ``(1, nbody)`` (a
+        randomised robot's own). The envs report its change since the episode's reset."""
+        return self._gravity * _mass_heights(
+            qpos, body_mass, self.layout.shell_quat.start, self._points_qpos, self._point_bodies, self._point_axes
+        )
 
     # -- reset ---------------------------------------------------------------------------------------------
     def randomized_fields(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
@@ -290,13 +361,16 @@ class RobotCore:
         force: np.ndarray,
         velocity: np.ndarray,
         stiffness: float | np.ndarray,
+        potential: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """The step's numbers after its physics: ``(fields, speed)``.
 
         ``fields`` is ``(len(STEP_FIELDS), n)``, a row per :data:`STEP_FIELDS` name: tracking error
         (m, from row 0 of ``rows``), the energy of ``force``/``velocity`` (:class:`EnergyMeter`),
-        the springs' energy, and the reward terms (:func:`~rollbot_gym.sim.rewards.reward_terms`);
-        ``speed`` is the centre's planar speed (m/s), for :meth:`succeeded`.
+        the springs' energy, ``potential`` (the potential energy gained since the reset, J, ``(n,)``;
+        none given, zeros)
+        and the reward terms (:func:`~rollbot_gym.sim.rewards.reward_terms`); ``speed`` is the
+        centre's planar speed (m/s), for :meth:`succeeded`.
         """
         # The kernels read n robots from each argument, and one more speed than forces per robot.
         n = len(qpos)
@@ -311,8 +385,17 @@ class RobotCore:
                 f"more step than force: got {n}, {len(qvel)}, {len(rows)}, {force.shape} and {velocity.shape}"
             )
         energy = self.energy_meter.rows(force, velocity, self.timestep)
+        potential = np.zeros(n) if potential is None else np.asarray(potential, dtype=float)
         return _step_numbers(
-            qpos, qvel, rows, energy, _per_robot(stiffness, n), self._springs, self._spring_constants, self._reward
+            qpos,
+            qvel,
+            rows,
+            energy,
+            _per_robot(stiffness, n),
+            self._springs,
+            self._spring_constants,
+            self._reward,
+            potential,
         )
 
     def succeeded(
@@ -333,10 +416,15 @@ class RobotCore:
         rows: np.ndarray,
         remaining: np.ndarray,
         setpoints: np.ndarray | None = None,
+        ground: tuple[np.ndarray, ...] | None = None,
+        previous: np.ndarray | None = None,
     ) -> np.ndarray:
         """Observations ``(n, size)`` (the env docstring's table); ``remaining`` the fraction of each
-        task's duration left, ``(n,)``; ``setpoints`` the servo's, ``(n, nu)`` (read with ``observe_setpoints``)."""
-        return self.observer(qpos, qvel, rows, remaining, setpoints)
+        task's duration left, ``(n,)``; ``setpoints`` the servo's, ``(n, nu)`` (read with
+        ``observe_setpoints``); ``ground`` the contact points, normals, slopes and modes (read with
+        ``observe_terrain``); ``previous`` the robots' last observations, None at a reset (read with
+        ``history``)."""
+        return self.observer(qpos, qvel, rows, remaining, setpoints, ground, previous)
 
 
 def _per_robot(stiffness: float | np.ndarray, n: int) -> np.ndarray:
@@ -360,10 +448,14 @@ def _clipped(actions):
     return out, finite
 
 
+_NO_PLANES = np.zeros((0, 4))  # flat ground: the centre's height is qpos's z
+
+
 @numba.njit(cache=True)
-def _diverged(qpos, qvel, spin, spoke_dofs, bounds):
+def _diverged(qpos, qvel, spin, spoke_dofs, bounds, planes):
     """:meth:`RobotCore.diverged`; ``bounds`` the squared angular speed, spoke speed and height
-    bounds. Each test is written as what a fine state satisfies, so that a NaN fails it."""
+    bounds; ``planes`` ``(n, 4)`` the ground's tangent planes, or none on flat ground. Each test is
+    written as what a fine state satisfies, so that a NaN fails it."""
     n = len(qpos)
     out = np.empty(n, dtype=np.bool_)
     for robot in range(n):
@@ -372,7 +464,32 @@ def _diverged(qpos, qvel, spin, spoke_dofs, bounds):
         for dof in spoke_dofs:
             fine &= abs(qvel[robot, dof]) < bounds[1]
         height = qpos[robot, 2]
+        if len(planes):
+            plane = planes[robot]
+            height = plane[0] * qpos[robot, 0] + plane[1] * qpos[robot, 1] + plane[2] * height - plane[3]
         out[robot] = not (fine and height > bounds[2] and height < bounds[3])
+    return out
+
+
+@numba.njit(cache=True)
+def _mass_heights(qpos, body_mass, quat, points, bodies, axes):
+    """``sum m_b z_b`` (kg m) of each robot: the shell at its centre, each point (mass or spring base)
+    ``q`` along its spoke's axis ``axes`` from it; ``body_mass`` one row per robot, or one for all."""
+    n = len(qpos)
+    out = np.empty(n)
+    for robot in range(n):
+        masses = body_mass[robot if len(body_mass) > 1 else 0]
+        w, x, y, z = qpos[robot, quat], qpos[robot, quat + 1], qpos[robot, quat + 2], qpos[robot, quat + 3]
+        row = (2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))  # R's z row
+        centre = qpos[robot, 2]
+        total = 0.0
+        for b in range(1, len(masses)):  # every body but the world: the shell's and the points'
+            total += masses[b]
+        moment = total * centre
+        for k in range(len(points)):
+            along = row[0] * axes[k, 0] + row[1] * axes[k, 1] + row[2] * axes[k, 2]
+            moment += masses[bodies[k]] * qpos[robot, points[k]] * along
+        out[robot] = moment
     return out
 
 
@@ -401,10 +518,10 @@ def _spring_energies(qpos, stiffness, springs, spring_constants):
 
 
 @numba.njit(cache=True)
-def _step_numbers(qpos, qvel, rows, energy, stiffness, springs, spring_constants, reward):
+def _step_numbers(qpos, qvel, rows, energy, stiffness, springs, spring_constants, reward, potential):
     """:meth:`RobotCore.evaluate`'s ``(fields, speed)`` from the energy rows of
     :meth:`EnergyMeter.rows`; the springs as :func:`_stored_energy` reads them; ``reward``: the
-    kernel width and the four weights."""
+    kernel width and the four weights; ``potential`` each robot's potential energy gained (J)."""
     n = len(qpos)
     fields = np.empty((len(STEP_FIELDS), n))
     speed = np.empty(n)
@@ -426,6 +543,7 @@ def _step_numbers(qpos, qvel, rows, energy, stiffness, springs, spring_constants
             energy[3, robot],
             energy[4, robot],
             stored,
+            potential[robot],
             terms[0],
             terms[1],
             terms[2],

@@ -14,6 +14,7 @@ import numpy as np
 from rollbot_gym.model.analytic import rotation_into
 from rollbot_gym.model.robots import RobotLayout
 from rollbot_gym.sim.tasks import Reference
+from rollbot_gym.sim.terrain import RING_POINTS, terrain_observation
 
 POSITION_SCALE = 0.5  # m
 VELOCITY_SCALE = 0.2  # m/s
@@ -22,14 +23,25 @@ ANGULAR_VELOCITY_SCALE = 1.0  # rad/s
 SPOKE_SPEED_SCALE = 0.5  # m/s
 
 
+TERRAIN_SIZE = 3 * (2 + RING_POINTS)  # the privileged terrain block (sim.terrain.terrain_observation)
+
+
 def observation_blocks(
-    moving_bases: bool, moving_reference: bool, n_preview: int, n_setpoints: int = 0
+    moving_bases: bool,
+    moving_reference: bool,
+    n_preview: int,
+    n_setpoints: int = 0,
+    terrain: bool = False,
+    history: int = 1,
 ) -> dict[str, slice]:
     """Name -> slice of each block of the observation vector, in order.
 
     A fixed reference point (the ``goal`` task) has no ``reference_acceleration`` block, and no
     ``preview`` (``n_preview = 0``). ``n_setpoints > 0`` (the env's ``observe_setpoints``) adds the
-    servo's setpoints, ``setpoint``, last.
+    servo's setpoints, ``setpoint``. ``history > 1`` (the env's ``history``) follows this step's
+    blocks with the ``history - 1`` observations before it, the latest first (``history``), so that
+    every other block still reads this step's. ``terrain`` (the env's ``observe_terrain``) adds the
+    privileged view of the ground, ``terrain``, last and once.
     """
     sizes = [
         ("gravity", 3),
@@ -48,6 +60,10 @@ def observation_blocks(
     sizes += [("time_remaining", 1)]
     if n_setpoints:
         sizes += [("setpoint", n_setpoints)]
+    if history > 1:
+        sizes += [("history", (history - 1) * sum(size for _, size in sizes))]
+    if terrain:
+        sizes += [("terrain", TERRAIN_SIZE)]
     blocks, start = {}, 0
     for name, size in sizes:
         blocks[name] = slice(start, start + size)
@@ -74,8 +90,11 @@ class Observer:
 
     Call it with a batch: ``qpos`` ``(n, nq)``, ``qvel`` ``(n, nv)``, the step's
     :func:`reference_rows` ``(n, n_rows, 2)`` and the fraction of the task's duration left
-    ``(n,)``, floats (and with ``observe_setpoints`` the servo's setpoints ``(n, nu)``, m); it
-    returns ``(n, size)``, blocks as in :attr:`blocks`.
+    ``(n,)``, floats (and with ``observe_setpoints`` the servo's setpoints ``(n, nu)``, m; with
+    ``observe_terrain`` the ground: contact points and normals ``(n, 3)``, slopes and modes of
+    :func:`~rollbot_gym.sim.terrain.stack`; with ``history`` the robots' last observations
+    ``previous`` ``(n, size)``, or None at a reset, where the first observation stands for the steps
+    before it); it returns ``(n, size)``, blocks as in :attr:`blocks`.
     """
 
     def __init__(
@@ -86,13 +105,17 @@ class Observer:
         moving_reference: bool,
         n_preview: int,
         observe_setpoints: bool = False,
+        observe_terrain: bool = False,
+        history: int = 1,
     ):
         moving_bases = layout.base_qpos.size > 0
         self.blocks = observation_blocks(
-            moving_bases, moving_reference, n_preview, len(home) if observe_setpoints else 0
+            moving_bases, moving_reference, n_preview, len(home) if observe_setpoints else 0, observe_terrain, history
         )
         self._setpoint_scale = (home, span) if observe_setpoints else None
+        self._observe_terrain = observe_terrain
         self.size = max(block.stop for block in self.blocks.values())
+        self._history = self.blocks.get("history")  # the earlier steps' observations, where kept
         self._shell = np.array([layout.shell_quat.start, layout.shell_linear_velocity.start], dtype=np.int64)
         # The blocks read straight from the state, x = state[index] * gain - offset over
         # state = (qpos, qvel), in observation order: the angular velocity (the free joint's is
@@ -119,6 +142,8 @@ class Observer:
         rows: np.ndarray,
         time_remaining: np.ndarray,
         setpoints: np.ndarray | None = None,
+        ground: tuple[np.ndarray, ...] | None = None,
+        previous: np.ndarray | None = None,
     ) -> np.ndarray:
         if (
             not qpos.ndim == qvel.ndim == 2
@@ -133,12 +158,27 @@ class Observer:
         observation = _observe(
             qpos, qvel, rows, time_remaining, self._shell, self._direct_index, self._direct, self._rows
         )
-        if self._setpoint_scale is None:
-            return observation
-        if setpoints is None or np.shape(setpoints) != (len(qpos), len(self._setpoint_scale[0])):
-            raise ValueError(f"observe_setpoints needs the servo's setpoints, (n, {len(self._setpoint_scale[0])})")
-        home, span = self._setpoint_scale
-        return np.concatenate([observation, (setpoints - home) / span], axis=1)
+        extra = [observation]
+        if self._setpoint_scale is not None:
+            if setpoints is None or np.shape(setpoints) != (len(qpos), len(self._setpoint_scale[0])):
+                raise ValueError(f"observe_setpoints needs the servo's setpoints, (n, {len(self._setpoint_scale[0])})")
+            home, span = self._setpoint_scale
+            extra.append((setpoints - home) / span)
+        if self._history is not None:  # the steps before: the last observation's first frames, or this one repeated
+            frame = sum(part.shape[1] for part in extra)
+            if previous is None:
+                earlier = np.tile(np.concatenate(extra, axis=1), (1, self._history.stop // frame - 1))
+            else:
+                earlier = previous[:, : self._history.stop - frame]
+            extra.append(earlier)
+        if self._observe_terrain:
+            if ground is None:
+                raise ValueError("observe_terrain needs the ground: contact points, normals, slopes and modes")
+            block = np.empty((len(qpos), TERRAIN_SIZE))
+            points, normals, slopes, modes = ground
+            terrain_observation(qpos, self._shell[0], points, normals, slopes, modes, block)
+            extra.append(block)
+        return extra[0] if len(extra) == 1 else np.concatenate(extra, axis=1)
 
 
 @numba.njit(cache=True)

@@ -1,17 +1,18 @@
 """Time to a trained agent: train from scratch until the evaluations meet a stop rule, and time it.
 
-Each seed is one run, one after the other, built as :func:`rollbot_gym.training.train` builds it
-(the same hyperparameter section and overrides, :func:`~rollbot_gym.training.envs.training_envs` and
+Each seed is one run of an :class:`~rollbot_gym.training.experiment.Experiment`, one after the
+other, built as :func:`rollbot_gym.training.train` builds it (the same hyperparameter section and
+overrides, :func:`~rollbot_gym.training.envs.training_envs` and
 :func:`~rollbot_gym.training.envs.eval_envs`, ``VecNormalize``,
 :class:`~rollbot_gym.training.callbacks.MetricsEvalCallback` on the fixed evaluation episodes seeded
 ``seed + 10000``), without checkpoints or TensorBoard. Every ``eval_freq`` steps it evaluates, and
-the :class:`StopRule` ends the run at the first evaluation that meets it, or the run ends at
-``budget`` steps:
+the :class:`StopRule` ends the run at the first evaluation that meets it, or the run ends at the
+budget, the experiment's ``n_timesteps``:
 
 - ``StopRule("success", threshold=0.9)``: the evaluation's success reaches the threshold
   (:class:`~rollbot_gym.training.callbacks.StopOnSuccess`);
-- ``StopRule("targets", ...)``: the evaluation's episodes meet the benchmark's line targets
-  (:class:`~rollbot_gym.training.callbacks.LineTargets`: success 100 %, RMS tracking <= 3 mm, the
+- ``StopRule("optimum", ...)``: the evaluation's episodes meet the optimum targets
+  (:class:`~rollbot_gym.training.callbacks.OptimumTargets`: success 100 %, RMS tracking <= 3 mm, the
   largest error <= 1 % of the path, energy per metre <= 1.25 x the reference policy's), the reference
   (:func:`default_reference`: the controller with the robot's own spring-base schedule) simulated
   once per seed on the same evaluation episodes before its run
@@ -38,7 +39,7 @@ import os
 import shutil
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, cast
 
@@ -46,30 +47,16 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv
 
-from rollbot_gym.tools.tables import seed_text, steps_text
+from rollbot_gym.agents.episodes import episode_metrics, evaluation_episodes
+from rollbot_gym.agents.spec import load_policy
+from rollbot_gym.seeds import EVAL_SEED_OFFSET
+from rollbot_gym.tools.tables import made_by, markdown_table, seed_text, steps_text
 from rollbot_gym.training import set_torch_threads
-from rollbot_gym.training.callbacks import LineTargets, MetricsEvalCallback, StopOnSuccess, StopOnTargets
-from rollbot_gym.training.envs import EVAL_SEED_OFFSET, importable_env_id, run_name, training_envs
-from rollbot_gym.training.envs import eval_envs as make_eval_envs
-from rollbot_gym.training.hyperparams import (
-    Hyperparameters,
-    algorithm,
-    bare_env_id,
-    learner_hyperparameters,
-    load_section,
-    parse_section,
-)
-from rollbot_gym.training.metrics import episode_metrics, evaluation_episodes
-from rollbot_gym.training.policies import load_policy
-from rollbot_gym.training.run import (
-    DEFAULT_ENV_ID,
-    env_arguments,
-    own_cpu_seconds,
-    save_final,
-    sidecar_entries,
-    versions,
-    worker_cpu_seconds,
-)
+from rollbot_gym.training.callbacks import MetricsEvalCallback, OptimumTargets, StopOnSuccess, StopOnTargets
+from rollbot_gym.training.envs import importable_env_id, recipe_eval_envs, training_envs
+from rollbot_gym.training.experiment import Experiment, Recipe
+from rollbot_gym.training.hyperparams import algorithm, bare_env_id
+from rollbot_gym.training.run import own_cpu_seconds, save_final, versions, worker_cpu_seconds
 
 WARM_UP_STEPS = 10
 RESULT_COLUMNS = (
@@ -91,7 +78,7 @@ RESULT_COLUMNS = (
     "missed",
 )
 BENCH_FOLDER = Path("outputs/bench_learning")  # relative: the working directory's
-STOP_RULES = ("success", "targets")
+STOP_RULES = ("success", "optimum")
 TARGETS_SCORE = "success / RMS / largest error of the path / energy/m (reference) at the stop"
 TARGET_NAMES = {"success": "success", "tracking_rms": "RMS", "tracking_max_path": "max error", "energy_per_m": "energy"}
 
@@ -99,12 +86,12 @@ TARGET_NAMES = {"success": "success", "tracking_rms": "RMS", "tracking_max_path"
 @dataclass(frozen=True)
 class StopRule:
     """When a seed's run stops before its budget: ``"success"`` (the evaluation's success reaches
-    ``threshold``) or ``"targets"`` (its episodes meet ``targets`` against ``reference``, a policy
+    ``threshold``) or ``"optimum"`` (its episodes meet ``targets`` against ``reference``, a policy
     spec; None: :func:`default_reference` of the env)."""
 
     rule: str = "success"
     threshold: float = 0.9
-    targets: LineTargets = field(default_factory=LineTargets)
+    targets: OptimumTargets = field(default_factory=OptimumTargets)
     reference: str | None = None
 
     def __post_init__(self) -> None:
@@ -117,21 +104,7 @@ class StopRule:
         """The rule and its thresholds, for the results."""
         if self.rule == "success":
             return {"rule": "success", "threshold": self.threshold}
-        return {"rule": "targets", **self.targets.as_dict(), "reference": reference}
-
-
-@dataclass
-class Recipe:
-    """What every seed's run shares: the section (with overrides) and the env's arguments."""
-
-    env_id: str
-    algo: str
-    conf: Path | None
-    section: dict[str, Any]
-    hyper: Hyperparameters
-    n_envs: int
-    env_kwargs: dict[str, Any]
-    name: str  # <algo>_<robot>_<task>
+        return {"rule": "optimum", **self.targets.as_dict(), "reference": reference}
 
 
 @dataclass
@@ -166,23 +139,6 @@ class TimedEvaluation(MetricsEvalCallback):
         return keep_going
 
 
-def recipe(
-    env_id: str = DEFAULT_ENV_ID,
-    algo: str = "ppo",
-    hyperparams: str | Path | dict[str, Any] | None = None,
-    overrides: dict[str, Any] | Sequence[str] | None = None,
-    env_kwargs: dict[str, Any] | None = None,
-    task: str | None = None,
-    n_envs: int | None = None,
-) -> Recipe:
-    """The hyperparameters and env arguments, read as :func:`rollbot_gym.training.train` reads them."""
-    conf, section = load_section(algo, env_id, hyperparams, overrides)
-    hyper = learner_hyperparameters(algo, parse_section(section))
-    kwargs = env_arguments(hyper, env_kwargs, task)
-    name = run_name(algo, env_id, kwargs["task"], residual=bool(hyper.env_wrapper))
-    return Recipe(env_id, algo, conf, section, hyper, n_envs or hyper.n_envs, kwargs, name)
-
-
 def default_section(name: str) -> str:
     """``ppo_nominal_line`` -> ``learning-ppo-nominal-line``: the results section of a recipe."""
     return f"learning-{name.replace('_', '-')}"
@@ -199,7 +155,7 @@ def default_reference(env: gym.Env) -> str:
 def reference_spec(rec: Recipe, stop: StopRule) -> str | None:
     """The reference policy a rule compares energy against (None for the success rule); refuses, with
     ``PolicyUnavailable`` or ``ValueError``, a spec that cannot drive the env."""
-    if stop.rule != "targets":
+    if stop.rule != "optimum":
         return None
     with gym.make(importable_env_id(rec.env_id), **rec.env_kwargs) as env:
         spec = stop.reference or default_reference(env)
@@ -209,28 +165,10 @@ def reference_spec(rec: Recipe, stop: StopRule) -> str | None:
 
 def reference_energy(rec: Recipe, spec: str, seed: int, episodes: int, envs: int) -> float:
     """The reference policy's mean energy per metre on a seed's evaluation episodes (those of
-    :func:`rollbot_gym.training.metrics.evaluation_episodes`, as the evaluation plays them)."""
+    :func:`rollbot_gym.agents.episodes.evaluation_episodes`, as the evaluation plays them)."""
     with gym.make(importable_env_id(rec.env_id), **rec.env_kwargs) as env:
         played = evaluation_episodes(env, load_policy(spec, env), seed + EVAL_SEED_OFFSET, episodes, envs=envs)
     return float(np.mean([episode_metrics(episode)["energy_per_m"] for episode in played]))
-
-
-def training_env(rec: Recipe, seed: int, vec_env: str, nthread: int) -> VecEnv:
-    """The vector env a training run trains on: its wrappers under ``VecNormalize``."""
-    hyper = rec.hyper
-    return training_envs(
-        rec.env_id,
-        rec.n_envs,
-        seed,
-        rec.env_kwargs,
-        vec_env,
-        None,
-        hyper.env_wrapper,
-        hyper.vec_env_wrapper,
-        hyper.normalize,
-        None,
-        nthread,
-    )
 
 
 def env_only_rate(venv: VecEnv, seconds: float, seed: int) -> float:
@@ -254,26 +192,21 @@ def _largest(episodes: list[dict[str, float]], key: str) -> float:
 
 
 def run_seed(
-    rec: Recipe,
-    seed: int,
-    folder: Path,
-    *,
-    budget: int,
-    stop: StopRule,
-    reference: str | None,
-    eval_freq: int,
-    eval_episodes: int,
-    eval_envs: int,
-    env_seconds: float,
-    vec_env: str,
-    nthread: int,
-    verbose: int = 0,
+    rec: Recipe, folder: Path, *, stop: StopRule, reference: str | None, env_seconds: float, verbose: int = 0
 ) -> dict[str, Any]:
-    """One run from scratch until the stop rule or the budget; its row of the results."""
+    """One run of ``rec`` (its experiment's seed) from scratch until the stop rule or the budget; its
+    row of the results."""
+    experiment = rec.experiment
+    seed, budget, eval_episodes, eval_envs = (
+        experiment.seed,
+        int(experiment.n_timesteps or rec.hyper.n_timesteps),
+        experiment.eval_episodes,
+        experiment.eval_envs,
+    )
     if folder.exists():
         shutil.rmtree(folder)  # metrics.csv appends: a previous run's rows must not stay
     folder.mkdir(parents=True)
-    probe = training_env(rec, seed, vec_env, nthread)
+    probe = training_envs(rec, seed)
     try:
         env_rate = env_only_rate(probe, env_seconds, seed)
     finally:
@@ -281,19 +214,10 @@ def run_seed(
     energy = reference_energy(rec, reference, seed, eval_episodes, eval_envs) if reference else float("nan")
 
     hyper = rec.hyper
-    venv = training_env(rec, seed, vec_env, nthread)
+    venv = training_envs(rec, seed)
     eval_env = None
     try:
-        eval_env = make_eval_envs(
-            rec.env_id,
-            seed,
-            rec.env_kwargs,
-            hyper.normalize is not None,
-            hyper.env_wrapper,
-            vec_env,
-            hyper.vec_env_wrapper,
-            eval_envs,
-        )
+        eval_env = recipe_eval_envs(rec, seed)
         model = algorithm(rec.algo)(env=venv, seed=seed, device="cpu", verbose=verbose, **hyper.algo_kwargs)
         rule = (
             StopOnSuccess(stop.threshold, verbose=verbose)
@@ -304,7 +228,7 @@ def run_seed(
             eval_env,
             seed + EVAL_SEED_OFFSET,
             n_eval_episodes=eval_episodes,
-            eval_freq=max(eval_freq // rec.n_envs, 1),
+            eval_freq=max(experiment.eval_freq // rec.n_envs, 1),
             log_path=str(folder / "eval"),
             deterministic=True,
             callback_after_eval=rule,
@@ -315,9 +239,7 @@ def run_seed(
         wall = time.perf_counter() - wall
         cpu = own_cpu_seconds() - cpu + worker_cpu_seconds(venv)
         sidecar = {
-            **sidecar_entries(
-                rec.algo, rec.env_id, rec.env_kwargs, hyper, seed, rec.n_envs, vec_env, eval_envs, rec.section
-            ),
+            **rec.sidecar_entries(),
             "timesteps": int(model.num_timesteps),
             "wall_time_s": round(wall, 1),
         }
@@ -346,72 +268,60 @@ def run_seed(
         "tracking_max_path": _largest(evaluation.last_episodes, "tracking_max_path"),
         "energy_per_m": last.get("energy_per_m", float("nan")),
         "reference_energy_per_m": energy,
-        "missed": ", ".join(missed) if stop.rule == "targets" and rule.reached_at is None and judged else "",
+        "missed": ", ".join(missed) if stop.rule == "optimum" and rule.reached_at is None and judged else "",
     }
 
 
 def bench_learning(
-    env_id: str = DEFAULT_ENV_ID,
+    experiment: Experiment,
     *,
-    algo: str = "ppo",
-    hyperparams: str | Path | dict[str, Any] | None = None,
-    overrides: dict[str, Any] | Sequence[str] | None = None,
     seeds: Sequence[int] = (0,),
-    budget: int | None = None,
     stop: StopRule | None = None,
-    eval_freq: int = 50_000,
-    eval_episodes: int = 10,
-    eval_envs: int = 1,
     env_seconds: float = 5.0,
-    env_kwargs: dict[str, Any] | None = None,
-    task: str | None = None,
-    n_envs: int | None = None,
-    vec_env: str = "batched",
-    nthread: int = 1,
-    torch_threads: int = 1,
-    out: str | Path | None = None,
     command: str | None = None,
     verbose: int = 0,
     on_seed: Callable[[dict[str, Any]], None] | None = None,
 ) -> LearningBenchmark:
-    """Train each seed from scratch until ``stop`` (default: 90 % success) or ``budget`` steps (default:
-    the section's ``n_timesteps``), timed; results also written to ``out`` (default
-    ``outputs/bench_learning/<algo>_<robot>_<task>``) after each seed, which ``on_seed(row)`` is told.
+    """Train ``experiment`` from scratch on each of ``seeds`` until ``stop`` (default: 90 % success) or
+    its budget (``n_timesteps``; default: the section's), timed; results also written to its ``out``
+    (default ``outputs/bench_learning/<algo>_<robot>_<task>``) after each seed, which ``on_seed(row)``
+    is told.
 
-    ``hyperparams`` and ``overrides`` as for :func:`rollbot_gym.training.train` (``KEY=VALUE`` strings
-    are kept as written for the table); ``command``: the command line, for the table's "Made by".
-    Raises ``ValueError`` (or ``PolicyUnavailable`` for a reference that cannot drive the env)
-    before any training for settings it cannot run.
+    The experiment's ``overrides`` (``KEY=VALUE`` strings are kept as written for the table);
+    ``command``: the command line, for the table's "Made by". Raises ``ValueError`` (or
+    ``PolicyUnavailable`` for a reference that cannot drive the env) before any training for
+    settings it cannot run.
     """
     stop = stop or StopRule()
-    algorithm(algo)  # the sbx extra's absence, before anything is built
-    rec = recipe(env_id, algo, hyperparams, overrides, env_kwargs, task, n_envs)
-    budget = budget if budget is not None else rec.hyper.n_timesteps
+    algorithm(experiment.algo)  # the sbx extra's absence, before anything is built
+    rec = experiment.resolve()
+    budget = experiment.n_timesteps if experiment.n_timesteps is not None else rec.hyper.n_timesteps
     seeds = list(seeds)
-    check(budget, eval_freq, eval_episodes, eval_envs, env_seconds, seeds)
+    check(experiment, budget, env_seconds, seeds)
     reference = reference_spec(rec, stop)
-    out = Path(out) if out else BENCH_FOLDER / rec.name
+    out = Path(experiment.out) if experiment.out else BENCH_FOLDER / rec.name
     out.mkdir(parents=True, exist_ok=True)
-    set_torch_threads(torch_threads)
+    set_torch_threads(experiment.torch_threads)
+    overrides = experiment.overrides
     if isinstance(overrides, dict):
         shown = [f"{key}={value}" for key, value in overrides.items()]
     else:
         shown = list(overrides or [])  # as written
     info = {
         "command": command or "",
-        "algo": algo.upper(),
-        "env_id": bare_env_id(env_id),
+        "algo": experiment.algo.upper(),
+        "env_id": bare_env_id(experiment.env_id),
         "env_kwargs": rec.env_kwargs,
         "conf": str(rec.conf) if rec.conf else None,
         "hyperparams": shown,
         "hyperparameters": rec.section,
         "n_envs": rec.n_envs,
-        "vec_env": vec_env,
-        "nthread": nthread,
-        "torch_threads": torch_threads,
-        "eval_freq": eval_freq,
-        "eval_episodes": eval_episodes,
-        "eval_envs": eval_envs,
+        "vec_env": experiment.vec_env,
+        "nthread": experiment.nthread,
+        "torch_threads": experiment.torch_threads,
+        "eval_freq": experiment.eval_freq,
+        "eval_episodes": experiment.eval_episodes,
+        "eval_envs": experiment.eval_envs,
         "threshold": stop.threshold if stop.rule == "success" else None,
         "stop": stop.record(reference),
         "budget": budget,
@@ -420,24 +330,13 @@ def bench_learning(
         "date": datetime.date.today().isoformat(),
         "cpus": os.cpu_count(),
         "load_average": os.getloadavg()[0],
-        "versions": versions(algo),
+        "versions": versions(experiment.algo),
     }
     rows = []
     for seed in seeds:
+        run = replace(rec, experiment=replace(experiment, seed=seed, n_timesteps=budget))
         row = run_seed(
-            rec,
-            seed,
-            out / f"seed{seed}",
-            budget=budget,
-            stop=stop,
-            reference=reference,
-            eval_freq=eval_freq,
-            eval_episodes=eval_episodes,
-            eval_envs=eval_envs,
-            env_seconds=env_seconds,
-            vec_env=vec_env,
-            nthread=nthread,
-            verbose=verbose,
+            run, out / f"seed{seed}", stop=stop, reference=reference, env_seconds=env_seconds, verbose=verbose
         )
         rows.append(row)
         write_results(out, rows, info)  # after each seed: a long invocation keeps what it has
@@ -446,10 +345,9 @@ def bench_learning(
     return LearningBenchmark(rows, info, out)
 
 
-def check(
-    budget: int, eval_freq: int, eval_episodes: int, eval_envs: int, env_seconds: float, seeds: Sequence[int]
-) -> None:
+def check(experiment: Experiment, budget: int, env_seconds: float, seeds: Sequence[int]) -> None:
     """Refuse, with a ``ValueError`` naming the option, what would waste a run."""
+    eval_freq, eval_episodes, eval_envs = experiment.eval_freq, experiment.eval_episodes, experiment.eval_envs
     if not seeds:
         raise ValueError("--seeds: no seeds")
     if budget <= 0:
@@ -506,41 +404,59 @@ def _rule_text(info: dict[str, Any]) -> tuple[str, str, str]:
         threshold = f"{stop['threshold']:.0%}"
         return f"the first with success >= {threshold}", f"{threshold} reached", f"reached {threshold} success"
     clause = (
-        f"the first whose episodes meet the line targets (success {stop['success']:.0%}, RMS <= "
+        f"the first whose episodes meet the optimum targets (success {stop['success']:.0%}, RMS <= "
         f"{stop['max_rms'] * 1e3:g} mm, largest error <= {stop['max_path']:.0%} of the path, energy/m <= "
         f"{stop['energy_ratio']:g} x `{stop['reference']}`'s on the same episodes)"
     )
-    return clause, "targets reached", "reached the targets"
+    return clause, "optimum targets reached", "reached the optimum targets"
 
 
 def table(rows: list[dict[str, Any]], info: dict[str, Any]) -> str:
     """The Markdown of one invocation: the "Made by" line, one row per seed, and how many reached."""
     clause, column, count = _rule_text(info)
-    targets = (info.get("stop") or {}).get("rule") == "targets"
+    targets = (info.get("stop") or {}).get("rule") == "optimum"
     overrides = f" with `{' '.join(info['hyperparams'])}`" if info["hyperparams"] else ""
     lines = [
-        f"Made by `{info['command']}` on {info['date']}, {info['cpus']} CPUs (load average "
-        f"{info['load_average']:.2f} at the start): {info['algo']} on `{info['env_id']}`, task "
-        f"{info['env_kwargs']['task']}, `{info['conf']}`{overrides}; {info['n_envs']} envs "
-        f"(`--vec-env {info['vec_env']} --nthread {info['nthread']} --torch-threads {info['torch_threads']}`). "
-        f"It evaluates every {_steps(info['eval_freq'])} steps on {info['eval_episodes']} fixed "
-        f"episodes ({_evaluation_seeds(info)}) and stops at {clause}, "
-        f"or at {_steps(info['budget'])} steps. Wall time includes the evaluations (their share: "
-        '"evaluating"); CPU is user + system time over wall time (cores kept busy); env alone is random '
-        f"actions through the same vector env for {info['env_seconds']:g} s, the learner's ceiling.",
+        made_by(
+            info["command"],
+            f" on {info['date']}, {info['cpus']} CPUs (load average "
+            f"{info['load_average']:.2f} at the start): {info['algo']} on `{info['env_id']}`, task "
+            f"{info['env_kwargs']['task']}, `{info['conf']}`{overrides}; {info['n_envs']} envs "
+            f"(`--vec-env {info['vec_env']} --nthread {info['nthread']} --torch-threads {info['torch_threads']}`). "
+            f"It evaluates every {_steps(info['eval_freq'])} steps on {info['eval_episodes']} fixed "
+            f"episodes ({_evaluation_seeds(info)}) and stops at {clause}, "
+            f"or at {_steps(info['budget'])} steps. Wall time includes the evaluations (their share: "
+            '"evaluating"); CPU is user + system time over wall time (cores kept busy); env alone is random '
+            f"actions through the same vector env for {info['env_seconds']:g} s, the learner's ceiling.",
+        ),
         "",
-        f"| seed | {column} | steps | wall time | evaluating | steps/s | CPU (cores) | "
-        f"env alone (steps/s) | {TARGETS_SCORE if targets else 'success / RMS at the stop'} |",
-        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for row in rows:
-        mark = "yes" if row["reached"] else (f"no ({row['missed']})" if row.get("missed") else "no")
-        lines.append(
-            f"| {row['seed']} | {mark} | {_steps(row['steps'])} | "
-            f"{row['wall_s'] / 60:.1f} min | {row['eval_s'] / 60:.1f} min | {row['steps_per_s']:,.0f} | "
-            f"{row['cpu_cores']:.2f} | {row['env_steps_per_s']:,.0f} | "
-            f"{_targets_score(row) if targets else _score(row)} |"
-        )
+    headers = [
+        "seed",
+        column,
+        "steps",
+        "wall time",
+        "evaluating",
+        "steps/s",
+        "CPU (cores)",
+        "env alone (steps/s)",
+        TARGETS_SCORE if targets else "success / RMS at the stop",
+    ]
+    cells = [
+        [
+            str(row["seed"]),
+            "yes" if row["reached"] else (f"no ({row['missed']})" if row.get("missed") else "no"),
+            _steps(row["steps"]),
+            f"{row['wall_s'] / 60:.1f} min",
+            f"{row['eval_s'] / 60:.1f} min",
+            f"{row['steps_per_s']:,.0f}",
+            f"{row['cpu_cores']:.2f}",
+            f"{row['env_steps_per_s']:,.0f}",
+            _targets_score(row) if targets else _score(row),
+        ]
+        for row in rows
+    ]
+    lines.append(markdown_table(headers, cells))
     reached = [row["wall_s"] for row in rows if row["reached"]]
     median = f"; median wall time of those: {np.median(reached) / 60:.1f} min" if reached else ""
     lines += ["", f"{len(reached)} of {len(rows)} seeds {count}{median}."]

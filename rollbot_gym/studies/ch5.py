@@ -15,9 +15,8 @@
 The bars (:data:`MOMENT_TOLERANCE`, :data:`LINE_MAX_ERROR`, :data:`LINE_FINAL_ERROR`) apply to the
 ``improved`` tuning; the ``report`` tuning is run for comparison. Every controller is built with
 all its options explicit (:func:`controller`), so a change of the controller's defaults does not
-move these numbers. Of the results: :func:`moment_text`, :func:`line_text` and
-:func:`evaluation_text` (the command's stdout), :func:`moment_figures` and :func:`line_figures`
-(the ``plots`` extra), and the README's table, :func:`readme_table` of :func:`summaries`.
+move these numbers. The runs are data, and :func:`summaries` their figures of the results page's
+table; :mod:`rollbot_gym.studies.ch5_pages` writes that table, the command's stdout and the figures.
 ``rollbot-gym ch5`` (:mod:`rollbot_gym.cli.ch5`) runs them.
 """
 
@@ -25,7 +24,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import TYPE_CHECKING, cast
 
 import gymnasium as gym
@@ -34,7 +32,6 @@ import numpy as np
 import rollbot_gym
 from rollbot_gym.control.controllers import ComShiftController, acceleration_for_offset, contact_inertia
 from rollbot_gym.sim.observation import VELOCITY_SCALE
-from rollbot_gym.tools.plots import pyplot
 
 if TYPE_CHECKING:
     from rollbot_gym.envs.rollbot import RollbotEnv
@@ -58,23 +55,6 @@ LINE_RUNS = [("improved", name) for name in LINE_DIRECTIONS] + [("report", "+y")
 
 Summary = dict[str, float]
 """One robot's figures in the README table, each in the unit its cell shows."""
-
-README_SECTION = "ch5-table"
-README_HEADERS = {"nominal": "nominal", "spring": "spring", "vss": "VSS"}  # robot -> column
-README_ROWS = {  # row label -> cell template over a robot's Summary; {episodes} in a label is --episodes
-    "constant moment, 10 mm offset: measured vs predicted acceleration (bar 2 %)": "{moment_pct:+.2f} %",
-    "1 m line in 10 s, 4 directions, `improved`: max / final error (bars 2 mm / 1 mm)": (
-        "≤ {line_max_mm:.2f} / {line_final_mm:.3f} mm"
-    ),
-    "same, `report` tuning, +y": "{report_max_mm:.2f} / {report_final_mm:.2f} mm",
-    "energy of the 1 m line (`improved`, +y): positive work / copper loss / electrical": (
-        "{work_positive:.2f} / {joule_loss:.1f} / {energy:.1f} J"
-    ),
-    "`evaluate_policy`, random lines, {episodes} episodes: success, mean / max error": (
-        "{success_pct:.0f} %, {error_mean_mm:.2f} / {error_max_mm:.2f} mm"
-    ),
-    "electrical energy per metre, same episodes": "{energy_per_m:.1f} J/m",
-}
 
 ENERGY_KEYS = ("work_positive", "joule_loss", "energy", "work_net")
 
@@ -253,7 +233,7 @@ def passed(moments: list[MomentRun], lines: dict[str, dict[tuple[str, str], Reco
     )
 
 
-# -- the README table -----------------------------------------------------------------------------------------
+# -- the results table's figures -------------------------------------------------------------------------------
 def moment_summary(measured: float, predicted: float) -> Summary:
     """The constant moment's measured acceleration against the predicted one."""
     return {"moment_pct": 100.0 * (measured / predicted - 1.0)}
@@ -297,178 +277,6 @@ def summaries(
         if tuning == "improved":
             out[robot] = out.get(robot, {}) | evaluation_summary(result)
     return out
-
-
-def readme_table(summaries: dict[str, Summary], episodes: int = EPISODES) -> str:
-    """The Markdown table of :data:`README_ROWS`, one column per robot of ``summaries``."""
-    lines = [
-        "| manoeuvre | " + " | ".join(README_HEADERS[robot] for robot in summaries) + " |",
-        "|---" * (len(summaries) + 1) + "|",
-    ]
-    for label, template in README_ROWS.items():
-        cells = [template.format(**summary) for summary in summaries.values()]
-        lines.append(f"| {label.format(episodes=episodes)} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
-
-
-# -- what the command prints ----------------------------------------------------------------------------------
-def moment_text(moments: list[MomentRun]) -> str:
-    """The constant-moment runs' table, with its title."""
-    lines = [
-        f"Constant moment: masses' centre {MOMENT_OFFSET * 1e3:.0f} mm along world +x for "
-        f"{MOMENT_DURATION:.0f} s (acceleration fitted from t = {MOMENT_FIT_FROM} s; bar {MOMENT_TOLERANCE:.0%})",
-        f"{'robot':8s} {'tuning':9s} {'measured':>10s} {'predicted':>10s} {'rel. err':>9s}  bar",
-    ]
-    for run in moments:
-        lines.append(
-            f"{run.robot:8s} {run.tuning:9s} {run.measured:10.5f} {run.predicted:10.5f} "
-            f"{run.measured / run.predicted - 1:+9.2%}  {'ok' if run.ok else 'MISSED'}"
-        )
-    return "\n".join(lines)
-
-
-def line_text(lines: dict[str, dict[tuple[str, str], Record]]) -> str:
-    """The line runs' table (errors and energies), with its title."""
-    out = [
-        f"Straight line: {LINE_LENGTH:.0f} m in {LINE_DURATION:.0f} s + 3 s settling (bars: max error <= "
-        f"{LINE_MAX_ERROR * 1e3:.0f} mm, final <= {LINE_FINAL_ERROR * 1e3:.0f} mm); energies in J",
-        f"{'robot':8s} {'tuning':9s} {'dir':7s} {'max mm':>7s} {'final mm':>8s} {'work+':>7s} {'joule':>7s} "
-        f"{'electr.':>7s} {'net':>7s}  bar",
-    ]
-    for robot, records in lines.items():
-        for (tuning, direction), record in records.items():
-            errors = np.asarray(record.tracking_error)
-            e = record.totals()
-            out.append(
-                f"{robot:8s} {tuning:9s} {direction:7s} {errors.max() * 1e3:7.3f} {errors[-1] * 1e3:8.3f} "
-                f"{e['work_positive']:7.3f} {e['joule_loss']:7.3f} {e['energy']:7.3f} {e['work_net']:7.3f}  "
-                f"{'ok' if line_ok(record) else 'MISSED'}"
-            )
-    return "\n".join(out)
-
-
-def evaluation_text(results: dict[tuple[str, str], dict[str, float]], episodes: int, seed: int) -> str:
-    """:func:`evaluation`'s table, with its title."""
-    lines = [
-        f"evaluate_policy: default task (line, random goal and duration), {episodes} episodes, seed {seed}; "
-        "energies per metre of the centre's path (J/m)",
-        f"{'robot':8s} {'tuning':9s} {'return':>8s} {'err mean':>9s} {'err max':>8s} {'success':>8s} "
-        f"{'path m':>7s} {'work+/m':>8s} {'joule/m':>8s} {'electr/m':>8s} {'net/m':>8s} {'diverged':>8s}",
-    ]
-    for (robot, tuning), r in results.items():
-        lines.append(
-            f"{robot:8s} {tuning:9s} {r['return']:8.2f} {r['error_mean'] * 1e3:7.3f}mm "
-            f"{r['error_max'] * 1e3:6.3f}mm {r['success']:8.0%} {r['distance']:7.2f} "
-            f"{r['work_positive_per_m']:8.4f} {r['joule_loss_per_m']:8.3f} {r['energy_per_m']:8.3f} "
-            f"{r['work_net_per_m']:8.4f} {r['physics_errors']:8d}"
-        )
-    return "\n".join(lines)
-
-
-# -- figures --------------------------------------------------------------------------------------------------
-def _spoke_labels(n: int) -> list[str]:
-    return [f"mass {i + 1}" for i in range(4)] + [f"spring base {i + 1}" for i in range(n - 4)]
-
-
-def _common_panels(axes, data: dict[str, np.ndarray]) -> None:
-    """Mass displacements, actuator forces and energies: panels (0, 0), (2, 0), (2, 1)."""
-    t = data["time"]
-    labels = _spoke_labels(data["spokes"].shape[1])
-    for k, label in enumerate(labels):
-        axes[0, 0].plot(t, data["spokes"][:, k] * 1e3, label=label, ls="-" if k < 4 else "--")
-    axes[0, 0].set(title="displacement along the spokes", ylabel="q (mm)")
-    axes[0, 0].legend(fontsize=7, ncol=2)
-    for k, label in enumerate(labels):
-        axes[2, 0].plot(t, data["force"][:, k], label=label, lw=0.8, ls="-" if k < 4 else "--")
-    axes[2, 0].set(title="actuator forces", ylabel="F (N)", xlabel="t (s)")
-    axes[2, 0].legend(fontsize=7, ncol=2)
-    names = {
-        "work_positive": "positive work",
-        "joule_loss": "Joule loss",
-        "energy": "electrical",
-        "work_net": "net work",
-    }
-    for key, name in names.items():
-        axes[2, 1].plot(t, data[f"energy_{key}"], label=name)
-    axes[2, 1].set_yscale("symlog", linthresh=0.01)
-    axes[2, 1].set(title="energy since the start (symlog)", ylabel="E (J)", xlabel="t (s)")
-    axes[2, 1].legend(fontsize=7)
-
-
-def plot_constant_moment(record: Record, predicted: float, title: str, path: Path) -> None:
-    """Figs. 5.2-5.4 of one constant-moment run (the ``plots`` extra)."""
-    plt = pyplot()
-    data = record.arrays()
-    t = data["time"]
-    fig, axes = plt.subplots(3, 2, figsize=(11, 9), constrained_layout=True)
-    fig.suptitle(title)
-    _common_panels(axes, data)
-    axes[0, 1].plot(t, data["position"][:, 0], label="measured x")
-    axes[0, 1].plot(t, 0.5 * predicted * t**2, "--", label="predicted a t²/2")
-    axes[0, 1].plot(t, data["position"][:, 1], label="measured y")
-    axes[0, 1].set(title="centre position", ylabel="m")
-    axes[1, 0].plot(t, data["velocity"][:, 0], label="measured vx")
-    axes[1, 0].plot(t, predicted * t, "--", label="predicted a t")
-    axes[1, 0].plot(t, data["velocity"][:, 1], label="measured vy")
-    axes[1, 0].set(title="centre velocity", ylabel="m/s")
-    window = 10  # control steps: acceleration as the velocity change over 0.2 s
-    acceleration = (data["velocity"][window:, 0] - data["velocity"][:-window, 0]) / (t[window:] - t[:-window])
-    axes[1, 1].plot(0.5 * (t[window:] + t[:-window]), acceleration, label="measured (over 0.2 s)")
-    axes[1, 1].axhline(predicted, color="k", ls="--", label="predicted 4 m g d R / I_c")
-    axes[1, 1].set(title="centre acceleration along x", ylabel="m/s²", ylim=(0.0, 1.5 * predicted))
-    for ax in (axes[0, 1], axes[1, 0], axes[1, 1]):
-        ax.legend(fontsize=7)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def plot_line(record: Record, heading_deg: float, title: str, path: Path) -> None:
-    """Figs. 5.6-5.7 of one line run (the ``plots`` extra)."""
-    plt = pyplot()
-    data = record.arrays()
-    t = data["time"]
-    along = np.array([np.cos(np.radians(heading_deg)), np.sin(np.radians(heading_deg))])
-    fig, axes = plt.subplots(3, 2, figsize=(11, 9), constrained_layout=True)
-    fig.suptitle(title)
-    _common_panels(axes, data)
-    axes[0, 1].plot(t, data["reference_position"] @ along, "--", label="reference")
-    axes[0, 1].plot(t, data["position"] @ along, label="actual", alpha=0.8)
-    axes[0, 1].set(title="position along the line", ylabel="m")
-    axes[1, 0].plot(t, data["reference_velocity"] @ along, "--", label="reference")
-    axes[1, 0].plot(t, data["velocity"] @ along, label="actual", alpha=0.8)
-    axes[1, 0].set(title="velocity along the line", ylabel="m/s")
-    axes[1, 1].plot(t, data["tracking_error"] * 1e3, label="|p_ref - p|")
-    axes[1, 1].axhline(LINE_MAX_ERROR * 1e3, color="r", ls=":", label="bar (2 mm)")
-    axes[1, 1].set(title="tracking error", ylabel="mm", xlabel="t (s)")
-    for ax in (axes[0, 1], axes[1, 0], axes[1, 1]):
-        ax.legend(fontsize=7)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def moment_figures(moments: list[MomentRun], out: Path) -> list[Path]:
-    """``constant_moment_<robot>.png`` of each ``improved`` run in ``out``; their paths."""
-    paths = []
-    for run in moments:
-        if run.tuning == "improved":
-            paths.append(out / f"constant_moment_{run.robot}.png")
-            plot_constant_moment(
-                run.record, run.predicted, f"Constant moment, {run.robot} robot ({run.tuning} tuning)", paths[-1]
-            )
-    return paths
-
-
-def line_figures(lines: dict[str, dict[tuple[str, str], Record]], out: Path) -> list[Path]:
-    """``line_<robot>_<tuning>.png`` of each +y run in ``out``; their paths."""
-    paths = []
-    for robot, records in lines.items():
-        for (tuning, direction), record in records.items():
-            if direction == "+y":
-                paths.append(out / f"line_{robot}_{tuning}.png")
-                plot_line(
-                    record, LINE_DIRECTIONS[direction], f"Straight line +y, {robot} robot ({tuning} tuning)", paths[-1]
-                )
-    return paths
 
 
 # -- evaluate_policy on the default task ----------------------------------------------------------------------

@@ -16,7 +16,7 @@ evaluation episodes the callback drew (:func:`zero_action_energy`).
 Figures. :func:`plot` draws curve files into one figure of four panels (return, success, RMS
 tracking, energy per metre), a line per file, with horizontal reference lines on the energy
 panel; :func:`evaluation_energy` simulates a policy on a run's evaluation episodes for such a
-line (:func:`rollbot_gym.training.metrics.evaluation_episodes`). matplotlib is the ``plots`` extra.
+line (:func:`rollbot_gym.agents.episodes.evaluation_episodes`). matplotlib is the ``plots`` extra.
 
     >>> from rollbot_gym.studies.curves import load_spec, render
     >>> for section, spec in load_spec().items():  # doctest: +SKIP
@@ -26,6 +26,7 @@ line (:func:`rollbot_gym.training.metrics.evaluation_episodes`). matplotlib is t
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -34,9 +35,11 @@ import gymnasium as gym
 import numpy as np
 
 import rollbot_gym  # noqa: F401  (registers the ids)
-from rollbot_gym.tools.tables import steps_text
-from rollbot_gym.training.metrics import episode_metrics, evaluation_episodes
-from rollbot_gym.training.policies import agent_env, apply_wrappers, load_policy, read_sidecar, sidecar_wrappers
+from rollbot_gym.agents.episodes import episode_metrics, evaluation_episodes
+from rollbot_gym.agents.sidecar import agent_env, read_sidecar
+from rollbot_gym.agents.spec import load_policy
+from rollbot_gym.agents.wrapping import apply_wrappers, sidecar_wrappers
+from rollbot_gym.tools.tables import made_by, markdown_table, steps_text
 
 ROOT = Path()  # the working directory: the spec's paths are relative to it
 SPEC = Path("baselines/curve_tables.yml")
@@ -54,21 +57,27 @@ def _rms(metres: float) -> str:
     return f"{_significant(metres)} m" if metres >= 1.0 else f"{_significant(metres * 1e3)} mm"
 
 
-# Metric: column of the curve, the header's name, how a value is written.
+# Metric: column of the curve, the header's name, how a value is written, the caption of its table.
 METRICS = {
-    "success": ("success", lambda v: f"{100 * v:.0f} %"),
-    "tracking_rms": ("RMS", _rms),
-    "energy_per_m": ("J/m", lambda v: f"{v:.2f}"),
-    "tracking_max": ("max error", _rms),
+    "success": ("success", lambda v: f"{100 * v:.0f} %", "Success"),
+    "tracking_rms": ("RMS", _rms, "RMS tracking error"),
+    "energy_per_m": ("J/m", lambda v: f"{v:.2f}", "Energy per metre (J/m)"),
+    "tracking_max": ("max error", _rms, "Largest tracking error"),
+}
+# A table's figure: metric -> axis label, factor, log scale.
+FIGURE_PANELS = {
+    "success": ("success rate", 1.0, False),
+    "tracking_rms": ("RMS tracking error (mm)", 1e3, True),
+    "energy_per_m": ("energy per metre (J/m)", 1.0, True),
 }
 
 
-def cell(curve: dict[str, np.ndarray], step: int, metrics: Sequence[str]) -> str:
-    """The metrics at the evaluation nearest ``step``, joined by " / "; "—" if none is near."""
+def cell(curve: dict[str, np.ndarray], step: int, metric: str) -> str:
+    """The metric at the evaluation nearest ``step``; "—" if none is near."""
     nearest = int(np.argmin(np.abs(curve["timesteps"] - step)))
     if abs(curve["timesteps"][nearest] - step) > STEP_TOLERANCE * step:
         return "—"
-    return " / ".join(METRICS[m][1](curve[m][nearest]) for m in metrics)
+    return METRICS[metric][1](curve[metric][nearest])
 
 
 class ZeroAction:
@@ -101,8 +110,14 @@ def table_page(table: dict) -> str:
     return table.get("page", PAGE)
 
 
-def render(table: dict, root: Path = ROOT) -> str:
-    """One table of the spec as Markdown, with the line that says how it was made."""
+def figure_path(section: str, table: dict) -> Path:
+    """Where a table's figure goes: ``curves/<section>.png`` beside its page."""
+    return Path(table_page(table)).parent / "curves" / f"{section}.png"
+
+
+def render(table: dict, root: Path = ROOT, section: str | None = None) -> str:
+    """One table of the spec as Markdown: how it was made, its figure (with ``section``, its name),
+    the runs and their curves, then a table per metric, one figure in each cell (so each fits a page)."""
     from rollbot_gym.training.callbacks import read_curve  # imports SB3: the "train" extra
 
     root = Path(root)
@@ -110,31 +125,76 @@ def render(table: dict, root: Path = ROOT) -> str:
     unknown = sorted(set(metrics) - set(METRICS))
     if unknown:
         raise ValueError(f"unknown metrics {unknown}; known: {sorted(METRICS)}")
-    what = " / ".join(METRICS[m][0] for m in metrics)
     zero = any("zero_action" in row for row in table["rows"])
-    lines = [
-        f"Made by `rollbot-gym curves table --readme {table_page(table)}` from `baselines/curve_tables.yml`: "
-        f"each cell is {what} at the "
-        "evaluation nearest the column's step (the mean over the run's evaluation episodes), "
-        "— where the run had stopped or did not evaluate."
+    made = made_by(
+        f"rollbot-gym curves table --readme {table_page(table)}",
+        " from `baselines/curve_tables.yml`: each cell is the metric at the evaluation nearest the column's step "
+        "(the mean over the run's evaluation episodes), — where the run had stopped or did not evaluate; runs are "
+        "numbered as in the first table."
         + (" The zero action is the controller alone through the run's wrapper, on the same episodes." if zero else ""),
-        "",
-        "| run | curve |" + (" zero action |" if zero else "") + "".join(f" {steps_text(s)} steps |" for s in steps),
-        "|---|---|" + "---|" * (len(steps) + zero),
+    )
+    parts = [made, ""]
+    if section is not None:
+        figure = os.path.relpath(figure_path(section, table), Path(table_page(table)).parent)
+        parts += [
+            f"![success, RMS tracking and energy per metre against steps, a line per run]({figure})",
+            "",
+        ]
+    curves = [read_curve(root / row["curve"]) for row in table["rows"]]
+    key = [
+        [str(i), row["label"], f"`{row['curve'].removeprefix('baselines/')}`"] for i, row in enumerate(table["rows"], 1)
     ]
+    parts.append(markdown_table(["#", "run", "curve"], key))
+    step_headers = [f"{steps_text(s)} steps" for s in steps]
     simulated: dict[str, float] = {}  # runs on the same env and episodes share one simulation
-    for row in table["rows"]:
-        curve = read_curve(root / row["curve"])
-        cells = [cell(curve, s, metrics) for s in steps]
-        if zero:
-            spec, episodes = row.get("zero_action"), int(curve["episodes"][0])
-            if spec:
-                key = json.dumps([spec, episodes], sort_keys=True)
-                if key not in simulated:
-                    simulated[key] = zero_action_energy(spec, episodes, root)
-            cells.insert(0, f"{simulated[key]:.2f} J/m" if spec else "—")
-        lines.append(f"| {row['label']} | `{row['curve'].removeprefix('baselines/')}` | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    for metric in metrics:
+        rows = [[str(i), *(cell(curve, s, metric) for s in steps)] for i, curve in enumerate(curves, 1)]
+        headers = ["#", *step_headers]
+        if zero and metric == "energy_per_m":
+            headers.insert(1, "zero action")
+            for cells, row, curve in zip(rows, table["rows"], curves, strict=True):
+                cells.insert(1, _zero_cell(row, int(curve["episodes"][0]), root, simulated))
+        parts += ["", f"{METRICS[metric][2]}:", "", markdown_table(headers, rows)]
+    return "\n".join(parts) + "\n"
+
+
+def _zero_cell(row: dict, episodes: int, root: Path, simulated: dict[str, float]) -> str:
+    spec = row.get("zero_action")
+    if not spec:
+        return "—"
+    key = json.dumps([spec, episodes], sort_keys=True)
+    if key not in simulated:
+        simulated[key] = zero_action_energy(spec, episodes, root)
+    return f"{simulated[key]:.2f}"
+
+
+def plot_table(section: str, table: dict, root: Path = ROOT) -> Path:
+    """The figure of a table: success, RMS tracking and energy per metre against steps, a line per
+    run, numbered as the table's runs; written to :func:`figure_path` under ``root``."""
+    from matplotlib.ticker import FuncFormatter, LogLocator
+
+    from rollbot_gym.tools.plots import pyplot
+    from rollbot_gym.training.callbacks import read_curve  # imports SB3: the "train" extra
+
+    plt = pyplot()
+    fig, axes = plt.subplots(1, len(FIGURE_PANELS), figsize=(3.6 * len(FIGURE_PANELS), 3.2))
+    for i, row in enumerate(table["rows"], 1):
+        curve = read_curve(Path(root) / row["curve"])
+        for ax, (metric, (_, factor, _)) in zip(axes, FIGURE_PANELS.items(), strict=True):
+            ax.plot(curve["timesteps"] / 1e6, curve[metric] * factor, lw=1.3, label=str(i))
+    for ax, (label, _, log) in zip(axes, FIGURE_PANELS.values(), strict=True):
+        ax.set(xlabel="environment steps (millions)", ylabel=label)
+        if log:
+            ax.set_yscale("log")
+            plain = FuncFormatter(lambda value, _: f"{value:g}")  # 2, 5, 10 rather than 10^1
+            ax.yaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
+            ax.yaxis.set_major_formatter(plain)
+            ax.yaxis.set_minor_formatter(plain)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylim(-0.05, 1.05)
+    handles, names = axes[0].get_legend_handles_labels()
+    fig.legend(handles, names, loc="lower center", ncol=min(len(names), 10), fontsize=8, title="run")
+    return save_figure(fig, Path(root) / figure_path(section, table), "", legend_height=0.17)
 
 
 def load_spec(path: Path = SPEC) -> dict[str, dict]:
@@ -142,11 +202,6 @@ def load_spec(path: Path = SPEC) -> dict[str, dict]:
     import yaml  # in the "train" extra
 
     return yaml.safe_load(Path(path).read_text())
-
-
-def render_all(spec: Path = SPEC, root: Path = ROOT) -> dict[str, str]:
-    """Every table of the spec file, by README section name."""
-    return {name: render(table, root) for name, table in load_spec(spec).items()}
 
 
 # -- figures -----------------------------------------------------------------------------------------------

@@ -39,6 +39,7 @@ import numpy as np
 
 import rollbot_gym
 from rollbot_gym.model.robots import ROBOTS, RobotLayout, build_model
+from rollbot_gym.tools.tables import markdown_table
 
 if TYPE_CHECKING:
     from stable_baselines3.common.vec_env import VecEnv
@@ -231,6 +232,36 @@ def single_entries(frame_skip: int) -> dict[str, Callable[[], None]]:
     return single
 
 
+# The terrain IDs against their flat IDs, at the training recipes' step: the ground as each ID draws it,
+# a grade alone (the floor plane never moves) and a grade under a relief (posed every control step).
+TERRAIN_GROUNDS = {
+    "as registered": {},
+    "grade 2 deg": {"grade_deg": 2.0, "roughness": 0.0},
+    "grade 2 deg, relief 3 mm": {"grade_deg": 2.0, "roughness": 0.003},
+}
+TERRAIN_BATCH = 64  # robots of the batched terrain entries
+
+
+def terrain_entries() -> tuple[dict, list]:
+    """The terrain table's entries by (robot, ground, "single" or "batched"), each flat ID's among them
+    (ground "flat"), and the envs to close afterwards."""
+    from rollbot_gym.envs.vector import RollbotVectorEnv
+
+    flat_ids = {"nominal": rollbot_gym.ROBOT_IDS["nominal"], "recommended": rollbot_gym.RECOMMENDED_ID}
+    terrain_ids = {"nominal": "rollbot_gym/RollbotNominalTerrain-v0", "recommended": rollbot_gym.RECOMMENDED_TERRAIN_ID}
+    entries: dict[tuple[str, str, str], Callable[[], None]] = {}
+    closers = []
+    for robot, flat_id in flat_ids.items():
+        grounds: dict[str, tuple[str, dict[str, Any]]] = {"flat": (flat_id, {})}
+        grounds |= {name: (terrain_ids[robot], kw) for name, kw in TERRAIN_GROUNDS.items()}
+        for ground, (env_id, kwargs) in grounds.items():
+            entries[(robot, ground, "single")] = single_env(gym.make(env_id, **FAST_PHYSICS, **kwargs))
+            batched = RollbotVectorEnv(TERRAIN_BATCH, **{**gym.spec(env_id).kwargs, **FAST_PHYSICS, **kwargs})
+            entries[(robot, ground, "batched")] = vector_env(batched)
+            closers.append(batched)
+    return entries, closers
+
+
 def vector_entries(sizes: Sequence[int], max_processes: int = MAX_PROCESSES) -> tuple[dict, list]:
     """The vector-env entries of the table, by (label, N), and the envs to close afterwards; the
     process-based ones only up to ``max_processes`` envs (Stable-Baselines3)."""
@@ -270,13 +301,18 @@ def measure(settings: Settings = Settings(), max_processes: int = MAX_PROCESSES)
     frame_skip = cast("RollbotEnv", gym.make(rollbot_gym.ROBOT_IDS["nominal"]).unwrapped).frame_skip
     single = single_entries(frame_skip)
     vector, closers = vector_entries(settings.sizes, max_processes)
-    results: dict = {key: [] for key in list(single) + list(vector)}
+    terrain, terrain_closers = terrain_entries()
+    closers += terrain_closers
+    results: dict = {key: [] for key in list(single) + list(vector) + list(terrain)}
     calls = settings.calls
     for _ in range(settings.repeats):  # interleave so that load changes hit every entry alike
         for name, step in single.items():
             results[name].append(rate(step, 1, calls))
         for (name, n), step in vector.items():
             results[(name, n)].append(rate(step, n, max(5, calls // max(1, n // 4))))
+        for key, step in terrain.items():
+            n = TERRAIN_BATCH if key[2] == "batched" else 1
+            results[key].append(rate(step, n, max(5, calls // max(1, n // 4))))
     median = {key: float(np.median(values)) for key, values in results.items()}
     for env in closers:
         env.close()
@@ -287,12 +323,7 @@ def tables(speed: Speed) -> str:
     """The single-env and vector-env tables and the memory line: the speed section of
     ``docs/results/speed.md``."""
     median, frame_skip, repeats = speed.median, speed.frame_skip, speed.repeats
-    lines = [
-        f"**Single environment** (env steps/s; {frame_skip} physics steps each; medians of {repeats})",
-        "",
-        "| what | steps/s | ratio to raw physics | ratio to Hopper-v5 |",
-        "|---|---|---|---|",
-    ]
+    single = []
     hopper = median[HOPPER]
     for robot in ROBOTS:
         raw = median[f"raw mj_step x{frame_skip} ({robot})"]
@@ -303,27 +334,37 @@ def tables(speed: Speed) -> str:
             f"floor: FloorEnv.step ({robot})",
         ):
             value = median[label]
-            lines.append(f"| {label} | {value:,.0f} | {value / raw:.2f} | {value / hopper:.2f} |")
+            single.append([label, f"{value:,.0f}", f"{value / raw:.2f}", f"{value / hopper:.2f}"])
     for robot in FAST_ROBOTS:
         raw_label = f"raw mj_step x{FAST_PHYSICS['frame_skip']} at 5 ms ({robot})"
         for label in (raw_label, f"gym.make env.step at 5 ms ({robot})", f"floor: FloorEnv.step at 5 ms ({robot})"):
             value = median[label]
-            lines.append(f"| {label} | {value:,.0f} | {value / median[raw_label]:.2f} | {value / hopper:.2f} |")
-    lines.append(f"| Hopper-v5 env.step | {hopper:,.0f} | | 1.00 |")
-
-    lines += [
+            single.append([label, f"{value:,.0f}", f"{value / median[raw_label]:.2f}", f"{value / hopper:.2f}"])
+    single.append(["Hopper-v5 env.step", f"{hopper:,.0f}", "", "1.00"])
+    vector = []
+    for n in speed.sizes:
+        sync = median[("gym SyncVectorEnv", n)]
+        for (name, size), value in ((k, v) for k, v in median.items() if isinstance(k, tuple) and len(k) == 2):
+            if size == n:
+                vector.append([str(n), name, f"{value:,.0f}", f"{value / sync:.2f}"])
+    terrain = []
+    for robot, ground, kind in (k for k in median if isinstance(k, tuple) and len(k) == 3):
+        value, flat = median[(robot, ground, kind)], median[(robot, "flat", kind)]
+        terrain.append([f"{robot} robot, {ground} ({kind} env)", f"{value:,.0f}", f"{value / flat:.2f}"])
+    lines = [
+        f"**Single environment** (env steps/s; {frame_skip} physics steps each; medians of {repeats})",
+        "",
+        markdown_table(["what", "steps/s", "ratio to raw physics", "ratio to Hopper-v5"], single),
         "",
         f"**Vector environments**, nominal robot (robot steps/s; medians of {repeats})",
         "",
-        "| N | what | robot steps/s | ratio to SyncVectorEnv |",
-        "|---|---|---|---|",
+        markdown_table(["N", "what", "robot steps/s", "ratio to SyncVectorEnv"], vector),
+        "",
+        f"**Terrain environments** at {FAST_PHYSICS['timestep'] * 1e3:g} ms x {FAST_PHYSICS['frame_skip']} "
+        f"(steps/s: the single env's, and the batched env's robot steps at N={TERRAIN_BATCH}; medians of {repeats})",
+        "",
+        markdown_table(["what", "steps/s", "ratio to the flat env"], terrain),
     ]
-    for n in speed.sizes:
-        sync = median[("gym SyncVectorEnv", n)]
-        for (name, size), value in ((k, v) for k, v in median.items() if isinstance(k, tuple)):
-            if size == n:
-                lines.append(f"| {n} | {name} | {value:,.0f} | {value / sync:.2f} |")
-
     lines += ["", f"Memory of the batched env (VSS), per robot at N=64: {speed.memory_mib:.2f} MiB"]
     return "\n".join(lines)
 
@@ -372,16 +413,14 @@ def ppo_throughput(sizes: Sequence[int], steps: int, repeats: int) -> dict[tuple
 
 def ppo_text(fps: dict[tuple[int, str, str], float], steps: int, repeats: int) -> str:
     """:func:`ppo_throughput`'s table with its title, each fps also against Hopper-v5's at the same n_envs."""
-    lines = [
-        f"## SB3 PPO training throughput (fps; {steps} steps, n_steps=256, batch 256, 2 epochs; medians of {repeats})",
-        "",
-        "| n_envs | env | vectorisation | fps | ratio to Hopper-v5 |",
-        "|---|---|---|---|---|",
+    rows = [
+        [str(n), env, vectorisation, f"{value:,.0f}", f"{value / fps[(n, 'Hopper-v5', 'DummyVecEnv')]:.2f}"]
+        for (n, env, vectorisation), value in fps.items()
     ]
-    for (n, env, vectorisation), value in fps.items():
-        hopper = fps[(n, "Hopper-v5", "DummyVecEnv")]
-        lines.append(f"| {n} | {env} | {vectorisation} | {value:,.0f} | {value / hopper:.2f} |")
-    return "\n".join(lines)
+    title = (
+        f"## SB3 PPO training throughput (fps; {steps} steps, n_steps=256, batch 256, 2 epochs; medians of {repeats})"
+    )
+    return f"{title}\n\n" + markdown_table(["n_envs", "env", "vectorisation", "fps", "ratio to Hopper-v5"], rows)
 
 
 def profile_step(robot: str = "nominal", steps: int = 20_000) -> str:

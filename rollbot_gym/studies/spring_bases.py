@@ -23,11 +23,12 @@ import gymnasium as gym
 import numpy as np
 
 import rollbot_gym  # noqa: F401  (registers the ids)
+from rollbot_gym.agents.spec import PolicySpec
 from rollbot_gym.model.analytic import spoke_loads
 from rollbot_gym.sim.observation import ANGULAR_VELOCITY_SCALE
 from rollbot_gym.studies.curves import save_figure
 from rollbot_gym.tools.plots import pyplot
-from rollbot_gym.training.policies import load_policy, policy_label
+from rollbot_gym.tools.tables import made_by, markdown_table
 
 if TYPE_CHECKING:
     from rollbot_gym.envs.rollbot import RollbotEnv
@@ -94,21 +95,35 @@ def plot(records: dict[str, dict[str, np.ndarray]], out: Path, title: str) -> Pa
 
 
 def spring_bases(
-    policies: Sequence[str], env_id: str, env_kwargs: dict[str, Any] | None = None, seed: int = 0
+    policies: Sequence[str | PolicySpec], env_id: str, env_kwargs: dict[str, Any] | None = None, seed: int = 0
 ) -> dict[str, dict[str, np.ndarray]]:
     """:func:`base_record` of each policy spec on a fresh ``env_id`` env, by the spec's table name.
     Raises ``ValueError`` for an env without moving, stiff spring bases, and what
-    :func:`rollbot_gym.training.policies.load_policy` raises for a spec that cannot serve it."""
+    :func:`rollbot_gym.agents.spec.load_policy` raises for a spec that cannot serve it."""
     records = {}
-    for spec in policies:
+    for spec in map(PolicySpec.parse, policies):
         with gym.make(env_id, **(env_kwargs or {})) as env:
-            records[policy_label(spec)] = base_record(env, load_policy(spec, env), seed)
+            records[spec.label] = base_record(env, spec.load(env), seed)
     return records
 
 
 def miss_rms(record: dict[str, np.ndarray]) -> float:
     """How far the bases were from where the springs carry the load: RMS over spokes and steps (m)."""
     return float(np.sqrt(np.mean((record["bases"] - record["targets"]) ** 2)))
+
+
+def table(records: dict[str, dict[str, np.ndarray]], command: str) -> str:
+    """The Markdown section of a run: how it was made, then a row per policy (:func:`summary_line`'s numbers)."""
+    rows = [
+        [f"`{label}`", f"{r['energy_masses']:.2f}", f"{r['energy_bases']:.2f}", f"{miss_rms(r) * 1e3:.1f}"]
+        for label, r in records.items()
+    ]
+    headers = ["policy", "mass motors (J)", "base drives (J)", "bases off q − l_s + G/k (mm RMS)"]
+    how = (
+        ": one episode per policy; the energy charged to each group of actuators, and how far the bases "
+        "were from where the springs carry the loads."
+    )
+    return f"{made_by(command, how)}\n\n{markdown_table(headers, rows)}\n"
 
 
 def summary_line(label: str, record: dict[str, np.ndarray]) -> str:

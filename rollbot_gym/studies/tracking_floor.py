@@ -21,20 +21,22 @@ import gymnasium as gym
 import numpy as np
 
 import rollbot_gym
+from rollbot_gym.agents.episodes import episode_metrics, path_length, run_episode
+from rollbot_gym.agents.spec import PolicySpec
 from rollbot_gym.control.tracking_floor import tracking_floor
-from rollbot_gym.tools.tables import seed_text
-from rollbot_gym.training.metrics import episode_metrics, path_length, run_episode
-from rollbot_gym.training.policies import load_policy, policy_label
+from rollbot_gym.tools.tables import made_by, markdown_table, seed_text
 
 ISSUE_BAR = 0.003  # issue 23's maximum error, a fraction of the path: 0.3 %
 
 
-def measure(robot: str, policies: Sequence[str], seeds: Sequence[int], env_kwargs: dict[str, Any]) -> np.ndarray:
+def measure(
+    robot: str, policies: Sequence[str | PolicySpec], seeds: Sequence[int], env_kwargs: dict[str, Any]
+) -> np.ndarray:
     """Per seed: the path (m), the floor and each policy's maximum error (fractions of the path),
     shape ``(len(seeds), 2 + len(policies))``. ``robot`` is a robot (its latest env ID) or an env ID."""
     env_id = robot if "/" in robot else rollbot_gym.ROBOT_IDS[robot]
     env = gym.make(env_id, **{**env_kwargs, "task": "line"})
-    loaded = [load_policy(spec, env) for spec in policies]
+    loaded = [PolicySpec.parse(spec).load(env) for spec in policies]
     rows = []
     for seed in seeds:
         env.reset(seed=seed)
@@ -46,18 +48,23 @@ def measure(robot: str, policies: Sequence[str], seeds: Sequence[int], env_kwarg
     return np.array(rows)
 
 
-def table(results: dict[str, np.ndarray], policies: Sequence[str], seeds: Sequence[int], bar: float = ISSUE_BAR) -> str:
+def table(
+    results: dict[str, np.ndarray], policies: Sequence[str | PolicySpec], seeds: Sequence[int], bar: float = ISSUE_BAR
+) -> str:
     """Markdown: a row per seed (path, then per robot the floor and each policy, in %), and a line
     per robot with the largest of each and the policies' ratios to the floor."""
-    labels = [policy_label(spec) for spec in policies]
+    labels = [PolicySpec.parse(spec).label for spec in policies]
     head = ["line (seed)", "path (m)"] + [f"{robot}: {name}" for robot in results for name in ["floor", *labels]]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     first = next(iter(results.values()))
-    for i, seed in enumerate(seeds):
-        cells = [str(seed), f"{first[i, 0]:.3f}"]
-        cells += [f"{100 * value:.3f} %" for rows in results.values() for value in rows[i, 1:]]
-        lines.append("| " + " | ".join(cells) + " |")
-    lines.append("")
+    cells = [
+        [
+            str(seed),
+            f"{first[i, 0]:.3f}",
+            *(f"{100 * value:.3f} %" for rows in results.values() for value in rows[i, 1:]),
+        ]
+        for i, seed in enumerate(seeds)
+    ]
+    lines = [markdown_table(head, cells), ""]
     for robot, rows in results.items():
         floor = rows[:, 1]
         parts = [
@@ -76,15 +83,15 @@ def table(results: dict[str, np.ndarray], policies: Sequence[str], seeds: Sequen
 
 def report(
     results: dict[str, np.ndarray],
-    policies: Sequence[str],
+    policies: Sequence[str | PolicySpec],
     seeds: Sequence[int],
     env_arguments: Sequence[str],
     command: str,
     bar: float = ISSUE_BAR,
 ) -> str:
     """The results section: the line that says how it was made (``env_arguments`` as given), then :func:`table`."""
-    return (
-        f"Made by `{command}`: the line task, seeds {seed_text(seeds)}, env arguments "
-        f"{', '.join(env_arguments) or 'none'}; maximum tracking error in % of each line's path.\n\n"
-        + table(results, policies, seeds, bar)
+    how = (
+        f": the line task, seeds {seed_text(seeds)}, env arguments {', '.join(env_arguments) or 'none'}; "
+        "maximum tracking error in % of each line's path."
     )
+    return f"{made_by(command, how)}\n\n" + table(results, policies, seeds, bar)

@@ -10,21 +10,18 @@ with feed-forward): ``F = F_model(qddot_ref) + kp (q_ref - q) + kv (qdot_ref - q
 ``F_model`` is eq. 3.12/3.19/3.21/3.22 evaluated on the current state with the shell's
 accelerations of the previous physics step.
 
-The study: :func:`runs` lists the (robot, experiment) pairs, :func:`run_one` runs and compares one
-(and writes its figures, :mod:`rollbot_gym.studies.validation_plots`), :func:`failures` names the
-:data:`TOLERANCES` it misses. Of the comparisons: :func:`table` (every column of :data:`COLUMNS`),
-:func:`short_table` and :func:`readme_table` (the abridged :data:`README_COLUMNS`),
-:func:`write_csv` and :func:`legend`. ``rollbot-gym validate`` (:mod:`rollbot_gym.cli.validate`)
+The experiments are :data:`~rollbot_gym.studies.validation_experiments.EXPERIMENTS`. The study:
+:func:`runs` lists the (robot, experiment) pairs, :func:`run_one` runs and compares one (and writes
+its figures, :mod:`rollbot_gym.studies.validation_plots`), :func:`failures` names the
+:data:`TOLERANCES` it misses; the comparisons' tables and files are
+:mod:`rollbot_gym.studies.validation_pages`. ``rollbot-gym validate`` (:mod:`rollbot_gym.cli.validate`)
 runs it.
 """
 
 from __future__ import annotations
 
-import csv
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from string import Formatter
 from typing import Any
 
 import mujoco
@@ -34,81 +31,7 @@ from rollbot_gym.model import analytic
 from rollbot_gym.model.params import RobotParams
 from rollbot_gym.model.robots import ROBOTS, RobotLayout, build_model, robot_params
 from rollbot_gym.sim.energy import step_power
-
-
-@dataclass(frozen=True)
-class CosineProfile:
-    """Acceleration ``A cos(2 pi t / T)`` from rest at ``q0``: ``q = q0 + A/w^2 (1 - cos w t)``."""
-
-    amplitude: float  # A, m/s^2
-    period: float  # T, s
-
-    def __call__(self, t: np.ndarray, q0: float):
-        w = 2.0 * np.pi / self.period
-        return (
-            q0 + self.amplitude / w**2 * (1.0 - np.cos(w * t)),
-            self.amplitude / w * np.sin(w * t),
-            self.amplitude * np.cos(w * t),
-        )
-
-
-@dataclass(frozen=True)
-class Experiment:
-    """One of the report's experiments: profiles per spoke (0-based) for masses and spring bases."""
-
-    name: str
-    robots: tuple[str, ...]
-    masses: dict[int, CosineProfile]
-    bases: dict[int, CosineProfile] = field(default_factory=dict)
-    description: str = ""
-
-
-# Sec. 4.3 in SI (the report's accelerations are in mm/s^2: 40 -> 0.04 m/s^2 and so on).
-_EXP1 = {1: CosineProfile(0.04, 5.0)}
-_EXP2 = {
-    1: CosineProfile(0.04, 5.0),
-    2: CosineProfile(0.04, 5.0),
-    0: CosineProfile(0.02, 10.0),
-    3: CosineProfile(0.02, 10.0),
-}
-EXPERIMENTS = {
-    "exp1": Experiment("exp1", ("nominal", "spring"), _EXP1, description="mass 2: 0.04 cos(2 pi t/5)"),
-    "exp2": Experiment(
-        "exp2",
-        ("nominal", "spring"),
-        _EXP2,
-        description="masses 2, 3: 0.04 cos(2 pi t/5); masses 1, 4: 0.02 cos(2 pi t/10)",
-    ),
-    "vss1": Experiment(
-        "vss1",
-        ("vss",),
-        _EXP1,
-        {1: CosineProfile(-0.005, 10.0)},
-        description="exp1 + spring base 2: -0.005 cos(2 pi t/10)",
-    ),
-    "vss2": Experiment(
-        "vss2",
-        ("vss",),
-        _EXP2,
-        {
-            0: CosineProfile(-0.005, 10.0),
-            1: CosineProfile(-0.005, 10.0),
-            3: CosineProfile(-0.005, 10.0),
-            2: CosineProfile(0.005, 5.0),
-        },
-        description="exp2 + spring bases 1, 2, 4: -0.005 cos(2 pi t/10); base 3: 0.005 cos(2 pi t/5)",
-    ),
-}
-
-
-def reference(profiles: dict[int, CosineProfile], home: float, t: np.ndarray | float):
-    """Reference q, qdot, qddot of the four spokes at times ``t``, shape ``t.shape + (4,)``."""
-    t = np.asarray(t, dtype=float)
-    out = [np.full(t.shape + (4,), home), np.zeros(t.shape + (4,)), np.zeros(t.shape + (4,))]
-    for spoke, profile in profiles.items():
-        for series, value in zip(out, profile(t, home), strict=True):
-            series[..., spoke] = value
-    return out
+from rollbot_gym.studies.validation_experiments import EXPERIMENTS, Experiment, reference
 
 
 @dataclass
@@ -507,7 +430,7 @@ def failures(c: Comparison) -> list[str]:
     return out
 
 
-# -- the study: every run, and its tables ---------------------------------------------------------------------
+# -- the study: every run ------------------------------------------------------------------------------------
 def runs(robots: list[str] | None = None, experiments: list[str] | None = None) -> list[tuple[str, str]]:
     """The (robot, experiment) pairs to run, in table order: robots first, then experiments (each
     experiment on the robots it applies to; every robot or experiment where ``None``).
@@ -541,123 +464,3 @@ def run_one(
 
         save_figures(s, robot, experiment, figures)
     return compare(record, s)
-
-
-@dataclass(frozen=True)
-class Column:
-    """One numeric column of the table: a :class:`Comparison` attribute shown as ``value * scale``."""
-
-    key: str
-    label: str
-    unit: str
-    fmt: str
-    scale: float = 1.0
-
-    @property
-    def header(self) -> str:
-        return f"{self.label} ({self.unit})"
-
-    def cell(self, c: Comparison) -> str:
-        value = getattr(c, self.key)
-        return "—" if math.isnan(value) else format(value * self.scale, self.fmt)
-
-
-COLUMNS = (
-    Column("tracking", "tracking max err", "mm", ".3f", 1e3),
-    Column("position", "position max err", "m", ".1e"),
-    Column("velocity", "velocity max err", "m/s", ".1e"),
-    Column("acceleration", "acceleration max err", "m/s²", ".1e"),
-    Column("force", "actuator force err", "rel.", ".1e"),
-    Column("base_force", "spring-base force err", "rel.", ".1e"),
-    Column("forward_exact", "exact forward model centre err", "% of path", ".3g", 100.0),
-    Column("forward_simplified", "simplified model (3.18) centre err", "% of path", ".3g", 100.0),
-    Column("path_length", "path length", "m", ".4g"),
-    Column("work_actuators", "actuator work", "J", ".4g"),
-    Column("energy_change", "energy change", "J", ".4g"),
-    Column("work_contact", "contact work", "J", ".3g"),
-    Column("slip_speed", "max slip speed", "mm/s", ".2g", 1e3),
-    Column("sinking", "max contact penetration", "mm", ".2g", 1e3),
-    Column("work_energy", "work–energy residual at end", "% of gross work", ".3g", 100.0),
-    Column("work_energy_max", "work–energy residual, max over run", "% of gross work", ".3g", 100.0),
-)
-"""Every column of the full table (``validation.csv``, ``--full``)."""
-
-README_SECTION = "validation-table"
-README_COLUMNS = {  # header -> cell template over the COLUMNS' keys, each in its COLUMNS unit
-    "tracking (mm)": "{tracking:.3f}",
-    "kinematics pos / vel / acc": "{position:.1e} / {velocity:.1e} / {acceleration:.1e}",
-    "force err": "{force:.1e}",
-    "base force err": "{base_force:.1e}",
-    "exact fwd (% path)": "{forward_exact:.3f}",
-    "3.18 fwd (% path)": "{forward_simplified:.1f}",
-    "path (m)": "{path_length:.3f}",
-    "contact slip (mm/s) / sinking (mm)": "{slip_speed:.2f} / {sinking:.2f}",
-    "work–energy end / max (%)": "{work_energy:.4f} / {work_energy_max:.3f}",
-}
-
-
-def table(comparisons: list[Comparison]) -> str:
-    """The Markdown table of the results, every column of :data:`COLUMNS`, one row per run."""
-    headers = ["robot", "experiment", *(col.header for col in COLUMNS), "result"]
-    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    for c in comparisons:
-        cells = [c.robot, c.experiment, *(col.cell(c) for col in COLUMNS), "FAIL" if failures(c) else "pass"]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
-
-
-def short_table(comparisons: list[Comparison]) -> str:
-    """The abridged columns of :data:`README_COLUMNS` with the result: what fits a terminal."""
-    headers = ["robot", "exp.", *README_COLUMNS, "result"]
-    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    for c in comparisons:
-        cells = [c.robot, c.experiment, *readme_cells(c).values(), "FAIL" if failures(c) else "pass"]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
-
-
-def write_csv(comparisons: list[Comparison], path: Path) -> Path:
-    """Every column of :data:`COLUMNS` in its unit, one row per run, with the result."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", newline="") as file:
-        writer = csv.writer(file)
-        writer.writerow(["robot", "experiment", *(col.header for col in COLUMNS), "result"])
-        for c in comparisons:
-            writer.writerow(
-                [
-                    c.robot,
-                    c.experiment,
-                    *(getattr(c, col.key) * col.scale for col in COLUMNS),
-                    "FAIL" if failures(c) else "pass",
-                ]
-            )
-    return path
-
-
-def readme_cells(c: Comparison) -> dict[str, str]:
-    """The cells of :data:`README_COLUMNS` for one run; "—" where a value does not apply (NaN)."""
-    values = {col.key: getattr(c, col.key) * col.scale for col in COLUMNS}
-    cells = {}
-    for header, template in README_COLUMNS.items():
-        keys = [key for _, key, _, _ in Formatter().parse(template) if key]
-        cells[header] = "—" if any(math.isnan(values[key]) for key in keys) else template.format(**values)
-    return cells
-
-
-def readme_table(comparisons: list[Comparison]) -> str:
-    """The abridged Markdown table of the README, one row per run."""
-    headers = ["robot", "exp.", *README_COLUMNS]
-    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    for c in comparisons:
-        lines.append("| " + " | ".join([c.robot, c.experiment, *readme_cells(c).values()]) + " |")
-    return "\n".join(lines) + "\n"
-
-
-def legend() -> str:
-    """One line with the tolerances behind the result column, in the table's units."""
-    by_key = {col.key: col for col in COLUMNS}
-    parts = []
-    for key, limit in TOLERANCES.items():
-        col = by_key.get(key)
-        parts.append(f"{col.label} ≤ {limit * col.scale:g} {col.unit}" if col else f"{key} ≤ {limit:g}")
-    return "Asserted: " + "; ".join(parts) + ". Other columns are reported only."

@@ -10,6 +10,7 @@ reads them back to check that the committed numbers still hold.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 
@@ -39,4 +40,27 @@ def write_section(path: Path, name: str, body: str) -> None:
     head, _, tail = _split(path, name)
     start, _ = markers(name)
     body = body.rstrip("\n")
-    path.write_text(f"{head}{start}\n{body}\n{tail}")
+    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")  # whole or not at all: an interrupt
+    temporary.write_text(f"{head}{start}\n{body}\n{tail}")  # leaves the page as it was
+    os.replace(temporary, path)
+
+
+def read_tables(path: Path, name: str) -> list[list[dict[str, str]]]:
+    """The Markdown tables of section ``name`` in ``path``, in order: each a list of rows, a row a
+    dict of its cells by column header (what the tests and the site's substitutions read back)."""
+    return [rows for _, rows in captioned_tables(path, name)]
+
+
+def captioned_tables(path: Path, name: str) -> list[tuple[str, list[dict[str, str]]]]:
+    """:func:`read_tables`, each table with its caption: the last line of text above it ("" if none)."""
+    found: list[tuple[str, list[list[str]]]] = []
+    previous, caption = "", ""
+    for line in read_section(path, name).splitlines():
+        if line.startswith("|"):
+            if not previous.startswith("|"):
+                found.append((caption, []))
+            found[-1][1].append([cell.strip() for cell in line.strip().strip("|").split("|")])
+        elif line.strip():
+            caption = line.strip()
+        previous = line
+    return [(text, [dict(zip(rows[0], row, strict=True)) for row in rows[2:]]) for text, rows in found]

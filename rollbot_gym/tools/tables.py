@@ -1,8 +1,27 @@
-"""How the generated tables write steps and seeds."""
+"""The writer of every generated Markdown table: its rows of cells, its "Made by" line, and how
+steps and seeds are written in them.
+
+A study computes its rows as data; its page turns them into cells (strings) and hands them here,
+so that every table of ``docs/results/`` has one layout: a header row, a ``|---|`` rule, a row per
+line, and above it the line that names the command which made it (``tests/studies/test_numbers.py``
+reads both back).
+"""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
+
+
+def markdown_table(headers: Sequence[str], rows: Iterable[Sequence[str]]) -> str:
+    """The Markdown table of ``headers`` and ``rows`` of cells (no newline at its end)."""
+    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    lines += ["| " + " | ".join(cells) + " |" for cells in rows]
+    return "\n".join(lines)
+
+
+def made_by(command: str, how: str = "") -> str:
+    """``Made by `COMMAND```, then ``how`` (``": the line task, ..."``): the line above a generated table."""
+    return f"Made by `{command}`{how}"
 
 
 def steps_text(steps: float, digits: int = 3) -> str:

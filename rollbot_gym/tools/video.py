@@ -1,6 +1,6 @@
 """Episode videos of any policy: rendered frames with the step's numbers on them, side by side, to a file.
 
-:func:`episode_frames` runs one episode from ``reset(seed=seed)``, as :func:`rollbot_gym.training.metrics.run_episode`
+:func:`episode_frames` runs one episode from ``reset(seed=seed)``, as :func:`rollbot_gym.agents.episodes.run_episode`
 does, and yields a frame at reset and after every step, each captioned with the policy's name, the
 sim time, the step's tracking error (mm) and the energy charged so far (J). :func:`side_by_side`
 joins two episodes into one picture; :func:`write_video` writes MP4 (imageio's ffmpeg plugin, the
@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, cast
 import gymnasium as gym
 import numpy as np
 
-from rollbot_gym.training.policies import Policy
+from rollbot_gym.agents.spec import Policy, PolicySpec
 
 if TYPE_CHECKING:
     from rollbot_gym.envs.rollbot import RollbotEnv
@@ -100,13 +100,13 @@ def write_video(path: str | Path, frames: Iterable[np.ndarray], fps: float) -> i
 
 
 def record(
-    policy: str,
+    policy: str | PolicySpec,
     out: str | Path,
     env_id: str = "rollbot_gym/RollbotNominal-v1",
     *,
     env_kwargs: dict | None = None,
     seed: int | None = 0,
-    compare: str | None = None,
+    compare: str | PolicySpec | None = None,
     max_seconds: float | None = None,
     every: int = 1,
 ) -> tuple[int, float]:
@@ -116,20 +116,17 @@ def record(
     K-th frame, at ``render_fps / K``). ``compare`` puts a second policy to the right, on the same
     episode; ``max_seconds`` cuts the episode. Every policy is loaded before the first frame, so a
     spec that cannot serve the env (``PolicyUnavailable``, ``AgentFileError`` of
-    :mod:`rollbot_gym.training.policies`) writes nothing. Returns the frames written and the fps."""
+    :mod:`rollbot_gym.agents.errors`) writes nothing. Returns the frames written and the fps."""
     from contextlib import ExitStack
     from itertools import islice
-
-    from rollbot_gym.training.policies import load_policy, policy_label
 
     if every < 1:
         raise ValueError("every must be at least 1")
     with ExitStack() as envs:
         episodes = []
-        for spec in filter(None, (policy, compare)):
+        for spec in [PolicySpec.parse(item) for item in (policy, compare) if item]:
             env = envs.enter_context(gym.make(env_id, render_mode="rgb_array", **(env_kwargs or {})))
-            loaded = load_policy(spec, env)
-            episodes.append(episode_frames(env, loaded, seed, max_seconds, title=policy_label(spec)))
+            episodes.append(episode_frames(env, spec.load(env), seed, max_seconds, title=spec.label))
         frames = side_by_side(list(episodes[0]), episodes[1]) if compare else episodes[0]
         fps = env.metadata["render_fps"] / every
         count = write_video(out, islice(frames, 0, None, every), fps)

@@ -7,7 +7,7 @@
 
 The window follows the shell and shows the task's markers and the trail (:mod:`rollbot_gym.envs.markers`);
 an episode that ends is followed by a new one from ``reset()``; closing the window stops the run.
-:func:`view` takes any policy spec of :mod:`rollbot_gym.training.policies`. MuJoCo's viewer needs a
+:func:`view` takes any policy spec of :mod:`rollbot_gym.agents.spec`. MuJoCo's viewer needs a
 display: without one :func:`view` raises :class:`NoDisplay`, whose message says why and how to
 record a video instead (``rollbot-gym record``). On macOS, run it with ``mjpython`` (MuJoCo's
 passive viewer requires it there).
@@ -27,8 +27,8 @@ import mujoco
 import mujoco.viewer
 import numpy as np
 
+from rollbot_gym.agents.spec import Policy, PolicySpec, load_policy
 from rollbot_gym.envs.markers import SceneMarkers, add_to_scene
-from rollbot_gym.training.policies import Policy, load_policy
 
 if TYPE_CHECKING:
     from rollbot_gym.envs.rollbot import RollbotEnv
@@ -106,14 +106,14 @@ def display_problem() -> str:
 # Gymnasium annotates Env.__exit__ as returning bool (it returns False), so mypy takes the with block for one that
 # may swallow an exception and fall through without a return.
 def view(  # type: ignore[return]
-    policy: str = "controller",
+    policy: str | PolicySpec = "controller",
     env_id: str = "rollbot_gym/RollbotNominal-v1",
     env_kwargs: dict | None = None,
     seed: int | None = None,
 ) -> int:
     """Open MuJoCo's passive viewer on ``env_id`` (with ``env_kwargs``) and let the policy spec
     ``policy`` drive it (:func:`run`) until the window closes; the first episode from
-    ``reset(seed=seed)``. Raises what :func:`rollbot_gym.training.policies.load_policy` raises for a
+    ``reset(seed=seed)``. Raises what :func:`rollbot_gym.agents.spec.load_policy` raises for a
     spec that cannot serve the env, then :class:`NoDisplay` without a display, before any window
     opens. Returns the episodes begun."""
     with gym.make(env_id, **(env_kwargs or {})) as env:

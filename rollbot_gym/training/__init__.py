@@ -1,21 +1,22 @@
-"""Learning: policies by spec and agents by sidecar, episode metrics, SB3 callbacks, training
-wrappers and reward aids, SBX and RLlib integrations, and the training run itself.
+"""Learning: the run's configuration, SB3 callbacks, reward aids, SBX and RLlib integrations, and the
+training run itself. Policies, agents and their episodes are :mod:`rollbot_gym.agents`'.
 
-``rollbot_gym.training.train`` (:func:`rollbot_gym.training.run.train`) trains an agent from an
-rl-zoo3-style hyperparameter section and returns a :class:`~rollbot_gym.training.run.TrainingRun`;
-``rollbot-gym train`` is that function behind argparse. Its pieces: :mod:`~rollbot_gym.training.hyperparams`
+``rollbot_gym.training.train`` (:func:`rollbot_gym.training.run.train`) trains the agent of an
+:class:`~rollbot_gym.training.experiment.Experiment` (an rl-zoo3-style hyperparameter section and
+the run's settings) and returns a :class:`~rollbot_gym.training.run.TrainingRun`;
+``rollbot-gym train`` builds the experiment from its options. Its pieces: :mod:`~rollbot_gym.training.hyperparams`
 (the files and their sections), :mod:`~rollbot_gym.training.envs` (the vector envs),
 :mod:`~rollbot_gym.training.callbacks` (evaluation, checkpoints, stop rules),
 :mod:`~rollbot_gym.training.interrupt` (stopping on a signal) and :mod:`~rollbot_gym.training.atomic`
 (files written whole or not at all).
 
 Modules that need the ``train`` extra import Stable-Baselines3 themselves; importing this package
-does not (``train`` and ``TrainingRun`` are imported on first use).
+does not (``train``, ``TrainingRun`` and ``Experiment`` are imported on first use).
 """
 
 from typing import Any
 
-__all__ = ["TrainingRun", "set_torch_threads", "train"]
+__all__ = ["Experiment", "TrainingRun", "set_torch_threads", "train"]
 
 
 def set_torch_threads(count: int) -> None:
@@ -32,4 +33,8 @@ def __getattr__(name: str) -> Any:
         from rollbot_gym.training import run
 
         return getattr(run, name)
+    if name == "Experiment":
+        from rollbot_gym.training.experiment import Experiment
+
+        return Experiment
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

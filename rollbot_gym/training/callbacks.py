@@ -2,15 +2,15 @@
 
 :class:`MetricsEvalCallback` is SB3's ``EvalCallback`` (best model, ``evaluations.npz``, the
 ``eval/`` TensorBoard scalars) that also logs, per evaluation, the means over its episodes of
-:func:`rollbot_gym.training.metrics.episode_metrics`: success, return, RMS tracking error and energy per
+:func:`rollbot_gym.agents.episodes.episode_metrics`: success, return, RMS tracking error and energy per
 metre. It re-seeds the evaluation env before every evaluation, so each one runs the same episodes
 and the curve shows the policy changing, not the draw. The curve goes to ``<log_path>/metrics.csv``
 (:func:`read_curve` reads it back), and the latest row is ``last_metrics`` (its episodes'
 metrics ``last_episodes``), in time for SB3's ``callback_after_eval``, where a stop rule judges
 it (``rollbot-gym bench-learning``): :class:`StopOnSuccess` ends training at the first evaluation
-whose success reaches a threshold, :class:`StopOnTargets` at the first whose episodes meet the line
-targets (:class:`LineTargets`). The evaluation env must wrap each robot in
-:class:`rollbot_gym.training.metrics.EpisodeMetrics` (:func:`rollbot_gym.training.envs.eval_envs` does).
+whose success reaches a threshold, :class:`StopOnTargets` at the first whose episodes meet the optimum
+targets (:class:`OptimumTargets`). The evaluation env must wrap each robot in
+:class:`rollbot_gym.agents.episodes.EpisodeMetrics` (:func:`rollbot_gym.training.envs.eval_envs` does).
 
 :class:`SaveBest` (EvalCallback's on-new-best hook) and :class:`RunCheckpoint` (SB3's
 ``CheckpointCallback``) save the model and its ``VecNormalize`` statistics atomically
@@ -31,8 +31,9 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 
+from rollbot_gym.agents.saved import vecnormalize_path
+from rollbot_gym.agents.sidecar import SIDECAR_KEYS, sidecar_path
 from rollbot_gym.training import atomic
-from rollbot_gym.training.policies import SIDECAR_KEYS, sidecar_path, vecnormalize_path
 
 CURVE_METRICS = ("return", "success", "tracking_rms", "tracking_max", "energy_per_m", "final_error")
 
@@ -120,8 +121,9 @@ def _judged_evaluation(callback: BaseCallback, name: str) -> MetricsEvalCallback
 
 
 @dataclass(frozen=True)
-class LineTargets:
-    """The benchmark's targets of a line agent, judged on one evaluation's episodes: every one a
+class OptimumTargets:
+    """The optimum targets of a line agent (the optimum page's, stricter than the benchmark's line
+    targets, ``rollbot_gym.studies.benchmark.LINE_TARGETS``), judged on one evaluation's episodes: every one a
     success (``success``: the least mean success), the mean of their RMS tracking errors at most
     ``max_rms`` (m), no episode's largest error above ``max_path`` of its path's length, and their
     mean energy per metre at most ``energy_ratio`` x a reference policy's on the same episodes."""
@@ -168,11 +170,11 @@ class LineTargets:
 
 class StopOnTargets(BaseCallback):
     """``callback_after_eval`` of a :class:`MetricsEvalCallback`: ends training at the first
-    evaluation whose episodes meet every one of ``targets`` (:class:`LineTargets`), the energy
+    evaluation whose episodes meet every one of ``targets`` (:class:`OptimumTargets`), the energy
     against ``reference_energy_per_m``, a reference policy's mean energy per metre on the same
     evaluation episodes. ``reached_at`` is then its step count; ``last`` the latest judgement."""
 
-    def __init__(self, targets: LineTargets, reference_energy_per_m: float, verbose: int = 0):
+    def __init__(self, targets: OptimumTargets, reference_energy_per_m: float, verbose: int = 0):
         super().__init__(verbose)
         if not np.isfinite(reference_energy_per_m) or reference_energy_per_m <= 0:
             raise ValueError(f"reference energy per metre {reference_energy_per_m}: must be a positive number")
@@ -215,7 +217,7 @@ class RunCheckpoint(CheckpointCallback):
     then the checkpoint's sidecar: ``ledger()`` (the run's sidecar entries as of now: steps, wall
     time so far, seed, ...) with the statistics' name, and no curve. The sidecar comes last, so a
     checkpoint with one is whole; it makes the checkpoint an agent that
-    :func:`rollbot_gym.training.policies.load_agent` loads and that a resume reads its time from."""
+    :func:`rollbot_gym.agents.sb3.load_agent` loads and that a resume reads its time from."""
 
     def __init__(
         self,

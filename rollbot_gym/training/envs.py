@@ -17,19 +17,24 @@ import functools
 import importlib.util
 import signal
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
+import numpy as np
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecEnvWrapper, VecMonitor, VecNormalize
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
+from rollbot_gym.agents.episodes import EpisodeMetrics
+from rollbot_gym.agents.wrapping import apply_wrappers, env_wrappers
+from rollbot_gym.seeds import EVAL_SEED_OFFSET  # evaluation env i is seeded seed + EVAL_SEED_OFFSET + i
+from rollbot_gym.training.experiment import VEC_ENVS, Recipe
 from rollbot_gym.training.hyperparams import bare_env_id
-from rollbot_gym.training.metrics import EpisodeMetrics
-from rollbot_gym.training.policies import apply_wrappers, env_wrappers
 
-VEC_ENVS = ("dummy", "subproc", "batched")
+if TYPE_CHECKING:
+    from rollbot_gym.agents.residual import ResidualOnController
+
 MONITOR_KEYS = ("is_success", "episode_energy")  # last-step values: the outcome and the episode total
-EVAL_SEED_OFFSET = 10_000  # evaluation env i is seeded seed + EVAL_SEED_OFFSET + i
 
 
 def importable_env_id(env_id: str) -> str:
@@ -103,12 +108,14 @@ def batched_envs(
     nthread: int = 1,
 ) -> VecEnv:
     """The native batched env behind SB3's ``VecEnv``, with ``VecMonitor`` logging one file."""
+    from rollbot_gym.agents.residual import ResidualOnController
     from rollbot_gym.envs.sb3 import RollbotSb3VecEnv
 
-    if env_wrapper:
+    wrappers = env_wrappers(env_wrapper) if env_wrapper else []
+    if any(cls is not ResidualOnController for cls, _ in wrappers) or len(wrappers) > 1:
         raise ValueError(
-            "--vec-env batched steps the bare robots in one MuJoCo batch; the file's env_wrapper "
-            "needs --vec-env dummy or subproc"
+            "--vec-env batched steps the bare robots in one MuJoCo batch; of env_wrapper entries it takes "
+            "one ResidualOnController (run as VecResidualOnController); others need --vec-env dummy or subproc"
         )
     spec = gym.spec(bare_env_id(env_id))
     venv = RollbotSb3VecEnv(
@@ -118,7 +125,12 @@ def batched_envs(
     if monitor_dir is not None:
         monitor_dir.mkdir(parents=True, exist_ok=True)
     filename = str(monitor_dir / "batched") if monitor_dir else None
-    return VecMonitor(venv, filename=filename, info_keywords=MONITOR_KEYS)
+    monitored = VecMonitor(venv, filename=filename, info_keywords=MONITOR_KEYS)
+    for _, kwargs in wrappers:  # the residual's controller, built on one robot of the same configuration
+        return VecResidualOnController(
+            monitored, ResidualOnController(gym.make(bare_env_id(env_id), **{**spec.kwargs, **env_kwargs}), **kwargs)
+        )
+    return monitored
 
 
 def normalized(venv: VecEnv, normalize: dict[str, Any] | None, resume_stats: Path | None) -> VecEnv:
@@ -131,24 +143,40 @@ def normalized(venv: VecEnv, normalize: dict[str, Any] | None, resume_stats: Pat
 
 
 def training_envs(
-    env_id: str,
-    n_envs: int,
-    seed: int,
-    env_kwargs: dict[str, Any],
-    vec_env: str = "dummy",
-    monitor_dir: Path | None = None,
-    env_wrapper: Any = None,
-    vec_env_wrapper: Any = None,
-    normalize: dict[str, Any] | None = None,
-    resume_stats: Path | None = None,
-    nthread: int = 1,
+    recipe: Recipe, seed: int, monitor_dir: Path | None = None, resume_stats: Path | None = None
 ) -> VecEnv:
-    """What a run trains on: :func:`make_envs`, then the training-only VecEnv wrappers (reward
-    shaping, rl-zoo3's ``vec_env_wrapper``) under the normaliser (:func:`normalized`)."""
-    venv = make_envs(env_id, n_envs, seed, env_kwargs, vec_env, monitor_dir, env_wrapper, nthread)
-    if vec_env_wrapper:
-        venv = apply_wrappers(venv, env_wrappers(vec_env_wrapper))
-    return normalized(venv, normalize, resume_stats)
+    """What a run of ``recipe`` trains on, robot ``i`` seeded ``seed + i``: :func:`make_envs`, then the
+    training-only VecEnv wrappers (reward shaping, rl-zoo3's ``vec_env_wrapper``) under the normaliser
+    (:func:`normalized`; ``resume_stats``: the statistics of a run being resumed)."""
+    experiment, hyper = recipe.experiment, recipe.hyper
+    venv = make_envs(
+        recipe.env_id,
+        recipe.n_envs,
+        seed,
+        recipe.env_kwargs,
+        experiment.vec_env,
+        monitor_dir,
+        hyper.env_wrapper,
+        experiment.nthread,
+    )
+    if hyper.vec_env_wrapper:
+        venv = apply_wrappers(venv, env_wrappers(hyper.vec_env_wrapper))
+    return normalized(venv, hyper.normalize, resume_stats)
+
+
+def recipe_eval_envs(recipe: Recipe, seed: int) -> VecEnv:
+    """The evaluation envs of a run of ``recipe`` (:func:`eval_envs`, mirroring :func:`training_envs`)."""
+    experiment, hyper = recipe.experiment, recipe.hyper
+    return eval_envs(
+        recipe.env_id,
+        seed,
+        recipe.env_kwargs,
+        hyper.normalize is not None,
+        hyper.env_wrapper,
+        experiment.vec_env,
+        hyper.vec_env_wrapper,
+        experiment.eval_envs,
+    )
 
 
 def _metered(env: gym.Env, entries: list) -> gym.Env:
@@ -191,6 +219,8 @@ def eval_envs(
         make = functools.partial(_eval_env, importable_env_id(env_id), env_kwargs, entries)
         venv: VecEnv = VecMonitor(DummyVecEnv([make] * n_envs))
         venv.seed(seed + EVAL_SEED_OFFSET)
+        for _ in entries:  # the batched training env runs its residual as a VecEnv layer (batched_envs)
+            venv = PassThrough(venv)
     else:
         venv = make_vec_env(
             importable_env_id(env_id),
@@ -203,3 +233,35 @@ def eval_envs(
     for _ in env_wrappers(vec_env_wrapper) if vec_env_wrapper else []:
         venv = PassThrough(venv)
     return VecNormalize(venv, training=False, norm_reward=False) if normalize else venv
+
+
+class VecResidualOnController(VecEnvWrapper):
+    """:class:`ResidualOnController` over a batch of robots (the batched env's, under SB3's ``VecEnv``):
+    robot ``i`` receives ``clip(controller(obs_i) + scale * action_i, -1, 1)``, the controller keeping
+    each robot's memory across its episode. ``residual`` is a :class:`ResidualOnController` of one
+    robot of the same configuration, whose controller and scales it shares: the training env is
+    batched, the evaluation and the replay of the saved agent run that single-robot wrapper on the
+    single env, with the same arithmetic."""
+
+    def __init__(self, venv: VecEnv, residual: ResidualOnController):
+        super().__init__(venv)
+        self.controller, self.scale = residual.controller, residual.scale
+        self._observation: Any = None
+        self._memory: np.ndarray | None = None
+        self._starts = np.ones(self.num_envs, dtype=bool)
+
+    def reset(self) -> VecEnvObs:
+        self._observation = self.venv.reset()
+        self._memory, self._starts = None, np.ones(self.num_envs, dtype=bool)
+        return self._observation
+
+    def step_async(self, actions: np.ndarray) -> None:
+        assert self._observation is not None, "reset() first"  # (SB3 resets before it steps)
+        base, self._memory = self.controller.predict(self._observation, self._memory, self._starts)
+        combined = np.clip(base + self.scale * np.asarray(actions, dtype=np.float64), -1.0, 1.0)
+        self.venv.step_async(combined.astype(np.float32))
+
+    def step_wait(self) -> VecEnvStepReturn:
+        observation, rewards, dones, infos = self.venv.step_wait()
+        self._observation, self._starts = observation, np.asarray(dones, dtype=bool)
+        return observation, rewards, dones, infos

@@ -11,8 +11,8 @@ package (and its test suite) stays importable where Ray is absent.
   for a config that names the env by a short name.
 - ``RollbotMetricsCallback`` (an ``RLlibCallback`` of the new API stack) logs the env's
   ``episode_energy``, ``tracking_error`` and ``is_success`` as episode metrics beside the return.
-- :class:`RllibPolicy` wraps a trained RLModule behind the ``predict`` of stable-baselines3, so
-  a benchmark written for SB3 models can score an RLlib checkpoint unchanged.
+- A trained checkpoint is scored through :class:`rollbot_gym.agents.rllib.RllibPolicy` (the
+  ``rllib:CHECKPOINT`` policy spec).
 - :func:`train_rllib` is the training run of ``rollbot-gym train-rllib``: PPO of the new API stack
   (:func:`build_config`) on a local Ray instance or a cluster, one line of progress per iteration
   (:func:`summarize`, :func:`format_row`), TensorBoard and ``progress.jsonl`` logs, checkpoints;
@@ -166,102 +166,9 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-# -- trained policies ------------------------------------------------------------------------------
-
-
-def _module_checkpoint(path: Path, module_id: str) -> Path:
-    """Find the RLModule folder in an algorithm, learner-group, learner or MultiRLModule checkpoint."""
-    candidates = [
-        path / "learner_group" / "learner" / "rl_module" / module_id,  # Algorithm.save_to_path
-        path / "learner" / "rl_module" / module_id,  # LearnerGroup
-        path / "rl_module" / module_id,  # Learner
-        path / module_id,  # MultiRLModule
-        path,  # the RLModule itself
-    ]
-    for candidate in candidates:  # deepest first: a MultiRLModule folder holds the same files
-        if (candidate / "class_and_ctor_args.pkl").is_file() and any(candidate.glob("module_state*")):
-            return candidate
-    raise FileNotFoundError(f"no RLModule {module_id!r} found in the checkpoint {path}")
-
-
-class RllibPolicy:
-    """A trained RLlib RLModule behind the ``predict`` of stable-baselines3.
-
-    ``predict`` runs the module's inference forward pass (``deterministic=True``: the mean of the
-    action distribution) or its exploration pass (``False``: a sample), then maps the action onto
-    the env's bounds as RLlib's default module-to-env connector does (``normalize_actions``: from
-    [-1, 1] to ``[low, high]``, clipped; the identity on ``rollbot_gym``'s ``Box(-1, 1)``).
-
-    Observations are cast to float32, as RLlib's env-to-module connector does. Connectors added to
-    the training config (an observation filter, frame stacking, ...) are not replayed here: the
-    module must take the env's raw observation, as with RLlib's defaults.
-    """
-
-    def __init__(self, module: Any, normalize_actions: bool = True, clip_actions: bool = False):
-        if module.is_stateful():
-            raise ValueError("RllibPolicy supports stateless RLModules only (no LSTM/attention)")
-        self.module = module
-        self.module.eval()
-        self.observation_space = module.observation_space
-        self.action_space = module.action_space
-        self.normalize_actions = normalize_actions
-        self.clip_actions = clip_actions
-
-    @classmethod
-    def from_checkpoint(cls, path: str | Path, module_id: str | None = None, **kwargs: Any) -> RllibPolicy:
-        """Load the policy from a checkpoint written by ``Algorithm.save_to_path`` (or an RLModule's).
-
-        ``module_id`` defaults to RLlib's ``default_policy``; ``kwargs`` go to the constructor.
-        """
-        from ray.rllib.core import DEFAULT_MODULE_ID
-        from ray.rllib.core.rl_module.rl_module import RLModule
-
-        folder = _module_checkpoint(Path(path).expanduser().resolve(), module_id or DEFAULT_MODULE_ID)
-        return cls(RLModule.from_checkpoint(folder), **kwargs)
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, None]:
-        """The action for one observation, or a batch of them, and ``None`` for the (absent) state."""
-        import torch
-        from ray.rllib.core.columns import Columns
-        from ray.rllib.utils.spaces.space_utils import clip_action, unsquash_action
-
-        obs = np.asarray(observation, dtype=np.float32)
-        shape = self.observation_space.shape
-        single = obs.shape == shape
-        if not single and obs.shape[1:] != shape:
-            raise ValueError(f"observation must have shape {shape} or (n, *{shape}), got {obs.shape}")
-        batch = {Columns.OBS: torch.from_numpy(obs[None] if single else obs)}
-        with torch.no_grad():
-            if deterministic:
-                out = self.module.forward_inference(batch)
-                dist_cls = self.module.get_inference_action_dist_cls()
-            else:
-                out = self.module.forward_exploration(batch)
-                dist_cls = self.module.get_exploration_action_dist_cls()
-            if Columns.ACTIONS in out:
-                action = out[Columns.ACTIONS]
-            else:
-                dist = dist_cls.from_logits(out[Columns.ACTION_DIST_INPUTS])
-                action = (dist.to_deterministic() if deterministic else dist).sample()
-        action = action.cpu().numpy()
-        if self.normalize_actions:
-            action = unsquash_action(action, self.action_space)
-        elif self.clip_actions:
-            action = clip_action(action, self.action_space)
-        dtype = getattr(self.action_space, "dtype", None)
-        action = np.asarray(action, dtype=dtype)
-        return (action[0] if single else action), None
-
-
 # -- training ----------------------------------------------------------------------------------------
 
-DEFAULT_ENV_ID = "rollbot_gym/RollbotNominal-v1"  # rollbot_gym.ROBOT_IDS["nominal"], without importing the package
+DEFAULT_ENV_ID = "rollbot_gym/RollbotVSSLocking-v2"  # rollbot_gym.RECOMMENDED_ID, without importing the package
 RLLIB_FOLDER = Path("outputs") / "rllib"  # relative: the working directory's
 
 
@@ -306,7 +213,7 @@ def build_config(
     seed: int = 0,
 ) -> Any:
     """The PPO config of the new API stack (RLModule/Learner, EnvRunner/ConnectorV2); defaults are
-    sized for a 2-core machine (see baselines/ppo.yml)."""
+    sized for a 2-core machine (as the package's ppo.yml is)."""
     from ray.rllib.algorithms.ppo import PPOConfig
     from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
 

@@ -1,20 +1,21 @@
 """One training run: a Stable-Baselines3 (or SBX) agent from an rl-zoo3-style hyperparameter section.
 
-:func:`train` builds the envs (:mod:`rollbot_gym.training.envs`) from a section of a hyperparameter
-file (:mod:`rollbot_gym.training.hyperparams`), trains, evaluates every ``eval_freq`` steps on the
+:func:`train` builds the envs (:mod:`rollbot_gym.training.envs`) from an
+:class:`~rollbot_gym.training.experiment.Experiment` (a section of a hyperparameter file,
+:mod:`rollbot_gym.training.hyperparams`, and the run's settings), trains, evaluates every ``eval_freq`` steps on the
 same seeded episodes, checkpoints every ``checkpoint_freq`` steps, and saves the agent with its
 sidecar; it returns a :class:`TrainingRun`. ``rollbot-gym train`` is this function behind argparse.
 
 Example (a few thousand steps, a minute on two cores)::
 
-    from rollbot_gym.training import train
-    from rollbot_gym.training.metrics import episode_metrics, run_episode
+    from rollbot_gym.agents.episodes import episode_metrics, run_episode
+    from rollbot_gym.training import Experiment, train
 
-    run = train("rollbot_gym/RollbotNominal-v1", algo="ppo", seed=1000, n_timesteps=2048,
-                hyperparams={"n_timesteps": 2048, "policy": "MlpPolicy", "n_envs": 4, "normalize": True,
-                             "n_steps": 256, "batch_size": 256, "n_epochs": 1,
-                             "policy_kwargs": "dict(net_arch=[32, 32])"},
-                out="outputs/train/example", vec_env="batched", eval_freq=1024, eval_episodes=1)
+    run = train(Experiment("rollbot_gym/RollbotNominal-v1", algo="ppo", seed=1000, n_timesteps=2048,
+                           hyperparams={"n_timesteps": 2048, "policy": "MlpPolicy", "n_envs": 4, "normalize": True,
+                                        "n_steps": 256, "batch_size": 256, "n_epochs": 1,
+                                        "policy_kwargs": "dict(net_arch=[32, 32])"},
+                           out="outputs/train/example", vec_env="batched", eval_freq=1024, eval_episodes=1))
     print(run.model_path, run.sidecar["timesteps"], run.sidecar["wall_time_s"])
     print(run.curve["success"])  # one value per evaluation
     env, policy = run.load_agent()  # from the sidecar alone, as the benchmark loads agents
@@ -24,8 +25,8 @@ The run folder ``out`` (default ``outputs/train/<algo>_<robot>_<task>`` of the w
 receives:
 
 - ``<name>.zip`` and ``<name>_vecnormalize.pkl``: the final model and its observation/reward
-  normalisation statistics; ``<name>.yml``: its sidecar
-  (:func:`rollbot_gym.training.policies.read_sidecar`); ``<name>_curve.csv``: the learning curve;
+  normalisation statistics; ``<name>.yml``: its sidecar, the experiment and what the run measured
+  (:func:`rollbot_gym.agents.sidecar.read_sidecar`); ``<name>_curve.csv``: the learning curve;
 - ``best_model.zip`` (+ ``best_model_vecnormalize.pkl``): the best model of the periodic
   evaluations, whose results are in ``eval/evaluations.npz`` and ``eval/metrics.csv``;
 - ``checkpoints/``: models, statistics and sidecars (the run's ledger: steps, wall time so far)
@@ -65,33 +66,17 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv
 
 import rollbot_gym
+from rollbot_gym.agents.saved import sb3_algorithm, vecnormalize_path
+from rollbot_gym.agents.sb3 import load_agent
+from rollbot_gym.agents.sbx import SBX_ALGOS
+from rollbot_gym.agents.sidecar import SIDECAR_KEYS, sidecar_path
+from rollbot_gym.seeds import EVAL_SEED_OFFSET
 from rollbot_gym.training import atomic, set_torch_threads
 from rollbot_gym.training.callbacks import MetricsEvalCallback, RunCheckpoint, SaveBest, read_curve
-from rollbot_gym.training.envs import EVAL_SEED_OFFSET, run_name, training_envs
-from rollbot_gym.training.envs import eval_envs as make_eval_envs
-from rollbot_gym.training.hyperparams import (
-    FIXED_ON_RESUME,
-    Hyperparameters,
-    algorithm,
-    bare_env_id,
-    learner_hyperparameters,
-    load_section,
-    parse_overrides,
-    parse_section,
-)
+from rollbot_gym.training.envs import recipe_eval_envs, training_envs
+from rollbot_gym.training.experiment import Experiment, Recipe
+from rollbot_gym.training.hyperparams import FIXED_ON_RESUME, algorithm, bare_env_id
 from rollbot_gym.training.interrupt import STOP_SIGNALS, StopOnFlag, stop_on_signals
-from rollbot_gym.training.policies import (
-    SIDECAR_KEYS,
-    env_wrappers,
-    load_agent,
-    sb3_algorithm,
-    sidecar_path,
-    vecnormalize_path,
-)
-from rollbot_gym.training.sbx_algos import SBX_ALGOS
-
-DEFAULT_ENV_ID = rollbot_gym.ROBOT_IDS["nominal"]
-TRAIN_FOLDER = Path("outputs/train")  # relative: the working directory's
 
 
 @dataclass
@@ -121,27 +106,11 @@ class TrainingRun:
         return read_curve(self.curve_path) if self.curve_path is not None else None
 
     def load_agent(self, **overrides: Any) -> tuple[gym.Env, Any]:
-        """The agent and its env, from the sidecar (:func:`rollbot_gym.training.policies.load_agent`)."""
+        """The agent and its env, from the sidecar (:func:`rollbot_gym.agents.sb3.load_agent`)."""
         return load_agent(self.sidecar_path, **overrides)
 
 
 # -- pieces the run and the learning benchmark share --------------------------------------------------
-def env_arguments(
-    hyper: Hyperparameters, env_kwargs: dict[str, Any] | None = None, task: str | None = None
-) -> dict[str, Any]:
-    """The section's ``env_kwargs``, then ``env_kwargs``, then ``task`` (the task defaults to line)."""
-    kwargs = {"task": "line", **hyper.env_kwargs, **(env_kwargs or {})}
-    if task:
-        kwargs["task"] = task
-    return kwargs
-
-
-def check_eval_envs(eval_envs: int, eval_episodes: int) -> None:
-    """Between one env and one per episode (an env without an episode would only step)."""
-    if not 1 <= eval_envs <= eval_episodes:
-        raise ValueError(f"--eval-envs {eval_envs}: between 1 and --eval-episodes ({eval_episodes})")
-
-
 def check_resume(resume: str | Path, algo: str) -> None:
     """A model to resume must exist and come from ``algo``."""
     if not Path(resume).is_file():
@@ -192,49 +161,6 @@ def versions(algo: str = "ppo") -> dict[str, str]:
     return {"python": sys.version.split()[0], **{name: str(module.__version__) for name, module in modules.items()}}
 
 
-def sidecar_wrapper(env_wrapper: Any) -> Any:
-    """rl-zoo3's ``env_wrapper`` entry as the sidecar's ``wrapper``: null, or ``{class, kwargs}`` (a list
-    of them for several)."""
-    if not env_wrapper:
-        return None
-    items = [
-        {"class": f"{cls.__module__}.{cls.__qualname__}", "kwargs": kwargs} for cls, kwargs in env_wrappers(env_wrapper)
-    ]
-    return items[0] if len(items) == 1 else items
-
-
-def sidecar_entries(
-    algo: str,
-    env_id: str,
-    env_kwargs: dict[str, Any],
-    hyper: Hyperparameters,
-    seed: int,
-    n_envs: int,
-    vec_env: str,
-    eval_envs: int,
-    hyperparameters: dict[str, Any],
-) -> dict[str, Any]:
-    """A sidecar's entries that do not change as the run goes on (``timesteps`` and ``wall_time_s``
-    are filled in when it is written; ``vecnormalize`` and ``curve`` by :func:`save_final`)."""
-    return {
-        "algo": algo,
-        "env_id": bare_env_id(env_id),
-        "env_kwargs": env_kwargs,
-        "vecnormalize": None,
-        "wrapper": sidecar_wrapper(hyper.env_wrapper),
-        "from_scratch": not hyper.env_wrapper,
-        "vec_env_wrapper": sidecar_wrapper(hyper.vec_env_wrapper),
-        "timesteps": 0,
-        "seed": seed,
-        "wall_time_s": 0.0,
-        "n_envs": n_envs,
-        "vec_env": vec_env,
-        "eval_envs": eval_envs,
-        "hyperparameters": hyperparameters,
-        "versions": versions(algo),
-    }
-
-
 def save_final(model: BaseAlgorithm, out: Path, name: str, export: Path | None, sidecar: dict[str, Any]) -> list[Path]:
     """``<name>.zip``, ``<name>_vecnormalize.pkl``, the learning curve ``<name>_curve.csv`` and the
     sidecar ``<name>.yml`` (``sidecar`` plus those files' names) in ``out`` (and copies in
@@ -280,18 +206,15 @@ def trained_hyperparameters(
     return {**recorded, **overrides}
 
 
-def build_model(
-    algo: str,
-    hyper: Hyperparameters,
-    venv: VecEnv,
-    out: Path,
-    seed: int,
-    resume: str | Path | None,
-    overrides: dict[str, Any],
-    verbose: int = 0,
-) -> BaseAlgorithm:
+def build_model(recipe: Recipe, venv: VecEnv, resume: str | Path | None, verbose: int = 0) -> BaseAlgorithm:
     """A new model from the hyperparameters, or the one being resumed on the new envs."""
-    cls = algorithm(algo)
+    cls, hyper, overrides, out, seed = (
+        algorithm(recipe.algo),
+        recipe.hyper,
+        recipe.overrides(),
+        recipe.out,
+        recipe.experiment.seed,
+    )
     if resume:
         # Only what the overrides name changes on a resume; the rest is the saved model's.
         frozen = sorted(set(overrides) & FIXED_ON_RESUME)
@@ -305,130 +228,68 @@ def build_model(
     return cls(env=venv, seed=seed, device="cpu", tensorboard_log=str(out / "tb"), verbose=verbose, **hyper.algo_kwargs)
 
 
-def run_callbacks(
-    out: Path,
-    name: str,
-    eval_env: VecEnv,
-    eval_seed: int,
-    n_envs: int,
-    eval_freq: int,
-    eval_episodes: int,
-    checkpoint_freq: int,
-    ledger: Any = None,
-) -> list[BaseCallback]:
+def run_callbacks(recipe: Recipe, eval_env: VecEnv, ledger: Any = None) -> list[BaseCallback]:
     """Periodic evaluation on the same seeded episodes each time (keeping the best model, and the
     learning curve in ``eval/metrics.csv``) and checkpoints with their ledgers; frequencies in total
     env steps."""
+    experiment, out, name, n_envs = recipe.experiment, recipe.out, recipe.name, recipe.n_envs
     evaluation = MetricsEvalCallback(
         eval_env,
-        eval_seed,
-        n_eval_episodes=eval_episodes,
-        eval_freq=max(eval_freq // n_envs, 1),
+        experiment.seed + EVAL_SEED_OFFSET,
+        n_eval_episodes=experiment.eval_episodes,
+        eval_freq=max(experiment.eval_freq // n_envs, 1),
         best_model_save_path=None,
         log_path=str(out / "eval"),
         deterministic=True,
         callback_on_new_best=SaveBest(out),  # best_model.zip and its statistics, atomically
     )
-    checkpoints = RunCheckpoint(max(checkpoint_freq // n_envs, 1), out / "checkpoints", name_prefix=name, ledger=ledger)
+    checkpoints = RunCheckpoint(
+        max(experiment.checkpoint_freq // n_envs, 1), out / "checkpoints", name_prefix=name, ledger=ledger
+    )
     return [evaluation, checkpoints]
 
 
 def train(
-    env_id: str = DEFAULT_ENV_ID,
+    experiment: Experiment,
     *,
-    algo: str = "ppo",
-    hyperparams: str | Path | dict[str, Any] | None = None,
-    overrides: dict[str, Any] | Sequence[str] | None = None,
-    seed: int = 0,
-    n_timesteps: int | None = None,
-    out: str | Path | None = None,
-    name: str | None = None,
-    env_kwargs: dict[str, Any] | None = None,
-    task: str | None = None,
-    n_envs: int | None = None,
-    vec_env: str = "dummy",
-    eval_freq: int = 25_000,
-    eval_episodes: int = 5,
-    eval_envs: int = 1,
-    checkpoint_freq: int = 100_000,
-    nthread: int = 1,
-    torch_threads: int = 1,
     resume: str | Path | None = None,
     export: str | Path | None = None,
     progress_bar: bool = False,
     verbose: int = 0,
     stop_signals: Sequence[int] = STOP_SIGNALS,
 ) -> TrainingRun:
-    """Train one agent; returns its files, sidecar and summary (also written to ``<out>/run.yml``).
+    """Train the agent of ``experiment``; returns its files, sidecar and summary (also written to
+    ``<out>/run.yml``).
 
-    ``hyperparams``: None for ``baselines/<algo>.yml`` (or the package's copy), a file's path, or a
-    section as a dict (what one env ID's key of a file holds); the env's section is taken from a
-    file. ``overrides`` replace its entries (rl-zoo3's ``--hyperparams``: a dict, or ``KEY=VALUE``
-    strings). ``n_timesteps``: env steps
-    to train (default: the section's, or what is left of them on a resume). ``env_kwargs`` go over the
-    section's; ``task`` over both (default line). ``n_envs``: default the section's. ``vec_env``:
-    ``"dummy"``, ``"subproc"`` or ``"batched"`` (on ``nthread`` MuJoCo threads). Evaluation every
-    ``eval_freq`` env steps, ``eval_episodes`` fixed episodes in ``eval_envs`` envs side by side.
-    ``export``: a folder that also receives the final agent's files. ``stop_signals``: the signals
-    that stop the run cleanly (empty: none are handled). Raises ``ValueError``, ``KeyError`` or
-    ``FileNotFoundError`` before training for arguments it cannot run with.
+    ``resume``: a model to train on (its statistics beside it): until the section's ``n_timesteps``
+    are done, or the experiment's ``n_timesteps`` more. ``export``: a folder that also receives the
+    final agent's files. ``stop_signals``: the signals that stop the run cleanly (empty: none are
+    handled). Raises ``ValueError``, ``KeyError`` or ``FileNotFoundError`` before training for an
+    experiment it cannot run.
     """
-    overrides = parse_overrides(overrides)
-    check_eval_envs(eval_envs, eval_episodes)
-    algorithm(algo)  # the sbx extra's absence, before anything is built
+    experiment.check()
     if resume:
-        check_resume(resume, algo)
-    conf, section = load_section(algo, env_id, hyperparams, overrides)
-    hyper = learner_hyperparameters(algo, parse_section(section))
-    n_envs = n_envs or hyper.n_envs
-    env_kwargs = env_arguments(hyper, env_kwargs, task)
-    name = name or run_name(algo, env_id, env_kwargs["task"], residual=bool(hyper.env_wrapper))
-    out = Path(out) if out else TRAIN_FOLDER / name
+        check_resume(resume, experiment.algo)
+    recipe = experiment.resolve()
+    algo, hyper, name, out, seed = recipe.algo, recipe.hyper, recipe.name, recipe.out, experiment.seed
     out.mkdir(parents=True, exist_ok=True)
-    set_torch_threads(torch_threads)
+    set_torch_threads(experiment.torch_threads)
     resumed = resumed_sidecar(resume)
     earlier_wall = float(resumed.get("wall_time_s") or 0.0)
     resume_stats = vecnormalize_path(resume) if resume and hyper.normalize is not None else None
-    entries = sidecar_entries(
-        algo,
-        env_id,
-        env_kwargs,
-        hyper,
-        seed,
-        n_envs,
-        vec_env,
-        eval_envs,
-        trained_hyperparameters(resumed, section, overrides),
-    )
+    entries = recipe.sidecar_entries(trained_hyperparameters(resumed, recipe.section, recipe.overrides()))
+    if resumed.get("from_scratch") is False:  # a model cloned from a controller stays one (rollbot-gym clone)
+        entries["from_scratch"] = False
+        entries["start"] = resumed.get("start")
 
     with stop_on_signals(stop_signals) as flag:
-        venv = training_envs(
-            env_id,
-            n_envs,
-            seed,
-            env_kwargs,
-            vec_env,
-            out / "monitor",
-            hyper.env_wrapper,
-            hyper.vec_env_wrapper,
-            hyper.normalize,
-            resume_stats,
-            nthread,
-        )
+        venv = training_envs(recipe, seed, out / "monitor", resume_stats)
         eval_env = None
         try:
-            eval_env = make_eval_envs(
-                env_id,
-                seed,
-                env_kwargs,
-                hyper.normalize is not None,
-                hyper.env_wrapper,
-                vec_env,
-                hyper.vec_env_wrapper,
-                eval_envs,
-            )
-            model = build_model(algo, hyper, venv, out, seed, resume, overrides, verbose)
-            steps = n_timesteps if n_timesteps is not None else max(hyper.n_timesteps - model.num_timesteps, 0)
+            eval_env = recipe_eval_envs(recipe, seed)
+            model = build_model(recipe, venv, resume, verbose)
+            budget = experiment.n_timesteps
+            steps = budget if budget is not None else max(hyper.n_timesteps - model.num_timesteps, 0)
             start_steps, started, cpu = model.num_timesteps, time.perf_counter(), own_cpu_seconds()
 
             def ledger() -> dict[str, Any]:  # the sidecar's entries as of now, for a checkpoint
@@ -441,17 +302,7 @@ def train(
             if steps > 0 and not flag:
                 callbacks = [
                     StopOnFlag(flag),
-                    *run_callbacks(
-                        out,
-                        name,
-                        eval_env,
-                        seed + EVAL_SEED_OFFSET,
-                        n_envs,
-                        eval_freq,
-                        eval_episodes,
-                        checkpoint_freq,
-                        ledger,
-                    ),
+                    *run_callbacks(recipe, eval_env, ledger),
                 ]
                 model.learn(
                     steps,
@@ -474,13 +325,13 @@ def train(
                 eval_env.close()
     summary = {
         "algo": algo,
-        "env_id": bare_env_id(env_id),
-        "env_kwargs": env_kwargs,
+        "env_id": bare_env_id(recipe.env_id),
+        "env_kwargs": recipe.env_kwargs,
         "seed": seed,
-        "n_envs": n_envs,
-        "vec_env": vec_env,
-        "conf": str(conf) if conf else None,
-        "hyperparameters": section,
+        "n_envs": recipe.n_envs,
+        "vec_env": experiment.vec_env,
+        "conf": str(recipe.conf) if recipe.conf else None,
+        "hyperparameters": recipe.section,
         "resumed_from": str(resume) if resume else None,
         "total_timesteps": int(model.num_timesteps),
         "steps_this_run": int(trained),

@@ -11,26 +11,13 @@ leaves it unsaid: without it the first policy's mean actions are O(1), and PPO l
 far more slowly. JAX compiles each update on its first call (seconds, counted in a timing). CrossQ
 takes no ``tau`` (it has no target network): it needs a file of its own (``crossq.yml``, or --conf).
 
-Requires the ``sbx`` extra (``pip install 'rollbot-gym[sbx]'``).
+Requires the ``sbx`` extra (``pip install 'rollbot-gym[sbx]'``). The names and classes are
+:mod:`rollbot_gym.agents.sbx`'s, which replays the agents.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
-
-if TYPE_CHECKING:
-    from stable_baselines3.common.base_class import BaseAlgorithm
-
-SBX_ALGOS = {"sbx-ppo": "PPO", "sbx-sac": "SAC", "sbx-crossq": "CrossQ"}
-
-
-def sbx_algorithm(name: str) -> type[BaseAlgorithm]:
-    """The SBX class of ``--algo name``; a clear error when the extra is missing."""
-    try:
-        import sbx
-    except ImportError as exc:
-        raise ImportError(f"--algo {name} needs the 'sbx' extra ({exc}): pip install 'rollbot-gym[sbx]'") from exc
-    return getattr(sbx, SBX_ALGOS[name])
+from typing import Any
 
 
 def hyperparameter_stem(name: str) -> str:

@@ -3,9 +3,9 @@
 Holding the masses against their spokes' loads is almost all the energy this robot spends (energy
 study, ``docs/results/energy.md``), and on the VSS robot a spring base placed at
 ``q_s = q - l_s + G / k`` takes that load off the mass motor. A policy that explores with noise on
-its setpoints pays far more for the noise than the springs can save (exploration noise of 0.37 on
-the base actions costs the self-locking robot about 340 J/m, against a saving of 20 J/m), so the
-energy term alone tells it to move less, not to load the springs. Shaping with the potential
+its setpoints pays far more for the noise than the springs can save (``docs/results/learning.md``,
+"Why the energy alone does not teach it", measures it), so the energy term alone tells it to move
+less, not to load the springs. Shaping with the potential
 
     Phi(s) = -energy_weight * horizon * P_hold(s)
 

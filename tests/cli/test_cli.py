@@ -16,12 +16,13 @@ import yaml
 
 import rollbot_gym
 from rollbot_gym import cli
+from rollbot_gym.agents.sidecar import read_sidecar
 from rollbot_gym.cli import common as paths
 from rollbot_gym.cli import listing, validate
 from rollbot_gym.model.robots import ROBOTS
 from rollbot_gym.sim.tasks import TASKS
 from rollbot_gym.studies.benchmark import agent_files
-from rollbot_gym.training.policies import parse_env_kwargs, read_sidecar
+from rollbot_gym.training.hyperparams import parse_env_kwargs
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGE = ROOT / "rollbot_gym"
@@ -109,20 +110,26 @@ def test_every_robot_has_a_line_in_list():
     assert set(listing.ROBOT_LINES) == set(ROBOTS)
 
 
-def test_defaults_resolve_from_the_working_directory_then_the_package(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    assert paths.agents_folder() is None and agent_files([]) == []
+def test_hyperparameters_come_from_the_package_whatever_the_folder_and_agents_from_the_folder(tmp_path, monkeypatch):
+    """The hyperparameter files are the package's, one copy read alike from any folder (a file of
+    the same name in the working directory changes nothing); --conf takes a file or a package name.
+    Agents are not in the package: the working directory's baselines/agents, where it exists."""
     from rollbot_gym.training import hyperparams  # where hyperparameter_file (re-exported by cli.common) lives
 
-    monkeypatch.setattr(hyperparams, "SHIPPED_HYPERPARAMS", tmp_path / "package")
-    with pytest.raises(FileNotFoundError, match="--conf"):
-        paths.hyperparameter_file("ppo")
-    (tmp_path / "package").mkdir()
-    (tmp_path / "package" / "ppo.yml").write_text("{}")
-    assert paths.hyperparameter_file("ppo") == tmp_path / "package" / "ppo.yml"
+    monkeypatch.chdir(tmp_path)
+    assert paths.agents_folder() is None and agent_files([]) == []
+    package = Path(rollbot_gym.__file__).parent / "hyperparams"
+    assert paths.hyperparameter_file("ppo") == package / "ppo.yml"
     (tmp_path / "baselines").mkdir()
     (tmp_path / "baselines" / "ppo.yml").write_text("{}")
-    assert paths.hyperparameter_file("ppo") == Path("baselines/ppo.yml")  # the working directory's wins
+    (tmp_path / "ppo.yml").write_text("{}")
+    assert paths.hyperparameter_file("ppo") == package / "ppo.yml"
+    assert hyperparams.conf_file("ppo_residual") == package / "ppo_residual.yml"
+    assert hyperparams.conf_file("baselines/ppo.yml") == Path("baselines/ppo.yml")  # a file is taken as it is
+    with pytest.raises(FileNotFoundError, match="neither a file nor one of the package's .*ppo_residual"):
+        hyperparams.conf_file("nowhere.yml")
+    with pytest.raises(FileNotFoundError, match="no hyperparameter file 'nothing' in the package"):
+        paths.hyperparameter_file("nothing")
     agent = write_agent(tmp_path / "baselines" / "agents")
     assert paths.agents_folder() == Path("baselines/agents")
     assert agent_files([paths.agents_folder()]) == [Path("baselines/agents/a.zip")]
@@ -217,8 +224,8 @@ def test_spring_bases_records_where_the_bases_are_against_where_the_springs_carr
     without moving bases is refused."""
     import gymnasium as gym
 
+    from rollbot_gym.agents.spec import load_policy
     from rollbot_gym.studies.spring_bases import base_record
-    from rollbot_gym.training.policies import load_policy
 
     miss, energy = {}, {}
     home = "controller:improved,home"  # the controller of 0.2: bases at home
@@ -238,6 +245,7 @@ def test_spring_bases_records_where_the_bases_are_against_where_the_springs_carr
 
 # -- the commands of the benchmark's branch: parsers, help text, imports ------------------------------------
 MY_COMMANDS = {
+    "controller-targets": "controller_targets",
     "list": "listing",
     "benchmark": "benchmark",
     "record": "record",

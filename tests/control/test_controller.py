@@ -12,6 +12,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 import rollbot_gym  # noqa: F401  (registers the environments)
 from rollbot_gym.control import controllers
 from rollbot_gym.control.controllers import (
+    TARGET_BAND,
     ComShiftController,
     acceleration_for_offset,
     contact_inertia,
@@ -287,7 +288,7 @@ def test_timestep_must_resolve_the_contact():
 def _randomised_line(tuning: str, seed: int) -> tuple[float, float, float]:
     """Success, max tracking error and max error after the first second (fractions of the path) of
     one random line, randomize=True."""
-    from rollbot_gym.training.metrics import episode_metrics, path_length, run_episode
+    from rollbot_gym.agents.episodes import episode_metrics, path_length, run_episode
 
     env = gym.make(NOMINAL, randomize=True, timestep=0.005, frame_skip=4)
     episode = run_episode(env, ComShiftController(env, tuning), seed)
@@ -329,7 +330,7 @@ def test_memory_goes_through_predict_state_and_episode_start():
 
 
 def test_residual_wrapper_keeps_the_adaptive_controllers_memory():
-    from rollbot_gym.training.wrappers import ResidualOnController, ResidualPolicy
+    from rollbot_gym.agents.residual import ResidualOnController, ResidualPolicy
 
     env = gym.make(NOMINAL, randomize=True, timestep=0.005, frame_skip=4)
     wrapper = ResidualOnController(env, tuning="adaptive")
@@ -345,6 +346,24 @@ def test_residual_wrapper_keeps_the_adaptive_controllers_memory():
     np.testing.assert_allclose(wrapper._memory, memory, atol=1e-12)  # zero residual: the controller alone
 
 
+def test_only_the_slope_tuning_bands_the_target_feedforward():
+    """The flat tunings move the servo's spring term onto the target extension as asked; the slope
+    tuning holds that extension within TARGET_BAND of the measured one."""
+    env = gym.make(VSS, spring_stiffness=1600.0, base_drive="self_locking")
+    q, bases = np.full(4, 0.01), np.full(4, -0.01)
+    measured, target = np.full(4, 0.004), np.array([0.004, 0.0045, 0.010, -0.002])
+    for tuning in ("adaptive", "slope"):
+        controller = ComShiftController(env, tuning, spring_bases="support")
+        kp = controller._servo.kp
+        moved, _ = controller._on_target_extension(q, bases, target, measured)
+        assumed = measured + (moved - q) * kp[:4] / 1600.0  # the extension the shifted setpoint stands for
+        if tuning == "slope":
+            band = TARGET_BAND * measured
+            np.testing.assert_allclose(assumed, np.clip(target, measured - band, measured + band), atol=1e-12)
+        else:
+            np.testing.assert_allclose(assumed, target, atol=1e-12)
+
+
 class _ZeroResidual:
     def predict(self, observation, state, episode_start, deterministic):
         return np.zeros(4), state
@@ -354,9 +373,7 @@ class _ZeroResidual:
 def test_spring_feedforward_with_the_stiffness_20_percent_off(feedforward):
     """1600 N/m springs that are really 1280 N/m under the support schedule: with the servo's
     feed-forward on the measured extension the mass and base push apart (loop gain 0.96) and the
-    extension runs far past what the load needs; on the target extension it settles near G / k
-    once the bases have left home (the first 0.1 s, when the target feed-forward follows the
-    measured extension within its band: up to 10 mm there, against 2 x 9.2 mm and growing)."""
+    extension runs far past what the load needs; on the target extension it stays near G / k."""
     env = gym.make(VSS, spring_stiffness=1600.0, base_drive="self_locking")
     controller = ComShiftController(env, spring_bases="support", spring_feedforward=feedforward)
     obs, _ = env.reset(seed=0, options={"goal": (0.2, 0.0), "duration": 3.0})
@@ -371,15 +388,14 @@ def test_spring_feedforward_with_the_stiffness_20_percent_off(feedforward):
     extension = np.abs(np.array(extension))
     most = 1.2 * 9.81 / 1600.0 / 0.8  # m: a whole weight on the weaker spring, with 20 % to spare
     if feedforward == "target":
-        assert extension[5:].max() <= most
-        assert extension.max() <= 1.2 * most
+        assert extension.max() <= most
         assert extension[150:].max() <= extension[50:100].max() + 1e-3  # not growing
     else:
         assert extension.max() > 2 * most
 
 
 def test_policy_specs_name_the_tuning_schedule_fraction_and_feedforward():
-    from rollbot_gym.training.policies import load_policy
+    from rollbot_gym.agents.spec import load_policy
 
     vss = gym.make(VSS, spring_stiffness=400.0)
     policy = load_policy("controller:adaptive,support,0.9,target", vss)
@@ -430,7 +446,7 @@ def test_the_adaptive_support_schedule_counts_the_spring_bases_in_the_masses_cen
     feed-forward: with the bases' 50 g each left out of the masses' centre, the bias estimate read
     their motion as bias and the masses and bases rang (20.6 J/m on this line); counted, 4.1 J/m,
     against 4.0 J/m for the `improved` tuning, which estimates nothing."""
-    from rollbot_gym.training.metrics import episode_metrics, run_episode
+    from rollbot_gym.agents.episodes import episode_metrics, run_episode
 
     env = gym.make(VSS, spring_stiffness=800.0, base_drive="self_locking", base_efficiency=0.3, randomize=True)
     spend = {}
@@ -492,3 +508,33 @@ def test_a_loop_without_state_runs_as_one_that_passes_it():
         if seed == 4:
             assert differs
         carried = state
+
+
+def test_the_reach_allocation_gives_the_offset_within_the_ranges_and_no_more_can_be_had():
+    """control.allocation: the positions give the horizontal offset asked for (shortened only where the
+    ranges cannot), stay in the ranges, are the steering law's wherever it fits, and a 1 % longer
+    offset than the one given is out of every choice's reach (brute force over the two free numbers)."""
+    from rollbot_gym.control.allocation import allocate
+    from rollbot_gym.model.analytic import SPOKE_AXES
+
+    rng = np.random.default_rng(1)
+    n = 400
+    up = rng.normal(size=(n, 3))
+    up /= np.linalg.norm(up, axis=1, keepdims=True)
+    offset = rng.normal(size=(n, 3))
+    offset -= (offset * up).sum(1, keepdims=True) * up
+    offset *= rng.uniform(0, 0.08, (n, 1)) / np.linalg.norm(offset, axis=1, keepdims=True)
+    low, high = np.full((n, 4), 0.04), np.full((n, 4), 0.24)
+    q, scale = allocate(offset, up, low, high, 0.14)
+    centre = q @ SPOKE_AXES / 4
+    np.testing.assert_allclose(centre - (centre * up).sum(1, keepdims=True) * up, scale[:, None] * offset, atol=1e-12)
+    assert np.all(q >= low - 1e-12) and np.all(q <= high + 1e-12)
+    steering = 0.14 + 3 * offset @ SPOKE_AXES.T
+    fits = np.all((steering >= 0.04) & (steering <= 0.24), axis=1)
+    np.testing.assert_allclose(q[fits], steering[fits], atol=1e-12)
+    c, z = np.meshgrid(np.linspace(-0.2, 0.5, 351), np.linspace(-0.2, 0.2, 201))
+    for k in np.flatnonzero(scale < 0.999)[:40]:
+        longer = 3 * SPOKE_AXES @ (1.01 * scale[k] * offset[k])
+        trial = c[..., None] + longer + z[..., None] * (3 * SPOKE_AXES @ up[k])
+        assert not np.all((trial >= 0.04) & (trial <= 0.24), axis=-1).any()
+    assert (scale < 1).mean() > 0.2  # the draws do reach past the steering law's sphere

@@ -6,8 +6,8 @@ browser downloads are not used). The site is ``$ROLLBOT_DOCS_HTML`` where that n
 errors, in about half a minute. Python's ``http.server`` serves it on 127.0.0.1. The checks: the
 home page, an env page, a tutorial and a theory page render; every image loads; the search finds
 "VSSLocking"; MathJax, served by the site itself, typesets the equations; nothing is fetched from
-another host; the console shows no errors. Screenshots go to ``$ROLLBOT_DOCS_SCREENS`` (default
-``/tmp/docs_screens``).
+another host; the console shows no errors; at 1280 px no table of any page is wider than the page.
+Screenshots go to ``$ROLLBOT_DOCS_SCREENS`` (default ``/tmp/docs_screens``).
 """
 
 from __future__ import annotations
@@ -182,7 +182,7 @@ def test_the_tutorial_renders(page, server):
     visit(page, server, "tutorials/train-an-energy-saving-agent.html", "tutorial.png")
     assert "Train an energy-saving agent" in page.locator("h1").first.inner_text()
     code = page.locator("div.highlight-python pre").all_inner_texts()
-    assert len(code) >= 5 and any("from rollbot_gym.training import train" in block for block in code)
+    assert len(code) >= 5 and any("from rollbot_gym.training import Experiment, train" in block for block in code)
 
 
 @pytest.mark.parametrize(
@@ -217,3 +217,32 @@ def test_the_search_finds_vsslocking(page, server):
     results = page.locator("#search-results ul.search li a").evaluate_all("links => links.map(a => a.href)")
     assert any(url.endswith("environments/RollbotVSSLocking-v2.html") for url in results), results
     assert any(url.endswith("environments/RollbotVSSLocking-v1.html") for url in results), results
+
+
+def _pages(site: Path) -> list[str]:
+    """Every page of the site but the API reference's generated ones, relative to it."""
+    pages = [path.relative_to(site).as_posix() for path in site.rglob("*.html")]
+    return sorted(p for p in pages if not p.startswith(("_", "api/_autosummary/", "genindex", "search", "py-modindex")))
+
+
+WIDER_THAN_THE_PAGE = """() => {
+    const article = document.querySelector('article');
+    return Array.from(article.querySelectorAll('table')).map((table, index) => [
+        index, Math.ceil(table.getBoundingClientRect().width), article.clientWidth,
+        (table.rows[0] ? table.rows[0].innerText : '').replace(/\\s+/g, ' ').slice(0, 60)])
+      .filter(([, width, page]) => width > page);
+}"""
+
+
+def test_no_table_is_wider_than_its_page(browser, server, site):
+    """At 1280 px, every table of every page fits the article: no column is cut off or scrolled."""
+    tab = browser.new_page()
+    wide = []
+    for path in _pages(site):
+        tab.goto(f"{server}/{path}", wait_until="load")
+        wide += [
+            f"{path}: table {i} ({width} px > {page} px): {head}"
+            for i, width, page, head in tab.evaluate(WIDER_THAN_THE_PAGE)
+        ]
+    tab.close()
+    assert not wide, "tables wider than their page:\n" + "\n".join(wide)

@@ -1,19 +1,18 @@
 """The code of the tutorials and of the pages with runnable examples runs as it is written.
 
-Each page's ```` ```python ```` blocks run in order as one script, in a fresh interpreter, from a
-temporary folder, with ``ROLLBOT_TUTORIAL_QUICK=1``: the training tutorial then trains one PPO
-update (4096 steps) instead of 10 M, benchmarks 2 lines instead of 20 and records 2 s of video
-instead of 9; the controller tutorial scores 1 episode per comparison instead of 5. The other pages
-run in full.
+Each page's ```` ```python ```` blocks run in order as one script, in a fresh interpreter, from an
+empty temporary folder (a reader's own, nothing of the checkout in it), with
+``ROLLBOT_TUTORIAL_QUICK=1``: the training tutorial then trains one PPO update (4096 steps) instead
+of 10 M, benchmarks 2 lines instead of 20 and records 2 s of video instead of 9; the controller
+tutorial scores 1 episode per comparison instead of 5. The other pages run in full.
 """
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import pytest
-from doc_pages import ROOT, offscreen_rendering, run_page
+from doc_pages import offscreen_rendering, run_page
 
 
 def needs_rendering():
@@ -55,10 +54,8 @@ def test_the_training_tutorial_trains_benchmarks_and_records(tmp_path):
     pytest.importorskip("stable_baselines3", reason="training needs the train extra")
     pytest.importorskip("PIL", reason="the video needs the video extra")
     needs_rendering()
-    # as in a checkout: load_section finds baselines/ppo.yml in the working directory
-    (tmp_path / "baselines").mkdir()
-    shutil.copy(ROOT / "baselines" / "ppo.yml", tmp_path / "baselines" / "ppo.yml")
-    out = run_page("tutorials/train-an-energy-saving-agent.md", tmp_path)
+    out = run_page("tutorials/train-an-energy-saving-agent.md", tmp_path)  # from an empty folder
+    assert "rollbot_gym/hyperparams/ppo.yml" in out  # the package's file, read from any folder
     run = tmp_path / "outputs" / "tutorial" / "ppo_vsslocking_v2"
     for name in (
         "ppo_vsslocking_v2_line.zip",

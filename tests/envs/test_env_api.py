@@ -46,6 +46,7 @@ STEP_KEYS = {
     "energy_masses",
     "energy_bases",
     "spring_energy",
+    "potential_energy",
     "episode_energy",
     "is_success",
     "reward_tracking",
@@ -53,7 +54,7 @@ STEP_KEYS = {
     "reward_velocity",
     "reward_energy",
 }  # and physics_error, only on a step whose simulation failed
-RESET_KEYS = {"tracking_error", "actuator_force", "spring_energy", "episode_energy", "is_success"}
+RESET_KEYS = {"tracking_error", "actuator_force", "spring_energy", "potential_energy", "episode_energy", "is_success"}
 FLOAT_KEYS = STEP_KEYS - {"actuator_force", "is_success"}  # the per-step scalars
 # The documented observation blocks, in order (RollbotEnv docstring).
 OBS_BLOCKS = [

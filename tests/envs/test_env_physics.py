@@ -129,6 +129,8 @@ def test_the_meter_names_the_speeds_shape_it_needs():
 def test_info_is_consistent_with_the_state(robot):
     env = RollbotEnv(robot=robot, **({} if robot == "nominal" else {"spring_stiffness": 80.0}))
     env.reset(seed=4)
+    mujoco.mj_forward(env.model, env.data)
+    gravity_at_reset = _gravity_energy(env)
     for _ in range(20):
         _, _, _, _, info = env.step(np.full(env.action_space.shape, 0.4))
     np.testing.assert_array_equal(info["actuator_force"], env.data.actuator_force[env.servo.actuators])
@@ -136,6 +138,9 @@ def test_info_is_consistent_with_the_state(robot):
     assert info["tracking_error"] == pytest.approx(np.linalg.norm(env.data.qpos[0:2] - reference), rel=1e-12)
     mujoco.mj_forward(env.model, env.data)
     assert info["spring_energy"] == pytest.approx(env.data.energy[0] - _gravity_energy(env), abs=1e-9)
+    # The potential energy gained: MuJoCo's gravitational energy now less at the reset (the masses moved out).
+    assert info["potential_energy"] == pytest.approx(_gravity_energy(env) - gravity_at_reset, abs=1e-9)
+    assert abs(info["potential_energy"]) > 1e-3
     if robot != "nominal":
         assert info["spring_energy"] > 1e-4
 
@@ -239,7 +244,7 @@ def test_a_diverging_simulation_ends_the_episode_with_a_physics_error():
     assert np.all(np.isfinite(obs))
     # No energy charged and no reward; no tracking error or spring energy from the invalid state.
     assert reward == 0.0 and info["energy"] == info["work_net"] == info["joule_loss"] == 0.0
-    assert np.isnan(info["tracking_error"]) and np.isnan(info["spring_energy"])
+    assert np.isnan(info["tracking_error"]) and np.isnan(info["spring_energy"]) and np.isnan(info["potential_energy"])
     assert info["is_success"] is False  # a failed step never succeeds
     with pytest.raises(RuntimeError, match="physics error"):
         env.step(np.zeros(4))

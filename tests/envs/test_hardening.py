@@ -19,7 +19,7 @@ import rollbot_gym
 from rollbot_gym.envs import RollbotEnv
 from rollbot_gym.envs.vector import RollbotVectorEnv
 from rollbot_gym.sim.tasks import make_task
-from rollbot_gym.training.policies import parse_env_kwargs
+from rollbot_gym.training.hyperparams import parse_env_kwargs
 
 NOMINAL, VSS = "rollbot_gym/RollbotNominal-v1", "rollbot_gym/RollbotVSS-v1"
 ZERO4 = np.zeros(4, dtype=np.float32)
@@ -370,7 +370,8 @@ def test_controller_refuses_unknown_tunings_and_bad_observations():
     with pytest.raises(ValueError, match="tuning 'bogus'"):
         ComShiftController(env, tuning="bogus")
     with pytest.raises(TypeError, match="tuning"):
-        ComShiftController(env, tuning=None)
+        ComShiftController(env, tuning=3)
+    assert ComShiftController(env, tuning=None).tuning_name == "adaptive"  # None: the ground's default
     controller = ComShiftController(env)
     obs, _ = env.reset(seed=0)
     for bad in (np.nan, np.inf):
@@ -588,7 +589,7 @@ def test_servo_feedforward_cancels_the_springs(robot):
 
 
 def test_residual_wrapper_scales_masses_and_bases_apart():
-    from rollbot_gym.training.wrappers import ResidualOnController
+    from rollbot_gym.agents.residual import ResidualOnController
 
     wrapper = ResidualOnController(gym.make(VSS), mass_scale=0.1, base_scale=0.5)
     obs, _ = wrapper.reset(seed=0)

@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 import rollbot_gym  # noqa: F401  (registers the IDs)
+from rollbot_gym.agents.spec import load_policy
 from rollbot_gym.envs.markers import (
     MARKER_RGBA,
     MAX_PATH_SEGMENTS,
@@ -30,7 +31,6 @@ from rollbot_gym.envs.markers import (
     add_to_scene,
     path_markers,
 )
-from rollbot_gym.training.policies import load_policy
 
 ROOT = Path(__file__).resolve().parents[2]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
@@ -170,7 +170,7 @@ RENDER_SCRIPT = """
 import contextlib, sys
 import gymnasium as gym, mujoco, numpy as np
 import rollbot_gym
-from rollbot_gym.training.policies import load_policy
+from rollbot_gym.agents.spec import load_policy
 from rollbot_gym.tools.video import episode_frames
 from rollbot_gym.tools.viewer import run
 

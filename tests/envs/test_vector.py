@@ -22,6 +22,7 @@ INFO_KEYS = (
     "energy_masses",
     "energy_bases",
     "spring_energy",
+    "potential_energy",
     "episode_energy",
     "reward_tracking",
     "reward_distance",
@@ -345,7 +346,14 @@ def test_a_partial_reset_reports_the_robots_it_reset():
     for _ in range(5):
         venv.step(np.full((3, 4), 0.5))
     _, info = venv.reset(options={"reset_mask": np.array([False, True, False])})
-    for key in ("tracking_error", "actuator_force", "spring_energy", "episode_energy", "is_success"):
+    for key in (
+        "tracking_error",
+        "actuator_force",
+        "spring_energy",
+        "potential_energy",
+        "episode_energy",
+        "is_success",
+    ):
         assert info[f"_{key}"].tolist() == [False, True, False], key
     assert "physics_error" not in info  # a reset never fails that way
     assert info["actuator_force"][0].tolist() == [0.0] * 4 and np.abs(info["actuator_force"][1]).max() > 0

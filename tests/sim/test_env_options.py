@@ -1,12 +1,15 @@
 """The VSS options of 0.3: spring-base actions as extensions, the servo's setpoints observed, and
 the first command after a reset."""
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import rollbot_gym
-from rollbot_gym.control.controllers import ComShiftController
+from rollbot_gym.control.controllers import TARGET_BAND, TUNINGS, ComShiftController
+from rollbot_gym.envs import RollbotEnv
 from rollbot_gym.sim.servo import EXTENSION_LOAD, MIN_SPRING_LENGTH
 
 V2 = rollbot_gym.RECOMMENDED_ID
@@ -41,11 +44,14 @@ def test_an_extension_is_held_within_the_bases_range_and_below_its_mass():
 
 def test_the_controller_gives_the_same_setpoints_whatever_the_base_action():
     """The controller writes setpoints through the servo's inverse map, so an episode is the same in
-    both action spaces (where the extension stays within its span)."""
+    both action spaces where the extension stays within its span: the target feed-forward's band (the
+    slope tuning's) keeps it there as the bases leave home, which the flat tunings' unbanded shift
+    does not."""
+    tuning = dataclasses.replace(TUNINGS["adaptive"], target_band=TARGET_BAND)
     traces = {}
     for mode in ("position", "extension"):
         env = gym.make(V2, base_action=mode, timestep=0.005, frame_skip=4)
-        controller = ComShiftController(env)
+        controller = ComShiftController(env, tuning)
         obs, _ = env.reset(seed=1)
         positions = []
         for _ in range(50):
@@ -91,3 +97,41 @@ def test_the_batched_env_observes_the_same_setpoints():
     action = single.action_space.sample()
     obs, *_ = batched.step(np.stack([action, action]))
     np.testing.assert_array_equal(obs[0], single.step(action)[0])
+
+
+def test_a_history_holds_the_last_observations_latest_first():
+    """history=N: this step's blocks as without it, then the N - 1 observations before it, latest first;
+    at a reset the first observation stands for the steps before it; the controller reads it unchanged."""
+    from rollbot_gym.control.controllers import ComShiftController
+
+    plain, stacked = RollbotEnv(robot="vss"), RollbotEnv(robot="vss", history=3)
+    frame = plain.observation_space.shape[0]
+    assert stacked.observation_space.shape == (3 * frame,)
+    assert stacked.observation_structure["history"] == slice(frame, 3 * frame)
+    obs, _ = stacked.reset(seed=4)
+    plain_obs, _ = plain.reset(seed=4)
+    np.testing.assert_array_equal(obs, np.tile(plain_obs, 3))
+    controllers = ComShiftController(plain), ComShiftController(stacked)
+    seen = [plain_obs] * 3  # the reset stands for the steps before it
+    for _ in range(5):
+        action = controllers[0].predict(plain_obs)[0]
+        np.testing.assert_array_equal(controllers[1].predict(obs)[0], action)
+        plain_obs = plain.step(action)[0]
+        obs = stacked.step(action)[0]
+        seen.insert(0, plain_obs)
+        np.testing.assert_array_equal(obs, np.concatenate(seen[:3]))
+    with pytest.raises(ValueError, match="history"):
+        RollbotEnv(history=0)
+
+
+def test_the_batched_env_keeps_the_same_history():
+    from rollbot_gym.envs.vector import RollbotVectorEnv
+
+    venv = RollbotVectorEnv(2, robot="nominal", history=4)
+    singles = [RollbotEnv(robot="nominal", history=4) for _ in range(2)]
+    obs, _ = venv.reset(seed=7)
+    np.testing.assert_array_equal(obs, np.stack([env.reset(seed=7 + i)[0] for i, env in enumerate(singles)]))
+    actions = np.random.default_rng(1).uniform(-0.5, 0.5, (6, 2, 4))
+    for action in actions:
+        obs = venv.step(action)[0]
+        np.testing.assert_array_equal(obs, np.stack([env.step(a)[0] for env, a in zip(singles, action, strict=True)]))

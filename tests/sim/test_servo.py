@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
+from rollbot_gym.agents.residual import ResidualOnController
 from rollbot_gym.envs import RollbotEnv
 from rollbot_gym.sim.servo import MIN_SPRING_LENGTH
-from rollbot_gym.training.wrappers import ResidualOnController
 
 
 def test_the_action_map_is_the_documented_one():
@@ -66,7 +66,7 @@ def test_the_residual_adds_its_scaled_action_to_the_controllers():
 def test_the_residual_policy_acts_deterministically_unless_told_otherwise():
     """A trained residual replays on the bare env as controller + scale * residual; by default it
     asks its policy for the deterministic action (evaluation), and passes the recurrent state on."""
-    from rollbot_gym.training.wrappers import ResidualPolicy
+    from rollbot_gym.agents.residual import ResidualPolicy
 
     class Recorder:  # stands in for an SB3 model: a fixed residual, and the arguments it was given
         def __init__(self):

@@ -16,19 +16,19 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
+from rollbot_gym.agents.sidecar import read_sidecar
 from rollbot_gym.cli import bench_learning
+from rollbot_gym.seeds import EVAL_SEED_OFFSET
 from rollbot_gym.studies import bench_learning as study
 from rollbot_gym.tools.readme import markers, read_section
 from rollbot_gym.training.callbacks import (
-    LineTargets,
     MetricsEvalCallback,
+    OptimumTargets,
     StopOnSuccess,
     StopOnTargets,
     read_curve,
 )
-from rollbot_gym.training.envs import EVAL_SEED_OFFSET
-from rollbot_gym.training.policies import read_sidecar
-from rollbot_gym.training.sbx_algos import hyperparameter_stem
+from rollbot_gym.training.experiment import Experiment
 
 ROOT = Path(__file__).resolve().parents[2]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
@@ -69,6 +69,8 @@ def test_a_run_stops_at_the_first_evaluation_that_reaches_the_threshold_or_at_th
     readme.write_text(f"# x\n\n{start}\nold\n{end}\n\nafter\n")
     out = tmp_path / "out"
     argv = [
+        "--env-id",
+        NOMINAL,
         "--conf",
         str(conf),
         "--seeds",
@@ -150,17 +152,17 @@ def test_stop_on_success_refuses_a_bad_threshold_or_parent():
         (["--seeds", "a"], "--seeds a"),
         (["--section", "x"], "give --readme too"),
         (["--readme", "MISSING.md"], "--readme MISSING.md"),
-        (["--max-rms", "0.01"], "--max-rms: options of --stop targets, not of --stop success"),
-        (["--stop", "targets", "--threshold", "0.5"], "--threshold: the success rate of --stop success"),
-        (["--stop", "targets", "--max-rms", "0"], "--max-rms 0: must be positive"),
-        (["--stop", "targets", "--energy-ratio", "-1"], "--energy-ratio -1: must be positive"),
-        (["--stop", "targets", "--reference", "controller:improved,support"], "needs the VSS robot with stiff springs"),
+        (["--max-rms", "0.01"], "--max-rms: options of --stop optimum, not of --stop success"),
+        (["--stop", "optimum", "--threshold", "0.5"], "--threshold: the success rate of --stop success"),
+        (["--stop", "optimum", "--max-rms", "0"], "--max-rms 0: must be positive"),
+        (["--stop", "optimum", "--energy-ratio", "-1"], "--energy-ratio -1: must be positive"),
+        (["--stop", "optimum", "--reference", "controller:improved,support"], "needs the VSS robot with stiff springs"),
     ],
 )
 def test_bad_arguments_are_refused_before_any_training(conf, tmp_path, capsys, extra, message):
     out = tmp_path / "out"
     with pytest.raises(SystemExit) as exit_:
-        bench_learning.main(["--conf", str(conf), "--out", str(out), "--eval-freq", "512", *extra])
+        bench_learning.main(["--env-id", NOMINAL, "--conf", str(conf), "--out", str(out), "--eval-freq", "512", *extra])
     assert exit_.value.code == 2 and message in capsys.readouterr().err
     assert not out.exists()
 
@@ -170,7 +172,8 @@ def test_a_readme_without_the_section_is_refused_naming_the_markers(conf, tmp_pa
     readme.write_text("# no markers\n")
     with pytest.raises(SystemExit):
         bench_learning.main(
-            ["--conf", str(conf), "--eval-freq", "512", "--readme", str(readme), "--out", str(tmp_path / "out")]
+            ["--env-id", NOMINAL, "--conf", str(conf), "--eval-freq", "512", "--readme", str(readme)]
+            + ["--out", str(tmp_path / "out")]
         )
     assert "<!-- learning-ppo-nominal-line:start -->" in capsys.readouterr().err
 
@@ -223,8 +226,8 @@ def test_the_pages_commands_fill_the_pages_sections():
     assert len(commands) == 4  # timed: SB3's and SBX's PPO on the nominal line, SBX's PPO and SAC on VSS
     for command in commands:
         args = bench_learning.parser().parse_args(shlex.split(command)[2:])
-        args.conf = str(ROOT / "baselines" / f"{hyperparameter_stem(args.algo)}.yml")
-        rec = study.recipe(args.env_id, args.algo, args.conf, args.hyperparams, task=args.task)
+        assert args.conf is None  # the package's file of the algo, as a reader's run would take it
+        rec = Experiment(args.env_id, args.algo, args.conf, args.hyperparams, task=args.task).resolve()
         section = args.section or study.default_section(rec.name)
         start, end = markers(section)
         assert args.readme == Path("docs/results/learning.md") and start in text and end in text, command
@@ -233,7 +236,9 @@ def test_the_pages_commands_fill_the_pages_sections():
 @pytest.mark.skipif(importlib.util.find_spec("sbx") is not None, reason="sbx-rl is installed here")
 def test_an_sbx_learner_without_the_extra_names_it(conf, tmp_path, capsys):
     with pytest.raises(SystemExit):
-        bench_learning.main(["--algo", "sbx-ppo", "--conf", str(conf), "--out", str(tmp_path / "out")])
+        bench_learning.main(
+            ["--algo", "sbx-ppo", "--env-id", NOMINAL, "--conf", str(conf), "--out", str(tmp_path / "out")]
+        )
     assert "pip install 'rollbot-gym[sbx]'" in capsys.readouterr().err
 
 
@@ -259,7 +264,7 @@ def test_an_sbx_learner_trains_on_the_batched_env_and_stops_at_the_threshold(con
         import torch
 
         from rollbot_gym.cli import bench_learning
-        from rollbot_gym.training.policies import load_policy
+        from rollbot_gym.agents.spec import load_policy
         from rollbot_gym.training.sbx_algos import jax_policy_kwargs
 
         assert jax_policy_kwargs({{"activation_fn": torch.nn.Tanh}}, "sbx-sac") == {{"activation_fn": flax.linen.tanh}}
@@ -267,8 +272,9 @@ def test_an_sbx_learner_trains_on_the_batched_env_and_stops_at_the_threshold(con
         assert jax_policy_kwargs({{}}, "sbx-ppo") == {{"ortho_init": True}}
         assert jax_policy_kwargs({{"ortho_init": False}}, "sbx-ppo") == {{"ortho_init": False}}
         out = Path({str(out)!r})
-        assert bench_learning.main(["--algo", "sbx-ppo", "--conf", {str(conf)!r}, "--threshold", "0", "--eval-freq",
-                                    "512", "--eval-episodes", "1", "--env-seconds", "0.2", "--out", str(out)]) == 0
+        assert bench_learning.main(["--algo", "sbx-ppo", "--env-id", {NOMINAL!r}, "--conf", {str(conf)!r},
+                                    "--threshold", "0", "--eval-freq", "512", "--eval-episodes", "1",
+                                    "--env-seconds", "0.2", "--out", str(out)]) == 0
         results = json.loads((out / "results.json").read_text())
         assert results["runs"][0]["reached"] and results["runs"][0]["steps"] == 512 and "jax" in results["versions"]
         # the agent at the stop replays through the loader, as the benchmark replays it
@@ -280,13 +286,13 @@ def test_an_sbx_learner_trains_on_the_batched_env_and_stops_at_the_threshold(con
     """)
 
 
-# -- the benchmark's line targets as the stop rule -------------------------------------------------------
+# -- the optimum targets as the stop rule -------------------------------------------------------
 def episode(**values):
     return {"success": 1.0, "tracking_rms": 0.002, "tracking_max_path": 0.005, "energy_per_m": 10.0, **values}
 
 
 def test_the_line_targets_judge_every_episode_of_an_evaluation():
-    targets = LineTargets()
+    targets = OptimumTargets()
     assert targets.as_dict() == {"success": 1.0, "max_rms": 0.003, "max_path": 0.01, "energy_ratio": 1.25}
     judged = targets.judge([episode(), episode(tracking_rms=0.0038)], reference_energy_per_m=8.0)
     assert judged["tracking_rms"] == pytest.approx(0.0029) and judged["energy_per_m"] == 10.0
@@ -303,12 +309,12 @@ def test_the_line_targets_judge_every_episode_of_an_evaluation():
     diverged = targets.judge([episode(), episode(tracking_max_path=math.nan)], 8.0)["met"]
     assert not diverged["tracking_max_path"]
     with pytest.raises(ValueError, match="max_rms"):
-        LineTargets(max_rms=0.0)
+        OptimumTargets(max_rms=0.0)
 
 
 def test_stop_on_targets_judges_its_parents_latest_episodes():
     parent = MetricsEvalCallback.__new__(MetricsEvalCallback)  # only last_episodes is read
-    stop = StopOnTargets(LineTargets(), reference_energy_per_m=8.0)
+    stop = StopOnTargets(OptimumTargets(), reference_energy_per_m=8.0)
     stop.parent = parent
     for steps, episodes, keep_going in [
         (100, [], True),
@@ -321,13 +327,13 @@ def test_stop_on_targets_judges_its_parents_latest_episodes():
         assert stop.on_step() is keep_going
     assert stop.reached_at == 400 and all(stop.last["met"].values())
     with pytest.raises(ValueError, match="positive"):
-        StopOnTargets(LineTargets(), reference_energy_per_m=math.nan)
+        StopOnTargets(OptimumTargets(), reference_energy_per_m=math.nan)
 
 
 def test_the_reference_is_the_controller_with_the_robots_own_spring_schedule():
     import gymnasium as gym
 
-    from rollbot_gym.training.policies import load_policy
+    from rollbot_gym.agents.spec import load_policy
 
     vss = "rollbot_gym/RollbotVSS-v1"
     for env_id, kwargs, bases in [
@@ -346,10 +352,12 @@ def test_targets_not_met_within_the_budget_are_reported_not_reached(conf, tmp_pa
     assert (
         bench_learning.main(
             [
+                "--env-id",
+                NOMINAL,
                 "--conf",
                 str(conf),
                 "--stop",
-                "targets",
+                "optimum",
                 "--budget",
                 "1024",
                 "--eval-freq",
@@ -365,10 +373,10 @@ def test_targets_not_met_within_the_budget_are_reported_not_reached(conf, tmp_pa
         == 0
     )
     printed = capsys.readouterr().out
-    assert "seed 0: the targets not reached (missed: success" in printed
+    assert "seed 0: the optimum targets not reached (missed: success" in printed
     results = json.loads((out / "results.json").read_text())
     assert results["stop"] == {
-        "rule": "targets",
+        "rule": "optimum",
         "success": 1.0,
         "max_rms": 0.003,
         "max_path": 0.01,
@@ -379,7 +387,7 @@ def test_targets_not_met_within_the_budget_are_reported_not_reached(conf, tmp_pa
     assert not run["reached"] and run["steps"] == 1024 and run["evaluations"] == 2 and "success" in run["missed"]
     assert run["reference_energy_per_m"] > 0 and results["threshold"] is None
     text = study.table(results["runs"], results)
-    assert "| 0 | no (success" in text and text.endswith("0 of 1 seeds reached the targets.")
+    assert "| 0 | no (success" in text and text.endswith("0 of 1 seeds reached the optimum targets.")
     assert "energy/m <= 1.25 x `controller`'s on the same episodes" in text
 
 
@@ -392,22 +400,21 @@ def test_a_run_stops_at_the_first_evaluation_whose_episodes_meet_the_targets(con
             self.last_episodes = [episode(energy_per_m=0.0) for _ in self.last_episodes]
 
     monkeypatch.setattr(MetricsEvalCallback, "_record", scripted)
-    stop = study.StopRule("targets", targets=LineTargets(max_rms=0.004), reference="controller")
-    result = study.bench_learning(
+    stop = study.StopRule("optimum", targets=OptimumTargets(max_rms=0.004), reference="controller")
+    experiment = Experiment(
         NOMINAL,
         hyperparams=conf,
-        seeds=[0],
-        budget=2048,
+        n_timesteps=2048,
+        vec_env="batched",
         eval_freq=512,
         eval_episodes=1,
-        env_seconds=0.2,
         out=tmp_path / "out",
-        stop=stop,
     )
+    result = study.bench_learning(experiment, seeds=[0], env_seconds=0.2, stop=stop)
     row = result.rows[0]
     assert row["reached"] and row["steps"] == 1024 and row["evaluations"] == 2 and row["missed"] == ""
     assert result.info["stop"]["max_rms"] == 0.004 and result.info["stop"]["reference"] == "controller"
     assert read_sidecar(tmp_path / "out" / "seed0" / "ppo_nominal_line.yml")["timesteps"] == 1024
     assert result.table.endswith(
-        f"1 of 1 seeds reached the targets; median wall time of those: {row['wall_s'] / 60:.1f} min."
+        f"1 of 1 seeds reached the optimum targets; median wall time of those: {row['wall_s'] / 60:.1f} min."
     )

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 import shutil
 from pathlib import Path
 
@@ -16,18 +15,17 @@ import pytest
 import rollbot_gym
 from rollbot_gym.control.tracking_floor import tracking_floor
 from rollbot_gym.studies import benchmark as bench
-from rollbot_gym.studies.benchmark import (
+from rollbot_gym.studies import benchmark_pages as pages
+from rollbot_gym.studies import benchmark_targets as targets
+from rollbot_gym.studies.benchmark import SCHEDULES, Results, Row, benchmark, env_label
+from rollbot_gym.studies.benchmark_files import write_outputs
+from rollbot_gym.studies.benchmark_pages import (
     ENERGY_HEADER,
     FLOOR_HEADER,
-    RANDOMISED_HEADER,
-    SCHEDULES,
-    Results,
-    Row,
+    RANDOMISED_HEADERS,
+    WORST_ENERGY_HEADER,
     agents_table,
-    benchmark,
-    env_label,
     markdown_table,
-    write_outputs,
 )
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -51,12 +49,15 @@ def test_the_docstring_example_runs_from_python_without_argparse():
     # The controller with its bases at home is the home schedule: it stands for it, and is the best there.
     assert row.schedule == "controller:adaptive,home" and row.energy_vs_best == 1.0
     table = markdown_table(rows)
-    header = table.splitlines()[0]
+    assert table.splitlines()[0] == "`RollbotNominal-v1` (nominal robot, line task):"  # the env's caption
+    header = table.splitlines()[2]
     assert f"| {ENERGY_HEADER} |" in header and f"| {FLOOR_HEADER} |" in header
+    worst = max(m["energy_per_m"] for m in row.metrics)  # the worst line beside the mean
     assert (
-        "| controller (adaptive, home) | nominal | line | RollbotNominal-v1 | 1.00 |" in table
-        and "| 1.00 (home) |" in table
+        f"| {WORST_ENERGY_HEADER} |" in header
+        and f"± {row.summary['energy_per_m']['std']:.2f} | {worst:.2f} |" in table
     )
+    assert "| `controller (adaptive, home)` | 1.00 |" in table and "| 1.00 (home) |" in table
     assert bench.__doc__.count(
         '>>> rows = benchmark(policies=["controller"], env_ids=["rollbot_gym/RollbotNominal-v1"]'
     )
@@ -78,9 +79,9 @@ def test_each_line_episode_has_its_floor_and_the_ratio_to_it():
             assert [m["tracking_max_floor"] for m in row.metrics] == ratios
             assert row.summary["tracking_max_floor"]["mean"] == pytest.approx(np.mean(ratios))
             assert row.summary["tracking_max_floor"]["max"] == max(ratios) and min(ratios) >= 1.0  # a floor
-            assert bench.floor_cell(row) == f"{np.mean(ratios):.2f} / {max(ratios):.2f}"
+            assert pages.floor_cell(row) == f"{np.mean(ratios):.2f} / {max(ratios):.2f}"
         else:  # only the line task has a floor
-            assert all(math.isnan(m["tracking_floor"]) for m in row.metrics) and bench.floor_cell(row) == "n/a"
+            assert all(math.isnan(m["tracking_floor"]) for m in row.metrics) and pages.floor_cell(row) == "n/a"
     controller = next(r for r in rows if (r.policy, r.task) == ("controller", "line"))
     assert controller.summary["tracking_max_floor"]["max"] < 3.0  # near the bound (1.5 x on these lines)
 
@@ -93,12 +94,12 @@ def test_energy_is_divided_by_the_best_schedule_that_succeeds_on_the_same_env():
     assert specs == ["controller", SCHEDULES[0], SCHEDULES[1], SCHEDULES[3]] and rows[0].schedule == SCHEDULES[2]
     energy = {row.schedule: row.summary["energy_per_m"]["mean"] for row in rows}
     best = min(energy, key=energy.get)
-    assert best.startswith("controller:adaptive,support")  # the springs carry the load
+    assert str(best).startswith("controller:adaptive,support")  # the springs carry the load
     for row in rows:
         assert row.best_schedule == best
         assert row.energy_vs_best == pytest.approx(energy[row.schedule] / energy[best])
     assert rows[1].schedule == SCHEDULES[0] and rows[1].energy_vs_best > 10  # bases at home fight 1600 N/m springs
-    assert bench.energy_cell(rows[0]) == f"{rows[0].energy_vs_best:.2f} ({bench.schedule_name(best)})"
+    assert pages.energy_cell(rows[0]) == f"{rows[0].energy_vs_best:.2f} ({best.schedule_name})"
 
 
 def _row(spec: str, success: float, energy: float, env_kwargs: dict | None = None) -> Row:
@@ -135,7 +136,7 @@ def test_a_schedule_that_fails_is_no_denominator_and_envs_do_not_mix():
     ]
     alone = [_row("agent", 1.0, 6.0)]
     bench._energy_ratios(alone)
-    assert math.isnan(alone[0].energy_vs_best) and bench.energy_cell(alone[0]) == "n/a"
+    assert math.isnan(alone[0].energy_vs_best) and pages.energy_cell(alone[0]) == "n/a"
 
 
 def test_an_observation_option_does_not_hide_the_reference_on_the_nominal_robot():
@@ -155,12 +156,12 @@ def test_an_observation_option_does_not_hide_the_reference_on_the_nominal_robot(
         schedule=bench.HOME_SCHEDULE,
     )
     agent = _row("agent", 1.0, 5.0, {**FAST, "observe_setpoints": True})
-    base, ratio, whose = bench.reference_row([nominal, agent], agent)
+    base, ratio, whose = targets.reference_row([nominal, agent], agent)
     assert (
-        base is nominal and whose == "nominal robot's controller" and ratio == bench.SPRING_TARGETS["self_locking"][1]
+        base is nominal and whose == "nominal robot's controller" and ratio == targets.SPRING_TARGETS["self_locking"][1]
     )
     stiffer = _row("agent", 1.0, 5.0, {**FAST, "observe_setpoints": True, "spring_stiffness": 400.0})
-    assert bench.reference_row([nominal, stiffer], stiffer)[0] is None
+    assert targets.reference_row([nominal, stiffer], stiffer)[0] is None
 
 
 def test_the_env_column_is_the_registered_id_and_what_differs_from_it():
@@ -175,7 +176,8 @@ def test_the_env_column_is_the_registered_id_and_what_differs_from_it():
 def test_randomised_episodes_draw_the_same_robots_for_every_agent_and_reference(tmp_path):
     """``randomised=True`` scores the agent and its references once more with ``randomize=True``:
     every row of that env meets the same drawn robots (the seeds fix the draw), which a fresh env
-    reset with the same seed draws too; the agents table gets the randomised column."""
+    reset with the same seed draws too; the agents section gets the randomised table, the worst line
+    beside the mean."""
     agent = ROOT / "baselines" / "agents" / "ppo_nominal_line.zip"
     pytest.importorskip("stable_baselines3")
     rows = benchmark(policies=[], env_ids=[], agents=[agent], seeds=[3, 4], randomised=True, schedules=False)
@@ -197,16 +199,14 @@ def test_randomised_episodes_draw_the_same_robots_for_every_agent_and_reference(
         assert [m["tracking_floor"] for m in row.metrics] == [floor for floor, _ in drawn]
     assert nominal_floors != [floor for floor, _ in drawn]  # randomised robots, other floors
     assert not np.array_equal(drawn[0][1], drawn[1][1])  # each seed its own robot
-    table = agents_table(rows)
-    header, _, line = table.splitlines()[:3]
-    assert header.endswith(f"| {RANDOMISED_HEADER} |")
-    mine = randomised[1]
-    assert line.endswith(
-        f"| {mine.summary['success']['mean']:.0%} / {mine.summary['tracking_rms']['mean'] * 1e3:.2f} mm"
-        f" / {mine.summary['tracking_max_path']['max'] * 100:.3f} % / "
-        f"{mine.summary['energy_per_m']['mean']:.2f} J/m |"
+    lines = agents_table(rows).splitlines()
+    header = lines.index("| " + " | ".join(RANDOMISED_HEADERS) + " |")
+    mine, line = randomised[1].summary, lines[header + 2]
+    assert line == (
+        f"| `ppo_nominal_line` | {mine['success']['mean']:.0%} | {mine['tracking_rms']['mean'] * 1e3:.2f} mm | "
+        f"{mine['tracking_max_path']['max'] * 100:.3f} % | {mine['energy_per_m']['mean']:.2f} J/m | "
+        f"{max(m['energy_per_m'] for m in randomised[1].metrics):.2f} J/m |"
     )
-    assert line.count("|") == header.count("|")
 
 
 def test_an_agent_trained_under_randomisation_gets_its_nominal_column_on_the_nominal_robot(tmp_path):
@@ -260,7 +260,8 @@ def test_the_files_hold_the_ratios_and_a_pareto_figure_per_robot(tmp_path):
     header = (tmp_path / "results.csv").read_text().splitlines()[0]
     assert "energy_vs_best_schedule,best_schedule" in header and "tracking_max_floor_mean" in header
     table = (tmp_path / "table.md").read_text()
-    assert re.search(r"\| controller:adaptive,share \| vss \| line \| RollbotVSS-v1, max_episode_steps=60 \|", table)
+    share = table.index("`RollbotVSS-v1, max_episode_steps=60` (vss robot, line task):")
+    assert table.index("| `controller:adaptive,share` |", share) > share
 
 
 @pytest.fixture(scope="module")
@@ -277,7 +278,7 @@ def test_the_headline_names_each_ratios_denominator_and_takes_it_from_the_same_l
     nominal, agent = rows[(NOMINAL, "controller")], rows[(LOCKING, "ppo_vsslocking_v2_line")]
     controller = rows[(LOCKING, "controller")]
     best = next(r for r in headline_run if r.env_id == LOCKING and r.schedule == controller.best_schedule)
-    text = bench.headline_table(headline_run, "rollbot-gym benchmark --seeds 0")
+    text = pages.headline_table(headline_run, "rollbot-gym benchmark --seeds 0")
     assert text.startswith("Made by `rollbot-gym benchmark --seeds 0`: the line task, seeds 0, ")
     assert (
         "(RollbotVSSLocking-v2, frame_skip=4, timestep=0.005; the nominal robot: RollbotNominal-v1, frame_skip=4, "
@@ -312,15 +313,16 @@ def test_the_headline_names_each_ratios_denominator_and_takes_it_from_the_same_l
 
 def test_a_headline_without_its_rows_says_what_is_missing(headline_run):
     with pytest.raises(ValueError, match="no line rows on rollbot_gym/RollbotVSSLocking-v2"):
-        bench.headline_table([r for r in headline_run if r.env_id != LOCKING])
+        pages.headline_table([r for r in headline_run if r.env_id != LOCKING])
     with pytest.raises(ValueError, match="no row of the nominal robot's controller"):
-        bench.headline_table([r for r in headline_run if r.env_id != NOMINAL])
+        pages.headline_table([r for r in headline_run if r.env_id != NOMINAL])
 
 
 def test_the_benchmark_command_writes_the_headline_section(headline_run, tmp_path, monkeypatch):
     from rollbot_gym.cli import benchmark as cli
     from rollbot_gym.tools.readme import markers, read_section
 
+    monkeypatch.chdir(tmp_path)  # its outputs/benchmark, not the checkout's
     monkeypatch.setattr(cli, "benchmark", lambda *args, **kwargs: headline_run)
     monkeypatch.setattr(cli, "write_outputs", lambda *args, **kwargs: [])
     readme = tmp_path / "README.md"
@@ -328,8 +330,29 @@ def test_the_benchmark_command_writes_the_headline_section(headline_run, tmp_pat
     argv = ["--policies", "controller", "--agents", "--seeds", "0", "--headline", str(readme)]
     assert cli.main(argv) == 0
     written = read_section(readme, cli.HEADLINE_SECTION)
-    assert written.strip() == bench.headline_table(headline_run, f"rollbot-gym benchmark {' '.join(argv)}").strip()
+    assert written.strip() == pages.headline_table(headline_run, f"rollbot-gym benchmark {' '.join(argv)}").strip()
     assert readme.read_text().endswith("after\n")
     without = Results([r for r in headline_run if r.env_id != LOCKING])
     monkeypatch.setattr(cli, "benchmark", lambda *args, **kwargs: without)
     assert cli.main(argv) == 1  # the headline's rows are missing: said, and the status says so
+
+
+def test_rows_kept_in_a_folder_are_read_back_by_a_run_with_the_same_arguments(tmp_path):
+    """``keep``: each row written once scored; the same run again reads every row back, the same
+    numbers and first episode, and another seed is scored anew."""
+    from rollbot_gym.studies.benchmark_store import RowStore
+
+    keep, said = tmp_path / "kept", []
+    run = {"env_ids": [NOMINAL], "tasks": ["line"], "schedules": False, "env_kwargs": {"max_episode_steps": 60}}
+    first = benchmark(["controller", "random"], seeds=[0], keep=keep, **run)
+    assert len(RowStore(keep)) == 2
+    again = benchmark(["controller", "random"], seeds=[0], keep=keep, progress=said.append, **run)
+    assert len(said) == 2 and all("back from the rows kept" in line for line in said), said
+    for old, new in zip(first, again, strict=True):
+        assert old.metrics[0].keys() == new.metrics[0].keys()
+        np.testing.assert_array_equal([list(m.values()) for m in old.metrics], [list(m.values()) for m in new.metrics])
+        np.testing.assert_array_equal(old.example.path, new.example.path)
+        assert (old.controller, old.energy_vs_best, old.schedule) == (new.controller, new.energy_vs_best, new.schedule)
+    said.clear()
+    benchmark(["controller"], seeds=[1], keep=keep, progress=said.append, **run)
+    assert len(said) == 1 and said[0].startswith("scored controller") and len(RowStore(keep)) == 3

@@ -8,7 +8,7 @@ import pytest
 
 from rollbot_gym.control.controllers import contact_inertia
 from rollbot_gym.model.robots import build_model, robot_params
-from rollbot_gym.studies import ch5
+from rollbot_gym.studies import ch5, ch5_pages
 from rollbot_gym.tools.readme import read_section
 
 CONTROLLER = Path(__file__).resolve().parents[2] / "docs" / "results" / "controller.md"
@@ -18,7 +18,7 @@ def committed() -> dict[str, dict[str, str]]:
     """The committed ch. 5 table: row label -> column header -> cell."""
     lines = [
         line
-        for line in read_section(CONTROLLER, ch5.README_SECTION).splitlines()
+        for line in read_section(CONTROLLER, ch5_pages.README_SECTION).splitlines()
         if line.startswith("|") and not line.startswith("|---")
     ]
     rows = [[cell.strip() for cell in line.strip().strip("|").split("|")] for line in lines]
@@ -28,7 +28,7 @@ def committed() -> dict[str, dict[str, str]]:
 def label(key: str) -> str:
     """The row label of the README row whose template names ``key``."""
     return next(
-        text.format(episodes=ch5.EPISODES) for text, template in ch5.README_ROWS.items() if "{" + key in template
+        text.format(episodes=ch5.EPISODES) for text, template in ch5_pages.README_ROWS.items() if "{" + key in template
     )
 
 
@@ -43,9 +43,9 @@ def test_the_constant_moment_rolls_the_centre_at_4_m_g_d_R_over_I_c():
     assert data["position"][-1, 0] == pytest.approx(0.5 * run.measured * ch5.MOMENT_DURATION**2, rel=0.05)
     assert abs(data["position"][-1, 1]) < 0.01 * data["position"][-1, 0]  # along world +x
     # the README's row, as the table rounds it
-    cell = ch5.README_ROWS[label("moment_pct")].format(**ch5.moment_summary(run.measured, run.predicted))
+    cell = ch5_pages.README_ROWS[label("moment_pct")].format(**ch5.moment_summary(run.measured, run.predicted))
     assert cell == committed()[label("moment_pct")]["nominal"]
-    text = ch5.moment_text([run])
+    text = ch5_pages.moment_text([run])
     assert text.splitlines()[-1].startswith("nominal  improved") and text.endswith("ok")
 
 
@@ -58,11 +58,11 @@ def test_a_line_run_meets_its_bars_and_spends_what_the_table_says(tmp_path):
     assert data["position"][-1] == pytest.approx([0.0, ch5.LINE_LENGTH], abs=ch5.LINE_FINAL_ERROR)
     energy = record.totals()
     assert 0.0 < energy["work_positive"] < energy["energy"] and energy["joule_loss"] < energy["energy"]
-    cell = ch5.README_ROWS[label("work_positive")].format(**energy)
+    cell = ch5_pages.README_ROWS[label("work_positive")].format(**energy)
     assert cell == committed()[label("work_positive")]["nominal"]
-    assert "nominal  improved  +y" in ch5.line_text({"nominal": {("improved", "+y"): record}})
+    assert "nominal  improved  +y" in ch5_pages.line_text({"nominal": {("improved", "+y"): record}})
     pytest.importorskip("matplotlib")
-    assert ch5.line_figures({"nominal": {("improved", "+y"): record}}, tmp_path) == [
+    assert ch5_pages.line_figures({"nominal": {("improved", "+y"): record}}, tmp_path) == [
         tmp_path / "line_nominal_improved.png"
     ]
     assert (tmp_path / "line_nominal_improved.png").stat().st_size > 0
@@ -86,7 +86,7 @@ def test_the_readme_table_has_the_committed_rows_and_columns():
         ),
         1.0,
     )
-    table = ch5.readme_table({robot: summary for robot in ch5.ROBOTS}, ch5.EPISODES)
+    table = ch5_pages.readme_table({robot: summary for robot in ch5.ROBOTS}, ch5.EPISODES)
     lines = [line for line in table.splitlines() if not line.startswith("|---")]
     fresh = [[cell.strip() for cell in line.strip("|").split("|")] for line in lines]
     rows = committed()
@@ -108,7 +108,7 @@ def test_evaluate_the_controller_on_random_lines():
     assert result["success"] == 1.0 and result["physics_errors"] == 0
     assert 0.0 < result["error_mean"] <= result["error_max"] < ch5.LINE_MAX_ERROR
     assert result["distance"] > 0.1 and result["energy_per_m"] > result["work_positive_per_m"] > 0.0
-    text = ch5.evaluation_text({("nominal", "improved"): result}, 1, 0)
+    text = ch5_pages.evaluation_text({("nominal", "improved"): result}, 1, 0)
     assert "1 episodes, seed 0" in text and text.splitlines()[-1].startswith("nominal  improved")
     summaries = ch5.summaries([], {}, {("nominal", "improved"): result, ("nominal", "report"): result})
     assert summaries == {"nominal": ch5.evaluation_summary(result)}

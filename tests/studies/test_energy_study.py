@@ -10,6 +10,7 @@ import pytest
 
 from rollbot_gym.sim.ledger import PARTS
 from rollbot_gym.studies import energy_study as study
+from rollbot_gym.studies import energy_study_pages as energy_pages
 from rollbot_gym.tools.readme import read_section
 
 ENERGY = Path(__file__).resolve().parents[2] / "docs" / "results" / "energy.md"
@@ -38,22 +39,25 @@ def test_the_sweep_runs_every_variant_once(rows):
         (10.0, "vss share", 200.0),
         (10.0, "vss support", 200.0),
     ]
-    assert study.progress_line(rows[0]).startswith("T=10 s nominal     k=   0.0: ")
+    assert energy_pages.progress_line(rows[0]).startswith("T=10 s nominal     k=   0.0: ")
 
 
 def test_the_rows_are_the_committed_tables_where_they_overlap(rows):
     """Every column of the energy-per-metre table and every row of the breakdown that the tiny plan
     measures, cell for cell (the full study's command is on docs/results/energy.md)."""
     fresh, committed = (
-        cells(study.per_metre_table(rows, PLAN.durations)),
-        cells(read_section(ENERGY, study.PER_METRE_SECTION)),
+        cells(energy_pages.per_metre_table(rows, PLAN.durations)),
+        cells(read_section(ENERGY, energy_pages.PER_METRE_SECTION)),
     )
     ten = next(row for row in committed if row[0].startswith("10 s"))
     columns = dict(zip(committed[0], ten, strict=True))
     assert len(fresh[0]) == 5  # nominal, VSS home 200, VSS share 200 direct, VSS support 200 self-locking
     assert dict(zip(fresh[0], fresh[1], strict=True)) == {header: columns[header] for header in fresh[0]}
 
-    fresh, committed = cells(study.breakdown_table(rows, 10.0)), cells(read_section(ENERGY, study.BREAKDOWN_SECTION))
+    fresh, committed = (
+        cells(energy_pages.breakdown_table(rows, 10.0)),
+        cells(read_section(ENERGY, energy_pages.BREAKDOWN_SECTION)),
+    )
     assert [row[:2] for row in fresh[1:]] == [
         ["nominal", ""],
         ["VSS share 200", "direct"],
@@ -95,21 +99,25 @@ def test_the_target_check_of_the_best_scheme(rows):
         else:
             assert r["vs_nominal"] < 0.5
     assert check.pick is check.rows[-1]
-    assert "recommended: vss support, self_locking, k = 200 N/m" in study.target_text(check)
-    assert "seeds 500 (mean over episodes)" in study.target_text(check)
-    sections = study.readme_sections(study.Study(PLAN, rows, check))
-    assert set(sections) == {study.PER_METRE_SECTION, study.BREAKDOWN_SECTION, study.TARGET_SECTION}
-    assert len(cells(sections[study.TARGET_SECTION])) == 1 + len(check.rows)
+    assert "recommended: vss support, self_locking, k = 200 N/m" in energy_pages.target_text(check)
+    assert "seeds 500 (mean over episodes)" in energy_pages.target_text(check)
+    sections = energy_pages.readme_sections(study.Study(PLAN, rows, check))
+    assert set(sections) == {
+        energy_pages.PER_METRE_SECTION,
+        energy_pages.BREAKDOWN_SECTION,
+        energy_pages.TARGET_SECTION,
+    }
+    assert len(cells(sections[energy_pages.TARGET_SECTION])) == 1 + len(check.rows)
 
 
 def test_the_files_of_the_results(rows, tmp_path):
     pytest.importorskip("matplotlib")
-    study.write_csv(rows, tmp_path / "energy_study.csv")
+    energy_pages.write_csv(rows, tmp_path / "energy_study.csv")
     assert (tmp_path / "energy_study.csv").read_text().splitlines()[0].startswith("duration_s,variant,stiffness,")
-    study.plot(rows, PLAN.durations, tmp_path / "energy_study.png")
-    study.plot_breakdown(rows, PLAN.bar_duration, [200.0], tmp_path / "energy_breakdown.png")
+    energy_pages.plot(rows, PLAN.durations, tmp_path / "energy_study.png")
+    energy_pages.plot_breakdown(rows, PLAN.bar_duration, [200.0], tmp_path / "energy_breakdown.png")
     assert (tmp_path / "energy_study.png").stat().st_size > 0 and (tmp_path / "energy_breakdown.png").stat().st_size > 0
-    table = study.models_table(rows, PLAN.durations, PLAN.base_efficiency)
+    table = energy_pages.models_table(rows, PLAN.durations, PLAN.base_efficiency)
     assert len(cells(table)) == 1 + len(rows)
 
 

@@ -19,19 +19,35 @@ from pathlib import Path
 from string import Formatter
 from types import SimpleNamespace
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
 from rollbot_gym.sim.energy import BASE_EFFICIENCY
-from rollbot_gym.studies import benchmark, ch5, energy_study, speed, tracking_floor, validation
+from rollbot_gym.sim.limits import grade_limits
+from rollbot_gym.studies import (
+    benchmark,
+    ch5,
+    ch5_pages,
+    energy_study,
+    speed,
+    terrain,
+    terrain_pages,
+    tracking_floor,
+    validation,
+    validation_pages,
+)
+from rollbot_gym.studies import benchmark_pages as pages
 from rollbot_gym.studies import curves as curve_table
-from rollbot_gym.tools.readme import markers, read_section, write_section
+from rollbot_gym.studies import energy_study_pages as energy_pages
+from rollbot_gym.tools.readme import captioned_tables, markers, read_section, read_tables, write_section
 
 ROOT = Path(__file__).resolve().parents[2]
 README = ROOT / "README.md"
 RESULTS = ROOT / "docs" / "results"
 VALIDATION, CONTROLLER, ENERGY = RESULTS / "validation.md", RESULTS / "controller.md", RESULTS / "energy.md"
 BENCHMARK, LEARNING, SPEED = RESULTS / "benchmark.md", RESULTS / "learning.md", RESULTS / "speed.md"
+TERRAIN, TERRAIN_THEORY = RESULTS / "terrain.md", ROOT / "docs" / "theory" / "terrain.md"
 NUMBER = re.compile(r"[-+−]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 
 Cells = dict[str, tuple[str, str]]
@@ -42,10 +58,11 @@ CURVE_TABLES = ROOT / "baselines" / "curve_tables.yml"
 
 
 def table(path: Path, section: str) -> list[dict[str, str]]:
-    """The Markdown table of ``section`` in ``path``: one dict per row, by column header."""
-    lines = [line.strip() for line in read_section(path, section).splitlines() if line.startswith("|")]
-    rows = [[cell.strip() for cell in line.strip("|").split("|")] for line in lines]
-    return [dict(zip(rows[0], row, strict=True)) for row in rows[2:]]
+    """The first Markdown table of ``section`` in ``path``: one dict per row, by column header."""
+    return tables(path, section)[0]
+
+
+tables = read_tables  # every table of a section, in order
 
 
 def names(template: str) -> list[str]:
@@ -90,11 +107,11 @@ CH5_COMMAND = "rollbot-gym ch5 --readme docs/results/controller.md"
 
 def ch5_cells(robot: str) -> Cells:
     """The robot's column of the committed ch. 5 table, by row label."""
-    rows = {row["manoeuvre"]: row for row in table(CONTROLLER, ch5.README_SECTION)}
-    labels = {label: label.format(episodes=ch5.EPISODES) for label in ch5.README_ROWS}
+    rows = {row["manoeuvre"]: row for row in table(CONTROLLER, ch5_pages.README_SECTION)}
+    labels = {label: label.format(episodes=ch5.EPISODES) for label in ch5_pages.README_ROWS}
     return {
-        f"ch. 5 table, {labels[label]!r}, {robot}": (template, rows[labels[label]][ch5.README_HEADERS[robot]])
-        for label, template in ch5.README_ROWS.items()
+        f"ch. 5 table, {labels[label]!r}, {robot}": (template, rows[labels[label]][ch5_pages.README_HEADERS[robot]])
+        for label, template in ch5_pages.README_ROWS.items()
     }
 
 
@@ -121,14 +138,14 @@ def test_validation_row_holds_for_the_nominal_robot_exp1(monkeypatch):
 
     monkeypatch.setattr(validation.analytic, "integrate_rolling", no_forward_model)
     comparison = validation.run_one("nominal", "exp1", 10.0)
-    values = {col.key: getattr(comparison, col.key) * col.scale for col in validation.COLUMNS}
-    rows = table(VALIDATION, validation.README_SECTION)
+    values = {col.key: getattr(comparison, col.key) * col.scale for col in validation_pages.COLUMNS}
+    rows = table(VALIDATION, validation_pages.README_SECTION)
     row = next(r for r in rows if (r["robot"], r["exp."]) == ("nominal", "exp1"))
     assert row["base force err"] == "—" and math.isnan(values["base_force"])  # no spring bases to move
     stubbed = {"forward_exact", "forward_simplified", "base_force"}
     cells = {
         f"validation table, nominal exp1, {header!r}": (template, row[header])
-        for header, template in validation.README_COLUMNS.items()
+        for header, template in validation_pages.README_COLUMNS.items()
         if not stubbed & set(names(template))
     }
     measured = {name: values[name] for template, _ in cells.values() for name in names(template)}
@@ -141,9 +158,9 @@ def test_energy_study_nominal_10_s_holds():
     nominal = energy_study.Variant("nominal", "nominal", 0.0)
     measured = energy_study.measure(nominal, 10.0, 0, BASE_EFFICIENCY)
     per_metre = next(
-        r for r in table(ENERGY, energy_study.PER_METRE_SECTION) if r["travel time (mean speed)"].startswith("10 s")
+        r for r in table(ENERGY, energy_pages.PER_METRE_SECTION) if r["travel time (mean speed)"].startswith("10 s")
     )
-    breakdown = next(r for r in table(ENERGY, energy_study.BREAKDOWN_SECTION) if r["robot"] == "nominal")
+    breakdown = next(r for r in table(ENERGY, energy_pages.BREAKDOWN_SECTION) if r["robot"] == "nominal")
     cells = {
         "energy-per-metre table, 10 s, nominal": ("{electrical_direct_per_m}", per_metre["nominal"]),
         "breakdown table, nominal, copper loss": ("{copper_direct_per_m}", breakdown["copper loss (holding)"]),
@@ -170,16 +187,22 @@ def test_write_section_replaces_only_between_the_markers(tmp_path):
 
 
 SECTIONS = [
-    (CONTROLLER, ch5.README_SECTION),
-    (VALIDATION, validation.README_SECTION),
-    (ENERGY, energy_study.PER_METRE_SECTION),
-    (ENERGY, energy_study.BREAKDOWN_SECTION),
-    (ENERGY, energy_study.TARGET_SECTION),
+    (CONTROLLER, ch5_pages.README_SECTION),
+    (VALIDATION, validation_pages.README_SECTION),
+    (ENERGY, energy_pages.PER_METRE_SECTION),
+    (ENERGY, energy_pages.BREAKDOWN_SECTION),
+    (ENERGY, energy_pages.TARGET_SECTION),
     (BENCHMARK, "benchmark"),
     (BENCHMARK, "agents"),
     (ENERGY, "support-fraction"),
     (SPEED, "speed-table"),
     (CONTROLLER, "tracking-floor"),
+    (CONTROLLER, "controller-targets"),
+    (LEARNING, "spring-bases-v1"),
+    (RESULTS / "optimum.md", "spring-bases-v2"),
+    (TERRAIN, "terrain-grades-nominal"),
+    (TERRAIN, "terrain-grades-vsslocking"),
+    (TERRAIN, "terrain-roughness"),
     *(
         (LEARNING, f"learning-{name}")
         for name in ("ppo-nominal-line", "sbx-ppo-nominal-line", "sbx-ppo-vss-line", "sbx-sac-vss-line")
@@ -230,10 +253,11 @@ def test_a_table_of_training_runs_is_their_committed_curves(section):
     controller whose zero action now spends differently shows here."""
     table = curve_table.load_spec(CURVE_TABLES)[section]
     page = curve_table.table_page(table)
-    fresh = curve_table.render(table, ROOT)
+    fresh = curve_table.render(table, ROOT, section)
     assert read_section(ROOT / page, section).strip() == fresh.strip(), (
         f"{page} section {section!r} is stale: run rollbot-gym curves table --readme {page}"
     )
+    assert (ROOT / curve_table.figure_path(section, table)).stat().st_size > 10_000, "its figure is missing"
 
 
 def test_the_speed_check_reads_every_ratio_and_names_the_ones_that_moved():
@@ -253,6 +277,24 @@ def test_the_speed_check_reads_every_ratio_and_names_the_ones_that_moved():
     assert speed.drifted(committed, fewer, 0.25) == [f"{key}: committed {committed[key]}, measured None"]
 
 
+def policy_name(cell: str) -> str:
+    """A benchmark table's policy cell, ```controller (adaptive, home)```, as the row names it: ``controller``."""
+    return cell.strip("`").split(" (")[0]
+
+
+def benchmark_rows(page: Path, section: str) -> list[dict[str, str]]:
+    """Every row of a benchmark section, its scores and details joined, with the robot, task and env
+    of the caption above its env's tables."""
+    rows: dict[tuple[str, ...], dict[str, str]] = {}
+    for caption, part in captioned_tables(page, section):
+        where = pages.CAPTION.match(caption)
+        assert where, f"{page.name} {section}: a table under {caption!r}, not an env's caption"
+        for row in part:
+            key = (row["policy"], *where.group("env", "robot", "task"))
+            rows.setdefault(key, dict(zip(("env", "robot", "task"), key[1:], strict=True))).update(row)
+    return list(rows.values())
+
+
 def _leading_number(cell: str) -> float:
     return float(NUMBER.match(cell.strip()).group())
 
@@ -261,46 +303,45 @@ def test_the_agents_table_is_the_benchmark_runs_and_the_sidecars():
     """docs/results/benchmark.md's agents section and its benchmark section come from one benchmark run
     (``BENCHMARK_COMMAND``): each agent's success, RMS tracking and energy per metre are its
     benchmark row's, and so are its energy over the best schedule's and its tracking max over the
-    floor; its randomised column is its benchmark row under randomize=True; its steps and wall time
-    are its sidecar's."""
-    from rollbot_gym.training.policies import read_sidecar
+    floor; its randomised table is its benchmark row under randomize=True, the worst line beside the
+    mean; its steps and wall time are its sidecar's."""
+    from rollbot_gym.agents.sidecar import read_sidecar
 
     scored = {
-        (row["policy"].split(" (")[0], "randomize=True" in row["env"]): row for row in table(BENCHMARK, "benchmark")
+        (policy_name(row["policy"]), "randomize=True" in row["env"]): row
+        for row in benchmark_rows(BENCHMARK, "benchmark")
     }
     sidecars = {
         path.stem: read_sidecar(path)
         for path in (ROOT / "baselines" / "agents").rglob("*.yml")
         if path.with_suffix(".zip").is_file()
     }
-    rows = table(BENCHMARK, "agents")
-    assert {row["agent"].strip("`") for row in rows} == set(sidecars), "an agent is missing from the table"
-    for row in rows:
+    agents, references, randomised = tables(BENCHMARK, "agents")
+    assert {row["agent"].strip("`") for row in agents} == set(sidecars), "an agent is missing from the table"
+    assert [row["agent"] for row in references] == [row["agent"] for row in agents]
+    assert [row["agent"] for row in randomised] == [row["agent"] for row in agents]
+    for row, reference, shaken in zip(agents, references, randomised, strict=True):
         stem = row["agent"].strip("`")
         mine, sidecar = scored[(stem, False)], sidecars[stem]
         assert float(row["success"].rstrip("%")) / 100 == pytest.approx(float(mine["success"]), abs=0.005 + 1e-9)
-        assert float(row["RMS tracking"].split()[0]) == pytest.approx(
-            float(mine["tracking RMS (mm)"].split("±")[0]), abs=0.005 + 1e-9
-        )
-        assert float(row["energy/m (reference)"].split()[0]) == pytest.approx(
-            float(mine["energy/m (J/m)"].split("±")[0]), abs=0.005 + 1e-9
-        )
-        assert row[benchmark.ENERGY_HEADER] == mine[benchmark.ENERGY_HEADER] != "n/a", row  # a schedule succeeded
-        assert row[benchmark.FLOOR_HEADER] == mine[benchmark.FLOOR_HEADER], row
+        assert row["RMS tracking"].split()[0] == mine["tracking RMS (mm)"].split("±")[0].strip()
+        assert row["energy/m"].split()[0] == mine["energy/m (J/m)"].split("±")[0].strip()
+        assert reference[pages.ENERGY_HEADER] == mine[pages.ENERGY_HEADER] != "n/a", row  # a schedule succeeded
+        assert reference[pages.FLOOR_HEADER] == mine[pages.FLOOR_HEADER], row
         if mine["task"] == "line":  # every line episode has its floor, and no policy goes below it
-            assert _leading_number(row[benchmark.FLOOR_HEADER]) >= 1.0, row
+            assert _leading_number(reference[pages.FLOOR_HEADER]) >= 1.0, row
         assert row["steps"] == f"{sidecar['timesteps'] / 1e6:.1f} M"
         assert row["wall time"] == f"{sidecar['wall_time_s'] / 60:.0f} min"
         assert row["from scratch"] == ("yes" if sidecar["from_scratch"] else "no")
         if sidecar["from_scratch"]:  # judged against its reference controller, which was found and scored
-            assert "controller" in row["energy/m (reference)"] and row["targets"] != "n/a", row
-        # The randomised column: the agent's row of the same run on randomised robots.
-        randomised = scored[(stem, True)]
-        success, rms, worst, energy = NUMBER.findall(row[benchmark.RANDOMISED_HEADER])
-        assert float(success) / 100 == pytest.approx(float(randomised["success"]), abs=0.005 + 1e-9)
-        assert rms == randomised["tracking RMS (mm)"].split("±")[0].strip()
-        assert worst == randomised["tracking max (% of path)"]
-        assert energy == randomised["energy/m (J/m)"].split("±")[0].strip()
+            assert "controller" in reference["reference"] and row["targets"] != "n/a", row
+        # The randomised table: the agent's row of the same run on randomised robots.
+        again = scored[(stem, True)]
+        assert float(shaken["success"].rstrip("%")) / 100 == pytest.approx(float(again["success"]), abs=0.005 + 1e-9)
+        assert shaken["RMS tracking"].split()[0] == again["tracking RMS (mm)"].split("±")[0].strip()
+        assert shaken["tracking max, worst line"].split()[0] == again["tracking max, worst line (% of path)"]
+        assert shaken["energy/m"].split()[0] == again["energy/m (J/m)"].split("±")[0].strip()
+        assert shaken["energy/m, worst line"].split()[0] == again[pages.WORST_ENERGY_HEADER]
 
 
 # -- the benchmark (docs/results/benchmark.md) and the README's headline ---------------------------------------
@@ -311,9 +352,11 @@ BENCHMARK_TEMPLATES = {
     "success": "{success}",
     "tracking RMS (mm)": "{tracking_rms} ± {tracking_rms_std}",
     "tracking max (mm)": "{tracking_max}",
+    "tracking max, worst line (% of path)": "{tracking_max_path}",
     "energy/m (J/m)": "{energy_per_m} ± {energy_per_m_std}",
+    "energy/m, worst line (J/m)": "{energy_worst}",
 }
-RATIO_TEMPLATES = {benchmark.FLOOR_HEADER: "{floor_mean} / {floor_max}"}
+RATIO_TEMPLATES = {pages.FLOOR_HEADER: "{floor_mean} / {floor_max}"}
 
 
 def assert_benchmark_rows_hold(
@@ -322,7 +365,10 @@ def assert_benchmark_rows_hold(
     """Each result's row of a benchmark table (by policy, robot, task and env column): success,
     tracking and energy; with ``ratios``, also energy over the best schedule's and tracking max over
     the floor (the results must then hold the schedules of the table's env)."""
-    rows = {(row["policy"].split(" (")[0], row["robot"], row["task"], row["env"]): row for row in table(page, section)}
+    rows = {
+        (policy_name(row["policy"]), row["robot"], row["task"], row["env"]): row
+        for row in benchmark_rows(page, section)
+    }
     for result in results:
         key = (result.policy, result.robot, result.task, result.env)
         assert key in rows, f"no row {key} in the {section} table: regenerate with `{command}`"
@@ -332,8 +378,10 @@ def assert_benchmark_rows_hold(
             "tracking_rms": summary["tracking_rms"]["mean"] * 1e3,
             "tracking_rms_std": summary["tracking_rms"]["std"] * 1e3,
             "tracking_max": summary["tracking_max"]["max"] * 1e3,
+            "tracking_max_path": summary["tracking_max_path"]["max"] * 100,
             "energy_per_m": summary["energy_per_m"]["mean"],
             "energy_per_m_std": summary["energy_per_m"]["std"],
+            "energy_worst": summary["energy_per_m"]["max"],
         }
         templates = dict(BENCHMARK_TEMPLATES)
         if ratios:
@@ -342,13 +390,11 @@ def assert_benchmark_rows_hold(
                 "floor_mean": summary["tracking_max_floor"]["mean"],
                 "floor_max": summary["tracking_max_floor"]["max"],
             }
-            ratio, _, schedule = row[benchmark.ENERGY_HEADER].partition(" ")
-            assert schedule == f"({benchmark.schedule_name(result.best_schedule)})" and agrees(
-                ratio, result.energy_vs_best
-            ), (
-                f"{section} table, {result.policy}, {benchmark.ENERGY_HEADER!r}: the "
-                f"table says {row[benchmark.ENERGY_HEADER]}, measured "
-                f"{benchmark.energy_cell(result)}; regenerate with `{command}`"
+            ratio, _, schedule = row[pages.ENERGY_HEADER].partition(" ")
+            assert schedule == f"({result.best_schedule.schedule_name})" and agrees(ratio, result.energy_vs_best), (
+                f"{section} table, {result.policy}, {pages.ENERGY_HEADER!r}: the "
+                f"table says {row[pages.ENERGY_HEADER]}, measured "
+                f"{pages.energy_cell(result)}; regenerate with `{command}`"
             )
         cells = {
             f"{section} table, {result.policy}, {header!r}": (template, row[header])
@@ -418,7 +464,8 @@ def test_the_readmes_headline_is_the_benchmark_tables_rows():
     text = read_section(README, "headline")
     envs = re.search(r"\(([^;()]+); the nominal robot: ([^()]+)\)", text)
     assert envs, f"the headline names no envs: regenerate with `{BENCHMARK_COMMAND}`"
-    scored = {(row["policy"], row["env"]): row for row in table(BENCHMARK, "benchmark") if row["task"] == "line"}
+    line = [row for row in benchmark_rows(BENCHMARK, "benchmark") if row["task"] == "line"]
+    scored = {(row["policy"].strip("`"), row["env"]): row for row in line}
     rows = table(README, "headline")
     ratio_header = next(header for header in rows[0] if header.startswith("× the nominal robot's controller"))
     nominal = next(row for row in rows if row["robot"] == "nominal")
@@ -433,3 +480,75 @@ def test_the_readmes_headline_is_the_benchmark_tables_rows():
         assert row["tracking RMS (mm)"] == mine["tracking RMS (mm)"].split("±")[0].strip(), (row, mine)
         assert float(row["success"].rstrip("%")) / 100 == pytest.approx(float(mine["success"]), abs=0.005 + 1e-9)
         assert float(row[ratio_header]) == pytest.approx(energy / denominator, rel=2e-3, abs=1e-3), row
+
+
+def test_the_default_controllers_row_of_the_spring_bases_table_holds():
+    """docs/results/optimum.md's spring-bases section: the default controller's energies and its
+    bases' distance from the load-carrying position on the recommended robot, seed 0 (one episode)."""
+    from rollbot_gym.studies.spring_bases import miss_rms, spring_bases
+
+    page = RESULTS / "optimum.md"
+    row = next(r for r in table(page, "spring-bases-v2") if r["policy"] == "`controller`")
+    record = spring_bases(["controller"], "rollbot_gym/RollbotVSSLocking-v2", {"timestep": 0.005, "frame_skip": 4}, 0)
+    measured = {
+        "masses": record["controller"]["energy_masses"],
+        "bases": record["controller"]["energy_bases"],
+        "miss": miss_rms(record["controller"]) * 1e3,
+    }
+    cells = {
+        "mass motors": ("{masses}", row["mass motors (J)"]),
+        "base drives": ("{bases}", row["base drives (J)"]),
+        "miss": ("{miss}", row["bases off q − l_s + G/k (mm RMS)"]),
+    }
+    assert_table_holds(cells, measured, "the spring-bases command above the section on docs/results/optimum.md")
+
+
+# -- slopes and rough ground (docs/results/terrain.md, docs/theory/terrain.md) -------------------------------
+TERRAIN_COMMAND = (
+    "rollbot-gym terrain-study --out baselines/terrain --readme docs/results/terrain.md "
+    "--limits-page docs/theory/terrain.md"
+)
+
+
+def test_the_terrain_limits_are_the_statics_of_the_robots():
+    """The theory page's limits table (exact: statics over the same seeded orientations)."""
+    limits = {row["robot"]: row for row in table(TERRAIN_THEORY, "terrain-limits")}
+    for env_id in terrain.TERRAIN_IDS:
+        measured = grade_limits(gym.make(env_id))
+        row = limits[terrain.robot_name(env_id)]
+        cells = {
+            "least": ("{least}°", row["hold: every orientation"]),
+            "median": ("{median}°", row["median"]),
+            "most": ("{most}°", row["best"]),
+            "climb": ("{climb}°", row["climb at the line's peak acceleration: every orientation"]),
+        }
+        values = {
+            "least": measured.hold_least,
+            "median": measured.hold_median,
+            "most": measured.hold_most,
+            "climb": measured.climb_least,
+        }
+        assert_table_holds(cells, values, TERRAIN_COMMAND)
+
+
+def test_the_terrain_table_row_of_the_slope_controller_at_2_degrees():
+    """The nominal robot's slope-aware controller at 2 degrees: its 60 lines played again (batched)."""
+    plan = terrain.Plan(
+        env_ids=("rollbot_gym/RollbotNominalTerrain-v0",), policies=("controller:slope",), grades=(2.0,), roughness=()
+    )
+    study = terrain.run(plan)
+    fresh = {row["policy"]: row for row in table_of(terrain_pages.grade_table(study, plan.env_ids[0]))}
+    committed = {(row["grade"], row["policy"]): row for row in table(TERRAIN, "terrain-grades-nominal")}[
+        ("2.0°", "`controller:slope`")
+    ]
+    for column in ("success: all", "uphill", "downhill", "across", "RMS (mm)", "max (% of path)", "J/m"):
+        assert committed[column] == fresh["`controller:slope`"][column], (
+            f"{column}: regenerate with `{TERRAIN_COMMAND}`"
+        )
+
+
+def table_of(text: str) -> list[dict[str, str]]:
+    """The rows of a Markdown table in ``text``, by column header."""
+    lines = [line.strip() for line in text.splitlines() if line.startswith("|")]
+    rows = [[cell.strip() for cell in line.strip("|").split("|")] for line in lines]
+    return [dict(zip(rows[0], row, strict=True)) for row in rows[2:]]

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from rollbot_gym.studies import validation
+from rollbot_gym.studies import validation, validation_pages
 
 RUNS = [(robot, name) for name, exp in validation.EXPERIMENTS.items() for robot in exp.robots]
 
@@ -95,22 +95,23 @@ def test_run_one_writes_the_figures_and_the_tables_show_every_column(tmp_path):
         ]
 
     full, short, readme = (
-        cells(f([comparison])) for f in (validation.table, validation.short_table, validation.readme_table)
+        cells(f([comparison]))
+        for f in (validation_pages.table, validation_pages.short_table, validation_pages.readme_table)
     )
-    assert full[0] == ["robot", "experiment", *(col.header for col in validation.COLUMNS), "result"]
-    assert short[0] == ["robot", "exp.", *validation.README_COLUMNS, "result"] and readme[0] == short[0][:-1]
+    assert full[0] == ["robot", "experiment", *(col.header for col in validation_pages.COLUMNS), "result"]
+    assert short[0] == ["robot", "exp.", *validation_pages.README_COLUMNS, "result"] and readme[0] == short[0][:-1]
     assert full[1][-1] == short[1][-1] == ("FAIL" if validation.failures(comparison) else "pass")
     assert readme[1][2] == f"{1e3 * comparison.tracking:.3f}" == full[1][2]
-    csv = validation.write_csv([comparison], tmp_path / "validation.csv").read_text().splitlines()
+    csv = validation_pages.write_csv([comparison], tmp_path / "validation.csv").read_text().splitlines()
     assert len(csv) == 2 and csv[0].startswith("robot,experiment,tracking max err (mm),")
-    legend = validation.legend()
+    legend = validation_pages.legend()
     assert legend.startswith("Asserted: ") and all(
-        col.label in legend for col in validation.COLUMNS if col.key in validation.TOLERANCES
+        col.label in legend for col in validation_pages.COLUMNS if col.key in validation.TOLERANCES
     )
 
 
 def test_a_value_that_does_not_apply_reads_as_a_dash():
     comparison = validation.compare(validation.run_experiment("nominal", "exp1", duration=0.2))
     assert np.isnan(comparison.base_force)
-    assert validation.readme_cells(comparison)["base force err"] == "—"
-    assert next(col for col in validation.COLUMNS if col.key == "base_force").cell(comparison) == "—"
+    assert validation_pages.readme_cells(comparison)["base force err"] == "—"
+    assert next(col for col in validation_pages.COLUMNS if col.key == "base_force").cell(comparison) == "—"

@@ -16,10 +16,12 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
+from rollbot_gym.agents.episodes import episode_metrics, run_episode
+from rollbot_gym.agents.sb3 import load_agent
+from rollbot_gym.agents.sidecar import read_sidecar
 from rollbot_gym.cli import train as train_command
 from rollbot_gym.training import atomic, interrupt, train
-from rollbot_gym.training.metrics import episode_metrics, run_episode
-from rollbot_gym.training.policies import load_agent, read_sidecar
+from rollbot_gym.training.experiment import Experiment
 
 ROOT = Path(__file__).resolve().parents[2]
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
@@ -44,6 +46,20 @@ def write_conf(folder: Path) -> Path:
     return path
 
 
+def default_sigint() -> None:
+    """A child's SIGINT as a terminal's process has it: a job started in the background inherits it
+    ignored, and Python then never installs its handler."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+@pytest.fixture
+def python_sigint():
+    """The main thread's SIGINT handler as Python installs it, whatever the suite was launched with."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 def start_training(folder: Path, *extra: str, start_new_session: bool = False) -> subprocess.Popen:
     """``rollbot-gym train`` in its own process, on a budget it will not finish."""
     command = [
@@ -51,6 +67,8 @@ def start_training(folder: Path, *extra: str, start_new_session: bool = False) -
         "-m",
         "rollbot_gym",
         "train",
+        "--env-id",
+        NOMINAL,
         "--conf",
         str(write_conf(folder)),
         "--out",
@@ -67,6 +85,7 @@ def start_training(folder: Path, *extra: str, start_new_session: bool = False) -
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=start_new_session,
+        preexec_fn=default_sigint,
     )
 
 
@@ -94,7 +113,7 @@ def finish(process: subprocess.Popen, timeout: float = 300.0) -> tuple[int, str,
 
 
 # -- signals -------------------------------------------------------------------------------------------
-def test_the_first_signal_sets_the_flag_a_second_stops_at_once_and_the_handlers_come_back():
+def test_the_first_signal_sets_the_flag_a_second_stops_at_once_and_the_handlers_come_back(python_sigint):
     def mine(signum, frame):
         return None
 
@@ -115,7 +134,7 @@ def test_the_first_signal_sets_the_flag_a_second_stops_at_once_and_the_handlers_
         signal.signal(signal.SIGTERM, previous)
 
 
-def test_no_handler_is_installed_off_the_main_thread_or_for_no_signals():
+def test_no_handler_is_installed_off_the_main_thread_or_for_no_signals(python_sigint):
     import threading
 
     seen = {}
@@ -168,6 +187,8 @@ def test_a_signal_stops_training_which_saves_an_agent_that_plays_and_resumes(tmp
     assert (
         train_command.main(
             [
+                "--env-id",
+                NOMINAL,
                 "--conf",
                 str(write_conf(tmp_path)),
                 "--out",
@@ -217,13 +238,15 @@ def test_a_killed_run_resumes_from_its_newest_checkpoint_with_the_earlier_wall_t
     assert ledger["vecnormalize"] == f"ppo_nominal_line_vecnormalize_{ledger['timesteps']}_steps.pkl"
     model = ledgers[-1].with_suffix(".zip")
     resumed = train(
-        NOMINAL,
-        hyperparams=write_conf(tmp_path),
-        out=tmp_path / "resumed",
+        Experiment(
+            NOMINAL,
+            hyperparams=write_conf(tmp_path),
+            out=tmp_path / "resumed",
+            n_timesteps=512,
+            eval_freq=10_000,
+            eval_episodes=1,
+        ),
         resume=model,
-        n_timesteps=512,
-        eval_freq=10_000,
-        eval_episodes=1,
     )
     assert resumed.timesteps == ledger["timesteps"] + 512
     this_run = resumed.summary["wall_seconds"]

@@ -24,15 +24,10 @@ import yaml
 pytest.importorskip("stable_baselines3")
 
 import rollbot_gym  # noqa: F401  (registers the IDs)
-from rollbot_gym.training.policies import (
-    AgentFileError,
-    PolicyUnavailable,
-    check_agent,
-    load_agent,
-    load_policy,
-    read_sidecar,
-    sidecar_path,
-)
+from rollbot_gym.agents.errors import AgentFileError, PolicyUnavailable
+from rollbot_gym.agents.sb3 import load_agent
+from rollbot_gym.agents.sidecar import check_agent, read_sidecar, sidecar_path
+from rollbot_gym.agents.spec import load_policy
 
 ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = ROOT / "baselines" / "agents"

@@ -23,7 +23,8 @@ torch = pytest.importorskip("torch", reason="RLlib's PPO here runs on torch")
 import gymnasium as gym  # noqa: E402  (after the importorskips: the module skips without Ray)
 
 import rollbot_gym  # noqa: E402, F401  (after the importorskips; registers the IDs)
-from rollbot_gym.training.rllib import EPISODE_METRICS, RllibPolicy, env_creator, rllib_env_id  # noqa: E402  (imports Ray)
+from rollbot_gym.agents.rllib import RllibPolicy  # noqa: E402
+from rollbot_gym.training.rllib import EPISODE_METRICS, env_creator, rllib_env_id  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 ENV_ID = "rollbot_gym/RollbotNominal-v1"

@@ -13,8 +13,9 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
+from rollbot_gym.agents.sidecar import read_sidecar
 from rollbot_gym.training import TrainingRun, run, train
-from rollbot_gym.training.policies import read_sidecar
+from rollbot_gym.training.experiment import Experiment
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGE = ROOT / "rollbot_gym"
@@ -70,27 +71,41 @@ def test_a_section_from_a_file_with_overrides_as_strings_or_a_dict(tmp_path):
         )
     )
     first = train(
-        NOMINAL,
-        hyperparams=conf,
-        overrides=["n_epochs=2"],
-        out=tmp_path / "a",
-        eval_freq=10_000,
-        eval_episodes=1,
-        task="goal",
+        Experiment(
+            NOMINAL,
+            hyperparams=conf,
+            overrides=["n_epochs=2"],
+            out=tmp_path / "a",
+            eval_freq=10_000,
+            eval_episodes=1,
+            task="goal",
+        ),
         stop_signals=(),
     )
     assert first.vecnormalize_path is None and first.curve_path is None and first.curve is None
     assert first.name == "ppo_nominal_goal" and first.sidecar["env_kwargs"] == {"task": "goal"}
     assert first.sidecar["hyperparameters"]["n_epochs"] == 2 and first.summary["conf"] == str(conf)
+    # The sidecar is the experiment resolved: read back, it resolves to the same run, in the same folder.
+    again = Experiment.from_sidecar(first.sidecar_path)
+    assert (again.out, again.name, again.seed, again.n_timesteps) == (tmp_path / "a", "ppo_nominal_goal", 0, None)
+    recipe = again.resolve()
+    assert recipe.section == first.sidecar["hyperparameters"] and recipe.env_kwargs == {"task": "goal"}
+    replayed = {key: value for key, value in recipe.sidecar_entries().items() if key != "versions"}
+    assert replayed == {key: first.sidecar[key] for key in replayed if key not in ("timesteps", "wall_time_s")} | {
+        "timesteps": 0,
+        "wall_time_s": 0.0,
+    }
     second = train(
-        NOMINAL,
-        hyperparams=conf,
-        overrides={"n_epochs": 3},
-        out=tmp_path / "b",
-        eval_freq=10_000,
-        eval_episodes=1,
-        name="other",
-        env_kwargs={"max_episode_steps": 50},
+        Experiment(
+            NOMINAL,
+            hyperparams=conf,
+            overrides={"n_epochs": 3},
+            out=tmp_path / "b",
+            eval_freq=10_000,
+            eval_episodes=1,
+            name="other",
+            env_kwargs={"max_episode_steps": 50},
+        )
     )
     assert second.model_path == tmp_path / "b" / "other.zip" and second.sidecar["hyperparameters"]["n_epochs"] == 3
     assert second.sidecar["env_kwargs"] == {"task": "line", "max_episode_steps": 50}
@@ -98,11 +113,11 @@ def test_a_section_from_a_file_with_overrides_as_strings_or_a_dict(tmp_path):
 
 def test_arguments_it_cannot_run_with_are_refused_before_anything_is_written(tmp_path):
     with pytest.raises(ValueError, match="--eval-envs 3: between 1 and --eval-episodes"):
-        train(NOMINAL, eval_envs=3, eval_episodes=2, out=tmp_path / "x")
+        train(Experiment(NOMINAL, eval_envs=3, eval_episodes=2, out=tmp_path / "x"))
     with pytest.raises(ValueError, match="algo 'a2c'"):
-        train(NOMINAL, algo="a2c", out=tmp_path / "x")
+        train(Experiment(NOMINAL, algo="a2c", out=tmp_path / "x"))
     with pytest.raises(FileNotFoundError, match="--resume"):
-        train(NOMINAL, resume=tmp_path / "none.zip", out=tmp_path / "x")
+        train(Experiment(NOMINAL, out=tmp_path / "x"), resume=tmp_path / "none.zip")
     assert not (tmp_path / "x").exists()
 
 

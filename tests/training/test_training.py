@@ -18,28 +18,25 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import SubprocVecEnv, VecMonitor, VecNormalize
 
 import rollbot_gym
+from rollbot_gym.agents.episodes import ENERGY_MEASURES, Episode, aggregate, episode_metrics, run_episode
+from rollbot_gym.agents.errors import PolicyUnavailable
+from rollbot_gym.agents.random_policy import RandomPolicy
+from rollbot_gym.agents.saved import vecnormalize_path
+from rollbot_gym.agents.sb3 import load_agent
+from rollbot_gym.agents.sidecar import AGENTS_DIR, SIDECAR_KEYS, read_sidecar, sidecar_path
+from rollbot_gym.agents.spec import PolicySpec, load_policy, unique_labels
 from rollbot_gym.cli import benchmark as benchmark_cli
 from rollbot_gym.cli import train
 from rollbot_gym.cli.common import parse_seeds
 from rollbot_gym.control.controllers import ComShiftController
-from rollbot_gym.studies import benchmark
-from rollbot_gym.tools.readme import markers
+from rollbot_gym.seeds import EVAL_SEED_OFFSET
+from rollbot_gym.studies import benchmark, benchmark_targets
+from rollbot_gym.studies.benchmark_targets import targets_met
+from rollbot_gym.tools.readme import markers, read_section
+from rollbot_gym.tools.tables import seed_text
 from rollbot_gym.training import envs, hyperparams, run
-from rollbot_gym.training.metrics import ENERGY_MEASURES, Episode, aggregate, episode_metrics, run_episode
-from rollbot_gym.training.policies import (
-    AGENTS_DIR,
-    SIDECAR_KEYS,
-    PolicyUnavailable,
-    RandomPolicy,
-    load_agent,
-    load_policy,
-    parse_env_kwargs,
-    policy_label,
-    read_sidecar,
-    sidecar_path,
-    split_spec,
-    vecnormalize_path,
-)
+from rollbot_gym.training.experiment import Experiment
+from rollbot_gym.training.hyperparams import parse_env_kwargs
 from rollbot_gym.training.shaping import VecHoldingCost
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -352,15 +349,15 @@ def test_a_training_only_vec_env_wrapper_wraps_training_and_is_recorded(tmp_path
         ]
     )
     assert read_sidecar(out / "ppo_vss200_line.yml")["timesteps"] > sidecar["timesteps"]
-    env = envs.training_envs(
-        VSS,
-        2,
-        0,
-        {"spring_stiffness": 200.0},
-        "batched",
-        normalize={},
-        vec_env_wrapper=[{"rollbot_gym.training.shaping.VecHoldingCost": {"weight": 10.0}}],
+    section = {
+        "n_timesteps": 1,
+        "normalize": True,
+        "vec_env_wrapper": [{"rollbot_gym.training.shaping.VecHoldingCost": {"weight": 10.0}}],
+    }
+    experiment = Experiment(
+        VSS, hyperparams=section, env_kwargs={"spring_stiffness": 200.0}, n_envs=2, vec_env="batched"
     )
+    env = envs.training_envs(experiment.resolve(), 0)
     evaluation = envs.eval_envs(
         VSS,
         0,
@@ -401,23 +398,33 @@ def test_batched_envs_match_dummy_copies_and_train(tmp_path):
         np.testing.assert_allclose(obs, expected_obs, atol=1e-9)
         np.testing.assert_allclose(reward, expected_reward, rtol=1e-6)  # SB3 hands rewards as float32
         assert info[1]["energy"] == pytest.approx(expected_info[1]["energy"], abs=1e-12)
-    with pytest.raises(ValueError, match="env_wrapper"):
-        envs.make_envs(
-            NOMINAL, 2, 0, kwargs, vec_env="batched", env_wrapper="rollbot_gym.training.wrappers.ResidualOnController"
-        )
+    with pytest.raises(ValueError, match="env_wrapper"):  # of the single env's wrappers only the residual has a twin
+        envs.make_envs(NOMINAL, 2, 0, kwargs, vec_env="batched", env_wrapper="gymnasium.wrappers.ClipAction")
+    # The residual on the controller runs as its VecEnv twin, with the single-robot wrapper's numbers.
+    residual = [{"rollbot_gym.agents.residual.ResidualOnController": {"mass_scale": 0.1, "tuning": "adaptive"}}]
+    batched = envs.make_envs(NOMINAL, 3, seed=5, env_kwargs={}, vec_env="batched", env_wrapper=residual)
+    dummy = envs.make_envs(NOMINAL, 3, seed=5, env_kwargs={}, vec_env="dummy", env_wrapper=residual)
+    np.testing.assert_allclose(batched.reset(), dummy.reset(), atol=1e-12)
+    for action in actions:
+        obs, reward, done, info = batched.step(action)
+        expected_obs, expected_reward, expected_done, _ = dummy.step(action)
+        np.testing.assert_allclose(obs, expected_obs, atol=1e-9)
+        np.testing.assert_allclose(reward, expected_reward, rtol=1e-6)
     out = tmp_path / "run"
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         done = run.train(
-            NOMINAL,
-            algo="ppo",
-            hyperparams=write_conf(tmp_path, TINY_PPO),
-            out=out,
-            n_timesteps=1024,
-            eval_freq=512,
-            vec_env="batched",
-            n_envs=4,
-            eval_episodes=1,
+            Experiment(
+                NOMINAL,
+                algo="ppo",
+                hyperparams=write_conf(tmp_path, TINY_PPO),
+                out=out,
+                n_timesteps=1024,
+                eval_freq=512,
+                vec_env="batched",
+                n_envs=4,
+                eval_episodes=1,
+            )
         )
     summary = done.summary
     # Each env is monitored once: the eval env's VecMonitor stands alone, with no Monitor under it.
@@ -471,10 +478,10 @@ def test_sac_smoke(tmp_path):
     assert env.action_space.contains(action.astype(np.float32))
 
 
-@pytest.mark.parametrize("algo", hyperparams.SB3_ALGOS)
+@pytest.mark.parametrize("algo", hyperparams.TRAINED_SB3_ALGOS)
 def test_hyperparameter_files_build_a_model_for_every_env(algo):
     for env_id in rollbot_gym.ENV_IDS:
-        hyper = hyperparams.parse_section(hyperparams.read_section(ROOT / "baselines" / f"{algo}.yml", env_id))
+        hyper = hyperparams.parse_section(hyperparams.read_section(hyperparams.hyperparameter_file(algo), env_id))
         venv = envs.make_envs(env_id, 1, seed=0, env_kwargs=hyper.env_kwargs, vec_env="dummy")
         model = hyperparams.algorithm(algo)(env=venv, device="cpu", **hyper.algo_kwargs)
         assert model.observation_space.shape == venv.observation_space.shape
@@ -513,12 +520,14 @@ def test_hyperparameter_parsing_follows_rl_zoo3():
 
 # -- policies and metrics ------------------------------------------------------------------------------
 def test_policy_specs():
-    assert split_spec("ppo") == ("sb3", "baselines/agents/ppo_{robot}_{task}.zip")
-    assert split_spec("random:3") == ("random", "3")
+    ppo, random = PolicySpec.parse("ppo"), PolicySpec.parse("random:3")
+    assert (ppo.kind, ppo.argument) == ("sb3", "baselines/agents/ppo_{robot}_{task}.zip")
+    assert (random.kind, random.argument) == ("random", "3")
     with pytest.raises(ValueError, match="unknown policy"):
-        split_spec("nonsense:x")
-    assert policy_label("sb3:a/b/sac_{robot}_{task}.zip") == "sac" and policy_label("controller") == "controller"
-    assert benchmark.unique_labels(["ppo", "sb3:x/ppo_{robot}_{task}.zip"]) == {
+        PolicySpec.parse("nonsense:x")
+    assert PolicySpec.parse("sb3:a/b/sac_{robot}_{task}.zip").label == "sac"
+    assert PolicySpec.parse("controller").label == "controller"
+    assert unique_labels([PolicySpec.parse("ppo"), PolicySpec.parse("sb3:x/ppo_{robot}_{task}.zip")]) == {
         "ppo": "ppo",
         "sb3:x/ppo_{robot}_{task}.zip": "sb3:x/ppo_{robot}_{task}.zip",
     }
@@ -526,7 +535,7 @@ def test_policy_specs():
     assert vecnormalize_path("c/ppo_vss_line_2048_steps.zip") == Path("c/ppo_vss_line_vecnormalize_2048_steps.pkl")
     with pytest.raises(PolicyUnavailable, match="no agent file"):
         load_policy("sb3:/nonexistent/ppo_{robot}_{task}.zip", gym.make(NOMINAL))
-    assert parse_seeds(["0..3", "7"]) == [0, 1, 2, 3, 7] and benchmark.seed_text([2, 3, 4]) == "2..4"
+    assert parse_seeds(["0..3", "7"]) == [0, 1, 2, 3, 7] and seed_text([2, 3, 4]) == "2..4"
 
 
 def test_episode_metrics_on_a_made_up_episode():
@@ -595,11 +604,8 @@ def test_benchmark_writes_table_csv_json_plots_and_readme(ppo_run, tmp_path):
     )
 
     table = (out / "table.md").read_text()
-    assert (
-        "| policy | robot | task | env | success |" in table
-        and "| random | nominal | line | RollbotNominal-v1 |" in table
-    )
-    assert "| ppo | nominal | line | RollbotNominal-v1 |" in table and "no agent file /nowhere/x.zip" in table
+    assert "`RollbotNominal-v1` (nominal robot, line task):\n\n| policy | success |" in table
+    assert "| `random` |" in table and "| `ppo` |" in table and "no agent file /nowhere/x.zip" in table
     text = readme.read_text()
     assert text.startswith("# Title\n\nbefore\n") and text.endswith(f"{end}\nafter\n")
     assert "old table" not in text and table in text
@@ -651,7 +657,8 @@ def test_benchmark_scores_the_controller():
 
 
 def test_controller_specs_choose_tuning_and_spring_bases():
-    from rollbot_gym.training.policies import PolicyUnavailable, load_policy
+    from rollbot_gym.agents.errors import PolicyUnavailable
+    from rollbot_gym.agents.spec import load_policy
 
     vss = gym.make("rollbot_gym/RollbotVSS-v1", spring_stiffness=200.0)
     policy = load_policy("controller:report,share", vss)
@@ -664,8 +671,8 @@ def test_controller_specs_choose_tuning_and_spring_bases():
 
 # -- learning as a residual on the controller ------------------------------------------------------------
 def test_a_zero_residual_is_the_controller():
+    from rollbot_gym.agents.residual import ResidualOnController
     from rollbot_gym.control.controllers import ComShiftController
-    from rollbot_gym.training.wrappers import ResidualOnController
 
     plain, wrapped = gym.make("rollbot_gym/RollbotVSS-v1"), ResidualOnController(gym.make("rollbot_gym/RollbotVSS-v1"))
     controller = ComShiftController(plain, "improved")  # the residual wrapper's tuning
@@ -681,21 +688,21 @@ def test_a_zero_residual_is_the_controller():
 
 
 def test_env_wrapper_entries_in_rl_zoo3_forms():
-    from rollbot_gym.training.policies import env_wrappers
-    from rollbot_gym.training.wrappers import ResidualOnController
+    from rollbot_gym.agents.residual import ResidualOnController
+    from rollbot_gym.agents.wrapping import env_wrappers
 
-    name = "rollbot_gym.training.wrappers.ResidualOnController"
+    name = "rollbot_gym.agents.residual.ResidualOnController"
     assert env_wrappers(name) == [(ResidualOnController, {})]
     assert env_wrappers([{name: {"mass_scale": 0.2}}]) == [(ResidualOnController, {"mass_scale": 0.2})]
 
 
 def test_residual_agent_trains_saves_its_wrapper_and_replays_on_the_bare_env(tmp_path):
-    from rollbot_gym.training.wrappers import ResidualPolicy
+    from rollbot_gym.agents.residual import ResidualPolicy
 
     sections = {
         NOMINAL: {
             **TINY_PPO[NOMINAL],
-            "env_wrapper": [{"rollbot_gym.training.wrappers.ResidualOnController": {"mass_scale": 0.05}}],
+            "env_wrapper": [{"rollbot_gym.agents.residual.ResidualOnController": {"mass_scale": 0.05}}],
         }
     }
     conf = write_conf(tmp_path, sections)
@@ -719,7 +726,7 @@ def test_residual_agent_trains_saves_its_wrapper_and_replays_on_the_bare_env(tmp
     model = tmp_path / "ppo_residual_nominal_line.zip"
     sidecar = read_sidecar(sidecar_path(model))
     assert sidecar["wrapper"] == {
-        "class": "rollbot_gym.training.wrappers.ResidualOnController",
+        "class": "rollbot_gym.agents.residual.ResidualOnController",
         "kwargs": {"mass_scale": 0.05},
     }
     assert sidecar["from_scratch"] is False
@@ -821,23 +828,23 @@ def test_benchmark_scores_an_agent_on_its_own_env_beside_the_controller(ppo_run,
         episodes = list(csv.DictReader(file))
     assert {e["distance"] for e in episodes} != {episodes[0]["distance"]}  # two policies, two paths
     # The agents section: the sidecar's training beside the scores, against the targets.
-    agent_row = [line for line in readme.read_text().splitlines() if line.startswith("| `ppo_nominal_line`")]
+    agents = read_section(readme, benchmark_cli.AGENTS_SECTION)
+    agent_row = [line for line in agents.splitlines() if line.startswith("| `ppo_nominal_line`")]
     summaries = [
         {m: {"mean": float(r[f"{m}_mean"])} for m in ("success", "tracking_rms", "energy_per_m")} for r in rows
     ]
-    targets = benchmark.targets_met("line", summaries[1], summaries[0])  # checked on its own below
+    targets = targets_met("line", summaries[1], summaries[0])  # checked on its own below
     minutes = read_sidecar(sidecar_path(ppo_run / "ppo_nominal_line.zip"))["wall_time_s"] / 60
     ratio, floor = float(rows[1]["energy_vs_best_schedule"]), float(rows[1]["tracking_max_floor_mean"])
     assert rows[1]["best_schedule"] == "controller:adaptive,home" and ratio == pytest.approx(
         float(rows[1]["energy_per_m_mean"]) / float(rows[0]["energy_per_m_mean"])
     )
-    assert agent_row == [
+    assert agent_row == [  # its training and scores, then its reference controller and the two ratios
         f"| `ppo_nominal_line` | yes | 0.0 M | {minutes:.0f} min | {float(rows[1]['success_mean']):.0%} | "
-        f"{float(rows[1]['tracking_rms_mean']) * 1e3:.2f} mm | "
-        f"{float(rows[1]['energy_per_m_mean']):.2f} J/m ({float(rows[0]['energy_per_m_mean']):.2f}, "
-        f"its controller, bases at home; "
-        f"target 1.1 x) | {ratio:.2f} (home) | {floor:.2f} / {float(rows[1]['tracking_max_floor_max']):.2f} | "
-        f"{targets} |"
+        f"{float(rows[1]['tracking_rms_mean']) * 1e3:.2f} mm | {float(rows[1]['energy_per_m_mean']):.2f} J/m | "
+        f"{targets} |",
+        f"| `ppo_nominal_line` | its controller, bases at home | {float(rows[0]['energy_per_m_mean']):.2f} J/m | "
+        f"1.1 x | {ratio:.2f} (home) | {floor:.2f} / {float(rows[1]['tracking_max_floor_max']):.2f} |",
     ]
 
 
@@ -846,15 +853,15 @@ def test_the_targets_of_a_line_agent_and_of_the_other_tasks():
         return {"success": {"mean": success}, "tracking_rms": {"mean": rms}, "energy_per_m": {"mean": energy}}
 
     controller = summary(1.0, 0.0001, 20.0)
-    assert benchmark.targets_met("line", summary(0.9, 0.01, 22.0), controller) == "all met"
-    assert benchmark.targets_met("line", summary(0.85, 0.01, 22.0), controller) == "missed: success"
-    assert benchmark.targets_met("line", summary(0.95, 0.011, 22.1), controller) == "missed: RMS, energy"
-    assert benchmark.targets_met("line", summary(0.2, 0.03, 30.0), controller) == "all missed"
-    assert benchmark.targets_met("velocity", summary(0.8, 0.5, 99.0), controller) == "met (success >= 80%)"
-    assert benchmark.targets_met("goal", summary(0.75, 0.0, 1.0), controller) == "missed (success >= 80%)"
+    assert targets_met("line", summary(0.9, 0.01, 22.0), controller) == "all met"
+    assert targets_met("line", summary(0.85, 0.01, 22.0), controller) == "missed: success"
+    assert targets_met("line", summary(0.95, 0.011, 22.1), controller) == "missed: RMS, energy"
+    assert targets_met("line", summary(0.2, 0.03, 30.0), controller) == "all missed"
+    assert targets_met("velocity", summary(0.8, 0.5, 99.0), controller) == "met (success >= 80%)"
+    assert targets_met("goal", summary(0.75, 0.0, 1.0), controller) == "missed (success >= 80%)"
     # An agent on load-carrying springs: the same success and RMS, its own energy ratio.
-    assert benchmark.targets_met("line", summary(0.9, 0.01, 5.0), controller, energy_ratio=0.25) == "all met"
-    assert benchmark.targets_met("line", summary(0.9, 0.01, 5.1), controller, energy_ratio=0.25) == "missed: energy"
+    assert targets_met("line", summary(0.9, 0.01, 5.0), controller, energy_ratio=0.25) == "all met"
+    assert targets_met("line", summary(0.9, 0.01, 5.1), controller, energy_ratio=0.25) == "missed: energy"
 
 
 def test_agents_on_load_carrying_springs_get_the_spring_targets_and_schedules():
@@ -869,8 +876,8 @@ def test_agents_on_load_carrying_springs_get_the_spring_targets_and_schedules():
     ]
     for kwargs, drive in cases:
         with gym.make("rollbot_gym/RollbotNominal-v1", **kwargs) as env:
-            assert benchmark.carrying_drive(env) == drive, kwargs
-    assert benchmark.SPRING_TARGETS == {"self_locking": ("nominal", 0.25), "direct": (None, 0.7)}
+            assert benchmark_targets.carrying_drive(env) == drive, kwargs
+    assert benchmark_targets.SPRING_TARGETS == {"self_locking": ("nominal", 0.25), "direct": (None, 0.7)}
     assert benchmark.SCHEDULES == (
         "controller:adaptive,home",
         "controller:adaptive,share",
@@ -888,7 +895,7 @@ def test_an_agent_refuses_a_robot_or_task_it_was_not_trained_on(ppo_run):
 def test_evaluation_episodes_replays_an_evaluation_played_in_several_envs(vec_env):
     from stable_baselines3.common.evaluation import evaluate_policy
 
-    from rollbot_gym.training.metrics import evaluation_episodes
+    from rollbot_gym.agents.episodes import evaluation_episodes
 
     class ZeroAction:  # the zero action for one observation or a batch of them
         def predict(self, observation, state=None, episode_start=None, deterministic=True):
@@ -898,7 +905,7 @@ def test_evaluation_episodes_replays_an_evaluation_played_in_several_envs(vec_en
     venv = envs.eval_envs(NOMINAL, 3, kwargs, normalize=False, vec_env=vec_env, n_envs=3)
     recorded = []
     policy = ZeroAction()
-    venv.seed(3 + envs.EVAL_SEED_OFFSET)  # as MetricsEvalCallback seeds each evaluation
+    venv.seed(3 + EVAL_SEED_OFFSET)  # as MetricsEvalCallback seeds each evaluation
     evaluate_policy(
         policy,
         venv,
@@ -908,14 +915,14 @@ def test_evaluation_episodes_replays_an_evaluation_played_in_several_envs(vec_en
     )
     venv.close()
     env = gym.make(NOMINAL, **kwargs)
-    replayed = [episode_metrics(e) for e in evaluation_episodes(env, policy, 3 + envs.EVAL_SEED_OFFSET, 5, envs=3)]
+    replayed = [episode_metrics(e) for e in evaluation_episodes(env, policy, 3 + EVAL_SEED_OFFSET, 5, envs=3)]
     assert len(recorded) == len(replayed) == 5
 
     def key(m):
         return m["energy"]
 
     np.testing.assert_allclose(sorted(map(key, recorded)), sorted(map(key, replayed)), rtol=1e-9)
-    one_env = [episode_metrics(e) for e in evaluation_episodes(env, policy, 3 + envs.EVAL_SEED_OFFSET, 5)]
+    one_env = [episode_metrics(e) for e in evaluation_episodes(env, policy, 3 + EVAL_SEED_OFFSET, 5)]
     assert sorted(map(key, one_env)) != sorted(map(key, replayed))  # other episodes: the seeds differ
 
 
@@ -941,7 +948,7 @@ def test_train_takes_an_sbx_learner_and_its_agent_replays(tmp_path, in_own_proce
         import numpy as np
 
         from rollbot_gym.cli import train
-        from rollbot_gym.training.policies import load_policy
+        from rollbot_gym.agents.spec import load_policy
 
         train.main(["--algo", "sbx-ppo", "--env-id", {NOMINAL!r}, "--conf", {str(conf)!r}, "--out", {str(tmp_path)!r},
                     "--eval-freq", "128", *{BATCHED_QUIET!r}])

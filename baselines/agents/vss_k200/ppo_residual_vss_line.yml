@@ -6,7 +6,7 @@ env_kwargs:
   spring_stiffness: 200.0
 vecnormalize: ppo_residual_vss_line_vecnormalize.pkl
 wrapper:
-  class: rollbot_gym.wrappers.ResidualOnController
+  class: rollbot_gym.agents.residual.ResidualOnController
   kwargs:
     mass_scale: 0.1
     base_scale: 1.0

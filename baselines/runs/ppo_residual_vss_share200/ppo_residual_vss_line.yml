@@ -6,7 +6,7 @@ env_kwargs:
   energy_weight: 10
 vecnormalize: ppo_residual_vss_line_vecnormalize.pkl
 wrapper:
-  class: rollbot_gym.wrappers.ResidualOnController
+  class: rollbot_gym.agents.residual.ResidualOnController
   kwargs:
     mass_scale: 0.1
     base_scale: 0.2
@@ -23,7 +23,7 @@ hyperparameters:
   n_envs: 2
   normalize: true
   env_wrapper:
-  - rollbot_gym.wrappers.ResidualOnController:
+  - rollbot_gym.agents.residual.ResidualOnController:
       mass_scale: 0.1
       base_scale: 0.2
       spring_bases: share

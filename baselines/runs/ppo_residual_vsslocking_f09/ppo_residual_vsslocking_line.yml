@@ -7,7 +7,7 @@ env_kwargs:
   energy_weight: 30.0
 vecnormalize: ppo_residual_vsslocking_line_vecnormalize.pkl
 wrapper:
-  class: rollbot_gym.wrappers.ResidualOnController
+  class: rollbot_gym.agents.residual.ResidualOnController
   kwargs:
     mass_scale: 0.1
     base_scale: 0.2
@@ -25,7 +25,7 @@ hyperparameters:
   n_envs: 4
   normalize: true
   env_wrapper:
-  - rollbot_gym.wrappers.ResidualOnController:
+  - rollbot_gym.agents.residual.ResidualOnController:
       mass_scale: 0.1
       base_scale: 0.2
       spring_bases: support

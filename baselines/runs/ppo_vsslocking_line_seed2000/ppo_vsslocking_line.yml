@@ -11,7 +11,7 @@ timesteps: 5005312
 seed: 2000
 wall_time_s: 1666.5
 vec_env_wrapper:
-  class: rollbot_gym.shaping.VecHoldingCost
+  class: rollbot_gym.training.shaping.VecHoldingCost
   kwargs:
     weight: 10.0
 n_envs: 32
@@ -38,7 +38,7 @@ hyperparameters:
   policy_kwargs: dict(log_std_init=-1.0, net_arch=dict(pi=[128, 128], vf=[128, 128]),
     activation_fn=nn.Tanh)
   vec_env_wrapper:
-  - rollbot_gym.shaping.VecHoldingCost:
+  - rollbot_gym.training.shaping.VecHoldingCost:
       weight: 10.0
 versions:
   python: 3.11.7

@@ -11,7 +11,7 @@ timesteps: 3002368
 seed: 1000
 wall_time_s: 1386.6
 vec_env_wrapper:
-  class: rollbot_gym.shaping.VecHoldingShaping
+  class: rollbot_gym.training.shaping.VecHoldingShaping
   kwargs:
     horizon: 1.0
     gamma: 0.99
@@ -39,7 +39,7 @@ hyperparameters:
   policy_kwargs: dict(log_std_init=-1.0, net_arch=dict(pi=[128, 128], vf=[128, 128]),
     activation_fn=nn.Tanh)
   vec_env_wrapper:
-  - rollbot_gym.shaping.VecHoldingShaping:
+  - rollbot_gym.training.shaping.VecHoldingShaping:
       horizon: 1.0
       gamma: 0.99
 versions:

@@ -11,10 +11,10 @@ timesteps: 10002432
 seed: 1000
 wall_time_s: 3201.7
 vec_env_wrapper:
-- class: rollbot_gym.shaping.VecHoldingCost
+- class: rollbot_gym.training.shaping.VecHoldingCost
   kwargs:
     weight: 10.0
-- class: rollbot_gym.shaping.VecTrackingKernel
+- class: rollbot_gym.training.shaping.VecTrackingKernel
   kwargs:
     weight: 1.0
     scale: 0.005
@@ -43,9 +43,9 @@ hyperparameters:
   policy_kwargs: dict(log_std_init=-1.0, net_arch=dict(pi=[128, 128], vf=[128, 128]),
     activation_fn=nn.Tanh)
   vec_env_wrapper:
-  - rollbot_gym.shaping.VecHoldingCost:
+  - rollbot_gym.training.shaping.VecHoldingCost:
       weight: 10.0
-  - rollbot_gym.shaping.VecTrackingKernel:
+  - rollbot_gym.training.shaping.VecTrackingKernel:
       weight: 1.0
       scale: 0.005
 versions:

@@ -1,15 +1,14 @@
-# PPO hyperparameters for rollbot_gym, in rl-zoo3's format (one section per env id).
-# Read by scripts/train.py and by `python -m rl_zoo3.train --gym-packages rollbot_gym --algo ppo
-# --env <id> --conf-file baselines/ppo.yml`. Sized for the batched env on a 2-core CPU:
-#   rollbot-gym train --algo ppo --env-id rollbot_gym/RollbotNominal-v1 --vec-env batched --nthread 2
+# PPO hyperparameters for rollbot_gym, in rl-zoo3's format (one section per env id): the package's
+# file, which `rollbot-gym train --algo ppo` reads from any folder (--conf FILE names another), and
+# `python -m rl_zoo3.train --gym-packages rollbot_gym --algo ppo --env <id> --conf-file <this file>`.
+# Sized for the batched env on a 2-core CPU:
+#   rollbot-gym train --algo ppo --env-id rollbot_gym/RollbotVSSLocking-v2 --vec-env batched --nthread 2
 # 512 robots in one MuJoCo batch, 8 steps each per update: the same 4096 samples an update as 32
-# robots x 128 steps, but drawn from 512 episodes, so each update sees more of the task. On the
-# nominal line that took PPO to 90 % success in 0.8-1.2 M steps (tuning seeds 7000 and 8000),
-# against 1.6-1.8 M with 128 robots x 32 steps and 1.6-2.0 M with 32 x 128; and a policy call per
-# 512 robots costs little, so training runs at most of the env's pace (README, "Time to a trained
-# agent"). The task is an env argument (train.py --task, rl_zoo3 --env-kwargs task:"'goal'");
-# default line. The 5 ms physics step with 4 substeps keeps the 20 ms control step at 40 % of the
-# physics cost; it is validated against the analytic model as the 2 ms one is (README, "Validation").
+# robots x 128 steps, but drawn from 512 episodes, so each update sees more of the task; the
+# learning page's "A faster recipe" (docs/results/learning.md) compares the two. The task is an env
+# argument (rollbot-gym train --task, rl_zoo3 --env-kwargs task:"'goal'"); default line. The 5 ms
+# physics step with 4 substeps keeps the 20 ms control step and is validated against the analytic
+# model as the 2 ms one is (docs/results/validation.md).
 
 rollbot_gym/RollbotNominal-v1: &ppo
   n_timesteps: 2000000
@@ -40,7 +39,7 @@ rollbot_gym/RollbotVSS-v1:
 
 # The self-locking VSS robot exists to save energy: its section charges the holding power once more
 # (rollbot_gym.training.shaping.VecHoldingCost, 10 /J, training only), with which PPO learns from scratch to
-# have the springs carry the loads (baselines/README.md, "Learning to use the springs"). The same
+# have the springs carry the loads (docs/results/learning.md, "Learning to use the springs"). The same
 # entry on RollbotVSS-v1 with --env-kwargs spring_stiffness=200.0 trains the direct-drive agent.
 # That study ran 32 robots x 128 steps (minibatch 256), which this section keeps.
 rollbot_gym/RollbotVSSLocking-v1: &locking
@@ -53,8 +52,8 @@ rollbot_gym/RollbotVSSLocking-v1: &locking
     - rollbot_gym.training.shaping.VecHoldingCost:
         weight: 10.0
 
-# The stiffer recommended robot (1600 N/m) takes the same recipe, for 10 M steps: at 5 M its agent
-# had 40 % success on the benchmark lines, at 10 M 100 % (baselines/agents/ppo_vsslocking_v2_line).
+# The stiffer recommended robot (1600 N/m) takes the same recipe, for 10 M steps (its curve is in the
+# learning page's spring-learning table; the shipped agent baselines/agents/ppo_vsslocking_v2_line).
 rollbot_gym/RollbotVSSLocking-v2:
   <<: *locking
   n_timesteps: 10000000

@@ -5,6 +5,8 @@ controller's: the robot receives ``clip(controller(obs) + scale * action, -1, 1)
 outputs zeros is the controller, so learning starts from a robot that already tracks and only has
 to find what the controller leaves on the table (e.g. how to use the VSS spring bases). A tuning
 with memory (``"adaptive"``) keeps it across the episode's steps: the wrapper clears it at reset.
+:class:`rollbot_gym.training.envs.VecResidualOnController` is the same over the batched env's robots,
+for training there.
 """
 
 from __future__ import annotations
@@ -34,10 +36,10 @@ class ResidualOnController(gym.Wrapper):
         env: gym.Env,
         mass_scale: float = 0.1,
         base_scale: float = 1.0,
-        tuning: str = "improved",
-        spring_bases: str = "home",
+        tuning: str | None = "improved",
+        spring_bases: str | None = "home",
         support_fraction: float = 1.0,
-        spring_feedforward: str = "measured",
+        spring_feedforward: str | None = "measured",
     ):
         super().__init__(env)
         for name, value in (("mass_scale", mass_scale), ("base_scale", base_scale)):

@@ -1,9 +1,9 @@
 # A diagnostic, not a recipe: PPO sets only the four spring-base setpoints, while the COM-shift
-# controller drives the masses (rollbot_gym.training.wrappers.ResidualOnController with mass_scale 0 and the
+# controller drives the masses (rollbot_gym.agents.residual.ResidualOnController with mass_scale 0 and the
 # bases' whole span on top of the controller's bases at home). Tracking is then solved, so the
-# runs show whether a learner finds the springs' saving at all (baselines/README.md, "Learning to
-# use the springs"). With and without the holding-power shaping:
-#   python scripts/train.py --algo ppo --conf baselines/ppo_bases_only.yml \
+# runs show whether a learner finds the springs' saving at all (docs/results/learning.md, "Learning
+# to use the springs"). With and without the holding-power shaping:
+#   rollbot-gym train --algo ppo --conf ppo_bases_only \
 #       --env-id rollbot_gym/RollbotVSSLocking-v1 --task line --seed 1000 --timesteps 400000 \
 #       --eval-freq 50000 --eval-episodes 10 [--hyperparams "vec_env_wrapper=[...]"]
 
@@ -16,7 +16,7 @@ rollbot_gym/RollbotVSSLocking-v1: &bases_only
     timestep: 0.005
     frame_skip: 4
   env_wrapper:
-    - rollbot_gym.training.wrappers.ResidualOnController:
+    - rollbot_gym.agents.residual.ResidualOnController:
         mass_scale: 0.0
         base_scale: 1.0
         spring_bases: home

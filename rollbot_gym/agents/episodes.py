@@ -1,7 +1,7 @@
 """Episode metrics shared by every policy: run an episode, score it, aggregate the scores.
 
 :func:`run_episode` steps one (non-vector) environment with any object that has SB3's
-``predict`` (:mod:`rollbot_gym.training.policies`) and records each step's ``info`` and the shell
+``predict`` (:mod:`rollbot_gym.agents.spec`) and records each step's ``info`` and the shell
 centre's position. :func:`episode_metrics` turns the record into numbers:
 
 ======================  ==========================================================================
@@ -13,7 +13,8 @@ centre's position. :func:`episode_metrics` turns the record into numbers:
 ``final_error``         ``tracking_error`` at the last step (m)
 ``tracking_max_path``   ``tracking_max`` over the length of the reference's path (a fraction; NaN
                         for a path shorter than :data:`MIN_DISTANCE`, e.g. a fixed goal)
-``distance``            path length of the shell centre, from ``qpos[0:2]`` at reset and every step (m)
+``distance``            path length of the shell centre, from ``qpos[0:2]`` at reset and every step (m);
+                        on terrain from ``qpos[0:3]``, along the ground
 ``<measure>``           episode total of a per-step energy in ``info`` (J), for each of
                         :data:`ENERGY_MEASURES`
 ``<measure>_per_m``     that total over ``distance`` (J/m); NaN below :data:`MIN_DISTANCE`
@@ -41,12 +42,12 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import gymnasium as gym
 import numpy as np
 
-from rollbot_gym.training.policies import Policy
+from rollbot_gym.agents.spec import Policy
 
 if TYPE_CHECKING:
     from rollbot_gym.envs.rollbot import RollbotEnv
@@ -64,8 +65,10 @@ class Episode:
     total_mass: float  # kg
     gravity: float  # m/s^2
     energy_model: str
-    positions: list[np.ndarray] = field(default_factory=list)  # centre (x, y) at reset and each step
-    references: list[np.ndarray] = field(default_factory=list)  # reference point at the same times
+    # The centre (x, y) at reset and each step ((x, y, z) on terrain: on_ground), and the reference
+    # point at the same times (on terrain with the ground's height there).
+    positions: list[np.ndarray] = field(default_factory=list)
+    references: list[np.ndarray] = field(default_factory=list)
     rewards: list[float] = field(default_factory=list)
     infos: list[dict] = field(default_factory=list)  # the step infos (not the reset one)
     extra: dict[str, float] = field(default_factory=dict)  # what the caller's at_reset measured at the start
@@ -76,19 +79,26 @@ class Episode:
 
     @property
     def path(self) -> np.ndarray:
-        """Centre positions, ``(n + 1, 2)``."""
+        """Centre positions, ``(n + 1, 2)`` (``(n + 1, 3)`` on terrain)."""
         return np.array(self.positions)
 
     @property
     def reference_path(self) -> np.ndarray:
-        """Reference points, ``(n + 1, 2)``."""
+        """Reference points, ``(n + 1, 2)`` (``(n + 1, 3)`` on terrain)."""
         return np.array(self.references)
 
 
 def _observe(env: gym.Env, episode: Episode) -> None:
     core = cast("RollbotEnv", env.unwrapped)
-    episode.positions.append(core.data.qpos[0:2].copy())
-    episode.references.append(np.asarray(core.reference()["position"], dtype=float))
+    reference = np.asarray(core.reference()["position"], dtype=float)
+    episode.positions.append(on_ground(core.data.qpos, core.ground))
+    episode.references.append(reference if core.ground is None else np.append(reference, core.ground.height(reference)))
+
+
+def on_ground(qpos: np.ndarray, ground: Any) -> np.ndarray:
+    """The centre's position as the metrics follow it: ``(x, y)`` on flat ground; ``(x, y, z)`` on
+    terrain (``ground`` not None), so that distances are measured along the ground."""
+    return qpos[0:2].copy() if ground is None else qpos[0:3].copy()
 
 
 def _start(env: gym.Env, seed: int | None) -> Episode:
@@ -213,10 +223,11 @@ def evaluate(
 
 
 def evaluation_episodes(env: gym.Env, policy: Policy, first_seed: int, count: int, envs: int = 1) -> list[Episode]:
-    """The ``count`` episodes a training run's evaluation plays (``rollbot_gym.training.callbacks.MetricsEvalCallback``)
-    in ``envs`` envs (``rollbot-gym train --eval-envs``): env ``i`` plays ``(count + i) // envs`` of
-    them (SB3's ``evaluate_policy``), the first from ``reset(seed=first_seed + i)``, the others from
-    unseeded resets that go on drawing from that seed. ``env`` plays them all, one after the other."""
+    """The ``count`` episodes a training run's evaluation plays
+    (:class:`rollbot_gym.training.callbacks.MetricsEvalCallback`) in ``envs`` envs (``rollbot-gym train
+    --eval-envs``): env ``i`` plays ``(count + i) // envs`` of them (SB3's ``evaluate_policy``), the first from
+    ``reset(seed=first_seed + i)``, the others from unseeded resets that go on drawing from that seed. ``env``
+    plays them all, one after the other."""
     played = []
     for i in range(envs):
         played += [run_episode(env, policy, first_seed + i if j == 0 else None) for j in range((count + i) // envs)]
