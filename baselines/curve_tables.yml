@@ -161,3 +161,6 @@ terrain-controller:
     - label: "from the controller: PPO as a residual on the slope controller (`ppo_terrain_residual.yml`)"
       curve: baselines/runs/terrain/res_vss/ppo_residual_vsslockingterrain_line_curve.csv
       zero_action: {sidecar: baselines/runs/terrain/res_vss/ppo_residual_vsslockingterrain_line.yml, eval_seed: 11000}
+    - label: "from the controller: the same residual on the nominal robot (`RollbotNominalTerrain-v0`)"
+      curve: baselines/runs/terrain/res_nominal/ppo_residual_nominalterrain_line_curve.csv
+      zero_action: {sidecar: baselines/runs/terrain/res_nominal/ppo_residual_nominalterrain_line.yml, eval_seed: 11000}

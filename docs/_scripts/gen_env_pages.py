@@ -86,13 +86,14 @@ GIFS = {
         "--out docs/terrain_report_vs_slope.gif",
     ),
     "rollbot_gym/RollbotVSSLockingTerrain-v0": Gif(
-        "terrain_adaptive_vs_slope_vsslocking.gif",
-        "the flat ground's default controller (`controller:adaptive`, left) and the slope-aware one "
-        "(`controller:slope`, this ID's default, right) on the same line straight up a 2 degree grade, seed 1",
-        "MUJOCO_GL=egl rollbot-gym record --policy controller:adaptive --compare controller:slope "
-        "--env-id rollbot_gym/RollbotVSSLockingTerrain-v0 --env-kwargs grade_deg=2.0 uphill_deg=-17.8 roughness=0.0 "
-        "width=240 height=180 timestep=0.005 frame_skip=4 --seed 1 --max-seconds 12 --every 8 "
-        "--out docs/terrain_adaptive_vs_slope_vsslocking.gif",
+        "terrain_agent_vs_report_vsslocking.gif",
+        "the shipped terrain agent `ppo_residual_vsslockingterrain_line` (PPO as a residual on the slope-aware "
+        "controller, left) and the report's controller (`controller:report`, right) on the same line straight up "
+        "a 2.5 degree grade, seed 1",
+        "MUJOCO_GL=egl rollbot-gym record --policy sb3:baselines/agents/ppo_residual_vsslockingterrain_line.zip "
+        "--compare controller:report --env-id rollbot_gym/RollbotVSSLockingTerrain-v0 --env-kwargs grade_deg=2.5 "
+        "uphill_deg=-17.8 roughness=0.0 randomize=False width=240 height=180 timestep=0.005 frame_skip=4 --seed 1 "
+        "--max-seconds 12 --every 8 --out docs/terrain_agent_vs_report_vsslocking.gif",
     ),
 }
 # What each family of IDs is (the name between "Rollbot" and the version).

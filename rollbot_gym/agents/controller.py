@@ -37,7 +37,7 @@ def load_controller(spec: PolicySpec, env: gym.Env) -> ComShiftController:
     ``TUNING`` is ``adaptive`` (default), ``improved`` or ``report``; ``BASES`` the VSS spring-base
     schedule, ``home``, ``share`` or ``support`` (the last two unavailable on robots without
     moving, stiff spring bases; default: the one that suits the robot,
-    :func:`~rollbot_gym.control.controllers.default_spring_bases`); ``FRACTION`` the
+    :func:`~rollbot_gym.control.schedules.default_spring_bases`); ``FRACTION`` the
     ``support_fraction`` of ``support`` (default 1); ``FEEDFORWARD`` the ``spring_feedforward``,
     ``measured`` or ``target`` (default: ``target`` where the bases are scheduled). A field left
     out or empty takes ``ComShiftController``'s default: ``controller:adaptive,share,,target``;

@@ -41,7 +41,8 @@ import argparse
 from pathlib import Path
 
 from rollbot_gym.cli.common import command_parser, parse_seeds
-from rollbot_gym.control.controllers import SPRING_FEEDFORWARDS, TUNINGS
+from rollbot_gym.control.schedules import SPRING_FEEDFORWARDS
+from rollbot_gym.control.tunings import TUNINGS
 from rollbot_gym.sim.energy import BASE_EFFICIENCY
 from rollbot_gym.studies import energy_study as study
 from rollbot_gym.studies import energy_study_pages as energy_pages

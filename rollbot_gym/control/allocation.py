@@ -1,6 +1,6 @@
 """Mass positions for a wanted offset of the masses' centre, over the masses' whole reach.
 
-The report's steering law (eqs. 5.4-5.5, :func:`rollbot_gym.control.controllers.steering_law`) puts the
+The report's steering law (eqs. 5.4-5.5, :func:`rollbot_gym.control.laws.steering_law`) puts the
 masses' centre at an offset ``d`` with ``q_i = q_init + 3 p_i . d`` and keeps the centre at the shell
 centre's height. Rolling only asks for the *horizontal* offset: the masses' breathing ``c`` (all four
 out or in together, which moves no centre since ``sum p_i = 0``) and the centre's height ``z`` are free::

@@ -9,10 +9,12 @@ it can be evaluated in {C} directly; its output is horizontal in the world becau
 and so is the offset of the masses' centre it asks for. The steering law in closed form then only
 needs the spokes' shell-frame axes: no Euler angles and no world frame at run time.
 
-The tunings (:data:`TUNINGS`: ``report``, ``improved``, ``adaptive``, the default), the spring-base
-schedules (``home``, ``share``, ``support``; :func:`default_spring_bases`) and the spring
-feed-forward on target are derived, with what each was measured to do, in the documentation's
-theory page of the controller (``docs/theory/controller.md``).
+The laws are :mod:`rollbot_gym.control.laws`; the tunings (:data:`~rollbot_gym.control.tunings.TUNINGS`:
+``report``, ``improved``, ``adaptive``, the default on flat ground, and ``slope``) are
+:mod:`rollbot_gym.control.tunings`; the spring-base schedules (``home``, ``share``, ``support``) are
+:mod:`rollbot_gym.control.schedules`. They and the spring feed-forward on target are derived, with
+what each was measured to do, in the documentation's theory page of the controller
+(``docs/theory/controller.md``).
 """
 
 from __future__ import annotations
@@ -24,7 +26,25 @@ import gymnasium as gym
 import numpy as np
 
 from rollbot_gym.control.allocation import allocate
-from rollbot_gym.model.analytic import SPOKE_AXES, contact_inertia, spoke_loads
+from rollbot_gym.control.laws import (
+    acceleration_for_offset,
+    masses_centre,
+    offset_for_acceleration,
+    outer_loop,
+    preview_fit,
+    reaction_free_errors,
+    reference_derivatives,
+    steering_law,
+)
+from rollbot_gym.control.schedules import (
+    SPRING_BASE_SCHEDULES,
+    SPRING_FEEDFORWARDS,
+    default_spring_bases,
+    load_sharing_bases,
+    supporting_bases,
+)
+from rollbot_gym.control.tunings import TUNINGS, Tuning, default_tuning
+from rollbot_gym.model.analytic import SPOKE_AXES, contact_inertia
 from rollbot_gym.model.params import RobotParams
 from rollbot_gym.sim.checks import choice, number
 from rollbot_gym.sim.observation import (
@@ -34,29 +54,9 @@ from rollbot_gym.sim.observation import (
     SPOKE_SPEED_SCALE,
     VELOCITY_SCALE,
 )
-from rollbot_gym.sim.servo import MIN_SPRING_LENGTH
 
 if TYPE_CHECKING:
     from rollbot_gym.envs.rollbot import RollbotEnv
-
-
-@dataclass(frozen=True)
-class Tuning:
-    """Gains and options of the controller (see the module docstring)."""
-
-    kp: float  # s^-2, position gain of eq. 5.11
-    kd: float  # s^-1, velocity gain of eq. 5.11
-    reaction: bool  # outer loop on the reaction-free point x + c d, jerk and snap from the preview
-    lead: bool  # lead the setpoints by the servo's lag
-    bias_time: float = 0.0  # s, time constant of the estimate of the masses' centre bias; 0: none
-    bias_settle: float = 0.0  # s, measurements ignored at an episode's start (the shell settling on the floor)
-    bias_hold: float = (
-        0.0  # s, the masses held where they start; the estimate is the mean of what it measured till then
-    )
-    grade_time: float = 0.0  # s, time constant of the estimate of a grade's pull (fixed in the world); 0: none
-    reach: bool = False  # the masses' whole reach (control.allocation), not the steering law's sphere
-    # The target feed-forward's extension held within this share of the measured one; None: as asked.
-    target_band: float | None = None
 
 
 # The controller's memory per robot, in {C}: the bias estimate (m), and from the last observation
@@ -75,247 +75,9 @@ STATE: dict[str, slice | int] = {
 STATE_SIZE = 20
 MAX_BIAS = 0.015  # m: the bias estimate is held to this (the masses' +-10 % give up to about 8 mm)
 MAX_GRADE_OFFSET = 0.1  # m: the grade estimate's offset is held to this (about 8.6 deg; no robot holds half)
-SPRING_BASE_SCHEDULES = ("home", "share", "support")  # VSS bases: at home (the report), share or carry loads
-SPRING_FEEDFORWARDS = ("measured", "target")
-# N/m: from here on a direct-drive spring carries half a spoke's weight within the bases' travel
-# (the energy study's k >= 50 N/m), so the default schedule of such bases is "share".
-SHARING_STIFFNESS = 50.0
-# The slope tuning's band on the target feed-forward's extension, relative to the measured one (the
-# servos settle within 20 % of the target for a stiffness 20 % off, inside it). The flat tunings have
-# none: on the validation lines the band raised the randomised robot's worst line and largest error
-# (docs/theory/controller.md).
-TARGET_BAND = 0.25
-
-TUNINGS = {
-    "report": Tuning(kp=1.0, kd=2.0, reaction=False, lead=False),
-    "improved": Tuning(kp=9.0, kd=6.0, reaction=True, lead=True),
-    "adaptive": Tuning(kp=9.0, kd=6.0, reaction=True, lead=True, bias_time=0.3, bias_settle=0.02, bias_hold=0.04),
-    "slope": Tuning(
-        kp=9.0,
-        kd=6.0,
-        reaction=True,
-        lead=True,
-        bias_time=2.0,
-        bias_settle=0.02,
-        bias_hold=0.04,
-        grade_time=0.3,
-        reach=True,
-        target_band=TARGET_BAND,
-    ),
-}
 # The share of the actuators' force limit the slope tuning's reach leaves to the mass motors, for the
 # servo's tracking on top of the static load.
 REACH_FORCE_SHARE = 0.8
-
-
-def steering_law(offset: np.ndarray, q_init: float) -> np.ndarray:
-    """Mass displacements that put the masses' centre at ``offset`` from the shell centre, eqs. 5.4-5.5.
-
-    Closed form of the report's four expressions: ``q_i = q_init + 3 p_i . d``, with ``p_i`` and
-    ``d`` in the same frame (here the shell frame, :data:`SPOKE_AXES`). Because the spokes satisfy
-    ``sum p_i = 0`` and ``sum p_i p_i^T = 4/3 I``, the masses' centre ``(1/4) sum q_i p_i`` is
-    exactly ``d`` and ``sum q_i = 4 q_init``; a ``d`` horizontal in the world keeps the centre at
-    the shell centre's height. ``offset``: ``(..., 3)`` m; returns ``(..., 4)`` m.
-    """
-    return q_init + 3.0 * np.asarray(offset) @ SPOKE_AXES.T
-
-
-def steering_law_report(x: float, y: float, alpha: float, beta: float, gamma: float, q_init: float) -> np.ndarray:
-    """The four expressions of eq. 5.5 as printed, in the Z-Y-X Euler angles of the shell.
-
-    ``R = Rz(alpha) Ry(beta) Rx(gamma)``; ``(x, y)`` is the desired world-horizontal offset of
-    the masses' centre (m). Equal to :func:`steering_law` of ``R^T (x, y, 0)``.
-    """
-    sa, ca = np.sin(alpha), np.cos(alpha)
-    sb, cb = np.sin(beta), np.cos(beta)
-    sg, cg = np.sin(gamma), np.cos(gamma)
-    r2, r6 = np.sqrt(2.0), np.sqrt(6.0)
-    q1 = q_init + 3 * x * sa * sg + 3 * ca * (x * sb * cg - y * sg) + 3 * y * sa * sb * cg
-    q2 = q_init - x * sa * sg + ca * (-x * sb * cg + 2 * r2 * x * cb + y * sg) - y * sa * sb * cg + 2 * r2 * y * sa * cb
-    q3 = (
-        q_init
-        - x * sa * sg
-        - r6 * x * sa * cg
-        + ca * (-r2 * x * cb + sg * (r6 * x * sb + y) + cg * (r6 * y - x * sb))
-        + r6 * y * sa * sb * sg
-        - y * sa * sb * cg
-        - r2 * y * sa * cb
-    )
-    q4 = (
-        q_init
-        - x * sa * sg
-        + r6 * x * sa * cg
-        - ca * (r6 * x * sb * sg + x * sb * cg + r2 * x * cb - y * sg + r6 * y * cg)
-        - r6 * y * sa * sb * sg
-        - y * sa * sb * cg
-        - r2 * y * sa * cb
-    )
-    return np.array([q1, q2, q3, q4])
-
-
-def _moment_gain(params: RobotParams) -> float:
-    """``4 m g R`` (N m): ``I_c`` times the centre's acceleration per metre of offset (5.3, 5.7)."""
-    return 4.0 * params.mass * -params.gravity[2] * params.shell_radius
-
-
-def offset_for_acceleration(acceleration: np.ndarray, inertia: float, params: RobotParams) -> np.ndarray:
-    """Offset of the masses' centre that rolls the centre at ``acceleration``, eqs. 5.6-5.7.
-
-    The masses' weight about the contact point is ``M = 4 m g e_z x d`` (5.3); with
-    ``M = I_c domega/dt`` (5.6) and rolling, ``a = R domega/dt x e_z`` (5.7 with its typo fixed:
-    ``R`` multiplies), so ``d = I_c a / (4 m g R)``, parallel to ``a``. Any frame, shape ``(..., 3)``.
-    """
-    return inertia * np.asarray(acceleration) / _moment_gain(params)
-
-
-def acceleration_for_offset(offset: np.ndarray | float, inertia: float, params: RobotParams) -> np.ndarray:
-    """The constant-moment prediction ``a = 4 m g R d / I_c`` (inverse of :func:`offset_for_acceleration`)."""
-    return _moment_gain(params) * np.asarray(offset) / inertia
-
-
-def outer_loop(
-    reference_acceleration: np.ndarray, velocity_error: np.ndarray, position_error: np.ndarray, kp: float, kd: float
-) -> np.ndarray:
-    """Desired acceleration ``a_d = a_ref + K_d (v_ref - v) + K_p (p_ref - p)``, eq. 5.11.
-
-    The report prints the velocity term as ``K_d (v_d - v_d)``; the intended ``v_d - v`` is used.
-    Linear, so valid in any frame, e.g. the shell frame of the observation.
-    """
-    return reference_acceleration + kd * velocity_error + kp * position_error
-
-
-def masses_centre(q: np.ndarray, qdot: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Offset of the masses' centre from the shell centre and its rate in inertial axes, eq. 5.2.
-
-    ``d = (1/4) sum q_i p_i`` and ``d' = (1/4) sum qdot_i p_i + omega x d``, both in {C} (so the
-    rate is that of the world-frame offset, expressed in {C}). ``q``, ``qdot``: ``(..., 4)``;
-    ``omega``: shell angular velocity in {C}, ``(..., 3)``.
-    """
-    offset = np.asarray(q) @ SPOKE_AXES / 4.0
-    return offset, np.asarray(qdot) @ SPOKE_AXES / 4.0 + np.cross(omega, offset)
-
-
-def preview_fit(horizons: np.ndarray) -> np.ndarray:
-    """The least-squares map, ``(2, n)``, from the preview's residuals at the horizons ``s_k`` (s) to
-    the reference's jerk and snap: the pseudo-inverse of ``[s^3/6, s^4/24]`` (see
-    :func:`reference_derivatives`). Constant for a controller, so computed once."""
-    s = np.asarray(horizons, dtype=float)[:, None]
-    return np.linalg.pinv(np.concatenate([s**3 / 6, s**4 / 24], axis=1))
-
-
-def reference_derivatives(
-    position_error: np.ndarray,
-    reference_velocity: np.ndarray,
-    reference_acceleration: np.ndarray,
-    preview: np.ndarray,
-    horizons: np.ndarray,
-    fit: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Jerk and snap of the reference (eq. 5.10 differentiated twice more), fitted to its preview.
-
-    A quartic through the reference's present position, velocity and acceleration and its
-    previewed positions: ``p_ref(t + s) - p = e_p + v_ref s + a_ref s^2/2 + j s^3/6 + c s^4/24``
-    at the horizons ``s_k`` (s). Exact for a reference of degree 4 or less; for the line's quintic it smooths
-    the jerk's jumps at the start and end of travel over the preview. ``preview``: ``(..., n, 3)``,
-    the others ``(..., 3)``, one frame; returns ``(jerk, snap)``, ``(..., 3)`` each. ``fit``:
-    :func:`preview_fit` of ``horizons``, if already computed.
-    """
-    s = np.asarray(horizons, dtype=float)[:, None]
-    p, v, a = (x[..., None, :] for x in (position_error, reference_velocity, reference_acceleration))
-    known = p + v * s + a * s**2 / 2
-    fit = preview_fit(horizons) if fit is None else fit
-    jerk, snap = np.moveaxis(np.einsum("jn,...nk->...jk", fit, preview - known), -2, 0)
-    return jerk, snap
-
-
-def reaction_free_errors(
-    position_error: np.ndarray,
-    velocity_error: np.ndarray,
-    reference_acceleration: np.ndarray,
-    reference_jerk: np.ndarray,
-    offset: np.ndarray,
-    offset_rate: np.ndarray,
-    inertia: float,
-    params: RobotParams,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Position and velocity errors of the point ``x~ = x + c d`` that the masses' reaction leaves alone.
-
-    From the angular momentum about the contact point (5.6 with the masses' relative motion),
-    ``a = (d - (R/g) d'') / k``; hence ``x~'' = d / k`` for ``c = 4 m R^2 / I_c``. Its reference
-    ``p_ref + (R/g) a_ref`` puts the shell centre on ``p_ref`` when ``d = k (a_ref + (R/g) snap)``.
-    ``offset``, ``offset_rate``: the masses' centre and its rate (:func:`masses_centre`), horizontal.
-    """
-    lever = params.shell_radius / -params.gravity[2]  # R / g, s^2
-    c = 4.0 * params.mass * params.shell_radius**2 / inertia
-    return (
-        position_error + lever * reference_acceleration - c * offset,
-        velocity_error + lever * reference_jerk - c * offset_rate,
-    )
-
-
-def load_sharing_bases(q: np.ndarray, up: np.ndarray, params: RobotParams) -> np.ndarray:
-    """Spring-base positions that split each spoke's static load equally between its two motors.
-
-    With spring force ``s_i = k (q_i - q_s,i - l_s)`` on the VSS robot, the mass motor carries
-    ``G_i + s_i`` and the base motor ``G_s,i - s_i`` (eqs. 3.21, 3.22), where ``G = m g (p_i . up)``
-    is the static weight along the spoke. Copper loss grows as the square of each force, so the
-    spring force ``s_i = (G_s,i - G_i) / 2`` minimises it: both motors then carry half the total,
-    and the copper loss of holding falls to about half that of one motor alone. Returns
-    ``q_s,i = q_i - l_s - s_i / k`` (m); the servo clips it to the bases' range. ``q``: ``(..., 4)``
-    mass positions; ``up``: ``(..., 3)`` the world's vertical in the shell frame.
-    """
-    weight_along = -params.gravity[2] * (np.asarray(up) @ SPOKE_AXES.T)
-    spring = (params.spring_base_mass - params.mass) * weight_along / 2.0
-    return q - params.spring_free_length - spring / params.spring_stiffness
-
-
-def supporting_bases(
-    q: np.ndarray,
-    specific_force: np.ndarray,
-    omega: np.ndarray,
-    params: RobotParams,
-    low: np.ndarray,
-    high: np.ndarray,
-    fraction: float = 1.0,
-) -> np.ndarray:
-    """Spring-base positions at which each spring carries its spoke's whole load (schedule ``support``),
-    or the ``fraction`` of it given.
-
-    The mass motor carries ``F_i = G_i + k (q_i - q_s,i - l_s)`` (eq. 3.21), with the spoke's load
-    on a mass held on it (eqs. 3.9, 3.12 with ``qddot = 0``, :func:`~rollbot_gym.model.analytic.spoke_loads`) ::
-
-        G_i = m (p_i . (a_c - g) - q_i (|omega|^2 - (p_i . omega)^2)).
-
-    ``F_i = 0`` at ``q_s,i = q_i - l_s + G_i / k``; the base actuator then carries
-    ``F_s,i = G_s,i + G_i`` (eq. 3.22), which a self-locking drive holds without power. Each base
-    is kept within its travel ``[low, high]`` (m) and ``MIN_SPRING_LENGTH`` below its mass, as
-    the servo would; where that clips, the spring carries what it can and the mass motor the rest,
-    ``k`` times the clipped distance. ``q``: ``(..., 4)`` mass positions; ``specific_force``:
-    ``a_c - g`` in {C}, ``(..., 3)``; ``omega``: the shell's angular velocity in {C}, ``(..., 3)``.
-    """
-    load = fraction * spoke_loads(params.mass, specific_force, omega, q)
-    base = q - params.spring_free_length + load / params.spring_stiffness
-    return np.clip(base, low, np.minimum(high, q - MIN_SPRING_LENGTH))
-
-
-def default_spring_bases(env: Any) -> str:
-    """The spring-base schedule that suits the robot of ``env`` (a rollbot env, unwrapped or not):
-    ``support`` on self-locking base drives, which hold a load for free; ``share`` on direct-drive
-    bases whose springs can carry a load (:data:`SHARING_STIFFNESS` or stiffer); ``home`` where the
-    bases do not move or the springs carry next to nothing (the report's 7.5 N/m)."""
-    base = cast("RollbotEnv", env.unwrapped)
-    params = base.params
-    if not (params.moving_spring_bases and params.spring_stiffness > 0):
-        return "home"
-    if base.base_drive == "self_locking":
-        return "support"
-    return "share" if params.spring_stiffness >= SHARING_STIFFNESS else "home"
-
-
-def default_tuning(env: Any) -> str:
-    """The tuning that suits the ground of ``env`` (a rollbot env, unwrapped or not): ``slope`` on a
-    terrain env (:mod:`rollbot_gym.sim.terrain`), ``adaptive`` on flat ground."""
-    return "adaptive" if cast("RollbotEnv", env.unwrapped).terrain.flat else "slope"
 
 
 def _turned(vector: np.ndarray, omega: np.ndarray, dt: float) -> np.ndarray:

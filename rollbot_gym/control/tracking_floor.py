@@ -3,7 +3,7 @@
 The masses steer the shell by the moment of their weight about the contact point, and push it
 back as they move. Linearised about rest, rolling without slip on a level floor, the angular
 momentum about the contact point (the report's 5.6 with the masses' own motion, see
-:func:`rollbot_gym.control.controllers.reaction_free_errors`) gives for the shell centre's horizontal
+:func:`rollbot_gym.control.laws.reaction_free_errors`) gives for the shell centre's horizontal
 position ``x``
 
     I_c x'' = g R M - R^2 M'',

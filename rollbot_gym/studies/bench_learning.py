@@ -148,7 +148,7 @@ def default_reference(env: gym.Env) -> str:
     """The reference policy of the targets' energy on ``env``: the controller with its defaults, whose
     spring-base schedule is the one of the robot's drive where the springs can carry the loads
     (self-locking bases: ``support``, direct-drive ones: ``share``;
-    :func:`~rollbot_gym.control.controllers.default_spring_bases`)."""
+    :func:`~rollbot_gym.control.schedules.default_spring_bases`)."""
     return "controller"
 
 

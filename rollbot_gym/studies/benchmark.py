@@ -57,8 +57,10 @@ from rollbot_gym.agents.errors import AgentFileError, PolicyUnavailable
 from rollbot_gym.agents.sidecar import check_agent, find_agents, trained_on
 from rollbot_gym.agents.spec import PolicySpec, unique_labels
 from rollbot_gym.control.tracking_floor import tracking_floor
+from rollbot_gym.control.tunings import default_tuning
 from rollbot_gym.seeds import BENCHMARK_SEEDS
 from rollbot_gym.sim.tasks import TASKS
+from rollbot_gym.sim.terrain import TERRAIN_ARGUMENTS
 from rollbot_gym.studies.benchmark_store import RowStore, Stored, row_key
 
 if TYPE_CHECKING:
@@ -69,11 +71,12 @@ if TYPE_CHECKING:
 # at most 1.1 x the controller's on the same env and episodes; on the other tasks, 80 % success.
 LINE_TARGETS = {"success": 0.9, "tracking_rms": 0.01, "energy_ratio": 1.1}
 OTHER_SUCCESS_TARGET = 0.8
-# The controller's analytic spring-base schedules, each with the default tuning, scored on every env
-# whose robot has them: the denominator of each row's energy ratio is the best of them that succeeds
-# there. A policy asked for that builds the same controller (the plain ``controller`` is the one of
-# them that suits its robot, e.g. ``controller:adaptive,home`` on the nominal robot) stands for the
-# schedule, which is then not scored twice.
+# The controller's analytic spring-base schedules, each with the default tuning (on a terrain env the
+# slope-aware one: schedules_for), scored on every env whose robot has them: the denominator of each
+# row's energy ratio is the best of them that succeeds there. A policy asked for that builds the same
+# controller (the plain ``controller`` is the one of them that suits its robot, e.g.
+# ``controller:adaptive,home`` on the nominal robot) stands for the schedule, which is then not
+# scored twice.
 SCHEDULES = tuple(
     PolicySpec.parse(spec)
     for spec in (
@@ -83,6 +86,21 @@ SCHEDULES = tuple(
         "controller:adaptive,support,0.9",
     )
 )
+
+
+def schedules_for(env: gym.Env, schedules: Sequence[PolicySpec]) -> list[PolicySpec]:
+    """``schedules`` on ``env``'s default tuning (:func:`~rollbot_gym.control.tunings.default_tuning`):
+    as they are on flat ground, the slope-aware tuning's on a terrain env, whose flat tunings do not
+    hold a grade."""
+    tuning = default_tuning(env)
+    return [
+        spec
+        if spec.kind != "controller" or spec.fields[:1] == (tuning,)
+        else PolicySpec.parse(f"controller:{','.join((tuning, *spec.fields[1:]))}")
+        for spec in schedules
+    ]
+
+
 # The learning targets' reference (benchmark_targets.SPRING_TARGETS): the controller with its bases at
 # home, which is the default controller of every robot but the VSS ones with load-carrying springs.
 HOME_SCHEDULE = SCHEDULES[0]
@@ -184,7 +202,15 @@ OBSERVATION_OPTIONS = ("observe_setpoints",)
 
 
 def physics_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
-    return {k: v for k, v in _extra_kwargs(env_id, env_kwargs).items() if k not in OBSERVATION_OPTIONS}
+    """The arguments beyond the ID's own that change an episode, with the ground the ID registers (a
+    terrain ID's grade and relief), so that a reference on another robot's ID stands on the same ground."""
+    ground = {
+        k: v
+        for k, v in gym.spec(env_id).kwargs.items()
+        if k in TERRAIN_ARGUMENTS and k != "observe_terrain"  # what the robot observes is no ground
+    }
+    extra = {k: v for k, v in _extra_kwargs(env_id, env_kwargs).items() if k not in OBSERVATION_OPTIONS}
+    return {**ground, **extra}
 
 
 def env_key(env_id: str, env_kwargs: dict[str, Any]) -> str:
@@ -356,6 +382,7 @@ def _score_setting(
         entries: list[tuple[str, PolicySpec, str | None, PolicySpec | None]] = [
             (name, spec, agent, None) for name, spec, agent in setting.policies
         ]
+        schedules = schedules_for(env, schedules)
         entries += [
             (spec.label, spec, None, spec) for spec in schedules if spec not in [s for _, s, _ in setting.policies]
         ]
@@ -378,7 +405,7 @@ def _score_setting(
                     if sch is None and same_controller(policy, other):
                         built[i] = (n, s, a, schedule, other)
                 continue
-            built.append((name, spec, agent, schedule or (spec if spec in SCHEDULES else None), policy))
+            built.append((name, spec, agent, schedule or (spec if spec in schedules else None), policy))
         for name, spec, agent, schedule, policy in built:
             start = time.perf_counter()
             key = row_key(env_key(setting.env_id, setting.env_kwargs), name, str(spec), agent, seeds)

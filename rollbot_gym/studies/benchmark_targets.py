@@ -11,7 +11,7 @@ import gymnasium as gym
 
 from rollbot_gym import ROBOT_IDS
 from rollbot_gym.agents.spec import PolicySpec
-from rollbot_gym.control.controllers import default_spring_bases
+from rollbot_gym.control.schedules import default_spring_bases
 from rollbot_gym.studies.benchmark import (
     HOME_SCHEDULE,
     LINE_TARGETS,
@@ -19,6 +19,7 @@ from rollbot_gym.studies.benchmark import (
     Row,
     env_key,
     physics_kwargs,
+    schedules_for,
 )
 
 if TYPE_CHECKING:
@@ -67,9 +68,9 @@ def reference_row(
     the schedule ``controller`` (default: bases at home, the controller of the learning targets) on
     the same env, or for load-carrying springs on :data:`SPRING_TARGETS`' robot with the same kwargs
     (a reward version does not change what the controller spends, so the ID's version is not matched)."""
-    controller = PolicySpec.parse(controller)
     with gym.make(row.env_id, **row.env_kwargs) as env:
         drive = carrying_drive(env)
+        controller = schedules_for(env, [PolicySpec.parse(controller)])[0]  # the ground's tuning
     default: tuple[str | None, float] = (None, LINE_TARGETS["energy_ratio"])
     robot, ratio = SPRING_TARGETS.get(drive, default) if drive is not None else default
     for other in results:

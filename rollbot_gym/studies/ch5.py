@@ -30,7 +30,9 @@ import gymnasium as gym
 import numpy as np
 
 import rollbot_gym
-from rollbot_gym.control.controllers import ComShiftController, acceleration_for_offset, contact_inertia
+from rollbot_gym.control.controllers import ComShiftController
+from rollbot_gym.control.laws import acceleration_for_offset
+from rollbot_gym.model.analytic import contact_inertia
 from rollbot_gym.sim.observation import VELOCITY_SCALE
 
 if TYPE_CHECKING:

@@ -2,7 +2,7 @@
 
 :func:`base_record` runs one seeded episode and records, per spoke, the base's position ``q_s`` and
 the position at which its spring would carry the spoke's whole load in the policy's own state,
-``q - l_s + G / k`` (the support schedule's target, :func:`rollbot_gym.control.controllers.supporting_bases`
+``q - l_s + G / k`` (the support schedule's target, :func:`rollbot_gym.control.schedules.supporting_bases`
 with the static and centripetal load and no clipping), with the energy charged to the mass motors
 and to the base drives. :func:`spring_bases` does so for several policies on one env,
 :func:`summary_line` says where each one's energy went and how far its bases were from that target

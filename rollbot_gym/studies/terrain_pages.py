@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rollbot_gym.agents.spec import PolicySpec
 from rollbot_gym.sim.limits import GradeLimits
 from rollbot_gym.studies.terrain import (
     BASELINE,
@@ -26,6 +27,7 @@ from rollbot_gym.studies.terrain import (
 )
 from rollbot_gym.tools.tables import markdown_table
 
+# A robot's grade rows are two tables, so that each fits the page: success, then tracking and energy.
 GRADE_HEADERS = (
     "grade",
     "policy",
@@ -34,11 +36,19 @@ GRADE_HEADERS = (
     "downhill",
     "across",
     "held without spin (statics)",
+)
+GRADE_ENERGY_HEADERS = (
+    "grade",
+    "policy",
     "RMS (mm)",
     "max (% of path)",
     "J/m",
     "uphill J/m ÷ M g sin θ",
     f"J/m ÷ `{BASELINE}`'s, lines both pass",
+)
+GRADE_CAPTIONS = (
+    "Success, all lines and by direction, beside the share of lines statics holds without spin:",
+    "Tracking (all three directions) and energy per metre:",
 )
 ROUGHNESS_HEADERS = (
     "robot",
@@ -54,10 +64,10 @@ LIMITS_HEADERS = (
     "robot",
     "mass (kg)",
     "hold: every orientation",
-    "median",
-    "best",
+    "hold: median",
+    "hold: best orientation",
     "climb at the line's peak acceleration: every orientation",
-    "best",
+    "climb: best orientation",
     "floor, J/m per degree uphill",
 )
 
@@ -67,9 +77,10 @@ def _number(value: float, form: str) -> str:
 
 
 def grade_table(study: Study, env_id: str) -> str:
-    """One robot's grade rows: per grade and policy, success by direction, the share of lines held
-    without spin, RMS and worst error over all three directions, J/m, uphill J/m over its floor, and
-    J/m over :data:`~rollbot_gym.studies.terrain.BASELINE`'s on the lines both pass."""
+    """One robot's grade rows, as two captioned tables (:data:`GRADE_CAPTIONS`): per grade and policy,
+    success by direction and the share of lines held without spin; then RMS and worst error over all
+    three directions, J/m, uphill J/m over its floor, and J/m over
+    :data:`~rollbot_gym.studies.terrain.BASELINE`'s on the lines both pass."""
     rows = []
     for grade in study.plan.grades:
         baseline = [row_of(study.rows, env_id, BASELINE, grade, d) for d in DIRECTIONS]
@@ -87,7 +98,7 @@ def grade_table(study: Study, env_id: str) -> str:
             rows.append(
                 (
                     f"{grade:.1f}°",
-                    f"`{policy}`",
+                    f"`{PolicySpec.parse(policy).label}`",
                     f"{every.success:.0%}",
                     f"{up.success:.0%}",
                     f"{down.success:.0%}",
@@ -100,7 +111,9 @@ def grade_table(study: Study, env_id: str) -> str:
                     _number(against, ".2f"),
                 )
             )
-    return markdown_table(GRADE_HEADERS, rows)
+    success = markdown_table(GRADE_HEADERS, [row[: len(GRADE_HEADERS)] for row in rows])
+    energy = markdown_table(GRADE_ENERGY_HEADERS, [row[:2] + row[len(GRADE_HEADERS) :] for row in rows])
+    return f"{GRADE_CAPTIONS[0]}\n\n{success}\n\n{GRADE_CAPTIONS[1]}\n\n{energy}"
 
 
 def roughness_table(study: Study) -> str:
@@ -124,7 +137,7 @@ def roughness_table(study: Study) -> str:
                         robot_name(env_id),
                         f"{roughness * 1e3:.0f}",
                         f"{grades[roughness]:.2f}°",
-                        f"`{policy}`",
+                        f"`{PolicySpec.parse(policy).label}`",
                         f"{row.success:.0%}",
                         _number(row.mean("tracking_rms") * 1e3, ".2f"),
                         _number(row.most("tracking_max_path") * 100, ".2f"),
@@ -177,8 +190,8 @@ def plot(study: Study, path: str | Path) -> Path:
                 energy.append(up.mean("energy_per_m") if up is not None else np.nan)
             if not np.isfinite(np.array(success, dtype=float)).any():
                 continue  # an agent of the other robot
-            top.plot(grades, 100 * np.array(success), marker="o", label=policy)
-            bottom.plot(grades, energy, marker="o", label=policy)
+            top.plot(grades, 100 * np.array(success), marker="o", label=PolicySpec.parse(policy).label)
+            bottom.plot(grades, energy, marker="o", label=PolicySpec.parse(policy).label)
         first = [row_of(study.rows, env_id, study.plan.policies[0], g, d) for g in grades for d in DIRECTIONS]
         bound = np.array([c.feasible if c is not None else np.nan for c in first]).reshape(len(grades), -1).mean(1)
         top.plot(grades, 100 * bound, color="k", linestyle=":", label="held without spin (statics)")

@@ -13,7 +13,12 @@ from collections.abc import Iterable, Sequence
 
 
 def markdown_table(headers: Sequence[str], rows: Iterable[Sequence[str]]) -> str:
-    """The Markdown table of ``headers`` and ``rows`` of cells (no newline at its end)."""
+    """The Markdown table of ``headers`` and ``rows`` of cells (no newline at its end). Headers are
+    unique, so that a table read back by header (:func:`rollbot_gym.tools.readme.read_tables`) loses
+    no column; a repeated one raises ``ValueError``."""
+    repeated = sorted({header for header in headers if list(headers).count(header) > 1})
+    if repeated:
+        raise ValueError(f"repeated table headers: {', '.join(repeated)}")
     lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
     lines += ["| " + " | ".join(cells) + " |" for cells in rows]
     return "\n".join(lines)

@@ -11,16 +11,11 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 import rollbot_gym  # noqa: F401  (registers the environments)
 from rollbot_gym.control import controllers
-from rollbot_gym.control.controllers import (
-    TARGET_BAND,
-    ComShiftController,
-    acceleration_for_offset,
-    contact_inertia,
-    offset_for_acceleration,
-    steering_law,
-    steering_law_report,
-)
+from rollbot_gym.control.controllers import ComShiftController
+from rollbot_gym.control.laws import acceleration_for_offset, offset_for_acceleration, steering_law, steering_law_report
+from rollbot_gym.control.tunings import TARGET_BAND, TUNINGS
 from rollbot_gym.model import analytic
+from rollbot_gym.model.analytic import contact_inertia
 
 NOMINAL = "rollbot_gym/RollbotNominal-v1"
 VSS = "rollbot_gym/RollbotVSS-v1"
@@ -119,7 +114,7 @@ def test_offset_for_acceleration_inverts_the_constant_moment_prediction():
 
 
 @pytest.mark.parametrize("env_id", [NOMINAL, VSS])
-@pytest.mark.parametrize("tuning", sorted(controllers.TUNINGS))
+@pytest.mark.parametrize("tuning", sorted(TUNINGS))
 def test_predict_single_and_batched(env_id, tuning):
     env = gym.make(env_id)
     controller = ComShiftController(env, tuning)
@@ -400,7 +395,7 @@ def test_policy_specs_name_the_tuning_schedule_fraction_and_feedforward():
     vss = gym.make(VSS, spring_stiffness=400.0)
     policy = load_policy("controller:adaptive,support,0.9,target", vss)
     assert (policy.tuning, policy.spring_bases, policy.support_fraction, policy.spring_feedforward) == (
-        controllers.TUNINGS["adaptive"],
+        TUNINGS["adaptive"],
         "support",
         0.9,
         "target",
@@ -476,11 +471,11 @@ def test_the_defaults_fit_the_robot(env_id, kwargs, bases, feedforward):
         bases,
         feedforward,
     )
-    assert controller.tuning == controllers.TUNINGS["adaptive"] and controller.has_memory
+    assert controller.tuning == TUNINGS["adaptive"] and controller.has_memory
     assert bases in controller.description and "adaptive" in controller.description
     explicit = ComShiftController(env, "improved", spring_bases="home")
     assert (explicit.tuning, explicit.spring_bases, explicit.spring_feedforward) == (
-        controllers.TUNINGS["improved"],
+        TUNINGS["improved"],
         "home",
         "measured",
     )

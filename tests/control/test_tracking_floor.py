@@ -9,8 +9,9 @@ import pytest
 
 import rollbot_gym  # noqa: F401  (registers the environments)
 from rollbot_gym.agents.episodes import episode_metrics, path_length, run_episode
-from rollbot_gym.control.controllers import STATE, TUNINGS, ComShiftController
+from rollbot_gym.control.controllers import STATE, ComShiftController
 from rollbot_gym.control.tracking_floor import reaction_shift, tracking_floor
+from rollbot_gym.control.tunings import TUNINGS
 from rollbot_gym.model.analytic import SPOKE_AXES
 from rollbot_gym.tools.readme import read_section
 

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import rollbot_gym
-from rollbot_gym.control.controllers import ComShiftController, supporting_bases
+from rollbot_gym.control.controllers import ComShiftController
+from rollbot_gym.control.schedules import supporting_bases
 from rollbot_gym.envs import RollbotEnv
 from rollbot_gym.envs.vector import RollbotVectorEnv
 from rollbot_gym.model import analytic

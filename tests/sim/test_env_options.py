@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import rollbot_gym
-from rollbot_gym.control.controllers import TARGET_BAND, TUNINGS, ComShiftController
+from rollbot_gym.control.controllers import ComShiftController
+from rollbot_gym.control.tunings import TARGET_BAND, TUNINGS
 from rollbot_gym.envs import RollbotEnv
 from rollbot_gym.sim.servo import EXTENSION_LOAD, MIN_SPRING_LENGTH
 

@@ -356,3 +356,35 @@ def test_rows_kept_in_a_folder_are_read_back_by_a_run_with_the_same_arguments(tm
     said.clear()
     benchmark(["controller"], seeds=[1], keep=keep, progress=said.append, **run)
     assert len(said) == 1 and said[0].startswith("scored controller") and len(RowStore(keep)) == 3
+
+
+def test_the_schedules_take_the_default_tuning_of_the_ground():
+    """On flat ground the analytic schedules are the adaptive tuning's; on a terrain ID, whose flat
+    tunings lose every line from a grade, the slope-aware tuning's, the same spring-base schedules."""
+    flat = gym.make(rollbot_gym.RECOMMENDED_ID)
+    terrain = gym.make(rollbot_gym.RECOMMENDED_TERRAIN_ID)
+    assert bench.schedules_for(flat, SCHEDULES) == list(SCHEDULES)
+    sloped = bench.schedules_for(terrain, SCHEDULES)
+    assert [str(spec) for spec in sloped] == [str(spec).replace(":adaptive,", ":slope,") for spec in SCHEDULES]
+    assert [spec.fields[1:] for spec in sloped] == [spec.fields[1:] for spec in SCHEDULES]
+    flat.close()
+    terrain.close()
+
+
+def test_a_table_with_a_repeated_header_is_refused():
+    """Read back by header, a repeated column would be lost: the writer refuses it."""
+    from rollbot_gym.tools.tables import markdown_table
+
+    assert markdown_table(("a", "b"), [("1", "2")]) == "| a | b |\n|---|---|\n| 1 | 2 |"
+    with pytest.raises(ValueError, match="repeated table headers: best"):
+        markdown_table(("best", "median", "best"), [("1", "2", "3")])
+
+
+def test_a_reference_on_another_robot_stands_on_the_same_ground():
+    """A terrain agent's reference on the nominal robot is the nominal terrain ID's controller, never
+    the flat ID's: the ground each ID registers is part of what must match."""
+    step = {"timestep": 0.005, "frame_skip": 4}
+    nominal_terrain = bench.physics_kwargs("rollbot_gym/RollbotNominalTerrain-v0", step)
+    assert bench.physics_kwargs(rollbot_gym.RECOMMENDED_TERRAIN_ID, step) == nominal_terrain
+    assert bench.physics_kwargs(rollbot_gym.ROBOT_IDS["nominal"], step) != nominal_terrain
+    assert bench.physics_kwargs(rollbot_gym.ROBOT_IDS["nominal"], step) == step

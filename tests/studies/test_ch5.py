@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rollbot_gym.control.controllers import contact_inertia
+from rollbot_gym.model.analytic import contact_inertia
 from rollbot_gym.model.robots import build_model, robot_params
 from rollbot_gym.studies import ch5, ch5_pages
 from rollbot_gym.tools.readme import read_section

@@ -505,8 +505,10 @@ def test_the_default_controllers_row_of_the_spring_bases_table_holds():
 
 # -- slopes and rough ground (docs/results/terrain.md, docs/theory/terrain.md) -------------------------------
 TERRAIN_COMMAND = (
-    "rollbot-gym terrain-study --out baselines/terrain --readme docs/results/terrain.md "
-    "--limits-page docs/theory/terrain.md"
+    "rollbot-gym terrain-study --policies controller:report controller:adaptive controller:slope "
+    "sb3:baselines/agents/ppo_residual_nominalterrain_line.zip "
+    "sb3:baselines/agents/ppo_residual_vsslockingterrain_line.zip "
+    "--out baselines/terrain --readme docs/results/terrain.md --limits-page docs/theory/terrain.md"
 )
 
 
@@ -518,8 +520,8 @@ def test_the_terrain_limits_are_the_statics_of_the_robots():
         row = limits[terrain.robot_name(env_id)]
         cells = {
             "least": ("{least}°", row["hold: every orientation"]),
-            "median": ("{median}°", row["median"]),
-            "most": ("{most}°", row["best"]),
+            "median": ("{median}°", row["hold: median"]),
+            "most": ("{most}°", row["hold: best orientation"]),
             "climb": ("{climb}°", row["climb at the line's peak acceleration: every orientation"]),
         }
         values = {
@@ -537,18 +539,74 @@ def test_the_terrain_table_row_of_the_slope_controller_at_2_degrees():
         env_ids=("rollbot_gym/RollbotNominalTerrain-v0",), policies=("controller:slope",), grades=(2.0,), roughness=()
     )
     study = terrain.run(plan)
-    fresh = {row["policy"]: row for row in table_of(terrain_pages.grade_table(study, plan.env_ids[0]))}
-    committed = {(row["grade"], row["policy"]): row for row in table(TERRAIN, "terrain-grades-nominal")}[
-        ("2.0°", "`controller:slope`")
-    ]
+    fresh = by_grade_and_policy(tables_of(terrain_pages.grade_table(study, plan.env_ids[0])))
+    committed = by_grade_and_policy(tables(TERRAIN, "terrain-grades-nominal"))[("2.0°", "`controller:slope`")]
     for column in ("success: all", "uphill", "downhill", "across", "RMS (mm)", "max (% of path)", "J/m"):
-        assert committed[column] == fresh["`controller:slope`"][column], (
+        assert committed[column] == fresh[("2.0°", "`controller:slope`")][column], (
             f"{column}: regenerate with `{TERRAIN_COMMAND}`"
         )
 
 
-def table_of(text: str) -> list[dict[str, str]]:
-    """The rows of a Markdown table in ``text``, by column header."""
-    lines = [line.strip() for line in text.splitlines() if line.startswith("|")]
-    rows = [[cell.strip() for cell in line.strip("|").split("|")] for line in lines]
-    return [dict(zip(rows[0], row, strict=True)) for row in rows[2:]]
+def test_the_terrain_table_rows_of_the_recommended_robots_flat_controllers_at_0_degrees():
+    """The report's and the flat ground's controllers on the recommended robot on level ground, beside
+    the slope-aware one (their paired energy ratios need it): the rows that change when a flat tuning
+    or the robot's schedule does, 180 lines played again (batched)."""
+    plan = terrain.Plan(
+        env_ids=("rollbot_gym/RollbotVSSLockingTerrain-v0",),
+        policies=("controller:report", "controller:adaptive", "controller:slope"),
+        grades=(0.0,),
+        roughness=(),
+    )
+    study = terrain.run(plan)
+    fresh = by_grade_and_policy(tables_of(terrain_pages.grade_table(study, plan.env_ids[0])))
+    committed = by_grade_and_policy(tables(TERRAIN, "terrain-grades-vsslocking"))
+    for policy in plan.policies:
+        row = ("0.0°", f"`{policy}`")
+        for column, value in committed[row].items():
+            assert value == fresh[row][column], f"{policy}, {column}: regenerate with `{TERRAIN_COMMAND}`"
+
+
+# The shipped terrain agent's row, as the slope controller's above: the grade at 80 % of its robot's
+# median holding limit (docs/theory/terrain.md), where the report's controller fails every line.
+TERRAIN_AGENT = "sb3:baselines/agents/ppo_residual_vsslockingterrain_line.zip"
+AGENT_LABEL = "ppo_residual_vsslockingterrain_line"  # its label in the tables
+
+
+def test_the_terrain_table_row_of_the_recommended_robots_agent_at_2_5_degrees():
+    """The recommended robot's terrain agent at 2.5 degrees beside the slope controller (its paired
+    energy ratio needs both): 120 lines played again (batched)."""
+    plan = terrain.Plan(
+        env_ids=("rollbot_gym/RollbotVSSLockingTerrain-v0",),
+        policies=("controller:slope", TERRAIN_AGENT),
+        grades=(2.5,),
+        roughness=(),
+    )
+    study = terrain.run(plan)
+    row = ("2.5°", f"`{AGENT_LABEL}`")
+    fresh = by_grade_and_policy(tables_of(terrain_pages.grade_table(study, plan.env_ids[0])))[row]
+    committed = by_grade_and_policy(tables(TERRAIN, "terrain-grades-vsslocking"))[row]
+    for column, value in committed.items():
+        assert value == fresh[column], f"{column}: regenerate with `{TERRAIN_COMMAND}`"
+
+
+def tables_of(text: str) -> list[list[dict[str, str]]]:
+    """The Markdown tables in ``text``, in order: each its rows, by column header."""
+    found: list[list[list[str]]] = []
+    previous = ""
+    for line in text.splitlines():
+        if line.startswith("|"):
+            if not previous.startswith("|"):
+                found.append([])
+            found[-1].append([cell.strip() for cell in line.strip().strip("|").split("|")])
+        previous = line
+    return [[dict(zip(rows[0], row, strict=True)) for row in rows[2:]] for rows in found]
+
+
+def by_grade_and_policy(grade_tables: list[list[dict[str, str]]]) -> dict[tuple[str, str], dict[str, str]]:
+    """A robot's grade tables (success, then tracking and energy) joined: each row's cells by its
+    grade and policy."""
+    rows: dict[tuple[str, str], dict[str, str]] = {}
+    for rows_of_table in grade_tables:
+        for row in rows_of_table:
+            rows.setdefault((row["grade"], row["policy"]), {}).update(row)
+    return rows

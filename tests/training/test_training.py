@@ -754,6 +754,8 @@ SOLVING = {
     "ppo_vss200_line",
     "ppo_vsslocking_v2_line",
     "sbx-ppo_vsslocking_v2_line",
+    "ppo_residual_nominalterrain_line",
+    "ppo_residual_vsslockingterrain_line",
 }
 # The agents that learned to use the springs, and the most energy per metre each may spend on the
 # benchmark's first line, as a fraction of the controller's with its bases at home on the same env

@@ -17,7 +17,7 @@ wrapper:
 from_scratch: false
 timesteps: 5001216
 seed: 1000
-wall_time_s: 2764.7
+wall_time_s: 1254.3
 vec_env_wrapper:
   class: rollbot_gym.training.curriculum.TerrainCurriculum
   kwargs:
