@@ -15,6 +15,8 @@ import importlib
 import sys
 from typing import NamedTuple
 
+from rollbot_gym.tools.interrupts import plain_interrupts
+
 
 class Command(NamedTuple):
     module: str
@@ -141,7 +143,8 @@ def main(argv: list[str] | None = None) -> int:
     command = COMMANDS[args.command]
     try:
         module = importlib.import_module(command.module)
-        return int(module.main(argv[1:]) or 0)
+        with plain_interrupts():
+            return int(module.main(argv[1:]) or 0)
     except KeyboardInterrupt:  # Ctrl-C where the command does not say more itself: one line, no traceback
         print(f"rollbot-gym {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -78,6 +78,7 @@ from rollbot_gym.studies.benchmark import Results, agent_files, benchmark
 from rollbot_gym.studies.benchmark_files import write_outputs
 from rollbot_gym.studies.benchmark_pages import agents_table, headline_table, report
 from rollbot_gym.studies.benchmark_store import RowStore
+from rollbot_gym.tools.interrupts import plain_interrupts
 from rollbot_gym.tools.readme import read_section, write_section
 from rollbot_gym.tools.tables import seed_text
 from rollbot_gym.training import set_torch_threads
@@ -220,7 +221,8 @@ def main(argv: list[str] | None = None) -> int:
     if len(store):
         print(f"resuming: the rows an earlier run scored ({len(store)}) are kept in {store.folder}", file=sys.stderr)
     try:
-        results = _score(args, policies, baselines, agents, seeds, env_kwargs, out)
+        with plain_interrupts():
+            results = _score(args, policies, baselines, agents, seeds, env_kwargs, out)
     except KeyboardInterrupt:
         _error(
             f"interrupted; the rows scored so far ({len(store)}) are kept in {store.folder}: the same command resumes"

@@ -22,6 +22,7 @@ from pathlib import Path
 from rollbot_gym.agents.errors import AgentFileError, PolicyUnavailable
 from rollbot_gym.agents.spec import PolicySpec
 from rollbot_gym.cli.common import DEFAULT_ENV_ID, add_env_id, command_parser
+from rollbot_gym.tools.interrupts import plain_interrupts
 from rollbot_gym.training.hyperparams import parse_env_kwargs
 
 NAME = "clone"
@@ -95,7 +96,8 @@ def main(argv: list[str] | None = None) -> int:
             out=args.out,
             name=args.name,
         )
-        done = clone(experiment, plan, progress=report)
+        with plain_interrupts():
+            done = clone(experiment, plan, progress=report)
     except (AgentFileError, PolicyUnavailable, FileNotFoundError, KeyError, ValueError) as exc:
         print(f"rollbot-gym {NAME}: {exc}", file=sys.stderr)
         return 1

@@ -20,6 +20,7 @@ from rollbot_gym.agents.errors import AgentFileError, PolicyUnavailable
 from rollbot_gym.agents.spec import PolicySpec
 from rollbot_gym.cli.common import command_parser, parse_seeds
 from rollbot_gym.studies import terrain, terrain_pages
+from rollbot_gym.tools.interrupts import plain_interrupts
 from rollbot_gym.tools.readme import write_section
 from rollbot_gym.tools.tables import made_by
 from rollbot_gym.training.hyperparams import parse_env_kwargs
@@ -91,7 +92,8 @@ def main(argv: list[str] | None = None) -> int:
         tuple(args.env_ids), tuple(args.policies), tuple(args.grades), tuple(args.roughness), tuple(seeds), env_kwargs
     )
     try:
-        study = terrain.run(plan, progress=lambda row: print(terrain.progress_line(row), flush=True))
+        with plain_interrupts():
+            study = terrain.run(plan, progress=lambda row: print(terrain.progress_line(row), flush=True))
     except (AgentFileError, PolicyUnavailable) as exc:
         print(f"rollbot-gym {NAME}: {exc}", file=sys.stderr)
         return 1

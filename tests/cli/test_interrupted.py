@@ -66,3 +66,31 @@ def test_an_interrupted_benchmark_keeps_its_rows_and_the_same_command_resumes(tm
     with open(out / "results.csv") as file:
         assert [row["policy"] for row in csv.DictReader(file)] == ["controller", "random"]
     assert not (out / "kept_rows").exists()  # a whole run leaves its outputs, not the kept rows
+
+
+def _dispatched(*args, **kwargs):
+    """What numba's dispatcher raises when SIGINT lands inside its call."""
+    try:
+        raise KeyboardInterrupt
+    except KeyboardInterrupt as exc:
+        raise SystemError("CPUDispatcher(<function _clipped>) returned a result with an exception set") from exc
+
+
+def test_a_ctrl_c_that_compiled_code_reports_as_a_system_error_still_stops_the_benchmark_cleanly(
+    tmp_path, monkeypatch, capsys
+):
+    from rollbot_gym.cli import benchmark as benchmark_cli
+
+    monkeypatch.setattr(benchmark_cli, "_score", _dispatched)
+    assert cli.main(["benchmark", "--seeds", "0", "--agents", "--out", str(tmp_path / "out")]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted; the rows scored so far (0) are kept in" in err and "Traceback" not in err
+
+
+def test_only_a_system_error_caused_by_an_interrupt_becomes_one():
+    from rollbot_gym.tools.interrupts import plain_interrupts
+
+    with pytest.raises(KeyboardInterrupt), plain_interrupts():
+        _dispatched()
+    with pytest.raises(SystemError, match="no interrupt"), plain_interrupts():
+        raise SystemError("no interrupt")
