@@ -34,3 +34,23 @@ def in_own_process():
         return done.stdout
 
     return run
+
+
+@pytest.fixture
+def contact_work(monkeypatch):
+    """The contact forces' work on the bodies, summed over every ``mujoco.mj_step`` from here on, in a
+    one-element list (set it to 0.0 to start a count): the trapezoid rule of each step's
+    ``qfrc_constraint`` (the step's own, from its forward pass), as the actuators' work is summed.
+    For the work-energy balances: actuator work + contact work = change of MuJoCo's energy."""
+    import mujoco
+
+    work = [0.0]
+    mj_step = mujoco.mj_step
+
+    def step_recording_contact(model, data, *args):
+        before = data.qvel.copy()
+        mj_step(model, data, *args)
+        work[0] += data.qfrc_constraint @ (before + data.qvel) * 0.5 * model.opt.timestep
+
+    monkeypatch.setattr(mujoco, "mj_step", step_recording_contact)
+    return work

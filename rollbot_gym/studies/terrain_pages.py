@@ -76,6 +76,15 @@ def _number(value: float, form: str) -> str:
     return "–" if not math.isfinite(value) else format(value, form)
 
 
+def _tracking_cells(row: Row) -> tuple[str, str, str]:
+    """A row's RMS error (mm), its worst line's largest error (% of path) and its J/m."""
+    return (
+        _number(row.mean("tracking_rms") * 1e3, ".2f"),
+        _number(row.most("tracking_max_path") * 100, ".2f"),
+        _number(row.mean("energy_per_m"), ".2f"),
+    )
+
+
 def grade_table(study: Study, env_id: str) -> str:
     """One robot's grade rows, as two captioned tables (:data:`GRADE_CAPTIONS`): per grade and policy,
     success by direction and the share of lines held without spin; then RMS and worst error over all
@@ -104,9 +113,7 @@ def grade_table(study: Study, env_id: str) -> str:
                     f"{down.success:.0%}",
                     f"{across.success:.0%}",
                     f"{np.mean([c.feasible for c in (up, down, across)]):.0%}",
-                    _number(every.mean("tracking_rms") * 1e3, ".2f"),
-                    _number(every.most("tracking_max_path") * 100, ".2f"),
-                    _number(every.mean("energy_per_m"), ".2f"),
+                    *_tracking_cells(every),
                     _number(ratio, ".1f"),
                     _number(against, ".2f"),
                 )
@@ -139,9 +146,7 @@ def roughness_table(study: Study) -> str:
                         f"{grades[roughness]:.2f}°",
                         f"`{PolicySpec.parse(policy).label}`",
                         f"{row.success:.0%}",
-                        _number(row.mean("tracking_rms") * 1e3, ".2f"),
-                        _number(row.most("tracking_max_path") * 100, ".2f"),
-                        _number(row.mean("energy_per_m"), ".2f"),
+                        *_tracking_cells(row),
                     )
                 )
     return markdown_table(ROUGHNESS_HEADERS, rows)
@@ -190,8 +195,9 @@ def plot(study: Study, path: str | Path) -> Path:
                 energy.append(up.mean("energy_per_m") if up is not None else np.nan)
             if not np.isfinite(np.array(success, dtype=float)).any():
                 continue  # an agent of the other robot
-            top.plot(grades, 100 * np.array(success), marker="o", label=PolicySpec.parse(policy).label)
-            bottom.plot(grades, energy, marker="o", label=PolicySpec.parse(policy).label)
+            label = PolicySpec.parse(policy).label
+            top.plot(grades, 100 * np.array(success), marker="o", label=label)
+            bottom.plot(grades, energy, marker="o", label=label)
         first = [row_of(study.rows, env_id, study.plan.policies[0], g, d) for g in grades for d in DIRECTIONS]
         bound = np.array([c.feasible if c is not None else np.nan for c in first]).reshape(len(grades), -1).mean(1)
         top.plot(grades, 100 * bound, color="k", linestyle=":", label="held without spin (statics)")

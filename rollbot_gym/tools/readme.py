@@ -53,9 +53,15 @@ def read_tables(path: Path, name: str) -> list[list[dict[str, str]]]:
 
 def captioned_tables(path: Path, name: str) -> list[tuple[str, list[dict[str, str]]]]:
     """:func:`read_tables`, each table with its caption: the last line of text above it ("" if none)."""
+    return captioned_tables_in(read_section(path, name))
+
+
+def captioned_tables_in(text: str) -> list[tuple[str, list[dict[str, str]]]]:
+    """The Markdown tables of ``text`` (a section's, or what a study writes into one), in order, each
+    with its caption and its rows as dicts of cells by column header."""
     found: list[tuple[str, list[list[str]]]] = []
     previous, caption = "", ""
-    for line in read_section(path, name).splitlines():
+    for line in text.splitlines():
         if line.startswith("|"):
             if not previous.startswith("|"):
                 found.append((caption, []))

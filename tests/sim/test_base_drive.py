@@ -74,20 +74,11 @@ def test_the_env_charges_its_recorded_forces_and_speeds_as_by_hand():
     assert charged_bases > 0.01  # the bases did move
 
 
-def test_work_energy_balance_closes_under_both_drives(monkeypatch):
+def test_work_energy_balance_closes_under_both_drives(contact_work):
     """Actuator work + contact work = change of kinetic + gravitational + spring energy, within 1 % of
     the actuators' gross work, with the bases moving (the support schedule); the drive changes the
     accounting, not the physics."""
-    contact = [0.0]
-    mj_step = mujoco.mj_step
-
-    def step_recording_contact(model, data, *args):
-        before = data.qvel.copy()
-        mj_step(model, data, *args)
-        # qfrc_constraint is the step's own (from its forward pass): the trapezoid rule of the actuators' work.
-        contact[0] += data.qfrc_constraint @ (before + data.qvel) * 0.5 * model.opt.timestep
-
-    monkeypatch.setattr(mujoco, "mj_step", step_recording_contact)
+    contact = contact_work
     final, charged = {}, {}
     for drive in ("direct", "self_locking"):
         env = RollbotEnv(robot="vss", spring_stiffness=STIFF, base_drive=drive)

@@ -108,19 +108,11 @@ def test_single_and_batched_envs_agree_on_the_same_draws():
             assert info["potential_energy"][i] == inf["potential_energy"]
 
 
-def test_the_work_energy_balance_closes_on_a_grade(monkeypatch):
+def test_the_work_energy_balance_closes_on_a_grade(contact_work):
     """Actuator work + contact work = change of kinetic + gravitational + spring energy on a 2 degree
     grade (the robot climbing and rolling across it), within 1 % of the gross work; and the info's
     potential energy is MuJoCo's gravitational energy gained since the reset."""
-    contact = [0.0]
-    mj_step = mujoco.mj_step
-
-    def step_recording_contact(model, data, *args):
-        before = data.qvel.copy()
-        mj_step(model, data, *args)
-        contact[0] += data.qfrc_constraint @ (before + data.qvel) * 0.5 * model.opt.timestep
-
-    monkeypatch.setattr(mujoco, "mj_step", step_recording_contact)
+    contact = contact_work
     env = RollbotEnv(robot="vss", spring_stiffness=1600.0, base_drive="self_locking", grade_deg=2.0, uphill_deg=45.0)
     controller = ComShiftController(env)
     obs, _ = env.reset(seed=1, options={"goal": (0.5, 0.3), "duration": 6.0})

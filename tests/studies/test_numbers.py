@@ -40,7 +40,14 @@ from rollbot_gym.studies import (
 from rollbot_gym.studies import benchmark_pages as pages
 from rollbot_gym.studies import curves as curve_table
 from rollbot_gym.studies import energy_study_pages as energy_pages
-from rollbot_gym.tools.readme import captioned_tables, markers, read_section, read_tables, write_section
+from rollbot_gym.tools.readme import (
+    captioned_tables,
+    captioned_tables_in,
+    markers,
+    read_section,
+    read_tables,
+    write_section,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 README = ROOT / "README.md"
@@ -533,37 +540,36 @@ def test_the_terrain_limits_are_the_statics_of_the_robots():
         assert_table_holds(cells, values, TERRAIN_COMMAND)
 
 
+def assert_grade_rows_hold(
+    env_id: str, policies: tuple[str, ...], grade: float, checked: tuple[str, ...], columns: tuple[str, ...] = ()
+) -> None:
+    """``policies`` played again on ``env_id`` at ``grade`` (batched), and the rows of the policies
+    ``checked`` (their table labels) compared with the committed grade tables: every column, or those
+    of ``columns``."""
+    plan = terrain.Plan(env_ids=(env_id,), policies=policies, grades=(grade,), roughness=())
+    fresh = by_grade_and_policy(tables_of(terrain_pages.grade_table(terrain.run(plan), env_id)))
+    committed = by_grade_and_policy(tables(TERRAIN, f"terrain-grades-{terrain.robot_slug(env_id)}"))
+    for label in checked:
+        row = (f"{grade:.1f}°", f"`{label}`")
+        for column in columns or tuple(committed[row]):
+            assert committed[row][column] == fresh[row][column], (
+                f"{label}, {column}: regenerate with `{TERRAIN_COMMAND}`"
+            )
+
+
 def test_the_terrain_table_row_of_the_slope_controller_at_2_degrees():
     """The nominal robot's slope-aware controller at 2 degrees: its 60 lines played again (batched)."""
-    plan = terrain.Plan(
-        env_ids=("rollbot_gym/RollbotNominalTerrain-v0",), policies=("controller:slope",), grades=(2.0,), roughness=()
-    )
-    study = terrain.run(plan)
-    fresh = by_grade_and_policy(tables_of(terrain_pages.grade_table(study, plan.env_ids[0])))
-    committed = by_grade_and_policy(tables(TERRAIN, "terrain-grades-nominal"))[("2.0°", "`controller:slope`")]
-    for column in ("success: all", "uphill", "downhill", "across", "RMS (mm)", "max (% of path)", "J/m"):
-        assert committed[column] == fresh[("2.0°", "`controller:slope`")][column], (
-            f"{column}: regenerate with `{TERRAIN_COMMAND}`"
-        )
+    columns = ("success: all", "uphill", "downhill", "across", "RMS (mm)", "max (% of path)", "J/m")
+    slope = ("controller:slope",)
+    assert_grade_rows_hold("rollbot_gym/RollbotNominalTerrain-v0", slope, 2.0, slope, columns)
 
 
 def test_the_terrain_table_rows_of_the_recommended_robots_flat_controllers_at_0_degrees():
     """The report's and the flat ground's controllers on the recommended robot on level ground, beside
     the slope-aware one (their paired energy ratios need it): the rows that change when a flat tuning
     or the robot's schedule does, 180 lines played again (batched)."""
-    plan = terrain.Plan(
-        env_ids=("rollbot_gym/RollbotVSSLockingTerrain-v0",),
-        policies=("controller:report", "controller:adaptive", "controller:slope"),
-        grades=(0.0,),
-        roughness=(),
-    )
-    study = terrain.run(plan)
-    fresh = by_grade_and_policy(tables_of(terrain_pages.grade_table(study, plan.env_ids[0])))
-    committed = by_grade_and_policy(tables(TERRAIN, "terrain-grades-vsslocking"))
-    for policy in plan.policies:
-        row = ("0.0°", f"`{policy}`")
-        for column, value in committed[row].items():
-            assert value == fresh[row][column], f"{policy}, {column}: regenerate with `{TERRAIN_COMMAND}`"
+    policies = ("controller:report", "controller:adaptive", "controller:slope")
+    assert_grade_rows_hold("rollbot_gym/RollbotVSSLockingTerrain-v0", policies, 0.0, policies)
 
 
 # The shipped terrain agent's row, as the slope controller's above: the grade at 80 % of its robot's
@@ -575,31 +581,13 @@ AGENT_LABEL = "ppo_residual_vsslockingterrain_line"  # its label in the tables
 def test_the_terrain_table_row_of_the_recommended_robots_agent_at_2_5_degrees():
     """The recommended robot's terrain agent at 2.5 degrees beside the slope controller (its paired
     energy ratio needs both): 120 lines played again (batched)."""
-    plan = terrain.Plan(
-        env_ids=("rollbot_gym/RollbotVSSLockingTerrain-v0",),
-        policies=("controller:slope", TERRAIN_AGENT),
-        grades=(2.5,),
-        roughness=(),
-    )
-    study = terrain.run(plan)
-    row = ("2.5°", f"`{AGENT_LABEL}`")
-    fresh = by_grade_and_policy(tables_of(terrain_pages.grade_table(study, plan.env_ids[0])))[row]
-    committed = by_grade_and_policy(tables(TERRAIN, "terrain-grades-vsslocking"))[row]
-    for column, value in committed.items():
-        assert value == fresh[column], f"{column}: regenerate with `{TERRAIN_COMMAND}`"
+    policies = ("controller:slope", TERRAIN_AGENT)
+    assert_grade_rows_hold("rollbot_gym/RollbotVSSLockingTerrain-v0", policies, 2.5, (AGENT_LABEL,))
 
 
 def tables_of(text: str) -> list[list[dict[str, str]]]:
     """The Markdown tables in ``text``, in order: each its rows, by column header."""
-    found: list[list[list[str]]] = []
-    previous = ""
-    for line in text.splitlines():
-        if line.startswith("|"):
-            if not previous.startswith("|"):
-                found.append([])
-            found[-1].append([cell.strip() for cell in line.strip().strip("|").split("|")])
-        previous = line
-    return [[dict(zip(rows[0], row, strict=True)) for row in rows[2:]] for rows in found]
+    return [rows for _, rows in captioned_tables_in(text)]
 
 
 def by_grade_and_policy(grade_tables: list[list[dict[str, str]]]) -> dict[tuple[str, str], dict[str, str]]:
