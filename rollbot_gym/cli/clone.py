@@ -35,7 +35,9 @@ def parser():
     p = command_parser(NAME, __doc__)
     add_env_id(p, DEFAULT_ENV_ID)
     p.add_argument(
-        "--conf", type=Path, metavar="FILE", help="hyperparameter file (default baselines/ppo.yml or the package's)"
+        "--conf",
+        metavar="FILE",
+        help="hyperparameter file, or the name of one of the package's (ppo_terrain, ...); default ppo.yml",
     )
     p.add_argument(
         "--hyperparams", nargs="*", default=[], metavar="KEY=VALUE", help="entries of the section to replace"

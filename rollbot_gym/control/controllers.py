@@ -12,14 +12,14 @@ needs the spokes' shell-frame axes: no Euler angles and no world frame at run ti
 The laws are :mod:`rollbot_gym.control.laws`; the tunings (:data:`~rollbot_gym.control.tunings.TUNINGS`:
 ``report``, ``improved``, ``adaptive``, the default on flat ground, and ``slope``) are
 :mod:`rollbot_gym.control.tunings`; the spring-base schedules (``home``, ``share``, ``support``) are
-:mod:`rollbot_gym.control.schedules`. They and the spring feed-forward on target are derived, with
-what each was measured to do, in the documentation's theory page of the controller
-(``docs/theory/controller.md``).
+:mod:`rollbot_gym.control.schedules`; what the controller reads from an observation, and its memory's
+bias and grade estimates, are :mod:`rollbot_gym.control.sensing`. They and the spring feed-forward on
+target are derived, with what each was measured to do, in the documentation's theory page of the
+controller (``docs/theory/controller.md``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, cast
 
 import gymnasium as gym
@@ -43,79 +43,19 @@ from rollbot_gym.control.schedules import (
     load_sharing_bases,
     supporting_bases,
 )
+from rollbot_gym.control.sensing import STATE, STATE_SIZE, Observation, estimate, horizontal, read_observation
 from rollbot_gym.control.tunings import TUNINGS, Tuning, default_tuning
 from rollbot_gym.model.analytic import SPOKE_AXES, contact_inertia
 from rollbot_gym.model.params import RobotParams
 from rollbot_gym.sim.checks import choice, number
-from rollbot_gym.sim.observation import (
-    ACCELERATION_SCALE,
-    ANGULAR_VELOCITY_SCALE,
-    POSITION_SCALE,
-    SPOKE_SPEED_SCALE,
-    VELOCITY_SCALE,
-)
 
 if TYPE_CHECKING:
     from rollbot_gym.envs.rollbot import RollbotEnv
 
 
-# The controller's memory per robot, in {C}: the bias estimate (m), and from the last observation
-# the reaction-free point's velocity (m/s), the masses' centre (m), the angular velocity (rad/s), the
-# number of observations before this one in the episode (0: it starts), the masses' first positions (m)
-# and the estimate of a grade's pull as the offset that balances it (m, fixed in the world).
-STATE: dict[str, slice | int] = {
-    "bias": slice(0, 3),
-    "velocity": slice(3, 6),
-    "offset": slice(6, 9),
-    "omega": slice(9, 12),
-    "seen": 12,
-    "start": slice(13, 17),
-    "grade": slice(17, 20),
-}
-STATE_SIZE = 20
-MAX_BIAS = 0.015  # m: the bias estimate is held to this (the masses' +-10 % give up to about 8 mm)
-MAX_GRADE_OFFSET = 0.1  # m: the grade estimate's offset is held to this (about 8.6 deg; no robot holds half)
 # The share of the actuators' force limit the slope tuning's reach leaves to the mass motors, for the
 # servo's tracking on top of the static load.
 REACH_FORCE_SHARE = 0.8
-
-
-def _turned(vector: np.ndarray, omega: np.ndarray, dt: float) -> np.ndarray:
-    """A world-fixed ``vector`` in {C}, ``dt`` later, the shell turning at ``omega`` (rad/s, {C}) meanwhile:
-    rotated by ``-omega dt`` (Rodrigues), shapes ``(..., 3)``."""
-    angle = np.linalg.norm(omega, axis=-1, keepdims=True) * dt
-    axis = -omega / np.maximum(np.linalg.norm(omega, axis=-1, keepdims=True), 1e-12)
-    along = np.sum(axis * vector, axis=-1, keepdims=True)
-    return vector * np.cos(angle) + np.cross(axis, vector) * np.sin(angle) + axis * along * (1.0 - np.cos(angle))
-
-
-def _capped(vector: np.ndarray, most: float) -> np.ndarray:
-    """``vector`` ``(..., 3)`` shortened, direction kept, to at most ``most``."""
-    norm = np.linalg.norm(vector, axis=-1, keepdims=True)
-    return vector * np.minimum(1.0, most / np.maximum(norm, 1e-12))
-
-
-def horizontal(vector: np.ndarray, up: np.ndarray) -> np.ndarray:
-    """``vector`` without its component along the unit vector ``up``, shape ``(..., 3)``."""
-    return vector - np.sum(vector * up, axis=-1, keepdims=True) * up
-
-
-@dataclass(frozen=True)
-class _Observation:
-    """The observation blocks the controller reads, unscaled to SI, in {C}."""
-
-    up: np.ndarray
-    omega: np.ndarray
-    velocity: np.ndarray  # horizontal part of the centre's velocity
-    q: np.ndarray
-    qdot: np.ndarray
-    position_error: np.ndarray
-    velocity_error: np.ndarray
-    reference_acceleration: np.ndarray
-    preview: np.ndarray  # (..., n, 3); n = 0 for a fixed reference point
-    extension: np.ndarray | None  # (..., 4) the springs' q - q_s - l_s, VSS robot only
-    bases: np.ndarray | None = None  # (..., 4) spring-base positions q_s (m), VSS robot only
-    bases_rate: np.ndarray | None = None  # (..., 4) their speeds (m/s)
 
 
 class ComShiftController:
@@ -184,7 +124,6 @@ class ComShiftController:
         self._mass_home = base.servo.home[:4].copy()
         self._mass_span = base.servo.span[:4].copy()
         self._other_setpoints = base.servo.home[4:].copy()  # spring bases held at home
-        self._base_home, self._base_span = base.servo.home[4:].copy(), base.servo.span[4:].copy()
         self._base_low, self._base_high = base.servo.setpoint_low[4:], base.servo.setpoint_high[4:]
         self._mass_low, self._mass_high = base.servo.setpoint_low[:4], base.servo.setpoint_high[:4]
         self._force_limit = float(np.min(np.abs(base.servo.force_limit[:4])))
@@ -258,7 +197,8 @@ class ComShiftController:
 
     def initial_state(self, batch: tuple[int, ...] = ()) -> np.ndarray:
         """The memory at an episode's start, for observations of leading shape ``batch``:
-        :data:`STATE_SIZE` zeros each (no bias estimated, no observation before, :data:`STATE`)."""
+        :data:`~rollbot_gym.control.sensing.STATE_SIZE` zeros each (no bias estimated, no observation before,
+        :data:`~rollbot_gym.control.sensing.STATE`)."""
         return np.zeros(tuple(batch) + (STATE_SIZE,))
 
     def _started(self, batch: tuple[int, ...], state: Any, episode_start: Any) -> np.ndarray:
@@ -289,7 +229,7 @@ class ComShiftController:
     def respond(self, observation: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Actions for observations ``(..., n)`` and the memory ``state`` ``(..., STATE_SIZE)`` (from
         :meth:`initial_state` or the last call), and the memory after this control step."""
-        obs = self._unpack(observation)
+        obs = read_observation(observation, self.structure, self._servo, self.params.spring_free_length)
         seen = state[..., STATE["seen"], None]
         offset, offset_rate, state = self._offset(obs, state)
         action = self.action_for_offset(offset, offset_rate, obs.up, obs.omega, obs.extension)
@@ -406,35 +346,9 @@ class ComShiftController:
         shift = self.params.spring_stiffness * (target - measured)
         return q + shift / self._servo.kp[:4], bases - shift / self._servo.kp[4:]
 
-    def _unpack(self, observation: np.ndarray) -> _Observation:
-        block = {name: observation[..., sl] for name, sl in self.structure.items()}
-        lead = observation.shape[:-1]
-        up = -block["gravity"]
-        q = self._mass_home + self._mass_span * block["mass_position"]
-        moving = "spring_base_position" in block
-        bases = self._base_home + self._base_span * block["spring_base_position"] if moving else None
-        return _Observation(
-            up=up,
-            omega=block["angular_velocity"] * ANGULAR_VELOCITY_SCALE,
-            velocity=horizontal(block["centre_velocity"] * VELOCITY_SCALE, up),
-            q=q,
-            qdot=block["mass_velocity"] * SPOKE_SPEED_SCALE,
-            position_error=block["position_error"] * POSITION_SCALE,
-            velocity_error=block["velocity_error"] * VELOCITY_SCALE,
-            reference_acceleration=block["reference_acceleration"] * ACCELERATION_SCALE
-            if "reference_acceleration" in block
-            else np.zeros(lead + (3,)),
-            preview=(block["preview"] * POSITION_SCALE).reshape(lead + (-1, 3))
-            if "preview" in block
-            else np.zeros(lead + (0, 3)),
-            extension=q - bases - self.params.spring_free_length if moving else None,
-            bases=bases,
-            bases_rate=block["spring_base_velocity"] * SPOKE_SPEED_SCALE if moving else None,
-        )
-
-    def _offset(self, obs: _Observation, state: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _offset(self, obs: Observation, state: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Desired offset of the masses' centre and its rate, {C}: eqs. 5.11 then 5.6-5.7, less the
-        bias estimate; and the memory after this step (:meth:`_estimated`)."""
+        bias estimate; and the memory after this step (:func:`~rollbot_gym.control.sensing.estimate`)."""
         t, params = self.tuning, self.params
         if not (t.reaction or t.lead):
             a_d = outer_loop(obs.reference_acceleration, obs.velocity_error, obs.position_error, t.kp, t.kd)
@@ -453,7 +367,7 @@ class ComShiftController:
         else:  # a fixed reference point
             jerk = snap = np.zeros_like(obs.position_error)
         actual, actual_rate = (horizontal(x, obs.up) for x in self._centre(obs))
-        state = self._estimated(state, obs, actual, actual_rate)
+        state = estimate(state, obs, actual, actual_rate, self.tuning, params, self.inertia, self.dt)
         bias = horizontal(state[..., STATE["bias"]], obs.up)
         grade = horizontal(state[..., STATE["grade"]], obs.up)  # world-fixed; zero without grade_time
         position_error, velocity_error, a_ref = obs.position_error, obs.velocity_error, obs.reference_acceleration
@@ -482,7 +396,7 @@ class ComShiftController:
         offset_rate = offset_for_acceleration(a_d_rate, self.inertia, params) - np.cross(obs.omega, offset + bias)
         return offset, offset_rate, state
 
-    def _centre(self, obs: _Observation) -> tuple[np.ndarray, np.ndarray]:
+    def _centre(self, obs: Observation) -> tuple[np.ndarray, np.ndarray]:
         """The masses' centre and its rate (:func:`masses_centre`), with the VSS robot's spring bases
         counted at their weight against a mass's (``m_s / m``): they move with the ``share`` and
         ``support`` schedules, and their momentum moves the shell as the masses' does."""
@@ -493,58 +407,6 @@ class ComShiftController:
         assert obs.bases_rate is not None  # (for type checkers: observed with the bases)
         base_offset, base_rate = masses_centre(obs.bases, obs.bases_rate, obs.omega)
         return offset + ratio * base_offset, rate + ratio * base_rate
-
-    def _estimated(
-        self, state: np.ndarray, obs: _Observation, offset: np.ndarray, offset_rate: np.ndarray
-    ) -> np.ndarray:
-        """The memory after this observation: the bias of the masses' centre, estimated from the
-        reaction-free point's acceleration over the last control step, and this step's numbers.
-
-        In the model of :func:`reaction_free_errors`, ``x~'' = (d + b) / k`` with ``b`` what the
-        masses' centre is off the one their nominal masses give (fixed in the shell, like the masses).
-        The velocity of ``x~`` at the last observation, turned into this one's frame, gives the
-        step's mean ``x~''``; less the mean offset ``d``, it measures ``b``. The steps of the first
-        ``bias_settle`` are left out, those up to ``bias_hold`` averaged, and a first-order filter of
-        ``bias_time`` follows the later ones in {C}. Its horizontal part is what the step measured.
-
-        With ``grade_time`` the measurement is split between that bias and a grade's pull, the offset
-        ``g`` that the shell's weight on a grade is worth (``M R sin(theta) / 4 m`` downhill), which is
-        fixed in the world: ``x~'' = (d + b + g) / k``. ``g`` is turned with the shell between steps,
-        takes the held measurement (a robot at rest cannot tell the two apart, and on terrain the grade
-        is the larger) and follows the innovation over ``grade_time``; ``b`` follows it over the slower
-        ``bias_time``, so that what turns with the shell ends in ``b`` and what stays in the world in ``g``.
-        """
-        t = self.tuning
-        if t.bias_time == 0.0:
-            return state
-        c = 4.0 * self.params.mass * self.params.shell_radius**2 / self.inertia
-        velocity = obs.velocity + c * offset_rate
-        omega = (obs.omega + state[..., STATE["omega"]]) / 2.0
-        before = _turned(state[..., STATE["velocity"]], omega, self.dt)
-        mean_offset = (offset + _turned(state[..., STATE["offset"]], omega, self.dt)) / 2.0
-        measured = offset_for_acceleration((velocity - before) / self.dt, self.inertia, self.params) - mean_offset
-        bias = state[..., STATE["bias"]]
-        grade = _turned(state[..., STATE["grade"]], omega, self.dt) if t.grade_time else state[..., STATE["grade"]]
-        count = state[..., STATE["seen"], None] - round(t.bias_settle / self.dt)  # this measurement's number, from 1
-        held = count * self.dt <= t.bias_hold - t.bias_settle + 1e-9
-        mean = np.where(held, 1.0 / np.maximum(count, 1.0), 0.0)
-        innovation = horizontal(measured - bias - grade, obs.up)
-        if t.grade_time:
-            grade = (
-                grade + np.where(count >= 1.0, np.maximum(self.dt / (t.grade_time + self.dt), mean), 0.0) * innovation
-            )
-            bias = bias + np.where((count >= 1.0) & ~held, self.dt / (t.bias_time + self.dt), 0.0) * innovation
-        else:
-            bias = bias + np.where(count >= 1.0, np.maximum(self.dt / (t.bias_time + self.dt), mean), 0.0) * innovation
-        new = np.empty_like(state)
-        new[..., STATE["bias"]] = _capped(bias, MAX_BIAS)
-        new[..., STATE["velocity"]] = velocity
-        new[..., STATE["offset"]] = offset
-        new[..., STATE["omega"]] = obs.omega
-        new[..., STATE["seen"]] = state[..., STATE["seen"]] + 1.0
-        new[..., STATE["start"]] = state[..., STATE["start"]]
-        new[..., STATE["grade"]] = _capped(grade, MAX_GRADE_OFFSET)
-        return new
 
     def _limited(self, offset: np.ndarray) -> np.ndarray:
         """``offset`` shortened, direction kept, to at most :attr:`max_offset`."""

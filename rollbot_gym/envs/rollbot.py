@@ -14,19 +14,19 @@ import numpy as np
 from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
+from rollbot_gym.envs.ground_scene import GroundScene
 from rollbot_gym.envs.markers import SceneMarkers
-from rollbot_gym.model.ground import RELIEF_NAME, fill_relief_view, show
 from rollbot_gym.model.robots import asset_path
 from rollbot_gym.sim.config import DEFAULTS, RENDER_MODES, EnvConfig
 from rollbot_gym.sim.core import (
     FAILED_STEP_FIELDS,
     INSTABILITY_WARNINGS,
     SHARED_ATTRIBUTES,
-    STEP_FIELDS,
     RobotCore,
     consecutive,
     instability,
 )
+from rollbot_gym.sim.kernels import STEP_FIELDS
 from rollbot_gym.sim.observation import reference_rows
 from rollbot_gym.sim.terrain import N_MODES, Ground, stack
 
@@ -295,36 +295,10 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         render_reference: bool = _D["render_reference"],
         **physical: float,
     ):
-        # The constructor's arguments, once: pickled by EzPickle and read into the configuration.
-        arguments: dict[str, Any] = dict(
-            robot=robot,
-            task=task,
-            frame_skip=frame_skip,
-            timestep=timestep,
-            energy_model=energy_model,
-            energy_weight=energy_weight,
-            tracking_weight=tracking_weight,
-            distance_weight=distance_weight,
-            velocity_weight=velocity_weight,
-            motor_constant=motor_constant,
-            base_drive=base_drive,
-            base_efficiency=base_efficiency,
-            base_action=base_action,
-            observe_setpoints=observe_setpoints,
-            history=history,
-            randomize=randomize,
-            reset_noise_scale=reset_noise_scale,
-            grade_deg=grade_deg,
-            uphill_deg=uphill_deg,
-            roughness=roughness,
-            roughness_wavelength=roughness_wavelength,
-            observe_terrain=observe_terrain,
-            render_mode=render_mode,
-            width=width,
-            height=height,
-            camera_name=camera_name,
-            render_reference=render_reference,
-        )
+        # The constructor's arguments, once: pickled by EzPickle and read into the configuration. Every
+        # one has its default in DEFAULTS (tests/sim/test_core.py holds the signature to it).
+        given = locals()
+        arguments: dict[str, Any] = {name: given[name] for name in _D}
         utils.EzPickle.__init__(self, **arguments, **physical)
         config = EnvConfig.from_arguments(**arguments, physical=physical)
         self.core = core = RobotCore(config)
@@ -374,12 +348,7 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self.ground: Ground | None = None
         self._slopes, self._modes = np.zeros((1, 3)), np.zeros((1, N_MODES, 4))
         self._planes: np.ndarray | None = None  # (1, 4): the floor's tangent plane under the shell
-        track = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, "track")
-        # The tracking camera's pose as the file sets it (looking along +y): on a grade it is turned about
-        # the vertical to look across the slope, uphill to the right, where a grade shows.
-        self._track = (
-            (track, self.model.cam_pos[track].copy(), self.model.cam_quat[track].copy()) if track >= 0 else None
-        )
+        self._scene = GroundScene(self.model, core.floor, core.relief)
 
     # -- MujocoEnv hooks --------------------------------------------------------------------------
     def render(self):
@@ -516,20 +485,8 @@ class RollbotEnv(MujocoEnv, utils.EzPickle):
         self.ground = ground
         self._slopes, self._modes = stack([ground])
         self._pose_floor()
-        core, model = self.core, self.model
-        relief = ground.roughness > 0.0
-        show(model, core.floor, not relief)  # the plane where it is the ground, the height field where not
-        show(model, core.relief, relief)
-        if relief:
-            fill_relief_view(model, ground.height)
-            for viewer in self.mujoco_renderer._viewers.values():  # Gymnasium has no public way to its contexts
-                mujoco.mjr_uploadHField(model, viewer.con, model.hfield(RELIEF_NAME).id)
-        if self._track is not None:
-            camera, position, orientation = self._track
-            turn = np.empty(4)
-            mujoco.mju_axisAngle2Quat(turn, np.array([0.0, 0.0, 1.0]), np.radians(ground.uphill_deg))
-            mujoco.mju_rotVecQuat(model.cam_pos[camera], position, turn)
-            mujoco.mju_mulQuat(model.cam_quat[camera], turn, orientation)
+        # Gymnasium has no public way to its viewers' contexts, which hold the relief's upload.
+        self._scene.lay(ground, [viewer.con for viewer in self.mujoco_renderer._viewers.values()])
 
     def _pose_floor(self) -> None:
         """The floor plane tangent to the ground where the shell touches it over the coming step

@@ -42,7 +42,8 @@ from mujoco import batch as mjbatch
 
 from rollbot_gym.sim.checks import integer
 from rollbot_gym.sim.config import EnvConfig
-from rollbot_gym.sim.core import FAILED_STEP_FIELDS, RANDOMIZED_FIELDS, STEP_FIELDS, RobotCore, instability
+from rollbot_gym.sim.core import FAILED_STEP_FIELDS, RANDOMIZED_FIELDS, RobotCore, instability
+from rollbot_gym.sim.kernels import STEP_FIELDS
 from rollbot_gym.sim.observation import reference_rows
 from rollbot_gym.sim.rewards import REWARD_TERMS
 from rollbot_gym.sim.terrain import N_MODES, Ground

@@ -21,13 +21,10 @@ success                               :meth:`RobotCore.succeeded` (:mod:`rollbot
 observation                           :meth:`RobotCore.observe` (:mod:`rollbot_gym.sim.observation`)
 ====================================  =================================================================
 
-The arithmetic of a step runs compiled (numba, ``cache=True``: compiled once per machine, then
-loaded): the servo's (:func:`rollbot_gym.sim.servo._commands`), the energy's
-(:func:`rollbot_gym.sim.energy._charge`), the observation's (:func:`rollbot_gym.sim.observation._observe`)
-and the divergence, tracking, spring-energy and reward numbers here. A robot's step has a few dozen
-numbers, where numpy's cost per call, not the arithmetic, would set the speed (``docs/results/speed.md``).
-Each compiled piece loops over the batch, so N robots in one batch and N batches of one compute
-the same operations in the same order.
+The arithmetic of a step runs compiled (numba): the servo's (:func:`rollbot_gym.sim.servo._commands`),
+the energy's (:func:`rollbot_gym.sim.energy._charge`), the observation's
+(:func:`rollbot_gym.sim.observation._observe`), and the divergence, tracking, spring-energy and
+reward numbers of :mod:`rollbot_gym.sim.kernels`, whose docstring says why.
 
 What stays in the envs is what a loop owns: the ``MjData`` (or the batch), the step counters, each
 episode's task and reference table, autoreset and Gymnasium's API.
@@ -38,16 +35,15 @@ from __future__ import annotations
 from typing import Any
 
 import mujoco
-import numba
 import numpy as np
 
 from rollbot_gym.model.analytic import SPOKE_AXES
 from rollbot_gym.model.ground import RELIEF_NAME, add_relief_view, free_pose
 from rollbot_gym.model.robots import RobotLayout, load_spec, robot_params
+from rollbot_gym.sim import kernels
 from rollbot_gym.sim.config import EnvConfig
 from rollbot_gym.sim.energy import EnergyMeter
 from rollbot_gym.sim.observation import Observer
-from rollbot_gym.sim.rewards import REWARD_TERMS, term_values
 from rollbot_gym.sim.servo import SetpointServo
 from rollbot_gym.sim.tasks import Task, make_task, succeeded
 from rollbot_gym.sim.terrain import TERRAIN_OPTIONS, Ground, floor_poses
@@ -74,23 +70,9 @@ INSTABILITY_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS,
 )
 
-# The per-step numbers of info, in the rows of RobotCore.evaluate's array.
-STEP_FIELDS = (
-    "tracking_error",
-    "work_net",
-    "work_positive",
-    "joule_loss",
-    "energy",
-    "energy_masses",
-    "energy_bases",
-    "spring_energy",
-    "potential_energy",
-    *REWARD_TERMS,
-)
-
 # What a step whose simulation diverged reports: no energy charged, no reward, and no tracking
 # error or spring energy (the state they would be read from is not valid).
-FAILED_STEP_FIELDS = dict.fromkeys(STEP_FIELDS, 0.0) | {
+FAILED_STEP_FIELDS = dict.fromkeys(kernels.STEP_FIELDS, 0.0) | {
     "tracking_error": float("nan"),
     "spring_energy": float("nan"),
     "potential_energy": float("nan"),
@@ -188,7 +170,7 @@ class RobotCore:
         radius = self.params.shell_radius
         self._height_range = (HEIGHT_RANGE[0] * radius, HEIGHT_RANGE[1] * radius)
         self._spin = consecutive(np.arange(layout.shell_angular_velocity.start, layout.shell_angular_velocity.stop))
-        # What the compiled pieces read (see _diverged, _step_numbers).
+        # What the compiled pieces read (sim.kernels: diverged, step_numbers).
         self._spin_start = self._spin.start
         self._spoke_dofs = np.ascontiguousarray(layout.spoke_qvel, dtype=np.int64)
         self._bounds = np.array([MAX_ANGULAR_SPEED**2, MAX_SPOKE_SPEED, *self._height_range])
@@ -248,7 +230,7 @@ class RobotCore:
         actions = np.asarray(actions, dtype=np.float64)
         if actions.shape != shape:
             raise ValueError(f"{name} must have shape {shape}, got {actions.shape}")
-        clipped, finite = _clipped(actions.reshape(-1))
+        clipped, finite = kernels.clipped(actions.reshape(-1))
         if not finite:
             raise ValueError(f"{name} must be finite, got {actions} (NaN or inf)")
         return clipped.reshape(shape)
@@ -265,8 +247,8 @@ class RobotCore:
         floor's height ``z`` on flat ground; on terrain the distance from the tangent planes of
         :meth:`ground_contact`, ``normals`` ``(n, 4)``: unit normal and offset). Written so that a NaN
         fails; non-finite states are also MuJoCo's :data:`INSTABILITY_WARNINGS`, checked before this."""
-        planes = _NO_PLANES if normals is None else normals
-        return _diverged(qpos, qvel, self._spin_start, self._spoke_dofs, self._bounds, planes)
+        planes = kernels.NO_PLANES if normals is None else normals
+        return kernels.diverged(qpos, qvel, self._spin_start, self._spoke_dofs, self._bounds, planes)
 
     def divergence(self, qpos: np.ndarray, qvel: np.ndarray, time: float, plane: np.ndarray | None = None) -> str:
         """What is wrong with one robot's state ``(nq,)``, ``(nv,)`` (see :meth:`diverged`; ``plane``
@@ -310,7 +292,7 @@ class RobotCore:
         """Gravitational potential energy of each robot's bodies, ``g sum m_b z_b`` (J) at states
         ``qpos`` ``(n, nq)``, with body masses ``body_mass`` ``(n, nbody)`` or ``(1, nbody)`` (a
         randomised robot's own). The envs report its change since the episode's reset."""
-        return self._gravity * _mass_heights(
+        return self._gravity * kernels.mass_heights(
             qpos, body_mass, self.layout.shell_quat.start, self._points_qpos, self._point_bodies, self._point_axes
         )
 
@@ -351,7 +333,7 @@ class RobotCore:
     def spring_energy(self, qpos: np.ndarray, stiffness: float | np.ndarray) -> np.ndarray:
         """Energy stored in the four springs (eq. 3.19's potential), ``(n,)`` for ``qpos`` ``(n, nq)``;
         ``stiffness`` the springs' actual stiffness, scalar or ``(n,)`` (zero on the nominal robot)."""
-        return _spring_energies(qpos, _per_robot(stiffness, len(qpos)), self._springs, self._spring_constants)
+        return kernels.spring_energies(qpos, _per_robot(stiffness, len(qpos)), self._springs, self._spring_constants)
 
     def evaluate(
         self,
@@ -365,7 +347,8 @@ class RobotCore:
     ) -> tuple[np.ndarray, np.ndarray]:
         """The step's numbers after its physics: ``(fields, speed)``.
 
-        ``fields`` is ``(len(STEP_FIELDS), n)``, a row per :data:`STEP_FIELDS` name: tracking error
+        ``fields`` is ``(len(STEP_FIELDS), n)``, a row per name of
+        :data:`~rollbot_gym.sim.kernels.STEP_FIELDS`: tracking error
         (m, from row 0 of ``rows``), the energy of ``force``/``velocity`` (:class:`EnergyMeter`),
         the springs' energy, ``potential`` (the potential energy gained since the reset, J, ``(n,)``;
         none given, zeros)
@@ -386,7 +369,7 @@ class RobotCore:
             )
         energy = self.energy_meter.rows(force, velocity, self.timestep)
         potential = np.zeros(n) if potential is None else np.asarray(potential, dtype=float)
-        return _step_numbers(
+        return kernels.step_numbers(
             qpos,
             qvel,
             rows,
@@ -433,122 +416,3 @@ def _per_robot(stiffness: float | np.ndarray, n: int) -> np.ndarray:
     if len(stiffness) not in (1, n):
         raise ValueError(f"stiffness must be a number or one per robot ({n}), got {len(stiffness)}")
     return stiffness
-
-
-# -- the compiled pieces (a robot's step has a few dozen numbers: numpy's per-call cost would dominate) --
-@numba.njit(cache=True)
-def _clipped(actions):
-    """``(actions clipped to [-1, 1], all finite)`` of a flat array."""
-    out = np.empty_like(actions)
-    finite = True
-    for i in range(len(actions)):
-        a = actions[i]
-        finite &= np.isfinite(a)
-        out[i] = min(max(a, -1.0), 1.0)
-    return out, finite
-
-
-_NO_PLANES = np.zeros((0, 4))  # flat ground: the centre's height is qpos's z
-
-
-@numba.njit(cache=True)
-def _diverged(qpos, qvel, spin, spoke_dofs, bounds, planes):
-    """:meth:`RobotCore.diverged`; ``bounds`` the squared angular speed, spoke speed and height
-    bounds; ``planes`` ``(n, 4)`` the ground's tangent planes, or none on flat ground. Each test is
-    written as what a fine state satisfies, so that a NaN fails it."""
-    n = len(qpos)
-    out = np.empty(n, dtype=np.bool_)
-    for robot in range(n):
-        w = qvel[robot, spin : spin + 3]
-        fine = w[0] * w[0] + w[1] * w[1] + w[2] * w[2] < bounds[0]
-        for dof in spoke_dofs:
-            fine &= abs(qvel[robot, dof]) < bounds[1]
-        height = qpos[robot, 2]
-        if len(planes):
-            plane = planes[robot]
-            height = plane[0] * qpos[robot, 0] + plane[1] * qpos[robot, 1] + plane[2] * height - plane[3]
-        out[robot] = not (fine and height > bounds[2] and height < bounds[3])
-    return out
-
-
-@numba.njit(cache=True)
-def _mass_heights(qpos, body_mass, quat, points, bodies, axes):
-    """``sum m_b z_b`` (kg m) of each robot: the shell at its centre, each point (mass or spring base)
-    ``q`` along its spoke's axis ``axes`` from it; ``body_mass`` one row per robot, or one for all."""
-    n = len(qpos)
-    out = np.empty(n)
-    for robot in range(n):
-        masses = body_mass[robot if len(body_mass) > 1 else 0]
-        w, x, y, z = qpos[robot, quat], qpos[robot, quat + 1], qpos[robot, quat + 2], qpos[robot, quat + 3]
-        row = (2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))  # R's z row
-        centre = qpos[robot, 2]
-        total = 0.0
-        for b in range(1, len(masses)):  # every body but the world: the shell's and the points'
-            total += masses[b]
-        moment = total * centre
-        for k in range(len(points)):
-            along = row[0] * axes[k, 0] + row[1] * axes[k, 1] + row[2] * axes[k, 2]
-            moment += masses[bodies[k]] * qpos[robot, points[k]] * along
-        out[robot] = moment
-    return out
-
-
-@numba.njit(cache=True)
-def _stored_energy(qpos, robot, stiffness, springs, spring_constants):
-    """Robot ``robot``'s spring energy, eq. 3.19's potential ``k (q - q_s - l_s)^2 / 2`` summed over
-    its springs. ``springs``: the masses' then the bases' ``qpos`` addresses (-1 for a fixed base;
-    empty without springs); ``spring_constants``: the fixed base position and the free length;
-    ``stiffness`` one per robot, or one for all."""
-    k = stiffness[robot if len(stiffness) > 1 else 0]
-    stored = 0.0
-    for i in range(len(springs) // 2):
-        base = qpos[robot, springs[4 + i]] if springs[4 + i] >= 0 else spring_constants[0]
-        extension = qpos[robot, springs[i]] - base - spring_constants[1]
-        stored += 0.5 * k * extension * extension
-    return stored
-
-
-@numba.njit(cache=True)
-def _spring_energies(qpos, stiffness, springs, spring_constants):
-    """:meth:`RobotCore.spring_energy` of a batch (:func:`_stored_energy` per robot)."""
-    out = np.empty(len(qpos))
-    for robot in range(len(qpos)):
-        out[robot] = _stored_energy(qpos, robot, stiffness, springs, spring_constants)
-    return out
-
-
-@numba.njit(cache=True)
-def _step_numbers(qpos, qvel, rows, energy, stiffness, springs, spring_constants, reward, potential):
-    """:meth:`RobotCore.evaluate`'s ``(fields, speed)`` from the energy rows of
-    :meth:`EnergyMeter.rows`; the springs as :func:`_stored_energy` reads them; ``reward``: the
-    kernel width and the four weights; ``potential`` each robot's potential energy gained (J)."""
-    n = len(qpos)
-    fields = np.empty((len(STEP_FIELDS), n))
-    speed = np.empty(n)
-    for robot in range(n):
-        ex, ey = qpos[robot, 0] - rows[robot, 0, 0], qpos[robot, 1] - rows[robot, 0, 1]
-        vx, vy = qvel[robot, 0], qvel[robot, 1]
-        ux, uy = rows[robot, 1, 0] - vx, rows[robot, 1, 1] - vy
-        error, velocity_error = np.sqrt(ex * ex + ey * ey), np.sqrt(ux * ux + uy * uy)
-        speed[robot] = np.sqrt(vx * vx + vy * vy)
-        stored = _stored_energy(qpos, robot, stiffness, springs, spring_constants)
-        charged = energy[3, robot] + energy[4, robot]
-        terms = term_values(error, velocity_error, charged, reward[0], reward[1], reward[2], reward[3], reward[4])
-        column = (
-            error,
-            energy[0, robot],
-            energy[1, robot],
-            energy[2, robot],
-            charged,
-            energy[3, robot],
-            energy[4, robot],
-            stored,
-            potential[robot],
-            terms[0],
-            terms[1],
-            terms[2],
-            terms[3],
-        )
-        for row in range(len(column)):
-            fields[row, robot] = column[row]
-    return fields, speed

@@ -10,7 +10,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 import rollbot_gym  # noqa: F401  (registers the environments)
-from rollbot_gym.control import controllers
+from rollbot_gym.control import sensing
 from rollbot_gym.control.controllers import ComShiftController
 from rollbot_gym.control.laws import acceleration_for_offset, offset_for_acceleration, steering_law, steering_law_report
 from rollbot_gym.control.tunings import TARGET_BAND, TUNINGS
@@ -122,7 +122,7 @@ def test_predict_single_and_batched(env_id, tuning):
     batch = [obs]
     for _ in range(10):
         action, state = controller.predict(obs)
-        assert state.shape == (controllers.STATE_SIZE,) if controller.has_memory else state is None
+        assert state.shape == (sensing.STATE_SIZE,) if controller.has_memory else state is None
         assert action.shape == env.action_space.shape and action.dtype == np.float32
         assert env.action_space.contains(action)
         obs, *_ = env.step(action)
@@ -153,12 +153,12 @@ def test_observation_scales_match_the_environment():
         return to_shell @ np.array([v[0], v[1], 0.0])
 
     checks = {
-        "angular_velocity": (controllers.ANGULAR_VELOCITY_SCALE, data.qvel[3:6]),
-        "centre_velocity": (controllers.VELOCITY_SCALE, to_shell @ data.qvel[0:3]),
-        "mass_velocity": (controllers.SPOKE_SPEED_SCALE, data.qvel[base.layout.mass_qvel]),
-        "position_error": (controllers.POSITION_SCALE, planar(reference["position"] - data.qpos[0:2])),
-        "velocity_error": (controllers.VELOCITY_SCALE, planar(reference["velocity"] - data.qvel[0:2])),
-        "reference_acceleration": (controllers.ACCELERATION_SCALE, planar(reference["acceleration"])),
+        "angular_velocity": (sensing.ANGULAR_VELOCITY_SCALE, data.qvel[3:6]),
+        "centre_velocity": (sensing.VELOCITY_SCALE, to_shell @ data.qvel[0:3]),
+        "mass_velocity": (sensing.SPOKE_SPEED_SCALE, data.qvel[base.layout.mass_qvel]),
+        "position_error": (sensing.POSITION_SCALE, planar(reference["position"] - data.qpos[0:2])),
+        "velocity_error": (sensing.VELOCITY_SCALE, planar(reference["velocity"] - data.qvel[0:2])),
+        "reference_acceleration": (sensing.ACCELERATION_SCALE, planar(reference["acceleration"])),
     }
     for name, (scale, value) in checks.items():
         assert np.allclose(obs[block[name]] * scale, value, atol=1e-9), name
@@ -316,7 +316,7 @@ def test_memory_goes_through_predict_state_and_episode_start():
         np.testing.assert_allclose(actions[0], action, atol=1e-6)  # a batch row is the single robot
         np.testing.assert_allclose(actions[1], controller.act(obs), atol=1e-6)  # cleared every step
         obs, *_ = env.step(action)
-    assert np.linalg.norm(single[controllers.STATE["bias"]]) > 1e-4  # it has estimated something
+    assert np.linalg.norm(single[sensing.STATE["bias"]]) > 1e-4  # it has estimated something
     np.testing.assert_array_equal(controller.predict(obs, single, np.array([True]))[0], controller.act(obs))
     with pytest.raises(ValueError, match="state must be"):
         controller.predict(obs, np.zeros(2))
@@ -427,7 +427,7 @@ def test_adaptive_tuning_measures_the_bias_with_the_masses_held_at_their_start()
             np.testing.assert_allclose(servo.setpoints(np.clip(action, -1, 1))[:4], start, atol=1e-6)
         else:
             assert np.abs(servo.setpoints(np.clip(action, -1, 1))[:4] - start).max() > 1e-4  # released
-        estimates.append(state[controllers.STATE["bias"]].copy())
+        estimates.append(state[sensing.STATE["bias"]].copy())
         obs, _, terminated, _, _ = env.step(action)
         assert not terminated
     first = round(tuning.bias_hold / controller.dt)  # the step whose estimate is the held measurement

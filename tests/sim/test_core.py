@@ -12,7 +12,8 @@ from rollbot_gym.envs import RollbotEnv
 from rollbot_gym.envs.vector import RollbotVectorEnv
 from rollbot_gym.sim import core as core_module
 from rollbot_gym.sim.config import DEFAULTS, EnvConfig
-from rollbot_gym.sim.core import STEP_FIELDS, RobotCore, instability
+from rollbot_gym.sim.core import RobotCore, instability
+from rollbot_gym.sim.kernels import STEP_FIELDS
 
 ENVS = Path(core_module.__file__).parents[1] / "envs"
 
@@ -31,7 +32,8 @@ def _imports(path: Path) -> set[str]:
 def test_neither_env_imports_the_other():
     single, batched = _imports(ENVS / "rollbot.py"), _imports(ENVS / "vector.py")
     assert "rollbot_gym.sim.core" in single and "rollbot_gym.sim.core" in batched
-    assert not any(name.startswith("rollbot_gym.envs") and name != "rollbot_gym.envs.markers" for name in single)
+    drawing = {"rollbot_gym.envs.markers", "rollbot_gym.envs.ground_scene"}  # what the single env renders with
+    assert not any(name.startswith("rollbot_gym.envs") and name not in drawing for name in single)
     assert not any(name.startswith("rollbot_gym.envs") for name in batched)
 
 

@@ -13,7 +13,6 @@ in the worker: TorchRL sets multiprocessing's start method to ``spawn``.
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 from functools import partial
@@ -224,15 +223,15 @@ def test_tianshou_collects_from_its_vector_envs(vector):
 
 # -- rl-zoo3 -------------------------------------------------------------------------------------------
 def test_rl_zoo3_trains_from_the_baselines_file(tmp_path):
-    """The README's command, run where its relative paths hold, logging into a folder of the test's."""
+    """The page's command, run from the repository's root as the page does, logging into a folder of the test's."""
     _needs("rl_zoo3")
-    (tmp_path / "baselines").mkdir()
-    shutil.copy(ROOT / "baselines" / "ppo.yml", tmp_path / "baselines" / "ppo.yml")
     command = snippet("rl-zoo3").replace("\\\n", " ").split("\n", 1)[1].split()
     assert command[:3] == ["python", "-m", "rl_zoo3.train"]
+    conf = command[command.index("--conf-file") + 1]
+    assert (ROOT / conf).is_file(), f"the page's --conf-file {conf} is not in the repository"
     run = subprocess.run(
         [sys.executable, *command[1:], "--log-folder", str(tmp_path / "logs"), "--seed", "0"],
-        cwd=tmp_path,
+        cwd=ROOT,
         capture_output=True,
         text=True,
         timeout=600,
