@@ -226,10 +226,15 @@ class ComShiftController:
         integral yet): the stateless chain. :meth:`respond` carries the memory."""
         return self.respond(observation, self.initial_state(np.shape(observation)[:-1]))[0]
 
+    def read(self, observation: np.ndarray) -> Observation:
+        """The blocks of observations ``(..., n)`` this controller reads, in SI and {C}
+        (:func:`~rollbot_gym.control.sensing.read_observation` with this env's layout and servo)."""
+        return read_observation(observation, self.structure, self._servo, self.params.spring_free_length)
+
     def respond(self, observation: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Actions for observations ``(..., n)`` and the memory ``state`` ``(..., STATE_SIZE)`` (from
         :meth:`initial_state` or the last call), and the memory after this control step."""
-        obs = read_observation(observation, self.structure, self._servo, self.params.spring_free_length)
+        obs = self.read(observation)
         seen = state[..., STATE["seen"], None]
         offset, offset_rate, state = self._offset(obs, state)
         action = self.action_for_offset(offset, offset_rate, obs.up, obs.omega, obs.extension)

@@ -21,9 +21,8 @@ class Tuning:
     lead: bool  # lead the setpoints by the servo's lag
     bias_time: float = 0.0  # s, time constant of the estimate of the masses' centre bias; 0: none
     bias_settle: float = 0.0  # s, measurements ignored at an episode's start (the shell settling on the floor)
-    bias_hold: float = (
-        0.0  # s, the masses held where they start; the estimate is the mean of what it measured till then
-    )
+    # s, the masses held where they start; the estimate is the mean of what it measured till then
+    bias_hold: float = 0.0
     grade_time: float = 0.0  # s, time constant of the estimate of a grade's pull (fixed in the world); 0: none
     reach: bool = False  # the masses' whole reach (control.allocation), not the steering law's sphere
     # The target feed-forward's extension held within this share of the measured one; None: as asked.

@@ -1,7 +1,7 @@
 """Ctrl-C inside compiled code, given back as the ``KeyboardInterrupt`` it is.
 
 Python raises ``KeyboardInterrupt`` at the next bytecode after SIGINT. When that bytecode runs inside
-a call from numba's dispatcher (the batch core's jitted kernels, :mod:`rollbot_gym.sim.core`), the
+a call from numba's dispatcher (the control step's jitted kernels, :mod:`rollbot_gym.sim.kernels`), the
 dispatcher reports a ``SystemError`` ("returned a result with an exception set") caused by it, and a
 command's ``except KeyboardInterrupt`` would miss it. :func:`plain_interrupts` turns such an error
 back into the interrupt, so a long command still stops with its one line and status 130.

@@ -10,7 +10,7 @@ import pytest
 import rollbot_gym  # noqa: F401  (registers the environments)
 from rollbot_gym.agents.episodes import episode_metrics, path_length, run_episode
 from rollbot_gym.control.controllers import ComShiftController
-from rollbot_gym.control.sensing import STATE, read_observation
+from rollbot_gym.control.sensing import STATE
 from rollbot_gym.control.tracking_floor import reaction_shift, tracking_floor
 from rollbot_gym.control.tunings import TUNINGS
 from rollbot_gym.model.analytic import SPOKE_AXES
@@ -55,9 +55,7 @@ def _told_the_bias(env, seed: int) -> float:
         def predict(self, observation, state=None, episode_start=None, deterministic=True):
             state = controller.initial_state() if state is None else state
             masses = env.unwrapped.model.body_mass[env.unwrapped.layout.mass_bodies]
-            q = read_observation(
-                observation, controller.structure, env.unwrapped.servo, controller.params.spring_free_length
-            ).q
+            q = controller.read(observation).q
             state[STATE["bias"]] = ((masses / controller.params.mass - 1.0) * q) @ SPOKE_AXES / 4.0
             return controller.predict(observation, state)
 
